@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(mien VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(MIEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MIEN_BUILD_TESTS "Build the tests" ON)
+option(MIEN_BUILD_BENCH "Build the benchmarks" ON)
+
+if(MIEN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(PkgConfig REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(glm REQUIRED)
+find_package(TinyGLTF REQUIRED)
+# Debian's OpenImageIO CMake package names /usr/include/opencv4 (from libopencv-dev) as an
+# include directory; pkg-config gives the same library without that dependency.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+
+# Where the default face asset lives in the source tree; `mien` falls back to it when
+# MIEN_DATA_DIR is unset and no installed copy sits next to the binary.
+set(MIEN_SOURCE_DATA_DIR ${CMAKE_SOURCE_DIR}/core/data)
+
+add_subdirectory(core)
+add_subdirectory(tools)
+add_subdirectory(server)
+if(MIEN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MIEN_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,23 @@
+add_library(mien_core
+  src/model/face_model.cpp
+  src/model/parameters.cpp
+  src/model/deform.cpp
+  src/model/expressions.cpp
+  src/render/gl_context.cpp
+  src/render/renderer.cpp
+  src/io/image_io.cpp
+  src/io/gltf_value.cpp
+  src/io/model_json.cpp
+)
+add_library(mien::core ALIAS mien_core)
+target_include_directories(mien_core
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(mien_core PRIVATE MIEN_SOURCE_DATA_DIR="${MIEN_SOURCE_DATA_DIR}")
+target_link_libraries(mien_core
+  PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PRIVATE TinyGLTF::TinyGLTF PkgConfig::OIIO PkgConfig::OSMESA PkgConfig::EGL Threads::Threads)
+
+# Internal headers (src/) for the asset tool, which shares the glTF helpers.
+add_library(mien_core_internal INTERFACE)
+target_include_directories(mien_core_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -1,0 +1,128 @@
+// The immutable face: rest geometry of every surface, its morph targets, its joints and skin
+// weights, and the parameter rig that maps named parameters to both. Loaded once from a glTF 2.0
+// asset and shared (read-only) by every session and thread.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "mien/error.hpp"
+
+namespace mien {
+
+// Joints are few (head, jaw, two eyes); a fixed bound keeps deformation allocation-free.
+inline constexpr int kMaxJoints = 8;
+// glTF skins carry four influences per vertex (JOINTS_0 / WEIGHTS_0).
+inline constexpr int kInfluencesPerVertex = 4;
+
+// A parameter value is mapped to a morph target weight by a piecewise-linear curve through
+// `keys` (value, weight), held flat outside them: Parke's extreme positions with optional
+// in-between shapes.
+struct MorphDriver {
+  int target = -1;
+  std::vector<std::pair<double, double>> keys;
+
+  double weight_at(double value) const;
+};
+
+// A parameter value turns a joint about `axis` (unit, in the joint's rest frame) by
+// value × degrees_per_unit degrees.
+struct RotationDriver {
+  int joint = -1;
+  glm::vec3 axis{1.0f, 0.0f, 0.0f};
+  double degrees_per_unit = 1.0;
+};
+
+struct Parameter {
+  std::string name;
+  std::string label;
+  std::string group;
+  std::string unit;
+  std::string description;
+  double min = 0.0;
+  double max = 1.0;
+  double default_value = 0.0;
+  std::vector<MorphDriver> morphs;
+  std::vector<RotationDriver> rotations;
+};
+
+// Joints are listed parents first. A joint's rotation is the product of its drivers' rotations
+// in parameter-table order, about its pivot.
+struct Joint {
+  std::string name;
+  int parent = -1;
+  glm::vec3 pivot{0.0f};  // rest position, model space
+};
+
+// Sparse position deltas over the model's global vertex array.
+struct MorphTarget {
+  std::string name;
+  std::vector<uint32_t> vertices;
+  std::vector<glm::vec3> deltas;
+};
+
+struct Material {
+  std::string name;
+  glm::vec3 base_color{0.8f};
+  std::filesystem::path texture;  // empty: untextured
+  // Skin-toned surfaces follow the scene's diffuse colour (scaled by base_color / skin colour).
+  bool skin_tinted = false;
+  float specular_scale = 1.0f;
+};
+
+// One glTF primitive: a contiguous range of the global vertex and index arrays.
+struct Surface {
+  std::string name;
+  Material material;
+  uint32_t first_vertex = 0;
+  uint32_t vertex_count = 0;
+  uint32_t first_index = 0;
+  uint32_t index_count = 0;
+};
+
+struct FaceModel {
+  std::string name;
+  std::vector<glm::vec3> rest_positions;
+  std::vector<glm::vec3> rest_normals;
+  std::vector<glm::vec2> uvs;
+  std::vector<uint32_t> indices;  // triangles, global vertex numbers
+  // Vertices that are one point of the surface (split only for UVs or materials) share a
+  // normal group, so smooth shading has no seams; each group is named by its lowest vertex.
+  std::vector<uint32_t> normal_group;
+  std::vector<glm::u8vec4> joint_indices;
+  std::vector<glm::vec4> joint_weights;
+  std::vector<Surface> surfaces;
+  std::vector<MorphTarget> targets;
+  std::vector<Joint> joints;
+  std::vector<Parameter> parameters;
+  glm::vec3 skin_color{0.8f};
+  glm::vec3 bounds_min{0.0f};
+  glm::vec3 bounds_max{0.0f};
+
+  static Result<std::shared_ptr<const FaceModel>> load(const std::filesystem::path& gltf_file);
+
+  size_t vertex_count() const { return rest_positions.size(); }
+  size_t triangle_count() const { return indices.size() / 3; }
+  int find_parameter(std::string_view parameter_name) const;  // -1 when unknown
+  int find_surface(std::string_view surface_name) const;      // -1 when unknown
+  int find_joint(std::string_view joint_name) const;          // -1 when unknown
+
+  // Derives normal groups, rest normals and bounds from the geometry; loaders call it last.
+  void finalize();
+};
+
+// Where the default asset lives: $MIEN_DATA_DIR, else `share/mien` beside the executable's
+// directory, else the source tree's core/data.
+std::filesystem::path default_data_dir();
+std::filesystem::path default_face_path();
+
+}  // namespace mien

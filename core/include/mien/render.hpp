@@ -1,0 +1,82 @@
+// Offscreen rendering with OpenGL 3.3 core, through OSMesa (default) or a surfaceless EGL
+// context (same GL code; GPU hosts can use it). A Renderer owns one context and is used by one
+// thread at a time; render from many threads with one Renderer each.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include <glm/vec3.hpp>
+
+#include "mien/error.hpp"
+#include "mien/face_model.hpp"
+#include "mien/image.hpp"
+
+namespace mien {
+
+enum class RenderMode { wireframe, flat, smooth, textured };
+std::optional<RenderMode> parse_render_mode(std::string_view name);
+std::string_view render_mode_name(RenderMode mode);
+
+enum class ContextKind { osmesa, egl };
+std::optional<ContextKind> parse_context_kind(std::string_view name);
+std::string_view context_kind_name(ContextKind kind);
+
+inline constexpr int kMinImageSize = 16;
+inline constexpr int kMaxImageSize = 4096;
+inline constexpr int kDefaultImageSize = 512;
+// 4× is what llvmpipe offers (GL_MAX_SAMPLES) and hides stair-steps on the face's silhouette.
+inline constexpr int kMsaaSamples = 4;
+
+struct Light {
+  glm::vec3 position{25.0f, 30.0f, 70.0f};  // model space, centimetres
+  glm::vec3 color{1.0f, 1.0f, 1.0f};
+  float ambient = 0.28f;
+};
+
+struct Scene {
+  RenderMode mode = RenderMode::smooth;
+  Light light;
+  glm::vec3 diffuse{0.87f, 0.66f, 0.55f};  // the skin's colour; skin-toned surfaces follow it
+  glm::vec3 specular{0.35f, 0.35f, 0.35f};
+  float shininess = 24.0f;
+  glm::vec3 background{0.16f, 0.17f, 0.19f};
+  bool transparent = false;
+};
+
+// The scene a new session starts with: the asset's own skin colour as diffuse.
+Scene default_scene(const FaceModel& model);
+// "scene.shininess: value 0 is outside its range 1..256" and friends.
+Status validate_scene(const Scene& scene);
+Status validate_image_size(int width, int height);
+
+class Renderer {
+ public:
+  static Result<std::unique_ptr<Renderer>> create(std::shared_ptr<const FaceModel> model,
+                                                  ContextKind kind = ContextKind::osmesa);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Draws already-deformed vertices (model.vertex_count() each).
+  Result<Image> render(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals,
+                       const Scene& scene, int width, int height);
+  // Deforms `parameters` into the renderer's own buffers, then draws.
+  Result<Image> render_parameters(std::span<const double> parameters, const Scene& scene, int width,
+                                  int height);
+
+  std::string gl_renderer() const;  // e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
+  std::string gl_version() const;
+  const FaceModel& model() const;
+
+  struct State;
+
+ private:
+  explicit Renderer(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace mien

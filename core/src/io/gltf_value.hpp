@@ -1,0 +1,13 @@
+// Conversions between tinygltf's extras values and nlohmann::json, so the rig table in the
+// asset's `extras` is read and written with one JSON library.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <tiny_gltf.h>
+
+namespace mien::io {
+
+nlohmann::json to_json(const tinygltf::Value& value);
+tinygltf::Value to_gltf_value(const nlohmann::json& json);
+
+}  // namespace mien::io

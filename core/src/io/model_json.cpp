@@ -1,0 +1,54 @@
+#include "mien/model_json.hpp"
+
+namespace mien {
+
+using nlohmann::json;
+
+json describe_parameter(const Parameter& p) {
+  return json{{"name", p.name}, {"label", p.label}, {"group", p.group}, {"min", p.min}, {"max", p.max},
+              {"default", p.default_value}, {"unit", p.unit}, {"description", p.description}};
+}
+
+json describe_model(const FaceModel& model) {
+  json parameters = json::array();
+  for (const Parameter& p : model.parameters) parameters.push_back(describe_parameter(p));
+  json surfaces = json::array();
+  for (const Surface& s : model.surfaces) {
+    const glm::vec3 c = s.material.base_color;
+    surfaces.push_back({{"name", s.name},
+                        {"vertices", s.vertex_count},
+                        {"triangles", s.index_count / 3},
+                        {"material",
+                         {{"color", {c.r, c.g, c.b}},
+                          {"texture", s.material.texture.empty() ? json(nullptr) : json(s.material.texture.filename().string())},
+                          {"skin_tinted", s.material.skin_tinted}}}});
+  }
+  json targets = json::array();
+  for (const MorphTarget& t : model.targets) targets.push_back({{"name", t.name}, {"vertices", t.vertices.size()}});
+  json joints = json::array();
+  for (const Joint& j : model.joints)
+    joints.push_back({{"name", j.name},
+                      {"parent", j.parent < 0 ? json(nullptr) : json(model.joints[size_t(j.parent)].name)},
+                      {"pivot", {j.pivot.x, j.pivot.y, j.pivot.z}}});
+  return json{{"name", model.name},
+              {"vertices", model.vertex_count()},
+              {"triangles", model.triangle_count()},
+              {"parameters", parameters},
+              {"surfaces", surfaces},
+              {"morph_targets", targets},
+              {"joints", joints},
+              {"bounds", {{"min", {model.bounds_min.x, model.bounds_min.y, model.bounds_min.z}},
+                          {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}}};
+}
+
+json describe_expressions(const FaceModel& model, const ExpressionLibrary& library) {
+  json list = json::array();
+  for (const Expression& e : library.expressions()) {
+    json values = json::object();
+    for (size_t i = 0; i < model.parameters.size(); ++i) values[model.parameters[i].name] = e.values[i];
+    list.push_back({{"name", e.name}, {"description", e.description}, {"parameters", values}});
+  }
+  return list;
+}
+
+}  // namespace mien

@@ -1,0 +1,115 @@
+#include "render/gl_context.hpp"
+
+#include <mutex>
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GL/osmesa.h>
+
+namespace mien::gl {
+namespace {
+
+template <class GetProc>
+Status load_api(Api& api, GetProc get_proc) {
+#define MIEN_GL_LOAD(type, name)                                                   \
+  api.name = reinterpret_cast<type>(get_proc("gl" #name));                         \
+  if (api.name == nullptr) return Error{"OpenGL function gl" #name " is missing"};
+  MIEN_GL_FUNCTIONS(MIEN_GL_LOAD)
+#undef MIEN_GL_LOAD
+  return Status::success();
+}
+
+// OSMesa needs a colour buffer to make a context current even though we draw only into
+// framebuffer objects; one pixel suffices.
+class OsmesaContext final : public Context {
+ public:
+  ~OsmesaContext() override {
+    if (context_) OSMesaDestroyContext(context_);
+  }
+
+  Status init() {
+    const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
+                              OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
+                              OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+    context_ = OSMesaCreateContextAttribs(attributes, nullptr);
+    if (!context_) return Error{"OSMesa could not create an OpenGL 3.3 core context"};
+    if (Status s = make_current(); !s.ok()) return s;
+    return load_api(api_, [](const char* name) { return reinterpret_cast<void*>(OSMesaGetProcAddress(name)); });
+  }
+
+  Status make_current() override {
+    if (!OSMesaMakeCurrent(context_, pixel_, GL_UNSIGNED_BYTE, 1, 1))
+      return Error{"OSMesaMakeCurrent failed"};
+    return Status::success();
+  }
+
+ private:
+  OSMesaContext context_ = nullptr;
+  unsigned char pixel_[4] = {};
+};
+
+class EglContext final : public Context {
+ public:
+  ~EglContext() override {
+    if (display_ != EGL_NO_DISPLAY) {
+      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+      if (context_ != EGL_NO_CONTEXT) eglDestroyContext(display_, context_);
+      // The display is shared by every EGL renderer of the process; it is never terminated.
+    }
+  }
+
+  Status init() {
+    display_ = shared_display();
+    if (display_ == EGL_NO_DISPLAY) return Error{"EGL: no surfaceless display (EGL_MESA_platform_surfaceless)"};
+    if (!eglBindAPI(EGL_OPENGL_API)) return Error{"EGL: desktop OpenGL is not available"};
+    const EGLint config_attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+    EGLConfig config = nullptr;
+    EGLint count = 0;
+    if (!eglChooseConfig(display_, config_attributes, &config, 1, &count) || count == 0) config = nullptr;
+    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
+                                         EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                         EGL_NONE};
+    context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, context_attributes);
+    if (context_ == EGL_NO_CONTEXT) return Error{"EGL could not create an OpenGL 3.3 core context"};
+    if (Status s = make_current(); !s.ok()) return s;
+    return load_api(api_, [](const char* name) { return reinterpret_cast<void*>(eglGetProcAddress(name)); });
+  }
+
+  Status make_current() override {
+    if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) return Error{"eglMakeCurrent failed"};
+    return Status::success();
+  }
+
+ private:
+  static EGLDisplay shared_display() {
+    static std::once_flag once;
+    static EGLDisplay display = EGL_NO_DISPLAY;
+    std::call_once(once, [] {
+      auto get_platform_display =
+          reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+      if (!get_platform_display) return;
+      EGLDisplay d = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+      EGLint major = 0, minor = 0;
+      if (d != EGL_NO_DISPLAY && eglInitialize(d, &major, &minor)) display = d;
+    });
+    return display;
+  }
+
+  EGLDisplay display_ = EGL_NO_DISPLAY;
+  EGLContext context_ = EGL_NO_CONTEXT;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Context>> Context::create(ContextKind kind) {
+  if (kind == ContextKind::osmesa) {
+    auto context = std::make_unique<OsmesaContext>();
+    if (Status s = context->init(); !s.ok()) return s.error();
+    return std::unique_ptr<Context>(std::move(context));
+  }
+  auto context = std::make_unique<EglContext>();
+  if (Status s = context->init(); !s.ok()) return s.error();
+  return std::unique_ptr<Context>(std::move(context));
+}
+
+}  // namespace mien::gl

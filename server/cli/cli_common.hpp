@@ -1,0 +1,36 @@
+// Helpers shared by the `mien` subcommands: loading the model, parsing option values, and the
+// one way a command reports a user error (a message on stderr and a non-zero exit).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <glm/vec3.hpp>
+
+#include "mien/error.hpp"
+#include "mien/expressions.hpp"
+#include "mien/face_model.hpp"
+#include "mien/parameters.hpp"
+
+namespace mien::cli {
+
+// Exit codes: 0 success, 1 the command failed, 2 the command line is wrong.
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+struct LoadedModel {
+  std::shared_ptr<const FaceModel> model;
+  ExpressionLibrary expressions;
+};
+Result<LoadedModel> load_default_model();
+
+// "jawangle=12,smile=0.5" → pairs; `what` names the option in messages.
+Result<NamedValues> parse_assignments(std::string_view text, std::string_view what);
+// "x,y,z" → vec3.
+Result<glm::vec3> parse_vec3(std::string_view text, std::string_view what);
+Result<double> parse_number(std::string_view text, std::string_view what);
+
+int fail(const std::string& message, int code = kExitFailure);
+
+}  // namespace mien::cli

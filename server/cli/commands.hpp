@@ -1,0 +1,16 @@
+// The `mien` subcommands. Each registers its options on the CLI11 app and returns the function
+// that runs it; the function returns the process exit code.
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace mien::cli {
+
+using Command = std::function<int()>;
+
+Command add_info_command(CLI::App& app);
+Command add_render_command(CLI::App& app);
+
+}  // namespace mien::cli

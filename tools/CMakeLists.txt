@@ -1,0 +1,9 @@
+# Builds core/data from its sources: `cmake --build build --target face-asset` rewrites the
+# committed asset; tests/unit/asset_test.cpp checks that the committed files match its output.
+add_executable(build_face_asset face_asset/build_face_asset.cpp)
+target_link_libraries(build_face_asset PRIVATE mien_core mien_core_internal TinyGLTF::TinyGLTF PkgConfig::OIIO)
+
+add_custom_target(face-asset
+  COMMAND build_face_asset ${CMAKE_CURRENT_SOURCE_DIR}/face_asset/source ${MIEN_SOURCE_DATA_DIR}
+  DEPENDS build_face_asset
+  COMMENT "Rebuilding core/data from tools/face_asset/source")
