@@ -1,0 +1,42 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests of libmien_core: one file per module.
+add_executable(mien_unit_tests
+  unit/test_support.cpp
+  unit/parameters_test.cpp
+  unit/deform_test.cpp
+  unit/expressions_test.cpp
+  unit/asset_test.cpp
+  unit/image_test.cpp
+  unit/render_test.cpp
+)
+target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mien_unit_tests PRIVATE mien_core GTest::gtest GTest::gtest_main Threads::Threads)
+target_compile_definitions(mien_unit_tests PRIVATE
+  MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  MIEN_TEST_BUILD_FACE_ASSET="$<TARGET_FILE:build_face_asset>")
+add_dependencies(mien_unit_tests build_face_asset)
+gtest_discover_tests(mien_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(mien_allocation_tests unit/allocation_test.cpp unit/test_support.cpp)
+target_include_directories(mien_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mien_allocation_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(mien_allocation_tests PRIVATE MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(mien_allocation_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# The `mien` command line, run as a real process.
+add_executable(mien_cli_tests cli/cli_test.cpp unit/test_support.cpp)
+target_include_directories(mien_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mien_cli_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(mien_cli_tests PRIVATE
+  MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  MIEN_TEST_CLI="$<TARGET_FILE:mien>")
+add_dependencies(mien_cli_tests mien)
+gtest_discover_tests(mien_cli_tests PROPERTIES LABELS cli DISCOVERY_TIMEOUT 60)
+
+# The Khronos glTF-Validator (npm gltf-validator, installed by script/bootstrap) on the asset.
+find_program(NODE_EXECUTABLE node REQUIRED)
+add_test(NAME gltf_validator
+  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/validate-gltf.mjs ${CMAKE_SOURCE_DIR}/core/data/face.gltf)
+set_tests_properties(gltf_validator PROPERTIES LABELS tools)

@@ -517,8 +517,18 @@ class FaceBuilder {
     const float corner_y = point(lm_.inner_upper.front()).y;
     std::vector<float> weight(asset_.points.size(), 0.0f);
     std::vector<bool> pinned(asset_.points.size(), false);
-    for (uint32_t v : upper_lip_points_) { weight[v] = 0.0f; pinned[v] = true; }
-    for (uint32_t v : lower_lip_points_) { weight[v] = 1.0f; pinned[v] = true; }
+    // Lips: the upper lip stays, the lower follows the jaw, and both blend to one half at the
+    // mouth corners so the corner triangles stretch instead of folding over.
+    const vec3 inner_corners[2] = {point(lm_.inner_upper.front()), point(lm_.inner_upper.back())};
+    auto corner_blend = [&](uint32_t v) {
+      const float d = std::min(glm::distance(point(v), inner_corners[0]), glm::distance(point(v), inner_corners[1]));
+      return 0.5f * gaussian(d, kLipCornerBlend);
+    };
+    for (uint32_t v : upper_lip_points_) { weight[v] = corner_blend(v); pinned[v] = true; }
+    for (uint32_t v : lower_lip_points_) {
+      weight[v] = upper_lip_points_.count(v) ? 0.5f : 1.0f - corner_blend(v);
+      pinned[v] = true;
+    }
     for (uint32_t v : {lm_.inner_upper.front(), lm_.inner_upper.back(), lm_.outer_upper.front(), lm_.outer_upper.back()}) {
       weight[v] = 0.5f;
       pinned[v] = true;
@@ -547,7 +557,13 @@ class FaceBuilder {
       }
       weight = next;
     }
-    for (uint32_t v = 0; v < mesh_.positions.size(); ++v) asset_.points[v].jaw_weight = weight[v];
+    // Weights within kWeightSnap of 0 or 1 are snapped there, so rigid parts are exactly rigid.
+    for (uint32_t v = 0; v < mesh_.positions.size(); ++v) {
+      float w = weight[v];
+      if (w < kWeightSnap) w = 0.0f;
+      if (w > 1.0f - kWeightSnap) w = 1.0f;
+      asset_.points[v].jaw_weight = w;
+    }
   }
 
   void add_mask_surfaces() {
@@ -1084,7 +1100,8 @@ class FaceBuilder {
 
     for (uint32_t v = 0; v < n; ++v) {
       const vec3 p = point(v);
-      const float sx = sign_of(p.x);
+      // Toward-the-centre motions fade to zero at x = 0 so the midline stays on it.
+      const float sx = std::clamp(p.x / 0.6f, -1.0f, 1.0f);
       for (const vec3& corner : corners) {
         const float cs = sign_of(corner.x);
         const float near = gaussian(glm::distance(p, corner), 1.5f);
@@ -1116,6 +1133,15 @@ class FaceBuilder {
       inner_up->delta[v] += inner * vec3(0.05f * sx, 0.5f, 0.02f);
       inner_down->delta[v] += inner * vec3(-0.12f * sx, -0.4f, 0.08f);
       squeeze->delta[v] += inner * vec3(-0.32f * sx, -0.08f, 0.1f);
+    }
+    // The face oval joins the back of the head, which has no morphs: every mask morph fades
+    // out toward it, so the seam never opens or folds.
+    for (uint32_t v = 0; v < n; ++v) {
+      float to_oval = INFINITY;
+      for (uint32_t o : lm_.face_oval) to_oval = std::min(to_oval, glm::distance(point(v), point(o)));
+      const float keep = smoothstep(0.2f, 2.2f, to_oval);
+      for (Target* t : {mouth_wide, pucker, smile, frown, upper_lip, brow_up, brow_down, inner_up, inner_down, squeeze})
+        t->delta[v] *= keep;
     }
   }
 
@@ -1161,9 +1187,11 @@ class FaceBuilder {
   static constexpr vec3 kHairColor{0.20f, 0.13f, 0.09f};
   static constexpr vec3 kIrisColor{0.33f, 0.42f, 0.30f};
   static constexpr float kPupilAngle = 0.15f;  // radians from the eye's front pole, default size
-  static constexpr float kPupilDilatedScale = 1.75f;
+  static constexpr float kPupilDilatedScale = 1.45f;  // the dilated edge stays inside the next iris ring (0.24)
   static constexpr float kPupilConstrictedScale = 0.5f;
   static constexpr float kIrisAngle = 0.47f;
+  static constexpr float kLipCornerBlend = 0.45f;  // cm over which the lip weights meet at a corner
+  static constexpr float kWeightSnap = 0.01f;
   static constexpr float kEyeOpening = 0.2f;  // cm the upper lid is raised at rest, at its middle
   static constexpr float kLidOvershoot = 0.12f;  // radians past the lower contour when closed
   static constexpr float kLidRootAbove = 0.55f;  // radians the lid shell reaches above the margin
@@ -1468,6 +1496,8 @@ void FaceBuilder::write_textures(const fs::path& dir) const {
 // ---------------------------------------------------------------------------------------------
 // glTF writing.
 
+constexpr float kMinDelta = 1e-6f;
+
 struct BinaryWriter {
   std::vector<unsigned char> data;
   size_t append(const void* bytes, size_t size) {
@@ -1617,9 +1647,12 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
       std::vector<uint16_t> moved;
       std::vector<vec3> deltas, dense;
       for (size_t i = 0; i < points.size(); ++i) {
+        // Motions under kMinDelta (a hundred-thousandth of a millimetre) are not stored; the
+        // declared bounds are those of what is stored.
         const vec3 d = target.delta[points[i]];
-        dense.push_back(d);
-        if (glm::length(d) > 1e-6f) {
+        const bool stored = glm::length(d) > kMinDelta;
+        dense.push_back(stored ? d : vec3(0.0f));
+        if (stored) {
           moved.push_back(uint16_t(i));
           deltas.push_back(d);
         }

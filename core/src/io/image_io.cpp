@@ -138,7 +138,10 @@ Result<std::vector<uint8_t>> encode_animation(std::span<const Image> frames, Ima
   int channels = 4;
   std::vector<uint8_t> first = channels_for(frames[0], format, channels);
   OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
-  if (channels == 4) spec.alpha_channel = 3;
+  if (channels == 4) {
+    spec.alpha_channel = 3;
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // our pixels carry straight alpha
+  }
   configure(spec, format);
   if (frames.size() > 1) {
     // FramesPerSecond is a rational; GIF stores delays in hundredths of a second.
@@ -197,6 +200,7 @@ Result<Image> decode_image(std::span<const uint8_t> bytes) {
   OIIO::ImageSpec opened, config;
   OIIO::Filesystem::IOProxy* proxy_pointer = &proxy;
   config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_pointer);
+  config.attribute("oiio:UnassociatedAlpha", 1);  // keep straight alpha, do not premultiply
   if (!in->open(proxy_name(*format), opened, config)) return Error{"decode: " + in->geterror()};
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.width > 16384 || spec.height > 16384)

@@ -9,6 +9,17 @@
 namespace mien::gl {
 namespace {
 
+// The context this thread made current last. OSMesa and EGL share Mesa's GL dispatch but each
+// remembers only its own current context and skips a make-current of the one it thinks is
+// current; so switching from one API's context to another's releases the old one through its
+// own API first.
+thread_local Context* current_context = nullptr;
+
+void switch_away_from_current(Context* next) {
+  if (current_context != nullptr && current_context != next) current_context->release();
+  current_context = nullptr;
+}
+
 template <class GetProc>
 Status load_api(Api& api, GetProc get_proc) {
 #define MIEN_GL_LOAD(type, name)                                                   \
@@ -24,8 +35,11 @@ Status load_api(Api& api, GetProc get_proc) {
 class OsmesaContext final : public Context {
  public:
   ~OsmesaContext() override {
+    if (current_context == this) switch_away_from_current(nullptr);
     if (context_) OSMesaDestroyContext(context_);
   }
+
+  void release() override { OSMesaMakeCurrent(nullptr, nullptr, GL_UNSIGNED_BYTE, 0, 0); }
 
   Status init() {
     const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
@@ -38,8 +52,11 @@ class OsmesaContext final : public Context {
   }
 
   Status make_current() override {
+    if (current_context == this) return Status::success();
+    switch_away_from_current(this);
     if (!OSMesaMakeCurrent(context_, pixel_, GL_UNSIGNED_BYTE, 1, 1))
       return Error{"OSMesaMakeCurrent failed"};
+    current_context = this;
     return Status::success();
   }
 
@@ -52,7 +69,7 @@ class EglContext final : public Context {
  public:
   ~EglContext() override {
     if (display_ != EGL_NO_DISPLAY) {
-      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+      if (current_context == this) switch_away_from_current(nullptr);
       if (context_ != EGL_NO_CONTEXT) eglDestroyContext(display_, context_);
       // The display is shared by every EGL renderer of the process; it is never terminated.
     }
@@ -75,8 +92,13 @@ class EglContext final : public Context {
     return load_api(api_, [](const char* name) { return reinterpret_cast<void*>(eglGetProcAddress(name)); });
   }
 
+  void release() override { eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
+
   Status make_current() override {
+    if (current_context == this) return Status::success();
+    switch_away_from_current(this);
     if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) return Error{"eglMakeCurrent failed"};
+    current_context = this;
     return Status::success();
   }
 

@@ -14,6 +14,7 @@ class Context {
  public:
   virtual ~Context() = default;
   virtual Status make_current() = 0;
+  virtual void release() = 0;  // no longer current on this thread
   const Api& api() const { return api_; }
 
   static Result<std::unique_ptr<Context>> create(ContextKind kind);

@@ -1,0 +1,81 @@
+// The committed asset in core/data is the output of tools/face_asset/build_face_asset: rebuild
+// it and compare byte for byte, then check the properties the rest of Mien relies on.
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+
+#include <gtest/gtest.h>
+
+#include "mien/face_model.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+std::vector<char> bytes_of(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(Asset, RebuildingFromTheSourceGivesTheCommittedAsset) {
+  const auto out = test::temporary_directory("asset");
+  const std::string command = std::string(MIEN_TEST_BUILD_FACE_ASSET) + " " +
+                              (test::source_dir() / "tools/face_asset/source").string() + " " + out.string() +
+                              " > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  size_t compared = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(out)) {
+    const auto committed = test::data_dir() / entry.path().filename();
+    ASSERT_TRUE(std::filesystem::exists(committed)) << committed << " is not committed";
+    EXPECT_TRUE(bytes_of(entry.path()) == bytes_of(committed))
+        << committed << " differs from the builder's output: run `cmake --build build --target face-asset`";
+    ++compared;
+  }
+  EXPECT_GE(compared, 6u);
+}
+
+TEST(Asset, HasEverySurfaceWithAMaterialAndUVs) {
+  const FaceModel& model = *test::default_model();
+  for (const char* name : {"skin", "lips", "upper_teeth", "lower_teeth", "tongue", "mouth_cavity", "eyebrows", "sclera",
+                           "irises", "pupils", "eyelids", "head", "hair", "eye_sockets"}) {
+    const int s = model.find_surface(name);
+    ASSERT_GE(s, 0) << name;
+    EXPECT_GT(model.surfaces[size_t(s)].index_count, 0u) << name;
+    EXPECT_EQ(model.surfaces[size_t(s)].material.name, name);
+  }
+  for (const glm::vec2& uv : model.uvs) {
+    ASSERT_GE(uv.x, 0.0f);
+    ASSERT_LE(uv.x, 1.0f);
+    ASSERT_GE(uv.y, 0.0f);
+    ASSERT_LE(uv.y, 1.0f);
+  }
+  for (const char* textured : {"skin", "lips", "upper_teeth", "irises", "head"})
+    EXPECT_FALSE(model.surfaces[size_t(model.find_surface(textured))].material.texture.empty()) << textured;
+}
+
+TEST(Asset, JointsAreTheHeadWithJawAndEyesBelowIt) {
+  const FaceModel& model = *test::default_model();
+  ASSERT_EQ(model.joints.size(), 4u);
+  EXPECT_EQ(model.joints[0].name, "head");
+  EXPECT_EQ(model.joints[0].parent, -1);
+  for (const char* child : {"jaw", "eye_r", "eye_l"}) EXPECT_EQ(model.joints[size_t(model.find_joint(child))].parent, 0);
+  // The eyes sit in their sockets, symmetric about x = 0.
+  const glm::vec3 r = model.joints[size_t(model.find_joint("eye_r"))].pivot;
+  const glm::vec3 l = model.joints[size_t(model.find_joint("eye_l"))].pivot;
+  EXPECT_NEAR(r.x, -l.x, 1e-4f);
+  EXPECT_LT(r.x, 0.0f);
+}
+
+TEST(Asset, LoadingReportsWhatIsWrong) {
+  EXPECT_EQ(FaceModel::load("/nonexistent/face.gltf").error().message,
+            "face asset /nonexistent/face.gltf: file not found");
+  const auto dir = test::temporary_directory("badasset");
+  std::ofstream(dir / "face.gltf") << "{ not json";
+  EXPECT_FALSE(FaceModel::load(dir / "face.gltf").ok());
+  std::ofstream(dir / "empty.gltf") << R"({"asset":{"version":"2.0"}})";
+  EXPECT_EQ(FaceModel::load(dir / "empty.gltf").error().message,
+            "face asset " + (dir / "empty.gltf").string() + ": expected exactly one mesh");
+}
+
+}  // namespace
+}  // namespace mien

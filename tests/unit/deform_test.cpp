@@ -1,0 +1,268 @@
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <set>
+#include <thread>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "mien/deform.hpp"
+#include "mien/parameters.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+using glm::vec3;
+const FaceModel& model() { return *test::default_model(); }
+
+DeformedMesh deformed(const NamedValues& values) {
+  auto mesh = deform(model(), test::with(model(), values));
+  EXPECT_TRUE(mesh.ok());
+  return std::move(mesh).value();
+}
+
+// Largest displacement of the given vertices from rest.
+float max_motion(const DeformedMesh& mesh, const std::vector<uint32_t>& vertices) {
+  float m = 0;
+  for (uint32_t v : vertices) m = std::max(m, glm::distance(mesh.positions[v], model().rest_positions[v]));
+  return m;
+}
+
+std::vector<uint32_t> vertices_of(std::initializer_list<const char*> surfaces) {
+  std::vector<uint32_t> all;
+  for (const char* s : surfaces) {
+    const auto ids = test::surface_vertices(model(), s);
+    all.insert(all.end(), ids.begin(), ids.end());
+  }
+  return all;
+}
+
+// Motions below this are numerical noise (cm): float rounding of sparse deltas.
+constexpr float kStill = 1e-5f;
+
+TEST(Deform, DefaultParametersGiveTheRestPose) {
+  const DeformedMesh mesh = deformed({});
+  for (size_t v = 0; v < model().vertex_count(); ++v) {
+    ASSERT_NEAR(glm::distance(mesh.positions[v], model().rest_positions[v]), 0.0f, kStill) << v;
+    ASSERT_NEAR(glm::distance(mesh.normals[v], model().rest_normals[v]), 0.0f, 1e-5f) << v;
+  }
+}
+
+TEST(Deform, EachParameterMovesOnlyItsOwnRegion) {
+  const auto mouth = vertices_of({"lips", "upper_teeth", "lower_teeth", "tongue", "mouth_cavity"});
+  const auto eyes = vertices_of({"sclera", "irises", "pupils"});
+  const auto lids = vertices_of({"eyelids"});
+  const auto brows = vertices_of({"eyebrows"});
+  const auto hair = vertices_of({"hair"});
+  std::vector<uint32_t> forehead;
+  for (uint32_t v : test::surface_vertices(model(), "skin"))
+    if (model().rest_positions[v].y > 4.0f) forehead.push_back(v);
+
+  EXPECT_LT(max_motion(deformed({{"eyelid", 0}}), mouth), kStill) << "eyelid moved the mouth";
+  EXPECT_LT(max_motion(deformed({{"eyelid", 0}}), brows), kStill) << "eyelid moved the brows";
+  EXPECT_GT(max_motion(deformed({{"eyelid", 0}}), lids), 0.5f) << "eyelid did not move the lids";
+  EXPECT_LT(max_motion(deformed({{"jawangle", 25}}), forehead), kStill) << "jaw moved the forehead";
+  EXPECT_LT(max_motion(deformed({{"jawangle", 25}}), eyes), kStill) << "jaw moved the eyes";
+  EXPECT_GT(max_motion(deformed({{"jawangle", 25}}), vertices_of({"lower_teeth"})), 1.0f);
+  EXPECT_LT(max_motion(deformed({{"jawangle", 25}}), vertices_of({"upper_teeth"})), kStill);
+  for (const char* p : {"eyebrow", "browinner"}) {
+    for (double value : {-1.0, 1.0}) {
+      const DeformedMesh mesh = deformed({{p, value}});
+      EXPECT_LT(max_motion(mesh, mouth), kStill) << p << " moved the mouth";
+      EXPECT_LT(max_motion(mesh, eyes), kStill) << p << " moved the eyes";
+      EXPECT_GT(max_motion(mesh, brows), 0.2f) << p << " did not move the brows";
+    }
+  }
+  for (const char* p : {"smile", "lipwidth"}) {
+    for (double value : {-1.0, 1.0}) {
+      const DeformedMesh mesh = deformed({{p, value}});
+      EXPECT_LT(max_motion(mesh, eyes), kStill) << p << " moved the eyes";
+      EXPECT_LT(max_motion(mesh, lids), kStill) << p << " moved the lids";
+      EXPECT_LT(max_motion(mesh, brows), kStill) << p << " moved the brows";
+      EXPECT_LT(max_motion(mesh, forehead), kStill) << p << " moved the forehead";
+      EXPECT_GT(max_motion(mesh, vertices_of({"lips"})), 0.3f) << p << " did not move the lips";
+    }
+  }
+  for (const char* p : {"gazeheight", "gazewidth"}) {
+    const DeformedMesh mesh = deformed({{p, 1.0}});
+    EXPECT_GT(max_motion(mesh, vertices_of({"irises"})), 0.3f);
+    EXPECT_LT(max_motion(mesh, vertices_of({"skin", "lips", "eyelids", "eyebrows"})), kStill) << p;
+  }
+  const DeformedMesh pupil = deformed({{"pupil", 1.0}});
+  EXPECT_GT(max_motion(pupil, vertices_of({"pupils"})), 0.05f);
+  EXPECT_LT(max_motion(pupil, vertices_of({"skin", "sclera", "eyelids"})), kStill);
+  const DeformedMesh turned = deformed({{"yangle", 30}});
+  EXPECT_GT(max_motion(turned, hair), 3.0f) << "the head turn left the back of the head behind";
+}
+
+TEST(Deform, TheJawAtItsMaximumOpensAClearGapBetweenTheInnerLips) {
+  // At rest the inner lips meet: pairs of lip vertices in one place on the midline.
+  const auto lips = test::surface_vertices(model(), "lips");
+  std::vector<std::pair<uint32_t, uint32_t>> meeting;
+  for (uint32_t a : lips)
+    for (uint32_t b : lips)
+      if (a < b && std::abs(model().rest_positions[a].x) < 0.3f &&
+          glm::distance(model().rest_positions[a], model().rest_positions[b]) < 1e-4f)
+        meeting.emplace_back(a, b);
+  ASSERT_GE(meeting.size(), 1u) << "the rest pose's lips do not meet";
+  const DeformedMesh open = deformed({{"jawangle", 25}});
+  for (auto [a, b] : meeting) EXPECT_GT(glm::distance(open.positions[a], open.positions[b]), 1.5f);
+}
+
+// Rays from in front of the face through the eye opening: which surface do they meet first?
+std::map<std::string, int> eye_hits(const DeformedMesh& mesh) {
+  std::map<std::string, int> hits;
+  for (const char* eye : {"eye_r", "eye_l"}) {
+    const vec3 c = model().joints[size_t(model().find_joint(eye))].pivot;
+    for (float dx = -1.4f; dx <= 1.4f; dx += 0.1f)
+      for (float dy = -0.8f; dy <= 0.8f; dy += 0.05f)
+        ++hits[test::first_hit_surface(model(), mesh.positions, c + vec3(dx, dy, 30.0f), vec3(0, 0, -1))];
+  }
+  return hits;
+}
+
+TEST(Deform, ClosedEyelidsCoverTheEyesCompletelyAtEveryGaze) {
+  auto open = eye_hits(deformed({}));
+  EXPECT_GT(open["irises"] + open["pupils"], 20) << "the open eyes show no iris";
+  for (double h : {-1.0, 0.0, 1.0})
+    for (double w : {-1.0, 0.0, 1.0})
+      for (double pupil : {0.0, 1.0}) {
+        auto closed = eye_hits(deformed({{"eyelid", 0}, {"gazeheight", h}, {"gazewidth", w}, {"pupil", pupil}}));
+        EXPECT_EQ(closed["sclera"] + closed["irises"] + closed["pupils"], 0)
+            << "gaze " << h << "," << w << ": the closed lid shows the eye";
+        EXPECT_EQ(closed[""], 0) << "a ray passed through the closed eye";
+      }
+}
+
+TEST(Deform, NothingInsideTheMouthShowsWhenItIsClosed) {
+  std::map<std::string, int> hits;
+  const DeformedMesh mesh = deformed({});
+  for (float x = -2.5f; x <= 2.5f; x += 0.1f)
+    for (float y = -5.5f; y <= -3.0f; y += 0.05f)
+      ++hits[test::first_hit_surface(model(), mesh.positions, vec3(x, y, 30.0f), vec3(0, 0, -1))];
+  EXPECT_EQ(hits["upper_teeth"] + hits["lower_teeth"] + hits["tongue"], 0);
+  EXPECT_GT(hits["lips"], 100);
+}
+
+// Triangle orientation relative to rest: a morph, the jaw or an eye turn never flips one.
+TEST(Deform, ASweepOverEveryParameterGivesNoNaNAndNoInvertedTriangle) {
+  const auto& indices = model().indices;
+  auto normal_of = [&](const std::vector<vec3>& p, size_t t) {
+    return glm::cross(p[indices[t + 1]] - p[indices[t]], p[indices[t + 2]] - p[indices[t]]);
+  };
+  for (const Parameter& parameter : model().parameters) {
+    for (int step = 0; step <= 10; ++step) {
+      const double value = parameter.min + (parameter.max - parameter.min) * step / 10.0;
+      const DeformedMesh mesh = deformed({{parameter.name, value}});
+      for (size_t v = 0; v < mesh.positions.size(); ++v) {
+        ASSERT_TRUE(std::isfinite(mesh.positions[v].x + mesh.positions[v].y + mesh.positions[v].z)) << parameter.name;
+        ASSERT_TRUE(std::isfinite(mesh.normals[v].x + mesh.normals[v].y + mesh.normals[v].z)) << parameter.name;
+      }
+      const bool rigid_head = parameter.rotations.size() == 1 && parameter.rotations[0].joint == 0;
+      for (size_t t = 0; t < indices.size(); t += 3) {
+        const vec3 rest = normal_of(model().rest_positions, t);
+        if (glm::length(rest) < 1e-6f) continue;  // degenerate at rest (closed mouth pouch)
+        const vec3 now = normal_of(mesh.positions, t);
+        if (rigid_head) {
+          ASSERT_NEAR(glm::length(now), glm::length(rest), 1e-3f * glm::length(rest) + 1e-6f) << parameter.name;
+        } else {
+          ASSERT_GT(glm::dot(glm::normalize(now), glm::normalize(rest)), 0.0f)
+              << parameter.name << "=" << value << " inverts triangle " << t / 3;
+        }
+      }
+    }
+  }
+}
+
+// How much each joint moves vertex v; `mirrored` swaps the left and right eye.
+glm::vec4 influence(uint32_t v, bool mirrored = false) {
+  glm::vec4 result(0.0f);
+  for (int k = 0; k < kInfluencesPerVertex; ++k) result[model().joint_indices[v][k]] += model().joint_weights[v][k];
+  if (mirrored) std::swap(result[model().find_joint("eye_r")], result[model().find_joint("eye_l")]);
+  return result;
+}
+
+TEST(Deform, SymmetricParametersKeepTheFaceSymmetric) {
+  // Mirror partners at rest: the asset is built symmetric.
+  std::vector<uint32_t> mirror(model().vertex_count(), UINT32_MAX);
+  for (const Surface& s : model().surfaces)
+    for (uint32_t a = s.first_vertex; a < s.first_vertex + s.vertex_count; ++a) {
+      const vec3 m = model().rest_positions[a] * vec3(-1, 1, 1);
+      // Where points coincide (the closed lips), the partner also follows the same joints.
+      float best = 1e-3f;
+      for (uint32_t b = s.first_vertex; b < s.first_vertex + s.vertex_count; ++b) {
+        const float d = glm::distance(model().rest_positions[b], m) + glm::distance(influence(a, true), influence(b));
+        if (d < best) { best = d; mirror[a] = b; }
+      }
+    }
+  size_t unpaired = 0;
+  for (uint32_t m : mirror) unpaired += m == UINT32_MAX;
+  EXPECT_EQ(unpaired, 0u) << "vertices without a mirror partner at rest";
+  for (const char* p : {"xangle", "jawangle", "lipwidth", "smile", "upperlip", "eyebrow", "browinner", "browsqueeze",
+                        "eyelid", "gazeheight", "pupil"}) {
+    const Parameter& parameter = model().parameters[size_t(model().find_parameter(p))];
+    for (double value : {parameter.min, parameter.max}) {
+      const DeformedMesh mesh = deformed({{p, value}});
+      float worst = 0;
+      for (uint32_t a = 0; a < mirror.size(); ++a)
+        if (mirror[a] != UINT32_MAX)
+          worst = std::max(worst, glm::distance(mesh.positions[a] * vec3(-1, 1, 1), mesh.positions[mirror[a]]));
+      EXPECT_LT(worst, 2e-3f) << p << "=" << value << " breaks the symmetry by " << worst << " cm";
+    }
+  }
+}
+
+TEST(Deform, NormalsAreUnitLengthAndSharedAcrossSplits) {
+  const DeformedMesh mesh = deformed({{"smile", 1}, {"jawangle", 10}});
+  for (size_t v = 0; v < mesh.normals.size(); ++v) {
+    ASSERT_NEAR(glm::length(mesh.normals[v]), 1.0f, 1e-4f);
+    ASSERT_EQ(mesh.normals[v], mesh.normals[model().normal_group[v]]) << "seam at vertex " << v;
+  }
+  // The skin/lips boundary is one point in two surfaces: one normal group.
+  std::set<uint32_t> skin_groups;
+  for (uint32_t v : test::surface_vertices(model(), "skin")) skin_groups.insert(model().normal_group[v]);
+  size_t shared = 0;
+  for (uint32_t v : test::surface_vertices(model(), "lips")) shared += skin_groups.count(model().normal_group[v]);
+  EXPECT_GT(shared, 10u);
+}
+
+TEST(Deform, ManyThreadsShareOneModel) {
+  const DeformedMesh expected = deformed({{"smile", 0.7}, {"eyelid", 0.3}, {"zangle", 10}});
+  std::atomic<int> mismatches = 0;
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&] {
+      std::vector<vec3> positions(model().vertex_count()), normals(model().vertex_count());
+      const ParameterValues values = test::with(model(), {{"smile", 0.7}, {"eyelid", 0.3}, {"zangle", 10}});
+      for (int i = 0; i < 20; ++i) {
+        if (!deform_into(model(), values, positions, normals).ok() || positions != expected.positions ||
+            normals != expected.normals)
+          ++mismatches;
+      }
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(mismatches, 0);
+}
+
+TEST(Deform, InvalidInputIsAnErrorAndLeavesTheOutputsAlone) {
+  std::vector<vec3> positions(model().vertex_count(), vec3(7.0f)), normals(model().vertex_count(), vec3(7.0f));
+  ParameterValues values = default_parameters(model());
+  values[size_t(model().find_parameter("jawangle"))] = 30;
+  Status status = deform_into(model(), values, positions, normals);
+  ASSERT_FALSE(status.ok());
+  EXPECT_EQ(status.error().message, "parameter 'jawangle': value 30 is outside its range 0..25");
+  EXPECT_EQ(positions[0], vec3(7.0f));
+  values[size_t(model().find_parameter("jawangle"))] = std::nan("");
+  EXPECT_EQ(deform_into(model(), values, positions, normals).error().message,
+            "parameter 'jawangle': value NaN is not a finite number (range 0..25)");
+  std::vector<vec3> small(3);
+  EXPECT_EQ(deform_into(model(), default_parameters(model()), small, normals).error().message,
+            "deform: output buffers need " + std::to_string(model().vertex_count()) + " elements, got 3 positions and " +
+                std::to_string(model().vertex_count()) + " normals");
+  EXPECT_EQ(DeformJob{}.validate().error().message, "deform: no model");
+}
+
+}  // namespace
+}  // namespace mien

@@ -1,0 +1,249 @@
+#include <cmath>
+#include <cstdlib>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "mien/deform.hpp"
+#include "mien/render.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+constexpr int kGoldenSize = 256;
+
+std::unique_ptr<Renderer> make_renderer(ContextKind kind = ContextKind::osmesa) {
+  auto renderer = Renderer::create(test::default_model(), kind);
+  if (!renderer.ok()) ADD_FAILURE() << renderer.error().message;
+  return renderer.ok() ? std::move(renderer).value() : nullptr;
+}
+
+Renderer& shared_renderer() {
+  static std::unique_ptr<Renderer> renderer = make_renderer();
+  return *renderer;
+}
+
+Image render(Renderer& renderer, const NamedValues& values, const Scene& scene, int size = kGoldenSize) {
+  auto image = renderer.render_parameters(test::with(renderer.model(), values), scene, size, size);
+  EXPECT_TRUE(image.ok()) << (image.ok() ? "" : image.error().message);
+  return image.ok() ? std::move(image).value() : Image{};
+}
+
+Scene scene_in(RenderMode mode) {
+  Scene scene = default_scene(*test::default_model());
+  scene.mode = mode;
+  return scene;
+}
+
+struct GoldenCase {
+  const char* name;
+  RenderMode mode;
+  const char* expression;
+  NamedValues extra;
+};
+
+// Goldens are renders by llvmpipe (Mesa 22.3.6, Debian 12). The same driver reproduces them
+// exactly except where its rasteriser threads split a multisampled edge pixel differently, so
+// a few silhouette pixels may change by up to a quarter of their range (one of four samples)
+// and the mean stays tiny. A real change of the face, the rig or the shading moves hundreds of
+// pixels and fails both thresholds. MIEN_UPDATE_GOLDEN=1 rewrites them (say why in the commit).
+constexpr int kGoldenMaxDifference = 80;
+constexpr double kGoldenMeanDifference = 0.35;
+
+void PrintTo(const GoldenCase& c, std::ostream* os) { *os << c.name; }
+
+class Golden : public ::testing::TestWithParam<GoldenCase> {};
+
+TEST_P(Golden, MatchesTheCommittedImage) {
+  const GoldenCase& c = GetParam();
+  const FaceModel& model = *test::default_model();
+  ParameterValues values = test::default_expressions().find(c.expression)->values;
+  values = *apply_named_values(model, values, c.extra);
+  auto image = shared_renderer().render_parameters(values, scene_in(c.mode), kGoldenSize, kGoldenSize);
+  ASSERT_TRUE(image.ok()) << image.error().message;
+  const auto golden_path = test::source_dir() / "tests/golden" / (std::string(c.name) + ".png");
+  if (const char* update = std::getenv("MIEN_UPDATE_GOLDEN"); update && std::string(update) == "1") {
+    ASSERT_TRUE(write_image(*image, golden_path).ok());
+    GTEST_SUCCEED() << "rewrote " << golden_path;
+    return;
+  }
+  auto golden = read_image(golden_path);
+  ASSERT_TRUE(golden.ok()) << golden.error().message;
+  auto difference = compare_images(*image, *golden);
+  ASSERT_TRUE(difference.ok()) << difference.error().message;
+  if (difference->max > kGoldenMaxDifference || difference->mean > kGoldenMeanDifference) {
+    const auto actual = std::filesystem::temp_directory_path() / (std::string(c.name) + ".actual.png");
+    (void)write_image(*image, actual);
+    ADD_FAILURE() << c.name << ": max difference " << difference->max << ", mean " << difference->mean
+                  << " (see " << actual << ")";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    ModesAndExpressions, Golden,
+    ::testing::Values(GoldenCase{"wireframe_neutral", RenderMode::wireframe, "neutral", {}},
+                      GoldenCase{"flat_neutral", RenderMode::flat, "neutral", {}},
+                      GoldenCase{"smooth_neutral", RenderMode::smooth, "neutral", {}},
+                      GoldenCase{"textured_neutral", RenderMode::textured, "neutral", {}},
+                      GoldenCase{"textured_happy", RenderMode::textured, "happy", {}},
+                      GoldenCase{"smooth_surprise", RenderMode::smooth, "surprise", {}},
+                      GoldenCase{"smooth_sad", RenderMode::smooth, "sad", {}},
+                      GoldenCase{"textured_angry_turned", RenderMode::textured, "angry", {{"yangle", 30}}}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+// Mean colour of the pixels that satisfy `select`, and where they are.
+struct Region {
+  int count = 0;
+  double y = 0;
+};
+template <class Select>
+Region find(const Image& image, Select select) {
+  Region r;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x)
+      if (select(image.pixel(x, y))) {
+        ++r.count;
+        r.y += y;
+      }
+  if (r.count) r.y /= r.count;
+  return r;
+}
+
+TEST(Render, ImagesAreUprightWithHairAboveLips) {
+  const Image image = render(shared_renderer(), {}, scene_in(RenderMode::smooth));
+  const Region hair = find(image, [](const uint8_t* p) { return p[0] < 90 && p[0] > p[2] + 15 && p[1] < 70; });
+  const Region lips = find(image, [](const uint8_t* p) { return p[0] > 150 && p[1] < 110 && p[0] > p[1] + 60; });
+  ASSERT_GT(hair.count, 100);
+  ASSERT_GT(lips.count, 50);
+  EXPECT_LT(hair.y, lips.y) << "the image is upside down";
+}
+
+TEST(Render, EveryModeDrawsTheFaceAndTheModesDiffer) {
+  std::vector<Image> images;
+  for (RenderMode mode : {RenderMode::wireframe, RenderMode::flat, RenderMode::smooth, RenderMode::textured}) {
+    images.push_back(render(shared_renderer(), {}, scene_in(mode)));
+    const Scene scene = scene_in(mode);
+    const Region face = find(images.back(), [&](const uint8_t* p) {
+      return std::abs(p[0] - int(scene.background.r * 255)) > 30;
+    });
+    EXPECT_GT(face.count, 3000) << render_mode_name(mode);
+  }
+  for (size_t a = 0; a < images.size(); ++a)
+    for (size_t b = a + 1; b < images.size(); ++b)
+      EXPECT_GT(compare_images(images[a], images[b])->mean, 0.5) << a << " vs " << b;
+}
+
+TEST(Render, TransparentBackgroundHasAlphaAndAntiAliasedEdges) {
+  Scene scene = scene_in(RenderMode::smooth);
+  scene.transparent = true;
+  const Image image = render(shared_renderer(), {}, scene);
+  EXPECT_EQ(image.pixel(0, 0)[3], 0);
+  EXPECT_EQ(image.pixel(kGoldenSize / 2, kGoldenSize / 2)[3], 255);
+  const Region edge = find(image, [](const uint8_t* p) { return p[3] > 0 && p[3] < 255; });
+  EXPECT_GT(edge.count, 100) << "no partially covered pixels: MSAA is off";
+}
+
+TEST(Render, LightAndMaterialColoursChangeTheImage) {
+  Scene red = scene_in(RenderMode::smooth);
+  red.light.color = {1.0f, 0.2f, 0.2f};
+  red.light.ambient = 0.05f;
+  const Image reddish = render(shared_renderer(), {}, red);
+  const uint8_t* centre = reddish.pixel(kGoldenSize / 2, kGoldenSize / 2 - 20);
+  EXPECT_GT(centre[0], 2 * centre[1]);
+  Scene blue_skin = scene_in(RenderMode::smooth);
+  blue_skin.diffuse = {0.2f, 0.3f, 0.9f};
+  const Image blue = render(shared_renderer(), {}, blue_skin);
+  const uint8_t* cheek = blue.pixel(kGoldenSize / 2 - 30, kGoldenSize / 2 + 10);
+  EXPECT_GT(cheek[2], cheek[0]);
+  Scene moved = scene_in(RenderMode::smooth);
+  moved.light.position = {-80.0f, 0.0f, 20.0f};
+  EXPECT_GT(compare_images(render(shared_renderer(), {}, moved), render(shared_renderer(), {}, scene_in(RenderMode::smooth)))->mean, 3.0);
+  Scene shiny = scene_in(RenderMode::smooth);
+  shiny.specular = {1, 1, 1};
+  shiny.shininess = 8;
+  EXPECT_GT(compare_images(render(shared_renderer(), {}, shiny), render(shared_renderer(), {}, scene_in(RenderMode::smooth)))->mean, 1.0);
+}
+
+TEST(Render, NonSquareImagesFrameTheWholeHead) {
+  auto image = shared_renderer().render_parameters(default_parameters(*test::default_model()),
+                                                   scene_in(RenderMode::smooth), 320, 160);
+  ASSERT_TRUE(image.ok());
+  EXPECT_EQ(image->width, 320);
+  EXPECT_EQ(image->height, 160);
+  // The background shows on all four borders: nothing is cut off.
+  const uint8_t bg = uint8_t(std::lround(scene_in(RenderMode::smooth).background.r * 255));
+  for (int x = 0; x < 320; ++x) {
+    EXPECT_NEAR(image->pixel(x, 0)[0], bg, 2);
+    EXPECT_NEAR(image->pixel(x, 159)[0], bg, 2);
+  }
+}
+
+TEST(Render, EglRendersTheSameImageAsOsmesa) {
+  auto egl = make_renderer(ContextKind::egl);
+  ASSERT_NE(egl, nullptr);
+  EXPECT_NE(egl->gl_renderer().find("llvmpipe"), std::string::npos) << egl->gl_renderer();
+  const Scene scene = scene_in(RenderMode::textured);
+  const Image a = render(*egl, {{"smile", 0.6}}, scene);
+  const Image b = render(shared_renderer(), {{"smile", 0.6}}, scene);
+  auto d = compare_images(a, b);
+  EXPECT_LE(d->max, kGoldenMaxDifference);
+  EXPECT_LE(d->mean, kGoldenMeanDifference);
+}
+
+TEST(Render, SeveralThreadsRenderAtOnceWithARendererEach) {
+  const char* expressions[] = {"happy", "sad", "surprise"};
+  std::vector<Image> expected;
+  for (const char* e : expressions) {
+    auto image = shared_renderer().render_parameters(test::default_expressions().find(e)->values,
+                                                     scene_in(RenderMode::textured), 128, 128);
+    ASSERT_TRUE(image.ok()) << image.error().message;
+    expected.push_back(*image);
+  }
+  std::vector<Image> results(3);
+  std::vector<std::string> errors(3);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t)
+    threads.emplace_back([&, t] {
+      auto renderer = Renderer::create(test::default_model());
+      if (!renderer.ok()) { errors[size_t(t)] = renderer.error().message; return; }
+      for (int i = 0; i < 3; ++i) {
+        auto image = (*renderer)->render_parameters(test::default_expressions().find(expressions[t])->values,
+                                                    scene_in(RenderMode::textured), 128, 128);
+        if (!image.ok()) { errors[size_t(t)] = image.error().message; return; }
+        results[size_t(t)] = std::move(image).value();
+      }
+    });
+  for (auto& t : threads) t.join();
+  for (int t = 0; t < 3; ++t) {
+    ASSERT_EQ(errors[size_t(t)], "");
+    EXPECT_LE(compare_images(results[size_t(t)], expected[size_t(t)])->mean, kGoldenMeanDifference);
+  }
+}
+
+TEST(Render, InvalidRequestsAreErrors) {
+  Renderer& r = shared_renderer();
+  const ParameterValues defaults = default_parameters(r.model());
+  EXPECT_EQ(r.render_parameters(defaults, scene_in(RenderMode::smooth), 8, 256).error().message,
+            "width: value 8 is outside its range 16..4096");
+  EXPECT_EQ(r.render_parameters(defaults, scene_in(RenderMode::smooth), 256, 5000).error().message,
+            "height: value 5000 is outside its range 16..4096");
+  Scene bad = scene_in(RenderMode::smooth);
+  bad.shininess = 0;
+  EXPECT_EQ(r.render_parameters(defaults, bad, 64, 64).error().message, "shininess: value 0 is outside its range 1..256");
+  bad = scene_in(RenderMode::smooth);
+  bad.light.color = {2, 0, 0};
+  EXPECT_EQ(r.render_parameters(defaults, bad, 64, 64).error().message, "light.color: component 2 is outside its range 0..1");
+  ParameterValues out_of_range = defaults;
+  out_of_range[0] = 99;
+  EXPECT_EQ(r.render_parameters(out_of_range, scene_in(RenderMode::smooth), 64, 64).error().message,
+            "parameter 'xangle': value 99 is outside its range -30..30");
+  std::vector<glm::vec3> few(3);
+  EXPECT_EQ(r.render(few, few, scene_in(RenderMode::smooth), 64, 64).error().message,
+            "render: expected " + std::to_string(r.model().vertex_count()) + " positions and normals");
+  EXPECT_EQ(parse_render_mode("shaded"), std::nullopt);
+  EXPECT_EQ(parse_render_mode("textured"), RenderMode::textured);
+}
+
+}  // namespace
+}  // namespace mien

@@ -1,0 +1,84 @@
+#include "unit/test_support.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+
+#include <glm/geometric.hpp>
+#include <unistd.h>
+
+namespace mien::test {
+
+std::filesystem::path source_dir() { return MIEN_TEST_SOURCE_DIR; }
+std::filesystem::path data_dir() { return source_dir() / "core" / "data"; }
+
+std::shared_ptr<const FaceModel> default_model() {
+  static const std::shared_ptr<const FaceModel> model = [] {
+    auto loaded = FaceModel::load(data_dir() / "face.gltf");
+    if (!loaded.ok()) throw std::runtime_error(loaded.error().message);
+    return *loaded;
+  }();
+  return model;
+}
+
+const ExpressionLibrary& default_expressions() {
+  static const ExpressionLibrary library = [] {
+    auto loaded = ExpressionLibrary::load(data_dir() / "expressions.json", *default_model());
+    if (!loaded.ok()) throw std::runtime_error(loaded.error().message);
+    return *loaded;
+  }();
+  return library;
+}
+
+std::vector<uint32_t> surface_vertices(const FaceModel& model, const std::string& surface) {
+  const int index = model.find_surface(surface);
+  if (index < 0) throw std::runtime_error("no surface " + surface);
+  const Surface& s = model.surfaces[size_t(index)];
+  std::vector<uint32_t> ids;
+  for (uint32_t v = s.first_vertex; v < s.first_vertex + s.vertex_count; ++v) ids.push_back(v);
+  return ids;
+}
+
+ParameterValues with(const FaceModel& model, const NamedValues& values) {
+  auto result = apply_named_values(model, default_parameters(model), values);
+  if (!result.ok()) throw std::runtime_error(result.error().message);
+  return *result;
+}
+
+std::string first_hit_surface(const FaceModel& model, const std::vector<glm::vec3>& positions, glm::vec3 origin,
+                              glm::vec3 direction) {
+  float nearest = INFINITY;
+  std::string hit;
+  for (const Surface& surface : model.surfaces) {
+    for (uint32_t i = surface.first_index; i < surface.first_index + surface.index_count; i += 3) {
+      // Möller–Trumbore.
+      const glm::vec3 a = positions[model.indices[i]], b = positions[model.indices[i + 1]],
+                      c = positions[model.indices[i + 2]];
+      const glm::vec3 e1 = b - a, e2 = c - a, p = glm::cross(direction, e2);
+      const float det = glm::dot(e1, p);
+      if (std::abs(det) < 1e-12f) continue;
+      const float inv = 1.0f / det;
+      const glm::vec3 t0 = origin - a;
+      const float u = glm::dot(t0, p) * inv;
+      if (u < 0 || u > 1) continue;
+      const glm::vec3 q = glm::cross(t0, e1);
+      const float v = glm::dot(direction, q) * inv;
+      if (v < 0 || u + v > 1) continue;
+      const float t = glm::dot(e2, q) * inv;
+      if (t > 0 && t < nearest) {
+        nearest = t;
+        hit = surface.name;
+      }
+    }
+  }
+  return hit;
+}
+
+std::filesystem::path temporary_directory(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("mien-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace mien::test

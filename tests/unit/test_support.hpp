@@ -1,0 +1,32 @@
+// Shared fixtures for the tests: the default model (loaded once), paths, small geometry helpers.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "mien/expressions.hpp"
+#include "mien/face_model.hpp"
+
+namespace mien::test {
+
+std::filesystem::path source_dir();
+std::filesystem::path data_dir();
+std::shared_ptr<const FaceModel> default_model();
+const ExpressionLibrary& default_expressions();
+
+// Vertices of the named surface, as global indices.
+std::vector<uint32_t> surface_vertices(const FaceModel& model, const std::string& surface);
+ParameterValues with(const FaceModel& model, const NamedValues& values);
+
+// The surface whose triangle a ray from `origin` along `direction` hits first, or "" for none.
+std::string first_hit_surface(const FaceModel& model, const std::vector<glm::vec3>& positions, glm::vec3 origin,
+                              glm::vec3 direction);
+
+// A fresh empty directory under the system's temporary directory.
+std::filesystem::path temporary_directory(const std::string& name);
+
+}  // namespace mien::test
