@@ -7,3 +7,11 @@ add_custom_target(face-asset
   COMMAND build_face_asset ${CMAKE_CURRENT_SOURCE_DIR}/face_asset/source ${MIEN_SOURCE_DATA_DIR}
   DEPENDS build_face_asset
   COMMENT "Rebuilding core/data from tools/face_asset/source")
+
+# docs/contact-sheet.png: `cmake --build build --target contact-sheet`.
+add_executable(contact_sheet contact_sheet.cpp)
+target_link_libraries(contact_sheet PRIVATE mien_core PkgConfig::OIIO)
+add_custom_target(contact-sheet
+  COMMAND contact_sheet ${CMAKE_SOURCE_DIR}/docs/contact-sheet.png
+  DEPENDS contact_sheet
+  COMMENT "Rendering docs/contact-sheet.png")

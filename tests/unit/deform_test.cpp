@@ -228,6 +228,20 @@ TEST(Deform, NormalsAreUnitLengthAndSharedAcrossSplits) {
   EXPECT_GT(shared, 10u);
 }
 
+TEST(Deform, NormalsMatchAFullRecomputationInEveryPose) {
+  // deform() recomputes only where the shape changed and turns rigid parts' rest normals;
+  // the result must equal recomputing every normal from the deformed positions.
+  for (const Expression& e : test::default_expressions().expressions()) {
+    ParameterValues values = *apply_named_values(model(), e.values, {{"yangle", 25}, {"gazewidth", 0.5}});
+    const DeformedMesh mesh = *deform(model(), values);
+    std::vector<vec3> full(mesh.normals.size());
+    compute_normals_into(model(), mesh.positions, full);
+    for (size_t v = 0; v < full.size(); ++v)
+      ASSERT_LT(glm::distance(full[v], mesh.normals[v]), 1e-4f) << e.name << " vertex " << v;
+  }
+  EXPECT_LT(model().dynamic_triangles.size(), model().triangle_count()) << "nothing is rigid";
+}
+
 TEST(Deform, ManyThreadsShareOneModel) {
   const DeformedMesh expected = deformed({{"smile", 0.7}, {"eyelid", 0.3}, {"zangle", 10}});
   std::atomic<int> mismatches = 0;

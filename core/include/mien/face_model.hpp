@@ -105,6 +105,17 @@ struct FaceModel {
   std::vector<Joint> joints;
   std::vector<Parameter> parameters;
   glm::vec3 skin_color{0.8f};
+
+  // Derived by finalize() so deformation does only the work a pose needs:
+  // the joint a vertex follows alone (kBlended when it blends several);
+  std::vector<uint8_t> single_joint;
+  // for vertices whose normal only turns with one joint (no morph reaches their triangles),
+  // that joint, else kBlended: their normal is the rest normal turned, with no recomputation;
+  std::vector<uint8_t> rigid_normal_joint;
+  // the triangles (first index of each) and normal groups whose normals must be recomputed.
+  std::vector<uint32_t> dynamic_triangles;
+  std::vector<uint32_t> dynamic_groups;
+  static constexpr uint8_t kBlended = 255;
   glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};
 

@@ -69,11 +69,12 @@ Status DeformJob::run() const {
 
   const std::array<Affine, kMaxJoints> joints = pose_joints(m, parameters);
   for (size_t v = 0; v < m.vertex_count(); ++v) {
-    const glm::u8vec4& index = m.joint_indices[v];
-    const glm::vec4& weight = m.joint_weights[v];
-    if (weight.x == 1.0f) {  // most vertices follow one joint rigidly
-      positions[v] = joints[index.x].apply(positions[v]);
+    const uint8_t single = m.single_joint[v];
+    if (single != FaceModel::kBlended) {  // most vertices follow one joint rigidly
+      positions[v] = joints[single].apply(positions[v]);
     } else {
+      const glm::u8vec4& index = m.joint_indices[v];
+      const glm::vec4& weight = m.joint_weights[v];
       const glm::vec3 rest = positions[v];
       glm::vec3 blended(0.0f);
       for (int k = 0; k < kInfluencesPerVertex; ++k)
@@ -81,7 +82,26 @@ Status DeformJob::run() const {
       positions[v] = blended;
     }
   }
-  compute_normals_into(m, positions, normals);
+  // Normals: recomputed (area-weighted) only where the surface changed shape; elsewhere the
+  // rest normal turned by its joint, which is the same normal exactly.
+  const uint32_t* group = m.normal_group.data();
+  for (uint32_t g : m.dynamic_groups) normals[g] = glm::vec3(0.0f);
+  for (uint32_t t : m.dynamic_triangles) {
+    const uint32_t a = m.indices[t], b = m.indices[t + 1], c = m.indices[t + 2];
+    const glm::vec3 n = glm::cross(positions[b] - positions[a], positions[c] - positions[a]);
+    normals[group[a]] += n;
+    normals[group[b]] += n;
+    normals[group[c]] += n;
+  }
+  for (uint32_t g : m.dynamic_groups) {
+    const float length = glm::length(normals[g]);
+    normals[g] = length > 0.0f ? normals[g] / length : glm::vec3(0.0f, 0.0f, 1.0f);
+  }
+  for (size_t v = 0; v < m.vertex_count(); ++v) {
+    const uint8_t rigid = m.rigid_normal_joint[v];
+    if (rigid != FaceModel::kBlended) normals[v] = joints[rigid].linear * m.rest_normals[v];
+    else if (group[v] != v) normals[v] = normals[group[v]];
+  }
   return Status::success();
 }
 

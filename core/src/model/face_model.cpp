@@ -198,6 +198,38 @@ void FaceModel::finalize() {
   }
   rest_normals.assign(rest_positions.size(), glm::vec3(0.0f));
   compute_normals_into(*this, rest_positions, rest_normals);
+
+  const size_t n = rest_positions.size();
+  single_joint.assign(n, kBlended);
+  for (size_t v = 0; v < n && v < joint_weights.size(); ++v)
+    if (joint_weights[v].x == 1.0f) single_joint[v] = joint_indices[v].x;
+  std::vector<bool> morphed(n, false);
+  for (const MorphTarget& target : targets)
+    for (uint32_t v : target.vertices) morphed[v] = true;
+  // A group's normal is rigid when every vertex of every triangle around it follows the same
+  // single joint and no morph moves any of them.
+  std::vector<uint8_t> group_joint(n, kBlended - 1);  // kBlended - 1: not seen yet
+  auto merge = [&](uint32_t group, uint32_t vertex) {
+    const uint8_t joint = morphed[vertex] ? kBlended : single_joint[vertex];
+    uint8_t& slot = group_joint[group];
+    slot = slot == kBlended - 1 ? joint : (slot == joint ? slot : kBlended);
+  };
+  for (size_t t = 0; t + 2 < indices.size(); t += 3)
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) merge(normal_group[indices[t + size_t(a)]], indices[t + size_t(b)]);
+  rigid_normal_joint.assign(n, kBlended);
+  dynamic_groups.clear();
+  for (size_t v = 0; v < n; ++v) {
+    const uint8_t joint = group_joint[normal_group[v]];
+    rigid_normal_joint[v] = joint == kBlended - 1 ? kBlended : joint;
+    if (normal_group[v] == v && rigid_normal_joint[v] == kBlended) dynamic_groups.push_back(uint32_t(v));
+  }
+  dynamic_triangles.clear();
+  for (size_t t = 0; t + 2 < indices.size(); t += 3) {
+    bool dynamic = false;
+    for (int k = 0; k < 3; ++k) dynamic |= rigid_normal_joint[indices[t + size_t(k)]] == kBlended;
+    if (dynamic) dynamic_triangles.push_back(uint32_t(t));
+  }
   bounds_min = glm::vec3(INFINITY);
   bounds_max = glm::vec3(-INFINITY);
   for (const glm::vec3& p : rest_positions) {

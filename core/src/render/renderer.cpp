@@ -45,11 +45,12 @@ void main() {
 
 // Blinn-Phong with one point light. Lighting is two-sided: a normal facing away from the eye is
 // flipped, so interior surfaces seen through the mouth are lit like the rest.
-const char* const kFragmentShader = R"(#version 330 core
+// Lighting modes are compiled as separate programs (FLAT, TEXTURED defined or not) rather than
+// branching on a uniform: llvmpipe runs both sides of a branch across a pixel block.
+const char* const kFragmentShader = R"(
 in vec3 world_position;
 in vec3 world_normal;
 in vec2 texcoord;
-uniform int mode;            // 0 wireframe, 1 flat, 2 smooth, 3 textured
 uniform vec3 camera_position;
 uniform vec3 light_position;
 uniform vec3 light_color;
@@ -62,14 +63,19 @@ uniform vec3 texture_tint;
 uniform sampler2D color_map;
 out vec4 fragment;
 void main() {
-  vec3 n = mode == 1 ? normalize(cross(dFdx(world_position), dFdy(world_position)))
-                     : normalize(world_normal);
+#ifdef FLAT
+  vec3 n = normalize(cross(dFdx(world_position), dFdy(world_position)));
+#else
+  vec3 n = normalize(world_normal);
+#endif
   vec3 v = normalize(camera_position - world_position);
   if (dot(n, v) < 0.0) n = -n;
   vec3 l = normalize(light_position - world_position);
   vec3 h = normalize(l + v);
   vec3 albedo = base_color;
+#ifdef TEXTURED
   if (use_texture == 1) albedo = texture(color_map, texcoord).rgb * texture_tint;
+#endif
   float diffuse = max(dot(n, l), 0.0);
   float specular = diffuse > 0.0 ? pow(max(dot(n, h), 0.0), shininess) : 0.0;
   vec3 color = albedo * (ambient + diffuse * light_color) + specular_color * light_color * specular;
@@ -90,6 +96,10 @@ void main() {
 }
 )";
 
+struct Bounds {
+  glm::vec3 min{INFINITY}, max{-INFINITY};
+};
+
 struct Program {
   GLuint id = 0;
   std::map<std::string, GLint> uniforms;
@@ -100,13 +110,16 @@ struct Program {
 struct Renderer::State {
   std::shared_ptr<const FaceModel> model;
   std::unique_ptr<gl::Context> context;
-  Program lit, lines;
+  Program flat, smooth, textured, lines;
+  const Program& lit_program(RenderMode mode) const {
+    return mode == RenderMode::flat ? flat : mode == RenderMode::textured ? textured : smooth;
+  }
   GLuint vao = 0, position_buffer = 0, normal_buffer = 0, uv_buffer = 0, index_buffer = 0;
   std::vector<GLuint> surface_textures;  // per surface, 0 when untextured
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, resolve_fbo = 0, resolve_color = 0;
   int fbo_width = 0, fbo_height = 0;
+  Bounds reach;  // what the camera frames
   std::vector<glm::vec3> positions, normals;  // render_parameters' own buffers
-  std::vector<uint8_t> readback;
 
   const gl::Api& gl() const { return context->api(); }
 
@@ -119,7 +132,8 @@ struct Renderer::State {
     g.DeleteBuffers(4, buffers);
     g.DeleteVertexArrays(1, &vao);
     release_framebuffers();
-    if (lit.id) g.DeleteProgram(lit.id);
+    for (const Program* p : {&flat, &smooth, &textured})
+      if (p->id) g.DeleteProgram(p->id);
     if (lines.id) g.DeleteProgram(lines.id);
   }
 
@@ -270,17 +284,45 @@ struct Camera {
   glm::vec3 position;
 };
 
-Camera frame_head(const FaceModel& model, int width, int height) {
-  // The head is taller than it is wide or deep; framing its height (not its bounding sphere's
-  // diameter) lets the face fill the picture while a turned head still fits.
-  const glm::vec3 center = 0.5f * (model.bounds_min + model.bounds_max);
-  const float radius = 0.5f * (model.bounds_max.y - model.bounds_min.y) * kFramingMargin;
+// The box the head can reach: rest bounds under every combination of the extremes of the
+// parameters that turn the root joint. One fixed camera then frames every pose, and an
+// animation never jumps.
+Bounds reachable_bounds(const FaceModel& model) {
+  std::vector<size_t> turning;
+  for (size_t p = 0; p < model.parameters.size(); ++p)
+    for (const RotationDriver& r : model.parameters[p].rotations)
+      if (r.joint >= 0 && model.joints[size_t(r.joint)].parent < 0) turning.push_back(p);
+  Bounds bounds;
+  size_t combinations = 1;
+  for (size_t i = 0; i < turning.size() && i < 6; ++i) combinations *= 3;
+  ParameterValues values = default_parameters(model);
+  for (size_t c = 0; c < combinations; ++c) {
+    size_t code = c;
+    for (size_t i = 0; i < turning.size() && i < 6; ++i, code /= 3) {
+      const Parameter& p = model.parameters[turning[i]];
+      values[turning[i]] = code % 3 == 0 ? p.default_value : (code % 3 == 1 ? p.min : p.max);
+    }
+    auto mesh = deform(model, values);
+    if (!mesh.ok()) continue;
+    for (const glm::vec3& v : mesh->positions) {
+      bounds.min = glm::min(bounds.min, v);
+      bounds.max = glm::max(bounds.max, v);
+    }
+  }
+  return bounds;
+}
+
+Camera frame_head(const Bounds& reach, int width, int height) {
+  const glm::vec3 center = 0.5f * (reach.min + reach.max);
+  const glm::vec3 extent = 0.5f * (reach.max - reach.min);
   const float aspect = float(width) / float(height);
+  // Fit the reachable box's width and height (not a bounding sphere, which wastes room).
+  const float radius = std::max(extent.y, extent.x / aspect) * kFramingMargin;
   // The field of view applies to the narrower side, so the sphere fits either way.
   const float fov = glm::radians(kFieldOfViewDegrees);
   const float fovy = aspect < 1.0f ? 2.0f * std::atan(std::tan(fov * 0.5f) / aspect) : fov;
   // Measured from the front of the face, which is nearer the camera than the centre.
-  const float distance = radius / std::tan(fov * 0.5f) + (model.bounds_max.z - center.z);
+  const float distance = radius / std::tan(fov * 0.5f) + (reach.max.z - center.z);
   const glm::vec3 eye = center + glm::vec3(0.0f, 0.0f, distance);
   const glm::mat4 view = glm::lookAt(eye, center, glm::vec3(0, 1, 0));
   const glm::mat4 projection = glm::perspective(fovy, aspect, distance - radius * 1.2f, distance + radius * 1.2f);
@@ -301,15 +343,20 @@ Result<std::unique_ptr<Renderer>> Renderer::create(std::shared_ptr<const FaceMod
   auto context = gl::Context::create(kind);
   if (!context.ok()) return context.error();
   state->context = std::move(context).value();
-  auto lit = state->link(kVertexShader, kFragmentShader,
-                         {"view_projection", "mode", "camera_position", "light_position", "light_color", "ambient",
-                          "base_color", "specular_color", "shininess", "use_texture", "texture_tint", "color_map"});
-  if (!lit.ok()) return lit.error();
-  state->lit = std::move(lit).value();
+  for (auto [program, defines] : {std::pair{&state->flat, "#define FLAT\n"}, std::pair{&state->smooth, ""},
+                                  std::pair{&state->textured, "#define TEXTURED\n"}}) {
+    const std::string fragment = std::string("#version 330 core\n") + defines + kFragmentShader;
+    auto lit = state->link(kVertexShader, fragment.c_str(),
+                           {"view_projection", "camera_position", "light_position", "light_color", "ambient",
+                            "base_color", "specular_color", "shininess", "use_texture", "texture_tint", "color_map"});
+    if (!lit.ok()) return lit.error();
+    *program = std::move(lit).value();
+  }
   auto lines = state->link(kVertexShader, kLineFragmentShader, {"view_projection", "base_color", "light_color"});
   if (!lines.ok()) return lines.error();
   state->lines = std::move(lines).value();
   if (Status s = state->upload_static(); !s.ok()) return s.error();
+  state->reach = reachable_bounds(*state->model);
   state->positions.resize(state->model->vertex_count());
   state->normals.resize(state->model->vertex_count());
   return std::unique_ptr<Renderer>(new Renderer(std::move(state)));
@@ -360,13 +407,12 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
   g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   g.BindVertexArray(s.vao);
 
-  const Camera camera = frame_head(m, width, height);
+  const Camera camera = frame_head(s.reach, width, height);
   auto draw_surfaces = [&](const Program& program, bool lit) {
     g.UseProgram(program.id);
     g.UniformMatrix4fv(program.uniforms.at("view_projection"), 1, GL_FALSE, glm::value_ptr(camera.view_projection));
     g.Uniform3fv(program.uniforms.at("light_color"), 1, glm::value_ptr(scene.light.color));
     if (lit) {
-      g.Uniform1i(program.uniforms.at("mode"), int(scene.mode));
       g.Uniform3fv(program.uniforms.at("camera_position"), 1, glm::value_ptr(camera.position));
       g.Uniform3fv(program.uniforms.at("light_position"), 1, glm::value_ptr(scene.light.position));
       g.Uniform1f(program.uniforms.at("ambient"), scene.light.ambient);
@@ -402,7 +448,7 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
     draw_surfaces(s.lines, false);
     g.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   } else {
-    draw_surfaces(s.lit, true);
+    draw_surfaces(s.lit_program(scene.mode), true);
   }
 
   g.BindFramebuffer(GL_READ_FRAMEBUFFER, s.msaa_fbo);
@@ -411,20 +457,20 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
   g.BindFramebuffer(GL_READ_FRAMEBUFFER, s.resolve_fbo);
   g.ReadBuffer(GL_COLOR_ATTACHMENT0);
   g.PixelStorei(GL_PACK_ALIGNMENT, 1);
-  s.readback.resize(size_t(width) * size_t(height) * 4);
-  g.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, s.readback.data());
+  Image image;
+  image.width = width;
+  image.height = height;
+  image.rgba.resize(size_t(width) * size_t(height) * 4);
+  g.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
   if (GLenum error = g.GetError(); error != GL_NO_ERROR)
     return Error{"OpenGL error " + std::to_string(error) + " while rendering"};
 
   // GL's rows run bottom-up; images run top-down. A transparent background leaves colours
   // premultiplied by coverage at the silhouette; images carry straight alpha.
-  Image image;
-  image.width = width;
-  image.height = height;
-  image.rgba.resize(s.readback.size());
   const size_t row = size_t(width) * 4;
-  for (int y = 0; y < height; ++y)
-    std::copy_n(&s.readback[size_t(height - 1 - y) * row], row, &image.rgba[size_t(y) * row]);
+  for (int y = 0; y < height / 2; ++y)
+    std::swap_ranges(&image.rgba[size_t(y) * row], &image.rgba[size_t(y) * row] + row,
+                     &image.rgba[size_t(height - 1 - y) * row]);
   if (scene.transparent) {
     for (size_t i = 0; i < image.rgba.size(); i += 4) {
       const int a = image.rgba[i + 3];

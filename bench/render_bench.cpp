@@ -1,0 +1,149 @@
+// A 512×512 smooth render with readback, against a bare GL program that draws the same
+// triangles into the same kind of target (4× MSAA, resolve, glReadPixels) with a trivial
+// shader and one draw call. Target: Mien's frame ≤ 1.5× the bare one. Also: encode time per
+// image format, and OpenImageIO's default PNG settings against ours.
+#include <stdexcept>
+#include <vector>
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+#include <benchmark/benchmark.h>
+
+#include "bench_support.hpp"
+#include "mien/deform.hpp"
+#include "mien/render.hpp"
+#include "render/gl_context.hpp"
+
+namespace {
+
+using namespace mien;
+constexpr int kSize = 512;
+
+DeformedMesh busy_mesh() {
+  const auto model = bench::default_model();
+  return *deform(*model, bench::busy_pose(*model));
+}
+
+void BM_RenderSmooth(benchmark::State& state) {
+  auto renderer = Renderer::create(bench::default_model());
+  if (!renderer.ok()) throw std::runtime_error(renderer.error().message);
+  const DeformedMesh mesh = busy_mesh();
+  Scene scene = default_scene(*bench::default_model());
+  scene.mode = RenderMode::smooth;
+  for (auto _ : state) {
+    auto image = (*renderer)->render(mesh.positions, mesh.normals, scene, kSize, kSize);
+    benchmark::DoNotOptimize(image);
+  }
+}
+
+// The bare program: no per-surface state, no lighting, positions only.
+void BM_BareGl(benchmark::State& state) {
+  auto context = gl::Context::create(ContextKind::osmesa);
+  if (!context.ok()) throw std::runtime_error(context.error().message);
+  const gl::Api& g = (*context)->api();
+  const auto model = bench::default_model();
+  const DeformedMesh mesh = busy_mesh();
+  const char* vs = "#version 330 core\nlayout(location=0) in vec3 p;\nuniform mat4 m;\nvoid main(){gl_Position=m*vec4(p,1);}";
+  const char* fs = "#version 330 core\nout vec4 c;\nvoid main(){c=vec4(1.0);}";
+  GLuint program = g.CreateProgram();
+  for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, vs}, std::pair{GL_FRAGMENT_SHADER, fs}}) {
+    GLuint shader = g.CreateShader(GLenum(type));
+    g.ShaderSource(shader, 1, &source, nullptr);
+    g.CompileShader(shader);
+    g.AttachShader(program, shader);
+  }
+  g.LinkProgram(program);
+  g.UseProgram(program);
+  const float scale[16] = {0.07f, 0, 0, 0, 0, 0.07f, 0, 0, 0, 0, -0.03f, 0, 0, 0, 0, 1};
+  g.UniformMatrix4fv(g.GetUniformLocation(program, "m"), 1, GL_FALSE, scale);
+  GLuint vao, buffers[2];
+  g.GenVertexArrays(1, &vao);
+  g.BindVertexArray(vao);
+  g.GenBuffers(2, buffers);
+  g.BindBuffer(GL_ARRAY_BUFFER, buffers[0]);
+  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(mesh.positions.size() * 12), mesh.positions.data(), GL_DYNAMIC_DRAW);
+  g.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
+  g.EnableVertexAttribArray(0);
+  g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers[1]);
+  g.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(model->indices.size() * 4), model->indices.data(), GL_STATIC_DRAW);
+  GLuint fbo[2], rb[3];
+  g.GenFramebuffers(2, fbo);
+  g.GenRenderbuffers(3, rb);
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo[0]);
+  g.BindRenderbuffer(GL_RENDERBUFFER, rb[0]);
+  g.RenderbufferStorageMultisample(GL_RENDERBUFFER, kMsaaSamples, GL_RGBA8, kSize, kSize);
+  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb[0]);
+  g.BindRenderbuffer(GL_RENDERBUFFER, rb[1]);
+  g.RenderbufferStorageMultisample(GL_RENDERBUFFER, kMsaaSamples, GL_DEPTH_COMPONENT24, kSize, kSize);
+  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb[1]);
+  g.BindFramebuffer(GL_FRAMEBUFFER, fbo[1]);
+  g.BindRenderbuffer(GL_RENDERBUFFER, rb[2]);
+  g.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, kSize, kSize);
+  g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb[2]);
+  g.Enable(GL_DEPTH_TEST);
+  std::vector<uint8_t> pixels(size_t(kSize) * kSize * 4);
+  for (auto _ : state) {
+    g.BindFramebuffer(GL_FRAMEBUFFER, fbo[0]);
+    g.Viewport(0, 0, kSize, kSize);
+    g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    g.BindBuffer(GL_ARRAY_BUFFER, buffers[0]);
+    g.BufferSubData(GL_ARRAY_BUFFER, 0, GLsizeiptr(mesh.positions.size() * 12), mesh.positions.data());
+    g.DrawElements(GL_TRIANGLES, GLsizei(model->indices.size()), GL_UNSIGNED_INT, nullptr);
+    g.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[0]);
+    g.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo[1]);
+    g.BlitFramebuffer(0, 0, kSize, kSize, 0, 0, kSize, kSize, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    g.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[1]);
+    g.ReadPixels(0, 0, kSize, kSize, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+    benchmark::DoNotOptimize(pixels.data());
+  }
+}
+
+Image frame() {
+  static const Image image = [] {
+    auto renderer = Renderer::create(bench::default_model());
+    return *(*renderer)->render_parameters(bench::busy_pose(*bench::default_model()),
+                                           default_scene(*bench::default_model()), kSize, kSize);
+  }();
+  return image;
+}
+
+void BM_Encode(benchmark::State& state) {
+  const auto format = ImageFormat(state.range(0));
+  const Image image = frame();
+  size_t bytes = 0;
+  for (auto _ : state) {
+    auto encoded = encode_image(image, format);
+    bytes = encoded->size();
+    benchmark::DoNotOptimize(encoded);
+  }
+  state.SetLabel(std::string(image_format_name(format)));
+  state.counters["bytes"] = double(bytes);
+}
+
+// PNG with OpenImageIO's defaults, for comparison with kPngCompressionLevel and no filter.
+void BM_EncodePngOiioDefaults(benchmark::State& state) {
+  const Image image = frame();
+  size_t bytes = 0;
+  for (auto _ : state) {
+    std::vector<unsigned char> out;
+    OIIO::Filesystem::IOVecOutput proxy(out);
+    auto writer = OIIO::ImageOutput::create("frame.png", &proxy);
+    OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+    writer->open("frame.png", spec);
+    writer->write_image(OIIO::TypeDesc::UINT8, image.rgba.data());
+    writer->close();
+    bytes = out.size();
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["bytes"] = double(bytes);
+}
+
+}  // namespace
+
+BENCHMARK(BM_RenderSmooth)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_BareGl)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Encode)
+    ->DenseRange(int(ImageFormat::png), int(ImageFormat::tiff))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodePngOiioDefaults)->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();
