@@ -372,6 +372,7 @@ class FaceBuilder {
     add_teeth(/*upper=*/false);
     add_tongue();
     add_back_of_head();
+    for (int side = 0; side < 2; ++side) add_ear(side);
     add_mask_morphs();
     derive_embedded_morphs();
   }
@@ -1054,6 +1055,39 @@ class FaceBuilder {
     return smoothstep(line - 0.3f, line + 0.3f, p.y);
   }
 
+  // ---- ears ------------------------------------------------------------------------------------
+  // A curved shell on the side of the skull: attached (and sunk in) along its front edge,
+  // flaring out toward the back, with a bowl (the concha) and a rolled rim (the helix).
+  void add_ear(int side) {
+    const float sx = side == 0 ? -1.0f : 1.0f;
+    const vec3 root(sx * kEarRoot.x, kEarRoot.y, kEarRoot.z);
+    constexpr int kRings = 7, kSegments = 28;
+    std::vector<std::vector<uint32_t>> grid;
+    for (int r = 0; r <= kRings; ++r) {
+      const float t = float(r) / kRings;  // 0 at the centre, 1 at the rim
+      std::vector<uint32_t> ids;
+      for (int k = 0; k < kSegments; ++k) {
+        const float theta = 2.0f * kPi * float(k) / kSegments;
+        // Outline: taller than wide, fuller at the top, the lobe narrower below.
+        const float up = std::sin(theta);
+        const float half_width = kEarSize.x * (1.0f + 0.18f * up);
+        const float a = t * half_width * std::cos(theta);  // along z: + toward the face
+        const float b = t * kEarSize.y * up;                // along y
+        const float back = 0.5f - 0.5f * a / kEarSize.x;    // 0 at the front edge, 1 at the back
+        float out = -0.15f + 0.85f * back * back + 0.22f * smoothstep(0.75f, 1.0f, t);
+        out -= 0.4f * (1.0f - t * t) * smoothstep(0.9f, -0.2f, up) * back;  // the concha's bowl
+        Point p;
+        p.position = root + vec3(sx * std::max(out, -0.15f), b, a);
+        p.uv = vec2(0.5f, 0.15f);  // plain skin
+        ids.push_back(r == 0 && k > 0 ? ids.front() : asset_.add_point(p));
+      }
+      ids.push_back(ids.front());
+      grid.push_back(ids);
+    }
+    ensure_surface("ears", {"ears", kSkinColor * vec3(1.0f, 0.95f, 0.95f), "", true, 0.2f, 0.6f});
+    add_grid(asset_.surface("ears"), asset_, grid, [&](size_t, size_t) { return vec3(sx, 0.0f, 0.0f); });
+  }
+
   // ---- morph targets on the mask ---------------------------------------------------------------
   void add_mask_morphs() {
     const auto n = mesh_.positions.size();
@@ -1200,6 +1234,8 @@ class FaceBuilder {
   static constexpr int kSkullRows = 20;
   static constexpr int kHairRow = 8;           // rows 0..8 of each meridian are skin, the rest hair
   static constexpr float kMinSkinBand = 0.01f;  // where the hair meets the face oval directly
+  static constexpr vec3 kEarRoot{7.7f, 1.2f, -3.7f};   // x mirrored per side
+  static constexpr vec2 kEarSize{1.4f, 2.8f};           // half width (front-back), half height: a 5.6 cm ear
   static constexpr vec3 kSkullCenter{0.0f, 1.5f, -3.6f};
   static constexpr vec3 kSkullAxes{7.95f, 11.3f, 9.8f};
 
