@@ -43,8 +43,15 @@ std::shared_ptr<const FaceModel> tiled_model(int copies) {
 
 ParameterValues busy_pose(const FaceModel& model) {
   auto values = apply_named_values(model, default_parameters(model),
-                                   {{"yangle", 20}, {"xangle", -5}, {"jawangle", 12}, {"smile", 0.6}, {"lipwidth", 0.3},
-                                    {"eyebrow", 0.4}, {"eyelid", 0.6}, {"gazewidth", 0.3}, {"pupil", 0.7}});
+                                   {{"yangle", 20},
+                                    {"xangle", -5},
+                                    {"jawangle", 12},
+                                    {"smile", 0.6},
+                                    {"lipwidth", 0.3},
+                                    {"eyebrow", 0.4},
+                                    {"eyelid", 0.6},
+                                    {"gazewidth", 0.3},
+                                    {"pupil", 0.7}});
   if (!values.ok()) throw std::runtime_error(values.error().message);
   return *values;
 }

@@ -43,7 +43,8 @@ void BM_BareGl(benchmark::State& state) {
   const gl::Api& g = (*context)->api();
   const auto model = bench::default_model();
   const DeformedMesh mesh = busy_mesh();
-  const char* vs = "#version 330 core\nlayout(location=0) in vec3 p;\nuniform mat4 m;\nvoid main(){gl_Position=m*vec4(p,1);}";
+  const char* vs =
+      "#version 330 core\nlayout(location=0) in vec3 p;\nuniform mat4 m;\nvoid main(){gl_Position=m*vec4(p,1);}";
   const char* fs = "#version 330 core\nout vec4 c;\nvoid main(){c=vec4(1.0);}";
   GLuint program = g.CreateProgram();
   for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, vs}, std::pair{GL_FRAGMENT_SHADER, fs}}) {
@@ -142,8 +143,6 @@ void BM_EncodePngOiioDefaults(benchmark::State& state) {
 
 BENCHMARK(BM_RenderSmooth)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_BareGl)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_Encode)
-    ->DenseRange(int(ImageFormat::png), int(ImageFormat::tiff))
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Encode)->DenseRange(int(ImageFormat::png), int(ImageFormat::tiff))->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePngOiioDefaults)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -73,11 +73,12 @@ int main(int argc, char** argv) {
     auto image = (*renderer)->render_parameters(cells[k].values, scene, cell, cell);
     if (!image.ok()) return std::fprintf(stderr, "%s\n", image.error().message.c_str()), 1;
     const int x0 = int(k % kColumns) * cell, y0 = int(k / kColumns) * (cell + label_height);
-    OIIO::ImageBuf tile(OIIO::ImageSpec(cell, cell, 4, OIIO::TypeDesc::UINT8), const_cast<uint8_t*>(image->rgba.data()));
+    OIIO::ImageBuf tile(OIIO::ImageSpec(cell, cell, 4, OIIO::TypeDesc::UINT8),
+                        const_cast<uint8_t*>(image->rgba.data()));
     OIIO::ImageBufAlgo::paste(sheet, x0, y0 + label_height, 0, 0, tile);
     const float white[4] = {0.92f, 0.92f, 0.92f, 1.0f};
-    if (!OIIO::ImageBufAlgo::render_text(sheet, x0 + cell / 2, y0 + label_height - 4, cells[k].label,
-                                         label_height - 6, kFont, white, OIIO::ImageBufAlgo::TextAlignX::Center))
+    if (!OIIO::ImageBufAlgo::render_text(sheet, x0 + cell / 2, y0 + label_height - 4, cells[k].label, label_height - 6,
+                                         kFont, white, OIIO::ImageBufAlgo::TextAlignX::Center))
       return std::fprintf(stderr, "contact_sheet: %s\n", sheet.geterror().c_str()), 1;
   }
   Image out{width, height, std::vector<uint8_t>(size_t(width) * size_t(height) * 4)};

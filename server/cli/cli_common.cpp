@@ -45,13 +45,14 @@ Result<NamedValues> parse_assignments(std::string_view text, std::string_view wh
 }
 
 Result<glm::vec3> parse_vec3(std::string_view text, std::string_view what) {
-  glm::vec3 v;
+  glm::vec3 v(0.0f);
   size_t start = 0;
   for (int i = 0; i < 3; ++i) {
     const size_t comma = i < 2 ? text.find(',', start) : text.size();
     if (comma == std::string_view::npos) return Error{std::string(what) + ": expected three numbers x,y,z"};
     auto value = parse_number(text.substr(start, comma - start), what);
-    if (!value.ok()) return Error{std::string(what) + ": expected three numbers x,y,z, got '" + std::string(text) + "'"};
+    if (!value.ok())
+      return Error{std::string(what) + ": expected three numbers x,y,z, got '" + std::string(text) + "'"};
     v[i] = float(*value);
     start = comma + 1;
   }

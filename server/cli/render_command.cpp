@@ -25,10 +25,12 @@ int run_render(const RenderOptions& o) {
   if (!o.expression.empty() && !o.blend.empty())
     return fail("render: use --expression or --blend, not both", kExitUsage);
   const auto mode = parse_render_mode(o.mode);
-  if (!mode) return fail("render: --mode must be wireframe, flat, smooth or textured, got '" + o.mode + "'", kExitUsage);
+  if (!mode)
+    return fail("render: --mode must be wireframe, flat, smooth or textured, got '" + o.mode + "'", kExitUsage);
   const auto context = parse_context_kind(o.context);
   if (!context) return fail("render: --context must be osmesa or egl, got '" + o.context + "'", kExitUsage);
-  if (Status s = validate_image_size(o.width, o.height); !s.ok()) return fail("render: --" + s.error().message, kExitUsage);
+  if (Status s = validate_image_size(o.width, o.height); !s.ok())
+    return fail("render: --" + s.error().message, kExitUsage);
 
   auto loaded = load_default_model();
   if (!loaded.ok()) return fail(loaded.error().message);
@@ -61,11 +63,15 @@ int run_render(const RenderOptions& o) {
 
   Scene scene = default_scene(model);
   scene.mode = *mode;
-  struct VecOption { const std::string& text; const char* name; glm::vec3* target; };
-  for (const VecOption& v : {VecOption{o.light_pos, "--light-pos", &scene.light.position},
-                             VecOption{o.light_color, "--light-color", &scene.light.color},
-                             VecOption{o.diffuse, "--diffuse", &scene.diffuse},
-                             VecOption{o.specular, "--specular", &scene.specular}}) {
+  struct VecOption {
+    const std::string& text;
+    const char* name;
+    glm::vec3* target;
+  };
+  for (const VecOption& v :
+       {VecOption{o.light_pos, "--light-pos", &scene.light.position},
+        VecOption{o.light_color, "--light-color", &scene.light.color},
+        VecOption{o.diffuse, "--diffuse", &scene.diffuse}, VecOption{o.specular, "--specular", &scene.specular}}) {
     if (v.text.empty()) continue;
     auto parsed = parse_vec3(v.text, v.name);
     if (!parsed.ok()) return fail("render: " + parsed.error().message, kExitUsage);
@@ -99,7 +105,8 @@ int run_render(const RenderOptions& o) {
 Command add_render_command(CLI::App& app) {
   auto options = std::make_shared<RenderOptions>();
   CLI::App* c = app.add_subcommand("render", "Render one frame of the face to an image file");
-  c->add_option("--expression", options->expression, "Start from a preset: neutral, fear, sad, tired, surprise, angry, happy");
+  c->add_option("--expression", options->expression,
+                "Start from a preset: neutral, fear, sad, tired, surprise, angry, happy");
   c->add_option("--blend", options->blend, "Blend presets, e.g. fear=0.5,sad=0.5 (weights 0..1)");
   c->add_option("--set", options->set, "Set parameters on top, e.g. jawangle=12,smile=0.5");
   c->add_option("--mode", options->mode, "wireframe, flat, smooth or textured")->capture_default_str();

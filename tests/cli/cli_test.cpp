@@ -1,7 +1,7 @@
 // `mien` as a user runs it: a real process, its output, its files and its exit code.
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
-#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -81,9 +81,11 @@ TEST_F(Cli, RenderWritesEachFormat) {
 
 TEST_F(Cli, RenderTakesBlendSetSceneAndTransparency) {
   const auto out = dir / "blend.png";
-  const ProcessResult run = mien("render --blend fear=0.5,sad=0.5 --set jawangle=12 --mode textured --light-pos 10,20,60 "
-                       "--light-color 1,0.9,0.8 --diffuse 0.8,0.6,0.5 --specular 0.2,0.2,0.2 --shininess 30 "
-                       "--background transparent --width 64 --height 64 --out " + out.string());
+  const ProcessResult run = mien(
+      "render --blend fear=0.5,sad=0.5 --set jawangle=12 --mode textured --light-pos 10,20,60 "
+      "--light-color 1,0.9,0.8 --diffuse 0.8,0.6,0.5 --specular 0.2,0.2,0.2 --shininess 30 "
+      "--background transparent --width 64 --height 64 --out " +
+      out.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   auto image = read_image(out);
   ASSERT_TRUE(image.ok());
@@ -93,9 +95,12 @@ TEST_F(Cli, RenderTakesBlendSetSceneAndTransparency) {
 
 TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
   const std::string out = " --out " + (dir / "x.png").string();
-  struct Case { std::string arguments, message; };
+  struct Case {
+    std::string arguments, message;
+  };
   const Case cases[] = {
-      {"render --expression bored" + out, "unknown expression 'bored' (known: neutral, fear, sad, tired, surprise, angry, happy)"},
+      {"render --expression bored" + out,
+       "unknown expression 'bored' (known: neutral, fear, sad, tired, surprise, angry, happy)"},
       {"render --set nose=1" + out, "--set: unknown parameter 'nose'"},
       {"render --set jawangle=40" + out, "--set: parameter 'jawangle': value 40 is outside its range 0..25"},
       {"render --set jawangle=wide" + out, "--set jawangle: 'wide' is not a number"},

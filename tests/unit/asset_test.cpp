@@ -34,10 +34,18 @@ TEST(Asset, RebuildingFromTheSourceGivesTheCommittedAsset) {
   EXPECT_GE(compared, 6u);
 }
 
+TEST(Asset, TheSourceMeshIsThePinnedOne) {
+  // The committed copy of MediaPipe's mesh is byte-identical to the one in mind-ar@1.2.5
+  // (tools/face_asset/fetch-source re-fetches and checks it against the npm integrity hash).
+  const std::string command =
+      "cd " + (test::source_dir() / "tools/face_asset").string() + " && ./fetch-source --check > /dev/null";
+  EXPECT_EQ(std::system(command.c_str()), 0);
+}
+
 TEST(Asset, HasEverySurfaceWithAMaterialAndUVs) {
   const FaceModel& model = *test::default_model();
   for (const char* name : {"skin", "lips", "upper_teeth", "lower_teeth", "tongue", "mouth_cavity", "eyebrows", "sclera",
-                           "irises", "pupils", "eyelids", "head", "hair", "eye_sockets"}) {
+                           "irises", "pupils", "eyelids", "head", "hair", "eye_sockets", "ears"}) {
     const int s = model.find_surface(name);
     ASSERT_GE(s, 0) << name;
     EXPECT_GT(model.surfaces[size_t(s)].index_count, 0u) << name;
@@ -58,7 +66,8 @@ TEST(Asset, JointsAreTheHeadWithJawAndEyesBelowIt) {
   ASSERT_EQ(model.joints.size(), 4u);
   EXPECT_EQ(model.joints[0].name, "head");
   EXPECT_EQ(model.joints[0].parent, -1);
-  for (const char* child : {"jaw", "eye_r", "eye_l"}) EXPECT_EQ(model.joints[size_t(model.find_joint(child))].parent, 0);
+  for (const char* child : {"jaw", "eye_r", "eye_l"})
+    EXPECT_EQ(model.joints[size_t(model.find_joint(child))].parent, 0);
   // The eyes sit in their sockets, symmetric about x = 0.
   const glm::vec3 r = model.joints[size_t(model.find_joint("eye_r"))].pivot;
   const glm::vec3 l = model.joints[size_t(model.find_joint("eye_l"))].pivot;

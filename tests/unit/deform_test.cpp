@@ -4,8 +4,8 @@
 #include <set>
 #include <thread>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "mien/deform.hpp"
 #include "mien/parameters.hpp"
@@ -15,7 +15,9 @@ namespace mien {
 namespace {
 
 using glm::vec3;
-const FaceModel& model() { return *test::default_model(); }
+const FaceModel& model() {
+  return *test::default_model();
+}
 
 DeformedMesh deformed(const NamedValues& values) {
   auto mesh = deform(model(), test::with(model(), values));
@@ -194,7 +196,10 @@ TEST(Deform, SymmetricParametersKeepTheFaceSymmetric) {
       float best = 1e-3f;
       for (uint32_t b = s.first_vertex; b < s.first_vertex + s.vertex_count; ++b) {
         const float d = glm::distance(model().rest_positions[b], m) + glm::distance(influence(a, true), influence(b));
-        if (d < best) { best = d; mirror[a] = b; }
+        if (d < best) {
+          best = d;
+          mirror[a] = b;
+        }
       }
     }
   size_t unpaired = 0;
@@ -273,8 +278,8 @@ TEST(Deform, InvalidInputIsAnErrorAndLeavesTheOutputsAlone) {
             "parameter 'jawangle': value NaN is not a finite number (range 0..25)");
   std::vector<vec3> small(3);
   EXPECT_EQ(deform_into(model(), default_parameters(model()), small, normals).error().message,
-            "deform: output buffers need " + std::to_string(model().vertex_count()) + " elements, got 3 positions and " +
-                std::to_string(model().vertex_count()) + " normals");
+            "deform: output buffers need " + std::to_string(model().vertex_count()) +
+                " elements, got 3 positions and " + std::to_string(model().vertex_count()) + " normals");
   EXPECT_EQ(DeformJob{}.validate().error().message, "deform: no model");
 }
 

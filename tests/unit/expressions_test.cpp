@@ -1,7 +1,7 @@
 #include <fstream>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include "mien/deform.hpp"
@@ -11,8 +11,12 @@
 namespace mien {
 namespace {
 
-const FaceModel& model() { return *test::default_model(); }
-const ExpressionLibrary& library() { return test::default_expressions(); }
+const FaceModel& model() {
+  return *test::default_model();
+}
+const ExpressionLibrary& library() {
+  return test::default_expressions();
+}
 
 TEST(Expressions, ThePresetsExistAndUseTheParametersThePaperListsForThem) {
   // Parke-style presets as the paper defines them (§5): each names at least these parameters.
@@ -35,7 +39,9 @@ TEST(Expressions, ThePresetsExistAndUseTheParametersThePaperListsForThem) {
   }
 }
 
-TEST(Expressions, NeutralIsTheModelDefault) { EXPECT_EQ(library().neutral().values, default_parameters(model())); }
+TEST(Expressions, NeutralIsTheModelDefault) {
+  EXPECT_EQ(library().neutral().values, default_parameters(model()));
+}
 
 TEST(Expressions, BlendFollowsTheParameterSpaceFormula) {
   auto blended = blend_expressions(model(), library(), {{"fear", 0.5}, {"sad", 0.5}});
@@ -97,10 +103,11 @@ TEST(Expressions, LoadingRejectsBadFiles) {
   EXPECT_NE(write("{").error().message.find("parse error"), std::string::npos);
   EXPECT_EQ(write(R"({"format":"x","version":1})").error().message,
             "expressions " + (dir / "e.json").string() + ": not a version 1 'mien-expressions' file");
-  EXPECT_EQ(write(R"({"format":"mien-expressions","version":1,"expressions":[{"name":"neutral","parameters":{"nose":1}}]})")
-                .error()
-                .message,
-            "expressions " + (dir / "e.json").string() + ": 'neutral': unknown parameter 'nose'");
+  EXPECT_EQ(
+      write(R"({"format":"mien-expressions","version":1,"expressions":[{"name":"neutral","parameters":{"nose":1}}]})")
+          .error()
+          .message,
+      "expressions " + (dir / "e.json").string() + ": 'neutral': unknown parameter 'nose'");
   EXPECT_EQ(write(R"({"format":"mien-expressions","version":1,"expressions":[{"name":"happy","parameters":{}}]})")
                 .error()
                 .message,

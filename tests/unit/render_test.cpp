@@ -51,7 +51,9 @@ struct GoldenCase {
 constexpr int kGoldenMaxDifference = 80;
 constexpr double kGoldenMeanDifference = 0.35;
 
-void PrintTo(const GoldenCase& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const GoldenCase& c, std::ostream* os) {
+  *os << c.name;
+}
 
 class Golden : public ::testing::TestWithParam<GoldenCase> {};
 
@@ -75,8 +77,8 @@ TEST_P(Golden, MatchesTheCommittedImage) {
   if (difference->max > kGoldenMaxDifference || difference->mean > kGoldenMeanDifference) {
     const auto actual = std::filesystem::temp_directory_path() / (std::string(c.name) + ".actual.png");
     (void)write_image(*image, actual);
-    ADD_FAILURE() << c.name << ": max difference " << difference->max << ", mean " << difference->mean
-                  << " (see " << actual << ")";
+    ADD_FAILURE() << c.name << ": max difference " << difference->max << ", mean " << difference->mean << " (see "
+                  << actual << ")";
   }
 }
 
@@ -124,9 +126,8 @@ TEST(Render, EveryModeDrawsTheFaceAndTheModesDiffer) {
   for (RenderMode mode : {RenderMode::wireframe, RenderMode::flat, RenderMode::smooth, RenderMode::textured}) {
     images.push_back(render(shared_renderer(), {}, scene_in(mode)));
     const Scene scene = scene_in(mode);
-    const Region face = find(images.back(), [&](const uint8_t* p) {
-      return std::abs(p[0] - int(scene.background.r * 255)) > 30;
-    });
+    const Region face =
+        find(images.back(), [&](const uint8_t* p) { return std::abs(p[0] - int(scene.background.r * 255)) > 30; });
     EXPECT_GT(face.count, 3000) << render_mode_name(mode);
   }
   for (size_t a = 0; a < images.size(); ++a)
@@ -158,11 +159,17 @@ TEST(Render, LightAndMaterialColoursChangeTheImage) {
   EXPECT_GT(cheek[2], cheek[0]);
   Scene moved = scene_in(RenderMode::smooth);
   moved.light.position = {-80.0f, 0.0f, 20.0f};
-  EXPECT_GT(compare_images(render(shared_renderer(), {}, moved), render(shared_renderer(), {}, scene_in(RenderMode::smooth)))->mean, 3.0);
+  EXPECT_GT(
+      compare_images(render(shared_renderer(), {}, moved), render(shared_renderer(), {}, scene_in(RenderMode::smooth)))
+          ->mean,
+      3.0);
   Scene shiny = scene_in(RenderMode::smooth);
   shiny.specular = {1, 1, 1};
   shiny.shininess = 8;
-  EXPECT_GT(compare_images(render(shared_renderer(), {}, shiny), render(shared_renderer(), {}, scene_in(RenderMode::smooth)))->mean, 1.0);
+  EXPECT_GT(
+      compare_images(render(shared_renderer(), {}, shiny), render(shared_renderer(), {}, scene_in(RenderMode::smooth)))
+          ->mean,
+      1.0);
 }
 
 TEST(Render, NonSquareImagesFrameTheWholeHead) {
@@ -206,11 +213,17 @@ TEST(Render, SeveralThreadsRenderAtOnceWithARendererEach) {
   for (int t = 0; t < 3; ++t)
     threads.emplace_back([&, t] {
       auto renderer = Renderer::create(test::default_model());
-      if (!renderer.ok()) { errors[size_t(t)] = renderer.error().message; return; }
+      if (!renderer.ok()) {
+        errors[size_t(t)] = renderer.error().message;
+        return;
+      }
       for (int i = 0; i < 3; ++i) {
         auto image = (*renderer)->render_parameters(test::default_expressions().find(expressions[t])->values,
                                                     scene_in(RenderMode::textured), 128, 128);
-        if (!image.ok()) { errors[size_t(t)] = image.error().message; return; }
+        if (!image.ok()) {
+          errors[size_t(t)] = image.error().message;
+          return;
+        }
         results[size_t(t)] = std::move(image).value();
       }
     });
@@ -230,10 +243,12 @@ TEST(Render, InvalidRequestsAreErrors) {
             "height: value 5000 is outside its range 16..4096");
   Scene bad = scene_in(RenderMode::smooth);
   bad.shininess = 0;
-  EXPECT_EQ(r.render_parameters(defaults, bad, 64, 64).error().message, "shininess: value 0 is outside its range 1..256");
+  EXPECT_EQ(r.render_parameters(defaults, bad, 64, 64).error().message,
+            "shininess: value 0 is outside its range 1..256");
   bad = scene_in(RenderMode::smooth);
   bad.light.color = {2, 0, 0};
-  EXPECT_EQ(r.render_parameters(defaults, bad, 64, 64).error().message, "light.color: component 2 is outside its range 0..1");
+  EXPECT_EQ(r.render_parameters(defaults, bad, 64, 64).error().message,
+            "light.color: component 2 is outside its range 0..1");
   ParameterValues out_of_range = defaults;
   out_of_range[0] = 99;
   EXPECT_EQ(r.render_parameters(out_of_range, scene_in(RenderMode::smooth), 64, 64).error().message,

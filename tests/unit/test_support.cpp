@@ -4,13 +4,17 @@
 #include <cstdlib>
 #include <stdexcept>
 
-#include <glm/geometric.hpp>
 #include <unistd.h>
+#include <glm/geometric.hpp>
 
 namespace mien::test {
 
-std::filesystem::path source_dir() { return MIEN_TEST_SOURCE_DIR; }
-std::filesystem::path data_dir() { return source_dir() / "core" / "data"; }
+std::filesystem::path source_dir() {
+  return MIEN_TEST_SOURCE_DIR;
+}
+std::filesystem::path data_dir() {
+  return source_dir() / "core" / "data";
+}
 
 std::shared_ptr<const FaceModel> default_model() {
   static const std::shared_ptr<const FaceModel> model = [] {

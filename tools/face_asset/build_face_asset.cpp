@@ -25,10 +25,10 @@
 #include <vector>
 
 #include <OpenImageIO/imageio.h>
+#include <tiny_gltf.h>
 #include <glm/glm.hpp>
 #include <glm/gtc/constants.hpp>
 #include <nlohmann/json.hpp>
-#include <tiny_gltf.h>
 
 #include "io/gltf_value.hpp"
 
@@ -65,8 +65,12 @@ float smoothstep(float edge0, float edge1, float x) {
   const float t = std::clamp((x - edge0) / (edge1 - edge0), 0.0f, 1.0f);
   return t * t * (3.0f - 2.0f * t);
 }
-float gaussian(float distance, float radius) { return std::exp(-(distance * distance) / (radius * radius)); }
-float sign_of(float x) { return x < 0.0f ? -1.0f : 1.0f; }
+float gaussian(float distance, float radius) {
+  return std::exp(-(distance * distance) / (radius * radius));
+}
+float sign_of(float x) {
+  return x < 0.0f ? -1.0f : 1.0f;
+}
 
 // Deterministic value noise for the textures.
 float hash2(int x, int y, int seed) {
@@ -256,13 +260,13 @@ Landmarks read_landmarks(const fs::path& file) {
 
 std::set<std::pair<uint32_t, uint32_t>> contour_edges(const std::vector<uint32_t>& contour) {
   std::set<std::pair<uint32_t, uint32_t>> edges;
-  for (size_t i = 0; i + 1 < contour.size(); ++i)
-    edges.insert(std::minmax(contour[i], contour[i + 1]));
+  for (size_t i = 0; i + 1 < contour.size(); ++i) edges.insert(std::minmax(contour[i], contour[i + 1]));
   return edges;
 }
 
 // Triangles of `mesh` reachable from `seed` without crossing `walls`.
-std::set<size_t> flood_triangles(const SourceMesh& mesh, size_t seed, const std::set<std::pair<uint32_t, uint32_t>>& walls,
+std::set<size_t> flood_triangles(const SourceMesh& mesh, size_t seed,
+                                 const std::set<std::pair<uint32_t, uint32_t>>& walls,
                                  const std::set<size_t>& excluded) {
   std::map<std::pair<uint32_t, uint32_t>, std::vector<size_t>> by_edge;
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
@@ -298,7 +302,8 @@ Spherical to_spherical(vec3 d) {
   return {std::atan2(d.x, d.z), std::asin(std::clamp(d.y, -1.0f, 1.0f))};
 }
 vec3 from_spherical(Spherical s) {
-  return {std::cos(s.elevation) * std::sin(s.azimuth), std::sin(s.elevation), std::cos(s.elevation) * std::cos(s.azimuth)};
+  return {std::cos(s.elevation) * std::sin(s.azimuth), std::sin(s.elevation),
+          std::cos(s.elevation) * std::cos(s.azimuth)};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -313,17 +318,34 @@ vec3 closest_on_triangle(vec3 p, vec3 a, vec3 b, vec3 c, vec3& bary) {
   // Ericson, Real-Time Collision Detection §5.1.5.
   const vec3 ab = b - a, ac = c - a, ap = p - a;
   const float d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) { bary = {1, 0, 0}; return a; }
+  if (d1 <= 0 && d2 <= 0) {
+    bary = {1, 0, 0};
+    return a;
+  }
   const vec3 bp = p - b;
   const float d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) { bary = {0, 1, 0}; return b; }
+  if (d3 >= 0 && d4 <= d3) {
+    bary = {0, 1, 0};
+    return b;
+  }
   const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) { const float v = d1 / (d1 - d3); bary = {1 - v, v, 0}; return a + v * ab; }
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const float v = d1 / (d1 - d3);
+    bary = {1 - v, v, 0};
+    return a + v * ab;
+  }
   const vec3 cp = p - c;
   const float d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) { bary = {0, 0, 1}; return c; }
+  if (d6 >= 0 && d5 <= d6) {
+    bary = {0, 0, 1};
+    return c;
+  }
   const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) { const float w = d2 / (d2 - d6); bary = {1 - w, 0, w}; return a + w * ac; }
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const float w = d2 / (d2 - d6);
+    bary = {1 - w, 0, w};
+    return a + w * ac;
+  }
   const float va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
     const float w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
@@ -386,7 +408,8 @@ class FaceBuilder {
   // ---- source classification -------------------------------------------------------------
   void classify_source_triangles() {
     auto all_on = [&](size_t t, const std::set<uint32_t>& loop) {
-      return loop.count(mesh_.triangles[t][0]) && loop.count(mesh_.triangles[t][1]) && loop.count(mesh_.triangles[t][2]);
+      return loop.count(mesh_.triangles[t][0]) && loop.count(mesh_.triangles[t][1]) &&
+             loop.count(mesh_.triangles[t][2]);
     };
     std::set<uint32_t> inner_loop(lm_.inner_upper.begin(), lm_.inner_upper.end());
     inner_loop.insert(lm_.inner_lower.begin(), lm_.inner_lower.end());
@@ -419,7 +442,8 @@ class FaceBuilder {
     if (lips.size() > 160) throw std::runtime_error("lip flood fill leaked out of the lips");
     for (size_t t : lips) {
       const vec3 centroid = (mesh_.positions[mesh_.triangles[t][0]] + mesh_.positions[mesh_.triangles[t][1]] +
-                             mesh_.positions[mesh_.triangles[t][2]]) / 3.0f;
+                             mesh_.positions[mesh_.triangles[t][2]]) /
+                            3.0f;
       (centroid.y > lip_midline_y(centroid.x) ? upper_lip_triangles_ : lower_lip_triangles_).insert(t);
     }
     for (size_t t : upper_lip_triangles_)
@@ -503,9 +527,12 @@ class FaceBuilder {
         if (std::abs(p.x - 0.5f * (x0 + x1)) > 0.6f * std::abs(x1 - x0) + 0.3f) continue;
         const bool on_upper = std::find(upper.begin() + 1, upper.end() - 1, v) != upper.end() - 1;
         const bool on_lower = std::find(lower.begin() + 1, lower.end() - 1, v) != lower.end() - 1;
-        if (on_upper) moved[v].y = raise_at(p.x);
-        else if (on_lower) moved[v].y = -0.25f * raise_at(p.x);
-        else if (!contour.count(v) && p.y > top) moved[v].y = raise_at(p.x) * gaussian(p.y - top, 0.55f);
+        if (on_upper)
+          moved[v].y = raise_at(p.x);
+        else if (on_lower)
+          moved[v].y = -0.25f * raise_at(p.x);
+        else if (!contour.count(v) && p.y > top)
+          moved[v].y = raise_at(p.x) * gaussian(p.y - top, 0.55f);
       }
     }
     for (size_t v = 0; v < moved.size(); ++v) asset_.points[v].position += moved[v];
@@ -525,12 +552,16 @@ class FaceBuilder {
       const float d = std::min(glm::distance(point(v), inner_corners[0]), glm::distance(point(v), inner_corners[1]));
       return 0.5f * gaussian(d, kLipCornerBlend);
     };
-    for (uint32_t v : upper_lip_points_) { weight[v] = corner_blend(v); pinned[v] = true; }
+    for (uint32_t v : upper_lip_points_) {
+      weight[v] = corner_blend(v);
+      pinned[v] = true;
+    }
     for (uint32_t v : lower_lip_points_) {
       weight[v] = upper_lip_points_.count(v) ? 0.5f : 1.0f - corner_blend(v);
       pinned[v] = true;
     }
-    for (uint32_t v : {lm_.inner_upper.front(), lm_.inner_upper.back(), lm_.outer_upper.front(), lm_.outer_upper.back()}) {
+    for (uint32_t v :
+         {lm_.inner_upper.front(), lm_.inner_upper.back(), lm_.outer_upper.front(), lm_.outer_upper.back()}) {
       weight[v] = 0.5f;
       pinned[v] = true;
     }
@@ -648,8 +679,8 @@ class FaceBuilder {
       for (size_t r = 0; r + 1 < grid.size(); ++r)
         for (size_t c = 0; c + 1 < grid[r].size(); ++c) {
           const uint32_t a = grid[r][c], b = grid[r][c + 1], d = grid[r + 1][c], e = grid[r + 1][c + 1];
-          const vec3 mid = 0.25f * (asset_.points[a].position + asset_.points[b].position +
-                                    asset_.points[d].position + asset_.points[e].position);
+          const vec3 mid = 0.25f * (asset_.points[a].position + asset_.points[b].position + asset_.points[d].position +
+                                    asset_.points[e].position);
           const vec3 out = mid - center;
           if (a != b) add_triangle(s, asset_, a, b, e, out);
           if (d != e) add_triangle(s, asset_, a, e, d, out);
@@ -670,7 +701,8 @@ class FaceBuilder {
       for (int s = 0; s < kSegments; ++s) {
         const float azimuth = 2.0f * kPi * float(s) / kSegments;
         auto at = [&](float p) {
-          return center + kEyeRadius * vec3(std::sin(p) * std::cos(azimuth), std::sin(p) * std::sin(azimuth), std::cos(p));
+          return center +
+                 kEyeRadius * vec3(std::sin(p) * std::cos(azimuth), std::sin(p) * std::sin(azimuth), std::cos(p));
         };
         const uint32_t id = ids[size_t(s)];
         asset_.target("pupil_dilate").delta[id] = at(polar * kPupilDilatedScale) - asset_.points[id].position;
@@ -729,9 +761,8 @@ class FaceBuilder {
         grid[size_t(row)].push_back(asset_.add_point(p));
       }
     ensure_surface("eyelids", {"eyelids", kSkinColor * vec3(0.97f, 0.93f, 0.93f), "", true, 0.3f, 0.5f});
-    add_grid(asset_.surface("eyelids"), asset_, grid, [&](size_t r, size_t c) {
-      return asset_.points[grid[r][c]].position - center;
-    });
+    add_grid(asset_.surface("eyelids"), asset_, grid,
+             [&](size_t r, size_t c) { return asset_.points[grid[r][c]].position - center; });
     for (int k = 1; k <= kLidInbetweens; ++k) {
       const float closure = float(k) / float(kLidInbetweens);
       Target& target = asset_.target("eyelid_close_" + std::to_string(k));
@@ -792,8 +823,8 @@ class FaceBuilder {
           const Embedding e = embed(asset_, mask_triangles_, p);
           const vec3 surface_point = e.barycentric.x * point(e.corners[0]) + e.barycentric.y * point(e.corners[1]) +
                                      e.barycentric.z * point(e.corners[2]);
-          const vec3 normal = glm::normalize(glm::cross(point(e.corners[1]) - point(e.corners[0]),
-                                                        point(e.corners[2]) - point(e.corners[0])));
+          const vec3 normal = glm::normalize(
+              glm::cross(point(e.corners[1]) - point(e.corners[0]), point(e.corners[2]) - point(e.corners[0])));
           // Raised most along the middle line, flush at the edges.
           const float lift = 0.02f + 0.07f * (1.0f - std::abs(2.0f * float(r) / kRows - 1.0f));
           Point q;
@@ -822,7 +853,9 @@ class FaceBuilder {
     mouth /= float(loop.size());
     mouth_center_ = mouth;
     const float half_width = std::abs(point(lm_.inner_upper.front()).x - mouth.x);
-    struct Ring { float a, b, depth; };
+    struct Ring {
+      float a, b, depth;
+    };
     const Ring rings[] = {{2.0f, 0.95f, 0.55f}, {2.35f, 1.55f, 1.5f}, {2.1f, 1.5f, 2.9f}, {1.2f, 1.0f, 3.6f}};
     std::vector<std::vector<uint32_t>> grid{loop};
     grid[0].push_back(loop.front());
@@ -886,7 +919,12 @@ class FaceBuilder {
       return xs.back();
     };
     // Column positions across the whole row, right to left, with tooth boundaries marked.
-    struct Column { float x; bool boundary; float within; float u; };
+    struct Column {
+      float x;
+      bool boundary;
+      float within;
+      float u;
+    };
     std::vector<Column> columns;
     const float scale = lengths.back() / total;
     std::vector<float> boundaries{0.0f};
@@ -929,7 +967,8 @@ class FaceBuilder {
       const float groove = c.boundary ? 0.06f : 0.0f;
       const vec3 front_root(a.x, root_y, a.y - groove);
       const vec3 front_edge(a.x, edge, a.y - groove);
-      const vec3 tip(a.x + in2.x * 0.5f * thickness * 0.4f, edge - direction * 0.02f, a.y + in2.y * 0.5f * thickness * 0.4f);
+      const vec3 tip(a.x + in2.x * 0.5f * thickness * 0.4f, edge - direction * 0.02f,
+                     a.y + in2.y * 0.5f * thickness * 0.4f);
       const vec3 back_edge(a.x + in2.x * thickness, edge + direction * 0.12f, a.y + in2.y * thickness);
       const vec3 back_root(a.x + in2.x * thickness, root_y, a.y + in2.y * thickness);
       grid[0].push_back(make(front_root, vec2(c.u, upper ? 0.0f : 1.0f)));
@@ -974,9 +1013,8 @@ class FaceBuilder {
       grid.push_back(ids);
     }
     ensure_surface("tongue", {"tongue", vec3(0.72f, 0.32f, 0.33f), "", false, 0.5f, 0.4f});
-    add_grid(asset_.surface("tongue"), asset_, grid, [&](size_t r, size_t c) {
-      return asset_.points[grid[r][c]].position - center;
-    });
+    add_grid(asset_.surface("tongue"), asset_, grid,
+             [&](size_t r, size_t c) { return asset_.points[grid[r][c]].position - center; });
   }
 
   // ---- back of head ----------------------------------------------------------------------------
@@ -1007,7 +1045,10 @@ class FaceBuilder {
       }
       const float crossing = std::clamp(0.5f * (lo + hi), kMinSkinBand, 0.95f);
       for (int r = 0; r <= kSkullRows; ++r) {
-        if (r == 0) { grid[0].push_back(oval[i]); continue; }
+        if (r == 0) {
+          grid[0].push_back(oval[i]);
+          continue;
+        }
         const float t = r <= kHairRow ? crossing * float(r) / kHairRow
                                       : glm::mix(crossing, 1.0f, float(r - kHairRow) / float(kSkullRows - kHairRow));
         Point p;
@@ -1020,9 +1061,7 @@ class FaceBuilder {
     SurfaceBuild head{"head", {"head", kSkinColor, "scalp.png", true, 0.2f, 0.6f}, {}, {}};
     SurfaceBuild hair{"hair", {"hair", kHairColor, "scalp.png", false, 0.25f, 0.5f}, {}, {}};
     SurfaceBuild all{"all", {}, {}, {}};
-    add_grid(all, asset_, grid, [&](size_t r, size_t col) {
-      return asset_.points[grid[r][col]].position - c;
-    });
+    add_grid(all, asset_, grid, [&](size_t r, size_t col) { return asset_.points[grid[r][col]].position - c; });
     // add_grid emits each quad's triangles in row order; rows below kHairRow are skin.
     for (size_t k = 0; k < all.triangles.size(); ++k) {
       const auto& t = all.triangles[k];
@@ -1046,7 +1085,8 @@ class FaceBuilder {
   }
   static vec3 scalp_point(vec2 uv) {
     const float azimuth = (uv.x - 0.5f) * 2.0f * kPi, elevation = (0.5f - uv.y) * kPi;
-    const vec3 q(std::cos(elevation) * std::sin(azimuth), std::sin(elevation), -std::cos(elevation) * std::cos(azimuth));
+    const vec3 q(std::cos(elevation) * std::sin(azimuth), std::sin(elevation),
+                 -std::cos(elevation) * std::cos(azimuth));
     return kSkullCenter + q * kSkullAxes;
   }
   // Hairline: high in front of the ears, low at the nape.
@@ -1072,8 +1112,8 @@ class FaceBuilder {
         const float up = std::sin(theta);
         const float half_width = kEarSize.x * (1.0f + 0.18f * up);
         const float a = t * half_width * std::cos(theta);  // along z: + toward the face
-        const float b = t * kEarSize.y * up;                // along y
-        const float back = 0.5f - 0.5f * a / kEarSize.x;    // 0 at the front edge, 1 at the back
+        const float b = t * kEarSize.y * up;               // along y
+        const float back = 0.5f - 0.5f * a / kEarSize.x;   // 0 at the front edge, 1 at the back
         float out = -0.15f + 0.85f * back * back + 0.22f * smoothstep(0.75f, 1.0f, t);
         out -= 0.4f * (1.0f - t * t) * smoothstep(0.9f, -0.2f, up) * back;  // the concha's bowl
         Point p;
@@ -1094,8 +1134,9 @@ class FaceBuilder {
     const vec3 corner_r = point(lm_.outer_upper.front()), corner_l = point(lm_.outer_upper.back());
     const vec3 corners[2] = {corner_r, corner_l};
     auto lip_amount = [&](uint32_t v) {
-      return (upper_lip_points_.count(v) || lower_lip_points_.count(v)) ? 1.0f
-             : gaussian(glm::distance(point(v), mouth_center_), 1.6f) * 0.6f;
+      return (upper_lip_points_.count(v) || lower_lip_points_.count(v))
+                 ? 1.0f
+                 : gaussian(glm::distance(point(v), mouth_center_), 1.6f) * 0.6f;
     };
     // Eye guard: brow motion fades out toward the upper lid contour so the opening keeps its shape.
     auto above_eye = [&](vec3 p, int side) {
@@ -1112,14 +1153,15 @@ class FaceBuilder {
       return std::max(gaussian(d, 1.1f), forehead) * above_eye(p, side);
     };
     auto inner_brow = [&](vec3 p, int side) {
-      const vec3 inner = 0.5f * (point(lm_.brow_upper[size_t(side)].back()) + point(lm_.brow_lower[size_t(side)].back()));
+      const vec3 inner =
+          0.5f * (point(lm_.brow_upper[size_t(side)].back()) + point(lm_.brow_lower[size_t(side)].back()));
       return gaussian(glm::distance(p, inner), 1.3f) * above_eye(p, side);
     };
     auto side_of = [](vec3 p) { return p.x < 0.0f ? 0 : 1; };
 
     // Create every target first: target() may grow the vector, which would move earlier ones.
-    for (const char* name : {"mouth_wide", "mouth_pucker", "smile", "frown", "upper_lip_raise", "brow_up",
-                             "brow_down", "brow_inner_up", "brow_inner_down", "brow_squeeze"})
+    for (const char* name : {"mouth_wide", "mouth_pucker", "smile", "frown", "upper_lip_raise", "brow_up", "brow_down",
+                             "brow_inner_up", "brow_inner_down", "brow_squeeze"})
       asset_.target(name);
     Target* mouth_wide = &asset_.target("mouth_wide");
     Target* pucker = &asset_.target("mouth_pucker");
@@ -1146,7 +1188,8 @@ class FaceBuilder {
         frown->delta[v] += gaussian(glm::distance(p, corner), 1.3f) * vec3(-0.1f * cs, -0.62f, -0.06f);
         // Cheeks rise with a smile.
         const vec3 cheek(corner.x + cs * 1.3f, corner.y + 2.0f, 0.0f);
-        const float cheek_near = gaussian(glm::length(vec2(p.x - cheek.x, p.y - cheek.y)), 1.5f) * smoothstep(2.0f, 4.0f, p.z);
+        const float cheek_near =
+            gaussian(glm::length(vec2(p.x - cheek.x, p.y - cheek.y)), 1.5f) * smoothstep(2.0f, 4.0f, p.z);
         smile->delta[v] += cheek_near * vec3(0.06f * cs, 0.38f, 0.22f);
       }
       const float lips = lip_amount(v);
@@ -1155,8 +1198,8 @@ class FaceBuilder {
       // Upper lip raise: the upper lip and the skin just above it, strongest either side of centre.
       if (!lower_lip_points_.count(v) || upper_lip_points_.count(v)) {
         const float above = smoothstep(mouth_center_.y - 0.1f, mouth_center_.y + 0.2f, p.y);
-        const float near = std::max(gaussian(glm::length(vec2(std::abs(p.x) - 0.9f, p.y - (mouth_center_.y + 0.6f))), 1.1f),
-                                    0.0f);
+        const float near =
+            std::max(gaussian(glm::length(vec2(std::abs(p.x) - 0.9f, p.y - (mouth_center_.y + 0.6f))), 1.1f), 0.0f);
         upper_lip->delta[v] += above * near * vec3(0.0f, 0.38f, 0.08f);
       }
       const int side = side_of(p);
@@ -1190,7 +1233,8 @@ class FaceBuilder {
         target.delta[e.point] = d;
       }
       float w = 0;
-      for (int k = 0; k < 3; ++k) w += e.embedding.barycentric[k] * asset_.points[e.embedding.corners[size_t(k)]].jaw_weight;
+      for (int k = 0; k < 3; ++k)
+        w += e.embedding.barycentric[k] * asset_.points[e.embedding.corners[size_t(k)]].jaw_weight;
       asset_.points[e.point].jaw_weight = w;
     }
     // The socket's inner ring and the cavity's rings follow their outer ring partly, so the
@@ -1198,7 +1242,8 @@ class FaceBuilder {
     for (int side = 0; side < 2; ++side) {
       const std::vector<uint32_t> loop = eye_loop(side);
       for (size_t i = 0; i < loop.size(); ++i)
-        for (Target& target : asset_.targets) target.delta[socket_inner_[size_t(side)][i]] = 0.6f * target.delta[loop[i]];
+        for (Target& target : asset_.targets)
+          target.delta[socket_inner_[size_t(side)][i]] = 0.6f * target.delta[loop[i]];
     }
     for (size_t r = 1; r + 1 < cavity_rings_.size(); ++r)
       for (size_t j = 0; j + 1 < cavity_rings_[r].size(); ++j)
@@ -1220,22 +1265,22 @@ class FaceBuilder {
   static constexpr vec3 kBrowColor{0.22f, 0.15f, 0.11f};
   static constexpr vec3 kHairColor{0.20f, 0.13f, 0.09f};
   static constexpr vec3 kIrisColor{0.33f, 0.42f, 0.30f};
-  static constexpr float kPupilAngle = 0.15f;  // radians from the eye's front pole, default size
+  static constexpr float kPupilAngle = 0.15f;         // radians from the eye's front pole, default size
   static constexpr float kPupilDilatedScale = 1.45f;  // the dilated edge stays inside the next iris ring (0.24)
   static constexpr float kPupilConstrictedScale = 0.5f;
   static constexpr float kIrisAngle = 0.47f;
   static constexpr float kLipCornerBlend = 0.45f;  // cm over which the lip weights meet at a corner
   static constexpr float kWeightSnap = 0.01f;
-  static constexpr float kEyeOpening = 0.2f;  // cm the upper lid is raised at rest, at its middle
+  static constexpr float kEyeOpening = 0.2f;     // cm the upper lid is raised at rest, at its middle
   static constexpr float kLidOvershoot = 0.12f;  // radians past the lower contour when closed
   static constexpr float kLidRootAbove = 0.55f;  // radians the lid shell reaches above the margin
   static constexpr int kLidRows = 6;
   static constexpr int kLidInbetweens = 4;
   static constexpr int kSkullRows = 20;
-  static constexpr int kHairRow = 8;           // rows 0..8 of each meridian are skin, the rest hair
-  static constexpr float kMinSkinBand = 0.01f;  // where the hair meets the face oval directly
-  static constexpr vec3 kEarRoot{7.7f, 1.2f, -3.7f};   // x mirrored per side
-  static constexpr vec2 kEarSize{1.4f, 2.8f};           // half width (front-back), half height: a 5.6 cm ear
+  static constexpr int kHairRow = 8;                  // rows 0..8 of each meridian are skin, the rest hair
+  static constexpr float kMinSkinBand = 0.01f;        // where the hair meets the face oval directly
+  static constexpr vec3 kEarRoot{7.7f, 1.2f, -3.7f};  // x mirrored per side
+  static constexpr vec2 kEarSize{1.4f, 2.8f};         // half width (front-back), half height: a 5.6 cm ear
   static constexpr vec3 kSkullCenter{0.0f, 1.5f, -3.6f};
   static constexpr vec3 kSkullAxes{7.95f, 11.3f, 9.8f};
 
@@ -1269,8 +1314,8 @@ json FaceBuilder::rig() const {
   };
   auto param = [](const char* name, const char* label, const char* group, double min, double max, double def,
                   const char* unit, const char* description) {
-    return json{{"name", name}, {"label", label}, {"group", group}, {"min", min}, {"max", max},
-                {"default", def}, {"unit", unit}, {"description", description}};
+    return json{{"name", name}, {"label", label}, {"group", group}, {"min", min},
+                {"max", max},   {"default", def}, {"unit", unit},   {"description", description}};
   };
   json parameters = json::array();
   json p;
@@ -1357,7 +1402,9 @@ struct Texture {
   }
   void set(int x, int y, vec3 c) {
     const size_t i = (size_t(y) * size_t(width) + size_t(x)) * 3;
-    rgb[i] = c.x; rgb[i + 1] = c.y; rgb[i + 2] = c.z;
+    rgb[i] = c.x;
+    rgb[i + 1] = c.y;
+    rgb[i + 2] = c.z;
   }
 };
 
@@ -1415,7 +1462,9 @@ void FaceBuilder::write_textures(const fs::path& dir) const {
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {
           const vec2 p(float(x) + 0.5f, float(y) + 0.5f);
-          auto edge = [](vec2 p0, vec2 p1, vec2 q) { return (p1.x - p0.x) * (q.y - p0.y) - (p1.y - p0.y) * (q.x - p0.x); };
+          auto edge = [](vec2 p0, vec2 p1, vec2 q) {
+            return (p1.x - p0.x) * (q.y - p0.y) - (p1.y - p0.y) * (q.x - p0.x);
+          };
           const float e0 = edge(a, b, p), e1 = edge(b, c, p), e2 = edge(c, a, p);
           const bool inside = (e0 >= 0 && e1 >= 0 && e2 >= 0) || (e0 <= 0 && e1 <= 0 && e2 <= 0);
           float m = inside ? 1.0f : 0.0f;
@@ -1433,11 +1482,15 @@ void FaceBuilder::write_textures(const fs::path& dir) const {
         if (m <= 0) continue;
         const float u = (float(x) + 0.5f) / kSize, v = (float(y) + 0.5f) / kSize;
         const float lines = 0.5f + 0.5f * std::sin(u * 900.0f + 6.0f * fractal_noise(u * 40, v * 40, 5, 2));
-        const vec3 lip = kLipColor * (1.0f - 0.06f * lines) * (1.0f + 0.05f * (fractal_noise(u * 60, v * 60, 7, 3) - 0.5f));
+        const vec3 lip =
+            kLipColor * (1.0f - 0.06f * lines) * (1.0f + 0.05f * (fractal_noise(u * 60, v * 60, 7, 3) - 0.5f));
         skin.set(x, y, glm::mix(skin.get(x, y), lip, m));
       }
     // Forehead scratches: three slightly wavy, reddened lines above the right brow.
-    struct Scratch { vec2 from, to; float width; };
+    struct Scratch {
+      vec2 from, to;
+      float width;
+    };
     const Scratch scratches[] = {{{0.38f, 0.085f}, {0.52f, 0.16f}, 2.2f},
                                  {{0.41f, 0.07f}, {0.55f, 0.145f}, 1.6f},
                                  {{0.36f, 0.11f}, {0.47f, 0.17f}, 1.3f}};
@@ -1513,7 +1566,8 @@ void FaceBuilder::write_textures(const fs::path& dir) const {
         const float r = glm::length(d);
         const float angle = std::atan2(d.y, d.x);
         vec3 c(0.95f, 0.94f, 0.92f);
-        const float vein = smoothstep(0.9f, 1.0f, fractal_noise(angle * 12.0f, r * 30.0f, 51, 3)) * smoothstep(0.3f, 0.48f, r);
+        const float vein =
+            smoothstep(0.9f, 1.0f, fractal_noise(angle * 12.0f, r * 30.0f, 51, 3)) * smoothstep(0.3f, 0.48f, r);
         c = glm::mix(c, vec3(0.8f, 0.35f, 0.35f), 0.5f * vein);
         if (r < iris_r * 1.04f) {
           const float fibres = fractal_noise(angle * 40.0f, r * 8.0f, 53, 3);
@@ -1569,7 +1623,10 @@ int add_accessor(tinygltf::Model& gltf, int view, int component_type, size_t cou
 
 void bounds(const std::vector<vec3>& values, std::vector<double>& min, std::vector<double>& max) {
   vec3 lo(INFINITY), hi(-INFINITY);
-  for (const vec3& v : values) { lo = glm::min(lo, v); hi = glm::max(hi, v); }
+  for (const vec3& v : values) {
+    lo = glm::min(lo, v);
+    hi = glm::max(hi, v);
+  }
   if (values.empty()) lo = hi = vec3(0.0f);
   min = {lo.x, lo.y, lo.z};
   max = {hi.x, hi.y, hi.z};
@@ -1655,24 +1712,24 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
     primitive.mode = TINYGLTF_MODE_TRIANGLES;
     std::vector<double> min, max;
     bounds(positions, min, max);
-    primitive.attributes["POSITION"] = add_accessor(
-        gltf, add_view(gltf, bin, positions.data(), positions.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, positions.size(), TINYGLTF_TYPE_VEC3, min, max);
-    primitive.attributes["NORMAL"] = add_accessor(
-        gltf, add_view(gltf, bin, normals.data(), normals.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, normals.size(), TINYGLTF_TYPE_VEC3);
-    primitive.attributes["TEXCOORD_0"] = add_accessor(
-        gltf, add_view(gltf, bin, uvs.data(), uvs.size() * 8, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, uvs.size(), TINYGLTF_TYPE_VEC2);
-    primitive.attributes["JOINTS_0"] = add_accessor(
-        gltf, add_view(gltf, bin, joints.data(), joints.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, joints.size(), TINYGLTF_TYPE_VEC4);
-    primitive.attributes["WEIGHTS_0"] = add_accessor(
-        gltf, add_view(gltf, bin, weights.data(), weights.size() * 16, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, weights.size(), TINYGLTF_TYPE_VEC4);
-    primitive.attributes["_WELD"] = add_accessor(
-        gltf, add_view(gltf, bin, weld.data(), weld.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, weld.size(), TINYGLTF_TYPE_SCALAR);
+    primitive.attributes["POSITION"] =
+        add_accessor(gltf, add_view(gltf, bin, positions.data(), positions.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, positions.size(), TINYGLTF_TYPE_VEC3, min, max);
+    primitive.attributes["NORMAL"] =
+        add_accessor(gltf, add_view(gltf, bin, normals.data(), normals.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, normals.size(), TINYGLTF_TYPE_VEC3);
+    primitive.attributes["TEXCOORD_0"] =
+        add_accessor(gltf, add_view(gltf, bin, uvs.data(), uvs.size() * 8, TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, uvs.size(), TINYGLTF_TYPE_VEC2);
+    primitive.attributes["JOINTS_0"] =
+        add_accessor(gltf, add_view(gltf, bin, joints.data(), joints.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, joints.size(), TINYGLTF_TYPE_VEC4);
+    primitive.attributes["WEIGHTS_0"] =
+        add_accessor(gltf, add_view(gltf, bin, weights.data(), weights.size() * 16, TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, weights.size(), TINYGLTF_TYPE_VEC4);
+    primitive.attributes["_WELD"] =
+        add_accessor(gltf, add_view(gltf, bin, weld.data(), weld.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, weld.size(), TINYGLTF_TYPE_SCALAR);
     primitive.indices = add_accessor(
         gltf, add_view(gltf, bin, indices.data(), indices.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
         TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, indices.size(), TINYGLTF_TYPE_SCALAR);
@@ -1699,7 +1756,8 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
       }
       std::vector<double> dmin, dmax;
       bounds(dense, dmin, dmax);
-      const int accessor = add_accessor(gltf, -1, TINYGLTF_COMPONENT_TYPE_FLOAT, points.size(), TINYGLTF_TYPE_VEC3, dmin, dmax);
+      const int accessor =
+          add_accessor(gltf, -1, TINYGLTF_COMPONENT_TYPE_FLOAT, points.size(), TINYGLTF_TYPE_VEC3, dmin, dmax);
       auto& sparse = gltf.accessors[size_t(accessor)].sparse;
       sparse.isSparse = true;
       sparse.count = int(moved.size());

@@ -25,8 +25,8 @@ struct DeformJob {
   Status run() const;  // validates first; on error the outputs are untouched
 };
 
-Status deform_into(const FaceModel& model, std::span<const double> parameters,
-                   std::span<glm::vec3> positions, std::span<glm::vec3> normals);
+Status deform_into(const FaceModel& model, std::span<const double> parameters, std::span<glm::vec3> positions,
+                   std::span<glm::vec3> normals);
 
 struct DeformedMesh {
   std::vector<glm::vec3> positions;
@@ -35,7 +35,6 @@ struct DeformedMesh {
 Result<DeformedMesh> deform(const FaceModel& model, std::span<const double> parameters);
 
 // Area-weighted vertex normals, shared across each normal group.
-void compute_normals_into(const FaceModel& model, std::span<const glm::vec3> positions,
-                          std::span<glm::vec3> normals);
+void compute_normals_into(const FaceModel& model, std::span<const glm::vec3> positions, std::span<glm::vec3> normals);
 
 }  // namespace mien

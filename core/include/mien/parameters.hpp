@@ -22,8 +22,7 @@ Status validate_parameter(const Parameter& parameter, double value);
 Status validate_parameters(const FaceModel& model, std::span<const double> values);
 
 // Applies name=value pairs on top of `base`; unknown names and invalid values are errors.
-Result<ParameterValues> apply_named_values(const FaceModel& model, ParameterValues base,
-                                           const NamedValues& named);
+Result<ParameterValues> apply_named_values(const FaceModel& model, ParameterValues base, const NamedValues& named);
 
 // For editors: pulls a value into its range (NaN becomes the default).
 double clamp_parameter(const Parameter& parameter, double value);

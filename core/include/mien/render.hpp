@@ -62,11 +62,10 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   // Draws already-deformed vertices (model.vertex_count() each).
-  Result<Image> render(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals,
-                       const Scene& scene, int width, int height);
+  Result<Image> render(std::span<const glm::vec3> positions, std::span<const glm::vec3> normals, const Scene& scene,
+                       int width, int height);
   // Deforms `parameters` into the renderer's own buffers, then draws.
-  Result<Image> render_parameters(std::span<const double> parameters, const Scene& scene, int width,
-                                  int height);
+  Result<Image> render_parameters(std::span<const double> parameters, const Scene& scene, int width, int height);
 
   std::string gl_renderer() const;  // e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
   std::string gl_version() const;

@@ -4,11 +4,16 @@ namespace mien::io {
 
 nlohmann::json to_json(const tinygltf::Value& value) {
   switch (value.Type()) {
-    case tinygltf::NULL_TYPE: return nullptr;
-    case tinygltf::BOOL_TYPE: return value.Get<bool>();
-    case tinygltf::INT_TYPE: return value.Get<int>();
-    case tinygltf::REAL_TYPE: return value.Get<double>();
-    case tinygltf::STRING_TYPE: return value.Get<std::string>();
+    case tinygltf::NULL_TYPE:
+      return nullptr;
+    case tinygltf::BOOL_TYPE:
+      return value.Get<bool>();
+    case tinygltf::INT_TYPE:
+      return value.Get<int>();
+    case tinygltf::REAL_TYPE:
+      return value.Get<double>();
+    case tinygltf::STRING_TYPE:
+      return value.Get<std::string>();
     case tinygltf::ARRAY_TYPE: {
       nlohmann::json array = nlohmann::json::array();
       for (size_t i = 0; i < value.ArrayLen(); ++i) array.push_back(to_json(value.Get(int(i))));
@@ -19,17 +24,22 @@ nlohmann::json to_json(const tinygltf::Value& value) {
       for (const auto& key : value.Keys()) object[key] = to_json(value.Get(key));
       return object;
     }
-    default: return nullptr;  // binary values never occur in JSON extras
+    default:
+      return nullptr;  // binary values never occur in JSON extras
   }
 }
 
 tinygltf::Value to_gltf_value(const nlohmann::json& json) {
   switch (json.type()) {
-    case nlohmann::json::value_t::boolean: return tinygltf::Value(json.get<bool>());
+    case nlohmann::json::value_t::boolean:
+      return tinygltf::Value(json.get<bool>());
     case nlohmann::json::value_t::number_integer:
-    case nlohmann::json::value_t::number_unsigned: return tinygltf::Value(json.get<int>());
-    case nlohmann::json::value_t::number_float: return tinygltf::Value(json.get<double>());
-    case nlohmann::json::value_t::string: return tinygltf::Value(json.get<std::string>());
+    case nlohmann::json::value_t::number_unsigned:
+      return tinygltf::Value(json.get<int>());
+    case nlohmann::json::value_t::number_float:
+      return tinygltf::Value(json.get<double>());
+    case nlohmann::json::value_t::string:
+      return tinygltf::Value(json.get<std::string>());
     case nlohmann::json::value_t::array: {
       tinygltf::Value::Array array;
       for (const auto& item : json) array.push_back(to_gltf_value(item));
@@ -40,7 +50,8 @@ tinygltf::Value to_gltf_value(const nlohmann::json& json) {
       for (const auto& [key, item] : json.items()) object[key] = to_gltf_value(item);
       return tinygltf::Value(std::move(object));
     }
-    default: return tinygltf::Value();
+    default:
+      return tinygltf::Value();
   }
 }
 

@@ -2,8 +2,8 @@
 // asset's `extras` is read and written with one JSON library.
 #pragma once
 
-#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
+#include <nlohmann/json.hpp>
 
 namespace mien::io {
 

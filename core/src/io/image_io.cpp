@@ -18,7 +18,9 @@ std::string lower(std::string_view s) {
 }
 
 // OpenImageIO picks its writer by file name; these names never touch the disk (ioproxy).
-std::string proxy_name(ImageFormat format) { return "memory." + std::string(image_format_extension(format)); }
+std::string proxy_name(ImageFormat format) {
+  return "memory." + std::string(image_format_extension(format));
+}
 
 // The format of encoded bytes, from their magic numbers.
 std::optional<ImageFormat> sniff(std::span<const uint8_t> b) {
@@ -41,9 +43,14 @@ void configure(OIIO::ImageSpec& spec, ImageFormat format) {
       spec.attribute("png:compressionLevel", kPngCompressionLevel);
       spec.attribute("png:filter", 8);  // PNG_FILTER_NONE
       break;
-    case ImageFormat::jpeg: spec.attribute("Compression", "jpeg:" + std::to_string(kJpegQuality)); break;
-    case ImageFormat::webp: spec.attribute("Compression", "webp:" + std::to_string(kWebpQuality)); break;
-    default: break;
+    case ImageFormat::jpeg:
+      spec.attribute("Compression", "jpeg:" + std::to_string(kJpegQuality));
+      break;
+    case ImageFormat::webp:
+      spec.attribute("Compression", "webp:" + std::to_string(kWebpQuality));
+      break;
+    default:
+      break;
   }
 }
 
@@ -82,32 +89,47 @@ std::optional<ImageFormat> image_format_from_path(const std::filesystem::path& p
 
 std::string_view image_format_name(ImageFormat format) {
   switch (format) {
-    case ImageFormat::png: return "png";
-    case ImageFormat::bmp: return "bmp";
-    case ImageFormat::jpeg: return "jpeg";
-    case ImageFormat::webp: return "webp";
-    case ImageFormat::gif: return "gif";
-    case ImageFormat::tiff: return "tiff";
+    case ImageFormat::png:
+      return "png";
+    case ImageFormat::bmp:
+      return "bmp";
+    case ImageFormat::jpeg:
+      return "jpeg";
+    case ImageFormat::webp:
+      return "webp";
+    case ImageFormat::gif:
+      return "gif";
+    case ImageFormat::tiff:
+      return "tiff";
   }
   return "png";
 }
 
 std::string_view image_format_extension(ImageFormat format) {
   switch (format) {
-    case ImageFormat::jpeg: return "jpg";
-    case ImageFormat::tiff: return "tif";
-    default: return image_format_name(format);
+    case ImageFormat::jpeg:
+      return "jpg";
+    case ImageFormat::tiff:
+      return "tif";
+    default:
+      return image_format_name(format);
   }
 }
 
 std::string_view image_mime_type(ImageFormat format) {
   switch (format) {
-    case ImageFormat::png: return "image/png";
-    case ImageFormat::bmp: return "image/bmp";
-    case ImageFormat::jpeg: return "image/jpeg";
-    case ImageFormat::webp: return "image/webp";
-    case ImageFormat::gif: return "image/gif";
-    case ImageFormat::tiff: return "image/tiff";
+    case ImageFormat::png:
+      return "image/png";
+    case ImageFormat::bmp:
+      return "image/bmp";
+    case ImageFormat::jpeg:
+      return "image/jpeg";
+    case ImageFormat::webp:
+      return "image/webp";
+    case ImageFormat::gif:
+      return "image/gif";
+    case ImageFormat::tiff:
+      return "image/tiff";
   }
   return "application/octet-stream";
 }

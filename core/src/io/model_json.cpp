@@ -5,8 +5,8 @@ namespace mien {
 using nlohmann::json;
 
 json describe_parameter(const Parameter& p) {
-  return json{{"name", p.name}, {"label", p.label}, {"group", p.group}, {"min", p.min}, {"max", p.max},
-              {"default", p.default_value}, {"unit", p.unit}, {"description", p.description}};
+  return json{{"name", p.name}, {"label", p.label},           {"group", p.group}, {"min", p.min},
+              {"max", p.max},   {"default", p.default_value}, {"unit", p.unit},   {"description", p.description}};
 }
 
 json describe_model(const FaceModel& model) {
@@ -15,13 +15,14 @@ json describe_model(const FaceModel& model) {
   json surfaces = json::array();
   for (const Surface& s : model.surfaces) {
     const glm::vec3 c = s.material.base_color;
-    surfaces.push_back({{"name", s.name},
-                        {"vertices", s.vertex_count},
-                        {"triangles", s.index_count / 3},
-                        {"material",
-                         {{"color", {c.r, c.g, c.b}},
-                          {"texture", s.material.texture.empty() ? json(nullptr) : json(s.material.texture.filename().string())},
-                          {"skin_tinted", s.material.skin_tinted}}}});
+    surfaces.push_back(
+        {{"name", s.name},
+         {"vertices", s.vertex_count},
+         {"triangles", s.index_count / 3},
+         {"material",
+          {{"color", {c.r, c.g, c.b}},
+           {"texture", s.material.texture.empty() ? json(nullptr) : json(s.material.texture.filename().string())},
+           {"skin_tinted", s.material.skin_tinted}}}});
   }
   json targets = json::array();
   for (const MorphTarget& t : model.targets) targets.push_back({{"name", t.name}, {"vertices", t.vertices.size()}});
@@ -37,8 +38,9 @@ json describe_model(const FaceModel& model) {
               {"surfaces", surfaces},
               {"morph_targets", targets},
               {"joints", joints},
-              {"bounds", {{"min", {model.bounds_min.x, model.bounds_min.y, model.bounds_min.z}},
-                          {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}}};
+              {"bounds",
+               {{"min", {model.bounds_min.x, model.bounds_min.y, model.bounds_min.z}},
+                {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}}};
 }
 
 json describe_expressions(const FaceModel& model, const ExpressionLibrary& library) {

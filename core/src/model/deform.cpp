@@ -48,8 +48,7 @@ Status DeformJob::validate() const {
   if (model == nullptr) return Error{"deform: no model"};
   if (positions.size() != model->vertex_count() || normals.size() != model->vertex_count())
     return Error{"deform: output buffers need " + std::to_string(model->vertex_count()) + " elements, got " +
-                 std::to_string(positions.size()) + " positions and " + std::to_string(normals.size()) +
-                 " normals"};
+                 std::to_string(positions.size()) + " positions and " + std::to_string(normals.size()) + " normals"};
   return validate_parameters(*model, parameters);
 }
 
@@ -99,8 +98,10 @@ Status DeformJob::run() const {
   }
   for (size_t v = 0; v < m.vertex_count(); ++v) {
     const uint8_t rigid = m.rigid_normal_joint[v];
-    if (rigid != FaceModel::kBlended) normals[v] = joints[rigid].linear * m.rest_normals[v];
-    else if (group[v] != v) normals[v] = normals[group[v]];
+    if (rigid != FaceModel::kBlended)
+      normals[v] = joints[rigid].linear * m.rest_normals[v];
+    else if (group[v] != v)
+      normals[v] = normals[group[v]];
   }
   return Status::success();
 }
@@ -114,13 +115,11 @@ Result<DeformedMesh> deform(const FaceModel& model, std::span<const double> para
   DeformedMesh mesh;
   mesh.positions.resize(model.vertex_count());
   mesh.normals.resize(model.vertex_count());
-  if (Status status = deform_into(model, parameters, mesh.positions, mesh.normals); !status.ok())
-    return status.error();
+  if (Status status = deform_into(model, parameters, mesh.positions, mesh.normals); !status.ok()) return status.error();
   return mesh;
 }
 
-void compute_normals_into(const FaceModel& model, std::span<const glm::vec3> positions,
-                          std::span<glm::vec3> normals) {
+void compute_normals_into(const FaceModel& model, std::span<const glm::vec3> positions, std::span<glm::vec3> normals) {
   const uint32_t* group = model.normal_group.data();
   std::memset(static_cast<void*>(normals.data()), 0, normals.size() * sizeof(glm::vec3));
   const std::vector<uint32_t>& indices = model.indices;

@@ -30,9 +30,11 @@ Result<ExpressionLibrary> ExpressionLibrary::load(const std::filesystem::path& f
       named.emplace_back(name, value.get<double>());
     }
     auto values = apply_named_values(model, default_parameters(model), named);
-    if (!values.ok()) return Error{"expressions " + file.string() + ": '" + expression.name + "': " + values.error().message};
+    if (!values.ok())
+      return Error{"expressions " + file.string() + ": '" + expression.name + "': " + values.error().message};
     expression.values = std::move(values).value();
-    if (library.find(expression.name)) return Error{"expressions " + file.string() + ": '" + expression.name + "' is listed twice"};
+    if (library.find(expression.name))
+      return Error{"expressions " + file.string() + ": '" + expression.name + "' is listed twice"};
     library.expressions_.push_back(std::move(expression));
   }
   if (library.expressions_.empty() || library.expressions_.front().name != "neutral")
@@ -74,6 +76,8 @@ Result<ParameterValues> blend_expressions(const FaceModel& model, const Expressi
   return blend_parameters(model, library.neutral().values, terms);
 }
 
-std::filesystem::path default_expressions_path() { return default_data_dir() / "expressions.json"; }
+std::filesystem::path default_expressions_path() {
+  return default_data_dir() / "expressions.json";
+}
 
 }  // namespace mien

@@ -1,15 +1,15 @@
 #include "mien/face_model.hpp"
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <map>
-#include <unistd.h>
 
+#include <tiny_gltf.h>
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
-#include <tiny_gltf.h>
 
 #include "io/gltf_value.hpp"
 #include "mien/deform.hpp"
@@ -35,7 +35,9 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
   auto read_element = [&](const unsigned char* src, float* dst, int component_type, bool normalized) {
     for (int c = 0; c < components; ++c) {
       switch (component_type) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&dst[c], src + 4 * c, 4); break;
+        case TINYGLTF_COMPONENT_TYPE_FLOAT:
+          std::memcpy(&dst[c], src + 4 * c, 4);
+          break;
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
           dst[c] = float(src[c]) / (normalized ? 255.0f : 1.0f);
           break;
@@ -45,7 +47,8 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
           dst[c] = float(v) / (normalized ? 65535.0f : 1.0f);
           break;
         }
-        default: dst[c] = 0.0f;
+        default:
+          dst[c] = 0.0f;
       }
     }
   };
@@ -57,11 +60,12 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
     const tinygltf::Buffer& buffer = gltf.buffers[size_t(view.buffer)];
     const size_t stride = view.byteStride ? view.byteStride : size_t(component_size * components);
     const size_t begin = view.byteOffset + accessor.byteOffset;
-    if (accessor.count > 0 && begin + stride * (accessor.count - 1) + size_t(component_size * components) > buffer.data.size())
+    if (accessor.count > 0 &&
+        begin + stride * (accessor.count - 1) + size_t(component_size * components) > buffer.data.size())
       return Error{"accessor " + std::to_string(index) + " reads past its buffer"};
     for (size_t i = 0; i < accessor.count; ++i)
-      read_element(buffer.data.data() + begin + i * stride, &out[i * size_t(components)],
-                   accessor.componentType, accessor.normalized);
+      read_element(buffer.data.data() + begin + i * stride, &out[i * size_t(components)], accessor.componentType,
+                   accessor.normalized);
   }
   if (accessor.sparse.isSparse) {
     const auto& sparse = accessor.sparse;
@@ -79,12 +83,18 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
     for (int i = 0; i < sparse.count; ++i) {
       uint32_t target = 0;
       const unsigned char* src = index_data.data() + index_begin + size_t(i) * size_t(index_size);
-      if (index_size == 1) target = *src;
-      else if (index_size == 2) { uint16_t v; std::memcpy(&v, src, 2); target = v; }
-      else std::memcpy(&target, src, 4);
-      if (target >= accessor.count) return Error{"sparse accessor " + std::to_string(index) + " has an index out of range"};
-      read_element(value_data.data() + value_begin + size_t(i) * element_size,
-                   &out[target * size_t(components)], accessor.componentType, accessor.normalized);
+      if (index_size == 1)
+        target = *src;
+      else if (index_size == 2) {
+        uint16_t v;
+        std::memcpy(&v, src, 2);
+        target = v;
+      } else
+        std::memcpy(&target, src, 4);
+      if (target >= accessor.count)
+        return Error{"sparse accessor " + std::to_string(index) + " has an index out of range"};
+      read_element(value_data.data() + value_begin + size_t(i) * element_size, &out[target * size_t(components)],
+                   accessor.componentType, accessor.normalized);
     }
   }
   return out;
@@ -101,9 +111,14 @@ Result<std::vector<uint32_t>> read_indices(const tinygltf::Model& gltf, int inde
   std::vector<uint32_t> out(accessor.count);
   for (size_t i = 0; i < accessor.count; ++i) {
     const unsigned char* src = data.data() + begin + i * size_t(size);
-    if (size == 1) out[i] = *src;
-    else if (size == 2) { uint16_t v; std::memcpy(&v, src, 2); out[i] = v; }
-    else std::memcpy(&out[i], src, 4);
+    if (size == 1)
+      out[i] = *src;
+    else if (size == 2) {
+      uint16_t v;
+      std::memcpy(&v, src, 2);
+      out[i] = v;
+    } else
+      std::memcpy(&out[i], src, 4);
   }
   return out;
 }
@@ -129,8 +144,7 @@ Status read_rig(const json& rig, FaceModel& model, const std::map<std::string, i
     if (!(parameter.min < parameter.max) || parameter.default_value < parameter.min ||
         parameter.default_value > parameter.max)
       return Error{"parameter '" + parameter.name + "' has an empty range or a default outside it"};
-    if (model.find_parameter(parameter.name) >= 0)
-      return Error{"parameter '" + parameter.name + "' is listed twice"};
+    if (model.find_parameter(parameter.name) >= 0) return Error{"parameter '" + parameter.name + "' is listed twice"};
     for (const json& m : p.value("morphs", json::array())) {
       MorphDriver driver;
       const std::string target = m.at("target").get<std::string>();
@@ -146,8 +160,7 @@ Status read_rig(const json& rig, FaceModel& model, const std::map<std::string, i
       RotationDriver driver;
       const std::string joint = r.at("joint").get<std::string>();
       driver.joint = model.find_joint(joint);
-      if (driver.joint < 0)
-        return Error{"parameter '" + parameter.name + "' turns unknown joint '" + joint + "'"};
+      if (driver.joint < 0) return Error{"parameter '" + parameter.name + "' turns unknown joint '" + joint + "'"};
       const auto axis = r.at("axis").get<std::vector<double>>();
       driver.axis = glm::normalize(vec3_from(axis, glm::vec3(1, 0, 0)));
       driver.degrees_per_unit = r.at("degrees_per_unit").get<double>();
@@ -241,10 +254,9 @@ void FaceModel::finalize() {
 Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::path& gltf_file) {
   tinygltf::TinyGLTF loader;
   // Textures are read by the renderer through OpenImageIO, not here.
-  loader.SetImageLoader(
-      [](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
-         void*) { return true; },
-      nullptr);
+  loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
+                           void*) { return true; },
+                        nullptr);
   tinygltf::Model gltf;
   std::string error_text, warning_text;
   if (!std::filesystem::exists(gltf_file)) return load_error(gltf_file, "file not found");
@@ -347,11 +359,13 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::
       glm::u8vec4 joint_index;
       for (int k = 0; k < 4; ++k) {
         const float j = (*joints)[4 * i + size_t(k)];
-        if (j < 0 || j >= float(model->joints.size())) return load_error(gltf_file, surface.name + ": joint index out of range");
+        if (j < 0 || j >= float(model->joints.size()))
+          return load_error(gltf_file, surface.name + ": joint index out of range");
         joint_index[k] = uint8_t(j);
       }
       model->joint_indices.push_back(joint_index);
-      model->joint_weights.emplace_back((*weights)[4 * i], (*weights)[4 * i + 1], (*weights)[4 * i + 2], (*weights)[4 * i + 3]);
+      model->joint_weights.emplace_back((*weights)[4 * i], (*weights)[4 * i + 1], (*weights)[4 * i + 2],
+                                        (*weights)[4 * i + 3]);
     }
     // _WELD holds each vertex's point number, shared by the copies of one point across
     // surfaces and UV splits (an application-specific attribute, glTF §3.7.2.1).
@@ -375,7 +389,7 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::
       if (found == primitive.targets[t].end()) continue;
       auto deltas = read_floats(gltf, found->second, 3);
       if (!deltas.ok() || deltas->size() != count * 3)
-        return load_error(gltf_file, surface.name + ": bad morph target " + target_names[t] + 
+        return load_error(gltf_file, surface.name + ": bad morph target " + target_names[t] +
                                          (deltas.ok() ? std::string(": wrong count") : ": " + deltas.error().message));
       for (size_t i = 0; i < count; ++i) {
         const glm::vec3 d((*deltas)[3 * i], (*deltas)[3 * i + 1], (*deltas)[3 * i + 2]);
@@ -426,6 +440,8 @@ std::filesystem::path default_data_dir() {
   return MIEN_SOURCE_DATA_DIR;
 }
 
-std::filesystem::path default_face_path() { return default_data_dir() / "face.gltf"; }
+std::filesystem::path default_face_path() {
+  return default_data_dir() / "face.gltf";
+}
 
 }  // namespace mien

@@ -27,8 +27,8 @@ Status validate_parameter(const Parameter& parameter, double value) {
     return Error{"parameter '" + parameter.name + "': value " + format_number(value) +
                  " is not a finite number (range " + range + ")"};
   if (value < parameter.min || value > parameter.max)
-    return Error{"parameter '" + parameter.name + "': value " + format_number(value) +
-                 " is outside its range " + range};
+    return Error{"parameter '" + parameter.name + "': value " + format_number(value) + " is outside its range " +
+                 range};
   return Status::success();
 }
 
@@ -41,14 +41,12 @@ Status validate_parameters(const FaceModel& model, std::span<const double> value
   return Status::success();
 }
 
-Result<ParameterValues> apply_named_values(const FaceModel& model, ParameterValues base,
-                                           const NamedValues& named) {
+Result<ParameterValues> apply_named_values(const FaceModel& model, ParameterValues base, const NamedValues& named) {
   if (base.size() != model.parameters.size()) base = default_parameters(model);
   for (const auto& [name, value] : named) {
     const int index = model.find_parameter(name);
     if (index < 0) return Error{"unknown parameter '" + name + "'"};
-    if (Status status = validate_parameter(model.parameters[size_t(index)], value); !status.ok())
-      return status.error();
+    if (Status status = validate_parameter(model.parameters[size_t(index)], value); !status.ok()) return status.error();
     base[size_t(index)] = value;
   }
   return base;

@@ -22,8 +22,8 @@ void switch_away_from_current(Context* next) {
 
 template <class GetProc>
 Status load_api(Api& api, GetProc get_proc) {
-#define MIEN_GL_LOAD(type, name)                                                   \
-  api.name = reinterpret_cast<type>(get_proc("gl" #name));                         \
+#define MIEN_GL_LOAD(type, name)                           \
+  api.name = reinterpret_cast<type>(get_proc("gl" #name)); \
   if (api.name == nullptr) return Error{"OpenGL function gl" #name " is missing"};
   MIEN_GL_FUNCTIONS(MIEN_GL_LOAD)
 #undef MIEN_GL_LOAD
@@ -42,9 +42,17 @@ class OsmesaContext final : public Context {
   void release() override { OSMesaMakeCurrent(nullptr, nullptr, GL_UNSIGNED_BYTE, 0, 0); }
 
   Status init() {
-    const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE,
-                              OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                              OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+    const int attributes[] = {OSMESA_FORMAT,
+                              OSMESA_RGBA,
+                              OSMESA_DEPTH_BITS,
+                              0,
+                              OSMESA_PROFILE,
+                              OSMESA_CORE_PROFILE,
+                              OSMESA_CONTEXT_MAJOR_VERSION,
+                              3,
+                              OSMESA_CONTEXT_MINOR_VERSION,
+                              3,
+                              0};
     context_ = OSMesaCreateContextAttribs(attributes, nullptr);
     if (!context_) return Error{"OSMesa could not create an OpenGL 3.3 core context"};
     if (Status s = make_current(); !s.ok()) return s;
@@ -54,8 +62,7 @@ class OsmesaContext final : public Context {
   Status make_current() override {
     if (current_context == this) return Status::success();
     switch_away_from_current(this);
-    if (!OSMesaMakeCurrent(context_, pixel_, GL_UNSIGNED_BYTE, 1, 1))
-      return Error{"OSMesaMakeCurrent failed"};
+    if (!OSMesaMakeCurrent(context_, pixel_, GL_UNSIGNED_BYTE, 1, 1)) return Error{"OSMesaMakeCurrent failed"};
     current_context = this;
     return Status::success();
   }
@@ -83,9 +90,9 @@ class EglContext final : public Context {
     EGLConfig config = nullptr;
     EGLint count = 0;
     if (!eglChooseConfig(display_, config_attributes, &config, 1, &count) || count == 0) config = nullptr;
-    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                         EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                         EGL_NONE};
+    const EGLint context_attributes[] = {
+        EGL_CONTEXT_MAJOR_VERSION,           3,       EGL_CONTEXT_MINOR_VERSION, 3, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+        EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, context_attributes);
     if (context_ == EGL_NO_CONTEXT) return Error{"EGL could not create an OpenGL 3.3 core context"};
     if (Status s = make_current(); !s.ok()) return s;

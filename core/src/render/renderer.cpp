@@ -118,7 +118,7 @@ struct Renderer::State {
   std::vector<GLuint> surface_textures;  // per surface, 0 when untextured
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, resolve_fbo = 0, resolve_color = 0;
   int fbo_width = 0, fbo_height = 0;
-  Bounds reach;  // what the camera frames
+  Bounds reach;                               // what the camera frames
   std::vector<glm::vec3> positions, normals;  // render_parameters' own buffers
 
   const gl::Api& gl() const { return context->api(); }
@@ -334,7 +334,9 @@ Camera frame_head(const Bounds& reach, int width, int height) {
 Renderer::Renderer(std::unique_ptr<State> state) : state_(std::move(state)) {}
 Renderer::~Renderer() = default;
 
-const FaceModel& Renderer::model() const { return *state_->model; }
+const FaceModel& Renderer::model() const {
+  return *state_->model;
+}
 
 Result<std::unique_ptr<Renderer>> Renderer::create(std::shared_ptr<const FaceModel> model, ContextKind kind) {
   if (!model) return Error{"renderer: no model"};
@@ -374,8 +376,7 @@ std::string Renderer::gl_version() const {
 
 Result<Image> Renderer::render_parameters(std::span<const double> parameters, const Scene& scene, int width,
                                           int height) {
-  if (Status s = deform_into(*state_->model, parameters, state_->positions, state_->normals); !s.ok())
-    return s.error();
+  if (Status s = deform_into(*state_->model, parameters, state_->positions, state_->normals); !s.ok()) return s.error();
   return render(state_->positions, state_->normals, scene, width, height);
 }
 
@@ -398,8 +399,10 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
 
   g.BindFramebuffer(GL_FRAMEBUFFER, s.msaa_fbo);
   g.Viewport(0, 0, width, height);
-  if (scene.transparent) g.ClearColor(0, 0, 0, 0);
-  else g.ClearColor(scene.background.r, scene.background.g, scene.background.b, 1.0f);
+  if (scene.transparent)
+    g.ClearColor(0, 0, 0, 0);
+  else
+    g.ClearColor(scene.background.r, scene.background.g, scene.background.b, 1.0f);
   g.Enable(GL_DEPTH_TEST);
   g.DepthFunc(GL_LEQUAL);
   g.DepthMask(GL_TRUE);
@@ -475,7 +478,8 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
     for (size_t i = 0; i < image.rgba.size(); i += 4) {
       const int a = image.rgba[i + 3];
       if (a == 0 || a == 255) continue;
-      for (int c = 0; c < 3; ++c) image.rgba[i + size_t(c)] = uint8_t(std::min(255, (image.rgba[i + size_t(c)] * 255 + a / 2) / a));
+      for (int c = 0; c < 3; ++c)
+        image.rgba[i + size_t(c)] = uint8_t(std::min(255, (image.rgba[i + size_t(c)] * 255 + a / 2) / a));
     }
   }
   return image;
@@ -491,10 +495,14 @@ std::optional<RenderMode> parse_render_mode(std::string_view name) {
 
 std::string_view render_mode_name(RenderMode mode) {
   switch (mode) {
-    case RenderMode::wireframe: return "wireframe";
-    case RenderMode::flat: return "flat";
-    case RenderMode::smooth: return "smooth";
-    case RenderMode::textured: return "textured";
+    case RenderMode::wireframe:
+      return "wireframe";
+    case RenderMode::flat:
+      return "flat";
+    case RenderMode::smooth:
+      return "smooth";
+    case RenderMode::textured:
+      return "textured";
   }
   return "smooth";
 }
@@ -505,7 +513,9 @@ std::optional<ContextKind> parse_context_kind(std::string_view name) {
   return std::nullopt;
 }
 
-std::string_view context_kind_name(ContextKind kind) { return kind == ContextKind::egl ? "egl" : "osmesa"; }
+std::string_view context_kind_name(ContextKind kind) {
+  return kind == ContextKind::egl ? "egl" : "osmesa";
+}
 
 Scene default_scene(const FaceModel& model) {
   Scene scene;

@@ -1,0 +1,44 @@
+// In-betweening of one parameter track: the curve through its key frames (issue #3, §2).
+// Keys (f_i, p_i) have strictly increasing frames. On segment i, h_i = f_{i+1} − f_i and
+// F = (f − f_i) / h_i. Before the first key the curve holds the first value, after the last
+// the last; one key is a constant.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string_view>
+
+namespace mien {
+
+enum class Interpolation {
+  step,           // p_i
+  linear,         // p_i + F (p_{i+1} − p_i)                       (the paper's eq. 2)
+  bspline,        // uniform cubic B-spline through phantom end points (paper §4.2)
+  cardinal,       // cubic Hermite, tangents (1−τ)(p_{i+1} − p_{i−1}) / (f_{i+1} − f_{i−1})
+  cardinal_hold,  // cardinal, but flat between equal keys (the paper's modified spline, §6)
+  monotone,       // PCHIP (Fritsch–Carlson / Fritsch–Butland), as SciPy and MATLAB
+};
+
+std::optional<Interpolation> parse_interpolation(std::string_view name);  // "cardinal-hold", …
+std::string_view interpolation_name(Interpolation interpolation);
+
+inline constexpr double kDefaultTension = 0.5;
+// cardinal-hold treats two keys as equal when they differ by at most this fraction of the
+// parameter's range.
+inline constexpr double kHoldTolerance = 1e-9;
+
+struct Key {
+  double frame = 0.0;
+  double value = 0.0;
+};
+
+struct TrackCurve {
+  std::span<const Key> keys;  // strictly increasing frames, at least one
+  Interpolation interpolation = Interpolation::cardinal_hold;
+  double tension = kDefaultTension;  // cardinal kinds, 0..1
+  double hold_tolerance = 0.0;       // cardinal-hold: kHoldTolerance × (max − min)
+
+  double sample(double frame) const;
+};
+
+}  // namespace mien
