@@ -772,7 +772,6 @@ class FaceBuilder {
           target.delta[id] = lid_point(column, row, closure) - asset_.points[id].position;
         }
     }
-    lid_margin_[size_t(side)] = grid.back();
   }
 
   // A short funnel from the opening's edge to just outside the eyeball, so that no view passes
@@ -831,7 +830,7 @@ class FaceBuilder {
           q.position = surface_point + lift * normal;
           q.uv = vec2(t, float(r) / kRows);
           const uint32_t id = asset_.add_point(q);
-          embedded_.push_back({id, e, lift});
+          embedded_.push_back({id, e});
           grid[size_t(r)].push_back(id);
         }
       add_grid(asset_.surface("eyebrows"), asset_, grid, [&](size_t, size_t) { return vec3(0, 0.3f, 1); });
@@ -1292,13 +1291,12 @@ class FaceBuilder {
   std::set<uint32_t> upper_lip_points_, lower_lip_points_;
   std::vector<std::array<uint32_t, 3>> mask_triangles_;
   std::array<vec3, 2> eye_center_{};
-  std::array<std::vector<uint32_t>, 2> lid_margin_, socket_inner_;
+  std::array<std::vector<uint32_t>, 2> socket_inner_;
   std::vector<std::vector<uint32_t>> cavity_rings_;
   vec3 mouth_center_{0.0f};
   struct Embedded {
     uint32_t point;
     Embedding embedding;
-    float lift;
   };
   std::vector<Embedded> embedded_;
 };
