@@ -112,9 +112,21 @@ struct FaceModel {
   // for vertices whose normal only turns with one joint (no morph reaches their triangles),
   // that joint, else kBlended: their normal is the rest normal turned, with no recomputation;
   std::vector<uint8_t> rigid_normal_joint;
-  // the triangles (first index of each) and normal groups whose normals must be recomputed.
+  // the triangles (first index of each) and normal groups whose normals must be recomputed,
+  // and the other members of those groups, which copy the group's normal;
   std::vector<uint32_t> dynamic_triangles;
   std::vector<uint32_t> dynamic_groups;
+  std::vector<uint32_t> dynamic_copies;
+  // consecutive vertices treated alike: rigid runs (rigid_normal_joint set: position and normal
+  // are one transform of the rest pose) and moving runs (morphed or blended; `joint` is their
+  // single joint or kBlended).
+  struct VertexRun {
+    uint32_t first = 0;
+    uint32_t count = 0;
+    uint8_t joint = 0;
+  };
+  std::vector<VertexRun> rigid_runs;
+  std::vector<VertexRun> moving_runs;
   static constexpr uint8_t kBlended = 255;
   glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};

@@ -55,54 +55,71 @@ Status DeformJob::validate() const {
 Status DeformJob::run() const {
   if (Status status = validate(); !status.ok()) return status;
   const FaceModel& m = *model;
-  std::memcpy(positions.data(), m.rest_positions.data(), m.vertex_count() * sizeof(glm::vec3));
+  const glm::vec3* rest = m.rest_positions.data();
+  glm::vec3* out = positions.data();
+  glm::vec3* out_normals = normals.data();
+  for (const FaceModel::VertexRun& run : m.moving_runs)
+    std::memcpy(out + run.first, rest + run.first, run.count * sizeof(glm::vec3));
 
+  // Morph targets touch moving vertices only (finalize() makes every morphed vertex moving).
   for (size_t p = 0; p < m.parameters.size(); ++p) {
     for (const MorphDriver& driver : m.parameters[p].morphs) {
       const float weight = float(driver.weight_at(parameters[p]));
       if (weight == 0.0f) continue;
       const MorphTarget& target = m.targets[size_t(driver.target)];
-      for (size_t k = 0; k < target.vertices.size(); ++k) positions[target.vertices[k]] += weight * target.deltas[k];
+      for (size_t k = 0; k < target.vertices.size(); ++k) out[target.vertices[k]] += weight * target.deltas[k];
     }
   }
 
   const std::array<Affine, kMaxJoints> joints = pose_joints(m, parameters);
-  for (size_t v = 0; v < m.vertex_count(); ++v) {
-    const uint8_t single = m.single_joint[v];
-    if (single != FaceModel::kBlended) {  // most vertices follow one joint rigidly
-      positions[v] = joints[single].apply(positions[v]);
-    } else {
+  for (const FaceModel::VertexRun& run : m.moving_runs) {
+    const uint32_t end = run.first + run.count;
+    if (run.joint != FaceModel::kBlended) {
+      const Affine a = joints[run.joint];
+      for (uint32_t v = run.first; v < end; ++v) out[v] = a.apply(out[v]);
+      continue;
+    }
+    for (uint32_t v = run.first; v < end; ++v) {
       const glm::u8vec4& index = m.joint_indices[v];
       const glm::vec4& weight = m.joint_weights[v];
-      const glm::vec3 rest = positions[v];
+      const glm::vec3 moved = out[v];
       glm::vec3 blended(0.0f);
       for (int k = 0; k < kInfluencesPerVertex; ++k)
-        if (weight[k] != 0.0f) blended += weight[k] * joints[index[k]].apply(rest);
-      positions[v] = blended;
+        if (weight[k] != 0.0f) blended += weight[k] * joints[index[k]].apply(moved);
+      out[v] = blended;
     }
   }
-  // Normals: recomputed (area-weighted) only where the surface changed shape; elsewhere the
-  // rest normal turned by its joint, which is the same normal exactly.
+
+  // Rigid parts: one transform of the rest pose (their normals follow below).
+  for (const FaceModel::VertexRun& run : m.rigid_runs) {
+    const Affine a = joints[run.joint];
+    const uint32_t end = run.first + run.count;
+    for (uint32_t v = run.first; v < end; ++v) out[v] = a.apply(rest[v]);
+  }
+
+  // Elsewhere the surface changed shape: area-weighted normals, recomputed.
   const uint32_t* group = m.normal_group.data();
-  for (uint32_t g : m.dynamic_groups) normals[g] = glm::vec3(0.0f);
+  for (uint32_t g : m.dynamic_groups) out_normals[g] = glm::vec3(0.0f);
   for (uint32_t t : m.dynamic_triangles) {
     const uint32_t a = m.indices[t], b = m.indices[t + 1], c = m.indices[t + 2];
-    const glm::vec3 n = glm::cross(positions[b] - positions[a], positions[c] - positions[a]);
-    normals[group[a]] += n;
-    normals[group[b]] += n;
-    normals[group[c]] += n;
+    const glm::vec3 n = glm::cross(out[b] - out[a], out[c] - out[a]);
+    out_normals[group[a]] += n;
+    out_normals[group[b]] += n;
+    out_normals[group[c]] += n;
+  }
+  // A dynamic triangle may touch a rigid vertex and add to its slot: rigid normals are written
+  // after the scatter, as the rest normal turned (exact for a rigid neighbourhood).
+  const glm::vec3* rest_normals = m.rest_normals.data();
+  for (const FaceModel::VertexRun& run : m.rigid_runs) {
+    const glm::mat3 r = joints[run.joint].linear;
+    const uint32_t end = run.first + run.count;
+    for (uint32_t v = run.first; v < end; ++v) out_normals[v] = r * rest_normals[v];
   }
   for (uint32_t g : m.dynamic_groups) {
-    const float length = glm::length(normals[g]);
-    normals[g] = length > 0.0f ? normals[g] / length : glm::vec3(0.0f, 0.0f, 1.0f);
+    const float length = glm::length(out_normals[g]);
+    out_normals[g] = length > 0.0f ? out_normals[g] / length : glm::vec3(0.0f, 0.0f, 1.0f);
   }
-  for (size_t v = 0; v < m.vertex_count(); ++v) {
-    const uint8_t rigid = m.rigid_normal_joint[v];
-    if (rigid != FaceModel::kBlended)
-      normals[v] = joints[rigid].linear * m.rest_normals[v];
-    else if (group[v] != v)
-      normals[v] = normals[group[v]];
-  }
+  for (uint32_t v : m.dynamic_copies) out_normals[v] = out_normals[group[v]];
   return Status::success();
 }
 

@@ -237,6 +237,21 @@ void FaceModel::finalize() {
     rigid_normal_joint[v] = joint == kBlended - 1 ? kBlended : joint;
     if (normal_group[v] == v && rigid_normal_joint[v] == kBlended) dynamic_groups.push_back(uint32_t(v));
   }
+  dynamic_copies.clear();
+  for (size_t v = 0; v < n; ++v)
+    if (rigid_normal_joint[v] == kBlended && normal_group[v] != v) dynamic_copies.push_back(uint32_t(v));
+  rigid_runs.clear();
+  moving_runs.clear();
+  for (uint32_t v = 0; v < n; ++v) {
+    const bool rigid = rigid_normal_joint[v] != kBlended;
+    auto& runs = rigid ? rigid_runs : moving_runs;
+    const uint8_t joint = rigid ? rigid_normal_joint[v] : single_joint[v];
+    if (!runs.empty() && runs.back().first + runs.back().count == v && runs.back().joint == joint) {
+      ++runs.back().count;
+    } else {
+      runs.push_back({v, 1, joint});
+    }
+  }
   dynamic_triangles.clear();
   for (size_t t = 0; t + 2 < indices.size(); t += 3) {
     bool dynamic = false;
