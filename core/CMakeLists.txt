@@ -4,6 +4,7 @@ add_library(mien_core
   src/model/deform.cpp
   src/model/expressions.cpp
   src/animation/interpolation.cpp
+  src/animation/animation.cpp
   src/render/gl_context.cpp
   src/render/renderer.cpp
   src/io/image_io.cpp

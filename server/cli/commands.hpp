@@ -12,5 +12,8 @@ using Command = std::function<int()>;
 
 Command add_info_command(CLI::App& app);
 Command add_render_command(CLI::App& app);
+Command add_sample_command(CLI::App& app);
+Command add_export_command(CLI::App& app);
+Command add_plot_command(CLI::App& app);
 
 }  // namespace mien::cli

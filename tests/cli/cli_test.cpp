@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 #include <array>
 #include <cstdio>
+#include <fstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -38,7 +39,8 @@ class Cli : public ::testing::Test {
 TEST_F(Cli, HelpListsTheSubcommands) {
   const ProcessResult run = mien("--help");
   EXPECT_EQ(run.exit_code, 0);
-  for (const char* command : {"info", "render"}) EXPECT_NE(run.output.find(command), std::string::npos) << command;
+  for (const char* command : {"info", "render", "export", "plot", "sample"})
+    EXPECT_NE(run.output.find(command), std::string::npos) << command;
   const ProcessResult render_help = mien("render --help");
   EXPECT_EQ(render_help.exit_code, 0);
   for (const char* option : {"--expression", "--blend", "--set", "--mode", "--light-pos", "--background", "--out"})
@@ -126,6 +128,105 @@ TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
   EXPECT_NE(mien("frobnicate").exit_code, 0);
   EXPECT_EQ(mien("render --width abc" + out).exit_code, 2);
+}
+
+const char* const kAnimation = R"({ "format": "mien-animation", "version": 1, "fps": 10,
+  "interpolation": "linear",
+  "keyframes": [ { "frame": 0, "parameters": { "jawangle": 0, "smile": 0 } },
+                 { "frame": 10, "parameters": { "jawangle": 20, "smile": 1 },
+                   "light": { "position": [0, 0, 80], "color": [1, 0.5, 0.5] } } ] })";
+
+std::filesystem::path write_animation(const std::filesystem::path& dir, const std::string& text = kAnimation) {
+  const auto file = dir / "anim.json";
+  std::ofstream(file) << text;
+  return file;
+}
+
+TEST_F(Cli, SamplePrintsTheInBetweensAsJson) {
+  const ProcessResult run = mien("sample " + write_animation(dir).string() + " --frame 2.5");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto out = nlohmann::json::parse(run.output);
+  EXPECT_DOUBLE_EQ(out["parameters"]["jawangle"].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(out["parameters"]["smile"].get<double>(), 0.25);
+  EXPECT_EQ(out["parameters"]["eyelid"], 1.0);  // no key holds it: the default
+  EXPECT_EQ(out["light"]["color"][1], 0.5);     // one light key: constant
+}
+
+TEST_F(Cli, RenderSamplesAnAnimationFrame) {
+  const auto file = write_animation(dir).string();
+  ASSERT_EQ(mien("render --animation " + file + " --frame 0 --width 64 --height 64 --out " + (dir / "a.png").string())
+                .exit_code,
+            0);
+  ASSERT_EQ(mien("render --animation " + file + " --frame 10 --width 64 --height 64 --out " + (dir / "b.png").string())
+                .exit_code,
+            0);
+  EXPECT_GT(compare_images(*read_image(dir / "a.png"), *read_image(dir / "b.png"))->mean, 1.0);
+}
+
+TEST_F(Cli, ExportWritesALoopingGifAndImageSequences) {
+  const auto file = write_animation(dir).string();
+  const ProcessResult gif = mien("export " + file + " --out " + (dir / "a.gif").string() + " --width 48 --height 48");
+  ASSERT_EQ(gif.exit_code, 0) << gif.output;
+  std::ifstream in(dir / "a.gif", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(bytes.substr(0, 6), "GIF89a");
+  EXPECT_NE(bytes.find("NETSCAPE2.0"), std::string::npos) << "no loop extension";
+  // 11 frames (0..10), each a graphic control extension with a 1/10 s delay (10 hundredths).
+  size_t frames = 0, position = 0;
+  while ((position = bytes.find("\x21\xF9\x04", position)) != std::string::npos) {
+    EXPECT_EQ(uint8_t(bytes[position + 4]), 10) << "frame delay";
+    ++frames;
+    position += 3;
+  }
+  EXPECT_EQ(frames, 11u);
+  std::filesystem::create_directories(dir / "frames");
+  const ProcessResult png = mien("export " + file + " --out " + (dir / "frames/%04d.png").string() +
+                                 " --from 2 --to 6 --fps 5 --width 32 --height 32");
+  ASSERT_EQ(png.exit_code, 0) << png.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames/0000.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames/0002.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "frames/0003.png"));  // frames 2, 4, 6 at half the rate
+  ASSERT_EQ(
+      mien("export " + file + " --out " + (dir / "frames/%03d.bmp").string() + " --width 32 --height 32").exit_code, 0);
+  EXPECT_EQ(read_image(dir / "frames/010.bmp")->width, 32);
+}
+
+TEST_F(Cli, PlotWritesAnSvgWithTheCurvesAndKeys) {
+  const auto file = write_animation(dir).string();
+  ASSERT_EQ(mien("plot " + file + " --parameter jawangle --compare --out " + (dir / "p.svg").string()).exit_code, 0);
+  std::ifstream in(dir / "p.svg");
+  const std::string svg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  for (const char* kind : {"step", "linear", "bspline", "cardinal", "cardinal-hold", "monotone"})
+    EXPECT_NE(svg.find(std::string("data-interpolation=\"") + kind + "\""), std::string::npos) << kind;
+  size_t keys = 0;
+  for (size_t p = 0; (p = svg.find("class=\"key\"", p)) != std::string::npos; ++p) ++keys;
+  EXPECT_EQ(keys, 2u);
+  ASSERT_EQ(mien("plot " + file + " --parameter smile --out " + (dir / "q.svg").string()).exit_code, 0);
+}
+
+TEST_F(Cli, AnimationCommandsRejectBadInput) {
+  const auto file = write_animation(dir).string();
+  const auto bad = write_animation(dir / "..", R"({"format":"mien-animation","version":1,"fps":500})").string();
+  struct Case {
+    std::string arguments, message;
+  };
+  const Case cases[] = {
+      {"sample " + bad + " --frame 1", "/fps: value 500 is outside its range 1..120"},
+      {"sample /nonexistent.json --frame 1", "cannot read /nonexistent.json"},
+      {"plot " + file + " --parameter nose --out " + (dir / "x.svg").string(), "unknown parameter 'nose'"},
+      {"export " + file + " --out " + (dir / "x.mp4").string(), "--out must be FILE.gif, or a frame pattern"},
+      {"export " + file + " --out " + (dir / "frames.png").string(), "exactly one %d-style field"},
+      {"export " + file + " --out " + (dir / "x.gif").string() + " --from 8 --to 2", "0 ≤ from ≤ to"},
+      {"export " + file + " --out " + (dir / "x.gif").string() + " --fps 999", "--fps: value 999 is outside its range"},
+      {"render --animation " + bad + " --out " + (dir / "x.png").string(), "--animation:"},
+  };
+  for (const Case& c : cases) {
+    const ProcessResult run = mien(c.arguments);
+    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
+    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.gif"));
 }
 
 TEST_F(Cli, AnUnwritableOutputIsAFailure) {

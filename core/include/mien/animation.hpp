@@ -1,0 +1,131 @@
+// Key-frame animation (issue #3): key frames hold values for some parameters and optionally
+// the light; every parameter's curve passes through the keys that hold it, interpolated per
+// track (mien/interpolation.hpp). A parameter no key holds keeps its base value.
+//
+// `Animation` is the editable form (what the file stores); `AnimationClip` is the immutable
+// runtime form compiled from it for one model, which samples any real frame without allocating
+// (ozz-animation's offline/runtime split).
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <nlohmann/json.hpp>
+
+#include "mien/error.hpp"
+#include "mien/face_model.hpp"
+#include "mien/interpolation.hpp"
+#include "mien/parameters.hpp"
+#include "mien/render.hpp"
+
+namespace mien {
+
+inline constexpr double kMinFps = 1.0;
+inline constexpr double kMaxFps = 120.0;
+inline constexpr double kDefaultFps = 25.0;
+inline constexpr size_t kMaxKeyFrames = 10000;
+inline constexpr int kAnimationFormatVersion = 1;
+// Light positions in the file are bounded like the scene's (centimetres, model space).
+inline constexpr double kMaxLightCoordinate = 1000.0;
+
+struct LightKey {
+  glm::vec3 position{0.0f};
+  glm::vec3 color{1.0f};
+
+  bool operator==(const LightKey&) const = default;
+};
+
+struct KeyFrame {
+  double frame = 0.0;
+  std::string name;
+  std::map<std::string, double> parameters;  // the parameters this key holds
+  std::optional<LightKey> light;
+
+  bool operator==(const KeyFrame&) const = default;
+};
+
+struct TrackSettings {
+  std::optional<Interpolation> interpolation;
+  std::optional<double> tension;
+
+  bool operator==(const TrackSettings&) const = default;
+};
+
+// The track name that sets the light's interpolation (position and colour together).
+inline constexpr const char* kLightTrack = "light";
+
+struct Animation {
+  double fps = kDefaultFps;
+  Interpolation interpolation = Interpolation::cardinal_hold;
+  double tension = kDefaultTension;
+  std::map<std::string, TrackSettings> tracks;  // per-parameter (or "light") overrides
+  std::vector<KeyFrame> keyframes;              // strictly increasing frames
+
+  bool operator==(const Animation&) const = default;
+  // The last key's frame (0 without keys).
+  double last_frame() const { return keyframes.empty() ? 0.0 : keyframes.back().frame; }
+};
+
+// One problem in an animation document, at a JSON pointer (RFC 6901).
+struct AnimationIssue {
+  std::string pointer;
+  std::string message;
+};
+
+// Reads the strict, versioned JSON form; every issue found goes to `issues` (when given) and
+// the first one is the Error's message: "/keyframes/2/parameters/jawangle: value 40 is outside
+// its range 0..25".
+Result<Animation> animation_from_json(const nlohmann::json& document, const FaceModel& model,
+                                      std::vector<AnimationIssue>* issues = nullptr);
+// The same from text; malformed JSON is reported with its line and column.
+Result<Animation> parse_animation(std::string_view text, const FaceModel& model,
+                                  std::vector<AnimationIssue>* issues = nullptr);
+Result<Animation> load_animation(const std::filesystem::path& file, const FaceModel& model);
+nlohmann::json animation_to_json(const Animation& animation);
+Status save_animation(const Animation& animation, const std::filesystem::path& file);
+
+struct SampledFrame {
+  ParameterValues parameters;
+  Light light;
+};
+
+class AnimationClip {
+ public:
+  // Compiles `animation` for `model`; `base` and `base_light` are what tracks without keys hold.
+  static Result<AnimationClip> compile(const Animation& animation, const FaceModel& model, const ParameterValues& base,
+                                       const Light& base_light);
+
+  // Samples at any real frame (before the first key: the first; after the last: the last),
+  // clamped to each parameter's range. `out.parameters` must have one slot per parameter.
+  void sample_into(double frame, SampledFrame& out) const;
+  SampledFrame sample(double frame) const;
+
+  double fps() const { return fps_; }
+  double last_frame() const { return last_frame_; }
+  size_t parameter_count() const { return parameters_.size(); }
+  // The keys of one parameter's track (empty when no key holds it), for plots and editors.
+  const std::vector<Key>& keys_of(size_t parameter) const { return parameters_[parameter].keys; }
+  TrackCurve curve_of(size_t parameter) const;
+
+ private:
+  struct Track {
+    std::vector<Key> keys;
+    Interpolation interpolation = Interpolation::cardinal_hold;
+    double tension = kDefaultTension;
+    double hold_tolerance = 0.0;
+    double base = 0.0;
+    double min = 0.0, max = 0.0;
+  };
+  std::vector<Track> parameters_;
+  std::array<Track, 6> light_;  // position x, y, z; colour r, g, b
+  Light base_light_;
+  double fps_ = kDefaultFps;
+  double last_frame_ = 0.0;
+};
+
+}  // namespace mien

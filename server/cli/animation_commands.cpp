@@ -1,0 +1,308 @@
+// mien sample, mien export, mien plot: the animation file's in-betweens as numbers, as
+// pictures, and as curves.
+#include <unistd.h>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "cli/commands.hpp"
+#include "cli/frame_options.hpp"
+#include "mien/animation.hpp"
+#include "mien/image.hpp"
+#include "mien/render.hpp"
+
+namespace mien::cli {
+namespace {
+
+// An export renders at most this many frames (a 40-minute clip at 120 fps).
+constexpr long kMaxExportFrames = 288000;
+
+struct Loaded {
+  LoadedModel model;
+  Animation animation;
+};
+
+Result<Loaded> load_with_animation(const std::string& file) {
+  auto loaded = load_default_model();
+  if (!loaded.ok()) return loaded.error();
+  auto animation = load_animation(file, *loaded->model);
+  if (!animation.ok()) return animation.error();
+  return Loaded{std::move(loaded).value(), std::move(animation).value()};
+}
+
+// ---- sample ---------------------------------------------------------------------------------
+
+struct SampleOptions {
+  std::string file;
+  double frame = 0.0;
+};
+
+int run_sample(const SampleOptions& o) {
+  if (!std::isfinite(o.frame)) return fail("sample: --frame must be a finite number", kExitUsage);
+  auto loaded = load_with_animation(o.file);
+  if (!loaded.ok()) return fail("sample: " + loaded.error().message, kExitUsage);
+  const FaceModel& model = *loaded->model.model;
+  const Scene scene = default_scene(model);
+  auto clip = AnimationClip::compile(loaded->animation, model, loaded->model.expressions.neutral().values, scene.light);
+  if (!clip.ok()) return fail("sample: " + clip.error().message);
+  const SampledFrame sampled = clip->sample(o.frame);
+  nlohmann::json parameters = nlohmann::json::object();
+  for (size_t i = 0; i < model.parameters.size(); ++i) parameters[model.parameters[i].name] = sampled.parameters[i];
+  const auto& l = sampled.light;
+  const nlohmann::json out = {
+      {"frame", o.frame},
+      {"parameters", parameters},
+      {"light",
+       {{"position", {l.position.x, l.position.y, l.position.z}}, {"color", {l.color.r, l.color.g, l.color.b}}}}};
+  std::printf("%s\n", out.dump(2).c_str());
+  return 0;
+}
+
+// ---- export ---------------------------------------------------------------------------------
+
+struct ExportOptions {
+  FrameOptions frame;
+  std::string file, out;
+  double fps = 0.0, from = 0.0, to = -1.0;
+};
+
+// "%04d" → 7 becomes "0007"; any other pattern text is kept.
+Result<std::string> frame_file(const std::string& pattern, long index) {
+  const size_t percent = pattern.find('%');
+  if (percent == std::string::npos || pattern.find('%', percent + 1) != std::string::npos)
+    return Error{"--out for frames needs exactly one %d-style field, e.g. frames/%04d.png"};
+  size_t end = percent + 1;
+  while (end < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[end]))) ++end;
+  if (end >= pattern.size() || pattern[end] != 'd')
+    return Error{"--out for frames needs exactly one %d-style field, e.g. frames/%04d.png"};
+  char number[32];
+  std::snprintf(number, sizeof number, ("%" + pattern.substr(percent + 1, end - percent) + "").c_str(), index);
+  return pattern.substr(0, percent) + number + pattern.substr(end + 1);
+}
+
+// A progress bar with ETA on stderr, only when it is a terminal.
+class Progress {
+ public:
+  explicit Progress(long total) : total_(total), shown_(::isatty(STDERR_FILENO) == 1) {}
+  void update(long done) {
+    if (!shown_) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double eta = done > 0 ? elapsed / double(done) * double(total_ - done) : 0.0;
+    constexpr int kWidth = 30;
+    const int filled = int(double(kWidth) * double(done) / double(total_));
+    std::fprintf(stderr, "\r[%s%s] %ld/%ld frames, ETA %.0f s ", std::string(size_t(filled), '#').c_str(),
+                 std::string(size_t(kWidth - filled), ' ').c_str(), done, total_, eta);
+    if (done == total_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  long total_;
+  bool shown_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+int run_export(const ExportOptions& o) {
+  if (o.out.empty()) return fail("export: --out is required (anim.gif or frames/%04d.png)", kExitUsage);
+  const auto format = image_format_from_path(o.out);
+  const bool gif = format == ImageFormat::gif;
+  if (!format || (!gif && *format != ImageFormat::png && *format != ImageFormat::bmp))
+    return fail("export: --out must be FILE.gif, or a frame pattern ending in .png or .bmp, got '" + o.out + "'",
+                kExitUsage);
+  if (!gif) {
+    if (auto test = frame_file(o.out, 0); !test.ok()) return fail("export: " + test.error().message, kExitUsage);
+  }
+  auto context = context_from(o.frame);
+  if (!context.ok()) return fail("export: " + context.error().message, kExitUsage);
+  auto loaded = load_with_animation(o.file);
+  if (!loaded.ok()) return fail("export: " + loaded.error().message, kExitUsage);
+  const FaceModel& model = *loaded->model.model;
+  auto parameters = base_parameters(o.frame, loaded->model);
+  if (!parameters.ok()) return fail("export: " + parameters.error().message, kExitUsage);
+  auto scene = scene_from(o.frame, model, image_format_keeps_alpha(*format), image_format_name(*format));
+  if (!scene.ok()) return fail("export: " + scene.error().message, kExitUsage);
+
+  const Animation& animation = loaded->animation;
+  const double fps = o.fps > 0 ? o.fps : animation.fps;
+  if (!(fps >= kMinFps && fps <= kMaxFps))
+    return fail("export: --fps: value " + format_number(fps) + " is outside its range 1..120", kExitUsage);
+  const double from = o.from, to = o.to < 0 ? animation.last_frame() : o.to;
+  if (!std::isfinite(from) || !std::isfinite(to) || from < 0 || to < from)
+    return fail("export: --from and --to must be frames with 0 ≤ from ≤ to, got " + format_number(from) + " and " +
+                    format_number(to),
+                kExitUsage);
+  // Output frames step through the animation's frames at the ratio of the two frame rates.
+  const double step = animation.fps / fps;
+  const long count = long(std::floor((to - from) / step + 1e-9)) + 1;
+  if (count > kMaxExportFrames)
+    return fail("export: " + std::to_string(count) + " frames is more than the " + std::to_string(kMaxExportFrames) +
+                    " allowed",
+                kExitUsage);
+
+  auto clip = AnimationClip::compile(animation, model, *parameters, scene->light);
+  if (!clip.ok()) return fail("export: " + clip.error().message);
+  auto renderer = Renderer::create(loaded->model.model, *context);
+  if (!renderer.ok()) return fail("export: " + renderer.error().message);
+
+  Progress progress(count);
+  std::vector<Image> frames;
+  SampledFrame sampled;
+  sampled.parameters.resize(model.parameters.size());
+  for (long i = 0; i < count; ++i) {
+    clip->sample_into(from + double(i) * step, sampled);
+    Scene shown = *scene;
+    shown.light = sampled.light;
+    auto image = (*renderer)->render_parameters(sampled.parameters, shown, o.frame.width, o.frame.height);
+    if (!image.ok()) return fail("export: " + image.error().message);
+    if (gif) {
+      frames.push_back(std::move(image).value());
+    } else {
+      const std::string file = *frame_file(o.out, i);
+      if (Status s = write_image(*image, file); !s.ok()) return fail("export: " + s.error().message);
+    }
+    progress.update(i + 1);
+  }
+  if (gif) {
+    auto bytes = encode_animation(frames, ImageFormat::gif, fps);
+    if (!bytes.ok()) return fail("export: " + bytes.error().message);
+    if (Status s = write_file(o.out, *bytes); !s.ok()) return fail("export: " + s.error().message);
+  }
+  return 0;
+}
+
+// ---- plot -----------------------------------------------------------------------------------
+
+struct PlotOptions {
+  std::string file, parameter, out;
+  bool compare = false;
+};
+
+std::string svg_number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.2f", v);
+  return buffer;
+}
+
+int run_plot(const PlotOptions& o) {
+  if (o.out.empty()) return fail("plot: --out FILE.svg is required", kExitUsage);
+  auto loaded = load_with_animation(o.file);
+  if (!loaded.ok()) return fail("plot: " + loaded.error().message, kExitUsage);
+  const FaceModel& model = *loaded->model.model;
+  const int index = model.find_parameter(o.parameter);
+  if (index < 0) return fail("plot: --parameter: unknown parameter '" + o.parameter + "'", kExitUsage);
+  const Parameter& parameter = model.parameters[size_t(index)];
+  const Animation& animation = loaded->animation;
+
+  // The curves to draw: the track as the file interpolates it, or every kind.
+  struct Curve {
+    std::string label;
+    Interpolation interpolation;
+    double tension;
+    const char* color;
+  };
+  auto clip = AnimationClip::compile(animation, model, loaded->model.expressions.neutral().values, Light{});
+  if (!clip.ok()) return fail("plot: " + clip.error().message);
+  const TrackCurve track = clip->curve_of(size_t(index));
+  std::vector<Curve> curves;
+  if (o.compare) {
+    const char* colors[] = {"#8c8c8c", "#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e"};
+    int c = 0;
+    for (Interpolation kind : {Interpolation::step, Interpolation::linear, Interpolation::bspline,
+                               Interpolation::cardinal, Interpolation::cardinal_hold, Interpolation::monotone})
+      curves.push_back({std::string(interpolation_name(kind)), kind, track.tension, colors[c++]});
+  } else {
+    curves.push_back(
+        {std::string(interpolation_name(track.interpolation)), track.interpolation, track.tension, "#1f77b4"});
+  }
+  const std::vector<Key>& keys = clip->keys_of(size_t(index));
+  const double first = keys.empty() ? 0.0 : keys.front().frame;
+  const double last = keys.empty() ? std::max(1.0, animation.last_frame()) : std::max(keys.back().frame, first + 1.0);
+  const double pad = 0.05 * (last - first);
+  const double x0 = std::max(0.0, first - pad), x1 = last + pad;
+
+  constexpr double kWidth = 800, kHeight = 400, kLeft = 60, kRight = 20, kTop = 30, kBottom = 50;
+  auto sx = [&](double f) { return kLeft + (f - x0) / (x1 - x0) * (kWidth - kLeft - kRight); };
+  auto sy = [&](double v) {
+    return kTop + (1.0 - (v - parameter.min) / (parameter.max - parameter.min)) * (kHeight - kTop - kBottom);
+  };
+  std::ostringstream svg;
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
+      << "\" viewBox=\"0 0 " << kWidth << " " << kHeight << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  svg << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  svg << "<text x=\"" << kWidth / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">" << parameter.name << " ("
+      << parameter.label << ")</text>\n";
+  // Axes with five ticks each.
+  svg << "<g stroke=\"#444\" fill=\"none\"><path d=\"M" << kLeft << " " << kTop << " V" << kHeight - kBottom << " H"
+      << kWidth - kRight << "\"/></g>\n";
+  for (int t = 0; t <= 4; ++t) {
+    const double f = x0 + (x1 - x0) * t / 4.0, v = parameter.min + (parameter.max - parameter.min) * t / 4.0;
+    svg << "<text x=\"" << svg_number(sx(f)) << "\" y=\"" << kHeight - kBottom + 18 << "\" text-anchor=\"middle\">"
+        << svg_number(f) << "</text>\n";
+    svg << "<text x=\"" << kLeft - 6 << "\" y=\"" << svg_number(sy(v) + 4) << "\" text-anchor=\"end\">"
+        << format_number(std::round(v * 1000) / 1000) << "</text>\n";
+    svg << "<path d=\"M" << kLeft << " " << svg_number(sy(v)) << " H" << kWidth - kRight << "\" stroke=\"#eee\"/>\n";
+  }
+  svg << "<text x=\"" << kWidth / 2 << "\" y=\"" << kHeight - 12 << "\" text-anchor=\"middle\">frame</text>\n";
+  for (size_t c = 0; c < curves.size(); ++c) {
+    const TrackCurve curve{keys, curves[c].interpolation, curves[c].tension, track.hold_tolerance};
+    svg << "<polyline class=\"curve\" data-interpolation=\"" << curves[c].label << "\" fill=\"none\" stroke=\""
+        << curves[c].color << "\" stroke-width=\"2\" points=\"";
+    constexpr int kSamples = 600;
+    for (int s = 0; s <= kSamples; ++s) {
+      const double f = x0 + (x1 - x0) * s / kSamples;
+      const double v = keys.empty() ? clip->sample(f).parameters[size_t(index)]
+                                    : std::clamp(curve.sample(f), parameter.min, parameter.max);
+      svg << svg_number(sx(f)) << "," << svg_number(sy(v)) << " ";
+    }
+    svg << "\"/>\n";
+    svg << "<text x=\"" << kWidth - kRight - 4 << "\" y=\"" << kTop + 14 * double(c + 1)
+        << "\" text-anchor=\"end\" fill=\"" << curves[c].color << "\">" << curves[c].label << "</text>\n";
+  }
+  for (const Key& k : keys)
+    svg << "<circle class=\"key\" cx=\"" << svg_number(sx(k.frame)) << "\" cy=\"" << svg_number(sy(k.value))
+        << "\" r=\"4\" fill=\"black\"/>\n";
+  svg << "</svg>\n";
+  const std::string text = svg.str();
+  if (Status s =
+          write_file(o.out, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
+      !s.ok())
+    return fail("plot: " + s.error().message);
+  return 0;
+}
+
+}  // namespace
+
+Command add_sample_command(CLI::App& app) {
+  auto o = std::make_shared<SampleOptions>();
+  CLI::App* c = app.add_subcommand("sample", "Print an animation's sampled parameters at one frame as JSON");
+  c->add_option("file", o->file, "Animation file (JSON)")->required();
+  c->add_option("--frame", o->frame, "The frame to sample (a real number)")->required();
+  return [o]() { return run_sample(*o); };
+}
+
+Command add_export_command(CLI::App& app) {
+  auto o = std::make_shared<ExportOptions>();
+  CLI::App* c = app.add_subcommand("export", "Render an animation to an animated GIF or an image sequence");
+  c->add_option("file", o->file, "Animation file (JSON)")->required();
+  c->add_option("--out", o->out, "anim.gif, or a frame pattern such as frames/%04d.png or frames/%04d.bmp");
+  c->add_option("--fps", o->fps, "Output frame rate (default: the animation's)");
+  c->add_option("--from", o->from, "First frame (default 0)");
+  c->add_option("--to", o->to, "Last frame (default: the last key frame)");
+  add_frame_options(*c, o->frame);
+  return [o]() { return run_export(*o); };
+}
+
+Command add_plot_command(CLI::App& app) {
+  auto o = std::make_shared<PlotOptions>();
+  CLI::App* c = app.add_subcommand("plot", "Plot one parameter's curve (SVG), keys marked");
+  c->add_option("file", o->file, "Animation file (JSON)")->required();
+  c->add_option("--parameter", o->parameter, "The parameter to plot")->required();
+  c->add_flag("--compare", o->compare, "Overlay every interpolation method");
+  c->add_option("--out", o->out, "Output file (.svg)");
+  return [o]() { return run_plot(*o); };
+}
+
+}  // namespace mien::cli

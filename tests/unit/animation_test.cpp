@@ -1,0 +1,150 @@
+#include <gtest/gtest.h>
+
+#include "mien/animation.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+const FaceModel& model() {
+  return *test::default_model();
+}
+
+const char* const kExample = R"({ "format": "mien-animation", "version": 1, "fps": 25,
+  "interpolation": "cardinal-hold", "tension": 0.5,
+  "tracks": { "eyelid": { "interpolation": "linear" } },
+  "keyframes": [ { "frame": 0, "name": "start", "parameters": { "jawangle": 0, "eyelid": 1 },
+                   "light": { "position": [2, 2, 5], "color": [1, 1, 1] } },
+                 { "frame": 20, "parameters": { "jawangle": 10, "eyelid": 0 } },
+                 { "frame": 10, "parameters": { "jawangle": 10 },
+                   "light": { "position": [4, 2, 5], "color": [0.5, 0.5, 1] } } ] })";
+
+Animation example() {
+  auto animation = parse_animation(kExample, model());
+  EXPECT_TRUE(animation.ok()) << (animation.ok() ? "" : animation.error().message);
+  return animation.ok() ? *animation : Animation{};
+}
+
+int index_of(const char* name) {
+  return model().find_parameter(name);
+}
+
+TEST(AnimationFile, ReadsTheDocumentedFormatAndSortsKeys) {
+  const Animation a = example();
+  EXPECT_EQ(a.fps, 25);
+  EXPECT_EQ(a.interpolation, Interpolation::cardinal_hold);
+  EXPECT_EQ(a.tension, 0.5);
+  ASSERT_EQ(a.keyframes.size(), 3u);
+  EXPECT_EQ(a.keyframes[0].name, "start");
+  EXPECT_EQ(a.keyframes[1].frame, 10);
+  EXPECT_EQ(a.keyframes[2].frame, 20);
+  EXPECT_EQ(a.tracks.at("eyelid").interpolation, Interpolation::linear);
+  EXPECT_EQ(a.last_frame(), 20);
+}
+
+TEST(AnimationFile, SaveThenLoadGivesTheIdenticalAnimation) {
+  const Animation a = example();
+  const auto dir = test::temporary_directory("animation");
+  ASSERT_TRUE(save_animation(a, dir / "a.json").ok());
+  auto back = load_animation(dir / "a.json", model());
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(*back, a);
+  EXPECT_EQ(animation_to_json(*back), animation_to_json(a));
+}
+
+TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
+  struct Case {
+    std::string text, message;
+  };
+  const std::string head = R"({"format":"mien-animation","version":1,)";
+  const Case cases[] = {
+      {"[1]", "/: an animation must be a JSON object"},
+      {R"({"format":"mien-animation","version":1,"speed":2})", "/speed: unknown field 'speed'"},
+      {R"({"version":1})", "/format: is required (\"mien-animation\")"},
+      {R"({"format":"gltf","version":1})", "/format: must be \"mien-animation\""},
+      {R"({"format":"mien-animation","version":2})", "/version: unsupported version 2 (this Mien reads version 1)"},
+      {head + R"("fps":0})", "/fps: value 0 is outside its range 1..120"},
+      {head + R"("fps":"fast"})", "/fps: must be a number"},
+      {head + R"("interpolation":"spline"})",
+       "/interpolation: unknown interpolation 'spline' (known: step, linear, bspline, cardinal, cardinal-hold, "
+       "monotone)"},
+      {head + R"("tension":1.5})", "/tension: value 1.5 is outside its range 0..1"},
+      {head + R"("tracks":{"nose":{}}})", "/tracks/nose: unknown parameter 'nose'"},
+      {head + R"("tracks":{"smile":{"easing":1}}})", "/tracks/smile/easing: unknown field 'easing'"},
+      {head + R"("keyframes":[{"parameters":{}}]})", "/keyframes/0/frame: is required"},
+      {head + R"("keyframes":[{"frame":-1}]})", "/keyframes/0/frame: must be a finite number ≥ 0"},
+      {head + R"("keyframes":[{"frame":1e999}]})", "malformed JSON: number overflow parsing '1e999'"},
+      {head + R"("keyframes":[{"frame":1},{"frame":1}]})",
+       "/keyframes/1/frame: duplicate frame 1 (also /keyframes/0/frame)"},
+      {head + R"("keyframes":[{"frame":0,"parameters":{"jawangle":40}}]})",
+       "/keyframes/0/parameters/jawangle: value 40 is outside its range 0..25"},
+      {head + R"("keyframes":[{"frame":0,"parameters":{"nose":1}}]})",
+       "/keyframes/0/parameters/nose: unknown parameter 'nose'"},
+      {head + R"("keyframes":[{"frame":0,"parameters":{"smile":"big"}}]})",
+       "/keyframes/0/parameters/smile: must be a number"},
+      {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2]}}]})", "/keyframes/0/light/color: is required"},
+      {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2,3],"color":[2,0,0]}}]})",
+       "/keyframes/0/light/color/0: value 2 is outside its range 0..1"},
+      {head + R"("keyframes":[{"frame":0,"tag":1}]})", "/keyframes/0/tag: unknown field 'tag'"},
+      {"{\n  \"format\": \"mien-animation\",\n  \"version\": 1,,\n}", "malformed JSON at line 3, column 16"},
+  };
+  for (const Case& c : cases) {
+    auto result = parse_animation(c.text, model());
+    ASSERT_FALSE(result.ok()) << c.text;
+    EXPECT_EQ(result.error().message.substr(0, c.message.size()), c.message) << c.text;
+  }
+  std::string many = head + R"("keyframes":[)";
+  for (size_t i = 0; i <= kMaxKeyFrames; ++i)
+    many += (i ? "," : "") + std::string("{\"frame\":") + std::to_string(i) + "}";
+  many += "]}";
+  EXPECT_EQ(parse_animation(many, model()).error().message,
+            "/keyframes: has 10001 key frames, more than the 10000 allowed");
+  std::vector<AnimationIssue> issues;
+  (void)parse_animation(head + R"("fps":0,"tension":9})", model(), &issues);
+  EXPECT_EQ(issues.size(), 2u);
+}
+
+TEST(AnimationClip, SamplesTracksThroughTheirKeysAndHoldsOutside) {
+  const Animation a = example();
+  const ParameterValues base = test::with(model(), {{"smile", 0.4}});
+  auto clip = AnimationClip::compile(a, model(), base, Light{});
+  ASSERT_TRUE(clip.ok());
+  const int jaw = index_of("jawangle"), eyelid = index_of("eyelid"), smile = index_of("smile");
+  // A parameter no key holds keeps its base value.
+  EXPECT_EQ(clip->sample(7).parameters[size_t(smile)], 0.4);
+  // jawangle: 0 → 10 → 10, cardinal-hold: flat from 10 to 20, never above 10.
+  for (double f = 10; f <= 20; f += 0.5) EXPECT_EQ(clip->sample(f).parameters[size_t(jaw)], 10);
+  EXPECT_EQ(clip->sample(-5).parameters[size_t(jaw)], 0);
+  EXPECT_EQ(clip->sample(99).parameters[size_t(jaw)], 10);
+  // eyelid is linear (its track override) over keys at 0 and 20 only.
+  EXPECT_DOUBLE_EQ(clip->sample(5).parameters[size_t(eyelid)], 0.75);
+  // The light's tracks: keys at 0 and 10; held after the last light key.
+  EXPECT_FLOAT_EQ(clip->sample(0).light.position.x, 2);
+  EXPECT_FLOAT_EQ(clip->sample(10).light.position.x, 4);
+  EXPECT_FLOAT_EQ(clip->sample(15).light.color.r, 0.5f);
+}
+
+TEST(AnimationClip, SampledValuesAreClampedToTheParameterRange) {
+  // Catmull-Rom overshoots between 25 and 0 keys: the jaw must stay within 0..25.
+  Animation a;
+  a.interpolation = Interpolation::cardinal;
+  a.tension = 0.0;
+  a.keyframes = {{0, "", {{"jawangle", 0}}, {}},
+                 {5, "", {{"jawangle", 25}}, {}},
+                 {6, "", {{"jawangle", 25}}, {}},
+                 {30, "", {{"jawangle", 0}}, {}}};
+  auto clip = AnimationClip::compile(a, model(), default_parameters(model()), Light{});
+  for (double f = 0; f <= 30; f += 0.1) {
+    const double v = clip->sample(f).parameters[size_t(index_of("jawangle"))];
+    EXPECT_GE(v, 0.0);
+    EXPECT_LE(v, 25.0);
+  }
+}
+
+TEST(AnimationClip, CompileChecksTheBase) {
+  EXPECT_EQ(AnimationClip::compile(Animation{}, model(), ParameterValues(2), Light{}).error().message,
+            "animation: the base parameters have the wrong size");
+}
+
+}  // namespace
+}  // namespace mien
