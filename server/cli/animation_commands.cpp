@@ -206,13 +206,19 @@ int run_plot(const PlotOptions& o) {
   auto clip = AnimationClip::compile(animation, model, loaded->model.expressions.neutral().values, Light{});
   if (!clip.ok()) return fail("plot: " + clip.error().message);
   const TrackCurve track = clip->curve_of(size_t(index));
+  auto label_of = [&](Interpolation kind) {
+    std::string label(interpolation_name(kind));
+    if (kind == Interpolation::cardinal || kind == Interpolation::cardinal_hold)
+      label += " (tension " + format_number(track.tension) + ")";
+    return label;
+  };
   std::vector<Curve> curves;
   if (o.compare) {
     const char* colors[] = {"#8c8c8c", "#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e"};
     int c = 0;
     for (Interpolation kind : {Interpolation::step, Interpolation::linear, Interpolation::bspline,
                                Interpolation::cardinal, Interpolation::cardinal_hold, Interpolation::monotone})
-      curves.push_back({std::string(interpolation_name(kind)), kind, track.tension, colors[c++]});
+      curves.push_back({label_of(kind), kind, track.tension, colors[c++]});
   } else {
     curves.push_back(
         {std::string(interpolation_name(track.interpolation)), track.interpolation, track.tension, "#1f77b4"});
@@ -248,8 +254,8 @@ int run_plot(const PlotOptions& o) {
   svg << "<text x=\"" << kWidth / 2 << "\" y=\"" << kHeight - 12 << "\" text-anchor=\"middle\">frame</text>\n";
   for (size_t c = 0; c < curves.size(); ++c) {
     const TrackCurve curve{keys, curves[c].interpolation, curves[c].tension, track.hold_tolerance};
-    svg << "<polyline class=\"curve\" data-interpolation=\"" << curves[c].label << "\" fill=\"none\" stroke=\""
-        << curves[c].color << "\" stroke-width=\"2\" points=\"";
+    svg << "<polyline class=\"curve\" data-interpolation=\"" << interpolation_name(curves[c].interpolation)
+        << "\" fill=\"none\" stroke=\"" << curves[c].color << "\" stroke-width=\"2\" points=\"";
     constexpr int kSamples = 600;
     for (int s = 0; s <= kSamples; ++s) {
       const double f = x0 + (x1 - x0) * s / kSamples;
