@@ -1,3 +1,15 @@
+# The `mien` executable. Its server parts live in a library so the API tests can link them.
+add_library(mien_server STATIC
+  http/http_types.cpp
+  http/http_server.cpp
+  http/api_routes.cpp
+  sessions/session.cpp
+  sessions/session_store.cpp
+  sessions/session_service.cpp
+)
+target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO Threads::Threads)
+
 add_executable(mien
   main.cpp
   cli/cli_common.cpp
@@ -5,6 +17,7 @@ add_executable(mien
   cli/render_command.cpp
   cli/frame_options.cpp
   cli/animation_commands.cpp
+  cli/serve_command.cpp
 )
 target_include_directories(mien PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mien PRIVATE mien_core CLI11::CLI11)
+target_link_libraries(mien PRIVATE mien_server CLI11::CLI11)

@@ -42,3 +42,13 @@ find_program(NODE_EXECUTABLE node REQUIRED)
 add_test(NAME gltf_validator
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/validate-gltf.mjs ${CMAKE_SOURCE_DIR}/core/data/face.gltf)
 set_tests_properties(gltf_validator PROPERTIES LABELS tools)
+
+# The HTTP API: the real `mien serve`, started by the tests on free loopback ports.
+add_executable(mien_api_tests api/api_test.cpp unit/test_support.cpp)
+target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mien_api_tests PRIVATE mien_core GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)
+target_compile_definitions(mien_api_tests PRIVATE
+  MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  MIEN_TEST_CLI="$<TARGET_FILE:mien>")
+add_dependencies(mien_api_tests mien)
+gtest_discover_tests(mien_api_tests PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)

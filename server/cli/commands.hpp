@@ -15,5 +15,6 @@ Command add_render_command(CLI::App& app);
 Command add_sample_command(CLI::App& app);
 Command add_export_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
+Command add_serve_command(CLI::App& app);
 
 }  // namespace mien::cli

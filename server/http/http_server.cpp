@@ -1,0 +1,157 @@
+#include "http/http_server.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include <httplib.h>
+
+#include "http/problem.hpp"
+
+namespace mien::http {
+
+struct HttpServer::Impl {
+  const Router& router;
+  ServerLimits limits;
+  httplib::Server server;
+  int port = 0;
+  bool log_requests;
+
+  Impl(const Router& r, ServerLimits l, bool log) : router(r), limits(l), log_requests(log) {}
+};
+
+namespace {
+
+thread_local std::chrono::steady_clock::time_point request_start;
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+void write_back(const Response& response, httplib::Response& out) {
+  out.status = response.status;
+  for (const auto& [name, value] : response.headers) out.set_header(name, value);
+  out.set_content(response.body, response.content_type);
+}
+
+const char* status_title(int status) {
+  switch (status) {
+    case 400:
+      return "Bad Request";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 408:
+      return "Request Timeout";
+    case 413:
+      return "Content Too Large";
+    case 414:
+      return "URI Too Long";
+    case 416:
+      return "Range Not Satisfiable";
+    case 431:
+      return "Request Header Fields Too Large";
+    case 500:
+      return "Internal Server Error";
+    case 503:
+      return "Service Unavailable";
+    default:
+      return status >= 500 ? "Server Error" : "Client Error";
+  }
+}
+
+}  // namespace
+
+HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests)
+    : impl_(std::make_unique<Impl>(router, limits, log_requests)) {
+  httplib::Server& s = impl_->server;
+  const int threads = limits.threads;
+  s.new_task_queue = [threads] { return new httplib::ThreadPool(size_t(threads)); };
+  s.set_read_timeout(limits.read_timeout_seconds, 0);
+  s.set_write_timeout(limits.write_timeout_seconds, 0);
+  s.set_keep_alive_timeout(limits.keep_alive_seconds);
+  s.set_payload_max_length(limits.max_body_bytes);
+  if (!static_dir.empty() && std::filesystem::is_directory(static_dir)) s.set_mount_point("/", static_dir.string());
+
+  s.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+    request_start = std::chrono::steady_clock::now();
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  auto handle = [this](const httplib::Request& in, httplib::Response& out) {
+    Request request;
+    request.method = in.method;
+    request.path = in.path;
+    for (const auto& [name, value] : in.headers) request.headers[lower(name)] = value;
+    for (const auto& [name, value] : in.params) request.query.emplace(name, value);
+    request.body = in.body;
+    write_back(impl_->router.dispatch(request), out);
+  };
+  for (const char* pattern : {"/api/.*", "/metrics"}) {
+    s.Get(pattern, handle);
+    s.Post(pattern, handle);
+    s.Put(pattern, handle);
+    s.Patch(pattern, handle);
+    s.Delete(pattern, handle);
+  }
+  // Errors httplib answers itself (413, 404 of static files, 400 of bad requests) get a
+  // problem body like every other error.
+  s.set_error_handler([](const httplib::Request& in, httplib::Response& out) {
+    if (!out.body.empty()) return;
+    const std::string detail = out.status == 413   ? "the request body is larger than the 1 MiB allowed"
+                               : out.status == 404 ? "no such file or route: " + in.path
+                                                   : std::string(status_title(out.status));
+    write_back(problem(out.status, status_title(out.status), detail), out);
+  });
+  s.set_exception_handler([](const httplib::Request&, httplib::Response& out, std::exception_ptr e) {
+    std::string what = "unexpected error";
+    try {
+      if (e) std::rethrow_exception(e);
+    } catch (const std::exception& x) {
+      what = x.what();
+    } catch (...) {
+    }
+    std::fprintf(stderr, "mien serve: internal error: %s\n", what.c_str());
+    write_back(problem(500, "Internal Server Error", "the server failed to handle this request"), out);
+  });
+  s.set_logger([this](const httplib::Request& in, const httplib::Response& out) {
+    if (!impl_->log_requests) return;
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - request_start).count();
+    const nlohmann::json line = {{"method", in.method},
+                                 {"path", in.path},
+                                 {"status", out.status},
+                                 {"duration_ms", std::round(ms * 1000.0) / 1000.0}};
+    std::printf("%s\n", line.dump().c_str());
+    std::fflush(stdout);
+  });
+}
+
+HttpServer::~HttpServer() = default;
+
+bool HttpServer::bind(const std::string& host, int port, std::string& error) {
+  if (port == 0) {
+    impl_->port = impl_->server.bind_to_any_port(host);
+  } else {
+    impl_->port = impl_->server.bind_to_port(host, port) ? port : -1;
+  }
+  if (impl_->port <= 0) {
+    error = "cannot listen on " + host + ":" + std::to_string(port);
+    return false;
+  }
+  return true;
+}
+
+int HttpServer::port() const {
+  return impl_->port;
+}
+void HttpServer::run() {
+  impl_->server.listen_after_bind();
+}
+void HttpServer::stop() {
+  impl_->server.stop();
+}
+
+}  // namespace mien::http

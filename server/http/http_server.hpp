@@ -1,0 +1,37 @@
+// The HTTP front: httplib with explicit limits and timeouts, one JSON log line per request,
+// problem+json for every error it answers itself, static files from web/.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "http/http_types.hpp"
+
+namespace mien::http {
+
+struct ServerLimits {
+  size_t max_body_bytes = 1 << 20;  // 1 MiB: larger bodies get 413
+  int read_timeout_seconds = 10;
+  int write_timeout_seconds = 60;  // a long export download over a slow link
+  int keep_alive_seconds = 5;
+  int threads = 8;
+};
+
+class HttpServer {
+ public:
+  HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests);
+  ~HttpServer();
+
+  // Binds host:port (port 0: any free port); false with a message when it cannot.
+  bool bind(const std::string& host, int port, std::string& error);
+  int port() const;
+  void run();   // serves until stop()
+  void stop();  // stops accepting; in-flight requests finish
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mien::http

@@ -1,0 +1,103 @@
+#include <algorithm>
+#include <sstream>
+
+#include "http/http_types.hpp"
+#include "http/problem.hpp"
+
+namespace mien::http {
+
+std::optional<std::string> Request::header(const std::string& lower_case_name) const {
+  const auto found = headers.find(lower_case_name);
+  return found == headers.end() ? std::nullopt : std::optional<std::string>(found->second);
+}
+
+std::optional<std::string> Request::query_value(const std::string& name) const {
+  const auto found = query.find(name);
+  return found == query.end() ? std::nullopt : std::optional<std::string>(found->second);
+}
+
+Response Response::json(int status, const nlohmann::json& body) {
+  Response response;
+  response.status = status;
+  response.body = body.dump();
+  return response;
+}
+
+namespace {
+std::vector<std::string> split_path(const std::string& path) {
+  std::vector<std::string> segments;
+  std::stringstream in(path);
+  std::string segment;
+  while (std::getline(in, segment, '/'))
+    if (!segment.empty()) segments.push_back(segment);
+  return segments;
+}
+}  // namespace
+
+void Router::add(const std::string& method, const std::string& pattern, Handler handler) {
+  routes_.push_back({method, pattern, split_path(pattern), std::move(handler)});
+}
+
+Response Router::dispatch(Request& request) const {
+  const std::vector<std::string> segments = split_path(request.path);
+  bool path_matched = false;
+  std::vector<std::string> allowed;
+  for (const Route& route : routes_) {
+    if (route.segments.size() != segments.size()) continue;
+    std::map<std::string, std::string> parameters;
+    bool match = true;
+    for (size_t i = 0; i < segments.size() && match; ++i) {
+      const std::string& want = route.segments[i];
+      if (want.size() > 2 && want.front() == '{' && want.back() == '}')
+        parameters[want.substr(1, want.size() - 2)] = segments[i];
+      else
+        match = want == segments[i];
+    }
+    if (!match) continue;
+    path_matched = true;
+    allowed.push_back(route.method);
+    if (route.method != request.method && !(request.method == "HEAD" && route.method == "GET")) continue;
+    request.path_parameters = std::move(parameters);
+    return route.handler(request);
+  }
+  if (path_matched) {
+    std::string allow;
+    for (const auto& m : allowed) allow += (allow.empty() ? "" : ", ") + m;
+    Response response = problem(405, "Method Not Allowed",
+                                request.method + " is not allowed on " + request.path + " (allowed: " + allow + ")");
+    response.headers["Allow"] = allow;
+    return response;
+  }
+  return not_found("no route for " + request.path);
+}
+
+std::vector<std::pair<std::string, std::string>> Router::routes() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const Route& r : routes_) out.emplace_back(r.method, r.pattern);
+  return out;
+}
+
+Response problem(int status, const std::string& title, const std::string& detail,
+                 const std::vector<FieldError>& errors) {
+  nlohmann::json body = {{"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", detail}};
+  if (!errors.empty()) {
+    body["errors"] = nlohmann::json::array();
+    for (const FieldError& e : errors) body["errors"].push_back({{"pointer", e.pointer}, {"message", e.message}});
+  }
+  Response response = Response::json(status, body);
+  response.content_type = "application/problem+json";
+  return response;
+}
+
+Response validation_problem(const std::vector<FieldError>& errors) {
+  std::string detail =
+      errors.empty() ? "the request is invalid" : errors.front().pointer + ": " + errors.front().message;
+  if (errors.size() > 1) detail += " (and " + std::to_string(errors.size() - 1) + " more)";
+  return problem(422, "Unprocessable Content", detail, errors);
+}
+
+Response not_found(const std::string& detail) {
+  return problem(404, "Not Found", detail);
+}
+
+}  // namespace mien::http

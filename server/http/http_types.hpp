@@ -1,0 +1,57 @@
+// The server's own request and response types. Handlers are plain functions of these; httplib
+// stays inside http_server.cpp (DESIGN.md §4, as llama.cpp's server does it).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace mien::http {
+
+struct Request {
+  std::string method;
+  std::string path;
+  std::map<std::string, std::string> path_parameters;  // {id} and friends from the route
+  std::multimap<std::string, std::string> query;
+  std::map<std::string, std::string> headers;  // names in lower case
+  std::string body;
+
+  std::optional<std::string> header(const std::string& lower_case_name) const;
+  std::optional<std::string> query_value(const std::string& name) const;
+};
+
+struct Response {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::map<std::string, std::string> headers;
+  std::string body;
+
+  static Response json(int status, const nlohmann::json& body);
+};
+
+using Handler = std::function<Response(const Request&)>;
+
+// Routes like "/api/v1/sessions/{id}/parameters"; a {name} segment matches one path segment.
+class Router {
+ public:
+  void add(const std::string& method, const std::string& pattern, Handler handler);
+  // The handler for method and path, or a 404/405 problem response.
+  Response dispatch(Request& request) const;
+  // "GET /api/v1/health", … in registration order (the OpenAPI test compares against these).
+  std::vector<std::pair<std::string, std::string>> routes() const;
+
+ private:
+  struct Route {
+    std::string method;
+    std::string pattern;
+    std::vector<std::string> segments;
+    Handler handler;
+  };
+  std::vector<Route> routes_;
+};
+
+}  // namespace mien::http

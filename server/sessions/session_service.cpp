@@ -1,0 +1,145 @@
+#include "sessions/session_service.hpp"
+
+#include <chrono>
+
+#include <openssl/evp.h>
+#include <openssl/rand.h>
+
+namespace mien::sessions {
+namespace {
+int64_t now_seconds() {
+  return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+std::string random_hex(size_t bytes) {
+  std::vector<unsigned char> raw(bytes);
+  if (RAND_bytes(raw.data(), int(raw.size())) != 1) throw std::runtime_error("no random bytes");
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned char b : raw) {
+    out += digits[b >> 4];
+    out += digits[b & 15];
+  }
+  return out;
+}
+
+std::string random_token(size_t bytes) {
+  std::vector<unsigned char> raw(bytes);
+  if (RAND_bytes(raw.data(), int(raw.size())) != 1) throw std::runtime_error("no random bytes");
+  static const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
+  std::string out;
+  uint32_t buffer = 0;
+  int bits = 0;
+  for (unsigned char b : raw) {
+    buffer = (buffer << 8) | b;
+    bits += 8;
+    while (bits >= 6) {
+      out += alphabet[(buffer >> (bits - 6)) & 63];
+      bits -= 6;
+    }
+  }
+  if (bits > 0) out += alphabet[(buffer << (6 - bits)) & 63];
+  return out;
+}
+
+std::string sha256_hex(const std::string& text) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha256(), nullptr);
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < length; ++i) {
+    out += digits[digest[i] >> 4];
+    out += digits[digest[i] & 15];
+  }
+  return out;
+}
+
+SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store)
+    : model_(std::move(model)), store_(std::move(store)) {}
+
+Status SessionService::load() {
+  auto stored = store_->load_all();
+  if (!stored.ok()) return stored.error();
+  std::lock_guard lock(mutex_);
+  for (const StoredSession& row : *stored) {
+    nlohmann::json state;
+    try {
+      state = nlohmann::json::parse(row.state);
+    } catch (const nlohmann::json::exception& e) {
+      return Error{"session " + row.id + ": the stored state is not JSON: " + e.what()};
+    }
+    auto session = state_from_json(state, *model_);
+    if (!session.ok()) return Error{"session " + row.id + ": " + session.error().message};
+    session.value().id = row.id;
+    session.value().token_sha256 = row.token_sha256;
+    session.value().revision = row.revision;
+    sessions_[row.id] = std::move(session).value();
+  }
+  return Status::success();
+}
+
+Status SessionService::persist(const Session& s) {
+  return store_->put({s.id, s.token_sha256, s.revision, state_to_json(s, *model_).dump(), s.updated_at});
+}
+
+Result<std::pair<Session, std::string>> SessionService::create(Session initial) {
+  const std::string token = random_token(32);
+  initial.id = random_hex(16);
+  initial.token_sha256 = sha256_hex(token);
+  initial.revision = 1;
+  initial.created_at = initial.updated_at = now_seconds();
+  std::lock_guard lock(mutex_);
+  if (Status s = persist(initial); !s.ok()) return s.error();
+  sessions_[initial.id] = initial;
+  return std::pair{initial, token};
+}
+
+std::optional<Session> SessionService::get(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto found = sessions_.find(id);
+  return found == sessions_.end() ? std::nullopt : std::optional<Session>(found->second);
+}
+
+Access SessionService::check(const std::string& id, const std::optional<std::string>& bearer) const {
+  std::lock_guard lock(mutex_);
+  const auto found = sessions_.find(id);
+  if (found == sessions_.end()) return Access::no_session;
+  if (!bearer || bearer->empty()) return Access::missing_token;
+  // Comparing hashes: equal-length strings, and the secret never meets the stored value.
+  const std::string hash = sha256_hex(*bearer);
+  unsigned char difference = 0;
+  for (size_t i = 0; i < hash.size() && i < found->second.token_sha256.size(); ++i)
+    difference |= static_cast<unsigned char>(hash[i] ^ found->second.token_sha256[i]);
+  return difference == 0 && hash.size() == found->second.token_sha256.size() ? Access::granted : Access::wrong_token;
+}
+
+Status SessionService::remove(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  if (Status s = store_->remove(id); !s.ok()) return s;
+  sessions_.erase(id);
+  return Status::success();
+}
+
+Result<Session> SessionService::mutate(const std::string& id, std::optional<int64_t> if_match,
+                                       const std::function<std::string(Session&)>& change) {
+  std::lock_guard lock(mutex_);
+  const auto found = sessions_.find(id);
+  if (found == sessions_.end()) return Error{"no session " + id};
+  if (if_match && *if_match != found->second.revision) return Error{kStale};
+  Session copy = found->second;
+  if (std::string problem = change(copy); !problem.empty()) return Error{problem};
+  ++copy.revision;
+  copy.updated_at = now_seconds();
+  if (Status s = persist(copy); !s.ok()) return s.error();
+  found->second = copy;
+  return copy;
+}
+
+size_t SessionService::count() const {
+  std::lock_guard lock(mutex_);
+  return sessions_.size();
+}
+
+}  // namespace mien::sessions

@@ -1,0 +1,51 @@
+// Sessions in memory, backed by the SQLite store: every mutation is committed before it is
+// acknowledged. Thread-safe; each call holds the lock only for its own session's change.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "mien/face_model.hpp"
+#include "sessions/session.hpp"
+#include "sessions/session_store.hpp"
+
+namespace mien::sessions {
+
+std::string random_hex(size_t bytes);    // ids: 16 bytes = 128 bits
+std::string random_token(size_t bytes);  // tokens: base64url of 32 random bytes
+std::string sha256_hex(const std::string& text);
+
+enum class Access { granted, missing_token, wrong_token, no_session };
+
+class SessionService {
+ public:
+  SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store);
+  Status load();  // reads every stored session (at start-up)
+
+  // Creates and stores a session; returns it and its bearer token (shown once).
+  Result<std::pair<Session, std::string>> create(Session initial);
+  std::optional<Session> get(const std::string& id) const;
+  Access check(const std::string& id, const std::optional<std::string>& bearer) const;
+  Status remove(const std::string& id);
+
+  // Applies `change` to a copy of the session; if it returns an empty string the copy, with the
+  // revision incremented, is stored and becomes the session. A stale `if_match` revision stops
+  // it first (returned as kStale).
+  static constexpr const char* kStale = "stale";
+  Result<Session> mutate(const std::string& id, std::optional<int64_t> if_match,
+                         const std::function<std::string(Session&)>& change);
+  size_t count() const;
+
+ private:
+  Status persist(const Session& session);
+  std::shared_ptr<const FaceModel> model_;
+  std::unique_ptr<SessionStore> store_;
+  mutable std::mutex mutex_;
+  std::map<std::string, Session> sessions_;
+};
+
+}  // namespace mien::sessions

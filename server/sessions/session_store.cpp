@@ -1,0 +1,102 @@
+#include "sessions/session_store.hpp"
+
+#include <sqlite3.h>
+
+namespace mien::sessions {
+namespace {
+
+// RAII for prepared statements.
+struct Statement {
+  sqlite3_stmt* handle = nullptr;
+  Statement(sqlite3* db, const char* sql) { sqlite3_prepare_v2(db, sql, -1, &handle, nullptr); }
+  ~Statement() { sqlite3_finalize(handle); }
+  void text(int i, const std::string& s) { sqlite3_bind_text(handle, i, s.data(), int(s.size()), SQLITE_TRANSIENT); }
+  void integer(int i, int64_t v) { sqlite3_bind_int64(handle, i, v); }
+};
+
+std::string column_text(sqlite3_stmt* s, int i) {
+  const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(s, i));
+  return p ? std::string(p, size_t(sqlite3_column_bytes(s, i))) : std::string();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<SessionStore>> SessionStore::open(const std::filesystem::path& directory) {
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (ec) return Error{"cannot create the data directory " + directory.string() + ": " + ec.message()};
+  std::unique_ptr<SessionStore> store(new SessionStore());
+  store->file_ = directory / "mien.sqlite3";
+  if (sqlite3_open_v2(store->file_.c_str(), &store->db_,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, nullptr) != SQLITE_OK)
+    return Error{"cannot open " + store->file_.string() + ": " + sqlite3_errmsg(store->db_)};
+  sqlite3_busy_timeout(store->db_, 5000);
+  for (const char* sql : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL",
+                          "CREATE TABLE IF NOT EXISTS sessions (id TEXT PRIMARY KEY, token_sha256 TEXT NOT NULL, "
+                          "revision INTEGER NOT NULL, state TEXT NOT NULL, updated_at INTEGER NOT NULL)"})
+    if (Status s = store->exec(sql); !s.ok()) return s.error();
+  return store;
+}
+
+SessionStore::~SessionStore() {
+  if (db_) sqlite3_close(db_);
+}
+
+Status SessionStore::exec(const char* sql) {
+  char* message = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+    std::string text = message ? message : "unknown error";
+    sqlite3_free(message);
+    return Error{"storage: " + text};
+  }
+  return Status::success();
+}
+
+Status SessionStore::put(const StoredSession& session) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_,
+              "INSERT INTO sessions (id, token_sha256, revision, state, updated_at) VALUES (?1, ?2, ?3, ?4, ?5) "
+              "ON CONFLICT(id) DO UPDATE SET revision = ?3, state = ?4, updated_at = ?5");
+  s.text(1, session.id);
+  s.text(2, session.token_sha256);
+  s.integer(3, session.revision);
+  s.text(4, session.state);
+  s.integer(5, session.updated_at);
+  if (sqlite3_step(s.handle) != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  return Status::success();
+}
+
+Status SessionStore::remove(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "DELETE FROM sessions WHERE id = ?1");
+  s.text(1, id);
+  if (sqlite3_step(s.handle) != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  return Status::success();
+}
+
+Result<std::vector<StoredSession>> SessionStore::load_all() {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT id, token_sha256, revision, state, updated_at FROM sessions");
+  std::vector<StoredSession> out;
+  int rc;
+  while ((rc = sqlite3_step(s.handle)) == SQLITE_ROW)
+    out.push_back({column_text(s.handle, 0), column_text(s.handle, 1), sqlite3_column_int64(s.handle, 2),
+                   column_text(s.handle, 3), sqlite3_column_int64(s.handle, 4)});
+  if (rc != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  return out;
+}
+
+Result<std::vector<std::string>> SessionStore::expire_before(int64_t cutoff) {
+  std::vector<std::string> ids;
+  {
+    std::lock_guard lock(mutex_);
+    Statement s(db_, "SELECT id FROM sessions WHERE updated_at < ?1");
+    s.integer(1, cutoff);
+    while (sqlite3_step(s.handle) == SQLITE_ROW) ids.push_back(column_text(s.handle, 0));
+  }
+  for (const auto& id : ids)
+    if (Status st = remove(id); !st.ok()) return st.error();
+  return ids;
+}
+
+}  // namespace mien::sessions

@@ -1,0 +1,46 @@
+// Durable session storage in SQLite (WAL, synchronous=FULL): a write returns only after it is
+// committed, so every acknowledged change survives kill -9.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "mien/error.hpp"
+
+struct sqlite3;
+
+namespace mien::sessions {
+
+struct StoredSession {
+  std::string id;
+  std::string token_sha256;
+  int64_t revision = 0;
+  std::string state;  // JSON
+  int64_t updated_at = 0;
+};
+
+class SessionStore {
+ public:
+  // Opens (creating) DIR/mien.sqlite3.
+  static Result<std::unique_ptr<SessionStore>> open(const std::filesystem::path& directory);
+  ~SessionStore();
+
+  Status put(const StoredSession& session);  // insert or replace, committed on return
+  Status remove(const std::string& id);
+  Result<std::vector<StoredSession>> load_all();
+  // Deletes sessions last changed before `cutoff` (unix seconds); returns their ids.
+  Result<std::vector<std::string>> expire_before(int64_t cutoff);
+  std::filesystem::path file() const { return file_; }
+
+ private:
+  SessionStore() = default;
+  Status exec(const char* sql);
+  sqlite3* db_ = nullptr;
+  std::mutex mutex_;
+  std::filesystem::path file_;
+};
+
+}  // namespace mien::sessions

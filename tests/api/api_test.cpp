@@ -1,0 +1,321 @@
+// The real `mien serve` on a free loopback port, spoken to over HTTP.
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <csignal>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "mien/image.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+using nlohmann::json;
+
+// One `mien serve` process: started on port 0, its port read from its start-up line.
+class Server {
+ public:
+  explicit Server(const std::filesystem::path& data, std::vector<std::string> extra = {}) : data_(data) {
+    log_ = data.string() + ".log";
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      std::vector<std::string> args = {MIEN_TEST_CLI, "serve",       "--port",    "0",
+                                       "--data",      data.string(), "--threads", "8"};
+      args.insert(args.end(), extra.begin(), extra.end());
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    for (int i = 0; i < 200 && port_ == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+      std::ifstream in(log_);
+      std::string line;
+      while (std::getline(in, line)) {
+        const auto at = line.find("listening on http://127.0.0.1:");
+        if (at != std::string::npos) port_ = std::stoi(line.substr(at + 30));
+      }
+    }
+  }
+  ~Server() { stop(SIGTERM); }
+
+  void stop(int signal) {
+    if (pid_ <= 0) return;
+    ::kill(pid_, signal);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+  int port() const { return port_; }
+  httplib::Client client() const {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_read_timeout(30, 0);
+    return c;
+  }
+
+ private:
+  std::filesystem::path data_;
+  std::string log_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+};
+
+json body_of(const httplib::Result& r) {
+  return r ? json::parse(r->body) : json();
+}
+
+struct Created {
+  std::string id, token;
+  httplib::Headers auth() const { return {{"Authorization", "Bearer " + token}}; }
+};
+
+Created create(httplib::Client& c, const std::string& body = "") {
+  auto r = c.Post("/api/v1/sessions", body, "application/json");
+  EXPECT_TRUE(r);
+  EXPECT_EQ(r->status, 201);
+  const json j = body_of(r);
+  return {j["id"], j["token"]};
+}
+
+class Api : public ::testing::Test {
+ protected:
+  std::filesystem::path dir = test::temporary_directory("api");
+  std::unique_ptr<Server> server = std::make_unique<Server>(dir / "data");
+  std::unique_ptr<httplib::Client> client_ = std::make_unique<httplib::Client>("127.0.0.1", server->port());
+  httplib::Client& c = *client_;
+  void reconnect() {
+    client_ = std::make_unique<httplib::Client>("127.0.0.1", server->port());
+    client_->set_read_timeout(30, 0);
+  }
+  void SetUp() override { ASSERT_GT(server->port(), 0) << "the server did not start"; }
+};
+
+TEST_F(Api, HealthModelAndExpressions) {
+  auto health = c.Get("/api/v1/health");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_EQ(body_of(health)["status"], "ok");
+  const json model = body_of(c.Get("/api/v1/model"));
+  EXPECT_EQ(model["parameters"].size(), test::default_model()->parameters.size());
+  EXPECT_EQ(body_of(c.Get("/api/v1/expressions"))["expressions"].size(), 7u);
+}
+
+TEST_F(Api, SessionsNeedTheirToken) {
+  const Created s = create(c);
+  EXPECT_EQ(s.id.size(), 32u);  // 128 random bits, hex
+  EXPECT_GE(s.token.size(), 43u);
+  EXPECT_EQ(c.Get("/api/v1/sessions/" + s.id, s.auth())->status, 200);
+  auto missing = c.Get("/api/v1/sessions/" + s.id);
+  EXPECT_EQ(missing->status, 401);
+  EXPECT_EQ(missing->get_header_value("Content-Type"), "application/problem+json");
+  EXPECT_EQ(c.Get("/api/v1/sessions/" + s.id, {{"Authorization", "Bearer nope"}})->status, 403);
+  EXPECT_EQ(c.Get("/api/v1/sessions/0123456789abcdef0123456789abcdef", s.auth())->status, 404);
+  EXPECT_EQ(c.Delete("/api/v1/sessions/" + s.id, s.auth())->status, 204);
+  EXPECT_EQ(c.Get("/api/v1/sessions/" + s.id, s.auth())->status, 404);
+}
+
+TEST_F(Api, CreatingWithStateAndLocation) {
+  auto r = c.Post("/api/v1/sessions", R"({"parameters":{"smile":0.5},"scene":{"mode":"flat"}})", "application/json");
+  ASSERT_EQ(r->status, 201);
+  const json j = body_of(r);
+  EXPECT_EQ(r->get_header_value("Location"), "/api/v1/sessions/" + j["id"].get<std::string>());
+  EXPECT_EQ(j["parameters"]["smile"], 0.5);
+  EXPECT_EQ(j["scene"]["mode"], "flat");
+  EXPECT_EQ(j["revision"], 1);
+  auto bad = c.Post("/api/v1/sessions", R"({"parameters":{"smile":3},"colour":1})", "application/json");
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"].size(), 2u);
+}
+
+TEST_F(Api, ParametersPatchMergesPutReplacesAndBadInputChangesNothing) {
+  const Created s = create(c);
+  const std::string path = "/api/v1/sessions/" + s.id + "/parameters";
+  auto patched = c.Patch(path, s.auth(), R"({"jawangle": 12})", "application/json");
+  ASSERT_EQ(patched->status, 200);
+  EXPECT_EQ(body_of(patched)["revision"], 2);
+  EXPECT_EQ(patched->get_header_value("ETag"), "\"r2\"");
+  c.Patch(path, s.auth(), R"({"smile": 0.5})", "application/json");
+  json now = body_of(c.Get(path, s.auth()));
+  EXPECT_EQ(now["parameters"]["jawangle"], 12);
+  EXPECT_EQ(now["parameters"]["smile"], 0.5);
+  auto put = c.Put(path, s.auth(), R"({"smile": 0.25})", "application/json");
+  EXPECT_EQ(body_of(put)["parameters"]["jawangle"], 0);
+  // Bad input: 422 with pointers, 400 for malformed JSON, and the state stays.
+  auto bad = c.Patch(path, s.auth(), R"({"jawangle": 40, "nose": 1, "eyelid": "shut"})", "application/json");
+  EXPECT_EQ(bad->status, 422);
+  const json problem = body_of(bad);
+  EXPECT_EQ(problem["errors"].size(), 3u);
+  EXPECT_EQ(problem["errors"][0]["pointer"], "/eyelid");
+  EXPECT_EQ(c.Patch(path, s.auth(), R"({"jawangle": )", "application/json")->status, 400);
+  EXPECT_EQ(c.Patch(path, s.auth(), R"([1,2])", "application/json")->status, 422);
+  EXPECT_EQ(c.Patch(path, s.auth(), std::string(2 << 20, ' '), "application/json")->status, 413);
+  now = body_of(c.Get(path, s.auth()));
+  EXPECT_EQ(now["revision"], 4);
+  EXPECT_EQ(now["parameters"]["smile"], 0.25);
+}
+
+TEST_F(Api, IfMatchWithAStaleRevisionIs412) {
+  const Created s = create(c);
+  const std::string path = "/api/v1/sessions/" + s.id + "/parameters";
+  httplib::Headers h = s.auth();
+  h.emplace("If-Match", "\"r1\"");
+  EXPECT_EQ(c.Patch(path, h, R"({"smile": 0.1})", "application/json")->status, 200);
+  auto stale = c.Patch(path, h, R"({"smile": 0.2})", "application/json");
+  EXPECT_EQ(stale->status, 412);
+  EXPECT_EQ(stale->get_header_value("ETag"), "\"r2\"");
+  EXPECT_EQ(body_of(c.Get(path, s.auth()))["parameters"]["smile"], 0.1);
+}
+
+TEST_F(Api, EightConcurrentEditorsLoseNoUpdate) {
+  const Created s = create(c);
+  const std::string path = "/api/v1/sessions/" + s.id + "/parameters";
+  constexpr int kClients = 8, kEdits = 10;
+  std::vector<std::thread> clients;
+  std::atomic<int> failures = 0;
+  for (int k = 0; k < kClients; ++k)
+    clients.emplace_back([&] {
+      httplib::Client mine = server->client();
+      for (int e = 0; e < kEdits;) {
+        auto current = mine.Get(path, s.auth());
+        if (!current || current->status != 200) {
+          ++failures;
+          return;
+        }
+        const json j = json::parse(current->body);
+        httplib::Headers h = s.auth();
+        h.emplace("If-Match", current->get_header_value("ETag"));
+        const double x = j["parameters"]["xangle"].get<double>() + 0.25;
+        auto r = mine.Patch(path, h, json{{"xangle", x}}.dump(), "application/json");
+        if (!r) {
+          ++failures;
+          return;
+        }
+        if (r->status == 200)
+          ++e;
+        else if (r->status != 412) {
+          ++failures;
+          return;
+        }
+      }
+    });
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(failures, 0);
+  const json final_state = body_of(c.Get(path, s.auth()));
+  EXPECT_DOUBLE_EQ(final_state["parameters"]["xangle"].get<double>(), 0.25 * kClients * kEdits);
+  EXPECT_EQ(final_state["revision"], 1 + kClients * kEdits);
+}
+
+TEST_F(Api, ExpressionsByNameAndBlend) {
+  const Created s = create(c);
+  const std::string path = "/api/v1/sessions/" + s.id + "/expression";
+  auto happy = c.Post(path, s.auth(), R"({"name":"happy"})", "application/json");
+  ASSERT_EQ(happy->status, 200);
+  EXPECT_EQ(body_of(happy)["parameters"]["smile"], 1.0);
+  auto blend = c.Post(path, s.auth(), R"({"blend":{"fear":0.5,"sad":0.5}})", "application/json");
+  ASSERT_EQ(blend->status, 200);
+  auto bad = c.Post(path, s.auth(), R"({"blend":{"bored":0.5,"sad":2}})", "application/json");
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"].size(), 2u);
+  EXPECT_EQ(c.Post(path, s.auth(), R"({"name":"happy","blend":{}})", "application/json")->status, 422);
+}
+
+TEST_F(Api, SceneAndFrames) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  auto scene =
+      c.Patch(base + "/scene", s.auth(), R"({"mode":"textured","light":{"color":[1,0.5,0.5]}})", "application/json");
+  ASSERT_EQ(scene->status, 200) << scene->body;
+  EXPECT_EQ(body_of(scene)["scene"]["mode"], "textured");
+  EXPECT_EQ(c.Patch(base + "/scene", s.auth(), R"({"mode":"shaded"})", "application/json")->status, 422);
+  for (const char* ext : {"png", "bmp", "jpg", "webp"}) {
+    auto frame = c.Get(base + "/frame." + ext + "?width=96&height=64", s.auth());
+    ASSERT_EQ(frame->status, 200) << ext;
+    auto image = decode_image(
+        std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(frame->body.data()), frame->body.size()));
+    ASSERT_TRUE(image.ok()) << ext;
+    EXPECT_EQ(image->width, 96);
+    EXPECT_EQ(image->height, 64);
+  }
+  auto first = c.Get(base + "/frame.png?width=64&height=64", s.auth());
+  httplib::Headers h = s.auth();
+  h.emplace("If-None-Match", first->get_header_value("ETag"));
+  EXPECT_EQ(c.Get(base + "/frame.png?width=64&height=64", h)->status, 304);
+  c.Patch(base + "/parameters", s.auth(), R"({"smile":1})", "application/json");
+  EXPECT_EQ(c.Get(base + "/frame.png?width=64&height=64", h)->status, 200);
+  auto bad = c.Get(base + "/frame.png?width=5&mode=shaded", s.auth());
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"].size(), 2u);
+  EXPECT_EQ(c.Get(base + "/frame.jpg?background=transparent", s.auth())->status, 422);
+}
+
+TEST_F(Api, EveryDocumentedOperationExists) {
+  const Created s = create(c);
+  const json doc = body_of(c.Get("/api/v1/openapi.json"));
+  EXPECT_EQ(doc["openapi"], "3.1.0");
+  size_t operations = 0;
+  for (const auto& [path, methods] : doc["paths"].items()) {
+    std::string concrete = path;
+    if (const auto at = concrete.find("{id}"); at != std::string::npos) concrete.replace(at, 4, s.id);
+    for (const auto& [method, op] : methods.items()) {
+      ++operations;
+      if (method == "delete") continue;  // checked in SessionsNeedTheirToken
+      auto call = [&]() {
+        if (method == "get") return c.Get(concrete, s.auth());
+        if (method == "post") return c.Post(concrete, s.auth(), "{}", "application/json");
+        if (method == "put") return c.Put(concrete, s.auth(), "{}", "application/json");
+        return c.Patch(concrete, s.auth(), "{}", "application/json");
+      };
+      auto r = call();
+      ASSERT_TRUE(r) << method << " " << path;
+      EXPECT_NE(r->status, 405) << method << " " << path;
+      if (r->status == 404) {
+        EXPECT_EQ(body_of(r)["detail"].get<std::string>().rfind("no route", 0), std::string::npos) << path;
+      }
+    }
+  }
+  EXPECT_GE(operations, 15u);
+  EXPECT_EQ(c.Get("/api/v1/nothing")->status, 404);
+  EXPECT_EQ(c.Delete("/api/v1/health")->status, 405);
+}
+
+TEST_F(Api, SessionsSurviveARestartAndKillNine) {
+  const Created s = create(c);
+  const std::string path = "/api/v1/sessions/" + s.id + "/parameters";
+  ASSERT_EQ(c.Patch(path, s.auth(), R"({"jawangle": 7})", "application/json")->status, 200);
+  server->stop(SIGTERM);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  httplib::Client& c = *client_;
+  json now = body_of(c.Get(path, s.auth()));
+  EXPECT_EQ(now["parameters"]["jawangle"], 7);
+  // kill -9 right after acknowledged edits: every one of them is there after the restart.
+  for (int i = 1; i <= 5; ++i)
+    ASSERT_EQ(c.Patch(path, s.auth(), json{{"smile", i * 0.1}}.dump(), "application/json")->status, 200);
+  server->stop(SIGKILL);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  httplib::Client& c2 = *client_;
+  now = body_of(c2.Get(path, s.auth()));
+  EXPECT_DOUBLE_EQ(now["parameters"]["smile"].get<double>(), 0.5);
+  EXPECT_EQ(now["revision"], 7);
+}
+
+TEST_F(Api, AnApiKeyGuardsSessionCreation) {
+  Server guarded(dir / "guarded", {"--api-key", "secret"});
+  httplib::Client g = guarded.client();
+  EXPECT_EQ(g.Post("/api/v1/sessions", "", "application/json")->status, 401);
+  EXPECT_EQ(g.Post("/api/v1/sessions", {{"X-API-Key", "secret"}}, "", "application/json")->status, 201);
+}
+
+}  // namespace
+}  // namespace mien
