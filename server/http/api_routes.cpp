@@ -2,6 +2,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
+
+#include "mien/deform.hpp"
 
 #include "http/problem.hpp"
 #include "mien/model_json.hpp"
@@ -12,6 +15,10 @@ namespace {
 using nlohmann::json;
 using sessions::FieldProblem;
 using sessions::Session;
+
+// Limits on what one response may hold: a clip of positions and normals (64 MiB) and curve samples.
+constexpr size_t kMaxClipBytes = size_t(64) << 20;
+constexpr size_t kMaxCurveSamples = 100000;
 
 std::string etag_of(int64_t revision) {
   return "\"r" + std::to_string(revision) + "\"";
@@ -320,6 +327,462 @@ class Api {
         });
   }
 
+  // --- key frames and animation --------------------------------------------------------------
+  static std::string frame_key(double frame) { return format_number(frame); }
+
+  // A key frame from a POST/PUT body; parameters default to the session's current ones.
+  std::optional<KeyFrame> keyframe_from(const json& body, const Session& s, std::vector<FieldProblem>& problems,
+                                        std::optional<double> default_frame) {
+    if (!body.is_object()) {
+      problems.push_back({"", "must be an object {frame, parameters?, light?, name?}"});
+      return std::nullopt;
+    }
+    for (const auto& [key, value] : body.items())
+      if (key != "frame" && key != "parameters" && key != "light" && key != "name")
+        problems.push_back({"/" + key, "unknown field '" + key + "'"});
+    KeyFrame key;
+    if (body.contains("frame")) {
+      if (!body["frame"].is_number() || !std::isfinite(body["frame"].get<double>()) || body["frame"].get<double>() < 0)
+        problems.push_back({"/frame", "must be a finite number ≥ 0"});
+      else
+        key.frame = body["frame"].get<double>();
+    } else if (default_frame) {
+      key.frame = *default_frame;
+    } else {
+      problems.push_back({"/frame", "is required"});
+    }
+    if (body.contains("name")) {
+      if (body["name"].is_string())
+        key.name = body["name"].get<std::string>();
+      else
+        problems.push_back({"/name", "must be a string"});
+    }
+    const ParameterValues values =
+        body.contains("parameters")
+            ? sessions::patch_parameters(model(), s.parameters, body["parameters"], "/parameters", problems)
+            : s.parameters;
+    if (body.contains("parameters") && body["parameters"].is_object()) {
+      for (const auto& [name, value] : body["parameters"].items()) {
+        const int i = model().find_parameter(name);
+        if (i >= 0) key.parameters[name] = values[size_t(i)];
+      }
+    } else if (!body.contains("parameters")) {
+      for (size_t i = 0; i < model().parameters.size(); ++i) key.parameters[model().parameters[i].name] = values[i];
+    }
+    if (body.contains("light")) {
+      const json& light = body["light"];
+      if (light == true) {
+        key.light = LightKey{s.scene.light.position, s.scene.light.color};
+      } else if (light.is_object()) {
+        std::vector<FieldProblem> light_problems;
+        const Scene lit = sessions::patch_scene(s.scene, json{{"light", light}}, "", light_problems);
+        for (auto& p : light_problems) problems.push_back(p);
+        key.light = LightKey{lit.light.position, lit.light.color};
+      } else if (light != false) {
+        problems.push_back({"/light", "must be true (the current light) or {position, color}"});
+      }
+    }
+    return key;
+  }
+
+  static std::string insert_key(Animation& animation, KeyFrame key) {
+    for (const KeyFrame& k : animation.keyframes)
+      if (k.frame == key.frame)
+        return "a key frame exists at frame " + format_number(key.frame) + " (PUT it to change it)";
+    if (animation.keyframes.size() >= kMaxKeyFrames)
+      return "the animation already has the " + std::to_string(kMaxKeyFrames) + " key frames allowed";
+    animation.keyframes.push_back(std::move(key));
+    std::sort(animation.keyframes.begin(), animation.keyframes.end(),
+              [](const KeyFrame& a, const KeyFrame& b) { return a.frame < b.frame; });
+    return "";
+  }
+
+  json keyframes_json(const Session& s) { return {{"keyframes", animation_to_json(s.animation)["keyframes"]}}; }
+
+  Response get_keyframes(const Request& request) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    return with_etag(keyframes_json(*s), *s);
+  }
+
+  Response post_keyframe(const Request& request) {
+    json body;
+    if (auto bad = parse_body(request, body, false)) return *bad;
+    return mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          auto key = keyframe_from(body, s, problems, std::nullopt);
+          if (!problems.empty() || !key) return;
+          if (std::string p = insert_key(s.animation, *key); !p.empty()) problems.push_back({"/frame", p});
+        },
+        [&](const Session& s) { return keyframes_json(s); });
+  }
+
+  std::optional<double> path_frame(const Request& request) {
+    const std::string& text = request.path_parameters.at("frame");
+    double frame = 0;
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), frame);
+    if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(frame)) return std::nullopt;
+    return frame;
+  }
+
+  Response put_keyframe(const Request& request) {
+    const auto frame = path_frame(request);
+    if (!frame) return validation_problem({{"/frame", "the path's frame is not a number"}});
+    json body;
+    if (auto bad = parse_body(request, body, false)) return *bad;
+    bool missing = false;
+    Response r = mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          auto& keys = s.animation.keyframes;
+          const auto at = std::find_if(keys.begin(), keys.end(), [&](const KeyFrame& k) { return k.frame == *frame; });
+          if (at == keys.end()) {
+            missing = true;
+            problems.push_back({"", "no key frame at frame " + format_number(*frame)});
+            return;
+          }
+          // Fields the body leaves out keep the key's own values.
+          Session keyed = s;
+          keyed.parameters = s.parameters;
+          for (const auto& [name, value] : at->parameters) {
+            const int i = model().find_parameter(name);
+            if (i >= 0) keyed.parameters[size_t(i)] = value;
+          }
+          json merged = body;
+          if (merged.is_object() && !merged.contains("parameters")) {
+            merged["parameters"] = json::object();
+            for (const auto& [name, value] : at->parameters) merged["parameters"][name] = value;
+          }
+          if (merged.is_object() && !merged.contains("name")) merged["name"] = at->name;
+          auto key = keyframe_from(merged, keyed, problems, *frame);
+          if (!problems.empty() || !key) return;
+          if (!body.contains("light")) key->light = at->light;
+          keys.erase(at);
+          if (std::string p = insert_key(s.animation, *key); !p.empty()) problems.push_back({"/frame", p});
+        },
+        [&](const Session& s) { return keyframes_json(s); });
+    if (missing) return not_found("no key frame at frame " + format_number(*frame));
+    return r;
+  }
+
+  Response delete_keyframe(const Request& request) {
+    const auto frame = path_frame(request);
+    if (!frame) return validation_problem({{"/frame", "the path's frame is not a number"}});
+    bool missing = false;
+    Response r = mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          auto& keys = s.animation.keyframes;
+          const auto at = std::find_if(keys.begin(), keys.end(), [&](const KeyFrame& k) { return k.frame == *frame; });
+          if (at == keys.end()) {
+            missing = true;
+            problems.push_back({"", "no key frame"});
+            return;
+          }
+          keys.erase(at);
+        },
+        [&](const Session& s) { return keyframes_json(s); });
+    if (missing) return not_found("no key frame at frame " + format_number(*frame));
+    return r;
+  }
+
+  Response get_animation(const Request& request) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    Response r = with_etag(animation_to_json(s->animation), *s);
+    return r;
+  }
+
+  Response put_animation(const Request& request) {
+    json body;
+    if (auto bad = parse_body(request, body, false)) return *bad;
+    return mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          std::vector<AnimationIssue> issues;
+          auto animation = animation_from_json(body, model(), &issues);
+          for (const auto& i : issues) problems.push_back({i.pointer, i.message});
+          if (animation.ok()) s.animation = *animation;
+        },
+        [&](const Session& s) { return animation_to_json(s.animation); });
+  }
+
+  Response patch_animation(const Request& request) {
+    json body;
+    if (auto bad = parse_body(request, body, false)) return *bad;
+    return mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          if (!body.is_object())
+            return problems.push_back({"", "must be an object {fps?, interpolation?, tension?, tracks?}"});
+          json merged = animation_to_json(s.animation);
+          for (const auto& [key, value] : body.items()) {
+            if (key != "fps" && key != "interpolation" && key != "tension" && key != "tracks") {
+              problems.push_back({"/" + key, "unknown field '" + key + "'"});
+              continue;
+            }
+            merged[key] = value;
+          }
+          if (!problems.empty()) return;
+          std::vector<AnimationIssue> issues;
+          auto animation = animation_from_json(merged, model(), &issues);
+          for (const auto& i : issues) problems.push_back({i.pointer, i.message});
+          if (animation.ok()) s.animation = *animation;
+        },
+        [&](const Session& s) { return animation_to_json(s.animation); });
+  }
+
+  // --- custom expressions ---------------------------------------------------------------------
+  static bool valid_name(const std::string& name) {
+    if (name.empty() || name.size() > 64) return false;
+    for (char ch : name)
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_') return false;
+    return true;
+  }
+
+  Response get_custom_expression(const Request& request) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    const std::string& name = request.path_parameters.at("name");
+    const auto found = s->expressions.find(name);
+    if (found == s->expressions.end()) return not_found("no expression '" + name + "' in this session");
+    return with_etag({{"name", name}, {"parameters", sessions::parameters_to_json(model(), found->second)}}, *s);
+  }
+
+  Response put_custom_expression(const Request& request) {
+    json body;
+    if (auto bad = parse_body(request, body, true)) return *bad;
+    const std::string name = request.path_parameters.at("name");
+    return mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          if (!valid_name(name)) return problems.push_back({"", "an expression name is 1..64 letters, digits, - or _"});
+          if (c_.expressions->find(name))
+            return problems.push_back({"", "'" + name + "' is a preset; choose another name"});
+          if (!body.is_object()) return problems.push_back({"", "must be an object {parameters?}"});
+          for (const auto& [key, value] : body.items())
+            if (key != "parameters") problems.push_back({"/" + key, "unknown field '" + key + "'"});
+          const ParameterValues values = body.contains("parameters")
+                                             ? sessions::patch_parameters(model(), c_.expressions->neutral().values,
+                                                                          body["parameters"], "/parameters", problems)
+                                             : s.parameters;
+          if (problems.empty()) s.expressions[name] = values;
+        },
+        [&](const Session& s) {
+          return json{{"name", name}, {"parameters", sessions::parameters_to_json(model(), s.expressions.at(name))}};
+        });
+  }
+
+  Response delete_custom_expression(const Request& request) {
+    const std::string name = request.path_parameters.at("name");
+    bool missing = false;
+    Response r = mutate(
+        request,
+        [&](Session& s, std::vector<FieldProblem>& problems) {
+          if (s.expressions.erase(name) == 0) {
+            missing = true;
+            problems.push_back({"", "no such expression"});
+          }
+        },
+        [&](const Session& s) {
+          json names = json::array();
+          for (const auto& [n, v] : s.expressions) names.push_back(n);
+          return json{{"expressions", names}};
+        });
+    if (missing) return not_found("no expression '" + name + "' in this session");
+    return r;
+  }
+
+  // --- undo / redo ----------------------------------------------------------------------------
+  Response history_step(const Request& request, bool back) {
+    if (auto denied = authorise(request)) return *denied;
+    std::optional<int64_t> revision;
+    if (auto bad = if_match(request, revision)) return *bad;
+    auto result = back ? c_.sessions->undo(request.path_parameters.at("id"), revision)
+                       : c_.sessions->redo(request.path_parameters.at("id"), revision);
+    if (!result.ok()) {
+      if (result.error().message == sessions::SessionService::kStale)
+        return problem(412, "Precondition Failed", "the session changed since that revision");
+      if (result.error().message == "nothing")
+        return problem(409, "Conflict", back ? "there is nothing to undo" : "there is nothing to redo");
+      return problem(500, "Internal Server Error", result.error().message);
+    }
+    json body = sessions::state_to_json(*result, model());
+    body["id"] = result->id;
+    return with_etag(body, *result);
+  }
+
+  // --- meshes and curves ------------------------------------------------------------------------
+  static Response floats(const std::vector<float>& values, size_t vertex_count, size_t frames) {
+    Response r;
+    r.content_type = "application/octet-stream";
+    r.body.assign(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+    r.headers["X-Mien-Vertex-Count"] = std::to_string(vertex_count);
+    r.headers["X-Mien-Frame-Count"] = std::to_string(frames);
+    return r;
+  }
+
+  static void append(std::vector<float>& out, const std::vector<glm::vec3>& v) {
+    for (const glm::vec3& p : v) out.insert(out.end(), {p.x, p.y, p.z});
+  }
+
+  Response model_mesh(const Request& request) {
+    const std::string format = request.query_value("format").value_or("json");
+    const FaceModel& m = model();
+    if (format == "f32") {
+      std::vector<float> out;
+      append(out, m.rest_positions);
+      append(out, m.rest_normals);
+      return floats(out, m.vertex_count(), 1);
+    }
+    if (format != "json") return validation_problem({{"/format", "must be json or f32"}});
+    json surfaces = json::array();
+    for (const Surface& s : m.surfaces) {
+      const glm::vec3 c = s.material.base_color;
+      surfaces.push_back({{"name", s.name},
+                          {"first_vertex", s.first_vertex},
+                          {"vertex_count", s.vertex_count},
+                          {"first_index", s.first_index},
+                          {"index_count", s.index_count},
+                          {"material",
+                           {{"color", {c.r, c.g, c.b}},
+                            {"skin_tinted", s.material.skin_tinted},
+                            {"specular", s.material.specular_scale},
+                            {"texture", s.material.texture.empty() ? json(nullptr)
+                                                                   : json("/api/v1/model/textures/" +
+                                                                          s.material.texture.filename().string())}}}});
+    }
+    std::vector<float> positions, normals, uvs;
+    append(positions, m.rest_positions);
+    append(normals, m.rest_normals);
+    for (const glm::vec2& uv : m.uvs) uvs.insert(uvs.end(), {uv.x, uv.y});
+    return Response::json(200, {{"vertices", m.vertex_count()},
+                                {"positions", positions},
+                                {"normals", normals},
+                                {"uvs", uvs},
+                                {"indices", m.indices},
+                                {"surfaces", surfaces},
+                                {"skin_color", {m.skin_color.r, m.skin_color.g, m.skin_color.b}}});
+  }
+
+  Response model_texture(const Request& request) {
+    const std::string& file = request.path_parameters.at("file");
+    for (const Surface& s : model().surfaces) {
+      if (s.material.texture.empty() || s.material.texture.filename().string() != file) continue;
+      std::ifstream in(s.material.texture, std::ios::binary);
+      Response r;
+      r.content_type = "image/png";
+      r.body.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      r.headers["Cache-Control"] = "public, max-age=3600";
+      return r;
+    }
+    return not_found("no texture " + file);
+  }
+
+  // Positions and normals at frames `from`, `from + step`, … ≤ `to` (one frame without an animation).
+  Response session_mesh(const Request& request, bool clip) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    std::vector<FieldError> errors;
+    double frame = 0, from = 0, to = s->animation.last_frame(), step = 1;
+    if (auto bad = query_number(request, "frame", 0, 1e9, frame)) errors.push_back({"/frame", *bad});
+    if (auto bad = query_number(request, "from", 0, 1e9, from)) errors.push_back({"/from", *bad});
+    if (auto bad = query_number(request, "to", 0, 1e9, to)) errors.push_back({"/to", *bad});
+    if (auto bad = query_number(request, "step", 0.01, 1e6, step)) errors.push_back({"/step", *bad});
+    const std::string format = request.query_value("format").value_or(clip ? "f32" : "json");
+    if (format != "json" && format != "f32") errors.push_back({"/format", "must be json or f32"});
+    if (clip && to < from) errors.push_back({"/to", "must not be before from"});
+    const size_t frames = clip ? size_t(std::floor((to - from) / step + 1e-9)) + 1 : 1;
+    if (clip && frames * model().vertex_count() * 24 > kMaxClipBytes)
+      errors.push_back({"/step", "the clip would hold " + std::to_string(frames) + " frames, more than " +
+                                     std::to_string(kMaxClipBytes / (model().vertex_count() * 24)) + " allowed"});
+    if (!errors.empty()) return validation_problem(errors);
+    auto compiled = AnimationClip::compile(s->animation, model(), s->parameters, s->scene.light);
+    if (!compiled.ok()) return problem(500, "Internal Server Error", compiled.error().message);
+    const bool animated = clip || request.query_value("frame").has_value();
+    std::vector<float> out;
+    std::vector<glm::vec3> positions(model().vertex_count()), normals(model().vertex_count());
+    SampledFrame sampled;
+    sampled.parameters.resize(model().parameters.size());
+    for (size_t f = 0; f < frames; ++f) {
+      const ParameterValues* values = &s->parameters;
+      if (animated) {
+        compiled->sample_into(clip ? from + double(f) * step : frame, sampled);
+        values = &sampled.parameters;
+      }
+      if (Status st = deform_into(model(), *values, positions, normals); !st.ok())
+        return problem(500, "Internal Server Error", st.error().message);
+      append(out, positions);
+      append(out, normals);
+    }
+    if (format == "f32") {
+      Response r = floats(out, model().vertex_count(), frames);
+      r.headers["ETag"] = etag_of(s->revision);
+      return r;
+    }
+    const size_t n = model().vertex_count() * 3;
+    json body = {{"vertices", model().vertex_count()},
+                 {"positions", std::vector<float>(out.begin(), out.begin() + long(n))},
+                 {"normals", std::vector<float>(out.begin() + long(n), out.begin() + long(2 * n))}};
+    return with_etag(body, *s);
+  }
+
+  Response curves(const Request& request) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    std::vector<FieldError> errors;
+    double from = 0, to = std::max(1.0, s->animation.last_frame()), step = 1;
+    if (auto bad = query_number(request, "from", 0, 1e9, from)) errors.push_back({"/from", *bad});
+    if (auto bad = query_number(request, "to", 0, 1e9, to)) errors.push_back({"/to", *bad});
+    if (auto bad = query_number(request, "step", 0.01, 1e6, step)) errors.push_back({"/step", *bad});
+    std::vector<int> wanted;
+    const std::string list = request.query_value("parameters").value_or("");
+    size_t start = 0;
+    while (start < list.size()) {
+      const size_t comma = std::min(list.find(',', start), list.size());
+      const std::string name = list.substr(start, comma - start);
+      const int index = model().find_parameter(name);
+      if (index < 0)
+        errors.push_back({"/parameters", "unknown parameter '" + name + "'"});
+      else
+        wanted.push_back(index);
+      start = comma + 1;
+    }
+    if (list.empty()) errors.push_back({"/parameters", "name the parameters, e.g. ?parameters=jawangle,smile"});
+    if (to < from) errors.push_back({"/to", "must not be before from"});
+    const size_t count = errors.empty() ? size_t(std::floor((to - from) / step + 1e-9)) + 1 : 0;
+    if (count > kMaxCurveSamples)
+      errors.push_back({"/step", std::to_string(count) + " samples is more than the " +
+                                     std::to_string(kMaxCurveSamples) + " allowed"});
+    if (!errors.empty()) return validation_problem(errors);
+    auto clip = AnimationClip::compile(s->animation, model(), s->parameters, s->scene.light);
+    if (!clip.ok()) return problem(500, "Internal Server Error", clip.error().message);
+    json frames = json::array(), curves = json::object(), keys = json::object();
+    SampledFrame sampled;
+    sampled.parameters.resize(model().parameters.size());
+    std::vector<std::vector<double>> values(wanted.size());
+    for (size_t i = 0; i < count; ++i) {
+      const double f = from + double(i) * step;
+      frames.push_back(f);
+      clip->sample_into(f, sampled);
+      for (size_t w = 0; w < wanted.size(); ++w) values[w].push_back(sampled.parameters[size_t(wanted[w])]);
+    }
+    for (size_t w = 0; w < wanted.size(); ++w) {
+      const std::string& name = model().parameters[size_t(wanted[w])].name;
+      curves[name] = values[w];
+      json k = json::array();
+      for (const Key& key : clip->keys_of(size_t(wanted[w]))) k.push_back({key.frame, key.value});
+      keys[name] = k;
+    }
+    return with_etag({{"frames", frames}, {"curves", curves}, {"keys", keys}}, *s);
+  }
+
   Response frame(const Request& request, ImageFormat format) {
     if (auto denied = authorise(request)) return *denied;
     const auto s = c_.sessions->get(request.path_parameters.at("id"));
@@ -428,6 +891,38 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
   for (ImageFormat format : {ImageFormat::png, ImageFormat::bmp, ImageFormat::jpeg, ImageFormat::webp})
     add("GET", session + "/frame." + std::string(image_format_extension(format)), "A rendered frame",
         [format](Api& a, const Request& r) { return a.frame(r, format); });
+  add("GET", v1 + "/model/mesh", "Rest positions, normals, UVs, per-surface indices and materials (?format=json|f32)",
+      [](Api& a, const Request& r) { return a.model_mesh(r); });
+  add("GET", v1 + "/model/textures/{file}", "A texture of the model",
+      [](Api& a, const Request& r) { return a.model_texture(r); });
+  add("GET", session + "/keyframes", "The key frames", [](Api& a, const Request& r) { return a.get_keyframes(r); });
+  add("POST", session + "/keyframes", "Add a key frame {frame, parameters?, light?, name?}",
+      [](Api& a, const Request& r) { return a.post_keyframe(r); });
+  add("PUT", session + "/keyframes/{frame}", "Change (or move) a key frame",
+      [](Api& a, const Request& r) { return a.put_keyframe(r); });
+  add("DELETE", session + "/keyframes/{frame}", "Delete a key frame",
+      [](Api& a, const Request& r) { return a.delete_keyframe(r); });
+  add("GET", session + "/animation", "The animation file", [](Api& a, const Request& r) { return a.get_animation(r); });
+  add("PUT", session + "/animation", "Load an animation file",
+      [](Api& a, const Request& r) { return a.put_animation(r); });
+  add("PATCH", session + "/animation", "Change fps, interpolation, tension or tracks",
+      [](Api& a, const Request& r) { return a.patch_animation(r); });
+  add("GET", session + "/expressions/{name}", "One of the session's own expressions",
+      [](Api& a, const Request& r) { return a.get_custom_expression(r); });
+  add("PUT", session + "/expressions/{name}", "Save an expression (default: the current parameters)",
+      [](Api& a, const Request& r) { return a.put_custom_expression(r); });
+  add("DELETE", session + "/expressions/{name}", "Delete one of the session's expressions",
+      [](Api& a, const Request& r) { return a.delete_custom_expression(r); });
+  add("POST", session + "/undo", "Undo the last change",
+      [](Api& a, const Request& r) { return a.history_step(r, true); });
+  add("POST", session + "/redo", "Redo what was undone",
+      [](Api& a, const Request& r) { return a.history_step(r, false); });
+  add("GET", session + "/mesh", "Deformed positions and normals (?frame=&format=json|f32)",
+      [](Api& a, const Request& r) { return a.session_mesh(r, false); });
+  add("GET", session + "/clip", "Many frames' positions and normals (?from=&to=&step=, f32)",
+      [](Api& a, const Request& r) { return a.session_mesh(r, true); });
+  add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=)",
+      [](Api& a, const Request& r) { return a.curves(r); });
   return info;
 }
 

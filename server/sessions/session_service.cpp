@@ -119,6 +119,7 @@ Status SessionService::remove(const std::string& id) {
   std::lock_guard lock(mutex_);
   if (Status s = store_->remove(id); !s.ok()) return s;
   sessions_.erase(id);
+  history_.erase(id);
   return Status::success();
 }
 
@@ -133,8 +134,38 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
   ++copy.revision;
   copy.updated_at = now_seconds();
   if (Status s = persist(copy); !s.ok()) return s.error();
+  History& h = history_[id];
+  h.undo.push_back(found->second);
+  if (h.undo.size() > kHistorySteps) h.undo.pop_front();
+  h.redo.clear();
   found->second = copy;
   return copy;
+}
+
+Result<Session> SessionService::step(const std::string& id, std::optional<int64_t> if_match, bool back) {
+  std::lock_guard lock(mutex_);
+  const auto found = sessions_.find(id);
+  if (found == sessions_.end()) return Error{"no session " + id};
+  if (if_match && *if_match != found->second.revision) return Error{kStale};
+  History& h = history_[id];
+  std::deque<Session>& from = back ? h.undo : h.redo;
+  std::deque<Session>& to = back ? h.redo : h.undo;
+  if (from.empty()) return Error{"nothing"};
+  Session restored = from.back();
+  restored.revision = found->second.revision + 1;  // revisions only grow, so ETags stay unique
+  restored.updated_at = now_seconds();
+  if (Status s = persist(restored); !s.ok()) return s.error();
+  from.pop_back();
+  to.push_back(found->second);
+  found->second = restored;
+  return restored;
+}
+
+Result<Session> SessionService::undo(const std::string& id, std::optional<int64_t> if_match) {
+  return step(id, if_match, true);
+}
+Result<Session> SessionService::redo(const std::string& id, std::optional<int64_t> if_match) {
+  return step(id, if_match, false);
 }
 
 size_t SessionService::count() const {

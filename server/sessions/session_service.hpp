@@ -2,6 +2,7 @@
 // acknowledged. Thread-safe; each call holds the lock only for its own session's change.
 #pragma once
 
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -38,9 +39,19 @@ class SessionService {
   static constexpr const char* kStale = "stale";
   Result<Session> mutate(const std::string& id, std::optional<int64_t> if_match,
                          const std::function<std::string(Session&)>& change);
+  // Steps back or forward through the session's history (kept in memory, kHistorySteps deep);
+  // each step is itself a change with a new revision. An empty history is an Error "nothing".
+  static constexpr size_t kHistorySteps = 200;
+  Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
+  Result<Session> redo(const std::string& id, std::optional<int64_t> if_match);
   size_t count() const;
 
  private:
+  struct History {
+    std::deque<Session> undo, redo;
+  };
+  Result<Session> step(const std::string& id, std::optional<int64_t> if_match, bool back);
+  std::map<std::string, History> history_;
   Status persist(const Session& session);
   std::shared_ptr<const FaceModel> model_;
   std::unique_ptr<SessionStore> store_;

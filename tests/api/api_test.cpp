@@ -310,6 +310,128 @@ TEST_F(Api, SessionsSurviveARestartAndKillNine) {
   EXPECT_EQ(now["revision"], 7);
 }
 
+TEST_F(Api, KeyFramesAndTheAnimationFile) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  c.Patch(base + "/parameters", s.auth(), R"({"jawangle": 10})", "application/json");
+  auto first =
+      c.Post(base + "/keyframes", s.auth(), R"({"frame": 0, "name": "start", "light": true})", "application/json");
+  ASSERT_EQ(first->status, 200) << first->body;
+  // Parameters default to the current ones: all of them.
+  EXPECT_EQ(body_of(first)["keyframes"][0]["parameters"]["jawangle"], 10);
+  EXPECT_TRUE(body_of(first)["keyframes"][0].contains("light"));
+  ASSERT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": 20, "parameters": {"jawangle": 0}})", "application/json")
+                ->status,
+            200);
+  EXPECT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": 20})", "application/json")->status, 422);  // exists
+  EXPECT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": -3})", "application/json")->status, 422);
+  auto sampled = body_of(c.Get(base + "/parameters?frame=10", s.auth()));
+  EXPECT_NEAR(sampled["parameters"]["jawangle"].get<double>(), 5.0, 1.5);
+  // PUT moves a key; DELETE removes one; unknown frames are 404.
+  auto moved = c.Put(base + "/keyframes/20", s.auth(), R"({"frame": 30})", "application/json");
+  ASSERT_EQ(moved->status, 200) << moved->body;
+  EXPECT_EQ(body_of(moved)["keyframes"][1]["frame"], 30);
+  EXPECT_EQ(body_of(moved)["keyframes"][1]["parameters"]["jawangle"], 0);
+  EXPECT_EQ(c.Put(base + "/keyframes/99", s.auth(), R"({})", "application/json")->status, 404);
+  EXPECT_EQ(c.Delete(base + "/keyframes/30", s.auth())->status, 200);
+  EXPECT_EQ(c.Delete(base + "/keyframes/30", s.auth())->status, 404);
+  // The animation file: GET saves, PUT loads (with every problem listed), PATCH changes settings.
+  const json file = body_of(c.Get(base + "/animation", s.auth()));
+  EXPECT_EQ(file["format"], "mien-animation");
+  EXPECT_EQ(file["keyframes"].size(), 1u);
+  auto bad =
+      c.Put(base + "/animation", s.auth(),
+            R"({"format":"mien-animation","version":1,"fps":0,"keyframes":[{"frame":1,"parameters":{"nose":1}}]})",
+            "application/json");
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"].size(), 2u);
+  EXPECT_EQ(body_of(bad)["errors"][0]["pointer"], "/fps");
+  auto loaded = c.Put(
+      base + "/animation", s.auth(),
+      R"({"format":"mien-animation","version":1,"fps":30,"keyframes":[{"frame":0,"parameters":{"smile":1}},{"frame":10,"parameters":{"smile":0}}]})",
+      "application/json");
+  ASSERT_EQ(loaded->status, 200) << loaded->body;
+  auto patched = c.Patch(base + "/animation", s.auth(),
+                         R"({"interpolation":"linear","tracks":{"smile":{"tension":0.2}}})", "application/json");
+  ASSERT_EQ(patched->status, 200) << patched->body;
+  EXPECT_EQ(body_of(patched)["interpolation"], "linear");
+  EXPECT_EQ(body_of(patched)["fps"], 30);
+  EXPECT_EQ(c.Patch(base + "/animation", s.auth(), R"({"keyframes":[]})", "application/json")->status, 422);
+  EXPECT_DOUBLE_EQ(body_of(c.Get(base + "/parameters?frame=5", s.auth()))["parameters"]["smile"].get<double>(), 0.5);
+}
+
+TEST_F(Api, CustomExpressionsUndoAndRedo) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  c.Patch(base + "/parameters", s.auth(), R"({"smile": 0.7, "eyebrow": 0.4})", "application/json");
+  ASSERT_EQ(c.Put(base + "/expressions/smug", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(body_of(c.Get(base + "/expressions/smug", s.auth()))["parameters"]["smile"], 0.7);
+  EXPECT_EQ(c.Put(base + "/expressions/happy", s.auth(), "", "application/json")->status, 422);  // a preset
+  EXPECT_EQ(c.Put(base + "/expressions/no%20spaces", s.auth(), "", "application/json")->status, 422);
+  c.Put(base + "/parameters", s.auth(), R"({})", "application/json");
+  ASSERT_EQ(c.Post(base + "/expression", s.auth(), R"({"name": "smug"})", "application/json")->status, 200);
+  EXPECT_EQ(body_of(c.Get(base + "/parameters", s.auth()))["parameters"]["eyebrow"], 0.4);
+  EXPECT_TRUE(body_of(c.Get(base, s.auth()))["expressions"].contains("smug"));
+  // Undo walks back one change at a time; redo forward again.
+  c.Patch(base + "/parameters", s.auth(), R"({"jawangle": 3})", "application/json");
+  c.Patch(base + "/parameters", s.auth(), R"({"jawangle": 6})", "application/json");
+  auto undone = c.Post(base + "/undo", s.auth(), "", "application/json");
+  ASSERT_EQ(undone->status, 200);
+  EXPECT_EQ(body_of(undone)["parameters"]["jawangle"], 3);
+  c.Post(base + "/undo", s.auth(), "", "application/json");
+  EXPECT_EQ(body_of(c.Get(base + "/parameters", s.auth()))["parameters"]["jawangle"], 0);
+  auto redone = c.Post(base + "/redo", s.auth(), "", "application/json");
+  EXPECT_EQ(body_of(redone)["parameters"]["jawangle"], 3);
+  c.Post(base + "/redo", s.auth(), "", "application/json");
+  EXPECT_EQ(c.Post(base + "/redo", s.auth(), "", "application/json")->status, 409);
+  EXPECT_EQ(c.Delete(base + "/expressions/smug", s.auth())->status, 200);
+  EXPECT_EQ(c.Get(base + "/expressions/smug", s.auth())->status, 404);
+  // At least 100 steps of history.
+  for (int i = 0; i < 120; ++i)
+    c.Patch(base + "/parameters", s.auth(), json{{"xangle", i * 0.1}}.dump(), "application/json");
+  for (int i = 0; i < 100; ++i) ASSERT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200) << i;
+  EXPECT_NEAR(body_of(c.Get(base + "/parameters", s.auth()))["parameters"]["xangle"].get<double>(), 1.9, 1e-9);
+}
+
+TEST_F(Api, MeshesClipsAndCurves) {
+  const size_t vertices = test::default_model()->vertex_count();
+  const json mesh = body_of(c.Get("/api/v1/model/mesh"));
+  EXPECT_EQ(mesh["vertices"], vertices);
+  EXPECT_EQ(mesh["positions"].size(), vertices * 3);
+  EXPECT_EQ(mesh["uvs"].size(), vertices * 2);
+  EXPECT_EQ(mesh["indices"].size(), test::default_model()->indices.size());
+  std::string texture;
+  for (const auto& surface : mesh["surfaces"])
+    if (surface["name"] == "skin") texture = surface["material"]["texture"];
+  auto png = c.Get(texture);
+  ASSERT_EQ(png->status, 200) << texture;
+  EXPECT_EQ(png->body.substr(1, 3), "PNG");
+  EXPECT_EQ(c.Get("/api/v1/model/mesh?format=f32")->body.size(), vertices * 24);
+  EXPECT_EQ(c.Get("/api/v1/model/mesh?format=xml")->status, 422);
+
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  c.Put(
+      base + "/animation", s.auth(),
+      R"({"format":"mien-animation","version":1,"interpolation":"linear","keyframes":[{"frame":0,"parameters":{"jawangle":0}},{"frame":10,"parameters":{"jawangle":20}}]})",
+      "application/json");
+  auto one = c.Get(base + "/mesh?frame=5&format=f32", s.auth());
+  ASSERT_EQ(one->status, 200);
+  EXPECT_EQ(one->body.size(), vertices * 24);  // float32 positions then normals
+  EXPECT_EQ(body_of(c.Get(base + "/mesh", s.auth()))["positions"].size(), vertices * 3);
+  auto clip = c.Get(base + "/clip?from=0&to=10&step=2", s.auth());
+  ASSERT_EQ(clip->status, 200);
+  EXPECT_EQ(clip->get_header_value("X-Mien-Frame-Count"), "6");
+  EXPECT_EQ(clip->body.size(), 6 * vertices * 24);
+  EXPECT_EQ(c.Get(base + "/clip?from=0&to=1000000&step=0.01", s.auth())->status, 422);
+  const json curves = body_of(c.Get(base + "/curves?parameters=jawangle,smile&from=0&to=10&step=5", s.auth()));
+  EXPECT_EQ(curves["frames"], json::array({0, 5, 10}));
+  EXPECT_EQ(curves["curves"]["jawangle"], json::array({0, 10, 20}));
+  EXPECT_EQ(curves["keys"]["jawangle"], json::parse("[[0,0],[10,20]]"));
+  EXPECT_EQ(curves["keys"]["smile"], json::array());
+  EXPECT_EQ(c.Get(base + "/curves?parameters=nose", s.auth())->status, 422);
+}
+
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
   Server guarded(dir / "guarded", {"--api-key", "secret"});
   httplib::Client g = guarded.client();
