@@ -3,6 +3,7 @@ add_library(mien_server STATIC
   http/http_types.cpp
   http/http_server.cpp
   http/api_routes.cpp
+  http/metrics.cpp
   sessions/session.cpp
   sessions/session_store.cpp
   sessions/session_service.cpp

@@ -1,15 +1,19 @@
 // mien serve: the HTTP service. Every option also comes from an environment variable
 // (MIEN_HOST, MIEN_PORT, …); the command line wins.
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
 #include "http/api_routes.hpp"
 #include "http/http_server.hpp"
+#include "http/metrics.hpp"
+#include "http/render_queue.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::cli {
@@ -21,8 +25,16 @@ struct ServeOptions {
   std::string data = "./var";
   std::string web;
   int threads = 8;
+  int render_workers = 2;
   std::string api_key;
+  std::string cors_origin;
+  double session_ttl_days = 30;
 };
+
+// How many renders may wait for a worker before requests get 503 (per worker).
+constexpr int kQueuedRendersPerWorker = 8;
+// How often idle sessions are looked for.
+constexpr auto kExpiryInterval = std::chrono::minutes(10);
 
 http::HttpServer* running_server = nullptr;
 
@@ -34,6 +46,13 @@ extern "C" void on_signal(int) {
 int run_serve(const ServeOptions& o) {
   if (o.port < 0 || o.port > 65535)
     return fail("serve: --port: value " + std::to_string(o.port) + " is outside its range 0..65535", kExitUsage);
+  if (o.render_workers < 1 || o.render_workers > 64)
+    return fail("serve: --render-workers: value " + std::to_string(o.render_workers) + " is outside its range 1..64",
+                kExitUsage);
+  if (!(o.session_ttl_days > 0) || o.session_ttl_days > 36500)
+    return fail(
+        "serve: --session-ttl: value " + format_number(o.session_ttl_days) + " is outside its range (0, 36500] days",
+        kExitUsage);
   if (o.threads < 1 || o.threads > 256)
     return fail("serve: --threads: value " + std::to_string(o.threads) + " is outside its range 1..256", kExitUsage);
   auto loaded = load_default_model();
@@ -50,25 +69,68 @@ int run_serve(const ServeOptions& o) {
   context.sessions = &service;
   context.api_key = o.api_key;
   auto model = loaded->model;
-  context.render = [model](const ParameterValues& values, const Scene& scene, int width, int height) -> Result<Image> {
-    // One renderer (and GL context) per server thread, made on first use.
-    thread_local std::unique_ptr<Renderer> renderer;
-    if (!renderer) {
-      auto created = Renderer::create(model);
-      if (!created.ok()) return created.error();
-      renderer = std::move(created).value();
-    }
-    return renderer->render_parameters(values, scene, width, height);
+  http::RenderQueue queue(o.render_workers, o.render_workers * kQueuedRendersPerWorker);
+  context.render = [model, &queue](const ParameterValues& values, const Scene& scene, int width,
+                                   int height) -> Result<Image> {
+    Result<Image> result = Error{http::kRenderBusy};
+    queue.run([&] {
+      // One renderer (and GL context) per server thread, made on first use.
+      thread_local std::unique_ptr<Renderer> renderer;
+      if (!renderer) {
+        auto created = Renderer::create(model);
+        if (!created.ok()) {
+          result = created.error();
+          return;
+        }
+        renderer = std::move(created).value();
+      }
+      result = renderer->render_parameters(values, scene, width, height);
+    });
+    return result;
+  };
+  http::Metrics metrics;
+  context.metrics = [&] {
+    return metrics.text(
+        {{"mien_sessions", double(service.count())}, {"mien_render_queue_depth", double(queue.depth())}});
   };
   const auto routes = http::add_api_routes(router, context);
   context.openapi = http::openapi_document(routes);
 
+  // Idle sessions expire after the TTL.
+  std::mutex expiry_mutex;
+  std::condition_variable expiry_wake;
+  bool stopping = false;
+  std::thread expiry([&] {
+    std::unique_lock lock(expiry_mutex);
+    while (!stopping) {
+      const auto cutoff =
+          std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
+              .count() -
+          int64_t(o.session_ttl_days * 86400.0);
+      if (auto expired = service.expire_before(cutoff); expired.ok() && *expired > 0)
+        std::fprintf(stderr, "mien serve: %zu idle sessions expired\n", *expired);
+      expiry_wake.wait_for(lock, kExpiryInterval, [&] { return stopping; });
+    }
+  });
+
   // The editor lives in web/ beside core/ in a checkout (and under share/mien/web when installed).
   const std::filesystem::path web =
       o.web.empty() ? default_data_dir().parent_path().parent_path() / "web" : std::filesystem::path(o.web);
-  http::HttpServer server(router, http::ServerLimits{.threads = o.threads}, web, true);
+  http::HttpServer server(router, http::ServerLimits{.threads = o.threads, .cors_origin = o.cors_origin}, web, true,
+                          &metrics);
+  auto stop_expiry = [&] {
+    {
+      std::lock_guard lock(expiry_mutex);
+      stopping = true;
+    }
+    expiry_wake.notify_all();
+    expiry.join();
+  };
   std::string error;
-  if (!server.bind(o.host, o.port, error)) return fail("serve: " + error);
+  if (!server.bind(o.host, o.port, error)) {
+    stop_expiry();
+    return fail("serve: " + error);
+  }
   running_server = &server;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -77,6 +139,7 @@ int run_serve(const ServeOptions& o) {
   std::fflush(stderr);
   server.run();
   running_server = nullptr;
+  stop_expiry();
   std::fprintf(stderr, "mien serve: stopped\n");
   return 0;
 }
@@ -91,7 +154,15 @@ Command add_serve_command(CLI::App& app) {
   c->add_option("--data", o->data, "Directory for the session database")->envname("MIEN_DATA")->capture_default_str();
   c->add_option("--web", o->web, "Directory of the editor's static files")->envname("MIEN_WEB");
   c->add_option("--threads", o->threads, "HTTP worker threads")->envname("MIEN_THREADS")->capture_default_str();
+  c->add_option("--render-workers", o->render_workers, "Renders at once (more wait; a full queue answers 503)")
+      ->envname("MIEN_RENDER_WORKERS")
+      ->capture_default_str();
   c->add_option("--api-key", o->api_key, "Require this key (X-API-Key) to create sessions")->envname("MIEN_API_KEY");
+  c->add_option("--cors-origin", o->cors_origin, "Allow browser calls from this origin (CORS)")
+      ->envname("MIEN_CORS_ORIGIN");
+  c->add_option("--session-ttl", o->session_ttl_days, "Days an idle session is kept")
+      ->envname("MIEN_SESSION_TTL")
+      ->capture_default_str();
   return [o]() { return run_serve(*o); };
 }
 

@@ -842,15 +842,129 @@ class Api {
       values = sampled.parameters;
       scene.light = sampled.light;
     }
-    auto image = c_.render(values, scene, int(width), int(height));
-    if (!image.ok()) return problem(500, "Internal Server Error", image.error().message);
+    Response r = image_response(values, scene, int(width), int(height), format);
+    if (r.status == 200) {
+      r.headers["ETag"] = etag;
+      r.headers["Cache-Control"] = "no-cache";
+    }
+    return r;
+  }
+
+  Response image_response(const ParameterValues& values, const Scene& scene, int width, int height,
+                          ImageFormat format) {
+    auto image = c_.render(values, scene, width, height);
+    if (!image.ok()) {
+      if (image.error().message == kRenderBusy) {
+        Response busy = problem(503, "Service Unavailable", "every renderer is busy and the render queue is full");
+        busy.headers["Retry-After"] = "1";
+        return busy;
+      }
+      return problem(500, "Internal Server Error", image.error().message);
+    }
     auto bytes = encode_image(*image, format);
     if (!bytes.ok()) return problem(500, "Internal Server Error", bytes.error().message);
     Response r;
     r.content_type = std::string(image_mime_type(format));
     r.body.assign(bytes->begin(), bytes->end());
-    r.headers["ETag"] = etag;
-    r.headers["Cache-Control"] = "no-cache";
+    return r;
+  }
+
+  // POST /api/v1/render: everything a frame needs in the body, no session.
+  Response stateless_render(const Request& request) {
+    json body;
+    if (auto bad = parse_body(request, body, true)) return *bad;
+    if (!body.is_object()) return validation_problem({{"", "the body must be a JSON object"}});
+    std::vector<FieldProblem> problems;
+    for (const auto& [key, value] : body.items())
+      if (key != "parameters" && key != "expression" && key != "blend" && key != "animation" && key != "frame" &&
+          key != "scene" && key != "width" && key != "height" && key != "format")
+        problems.push_back({"/" + key, "unknown field '" + key + "'"});
+    if (body.contains("expression") && body.contains("blend"))
+      problems.push_back({"/blend", "give expression or blend, not both"});
+    ParameterValues values = c_.expressions->neutral().values;
+    if (body.contains("expression")) {
+      const Expression* e =
+          body["expression"].is_string() ? c_.expressions->find(body["expression"].get<std::string>()) : nullptr;
+      if (!e)
+        problems.push_back({"/expression", "unknown expression"});
+      else
+        values = e->values;
+    }
+    if (body.contains("blend")) {
+      NamedValues weights;
+      if (!body["blend"].is_object())
+        problems.push_back({"/blend", "must be an object of weights"});
+      else
+        for (const auto& [name, w] : body["blend"].items()) {
+          if (!w.is_number())
+            problems.push_back({"/blend/" + name, "must be a number in 0..1"});
+          else
+            weights.emplace_back(name, w.get<double>());
+        }
+      if (problems.empty()) {
+        auto blended = blend_expressions(model(), *c_.expressions, weights);
+        if (!blended.ok())
+          problems.push_back({"/blend", blended.error().message});
+        else
+          values = *blended;
+      }
+    }
+    if (body.contains("parameters"))
+      values = sessions::patch_parameters(model(), values, body["parameters"], "/parameters", problems);
+    Scene scene = default_scene(model());
+    if (body.contains("scene")) scene = sessions::patch_scene(scene, body["scene"], "/scene", problems);
+    auto dimension = [&](const char* name, int& out) {
+      if (!body.contains(name)) return;
+      const json& v = body[name];
+      if (!v.is_number_integer() || v.get<int64_t>() < kMinImageSize || v.get<int64_t>() > kMaxImageSize)
+        problems.push_back({std::string("/") + name, "must be a whole number in " + std::to_string(kMinImageSize) +
+                                                         ".." + std::to_string(kMaxImageSize)});
+      else
+        out = int(v.get<int64_t>());
+    };
+    int width = kDefaultImageSize, height = kDefaultImageSize;
+    dimension("width", width);
+    dimension("height", height);
+    ImageFormat format = ImageFormat::png;
+    if (body.contains("format")) {
+      const auto f =
+          body["format"].is_string() ? image_format_from_name(body["format"].get<std::string>()) : std::nullopt;
+      if (!f || *f == ImageFormat::gif || *f == ImageFormat::tiff)
+        problems.push_back({"/format", "must be png, bmp, jpeg or webp"});
+      else
+        format = *f;
+    }
+    if (scene.transparent && !image_format_keeps_alpha(format))
+      problems.push_back({"/scene/background", "this format has no alpha channel; use png or webp"});
+    double frame = 0;
+    if (body.contains("frame")) {
+      if (!body["frame"].is_number() || !std::isfinite(body["frame"].get<double>()) || body["frame"].get<double>() < 0)
+        problems.push_back({"/frame", "must be a finite number ≥ 0"});
+      else
+        frame = body["frame"].get<double>();
+    }
+    std::optional<Animation> animation;
+    if (body.contains("animation")) {
+      std::vector<AnimationIssue> issues;
+      auto parsed = animation_from_json(body["animation"], model(), &issues);
+      for (const auto& i : issues) problems.push_back({"/animation" + i.pointer, i.message});
+      if (parsed.ok()) animation = *parsed;
+    }
+    if (!problems.empty()) return validation_problem(field_errors(problems));
+    if (animation) {
+      auto clip = AnimationClip::compile(*animation, model(), values, scene.light);
+      if (!clip.ok()) return problem(500, "Internal Server Error", clip.error().message);
+      const SampledFrame sampled = clip->sample(frame);
+      values = sampled.parameters;
+      scene.light = sampled.light;
+    }
+    return image_response(values, scene, width, height, format);
+  }
+
+  Response metrics(const Request&) {
+    Response r;
+    r.content_type = "text/plain; version=0.0.4";
+    r.body = c_.metrics ? c_.metrics() : "";
     return r;
   }
 
@@ -891,6 +1005,11 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
   for (ImageFormat format : {ImageFormat::png, ImageFormat::bmp, ImageFormat::jpeg, ImageFormat::webp})
     add("GET", session + "/frame." + std::string(image_format_extension(format)), "A rendered frame",
         [format](Api& a, const Request& r) { return a.frame(r, format); });
+  add("POST", v1 + "/render",
+      "Render a frame from the body alone (parameters, expression or blend, animation and frame, scene, size, format)",
+      [](Api& a, const Request& r) { return a.stateless_render(r); });
+  add("GET", "/metrics", "Prometheus metrics: requests, latency, sessions, render queue",
+      [](Api& a, const Request& r) { return a.metrics(r); });
   add("GET", v1 + "/model/mesh", "Rest positions, normals, UVs, per-surface indices and materials (?format=json|f32)",
       [](Api& a, const Request& r) { return a.model_mesh(r); });
   add("GET", v1 + "/model/textures/{file}", "A texture of the model",

@@ -25,7 +25,11 @@ struct ApiContext {
   // Renders a frame (the server gives each request thread its own renderer).
   std::function<Result<Image>(const ParameterValues&, const Scene&, int, int)> render;
   nlohmann::json openapi;
+  std::function<std::string()> metrics;  // Prometheus text
 };
+
+// What ApiContext::render returns when the render queue is full: answered as 503.
+inline constexpr const char* kRenderBusy = "busy";
 
 struct RouteInfo {
   std::string method, path, summary;

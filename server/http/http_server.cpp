@@ -18,6 +18,7 @@ struct HttpServer::Impl {
   int port = 0;
   bool log_requests;
 
+  Metrics* metrics = nullptr;
   Impl(const Router& r, ServerLimits l, bool log) : router(r), limits(l), log_requests(log) {}
 };
 
@@ -65,8 +66,10 @@ const char* status_title(int status) {
 
 }  // namespace
 
-HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests)
+HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests,
+                       Metrics* metrics)
     : impl_(std::make_unique<Impl>(router, limits, log_requests)) {
+  impl_->metrics = metrics;
   httplib::Server& s = impl_->server;
   const int threads = limits.threads;
   s.new_task_queue = [threads] { return new httplib::ThreadPool(size_t(threads)); };
@@ -76,8 +79,23 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   s.set_payload_max_length(limits.max_body_bytes);
   if (!static_dir.empty() && std::filesystem::is_directory(static_dir)) s.set_mount_point("/", static_dir.string());
 
-  s.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+  const std::string cors = limits.cors_origin;
+  s.set_pre_routing_handler([cors](const httplib::Request& in, httplib::Response& out) {
     request_start = std::chrono::steady_clock::now();
+    current_route().clear();
+    if (!cors.empty()) {
+      out.set_header("Access-Control-Allow-Origin", cors);
+      out.set_header("Access-Control-Expose-Headers",
+                     "ETag, Location, Retry-After, X-Mien-Vertex-Count, X-Mien-Frame-Count");
+      if (in.method == "OPTIONS") {  // a CORS preflight
+        out.set_header("Access-Control-Allow-Methods", "GET, POST, PUT, PATCH, DELETE");
+        out.set_header("Access-Control-Allow-Headers",
+                       "Authorization, Content-Type, If-Match, If-None-Match, X-API-Key");
+        out.set_header("Access-Control-Max-Age", "600");
+        out.status = 204;
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
     return httplib::Server::HandlerResponse::Unhandled;
   });
   auto handle = [this](const httplib::Request& in, httplib::Response& out) {
@@ -117,9 +135,10 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     write_back(problem(500, "Internal Server Error", "the server failed to handle this request"), out);
   });
   s.set_logger([this](const httplib::Request& in, const httplib::Response& out) {
-    if (!impl_->log_requests) return;
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - request_start).count();
+    if (impl_->metrics) impl_->metrics->record(in.method, current_route(), out.status, ms / 1000.0);
+    if (!impl_->log_requests) return;
     const nlohmann::json line = {{"method", in.method},
                                  {"path", in.path},
                                  {"status", out.status},

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "http/http_types.hpp"
+#include "http/metrics.hpp"
 
 namespace mien::http {
 
@@ -16,11 +17,13 @@ struct ServerLimits {
   int write_timeout_seconds = 60;  // a long export download over a slow link
   int keep_alive_seconds = 5;
   int threads = 8;
+  std::string cors_origin;  // empty: no CORS headers
 };
 
 class HttpServer {
  public:
-  HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests);
+  HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests,
+             Metrics* metrics = nullptr);
   ~HttpServer();
 
   // Binds host:port (port 0: any free port); false with a message when it cannot.

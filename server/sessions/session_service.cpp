@@ -174,3 +174,18 @@ size_t SessionService::count() const {
 }
 
 }  // namespace mien::sessions
+
+namespace mien::sessions {
+
+Result<size_t> SessionService::expire_before(int64_t cutoff) {
+  auto ids = store_->expire_before(cutoff);
+  if (!ids.ok()) return ids.error();
+  std::lock_guard lock(mutex_);
+  for (const auto& id : *ids) {
+    sessions_.erase(id);
+    history_.erase(id);
+  }
+  return ids->size();
+}
+
+}  // namespace mien::sessions

@@ -45,6 +45,8 @@ class SessionService {
   Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
   Result<Session> redo(const std::string& id, std::optional<int64_t> if_match);
   size_t count() const;
+  // Deletes sessions unchanged since `cutoff` (unix seconds); returns how many.
+  Result<size_t> expire_before(int64_t cutoff);
 
  private:
   struct History {

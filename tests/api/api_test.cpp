@@ -28,8 +28,9 @@ class Server {
       const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(fd, 1);
       ::dup2(fd, 2);
-      std::vector<std::string> args = {MIEN_TEST_CLI, "serve",       "--port",    "0",
-                                       "--data",      data.string(), "--threads", "8"};
+      std::vector<std::string> args = {MIEN_TEST_CLI, "serve", "--port", "0", "--data", data.string()};
+      if (std::find(extra.begin(), extra.end(), "--threads") == extra.end())
+        args.insert(args.end(), {"--threads", "8"});
       args.insert(args.end(), extra.begin(), extra.end());
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
@@ -46,6 +47,7 @@ class Server {
         if (at != std::string::npos) port_ = std::stoi(line.substr(at + 30));
       }
     }
+    if (port_ == 0) ADD_FAILURE() << "mien serve did not start; its log is " << log_;
   }
   ~Server() { stop(SIGTERM); }
 
@@ -82,6 +84,7 @@ struct Created {
 Created create(httplib::Client& c, const std::string& body = "") {
   auto r = c.Post("/api/v1/sessions", body, "application/json");
   EXPECT_TRUE(r);
+  if (!r) return {};
   EXPECT_EQ(r->status, 201);
   const json j = body_of(r);
   return {j["id"], j["token"]};
@@ -430,6 +433,86 @@ TEST_F(Api, MeshesClipsAndCurves) {
   EXPECT_EQ(curves["keys"]["jawangle"], json::parse("[[0,0],[10,20]]"));
   EXPECT_EQ(curves["keys"]["smile"], json::array());
   EXPECT_EQ(c.Get(base + "/curves?parameters=nose", s.auth())->status, 422);
+}
+
+TEST_F(Api, StatelessRender) {
+  auto r = c.Post(
+      "/api/v1/render",
+      R"({"expression":"happy","parameters":{"yangle":20},"scene":{"mode":"flat"},"width":80,"height":60,"format":"jpeg"})",
+      "application/json");
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "image/jpeg");
+  auto image = decode_image(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(r->body.data()), r->body.size()));
+  ASSERT_TRUE(image.ok());
+  EXPECT_EQ(image->width, 80);
+  auto animated = c.Post(
+      "/api/v1/render",
+      R"({"animation":{"format":"mien-animation","version":1,"keyframes":[{"frame":0,"parameters":{"jawangle":0}},{"frame":10,"parameters":{"jawangle":20}}]},"frame":5,"width":64,"height":64})",
+      "application/json");
+  EXPECT_EQ(animated->status, 200);
+  auto bad =
+      c.Post("/api/v1/render", R"({"expression":"bored","width":9000,"format":"gif","size":1})", "application/json");
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"].size(), 4u);
+}
+
+TEST_F(Api, MetricsCountRequestsByRouteAndStatus) {
+  c.Get("/api/v1/health");
+  c.Get("/api/v1/sessions/0123456789abcdef0123456789abcdef");
+  auto m = c.Get("/metrics");
+  ASSERT_EQ(m->status, 200);
+  EXPECT_NE(m->body.find("mien_http_requests_total{method=\"GET\",route=\"/api/v1/health\",status=\"200\"} 1"),
+            std::string::npos)
+      << m->body;
+  EXPECT_NE(m->body.find("route=\"/api/v1/sessions/{id}\",status=\"404\"} 1"), std::string::npos);
+  EXPECT_NE(m->body.find("mien_http_request_duration_seconds_bucket{le=\"+Inf\"}"), std::string::npos);
+  EXPECT_NE(m->body.find("mien_sessions 0"), std::string::npos);
+  EXPECT_NE(m->body.find("mien_render_queue_depth"), std::string::npos);
+}
+
+TEST_F(Api, CorsPreflightWhenAnOriginIsAllowed) {
+  Server cors(dir / "cors", {"--cors-origin", "https://editor.example"});
+  httplib::Client x = cors.client();
+  auto preflight =
+      x.Options("/api/v1/sessions", {{"Origin", "https://editor.example"}, {"Access-Control-Request-Method", "POST"}});
+  ASSERT_TRUE(preflight);
+  EXPECT_EQ(preflight->status, 204);
+  EXPECT_EQ(preflight->get_header_value("Access-Control-Allow-Origin"), "https://editor.example");
+  EXPECT_NE(preflight->get_header_value("Access-Control-Allow-Headers").find("If-Match"), std::string::npos);
+  EXPECT_EQ(x.Get("/api/v1/health")->get_header_value("Access-Control-Allow-Origin"), "https://editor.example");
+  EXPECT_EQ(c.Get("/api/v1/health")->get_header_value("Access-Control-Allow-Origin"), "");
+}
+
+TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
+  Server busy(dir / "busy", {"--threads", "24", "--render-workers", "1"});
+  httplib::Client setup = busy.client();
+  const Created s = create(setup);
+  std::atomic<int> ok = 0, unavailable = 0, other = 0;
+  std::vector<std::thread> clients;
+  for (int i = 0; i < 20; ++i)
+    clients.emplace_back([&] {
+      httplib::Client mine = busy.client();
+      auto r = mine.Get("/api/v1/sessions/" + s.id + "/frame.png?width=1536&height=1536", s.auth());
+      if (r && r->status == 200)
+        ++ok;
+      else if (r && r->status == 503 && r->get_header_value("Retry-After") == "1")
+        ++unavailable;
+      else
+        ++other;
+    });
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(other, 0);
+  EXPECT_GE(ok, 1);
+  EXPECT_GE(unavailable, 1) << "20 renders at once never filled a queue of 8";
+}
+
+TEST_F(Api, IdleSessionsExpire) {
+  const Created s = create(c);
+  server->stop(SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  server = std::make_unique<Server>(dir / "data", std::vector<std::string>{"--session-ttl", "0.00001"});  // ~0.9 s
+  reconnect();
+  EXPECT_EQ(client_->Get("/api/v1/sessions/" + s.id, s.auth())->status, 404);
 }
 
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
