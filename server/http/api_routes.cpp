@@ -492,7 +492,9 @@ class Api {
     if (auto denied = authorise(request)) return *denied;
     const auto s = c_.sessions->get(request.path_parameters.at("id"));
     if (!s) return not_found("no session");
-    Response r = with_etag(animation_to_json(s->animation), *s);
+    // Exactly the animation file (PUT takes it back as it is): the revision is in the ETag only.
+    Response r = Response::json(200, animation_to_json(s->animation));
+    r.headers["ETag"] = etag_of(s->revision);
     return r;
   }
 

@@ -339,9 +339,12 @@ TEST_F(Api, KeyFramesAndTheAnimationFile) {
   EXPECT_EQ(c.Delete(base + "/keyframes/30", s.auth())->status, 200);
   EXPECT_EQ(c.Delete(base + "/keyframes/30", s.auth())->status, 404);
   // The animation file: GET saves, PUT loads (with every problem listed), PATCH changes settings.
-  const json file = body_of(c.Get(base + "/animation", s.auth()));
+  auto saved = c.Get(base + "/animation", s.auth());
+  const json file = body_of(saved);
   EXPECT_EQ(file["format"], "mien-animation");
   EXPECT_EQ(file["keyframes"].size(), 1u);
+  // What GET saves, PUT loads back as it is.
+  EXPECT_EQ(c.Put(base + "/animation", s.auth(), saved->body, "application/json")->status, 200);
   auto bad =
       c.Put(base + "/animation", s.auth(),
             R"({"format":"mien-animation","version":1,"fps":0,"keyframes":[{"frame":1,"parameters":{"nose":1}}]})",
