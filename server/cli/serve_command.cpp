@@ -1,5 +1,6 @@
 // mien serve: the HTTP service. Every option also comes from an environment variable
 // (MIEN_HOST, MIEN_PORT, …); the command line wins.
+#include <atomic>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
@@ -36,11 +37,10 @@ constexpr int kQueuedRendersPerWorker = 8;
 // How often idle sessions are looked for.
 constexpr auto kExpiryInterval = std::chrono::minutes(10);
 
-http::HttpServer* running_server = nullptr;
+std::atomic<bool> stop_requested = false;
 
 extern "C" void on_signal(int) {
-  // httplib's stop() only flips flags and shuts the listening socket: safe enough here.
-  if (running_server) running_server->stop();
+  stop_requested = true;
 }
 
 int run_serve(const ServeOptions& o) {
@@ -96,21 +96,21 @@ int run_serve(const ServeOptions& o) {
   const auto routes = http::add_api_routes(router, context);
   context.openapi = http::openapi_document(routes);
 
-  // Idle sessions expire after the TTL.
+  // Idle sessions expire after the TTL: once before serving, then every kExpiryInterval.
+  auto expire = [&] {
+    const auto now =
+        std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch());
+    if (auto expired = service.expire_before(now.count() - int64_t(o.session_ttl_days * 86400.0));
+        expired.ok() && *expired > 0)
+      std::fprintf(stderr, "mien serve: %zu idle sessions expired\n", *expired);
+  };
+  expire();
   std::mutex expiry_mutex;
   std::condition_variable expiry_wake;
   bool stopping = false;
   std::thread expiry([&] {
     std::unique_lock lock(expiry_mutex);
-    while (!stopping) {
-      const auto cutoff =
-          std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
-              .count() -
-          int64_t(o.session_ttl_days * 86400.0);
-      if (auto expired = service.expire_before(cutoff); expired.ok() && *expired > 0)
-        std::fprintf(stderr, "mien serve: %zu idle sessions expired\n", *expired);
-      expiry_wake.wait_for(lock, kExpiryInterval, [&] { return stopping; });
-    }
+    while (!expiry_wake.wait_for(lock, kExpiryInterval, [&] { return stopping; })) expire();
   });
 
   // The editor lives in web/ beside core/ in a checkout (and under share/mien/web when installed).
@@ -131,14 +131,22 @@ int run_serve(const ServeOptions& o) {
     stop_expiry();
     return fail("serve: " + error);
   }
-  running_server = &server;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  // The signal handler only sets a flag; this thread does the stopping: event streams close
+  // first (they hold worker threads), then the server stops accepting and lets requests in
+  // flight finish.
+  std::thread stopper([&] {
+    while (!stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    service.close_listeners();
+    server.stop();
+  });
   std::fprintf(stderr, "mien serve: listening on http://%s:%d (data in %s)\n", o.host.c_str(), server.port(),
                o.data.c_str());
   std::fflush(stderr);
   server.run();
-  running_server = nullptr;
+  stop_requested = true;
+  stopper.join();
   stop_expiry();
   std::fprintf(stderr, "mien serve: stopped\n");
   return 0;

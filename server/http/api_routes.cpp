@@ -1,6 +1,7 @@
 #include "http/api_routes.hpp"
 
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 
@@ -19,6 +20,8 @@ using sessions::Session;
 // Limits on what one response may hold: a clip of positions and normals (64 MiB) and curve samples.
 constexpr size_t kMaxClipBytes = size_t(64) << 20;
 constexpr size_t kMaxCurveSamples = 100000;
+// A comment line on an idle event stream this often.
+constexpr auto kHeartbeat = std::chrono::seconds(10);
 
 std::string etag_of(int64_t revision) {
   return "\"r" + std::to_string(revision) + "\"";
@@ -118,10 +121,13 @@ class Api {
     std::optional<int64_t> revision;
     if (auto bad = if_match(request, revision)) return *bad;
     std::vector<FieldProblem> problems;
-    auto result = c_.sessions->mutate(request.path_parameters.at("id"), revision, [&](Session& s) {
-      change(s, problems);
-      return problems.empty() ? std::string() : std::string("invalid");
-    });
+    auto result = c_.sessions->mutate(
+        request.path_parameters.at("id"), revision,
+        [&](Session& s) {
+          change(s, problems);
+          return problems.empty() ? std::string() : std::string("invalid");
+        },
+        changed_part(request));
     if (!result.ok()) {
       if (result.error().message == sessions::SessionService::kStale) {
         const auto current = c_.sessions->get(request.path_parameters.at("id"));
@@ -139,6 +145,47 @@ class Api {
     body["revision"] = result->revision;
     Response r = Response::json(200, body);
     r.headers["ETag"] = etag_of(result->revision);
+    return r;
+  }
+
+  // What a change touched, for the events: the path segment after the session id.
+  static std::string changed_part(const Request& request) {
+    const std::string marker = "/sessions/" + request.path_parameters.at("id") + "/";
+    const size_t at = request.path.find(marker);
+    if (at == std::string::npos) return "state";
+    const std::string rest = request.path.substr(at + marker.size());
+    return rest.substr(0, rest.find('/'));
+  }
+
+  // GET /sessions/{id}/events: a server-sent event per change, a comment every few seconds
+  // so proxies keep the connection open.
+  Response events(const Request& request) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    auto listener = c_.sessions->listen(s->id);
+    Response r;
+    r.content_type = "text/event-stream";
+    r.headers["Cache-Control"] = "no-cache";
+    r.headers["X-Accel-Buffering"] = "no";  // nginx: pass events through at once
+    const json hello = {{"revision", s->revision}, {"changed", "connected"}};
+    r.stream = [listener, hello](const std::function<bool(const std::string&)>& write) {
+      if (!write("retry: 2000\nevent: hello\ndata: " + hello.dump() + "\n\n")) return;
+      auto last = std::chrono::steady_clock::now();
+      while (!listener->closed()) {
+        const std::string event = listener->next(std::chrono::milliseconds(250));
+        if (!event.empty()) {
+          if (!write(event)) return;
+          last = std::chrono::steady_clock::now();
+        } else if (std::chrono::steady_clock::now() - last > kHeartbeat) {
+          if (!write(": keep-alive\n\n")) return;
+          last = std::chrono::steady_clock::now();
+        }
+      }
+      // Deliver what was queued before the close (the "deleted" notice).
+      for (std::string event; !(event = listener->next(std::chrono::milliseconds(0))).empty();)
+        if (!write(event)) return;
+    };
     return r;
   }
 
@@ -1042,6 +1089,8 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
       [](Api& a, const Request& r) { return a.session_mesh(r, false); });
   add("GET", session + "/clip", "Many frames' positions and normals (?from=&to=&step=, f32)",
       [](Api& a, const Request& r) { return a.session_mesh(r, true); });
+  add("GET", session + "/events", "Server-sent events, one per change (revision, what changed)",
+      [](Api& a, const Request& r) { return a.events(r); });
   add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=)",
       [](Api& a, const Request& r) { return a.curves(r); });
   return info;

@@ -34,6 +34,16 @@ std::string lower(std::string s) {
 void write_back(const Response& response, httplib::Response& out) {
   out.status = response.status;
   for (const auto& [name, value] : response.headers) out.set_header(name, value);
+  if (response.stream) {
+    auto stream = response.stream;
+    out.set_chunked_content_provider(response.content_type, [stream](size_t, httplib::DataSink& sink) {
+      stream(
+          [&sink](const std::string& chunk) { return sink.is_writable() && sink.write(chunk.data(), chunk.size()); });
+      sink.done();
+      return true;
+    });
+    return;
+  }
   out.set_content(response.body, response.content_type);
 }
 

@@ -29,6 +29,9 @@ struct Response {
   std::string content_type = "application/json";
   std::map<std::string, std::string> headers;
   std::string body;
+  // A streamed body (server-sent events): called once; it writes chunks until it returns, or
+  // until `write` returns false because the client went away.
+  std::function<void(const std::function<bool(const std::string&)>& write)> stream;
 
   static Response json(int status, const nlohmann::json& body);
 };

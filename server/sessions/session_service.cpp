@@ -120,11 +120,76 @@ Status SessionService::remove(const std::string& id) {
   if (Status s = store_->remove(id); !s.ok()) return s;
   sessions_.erase(id);
   history_.erase(id);
+  auto [begin, end] = listeners_.equal_range(id);
+  for (auto it = begin; it != end; ++it)
+    if (auto l = it->second.lock()) {
+      l->push("event: deleted\ndata: {}\n\n");
+      l->close();
+    }
+  listeners_.erase(id);
   return Status::success();
 }
 
+void Listener::push(std::string event) {
+  std::lock_guard lock(mutex_);
+  events_.push_back(std::move(event));
+  ready_.notify_one();
+}
+
+std::string Listener::next(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  ready_.wait_for(lock, timeout, [&] { return !events_.empty() || closed_; });
+  if (events_.empty()) return "";
+  std::string event = std::move(events_.front());
+  events_.pop_front();
+  return event;
+}
+
+void Listener::close() {
+  std::lock_guard lock(mutex_);
+  closed_ = true;
+  ready_.notify_all();
+}
+
+bool Listener::closed() const {
+  std::lock_guard lock(mutex_);
+  return closed_;
+}
+
+std::shared_ptr<Listener> SessionService::listen(const std::string& id) {
+  auto listener = std::make_shared<Listener>();
+  std::lock_guard lock(mutex_);
+  if (closing_) listener->close();
+  listeners_.emplace(id, listener);
+  return listener;
+}
+
+void SessionService::close_listeners() {
+  std::lock_guard lock(mutex_);
+  closing_ = true;
+  for (auto& [id, weak] : listeners_)
+    if (auto l = weak.lock()) l->close();
+  listeners_.clear();
+}
+
+// Called with mutex_ held.
+void SessionService::publish(const std::string& id, const Session& session, const std::string& what) {
+  const nlohmann::json data = {{"revision", session.revision}, {"changed", what}};
+  const std::string event =
+      "event: change\nid: " + std::to_string(session.revision) + "\ndata: " + data.dump() + "\n\n";
+  auto [begin, end] = listeners_.equal_range(id);
+  for (auto it = begin; it != end;) {
+    if (auto l = it->second.lock()) {
+      l->push(event);
+      ++it;
+    } else {
+      it = listeners_.erase(it);
+    }
+  }
+}
+
 Result<Session> SessionService::mutate(const std::string& id, std::optional<int64_t> if_match,
-                                       const std::function<std::string(Session&)>& change) {
+                                       const std::function<std::string(Session&)>& change, const std::string& what) {
   std::lock_guard lock(mutex_);
   const auto found = sessions_.find(id);
   if (found == sessions_.end()) return Error{"no session " + id};
@@ -139,6 +204,7 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
   if (h.undo.size() > kHistorySteps) h.undo.pop_front();
   h.redo.clear();
   found->second = copy;
+  publish(id, copy, what);
   return copy;
 }
 
@@ -158,6 +224,7 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
   from.pop_back();
   to.push_back(found->second);
   found->second = restored;
+  publish(id, restored, back ? "undo" : "redo");
   return restored;
 }
 

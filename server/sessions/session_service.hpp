@@ -2,6 +2,8 @@
 // acknowledged. Thread-safe; each call holds the lock only for its own session's change.
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <map>
@@ -22,6 +24,22 @@ std::string sha256_hex(const std::string& text);
 
 enum class Access { granted, missing_token, wrong_token, no_session };
 
+// Change notices for server-sent events: one queue per listener.
+class Listener {
+ public:
+  void push(std::string event);
+  // The next event, or "" after `timeout` (or when closed).
+  std::string next(std::chrono::milliseconds timeout);
+  void close();
+  bool closed() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<std::string> events_;
+  bool closed_ = false;
+};
+
 class SessionService {
  public:
   SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store);
@@ -38,7 +56,12 @@ class SessionService {
   // it first (returned as kStale).
   static constexpr const char* kStale = "stale";
   Result<Session> mutate(const std::string& id, std::optional<int64_t> if_match,
-                         const std::function<std::string(Session&)>& change);
+                         const std::function<std::string(Session&)>& change, const std::string& what = "state");
+
+  // Listens to a session's changes; every listener is closed when the session is deleted or
+  // the server shuts down.
+  std::shared_ptr<Listener> listen(const std::string& id);
+  void close_listeners();
   // Steps back or forward through the session's history (kept in memory, kHistorySteps deep);
   // each step is itself a change with a new revision. An empty history is an Error "nothing".
   static constexpr size_t kHistorySteps = 200;
@@ -54,6 +77,9 @@ class SessionService {
   };
   Result<Session> step(const std::string& id, std::optional<int64_t> if_match, bool back);
   std::map<std::string, History> history_;
+  void publish(const std::string& id, const Session& session, const std::string& what);
+  std::multimap<std::string, std::weak_ptr<Listener>> listeners_;
+  bool closing_ = false;
   Status persist(const Session& session);
   std::shared_ptr<const FaceModel> model_;
   std::unique_ptr<SessionStore> store_;

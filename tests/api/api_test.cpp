@@ -271,7 +271,8 @@ TEST_F(Api, EveryDocumentedOperationExists) {
     if (const auto at = concrete.find("{id}"); at != std::string::npos) concrete.replace(at, 4, s.id);
     for (const auto& [method, op] : methods.items()) {
       ++operations;
-      if (method == "delete") continue;  // checked in SessionsNeedTheirToken
+      if (method == "delete") continue;                                            // checked in SessionsNeedTheirToken
+      if (path.size() > 7 && path.substr(path.size() - 7) == "/events") continue;  // a stream: EventsReach…
       auto call = [&]() {
         if (method == "get") return c.Get(concrete, s.auth());
         if (method == "post") return c.Post(concrete, s.auth(), "{}", "application/json");
@@ -516,6 +517,47 @@ TEST_F(Api, IdleSessionsExpire) {
   server = std::make_unique<Server>(dir / "data", std::vector<std::string>{"--session-ttl", "0.00001"});  // ~0.9 s
   reconnect();
   EXPECT_EQ(client_->Get("/api/v1/sessions/" + s.id, s.auth())->status, 404);
+}
+
+TEST_F(Api, EventsReachEveryEditorOfASession) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  // Two listeners (two editors); each collects what it receives until it saw revision 3.
+  auto listen = [&](std::string& received) {
+    httplib::Client mine = server->client();
+    mine.Get(base + "/events", s.auth(), [&](const char* data, size_t length) {
+      received.append(data, length);
+      return received.find("\"revision\":3") == std::string::npos;
+    });
+  };
+  std::string first, second;
+  std::thread a([&] { listen(first); }), b([&] { listen(second); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // both connected
+  ASSERT_EQ(c.Patch(base + "/parameters", s.auth(), R"({"smile": 0.5})", "application/json")->status, 200);
+  ASSERT_EQ(c.Patch(base + "/scene", s.auth(), R"({"mode": "flat"})", "application/json")->status, 200);
+  a.join();
+  b.join();
+  for (const std::string* r : {&first, &second}) {
+    EXPECT_NE(r->find("event: hello"), std::string::npos) << *r;
+    EXPECT_NE(r->find("data: {\"changed\":\"parameters\",\"revision\":2}"), std::string::npos) << *r;
+    EXPECT_NE(r->find("data: {\"changed\":\"scene\",\"revision\":3}"), std::string::npos) << *r;
+  }
+  auto unauthorised = c.Get(base + "/events");
+  EXPECT_EQ(unauthorised->status, 401);
+}
+
+TEST_F(Api, SigtermStopsTheServerEvenWithAnOpenEventStream) {
+  const Created s = create(c);
+  std::thread listener([&] {
+    httplib::Client mine = server->client();
+    mine.Get("/api/v1/sessions/" + s.id + "/events", s.auth(), [](const char*, size_t) { return true; });
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto start = std::chrono::steady_clock::now();
+  server->stop(SIGTERM);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  listener.join();
+  EXPECT_LT(seconds, 5.0) << "the server took " << seconds << " s to stop";
 }
 
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
