@@ -67,6 +67,8 @@ int run_serve(const ServeOptions& o) {
   context.model = loaded->model;
   context.expressions = &loaded->expressions;
   context.sessions = &service;
+  sessions::ExportJobs jobs(loaded->model);
+  context.jobs = &jobs;
   context.api_key = o.api_key;
   auto model = loaded->model;
   http::RenderQueue queue(o.render_workers, o.render_workers * kQueuedRendersPerWorker);

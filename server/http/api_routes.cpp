@@ -832,6 +832,122 @@ class Api {
     return with_etag({{"frames", frames}, {"curves", curves}, {"keys", keys}}, *s);
   }
 
+  // --- export jobs ----------------------------------------------------------------------------
+  Response post_export(const Request& request) {
+    if (auto denied = authorise(request)) return *denied;
+    const auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return not_found("no session");
+    json body;
+    if (auto bad = parse_body(request, body, true)) return *bad;
+    std::vector<FieldError> errors;
+    if (!body.is_object())
+      return validation_problem({{"", "must be an object {format, width, height, mode, from, to}"}});
+    for (const auto& [key, value] : body.items())
+      if (key != "format" && key != "width" && key != "height" && key != "mode" && key != "from" && key != "to")
+        errors.push_back({"/" + key, "unknown field '" + key + "'"});
+    sessions::ExportSpec spec;
+    spec.animation = s->animation;
+    spec.base = s->parameters;
+    spec.scene = s->scene;
+    spec.to = s->animation.last_frame();
+    const std::string format = body.value("format", std::string("gif"));
+    if (format == "gif")
+      spec.format = sessions::JobFormat::gif;
+    else if (format == "png-frames")
+      spec.format = sessions::JobFormat::png_frames;
+    else
+      errors.push_back({"/format", "must be gif or png-frames"});
+    auto whole = [&](const char* name, int& out) {
+      if (!body.contains(name)) return;
+      const json& v = body[name];
+      if (!v.is_number_integer() || v.get<int64_t>() < kMinImageSize || v.get<int64_t>() > kMaxImageSize)
+        errors.push_back({std::string("/") + name, "must be a whole number in " + std::to_string(kMinImageSize) + ".." +
+                                                       std::to_string(kMaxImageSize)});
+      else
+        out = int(v.get<int64_t>());
+    };
+    whole("width", spec.width);
+    whole("height", spec.height);
+    auto frame = [&](const char* name, double& out) {
+      if (!body.contains(name)) return;
+      const json& v = body[name];
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
+        errors.push_back({std::string("/") + name, "must be a frame number ≥ 0"});
+      else
+        out = v.get<double>();
+    };
+    frame("from", spec.from);
+    frame("to", spec.to);
+    if (body.contains("mode")) {
+      const auto mode = body["mode"].is_string() ? parse_render_mode(body["mode"].get<std::string>()) : std::nullopt;
+      if (!mode)
+        errors.push_back({"/mode", "must be one of wireframe, flat, smooth, textured"});
+      else
+        spec.scene.mode = *mode;
+    }
+    if (spec.to < spec.from) errors.push_back({"/to", "must not be before from"});
+    const long frames = long(std::floor(spec.to - spec.from + 1e-9)) + 1;
+    if (errors.empty() && frames > sessions::kMaxJobFrames)
+      errors.push_back({"/to", std::to_string(frames) + " frames is more than the " +
+                                   std::to_string(sessions::kMaxJobFrames) + " an export may have"});
+    if (spec.format == sessions::JobFormat::gif) spec.scene.transparent = false;
+    if (!errors.empty()) return validation_problem(errors);
+    const std::string id = c_.jobs->submit(s->id, s->token_sha256, std::move(spec));
+    Response r = Response::json(202, job_json(*c_.jobs->status(id)));
+    r.headers["Location"] = "/api/v1/jobs/" + id;
+    return r;
+  }
+
+  static json job_json(const sessions::JobStatus& j) {
+    json out = {{"id", j.id},
+                {"session", j.session_id},
+                {"state", j.state},
+                {"frames_done", j.frames_done},
+                {"frames_total", j.frames_total},
+                {"progress", j.frames_total ? double(j.frames_done) / double(j.frames_total) : 0.0}};
+    if (!j.error.empty()) out["error"] = j.error;
+    if (j.state == "done") {
+      out["result"] = "/api/v1/jobs/" + j.id + "/result";
+      out["bytes"] = j.result_bytes;
+    }
+    return out;
+  }
+
+  // Jobs are read with the bearer token of the session that started them.
+  std::optional<Response> authorise_job(const Request& request, sessions::JobStatus& status) {
+    const auto found = c_.jobs->status(request.path_parameters.at("job"));
+    if (!found) return not_found("no job " + request.path_parameters.at("job"));
+    const auto header = request.header("authorization");
+    if (!header || header->rfind("Bearer ", 0) != 0) {
+      Response r = problem(401, "Unauthorized", "a job needs its session's 'Authorization: Bearer <token>'");
+      r.headers["WWW-Authenticate"] = "Bearer";
+      return r;
+    }
+    if (sessions::sha256_hex(header->substr(7)) != found->token_sha256)
+      return problem(403, "Forbidden", "the token does not open this job");
+    status = *found;
+    return std::nullopt;
+  }
+
+  Response get_job(const Request& request) {
+    sessions::JobStatus status;
+    if (auto denied = authorise_job(request, status)) return *denied;
+    return Response::json(200, job_json(status));
+  }
+
+  Response get_job_result(const Request& request) {
+    sessions::JobStatus status;
+    if (auto denied = authorise_job(request, status)) return *denied;
+    const auto bytes = c_.jobs->result(status.id);
+    if (!bytes)
+      return problem(409, "Conflict", "the job is " + status.state + (status.error.empty() ? "" : ": " + status.error));
+    Response r;
+    r.content_type = status.content_type;
+    r.body = **bytes;
+    r.headers["Content-Disposition"] = "attachment; filename=\"" + status.filename + "\"";
+    return r;
+  }
+
   Response frame(const Request& request, ImageFormat format) {
     if (auto denied = authorise(request)) return *denied;
     const auto s = c_.sessions->get(request.path_parameters.at("id"));
@@ -1089,6 +1205,11 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
       [](Api& a, const Request& r) { return a.session_mesh(r, false); });
   add("GET", session + "/clip", "Many frames' positions and normals (?from=&to=&step=, f32)",
       [](Api& a, const Request& r) { return a.session_mesh(r, true); });
+  add("POST", session + "/exports", "Start an export job {format: gif|png-frames, width, height, mode, from, to}",
+      [](Api& a, const Request& r) { return a.post_export(r); });
+  add("GET", v1 + "/jobs/{job}", "A job's state and progress", [](Api& a, const Request& r) { return a.get_job(r); });
+  add("GET", v1 + "/jobs/{job}/result", "A finished job's file (GIF, or a tar of PNG frames)",
+      [](Api& a, const Request& r) { return a.get_job_result(r); });
   add("GET", session + "/events", "Server-sent events, one per change (revision, what changed)",
       [](Api& a, const Request& r) { return a.events(r); });
   add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=)",
@@ -1107,14 +1228,19 @@ nlohmann::json openapi_document(const std::vector<RouteInfo>& routes) {
            {{"description", "An error (RFC 9457 problem details)"},
             {"content", {{"application/problem+json", {{"schema", {{"$ref", "#/components/schemas/Problem"}}}}}}}}},
           {route.method == "POST" && route.path == "/api/v1/sessions" ? "201"
+           : route.path.find("/exports") != std::string::npos         ? "202"
            : route.method == "DELETE"                                 ? "204"
                                                                       : "200",
            {{"description", "Success"}}}}}};
-    if (route.path.find("{id}") != std::string::npos) {
-      operation["parameters"] =
-          json::array({{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}});
-      operation["security"] = json::array({{{"bearer", json::array()}}});
+    // Every {name} segment is a path parameter; session and job routes need a bearer token.
+    json parameters = json::array();
+    for (size_t open = route.path.find('{'); open != std::string::npos; open = route.path.find('{', open + 1)) {
+      const std::string name = route.path.substr(open + 1, route.path.find('}', open) - open - 1);
+      parameters.push_back({{"name", name}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}});
     }
+    if (!parameters.empty()) operation["parameters"] = parameters;
+    if (route.path.find("{id}") != std::string::npos || route.path.find("{job}") != std::string::npos)
+      operation["security"] = json::array({{{"bearer", json::array()}}});
     std::string method = route.method;
     for (char& ch : method) ch = char(std::tolower(static_cast<unsigned char>(ch)));
     paths[route.path][method] = operation;

@@ -13,6 +13,7 @@
 #include "mien/face_model.hpp"
 #include "mien/image.hpp"
 #include "mien/render.hpp"
+#include "sessions/export_jobs.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::http {
@@ -21,6 +22,7 @@ struct ApiContext {
   std::shared_ptr<const FaceModel> model;
   const ExpressionLibrary* expressions = nullptr;
   sessions::SessionService* sessions = nullptr;
+  sessions::ExportJobs* jobs = nullptr;
   std::string api_key;  // empty: anyone may create sessions
   // Renders a frame (the server gives each request thread its own renderer).
   std::function<Result<Image>(const ParameterValues&, const Scene&, int, int)> render;

@@ -560,6 +560,61 @@ TEST_F(Api, SigtermStopsTheServerEvenWithAnOpenEventStream) {
   EXPECT_LT(seconds, 5.0) << "the server took " << seconds << " s to stop";
 }
 
+TEST_F(Api, ExportJobsFromStartToResult) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  c.Put(
+      base + "/animation", s.auth(),
+      R"({"format":"mien-animation","version":1,"fps":20,"keyframes":[{"frame":0,"parameters":{"jawangle":0}},{"frame":10,"parameters":{"jawangle":20}}]})",
+      "application/json");
+  auto wait_for = [&](const std::string& job) {
+    json status;
+    for (int i = 0; i < 600; ++i) {
+      status = body_of(c.Get("/api/v1/jobs/" + job, s.auth()));
+      if (status["state"] == "done" || status["state"] == "failed") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return status;
+  };
+  auto started = c.Post(base + "/exports", s.auth(), R"({"format":"gif","width":48,"height":48,"mode":"flat"})",
+                        "application/json");
+  ASSERT_EQ(started->status, 202) << started->body;
+  const std::string job = body_of(started)["id"];
+  EXPECT_EQ(started->get_header_value("Location"), "/api/v1/jobs/" + job);
+  EXPECT_EQ(body_of(started)["frames_total"], 11);
+  const json done = wait_for(job);
+  ASSERT_EQ(done["state"], "done") << done.dump();
+  EXPECT_EQ(done["frames_done"], 11);
+  auto gif = c.Get("/api/v1/jobs/" + job + "/result", s.auth());
+  ASSERT_EQ(gif->status, 200);
+  EXPECT_EQ(gif->get_header_value("Content-Type"), "image/gif");
+  EXPECT_EQ(gif->body.substr(0, 6), "GIF89a");
+  size_t frames = 0;
+  for (size_t p = 0; (p = gif->body.find("\x21\xF9\x04", p)) != std::string::npos; p += 3) ++frames;
+  EXPECT_EQ(frames, 11u);
+  // A tar of PNG frames.
+  auto tar_job =
+      body_of(c.Post(base + "/exports", s.auth(), R"({"format":"png-frames","width":32,"height":32,"from":2,"to":4})",
+                     "application/json"))["id"]
+          .get<std::string>();
+  ASSERT_EQ(wait_for(tar_job)["state"], "done");
+  auto tar = c.Get("/api/v1/jobs/" + tar_job + "/result", s.auth());
+  ASSERT_EQ(tar->status, 200);
+  EXPECT_EQ(tar->get_header_value("Content-Type"), "application/x-tar");
+  EXPECT_EQ(tar->body.substr(0, 15), "frame-00000.png");
+  EXPECT_EQ(tar->body.substr(257, 5), "ustar");
+  EXPECT_NE(tar->body.find("frame-00002.png"), std::string::npos);
+  EXPECT_EQ(tar->body.find("frame-00003.png"), std::string::npos);
+  // Access and bad requests.
+  EXPECT_EQ(c.Get("/api/v1/jobs/" + job)->status, 401);
+  EXPECT_EQ(c.Get("/api/v1/jobs/" + job, {{"Authorization", "Bearer nope"}})->status, 403);
+  EXPECT_EQ(c.Get("/api/v1/jobs/0123456789abcdef0123456789abcdef", s.auth())->status, 404);
+  auto bad = c.Post(base + "/exports", s.auth(), R"({"format":"mp4","to":99999,"width":1})", "application/json");
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"].size(), 2u);
+  EXPECT_EQ(c.Post(base + "/exports", s.auth(), R"({"to":99999})", "application/json")->status, 422);
+}
+
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
   Server guarded(dir / "guarded", {"--api-key", "secret"});
   httplib::Client g = guarded.client();

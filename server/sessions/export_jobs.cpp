@@ -1,0 +1,179 @@
+#include "sessions/export_jobs.hpp"
+
+#include <archive.h>
+#include <archive_entry.h>
+
+#include "mien/image.hpp"
+#include "sessions/session_service.hpp"
+
+namespace mien::sessions {
+namespace {
+
+// A tar (POSIX ustar) of files in memory, through libarchive.
+class TarWriter {
+ public:
+  TarWriter() : archive_(archive_write_new()) {
+    archive_write_set_format_ustar(archive_);
+    archive_write_open(archive_, this, nullptr, &TarWriter::write_callback, nullptr);
+  }
+  ~TarWriter() { archive_write_free(archive_); }
+
+  bool add(const std::string& name, const std::vector<uint8_t>& bytes) {
+    archive_entry* entry = archive_entry_new();
+    archive_entry_set_pathname(entry, name.c_str());
+    archive_entry_set_size(entry, la_int64_t(bytes.size()));
+    archive_entry_set_filetype(entry, AE_IFREG);
+    archive_entry_set_perm(entry, 0644);
+    const bool ok = archive_write_header(archive_, entry) == ARCHIVE_OK &&
+                    archive_write_data(archive_, bytes.data(), bytes.size()) == la_ssize_t(bytes.size());
+    archive_entry_free(entry);
+    return ok;
+  }
+  std::string finish() {
+    archive_write_close(archive_);
+    return std::move(out_);
+  }
+
+ private:
+  static la_ssize_t write_callback(archive*, void* self, const void* buffer, size_t length) {
+    static_cast<TarWriter*>(self)->out_.append(static_cast<const char*>(buffer), length);
+    return la_ssize_t(length);
+  }
+  archive* archive_;
+  std::string out_;
+};
+
+}  // namespace
+
+ExportJobs::ExportJobs(std::shared_ptr<const FaceModel> model)
+    : model_(std::move(model)), worker_([this] { work(); }) {}
+
+ExportJobs::~ExportJobs() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+    wake_.notify_all();
+  }
+  worker_.join();
+}
+
+std::string ExportJobs::submit(const std::string& session_id, const std::string& token_sha256, ExportSpec spec) {
+  auto job = std::make_shared<Job>();
+  job->status.id = random_hex(16);
+  job->status.session_id = session_id;
+  job->status.token_sha256 = token_sha256;
+  job->status.frames_total = long(std::floor(spec.to - spec.from + 1e-9)) + 1;
+  job->spec = std::move(spec);
+  std::lock_guard lock(mutex_);
+  jobs_[job->status.id] = job;
+  order_.push_back(job->status.id);
+  queue_.push_back(job);
+  trim();
+  wake_.notify_one();
+  return job->status.id;
+}
+
+void ExportJobs::trim() {
+  while (order_.size() > kKeptJobs) {
+    const auto oldest = jobs_.find(order_.front());
+    if (oldest != jobs_.end() &&
+        (oldest->second->status.state == "queued" || oldest->second->status.state == "running"))
+      break;  // never drop unfinished work
+    if (oldest != jobs_.end()) jobs_.erase(oldest);
+    order_.pop_front();
+  }
+}
+
+std::optional<JobStatus> ExportJobs::status(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto found = jobs_.find(id);
+  if (found == jobs_.end()) return std::nullopt;
+  return found->second->status;
+}
+
+std::optional<std::shared_ptr<const std::string>> ExportJobs::result(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto found = jobs_.find(id);
+  if (found == jobs_.end() || found->second->status.state != "done") return std::nullopt;
+  return found->second->result;
+}
+
+size_t ExportJobs::queued() const {
+  std::lock_guard lock(mutex_);
+  return queue_.size();
+}
+
+void ExportJobs::work() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      job = queue_.front();
+      queue_.pop_front();
+      job->status.state = "running";
+    }
+    run(*job);
+  }
+}
+
+void ExportJobs::run(Job& job) {
+  auto fail = [&](const std::string& message) {
+    std::lock_guard lock(mutex_);
+    job.status.state = "failed";
+    job.status.error = message;
+  };
+  // The worker thread's own renderer (GL contexts belong to one thread).
+  thread_local std::unique_ptr<Renderer> renderer;
+  if (!renderer) {
+    auto created = Renderer::create(model_);
+    if (!created.ok()) return fail(created.error().message);
+    renderer = std::move(created).value();
+  }
+  const ExportSpec& spec = job.spec;
+  auto clip = AnimationClip::compile(spec.animation, *model_, spec.base, spec.scene.light);
+  if (!clip.ok()) return fail(clip.error().message);
+  std::vector<Image> frames;
+  TarWriter tar;
+  SampledFrame sampled;
+  sampled.parameters.resize(model_->parameters.size());
+  for (long i = 0; i < job.status.frames_total; ++i) {
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) return fail("the server stopped");
+    }
+    clip->sample_into(spec.from + double(i), sampled);
+    Scene scene = spec.scene;
+    scene.light = sampled.light;
+    auto image = renderer->render_parameters(sampled.parameters, scene, spec.width, spec.height);
+    if (!image.ok()) return fail(image.error().message);
+    if (spec.format == JobFormat::gif) {
+      frames.push_back(std::move(image).value());
+    } else {
+      auto png = encode_image(*image, ImageFormat::png);
+      if (!png.ok()) return fail(png.error().message);
+      char name[32];
+      std::snprintf(name, sizeof name, "frame-%05ld.png", i);
+      if (!tar.add(name, *png)) return fail("could not write the tar");
+    }
+    std::lock_guard lock(mutex_);
+    job.status.frames_done = i + 1;
+  }
+  std::string bytes;
+  if (spec.format == JobFormat::gif) {
+    auto gif = encode_animation(frames, ImageFormat::gif, spec.animation.fps);
+    if (!gif.ok()) return fail(gif.error().message);
+    bytes.assign(gif->begin(), gif->end());
+  } else {
+    bytes = tar.finish();
+  }
+  std::lock_guard lock(mutex_);
+  job.result = std::make_shared<const std::string>(std::move(bytes));
+  job.status.result_bytes = job.result->size();
+  job.status.content_type = spec.format == JobFormat::gif ? "image/gif" : "application/x-tar";
+  job.status.filename = spec.format == JobFormat::gif ? "animation.gif" : "frames.tar";
+  job.status.state = "done";
+}
+
+}  // namespace mien::sessions
