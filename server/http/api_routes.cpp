@@ -1218,20 +1218,29 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
 }
 
 nlohmann::json openapi_document(const std::vector<RouteInfo>& routes) {
+  const json problem_content = {{"application/problem+json", {{"schema", {{"$ref", "#/components/schemas/Problem"}}}}}};
   json paths = json::object();
   for (const RouteInfo& route : routes) {
+    // operationId: the method and path as an identifier, e.g. patch_api_v1_sessions_id_parameters.
+    std::string id = route.method + route.path;
+    for (char& ch : id) ch = std::isalnum(static_cast<unsigned char>(ch)) ? char(std::tolower(ch)) : '_';
+    std::string compact;
+    for (char ch : id)
+      if (!(ch == '_' && !compact.empty() && compact.back() == '_')) compact += ch;
+    while (!compact.empty() && compact.back() == '_') compact.pop_back();
+    const std::string success = route.method == "POST" && route.path == "/api/v1/sessions" ? "201"
+                                : route.path.find("/exports") != std::string::npos         ? "202"
+                                : route.method == "DELETE" && route.path.find("keyframes") == std::string::npos &&
+                                        route.path.find("expressions") == std::string::npos
+                                    ? "204"
+                                    : "200";
     json operation = {
         {"summary", route.summary},
-        {"operationId", route.method + route.path},
+        {"operationId", compact},
         {"responses",
-         {{"default",
-           {{"description", "An error (RFC 9457 problem details)"},
-            {"content", {{"application/problem+json", {{"schema", {{"$ref", "#/components/schemas/Problem"}}}}}}}}},
-          {route.method == "POST" && route.path == "/api/v1/sessions" ? "201"
-           : route.path.find("/exports") != std::string::npos         ? "202"
-           : route.method == "DELETE"                                 ? "204"
-                                                                      : "200",
-           {{"description", "Success"}}}}}};
+         {{success, {{"description", "Success"}}},
+          {"4XX", {{"description", "A client error (RFC 9457 problem details)"}, {"content", problem_content}}},
+          {"5XX", {{"description", "A server error (RFC 9457 problem details)"}, {"content", problem_content}}}}}};
     // Every {name} segment is a path parameter; session and job routes need a bearer token.
     json parameters = json::array();
     for (size_t open = route.path.find('{'); open != std::string::npos; open = route.path.find('{', open + 1)) {
@@ -1239,8 +1248,8 @@ nlohmann::json openapi_document(const std::vector<RouteInfo>& routes) {
       parameters.push_back({{"name", name}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}});
     }
     if (!parameters.empty()) operation["parameters"] = parameters;
-    if (route.path.find("{id}") != std::string::npos || route.path.find("{job}") != std::string::npos)
-      operation["security"] = json::array({{{"bearer", json::array()}}});
+    const bool guarded = route.path.find("{id}") != std::string::npos || route.path.find("{job}") != std::string::npos;
+    operation["security"] = guarded ? json::array({{{"bearer", json::array()}}}) : json::array();
     std::string method = route.method;
     for (char& ch : method) ch = char(std::tolower(static_cast<unsigned char>(ch)));
     paths[route.path][method] = operation;
@@ -1248,6 +1257,7 @@ nlohmann::json openapi_document(const std::vector<RouteInfo>& routes) {
   return json{
       {"openapi", "3.1.0"},
       {"info", {{"title", "Mien"}, {"version", "0.1.0"}, {"description", "Parametric facial animation service"}}},
+      {"servers", json::array({{{"url", "/"}, {"description", "This server"}}})},
       {"paths", paths},
       {"components",
        {{"securitySchemes", {{"bearer", {{"type", "http"}, {"scheme", "bearer"}}}}},

@@ -615,6 +615,19 @@ TEST_F(Api, ExportJobsFromStartToResult) {
   EXPECT_EQ(c.Post(base + "/exports", s.auth(), R"({"to":99999})", "application/json")->status, 422);
 }
 
+TEST_F(Api, TheOpenApiDocumentPassesRedoclyLint) {
+  const auto file = dir / "openapi.json";
+  std::ofstream(file) << c.Get("/api/v1/openapi.json")->body;
+  const auto tests = test::source_dir() / "tests";
+  const std::string command = "cd " + tests.string() + " && REDOCLY_TELEMETRY=off NO_UPDATE_NOTIFIER=1 " +
+                              "node_modules/.bin/redocly lint --config redocly.yaml " + file.string() + " > " +
+                              (dir / "lint.txt").string() + " 2>&1";
+  const int status = std::system(command.c_str());
+  std::ifstream in(dir / "lint.txt");
+  const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(status, 0) << output;
+}
+
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
   Server guarded(dir / "guarded", {"--api-key", "secret"});
   httplib::Client g = guarded.client();
