@@ -64,8 +64,8 @@ void BM_BakeTenThousandFrames(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(baked.data());
   }
-  state.counters["parameter_samples"] =
-      benchmark::Counter(double(kFrames) * double(clip.parameter_count()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["parameter_samples"] = benchmark::Counter(double(kFrames) * double(clip.parameter_count()),
+                                                           benchmark::Counter::kIsIterationInvariantRate);
 }
 
 constexpr int kExportFrames = 300, kExportSize = 256;
@@ -89,8 +89,12 @@ void render_frames(bool encode, benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(kExportFrames, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void BM_RenderOnly300(benchmark::State& state) { render_frames(false, state); }
-void BM_ExportGif300(benchmark::State& state) { render_frames(true, state); }
+void BM_RenderOnly300(benchmark::State& state) {
+  render_frames(false, state);
+}
+void BM_ExportGif300(benchmark::State& state) {
+  render_frames(true, state);
+}
 
 }  // namespace
 
