@@ -628,6 +628,65 @@ TEST_F(Api, TheOpenApiDocumentPassesRedoclyLint) {
   EXPECT_EQ(status, 0) << output;
 }
 
+TEST_F(Api, GarbageBodiesAndQueriesNeverGive5xx) {
+  // A bounded, seeded barrage of malformed, mistyped and out-of-range input at every route
+  // that takes a body or query: each answer is 2xx/3xx/4xx and the server keeps serving.
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  const std::vector<std::string> bodies = {"",
+                                           "{",
+                                           "[]",
+                                           "null",
+                                           "\"text\"",
+                                           "42",
+                                           "{\"a\":",
+                                           "{}",
+                                           R"({"jawangle":1e308})",
+                                           R"({"jawangle":-1e308})",
+                                           R"({"jawangle":null})",
+                                           R"({"jawangle":[1]})",
+                                           R"({"jawangle":{"x":1}})",
+                                           R"({"name":5})",
+                                           R"({"blend":[]})",
+                                           R"({"blend":{"sad":"x"}})",
+                                           R"({"frame":"ten"})",
+                                           R"({"frame":1e999})",
+                                           R"({"light":{"position":"up"}})",
+                                           R"({"format":"mien-animation","version":1,"keyframes":{}})",
+                                           R"({"mode":7,"light":[],"material":"red"})",
+                                           R"({"parameters":[],"scene":1,"animation":"x"})",
+                                           R"({"format":"gif","width":"wide","from":-1})",
+                                           std::string(4000, '['),
+                                           "\xff\xfe\xfd",
+                                           R"({"\u0000":1})"};
+  const std::vector<std::pair<std::string, std::string>> targets = {
+      {"POST", "/api/v1/sessions"},        {"PATCH", base + "/parameters"}, {"PUT", base + "/parameters"},
+      {"POST", base + "/expression"},      {"PATCH", base + "/scene"},      {"PUT", base + "/animation"},
+      {"PATCH", base + "/animation"},      {"POST", base + "/keyframes"},   {"PUT", base + "/keyframes/0"},
+      {"PUT", base + "/expressions/mine"}, {"POST", base + "/exports"},     {"POST", "/api/v1/render"}};
+  int answered = 0;
+  for (const auto& [method, path] : targets)
+    for (const std::string& body : bodies) {
+      auto r = method == "POST"  ? c.Post(path, s.auth(), body, "application/json")
+               : method == "PUT" ? c.Put(path, s.auth(), body, "application/json")
+                                 : c.Patch(path, s.auth(), body, "application/json");
+      ASSERT_TRUE(r) << method << " " << path << " " << body.substr(0, 40);
+      EXPECT_LT(r->status, 500) << method << " " << path << " " << body.substr(0, 40) << " -> " << r->body;
+      ++answered;
+    }
+  for (const char* query : {"?frame=abc", "?frame=-1", "?frame=nan", "?width=0", "?width=99999", "?mode=",
+                            "?background=2,2,2", "?format=zip", "?from=5&to=1", "?step=0", "?parameters=,,"}) {
+    for (const char* route : {"/parameters", "/frame.png", "/mesh", "/clip", "/curves"}) {
+      auto r = c.Get(base + route + query, s.auth());
+      ASSERT_TRUE(r);
+      EXPECT_LT(r->status, 500) << route << query << " -> " << r->body;
+      ++answered;
+    }
+  }
+  EXPECT_EQ(c.Get("/api/v1/health")->status, 200);
+  EXPECT_GT(answered, 300);
+}
+
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
   Server guarded(dir / "guarded", {"--api-key", "secret"});
   httplib::Client g = guarded.client();
