@@ -87,6 +87,9 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   s.set_write_timeout(limits.write_timeout_seconds, 0);
   s.set_keep_alive_timeout(limits.keep_alive_seconds);
   s.set_payload_max_length(limits.max_body_bytes);
+  // Small JSON answers would otherwise wait out Nagle's algorithm against the client's delayed
+  // ACK (≈ 40 ms each on Linux): measured with bench/http/run.
+  s.set_tcp_nodelay(true);
   if (!static_dir.empty() && std::filesystem::is_directory(static_dir)) s.set_mount_point("/", static_dir.string());
 
   const std::string cors = limits.cors_origin;
