@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <type_traits>
 
 #include "mien/deform.hpp"
 
@@ -105,6 +106,22 @@ class Api {
     return problem(403, "Forbidden", "no access");
   }
 
+  // Authorises a request on /sessions/{id} and reads the session, or gives the problem response.
+  struct SessionOrProblem {
+    std::optional<Session> session;
+    Response problem;
+    bool ok() const { return session.has_value(); }
+    const Session& operator*() const { return *session; }
+    const Session* operator->() const { return &*session; }
+    const Response& error() const { return problem; }
+  };
+  SessionOrProblem read_session(const Request& request) const {
+    if (auto denied = authorise(request)) return {std::nullopt, *denied};
+    auto s = c_.sessions->get(request.path_parameters.at("id"));
+    if (!s) return {std::nullopt, not_found("no session " + request.path_parameters.at("id"))};
+    return {std::move(s), {}};
+  }
+
   std::optional<Response> if_match(const Request& request, std::optional<int64_t>& revision) const {
     const auto header = request.header("if-match");
     if (!header || *header == "*") return std::nullopt;
@@ -160,9 +177,8 @@ class Api {
   // GET /sessions/{id}/events: a server-sent event per change, a comment every few seconds
   // so proxies keep the connection open.
   Response events(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     auto listener = c_.sessions->listen(s->id);
     Response r;
     r.content_type = "text/event-stream";
@@ -255,9 +271,8 @@ class Api {
   }
 
   Response get_session(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session " + request.path_parameters.at("id"));
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     json body = sessions::state_to_json(*s, model());
     body["id"] = s->id;
     return with_etag(body, *s);
@@ -274,9 +289,8 @@ class Api {
   }
 
   Response get_parameters(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     double frame = 0;
     if (auto bad = query_number(request, "frame", 0, 1e9, frame)) return validation_problem({{"/frame", *bad}});
     if (request.query_value("frame")) {
@@ -355,9 +369,8 @@ class Api {
   }
 
   Response get_scene(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     return with_etag({{"scene", sessions::scene_to_json(s->scene)}}, *s);
   }
 
@@ -447,9 +460,8 @@ class Api {
   json keyframes_json(const Session& s) { return {{"keyframes", animation_to_json(s.animation)["keyframes"]}}; }
 
   Response get_keyframes(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     return with_etag(keyframes_json(*s), *s);
   }
 
@@ -536,9 +548,8 @@ class Api {
   }
 
   Response get_animation(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     // Exactly the animation file (PUT takes it back as it is): the revision is in the ETag only.
     Response r = Response::json(200, animation_to_json(s->animation));
     r.headers["ETag"] = etag_of(s->revision);
@@ -593,9 +604,8 @@ class Api {
   }
 
   Response get_custom_expression(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     const std::string& name = request.path_parameters.at("name");
     const auto found = s->expressions.find(name);
     if (found == s->expressions.end()) return not_found("no expression '" + name + "' in this session");
@@ -734,9 +744,8 @@ class Api {
 
   // Positions and normals at frames `from`, `from + step`, … ≤ `to` (one frame without an animation).
   Response session_mesh(const Request& request, bool clip) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     std::vector<FieldError> errors;
     double frame = 0, from = 0, to = s->animation.last_frame(), step = 1;
     if (auto bad = query_number(request, "frame", 0, 1e9, frame)) errors.push_back({"/frame", *bad});
@@ -782,9 +791,8 @@ class Api {
   }
 
   Response curves(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     std::vector<FieldError> errors;
     double from = 0, to = std::max(1.0, s->animation.last_frame()), step = 1;
     if (auto bad = query_number(request, "from", 0, 1e9, from)) errors.push_back({"/from", *bad});
@@ -834,9 +842,8 @@ class Api {
 
   // --- export jobs ----------------------------------------------------------------------------
   Response post_export(const Request& request) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     json body;
     if (auto bad = parse_body(request, body, true)) return *bad;
     std::vector<FieldError> errors;
@@ -949,9 +956,8 @@ class Api {
   }
 
   Response frame(const Request& request, ImageFormat format) {
-    if (auto denied = authorise(request)) return *denied;
-    const auto s = c_.sessions->get(request.path_parameters.at("id"));
-    if (!s) return not_found("no session");
+    const auto s = read_session(request);
+    if (!s.ok()) return s.error();
     std::vector<FieldError> errors;
     double width = kDefaultImageSize, height = kDefaultImageSize, frame_number = 0;
     if (auto bad = query_number(request, "width", kMinImageSize, kMaxImageSize, width))
@@ -1142,61 +1148,54 @@ class Api {
 std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
   auto api = std::make_shared<Api>(context);
   std::vector<RouteInfo> info;
+  // A handler is a member of Api, or a callable taking (Api&, const Request&) for the few
+  // routes that pass an argument.
   auto add = [&](const char* method, const std::string& path, const char* summary, auto handler) {
-    router.add(method, path, [api, handler](const Request& r) { return handler(*api, r); });
+    if constexpr (std::is_member_function_pointer_v<decltype(handler)>)
+      router.add(method, path, [api, handler](const Request& r) { return ((*api).*handler)(r); });
+    else
+      router.add(method, path, [api, handler](const Request& r) { return handler(*api, r); });
     info.push_back({method, path, summary});
   };
   const std::string v1 = "/api/v1", session = "/api/v1/sessions/{id}";
-  add("GET", v1 + "/health", "Liveness and a session count", [](Api& a, const Request& r) { return a.health(r); });
-  add("GET", v1 + "/openapi.json", "This document", [](Api& a, const Request& r) { return a.openapi(r); });
-  add("GET", v1 + "/model", "The face model: parameters, surfaces, counts",
-      [](Api& a, const Request& r) { return a.model_info(r); });
-  add("GET", v1 + "/expressions", "The expression presets", [](Api& a, const Request& r) { return a.expressions(r); });
-  add("POST", v1 + "/sessions", "Create a session (optional parameters, scene, animation)",
-      [](Api& a, const Request& r) { return a.create_session(r); });
-  add("GET", session, "The whole session state", [](Api& a, const Request& r) { return a.get_session(r); });
-  add("DELETE", session, "Delete the session", [](Api& a, const Request& r) { return a.delete_session(r); });
-  add("GET", session + "/parameters", "Current parameters, or the animation sampled at ?frame=",
-      [](Api& a, const Request& r) { return a.get_parameters(r); });
+  add("GET", v1 + "/health", "Liveness and a session count", &Api::health);
+  add("GET", v1 + "/openapi.json", "This document", &Api::openapi);
+  add("GET", v1 + "/model", "The face model: parameters, surfaces, counts", &Api::model_info);
+  add("GET", v1 + "/expressions", "The expression presets", &Api::expressions);
+  add("POST", v1 + "/sessions", "Create a session (optional parameters, scene, animation)", &Api::create_session);
+  add("GET", session, "The whole session state", &Api::get_session);
+  add("DELETE", session, "Delete the session", &Api::delete_session);
+  add("GET", session + "/parameters", "Current parameters, or the animation sampled at ?frame=", &Api::get_parameters);
   add("PUT", session + "/parameters", "Replace the parameters (unnamed ones return to neutral)",
       [](Api& a, const Request& r) { return a.put_parameters(r, false); });
   add("PATCH", session + "/parameters", "Merge parameter values",
       [](Api& a, const Request& r) { return a.put_parameters(r, true); });
   add("POST", session + "/expression", "Apply an expression by name, or a blend of expressions",
-      [](Api& a, const Request& r) { return a.apply_expression(r); });
-  add("GET", session + "/scene", "Mode, light, material, background",
-      [](Api& a, const Request& r) { return a.get_scene(r); });
-  add("PATCH", session + "/scene", "Change the scene", [](Api& a, const Request& r) { return a.patch_scene(r); });
+      &Api::apply_expression);
+  add("GET", session + "/scene", "Mode, light, material, background", &Api::get_scene);
+  add("PATCH", session + "/scene", "Change the scene", &Api::patch_scene);
   for (ImageFormat format : {ImageFormat::png, ImageFormat::bmp, ImageFormat::jpeg, ImageFormat::webp})
     add("GET", session + "/frame." + std::string(image_format_extension(format)), "A rendered frame",
         [format](Api& a, const Request& r) { return a.frame(r, format); });
   add("POST", v1 + "/render",
       "Render a frame from the body alone (parameters, expression or blend, animation and frame, scene, size, format)",
-      [](Api& a, const Request& r) { return a.stateless_render(r); });
-  add("GET", "/metrics", "Prometheus metrics: requests, latency, sessions, render queue",
-      [](Api& a, const Request& r) { return a.metrics(r); });
+      &Api::stateless_render);
+  add("GET", "/metrics", "Prometheus metrics: requests, latency, sessions, render queue", &Api::metrics);
   add("GET", v1 + "/model/mesh", "Rest positions, normals, UVs, per-surface indices and materials (?format=json|f32)",
-      [](Api& a, const Request& r) { return a.model_mesh(r); });
-  add("GET", v1 + "/model/textures/{file}", "A texture of the model",
-      [](Api& a, const Request& r) { return a.model_texture(r); });
-  add("GET", session + "/keyframes", "The key frames", [](Api& a, const Request& r) { return a.get_keyframes(r); });
-  add("POST", session + "/keyframes", "Add a key frame {frame, parameters?, light?, name?}",
-      [](Api& a, const Request& r) { return a.post_keyframe(r); });
-  add("PUT", session + "/keyframes/{frame}", "Change (or move) a key frame",
-      [](Api& a, const Request& r) { return a.put_keyframe(r); });
-  add("DELETE", session + "/keyframes/{frame}", "Delete a key frame",
-      [](Api& a, const Request& r) { return a.delete_keyframe(r); });
-  add("GET", session + "/animation", "The animation file", [](Api& a, const Request& r) { return a.get_animation(r); });
-  add("PUT", session + "/animation", "Load an animation file",
-      [](Api& a, const Request& r) { return a.put_animation(r); });
-  add("PATCH", session + "/animation", "Change fps, interpolation, tension or tracks",
-      [](Api& a, const Request& r) { return a.patch_animation(r); });
-  add("GET", session + "/expressions/{name}", "One of the session's own expressions",
-      [](Api& a, const Request& r) { return a.get_custom_expression(r); });
+      &Api::model_mesh);
+  add("GET", v1 + "/model/textures/{file}", "A texture of the model", &Api::model_texture);
+  add("GET", session + "/keyframes", "The key frames", &Api::get_keyframes);
+  add("POST", session + "/keyframes", "Add a key frame {frame, parameters?, light?, name?}", &Api::post_keyframe);
+  add("PUT", session + "/keyframes/{frame}", "Change (or move) a key frame", &Api::put_keyframe);
+  add("DELETE", session + "/keyframes/{frame}", "Delete a key frame", &Api::delete_keyframe);
+  add("GET", session + "/animation", "The animation file", &Api::get_animation);
+  add("PUT", session + "/animation", "Load an animation file", &Api::put_animation);
+  add("PATCH", session + "/animation", "Change fps, interpolation, tension or tracks", &Api::patch_animation);
+  add("GET", session + "/expressions/{name}", "One of the session's own expressions", &Api::get_custom_expression);
   add("PUT", session + "/expressions/{name}", "Save an expression (default: the current parameters)",
-      [](Api& a, const Request& r) { return a.put_custom_expression(r); });
+      &Api::put_custom_expression);
   add("DELETE", session + "/expressions/{name}", "Delete one of the session's expressions",
-      [](Api& a, const Request& r) { return a.delete_custom_expression(r); });
+      &Api::delete_custom_expression);
   add("POST", session + "/undo", "Undo the last change",
       [](Api& a, const Request& r) { return a.history_step(r, true); });
   add("POST", session + "/redo", "Redo what was undone",
@@ -1206,14 +1205,11 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
   add("GET", session + "/clip", "Many frames' positions and normals (?from=&to=&step=, f32)",
       [](Api& a, const Request& r) { return a.session_mesh(r, true); });
   add("POST", session + "/exports", "Start an export job {format: gif|png-frames, width, height, mode, from, to}",
-      [](Api& a, const Request& r) { return a.post_export(r); });
-  add("GET", v1 + "/jobs/{job}", "A job's state and progress", [](Api& a, const Request& r) { return a.get_job(r); });
-  add("GET", v1 + "/jobs/{job}/result", "A finished job's file (GIF, or a tar of PNG frames)",
-      [](Api& a, const Request& r) { return a.get_job_result(r); });
-  add("GET", session + "/events", "Server-sent events, one per change (revision, what changed)",
-      [](Api& a, const Request& r) { return a.events(r); });
-  add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=)",
-      [](Api& a, const Request& r) { return a.curves(r); });
+      &Api::post_export);
+  add("GET", v1 + "/jobs/{job}", "A job's state and progress", &Api::get_job);
+  add("GET", v1 + "/jobs/{job}/result", "A finished job's file (GIF, or a tar of PNG frames)", &Api::get_job_result);
+  add("GET", session + "/events", "Server-sent events, one per change (revision, what changed)", &Api::events);
+  add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=)", &Api::curves);
   return info;
 }
 
