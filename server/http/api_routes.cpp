@@ -241,9 +241,7 @@ class Api {
     if (auto bad = parse_body(request, body, true)) return *bad;
     if (!body.is_object()) return validation_problem({{"", "the body must be a JSON object"}});
     std::vector<FieldProblem> problems;
-    for (const auto& [key, value] : body.items())
-      if (key != "parameters" && key != "scene" && key != "animation")
-        problems.push_back({"/" + key, "unknown field '" + key + "'"});
+    sessions::reject_unknown_fields(body, "", {"parameters", "scene", "animation"}, problems);
     Session initial;
     initial.parameters = c_.expressions->neutral().values;
     initial.scene = default_scene(model());
@@ -327,8 +325,7 @@ class Api {
             problems.push_back({"", "give either {\"name\": \"happy\"} or {\"blend\": {\"fear\": 0.5, \"sad\": 0.5}}"});
             return;
           }
-          for (const auto& [key, value] : body.items())
-            if (key != "name" && key != "blend") problems.push_back({"/" + key, "unknown field '" + key + "'"});
+          sessions::reject_unknown_fields(body, "", {"name", "blend"}, problems);
           auto lookup = [&](const std::string& name) -> const ParameterValues* {
             if (const auto custom = s.expressions.find(name); custom != s.expressions.end()) return &custom->second;
             const Expression* preset = c_.expressions->find(name);
@@ -397,9 +394,7 @@ class Api {
       problems.push_back({"", "must be an object {frame, parameters?, light?, name?}"});
       return std::nullopt;
     }
-    for (const auto& [key, value] : body.items())
-      if (key != "frame" && key != "parameters" && key != "light" && key != "name")
-        problems.push_back({"/" + key, "unknown field '" + key + "'"});
+    sessions::reject_unknown_fields(body, "", {"frame", "parameters", "light", "name"}, problems);
     KeyFrame key;
     if (body.contains("frame")) {
       if (!body["frame"].is_number() || !std::isfinite(body["frame"].get<double>()) || body["frame"].get<double>() < 0)
@@ -623,8 +618,7 @@ class Api {
           if (c_.expressions->find(name))
             return problems.push_back({"", "'" + name + "' is a preset; choose another name"});
           if (!body.is_object()) return problems.push_back({"", "must be an object {parameters?}"});
-          for (const auto& [key, value] : body.items())
-            if (key != "parameters") problems.push_back({"/" + key, "unknown field '" + key + "'"});
+          sessions::reject_unknown_fields(body, "", {"parameters"}, problems);
           const ParameterValues values = body.contains("parameters")
                                              ? sessions::patch_parameters(model(), c_.expressions->neutral().values,
                                                                           body["parameters"], "/parameters", problems)
@@ -1046,10 +1040,9 @@ class Api {
     if (auto bad = parse_body(request, body, true)) return *bad;
     if (!body.is_object()) return validation_problem({{"", "the body must be a JSON object"}});
     std::vector<FieldProblem> problems;
-    for (const auto& [key, value] : body.items())
-      if (key != "parameters" && key != "expression" && key != "blend" && key != "animation" && key != "frame" &&
-          key != "scene" && key != "width" && key != "height" && key != "format")
-        problems.push_back({"/" + key, "unknown field '" + key + "'"});
+    sessions::reject_unknown_fields(
+        body, "", {"parameters", "expression", "blend", "animation", "frame", "scene", "width", "height", "format"},
+        problems);
     if (body.contains("expression") && body.contains("blend"))
       problems.push_back({"/blend", "give expression or blend, not both"});
     ParameterValues values = c_.expressions->neutral().values;

@@ -53,15 +53,16 @@ bool read_number(const json& value, const std::string& pointer, double min, doub
   return true;
 }
 
-void only(const json& object, const std::string& pointer, std::initializer_list<const char*> allowed,
-          std::vector<FieldProblem>& errors) {
+}  // namespace
+
+void reject_unknown_fields(const json& object, const std::string& pointer, std::initializer_list<const char*> allowed,
+                           std::vector<FieldProblem>& errors) {
   for (const auto& [key, value] : object.items()) {
     bool known = false;
     for (const char* a : allowed) known |= key == a;
     if (!known) errors.push_back({pointer + "/" + token(key), "unknown field '" + key + "'"});
   }
 }
-}  // namespace
 
 json parameters_to_json(const FaceModel& model, const ParameterValues& values) {
   json out = json::object();
@@ -83,7 +84,7 @@ Scene patch_scene(const Scene& scene, const json& patch, const std::string& pref
     errors.push_back({prefix, "must be an object"});
     return s;
   }
-  only(patch, prefix, {"mode", "light", "material", "background"}, errors);
+  reject_unknown_fields(patch, prefix, {"mode", "light", "material", "background"}, errors);
   if (patch.contains("mode")) {
     const auto mode = patch["mode"].is_string() ? parse_render_mode(patch["mode"].get<std::string>()) : std::nullopt;
     if (!mode)
@@ -96,7 +97,7 @@ Scene patch_scene(const Scene& scene, const json& patch, const std::string& pref
     if (!light.is_object()) {
       errors.push_back({prefix + "/light", "must be an object"});
     } else {
-      only(light, prefix + "/light", {"position", "color", "ambient"}, errors);
+      reject_unknown_fields(light, prefix + "/light", {"position", "color", "ambient"}, errors);
       if (light.contains("position"))
         read_vec3(light["position"], prefix + "/light/position", -1000, 1000, s.light.position, errors);
       if (light.contains("color")) read_vec3(light["color"], prefix + "/light/color", 0, 1, s.light.color, errors);
@@ -109,7 +110,7 @@ Scene patch_scene(const Scene& scene, const json& patch, const std::string& pref
     if (!material.is_object()) {
       errors.push_back({prefix + "/material", "must be an object"});
     } else {
-      only(material, prefix + "/material", {"diffuse", "specular", "shininess"}, errors);
+      reject_unknown_fields(material, prefix + "/material", {"diffuse", "specular", "shininess"}, errors);
       if (material.contains("diffuse"))
         read_vec3(material["diffuse"], prefix + "/material/diffuse", 0, 1, s.diffuse, errors);
       if (material.contains("specular"))

@@ -40,6 +40,9 @@ struct FieldProblem {
 };
 Scene patch_scene(const Scene& scene, const nlohmann::json& patch, const std::string& prefix,
                   std::vector<FieldProblem>& errors);
+// Adds an "unknown field" problem for every member of `object` not in `allowed`.
+void reject_unknown_fields(const nlohmann::json& object, const std::string& pointer,
+                           std::initializer_list<const char*> allowed, std::vector<FieldProblem>& errors);
 // Applies an object of parameter values; unknown names and bad values go to `errors`.
 ParameterValues patch_parameters(const FaceModel& model, const ParameterValues& values, const nlohmann::json& patch,
                                  const std::string& prefix, std::vector<FieldProblem>& errors);
