@@ -9,6 +9,7 @@
 #include "mien/deform.hpp"
 
 #include "http/problem.hpp"
+#include "http/response_cache.hpp"
 #include "mien/model_json.hpp"
 
 namespace mien::http {
@@ -680,7 +681,9 @@ class Api {
   }
 
   static void append(std::vector<float>& out, const std::vector<glm::vec3>& v) {
-    for (const glm::vec3& p : v) out.insert(out.end(), {p.x, p.y, p.z});
+    static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
+    const float* first = v.empty() ? nullptr : &v.front().x;
+    out.insert(out.end(), first, first + 3 * v.size());
   }
 
   Response model_mesh(const Request& request) {
@@ -754,10 +757,20 @@ class Api {
       errors.push_back({"/step", "the clip would hold " + std::to_string(frames) + " frames, more than " +
                                      std::to_string(kMaxClipBytes / (model().vertex_count() * 24)) + " allowed"});
     if (!errors.empty()) return validation_problem(errors);
+    const bool animated = clip || request.query_value("frame").has_value();
+    // One frame is cached per session revision, frame and format: the editor and other clients
+    // fetch the same mesh after every edit, and deforming it again is most of the work.
+    std::string cache_key;
+    if (!clip) {
+      char frame_bits[32];
+      std::snprintf(frame_bits, sizeof frame_bits, "%a", frame);
+      cache_key = s->id + '|' + std::to_string(s->revision) + '|' + (animated ? frame_bits : "-") + '|' + format;
+      if (auto cached = mesh_cache_.find(cache_key)) return mesh_response(*cached, format, *s, 1);
+    }
     auto compiled = AnimationClip::compile(s->animation, model(), s->parameters, s->scene.light);
     if (!compiled.ok()) return problem(500, "Internal Server Error", compiled.error().message);
-    const bool animated = clip || request.query_value("frame").has_value();
     std::vector<float> out;
+    out.reserve(frames * model().vertex_count() * 6);
     std::vector<glm::vec3> positions(model().vertex_count()), normals(model().vertex_count());
     SampledFrame sampled;
     sampled.parameters.resize(model().parameters.size());
@@ -772,16 +785,31 @@ class Api {
       append(out, positions);
       append(out, normals);
     }
+    std::string body;
     if (format == "f32") {
-      Response r = floats(out, model().vertex_count(), frames);
-      r.headers["ETag"] = etag_of(s->revision);
-      return r;
+      body.assign(reinterpret_cast<const char*>(out.data()), out.size() * sizeof(float));
+    } else {
+      const size_t n = model().vertex_count() * 3;
+      body = json{{"vertices", model().vertex_count()},
+                  {"revision", s->revision},
+                  {"positions", std::vector<float>(out.begin(), out.begin() + long(n))},
+                  {"normals", std::vector<float>(out.begin() + long(n), out.begin() + long(2 * n))}}
+                 .dump();
     }
-    const size_t n = model().vertex_count() * 3;
-    json body = {{"vertices", model().vertex_count()},
-                 {"positions", std::vector<float>(out.begin(), out.begin() + long(n))},
-                 {"normals", std::vector<float>(out.begin() + long(n), out.begin() + long(2 * n))}};
-    return with_etag(body, *s);
+    if (!clip) mesh_cache_.insert(cache_key, std::make_shared<const std::string>(body));
+    return mesh_response(std::move(body), format, *s, frames);
+  }
+
+  Response mesh_response(std::string body, const std::string& format, const Session& s, size_t frames) const {
+    Response r;
+    r.body = std::move(body);
+    r.headers["ETag"] = etag_of(s.revision);
+    if (format == "f32") {
+      r.content_type = "application/octet-stream";
+      r.headers["X-Mien-Vertex-Count"] = std::to_string(model().vertex_count());
+      r.headers["X-Mien-Frame-Count"] = std::to_string(frames);
+    }
+    return r;
   }
 
   Response curves(const Request& request) {
@@ -1134,6 +1162,7 @@ class Api {
 
  private:
   ApiContext& c_;
+  ResponseCache mesh_cache_{64};  // 64 single-frame meshes: about 6 MiB in f32
 };
 
 }  // namespace

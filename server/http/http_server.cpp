@@ -31,7 +31,8 @@ std::string lower(std::string s) {
   return s;
 }
 
-void write_back(const Response& response, httplib::Response& out) {
+// Takes the response by value so that its body moves into httplib's instead of being copied.
+void write_back(Response response, httplib::Response& out) {
   out.status = response.status;
   for (const auto& [name, value] : response.headers) out.set_header(name, value);
   if (response.stream) {
@@ -44,7 +45,8 @@ void write_back(const Response& response, httplib::Response& out) {
     });
     return;
   }
-  out.set_content(response.body, response.content_type);
+  out.body = std::move(response.body);
+  out.set_header("Content-Type", response.content_type);
 }
 
 const char* status_title(int status) {

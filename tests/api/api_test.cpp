@@ -10,7 +10,9 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "mien/deform.hpp"
 #include "mien/image.hpp"
+#include "mien/parameters.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
@@ -437,6 +439,34 @@ TEST_F(Api, MeshesClipsAndCurves) {
   EXPECT_EQ(curves["keys"]["jawangle"], json::parse("[[0,0],[10,20]]"));
   EXPECT_EQ(curves["keys"]["smile"], json::array());
   EXPECT_EQ(c.Get(base + "/curves?parameters=nose", s.auth())->status, 422);
+}
+
+// The single-frame mesh is cached per revision: every edit must still show in the next answer.
+TEST_F(Api, SessionMeshFollowsEveryEdit) {
+  const Created s = create(c);
+  const std::string mesh = "/api/v1/sessions/" + s.id + "/mesh?format=f32";
+  auto in_process = [](double jawangle) {
+    const auto& model = *test::default_model();
+    mien::ParameterValues values = mien::default_parameters(model);
+    values[size_t(model.find_parameter("jawangle"))] = jawangle;
+    const auto deformed = mien::deform(model, values);
+    std::string bytes(reinterpret_cast<const char*>(deformed->positions.data()), deformed->positions.size() * 12);
+    bytes.append(reinterpret_cast<const char*>(deformed->normals.data()), deformed->normals.size() * 12);
+    return bytes;
+  };
+  const std::string rest = c.Get(mesh, s.auth())->body;
+  EXPECT_EQ(rest, in_process(0));
+  for (double jaw : {20.0, 7.5, 0.0}) {
+    ASSERT_EQ(c.Patch("/api/v1/sessions/" + s.id + "/parameters", s.auth(), json{{"jawangle", jaw}}.dump(),
+                      "application/json")
+                  ->status,
+              200);
+    const std::string first = c.Get(mesh, s.auth())->body, again = c.Get(mesh, s.auth())->body;
+    EXPECT_EQ(first, in_process(jaw)) << "jawangle " << jaw;
+    EXPECT_EQ(again, first);
+  }
+  ASSERT_EQ(c.Post("/api/v1/sessions/" + s.id + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(c.Get(mesh, s.auth())->body, in_process(7.5));
 }
 
 TEST_F(Api, StatelessRender) {
