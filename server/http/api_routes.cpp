@@ -138,6 +138,8 @@ class Api {
     if (auto denied = authorise(request)) return *denied;
     std::optional<int64_t> revision;
     if (auto bad = if_match(request, revision)) return *bad;
+    const std::string gesture = request.header("x-mien-gesture").value_or("");
+    if (gesture.size() > 64) return validation_problem({{"/headers/X-Mien-Gesture", "must be at most 64 characters"}});
     std::vector<FieldProblem> problems;
     auto result = c_.sessions->mutate(
         request.path_parameters.at("id"), revision,
@@ -145,7 +147,7 @@ class Api {
           change(s, problems);
           return problems.empty() ? std::string() : std::string("invalid");
         },
-        changed_part(request));
+        changed_part(request), gesture);
     if (!result.ok()) {
       if (result.error().message == sessions::SessionService::kStale) {
         const auto current = c_.sessions->get(request.path_parameters.at("id"));
@@ -1264,6 +1266,16 @@ nlohmann::json openapi_document(const std::vector<RouteInfo>& routes) {
     for (size_t open = route.path.find('{'); open != std::string::npos; open = route.path.find('{', open + 1)) {
       const std::string name = route.path.substr(open + 1, route.path.find('}', open) - open - 1);
       parameters.push_back({{"name", name}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}});
+    }
+    if (route.method != "GET" && route.path.find("/sessions/{id}") != std::string::npos) {
+      parameters.push_back({{"name", "If-Match"},
+                            {"in", "header"},
+                            {"description", "The ETag (\"r<revision>\") the change is based on; 412 when stale"},
+                            {"schema", {{"type", "string"}}}});
+      parameters.push_back({{"name", "X-Mien-Gesture"},
+                            {"in", "header"},
+                            {"description", "Changes in a row with the same value (a slider drag) are one undo step"},
+                            {"schema", {{"type", "string"}, {"maxLength", 64}}}});
     }
     if (!parameters.empty()) operation["parameters"] = parameters;
     const bool guarded = route.path.find("{id}") != std::string::npos || route.path.find("{job}") != std::string::npos;

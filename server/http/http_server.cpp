@@ -105,7 +105,7 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
       if (in.method == "OPTIONS") {  // a CORS preflight
         out.set_header("Access-Control-Allow-Methods", "GET, POST, PUT, PATCH, DELETE");
         out.set_header("Access-Control-Allow-Headers",
-                       "Authorization, Content-Type, If-Match, If-None-Match, X-API-Key");
+                       "Authorization, Content-Type, If-Match, If-None-Match, X-API-Key, X-Mien-Gesture");
         out.set_header("Access-Control-Max-Age", "600");
         out.status = 204;
         return httplib::Server::HandlerResponse::Handled;

@@ -189,7 +189,8 @@ void SessionService::publish(const std::string& id, const Session& session, cons
 }
 
 Result<Session> SessionService::mutate(const std::string& id, std::optional<int64_t> if_match,
-                                       const std::function<std::string(Session&)>& change, const std::string& what) {
+                                       const std::function<std::string(Session&)>& change, const std::string& what,
+                                       const std::string& gesture) {
   std::lock_guard lock(mutex_);
   const auto found = sessions_.find(id);
   if (found == sessions_.end()) return Error{"no session " + id};
@@ -200,9 +201,11 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
   copy.updated_at = now_seconds();
   if (Status s = persist(copy); !s.ok()) return s.error();
   History& h = history_[id];
-  h.undo.push_back(found->second);
+  const bool same_gesture = !gesture.empty() && gesture == h.gesture && !h.undo.empty() && h.redo.empty();
+  if (!same_gesture) h.undo.push_back(found->second);
   if (h.undo.size() > kHistorySteps) h.undo.pop_front();
   h.redo.clear();
+  h.gesture = gesture;
   found->second = copy;
   publish(id, copy, what);
   return copy;
@@ -223,6 +226,7 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
   if (Status s = persist(restored); !s.ok()) return s.error();
   from.pop_back();
   to.push_back(found->second);
+  h.gesture.clear();
   found->second = restored;
   publish(id, restored, back ? "undo" : "redo");
   return restored;

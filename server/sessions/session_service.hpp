@@ -55,8 +55,11 @@ class SessionService {
   // revision incremented, is stored and becomes the session. A stale `if_match` revision stops
   // it first (returned as kStale).
   static constexpr const char* kStale = "stale";
+  // Changes sent with the same non-empty `gesture` one after another (a slider drag) make one undo
+  // step: the state before the first of them.
   Result<Session> mutate(const std::string& id, std::optional<int64_t> if_match,
-                         const std::function<std::string(Session&)>& change, const std::string& what = "state");
+                         const std::function<std::string(Session&)>& change, const std::string& what = "state",
+                         const std::string& gesture = "");
 
   // Listens to a session's changes; every listener is closed when the session is deleted or
   // the server shuts down.
@@ -74,6 +77,7 @@ class SessionService {
  private:
   struct History {
     std::deque<Session> undo, redo;
+    std::string gesture;  // of the newest undo step, while it may still grow
   };
   Result<Session> step(const std::string& id, std::optional<int64_t> if_match, bool back);
   std::map<std::string, History> history_;

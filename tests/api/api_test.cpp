@@ -441,6 +441,32 @@ TEST_F(Api, MeshesClipsAndCurves) {
   EXPECT_EQ(c.Get(base + "/curves?parameters=nose", s.auth())->status, 422);
 }
 
+// A slider drag sends many changes with one X-Mien-Gesture: they undo as one step.
+TEST_F(Api, ChangesOfOneGestureUndoAsOneStep) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  auto jaw = [&] { return body_of(c.Get(base + "/parameters", s.auth()))["parameters"]["jawangle"].get<double>(); };
+  auto drag = [&](const std::string& gesture, double value) {
+    httplib::Headers h = s.auth();
+    h.emplace("X-Mien-Gesture", gesture);
+    return c.Patch(base + "/parameters", h, json{{"jawangle", value}}.dump(), "application/json")->status;
+  };
+  ASSERT_EQ(drag("", 2), 200);  // no gesture: a step of its own
+  for (double v : {4.0, 6.0, 8.0}) ASSERT_EQ(drag("drag-1", v), 200);
+  for (double v : {10.0, 12.0}) ASSERT_EQ(drag("drag-2", v), 200);
+  EXPECT_EQ(jaw(), 12);
+  ASSERT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(jaw(), 8);  // the whole of drag-2
+  ASSERT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(jaw(), 2);  // the whole of drag-1
+  // After an undo the same gesture starts a new step instead of rewriting history.
+  ASSERT_EQ(drag("drag-1", 5), 200);
+  ASSERT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(jaw(), 2);
+  EXPECT_EQ(drag(std::string(65, 'g'), 1), 422);
+  EXPECT_EQ(jaw(), 2);
+}
+
 // The single-frame mesh is cached per revision: every edit must still show in the next answer.
 TEST_F(Api, SessionMeshFollowsEveryEdit) {
   const Created s = create(c);
