@@ -52,3 +52,13 @@ target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_CLI="$<TARGET_FILE:mien>")
 add_dependencies(mien_api_tests mien)
 gtest_discover_tests(mien_api_tests PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
+
+# The browser editor end to end: Debian's Chromium driven by playwright-core (tests/package.json)
+# against a real `mien serve`; screenshots in test-artifacts/e2e/. Alone, so that a busy machine
+# does not slow the browser into its timeouts.
+add_test(NAME e2e_editor COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/editor.test.mjs)
+set_tests_properties(e2e_editor PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 900
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")

@@ -1,0 +1,406 @@
+// The browser editor end to end: Debian's Chromium (headless, via playwright-core) against a
+// real `mien serve`. Screenshots of the main states go to test-artifacts/e2e/.
+//   node --test tests/e2e/         (needs build/bin/mien, web/node_modules, tests/node_modules)
+import assert from 'node:assert/strict';
+import { readFileSync, writeFileSync, mkdtempSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { after, before, describe, test } from 'node:test';
+import {
+  canvasThumb,
+  curveCanvas,
+  dragSlider,
+  launchBrowser,
+  openEditor,
+  serverGet,
+  sessionOf,
+  shot,
+  startServer,
+  thumbDifference,
+  typeNumber,
+  until,
+  viewCanvas,
+} from './support.mjs';
+
+let server;
+let browser;
+const scratch = mkdtempSync(join(tmpdir(), 'mien-e2e-files-'));
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+// Each test gets its own browser context (its own localStorage, so its own session).
+async function fresh(options) {
+  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 800 } });
+  const page = await openEditor(context, server.base, options);
+  return { context, page };
+}
+async function finish({ context, page }, allowed = []) {
+  const problems = page.problems.filter((p) => !allowed.some((a) => a.test(p)));
+  await context.close();
+  assert.deepEqual(problems, [], 'the page logged errors');
+}
+const parameters = async (page) => (await serverGet(server.base, await sessionOf(page), '')).parameters;
+const near = (a, b, eps = 1e-6) => Math.abs(a - b) <= eps;
+
+describe('the editor', () => {
+  test('loads with no console errors, draws the face, and looks calm at 1280×800 and 1920×1080', async () => {
+    const t = await fresh();
+    const thumb = await canvasThumb(t.page, viewCanvas);
+    const background = thumb[0];
+    assert.ok(thumb.filter((v) => Math.abs(v - background) > 20).length > 200, 'the face is drawn');
+    assert.match(await t.page.locator('#session-label').textContent(), /^session [0-9a-f]{8}$/);
+    await shot(t.page, 'editor-1280x800');
+    // Each mode redraws the view and is the session's; the server's own frame shows beside it.
+    let last = thumb;
+    for (const mode of ['wireframe', 'flat', 'textured', 'smooth']) {
+      await t.page.locator('#mode').selectOption(mode);
+      await until(async () => (await serverGet(server.base, await sessionOf(t.page), '/scene')).scene.mode === mode);
+      if (mode !== 'smooth') {
+        await until(async () => thumbDifference(last, await canvasThumb(t.page, viewCanvas)) > 10, {
+          what: `the ${mode} view`,
+        });
+        last = await canvasThumb(t.page, viewCanvas);
+        await shot(t.page, `mode-${mode}`);
+      }
+    }
+    await t.page.locator('#server-render').check();
+    await until(() => t.page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100), {
+      what: 'the server render',
+    });
+    await shot(t.page, 'server-render');
+    await t.page.locator('#server-render').uncheck();
+    await t.page.setViewportSize({ width: 1920, height: 1080 });
+    await t.page.waitForTimeout(300);
+    await shot(t.page, 'editor-1920x1080');
+    // Nothing in the toolbar wraps onto a second line at either size.
+    const height = await t.page.locator('.toolbar').evaluate((e) => e.getBoundingClientRect().height);
+    assert.ok(height < 50, `toolbar is ${height}px tall`);
+    await finish(t);
+  });
+
+  test('dragging a slider changes the canvas and the server parameters, as one undo step', async () => {
+    const t = await fresh();
+    const before = await canvasThumb(t.page, viewCanvas);
+    await dragSlider(t.page, '[data-parameter=jawangle]', 0.02, 0.9);
+    const jaw = await until(async () => {
+      const p = await parameters(t.page);
+      return p.jawangle > 15 && p.jawangle;
+    }, { what: 'jawangle on the server' });
+    await until(async () => thumbDifference(before, await canvasThumb(t.page, viewCanvas)) > 20, {
+      what: 'the canvas to change',
+    });
+    const shown = Number(await t.page.locator('[data-parameter=jawangle] input').inputValue());
+    assert.ok(near(shown, jaw, 0.01), `slider ${shown} vs server ${jaw}`);
+    await shot(t.page, 'slider-jaw-open');
+    await t.page.locator('#undo').click();
+    await until(async () => (await parameters(t.page)).jawangle === 0, { what: 'the drag to undo in one step' });
+    await finish(t);
+  });
+
+  test('each expression button sets its preset; blending applies the weighted mix', async () => {
+    const t = await fresh();
+    const presets = (await (await fetch(`${server.base}/api/v1/expressions`)).json()).expressions;
+    for (const preset of presets) {
+      await t.page.locator(`[data-expression="${preset.name}"] button`).click();
+      await until(async () => {
+        const p = await parameters(t.page);
+        return Object.entries(preset.parameters).every(([n, v]) => near(p[n], v));
+      }, { what: `the ${preset.name} preset` });
+      await until(
+        async () =>
+          near(Number(await t.page.locator('[data-parameter=smile] input').inputValue()), preset.parameters.smile, 0.01),
+        { what: `the smile slider to show ${preset.name}'s` },
+      );
+    }
+    await shot(t.page, `expression-${presets[presets.length - 1].name}`);
+    // Blend fear and sad half and half; the server's own blend of the same weights is the truth.
+    await t.page.locator('.lil-gui .title', { hasText: 'Blend' }).click();
+    await typeNumber(t.page, '[data-blend=fear]', 0.5);
+    await typeNumber(t.page, '[data-blend=sad]', 0.5);
+    await t.page.locator('.lil-gui button', { hasText: 'Apply blend' }).click();
+    const reference = await (
+      await fetch(`${server.base}/api/v1/sessions`, {
+        method: 'POST',
+        body: JSON.stringify({}),
+        headers: { 'Content-Type': 'application/json' },
+      })
+    ).json();
+    const blended = await (
+      await fetch(`${server.base}/api/v1/sessions/${reference.id}/expression`, {
+        method: 'POST',
+        body: JSON.stringify({ blend: { fear: 0.5, sad: 0.5 } }),
+        headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${reference.token}` },
+      })
+    ).json();
+    await until(async () => {
+      const p = await parameters(t.page);
+      return Object.entries(blended.parameters).every(([n, v]) => near(p[n], v));
+    }, { what: 'the blend' });
+    await shot(t.page, 'blend-fear-sad');
+    await finish(t);
+  });
+
+  test('three key frames, then play: the frame counter and the pixels advance', async () => {
+    const t = await fresh();
+    const page = t.page;
+    await page.locator('#set-key').click(); // frame 0: neutral
+    await until(async () => (await page.locator('#frame-counter').textContent()).startsWith('frame 10'), {
+      what: 'the playhead to move on by the frames between keys',
+    });
+    await typeNumber(page, '[data-parameter=jawangle]', 22);
+    await until(async () => (await parameters(page)).jawangle === 22, { what: 'jaw 22' });
+    await page.keyboard.press('k'); // frame 10, by keyboard
+    await until(async () => (await page.locator('#frame-counter').textContent()).startsWith('frame 20'));
+    await typeNumber(page, '[data-parameter=smile]', 1);
+    await until(async () => (await parameters(page)).smile === 1, { what: 'smile 1' });
+    await page.locator('#set-key').click();
+    const keys = await until(async () => {
+      const k = (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes;
+      return k.length === 3 && k;
+    }, { what: 'three key frames' });
+    assert.deepEqual(keys.map((k) => k.frame), [0, 10, 20]);
+    assert.equal(keys[1].parameters.jawangle, 22);
+    await shot(page, 'three-keys');
+    // On the timeline: drag the middle key from 10 to 15, then double-click the last to jump to it.
+    const box = await page.locator('#timeline').boundingBox();
+    const length = 50; // the last key (20) plus the frames between keys (10), at least 50
+    const xOf = (f) => box.x + 16 + (f / length) * (box.width - 32);
+    const keyY = box.y + box.height * 0.62;
+    await page.mouse.move(xOf(10), keyY);
+    await page.mouse.down();
+    for (const f of [11, 12, 13, 14, 15]) await page.mouse.move(xOf(f), keyY);
+    await page.mouse.up();
+    await until(async () => {
+      const k = (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes;
+      return JSON.stringify(k.map((x) => x.frame)) === '[0,15,20]';
+    }, { what: 'the key to move to 15' });
+    await page.mouse.dblclick(xOf(20), keyY);
+    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 20 / 20');
+    // Scrub back to the start, then play.
+    await page.locator('#stop').click();
+    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 0 / 20');
+    const first = await canvasThumb(page, viewCanvas);
+    await page.locator('#play').click();
+    const seen = new Set();
+    await until(async () => {
+      seen.add(await page.locator('#frame-counter').textContent());
+      return seen.size >= 4;
+    }, { what: 'the counter to advance' });
+    await until(async () => thumbDifference(first, await canvasThumb(page, viewCanvas)) > 20, {
+      what: 'the pixels to change while playing',
+    });
+    await shot(page, 'playing');
+    await page.locator('#pause').click();
+    await finish(t);
+  });
+
+  test('changing the interpolation changes the plotted curve', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const session = await sessionOf(page);
+    const put = (path, body) =>
+      fetch(`${server.base}/api/v1/sessions/${session.id}${path}`, {
+        method: 'PUT',
+        body: JSON.stringify(body),
+        headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${session.token}` },
+      });
+    await put('/animation', {
+      format: 'mien-animation',
+      version: 1,
+      interpolation: 'linear',
+      keyframes: [
+        { frame: 0, parameters: { jawangle: 0 } },
+        { frame: 10, parameters: { jawangle: 20 } },
+        { frame: 20, parameters: { jawangle: 5 } },
+        { frame: 30, parameters: { jawangle: 25 } },
+      ],
+    });
+    // The other client's change arrives by the event stream.
+    await until(async () => (await page.locator('#frame-counter').textContent()).includes('/ 30'), {
+      what: 'the editor to follow the REST change',
+    });
+    await page.waitForTimeout(400);
+    const linear = await canvasThumb(page, curveCanvas);
+    await page.locator('[data-setting=interpolation] select').selectOption('bspline');
+    await until(async () => (await serverGet(server.base, session, '/animation')).interpolation === 'bspline');
+    await until(async () => thumbDifference(linear, await canvasThumb(page, curveCanvas)) > 5, {
+      what: 'the curve to change',
+    });
+    await shot(page, 'curve-bspline');
+    // A per-parameter override plots too.
+    await page.locator('[data-setting=override-interpolation] select').selectOption('step');
+    await until(async () => (await serverGet(server.base, session, '/animation')).tracks.jawangle?.interpolation === 'step');
+    await finish(t);
+  });
+
+  test('save and load an animation round-trip; a bad file shows its error', async () => {
+    const t = await fresh();
+    const page = t.page;
+    await page.locator('#set-key').click();
+    await typeNumber(page, '[data-parameter=eyebrow]', 0.8);
+    await until(async () => (await parameters(page)).eyebrow === 0.8);
+    await page.locator('#set-key').click();
+    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
+    const [saved] = await Promise.all([page.waitForEvent('download'), page.locator('#save-animation').click()]);
+    const file = join(scratch, 'saved.json');
+    await saved.saveAs(file);
+    const animation = JSON.parse(readFileSync(file, 'utf8'));
+    assert.equal(animation.format, 'mien-animation');
+    assert.equal(animation.keyframes.length, 2);
+    // Change the session (End jumps to the last key; Delete key removes it), then load the file back.
+    await page.locator('#timeline').focus();
+    await page.keyboard.press('End');
+    await page.locator('#delete-key').click();
+    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 1);
+    await page.locator('#load-animation').setInputFiles(file);
+    await until(async () => {
+      const now = await serverGet(server.base, await sessionOf(page), '/animation');
+      delete now.revision;
+      return JSON.stringify(now) === JSON.stringify(animation);
+    }, { what: 'the loaded animation to equal the saved one' });
+    // A bad file: its problems in plain words, and nothing changes.
+    const bad = join(scratch, 'bad.json');
+    writeFileSync(bad, JSON.stringify({ ...animation, fps: 500, keyframes: [{ frame: -1 }] }));
+    await page.locator('#load-animation').setInputFiles(bad);
+    const box = page.locator('.message', { hasText: 'bad.json was not loaded' });
+    await box.waitFor();
+    const text = await box.textContent();
+    assert.match(text, /fps: value 500 is outside its range 1\.\.120/);
+    assert.match(text, /keyframes\/0\/frame: must be a finite number/);
+    await shot(page, 'bad-animation-file');
+    const now = await serverGet(server.base, await sessionOf(page), '/animation');
+    assert.equal(now.fps, animation.fps);
+    await finish(t, [/status of 422/]);
+  });
+
+  test('save picture downloads a valid BMP; export GIF shows progress and downloads a valid GIF', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const [picture] = await Promise.all([page.waitForEvent('download'), page.locator('#save-picture').click()]);
+    const bmp = readFileSync(await picture.path());
+    assert.equal(bmp.subarray(0, 2).toString('latin1'), 'BM');
+    assert.equal(bmp.readUInt32LE(2), bmp.length); // the header's file size
+    assert.equal(bmp.readInt32LE(18), 640);
+    assert.equal(Math.abs(bmp.readInt32LE(22)), 640);
+
+    await page.locator('#set-key').click();
+    await typeNumber(page, '[data-parameter=yangle]', 30);
+    await until(async () => (await parameters(page)).yangle === 30);
+    await page.keyboard.press('k');
+    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
+    // Record what the progress bar shows while the export runs.
+    await page.evaluate(() => {
+      window.progressSeen = [];
+      const bar = document.getElementById('export-progress');
+      window.progressTimer = setInterval(() => {
+        if (!bar.hidden) window.progressSeen.push(bar.value);
+      }, 20);
+    });
+    const [gif] = await Promise.all([
+      page.waitForEvent('download', { timeout: 60000 }),
+      page.locator('#export-gif').click(),
+    ]);
+    const bytes = readFileSync(await gif.path());
+    assert.equal(bytes.subarray(0, 6).toString('latin1'), 'GIF89a');
+    assert.equal(bytes.readUInt16LE(6), 256);
+    assert.equal(bytes[bytes.length - 1], 0x3b); // the trailer
+    const seen = await page.evaluate(() => window.progressSeen);
+    assert.ok(seen.length > 0, 'the progress bar was shown');
+    assert.ok(Math.max(...seen) > 0, 'the progress bar moved');
+    await shot(page, 'export-done');
+    await finish(t);
+  });
+
+  test('the light and the material: position, colour, ambient, diffuse, specular, shininess', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const scene = async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene;
+    let last = await canvasThumb(page, viewCanvas);
+    const changed = async (what) => {
+      await until(async () => thumbDifference(last, await canvasThumb(page, viewCanvas)) > 10, { what });
+      last = await canvasThumb(page, viewCanvas);
+    };
+    await typeNumber(page, '[data-scene=light-x]', -80);
+    await until(async () => (await scene()).light.position[0] === -80, { what: 'light x on the server' });
+    await changed('the light to move in the view');
+    await page.locator('[data-scene=light-color] input[type=text]').fill('#ff8040');
+    await page.locator('[data-scene=light-color] input[type=text]').press('Enter');
+    await until(async () => {
+      const c = (await scene()).light.color;
+      return near(c[0], 1, 0.01) && near(c[1], 0x80 / 255, 0.01) && near(c[2], 0x40 / 255, 0.01);
+    }, { what: 'the light colour on the server' });
+    await changed('the light colour in the view');
+    await typeNumber(page, '[data-scene=light-ambient]', 0.9);
+    await until(async () => near((await scene()).light.ambient, 0.9));
+    await changed('the ambient light in the view');
+    await page.locator('[data-scene=material-diffuse] input[type=text]').fill('#6080ff');
+    await page.locator('[data-scene=material-diffuse] input[type=text]').press('Enter');
+    await until(async () => near((await scene()).material.diffuse[2], 1, 0.01), { what: 'the diffuse colour' });
+    await changed('the diffuse colour in the view');
+    await page.locator('[data-scene=material-specular] input[type=text]').fill('#ffffff');
+    await page.locator('[data-scene=material-specular] input[type=text]').press('Enter');
+    await typeNumber(page, '[data-scene=material-shininess]', 4);
+    await until(async () => {
+      const m = (await scene()).material;
+      return m.shininess === 4 && near(m.specular[0], 1, 0.01);
+    }, { what: 'specular and shininess' });
+    await shot(page, 'light-and-material');
+    await finish(t);
+  });
+
+  test('undo and redo with the buttons and Ctrl+Z / Ctrl+Shift+Z', async () => {
+    const t = await fresh();
+    const page = t.page;
+    await page.locator('[data-expression=happy] button').click();
+    await until(async () => (await parameters(page)).smile > 0.5);
+    await page.locator('[data-expression=sad] button').click();
+    await until(async () => (await parameters(page)).smile < 0);
+    await page.locator('#viewport').click(); // focus away from any field
+    await page.keyboard.press('Control+z');
+    await until(async () => (await parameters(page)).smile > 0.5, { what: 'Ctrl+Z back to happy' });
+    await page.keyboard.press('Control+Shift+z');
+    await until(async () => (await parameters(page)).smile < 0, { what: 'Ctrl+Shift+Z forward to sad' });
+    await page.locator('#undo').click();
+    await until(async () => (await parameters(page)).smile > 0.5);
+    await until(async () => Number(await page.locator('[data-parameter=smile] input').inputValue()) > 0.5, {
+      what: 'the slider to show the undone value',
+    });
+    await page.locator('#redo').click();
+    await until(async () => (await parameters(page)).smile < 0);
+    await finish(t);
+  });
+
+  test('two pages on one session see each other’s edits; reopening resumes; new session starts fresh', async () => {
+    const t = await fresh();
+    const second = await openEditor(t.context, server.base); // same storage: the same session
+    assert.deepEqual(await sessionOf(second), await sessionOf(t.page));
+    await t.page.locator('[data-expression=surprise] button').click();
+    await until(async () => Number(await second.locator('[data-parameter=jawangle] input').inputValue()) > 5, {
+      what: 'the second page to follow the first',
+    });
+    await typeNumber(second, '[data-parameter=eyebrow]', -0.5);
+    await until(async () => Number(await t.page.locator('[data-parameter=eyebrow] input').inputValue()) === -0.5, {
+      what: 'the first page to follow the second',
+    });
+    await shot(second, 'second-page-in-sync');
+    const id = (await sessionOf(t.page)).id;
+    await t.page.reload();
+    await t.page.waitForSelector('body[data-ready=true]');
+    assert.equal((await sessionOf(t.page)).id, id, 'reopening resumes the session');
+    assert.equal(Number(await t.page.locator('[data-parameter=eyebrow] input').inputValue()), -0.5);
+    await t.page.locator('#new-session').click();
+    await until(async () => (await sessionOf(t.page)).id !== id, { what: 'a new session' });
+    await until(async () => Number(await t.page.locator('[data-parameter=eyebrow] input').inputValue()) === 0);
+    const problems = second.problems;
+    await second.close();
+    assert.deepEqual(problems, []);
+    await finish(t);
+  });
+});

@@ -1,0 +1,157 @@
+// Shared parts of the editor's end-to-end tests: a real `mien serve` on a free loopback port,
+// Debian's Chromium driven by playwright-core, and helpers that read the canvas and the server.
+import { spawn } from 'node:child_process';
+import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = dirname(fileURLToPath(import.meta.url));
+export const root = resolve(here, '../..');
+export const artifacts = resolve(process.env.MIEN_E2E_ARTIFACTS || join(root, 'test-artifacts/e2e'));
+
+export async function startServer() {
+  const mien = process.env.MIEN_BIN || join(root, 'build/bin/mien');
+  const data = mkdtempSync(join(tmpdir(), 'mien-e2e-'));
+  const child = spawn(mien, ['serve', '--port', '0', '--data', data, '--web', join(root, 'web')], {
+    stdio: ['ignore', 'pipe', 'pipe'],
+  });
+  const base = await new Promise((resolveBase, reject) => {
+    let log = '';
+    const timer = setTimeout(() => reject(new Error(`mien serve did not start:\n${log}`)), 15000);
+    child.stderr.on('data', (chunk) => {
+      log += chunk;
+      const m = /listening on (http:\/\/[0-9.]+:\d+)/.exec(log);
+      if (m) {
+        clearTimeout(timer);
+        resolveBase(m[1]);
+      }
+    });
+    child.on('exit', (code) => reject(new Error(`mien serve exited with ${code}:\n${log}`)));
+  });
+  child.stdout.resume(); // keep draining the request log (stdout) and messages (stderr)
+  child.stderr.on('data', (chunk) => {
+    if (process.env.MIEN_E2E_VERBOSE) process.stderr.write(chunk);
+  });
+  return {
+    base,
+    async stop() {
+      child.kill('SIGTERM');
+      await new Promise((r) => child.once('exit', r));
+      rmSync(data, { recursive: true, force: true });
+    },
+  };
+}
+
+export async function launchBrowser() {
+  return chromium.launch({
+    executablePath: process.env.MIEN_CHROMIUM || '/usr/bin/chromium',
+    args: [
+      '--no-sandbox',
+      '--disable-dev-shm-usage',
+      '--disable-background-networking',
+      '--disable-extensions',
+      // WebGL without a GPU: ANGLE on SwiftShader.
+      '--use-gl=angle',
+      '--use-angle=swiftshader',
+      '--enable-unsafe-swiftshader',
+    ],
+  });
+}
+
+// A page on the editor whose console errors, page errors and failed requests are collected in
+// `problems` (a test asserts it is empty). `expected` filters problems a test provokes on purpose.
+export async function openEditor(context, base, { viewport } = {}) {
+  const page = await context.newPage();
+  if (viewport) await page.setViewportSize(viewport);
+  page.problems = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error' || m.type() === 'warning') page.problems.push(`console ${m.type()}: ${m.text()}`);
+  });
+  page.on('pageerror', (e) => page.problems.push(`page error: ${e.message}`));
+  page.on('requestfailed', (r) => {
+    // A stream closed by the page itself (the event stream on unload) is not a failure.
+    if (!r.url().endsWith('/events')) page.problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`);
+  });
+  await page.goto(base + '/');
+  await page.waitForSelector('body[data-ready=true]', { timeout: 30000 });
+  return page;
+}
+
+export function shot(page, name) {
+  mkdirSync(artifacts, { recursive: true });
+  return page.screenshot({ path: join(artifacts, `${name}.png`) });
+}
+
+// The session this page works on, and a fetch on it from the test (as a REST client would).
+export async function sessionOf(page) {
+  return page.evaluate(() => JSON.parse(localStorage.getItem('mien.session')));
+}
+export async function serverGet(base, session, path) {
+  const r = await fetch(`${base}/api/v1/sessions/${session.id}${path}`, {
+    headers: { Authorization: `Bearer ${session.token}` },
+  });
+  if (!r.ok) throw new Error(`GET ${path}: ${r.status} ${await r.text()}`);
+  return r.json();
+}
+
+// Polls `probe` until it returns a truthy value (or throws after `ms`).
+export async function until(probe, { ms = 10000, what = 'the condition' } = {}) {
+  const end = Date.now() + ms;
+  let last;
+  for (;;) {
+    try {
+      last = await probe();
+      if (last) return last;
+    } catch (e) {
+      last = e;
+    }
+    if (Date.now() > end) throw new Error(`timed out waiting for ${what} (last: ${last})`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+}
+
+// A 48×48 grey-level thumbnail of a canvas, for comparing what two moments show.
+export async function canvasThumb(page, selector) {
+  return page.evaluate((sel) => {
+    const source = document.querySelector(sel);
+    const c = document.createElement('canvas');
+    c.width = 48;
+    c.height = 48;
+    const g = c.getContext('2d');
+    g.drawImage(source, 0, 0, 48, 48);
+    const d = g.getImageData(0, 0, 48, 48).data;
+    const out = [];
+    for (let i = 0; i < d.length; i += 4) out.push(Math.round((d[i] + d[i + 1] + d[i + 2]) / 3));
+    return out;
+  }, selector);
+}
+export function thumbDifference(a, b) {
+  let changed = 0;
+  for (let i = 0; i < a.length; i++) if (Math.abs(a[i] - b[i]) > 8) changed++;
+  return changed;
+}
+export const viewCanvas = '#webgl-view canvas';
+export const curveCanvas = '#curve-plot canvas';
+
+// Drags a lil-gui slider (by its parameter's data attribute) from `from` to `to` (0..1 of its width).
+export async function dragSlider(page, selector, from, to) {
+  const slider = page.locator(`${selector} .slider`);
+  const box = await slider.boundingBox();
+  const y = box.y + box.height / 2;
+  await page.mouse.move(box.x + box.width * from, y);
+  await page.mouse.down();
+  for (let i = 1; i <= 12; i++) {
+    await page.mouse.move(box.x + box.width * (from + ((to - from) * i) / 12), y);
+    await page.waitForTimeout(30);
+  }
+  await page.mouse.up();
+}
+
+// Types a value into a lil-gui number field and commits it.
+export async function typeNumber(page, selector, value) {
+  const input = page.locator(`${selector} input`);
+  await input.fill(String(value));
+  await input.press('Enter');
+}

@@ -1,0 +1,131 @@
+// The Mien HTTP API, as the editor uses it. Every failure becomes an ApiError whose message is
+// plain words made from the server's RFC 9457 problem body (detail plus each field's pointer).
+
+export class ApiError extends Error {
+  constructor(status, problem, message) {
+    super(message);
+    this.status = status;
+    this.problem = problem;
+  }
+}
+
+// "fps: value 500 is outside its range 1..120" for each {pointer, message}; the detail otherwise.
+export function describeProblem(problem, status) {
+  if (!problem || typeof problem !== 'object') return `The server answered ${status}.`;
+  if (Array.isArray(problem.errors) && problem.errors.length > 0) {
+    return problem.errors
+      .map((e) => (e.pointer ? `${e.pointer.replace(/^\//, '')}: ${e.message}` : e.message))
+      .join('\n');
+  }
+  return problem.detail || problem.title || `The server answered ${status}.`;
+}
+
+export class Api {
+  constructor(base = '/api/v1') {
+    this.base = base;
+    this.session = null; // {id, token}
+  }
+
+  sessionPath(path = '') {
+    return `/sessions/${this.session.id}${path}`;
+  }
+
+  // raw: 'json' (default), 'arraybuffer', 'blob', 'text' or 'response'.
+  async request(method, path, { body, headers = {}, raw = 'json', signal } = {}) {
+    const h = { ...headers };
+    if (this.session && (path.startsWith('/sessions/') || path.startsWith('/jobs/'))) {
+      h.Authorization = `Bearer ${this.session.token}`;
+    }
+    let payload;
+    if (body !== undefined) {
+      payload = typeof body === 'string' ? body : JSON.stringify(body);
+      h['Content-Type'] = 'application/json';
+    } else if (method !== 'GET') {
+      payload = ''; // a Content-Length: 0, which the server needs on bodiless requests
+    }
+    let response;
+    try {
+      response = await fetch(this.base + path, { method, headers: h, body: payload, signal });
+    } catch (e) {
+      if (e.name === 'AbortError') throw e;
+      throw new ApiError(0, null, 'The server cannot be reached. Is `mien serve` running?');
+    }
+    if (response.status === 304) return null;
+    if (!response.ok) {
+      let problem = null;
+      try {
+        problem = await response.json();
+      } catch {
+        // not JSON: the status says enough
+      }
+      throw new ApiError(response.status, problem, describeProblem(problem, response.status));
+    }
+    if (raw === 'response') return response;
+    if (raw === 'arraybuffer') return response.arrayBuffer();
+    if (raw === 'blob') return response.blob();
+    if (raw === 'text') return response.text();
+    return response.status === 204 ? null : response.json();
+  }
+
+  get(path, options) {
+    return this.request('GET', path, options);
+  }
+}
+
+// Server-sent events over fetch (EventSource cannot send the Authorization header). Reconnects
+// after a drop until close() is called.
+export function openEvents(api, onEvent) {
+  const controller = new AbortController();
+  let closed = false;
+  const run = async () => {
+    while (!closed) {
+      try {
+        const response = await api.request('GET', api.sessionPath('/events'), {
+          raw: 'response',
+          signal: controller.signal,
+        });
+        const reader = response.body.pipeThrough(new TextDecoderStream()).getReader();
+        let buffer = '';
+        for (;;) {
+          const { value, done } = await reader.read();
+          if (done) break;
+          buffer += value;
+          let end;
+          while ((end = buffer.indexOf('\n\n')) >= 0) {
+            const block = buffer.slice(0, end);
+            buffer = buffer.slice(end + 2);
+            const event = { type: 'message', data: '' };
+            for (const line of block.split('\n')) {
+              if (line.startsWith('event:')) event.type = line.slice(6).trim();
+              else if (line.startsWith('data:')) event.data += line.slice(5).trim();
+            }
+            if (event.data || event.type !== 'message') onEvent(event);
+          }
+        }
+      } catch (e) {
+        if (closed || e.name === 'AbortError') return;
+        if (e instanceof ApiError && e.status >= 400 && e.status < 500) return; // session gone
+      }
+      if (!closed) await new Promise((resolve) => setTimeout(resolve, 1000));
+    }
+  };
+  run();
+  return {
+    close() {
+      closed = true;
+      controller.abort();
+    },
+  };
+}
+
+// Saves a Blob as a download with the given file name.
+export function download(blob, name) {
+  const url = URL.createObjectURL(blob);
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}

@@ -1,0 +1,828 @@
+// The editor: wires the server's session to the controls, the WebGL view, the timeline and the
+// curve panel. Every value shown comes from the server; the browser does no face math.
+import GUI from 'lil-gui';
+import { Api, ApiError, download, openEvents } from './api.js';
+import { CurvePanel, kCurveColors } from './curves.js';
+import { Timeline } from './timeline.js';
+import { Viewport } from './viewport.js';
+
+const kStorageKey = 'mien.session';
+const kInterpolations = ['step', 'linear', 'bspline', 'cardinal', 'cardinal-hold', 'monotone'];
+const kGroups = [
+  ['head', 'Head'],
+  ['eyes', 'Eyes'],
+  ['mouth', 'Mouth'],
+];
+const kClipChunk = 300; // frames per /clip request while prefetching for playback
+
+const $ = (id) => document.getElementById(id);
+const api = new Api();
+
+// ---- messages ---------------------------------------------------------------------------------
+function message(text, kind = 'error', seconds = kind === 'error' ? 12 : 4) {
+  const box = document.createElement('div');
+  box.className = `message ${kind}`;
+  const lines = String(text).split('\n');
+  if (lines.length > 1) {
+    const list = document.createElement('ul');
+    for (const line of lines) list.append(Object.assign(document.createElement('li'), { textContent: line }));
+    box.append(list);
+  } else {
+    box.append(document.createTextNode(text));
+  }
+  const close = Object.assign(document.createElement('button'), { className: 'close', textContent: '×' });
+  close.setAttribute('aria-label', 'Dismiss');
+  close.onclick = () => box.remove();
+  box.append(close);
+  $('messages').append(box);
+  if (seconds) setTimeout(() => box.remove(), seconds * 1000);
+  return box;
+}
+function showError(e, what) {
+  const text = e instanceof ApiError ? e.message : String(e && e.message ? e.message : e);
+  message(what ? `${what}: ${text}` : text, 'error');
+}
+// Runs an action from a button or key; its failure is shown, never lost.
+function guarded(what, action) {
+  return async (...args) => {
+    try {
+      await action(...args);
+    } catch (e) {
+      if (e.name !== 'AbortError') showError(e, what);
+    }
+  };
+}
+window.addEventListener('unhandledrejection', (e) => {
+  e.preventDefault();
+  showError(e.reason);
+});
+
+// ---- state ------------------------------------------------------------------------------------
+const state = {
+  model: null,
+  presets: [],
+  session: null, // the whole session state from the server
+  revision: 0,
+  frame: 0, // the playhead
+  live: true, // true: the view shows the current parameters; false: the animation at `frame`
+  shown: {}, // the parameter values on the sliders
+  framesBetween: 10,
+  playing: false,
+  clip: null, // {revision, frames, buffers: [ArrayBuffer per chunk]}
+  plotted: new Set(['jawangle']),
+  gesture: null,
+  gestures: 0,
+};
+
+const viewport = new Viewport($('webgl-view'));
+const curves = new CurvePanel($('curve-plot'));
+const timeline = new Timeline($('timeline'), {
+  onScrub: (f) => goToFrame(f),
+  onSelect: () => updateKeyButtons(),
+  onMoveKey: guarded('Moving the key frame', async (from, to) => {
+    await mutate('PUT', `/keyframes/${from}`, { frame: to });
+    await refreshState();
+  }),
+  onDeleteKey: guarded('Deleting the key frame', (f) => deleteKey(f)),
+});
+
+const keyFrames = () => state.session.animation.keyframes.map((k) => k.frame);
+const lastKey = () => Math.max(0, ...keyFrames());
+const animated = () => state.session && state.session.animation.keyframes.length > 0;
+// Frames the timeline and the curve panel show: past the last key by the frames between keys.
+const viewLength = () => Math.max(lastKey() + state.framesBetween, 50);
+
+// A change to the session; the answer's revision is remembered so that our own change events
+// are not fetched again.
+async function mutate(method, path, body, { gesture } = {}) {
+  const headers = gesture ? { 'X-Mien-Gesture': gesture } : {};
+  state.inflight = (state.inflight || 0) + 1;
+  try {
+    const reply = await api.request(method, api.sessionPath(path), { body, headers });
+    if (reply && typeof reply.revision === 'number') state.revision = Math.max(state.revision, reply.revision);
+    return reply;
+  } finally {
+    state.inflight -= 1;
+    if (state.inflight === 0 && state.eventRevision > state.revision) followEvents();
+  }
+}
+
+// ---- sessions ---------------------------------------------------------------------------------
+async function startSession({ fresh = false } = {}) {
+  stopPlayback();
+  if (state.events) state.events.close();
+  let saved = null;
+  try {
+    saved = JSON.parse(localStorage.getItem(kStorageKey) || 'null');
+  } catch {
+    saved = null;
+  }
+  api.session = null;
+  if (saved && saved.id && saved.token && !fresh) {
+    api.session = saved;
+    try {
+      state.session = await api.get(api.sessionPath());
+    } catch (e) {
+      if (!(e instanceof ApiError) || e.status === 0) throw e;
+      api.session = null; // gone, expired or not ours: start a new one
+      message('The last session is no longer on the server; a new one was started.', 'info');
+    }
+  }
+  if (!api.session) {
+    const created = await api.request('POST', '/sessions');
+    api.session = { id: created.id, token: created.token };
+    localStorage.setItem(kStorageKey, JSON.stringify(api.session));
+    state.session = created;
+  }
+  state.revision = state.session.revision;
+  state.eventRevision = 0;
+  state.frame = 0;
+  state.live = true;
+  state.clip = null;
+  $('session-label').textContent = `session ${api.session.id.slice(0, 8)}`;
+  $('session-label').title = `Session ${api.session.id}: this browser resumes it when the page is reopened`;
+  state.events = openEvents(api, onEvent);
+  applyState();
+  await refreshMesh();
+}
+
+function onEvent(event) {
+  if (event.type === 'deleted') {
+    message('This session was deleted on the server. Use “New session” to start another.', 'error', 0);
+    return;
+  }
+  if (event.type !== 'change') return;
+  let data = {};
+  try {
+    data = JSON.parse(event.data);
+  } catch {
+    return;
+  }
+  state.eventRevision = Math.max(state.eventRevision || 0, data.revision);
+  // While our own change is in flight its event may come first: decide when the answer is in.
+  if (!state.inflight) followEvents();
+}
+
+// Another editor (or a script) changed the session: show its state.
+function followEvents() {
+  if (!(state.eventRevision > state.revision)) return;
+  state.revision = state.eventRevision;
+  refreshState().catch((e) => showError(e, 'Following another editor'));
+}
+
+// Reads the whole state again and shows it (after undo/redo, another tab's change, a load…).
+async function refreshState({ keepSliders = false } = {}) {
+  const s = await api.get(api.sessionPath());
+  state.session = s;
+  state.revision = Math.max(state.revision, s.revision);
+  state.clip = null;
+  applyState({ keepSliders });
+  if (!state.live && animated()) await showFrameValues();
+  await refreshMesh();
+}
+
+// ---- the mesh and the server's frame ------------------------------------------------------------
+let meshBusy = false;
+let meshAgain = false;
+async function refreshMesh() {
+  if (meshBusy) {
+    meshAgain = true;
+    return;
+  }
+  meshBusy = true;
+  try {
+    do {
+      meshAgain = false;
+      const query = state.live || !animated() ? '' : `&frame=${state.frame}`;
+      const buffer = await api.get(api.sessionPath(`/mesh?format=f32${query}`), { raw: 'arraybuffer' });
+      viewport.setVertices(buffer);
+      refreshServerImage();
+    } while (meshAgain);
+  } catch (e) {
+    showError(e, 'Fetching the mesh');
+  } finally {
+    meshBusy = false;
+  }
+}
+
+let imageBusy = false;
+let imageAgain = false;
+let imageUrl = null;
+async function refreshServerImage() {
+  if (!$('server-render').checked) return;
+  if (imageBusy) {
+    imageAgain = true;
+    return;
+  }
+  imageBusy = true;
+  try {
+    do {
+      imageAgain = false;
+      const view = $('server-view');
+      const ratio = window.devicePixelRatio || 1;
+      const w = Math.min(2048, Math.max(16, Math.round(view.clientWidth * ratio)));
+      const h = Math.min(2048, Math.max(16, Math.round(view.clientHeight * ratio)));
+      const frame = state.live || !animated() ? '' : `&frame=${state.frame}`;
+      const blob = await api.get(api.sessionPath(`/frame.png?width=${w}&height=${h}${frame}`), { raw: 'blob' });
+      if (imageUrl) URL.revokeObjectURL(imageUrl);
+      imageUrl = URL.createObjectURL(blob);
+      $('server-image').src = imageUrl;
+    } while (imageAgain);
+  } catch (e) {
+    showError(e, 'The server render');
+  } finally {
+    imageBusy = false;
+  }
+}
+
+// ---- controls (lil-gui) -------------------------------------------------------------------------
+const gui = new GUI({ container: $('controls'), title: 'Face', width: 300 });
+const ui = {
+  parameters: {}, // name → controller
+  values: {},
+  scene: {
+    light: { x: 0, y: 0, z: 0, color: [1, 1, 1], ambient: 0.3 },
+    material: { diffuse: [1, 1, 1], specular: [1, 1, 1], shininess: 20 },
+    background: [0, 0, 0],
+  },
+  animation: { fps: 25, interpolation: 'cardinal-hold', tension: 0.5, framesBetween: 10 },
+  override: { parameter: 'jawangle', interpolation: '(default)' },
+  blend: {},
+  newExpression: { name: 'my-expression' },
+};
+
+function buildControls() {
+  const model = state.model;
+  for (const [group, title] of kGroups) {
+    const folder = gui.addFolder(title);
+    for (const p of model.parameters.filter((q) => q.group === group)) {
+      ui.values[p.name] = p.default;
+      const range = p.max - p.min;
+      const c = folder
+        .add(ui.values, p.name, p.min, p.max, range > 10 ? 0.5 : 0.01)
+        .name(p.label)
+        .onChange((v) => editParameter(p.name, v))
+        .onFinishChange(() => endGesture());
+      c.domElement.title = `${p.name}: ${p.description}${p.unit ? ` (${p.unit})` : ''}`;
+      c.domElement.dataset.parameter = p.name;
+      ui.parameters[p.name] = c;
+    }
+  }
+  // Parameters in groups the GUI does not name still get sliders.
+  const others = model.parameters.filter((p) => !kGroups.some(([g]) => g === p.group));
+  if (others.length) {
+    const folder = gui.addFolder('Other');
+    for (const p of others) {
+      ui.values[p.name] = p.default;
+      ui.parameters[p.name] = folder
+        .add(ui.values, p.name, p.min, p.max)
+        .name(p.label)
+        .onChange((v) => editParameter(p.name, v))
+        .onFinishChange(() => endGesture());
+    }
+  }
+
+  state.expressionFolder = gui.addFolder('Expressions');
+  state.blendFolder = gui.addFolder('Blend').close();
+  buildExpressionControls();
+
+  const light = gui.addFolder('Light');
+  const material = gui.addFolder('Material');
+  const sceneControl = (folder, object, key, name, ...range) => {
+    const c = range.length ? folder.add(object, key, ...range) : folder.addColor(object, key, 1);
+    c.name(name).onChange(() => editScene()).onFinishChange(endGesture);
+    c.domElement.dataset.scene = `${folder === light ? 'light' : 'material'}-${key}`;
+    return c;
+  };
+  sceneControl(light, ui.scene.light, 'x', 'position x', -100, 100, 1);
+  sceneControl(light, ui.scene.light, 'y', 'position y', -100, 100, 1);
+  sceneControl(light, ui.scene.light, 'z', 'position z', -100, 100, 1);
+  sceneControl(light, ui.scene.light, 'color', 'colour');
+  sceneControl(light, ui.scene.light, 'ambient', 'ambient', 0, 1, 0.01);
+  sceneControl(material, ui.scene.material, 'diffuse', 'diffuse');
+  sceneControl(material, ui.scene.material, 'specular', 'specular');
+  sceneControl(material, ui.scene.material, 'shininess', 'shininess', 1, 128, 1);
+  sceneControl(material, ui.scene, 'background', 'background');
+  state.sceneFolders = [light, material];
+
+  const animation = gui.addFolder('Animation');
+  const animationChanged = guarded('Changing the animation', async () => {
+    const { fps, interpolation, tension } = ui.animation;
+    await mutate('PATCH', '/animation', { fps, interpolation, tension });
+    await refreshState();
+  });
+  const tag = (c, name) => {
+    c.domElement.dataset.setting = name;
+    return c;
+  };
+  tag(animation.add(ui.animation, 'fps', 1, 120, 1), 'fps').onFinishChange(animationChanged);
+  tag(animation.add(ui.animation, 'interpolation', kInterpolations), 'interpolation').onChange(animationChanged);
+  tag(animation.add(ui.animation, 'tension', 0, 1, 0.01), 'tension').onFinishChange(animationChanged);
+  tag(animation.add(ui.animation, 'framesBetween', 1, 200, 1), 'frames-between')
+    .name('frames between keys')
+    .onChange((v) => {
+      state.framesBetween = v;
+      timeline.set(keyFrames(), state.frame, viewLength());
+      scheduleCurves();
+    });
+  const names = model.parameters.map((p) => p.name).concat(['light']);
+  tag(animation.add(ui.override, 'parameter', names), 'override-parameter')
+    .name('override for')
+    .onChange(() => showOverride());
+  tag(animation.add(ui.override, 'interpolation', ['(default)', ...kInterpolations]), 'override-interpolation')
+    .name('its interpolation')
+    .onChange(
+      guarded('Changing the override', async (kind) => {
+        const tracks = { ...state.session.animation.tracks };
+        if (kind === '(default)') delete tracks[ui.override.parameter];
+        else tracks[ui.override.parameter] = { ...(tracks[ui.override.parameter] || {}), interpolation: kind };
+        await mutate('PATCH', '/animation', { tracks });
+        await refreshState();
+      }),
+    );
+  state.animationFolder = animation;
+}
+
+function buildExpressionControls() {
+  const folder = state.expressionFolder;
+  [...folder.controllers].forEach((c) => c.destroy());
+  const apply = (name) =>
+    guarded(`Applying ${name}`, async () => {
+      state.live = true;
+      await mutate('POST', '/expression', { name });
+      await refreshState();
+    });
+  const actions = {};
+  for (const e of state.presets) {
+    actions[e.name] = apply(e.name);
+    const c = folder.add(actions, e.name);
+    c.domElement.title = e.description || '';
+    c.domElement.dataset.expression = e.name;
+  }
+  for (const name of Object.keys(state.session ? state.session.expressions : {})) {
+    actions[name] = apply(name);
+    const c = folder.add(actions, name).name(`${name} (yours)`);
+    c.domElement.dataset.expression = name;
+  }
+  folder.add(ui.newExpression, 'name').name('new name');
+  actions.save = guarded('Saving the expression', async () => {
+    const name = ui.newExpression.name.trim();
+    await mutate('PUT', `/expressions/${encodeURIComponent(name)}`);
+    await refreshState();
+    message(`Saved the current face as “${name}”.`, 'info');
+  });
+  folder.add(actions, 'save').name('Save current as expression');
+
+  const blend = state.blendFolder;
+  [...blend.controllers].forEach((c) => c.destroy());
+  const all = state.presets.map((e) => e.name).concat(Object.keys(state.session ? state.session.expressions : {}));
+  for (const name of all) {
+    if (!(name in ui.blend)) ui.blend[name] = 0;
+    blend.add(ui.blend, name, 0, 1, 0.05).domElement.dataset.blend = name;
+  }
+  actions.applyBlend = guarded('Blending', async () => {
+    const weights = Object.fromEntries(Object.entries(ui.blend).filter(([n, w]) => w > 0 && all.includes(n)));
+    if (Object.keys(weights).length === 0) throw new Error('give at least one expression a weight above 0');
+    state.live = true;
+    await mutate('POST', '/expression', { blend: weights });
+    await refreshState();
+  });
+  blend.add(actions, 'applyBlend').name('Apply blend');
+}
+
+function showOverride() {
+  const track = state.session.animation.tracks[ui.override.parameter];
+  ui.override.interpolation = track && track.interpolation ? track.interpolation : '(default)';
+  state.animationFolder.controllers.forEach((c) => c.updateDisplay());
+}
+
+// Shows the session's state in every control (without firing their change handlers).
+function applyState({ keepSliders = false } = {}) {
+  const s = state.session;
+  if (!keepSliders && (state.live || !animated())) setSliders(s.parameters);
+  const l = s.scene.light;
+  Object.assign(ui.scene.light, { x: l.position[0], y: l.position[1], z: l.position[2], ambient: l.ambient });
+  ui.scene.light.color = [...l.color];
+  ui.scene.material.diffuse = [...s.scene.material.diffuse];
+  ui.scene.material.specular = [...s.scene.material.specular];
+  ui.scene.material.shininess = s.scene.material.shininess;
+  ui.scene.background = [...s.scene.background];
+  for (const f of state.sceneFolders) f.controllersRecursive().forEach((c) => c.updateDisplay());
+  $('mode').value = s.scene.mode;
+  viewport.setScene(s.scene);
+  Object.assign(ui.animation, {
+    fps: s.animation.fps,
+    interpolation: s.animation.interpolation,
+    tension: s.animation.tension,
+  });
+  showOverride();
+  const customNames = Object.keys(s.expressions).join(',');
+  if (customNames !== state.customNames) {
+    state.customNames = customNames;
+    buildExpressionControls();
+  }
+  timeline.set(keyFrames(), state.frame, viewLength());
+  updateKeyButtons();
+  updateCounter();
+  scheduleCurves();
+}
+
+function setSliders(values) {
+  state.shown = { ...values };
+  for (const [name, c] of Object.entries(ui.parameters)) {
+    if (!(name in values)) continue;
+    ui.values[name] = values[name];
+    c.updateDisplay();
+  }
+}
+
+// ---- editing ------------------------------------------------------------------------------------
+// Slider changes are merged while one request is in flight, so a drag sends as fast as the
+// server answers; all of one drag carry one gesture id and undo as one step.
+function coalescing(send) {
+  let pending = null;
+  let busy = false;
+  return (partial) => {
+    pending = { ...(pending || {}), ...partial };
+    if (busy) return;
+    busy = true;
+    (async () => {
+      while (pending) {
+        const next = pending;
+        pending = null;
+        try {
+          await send(next);
+        } catch (e) {
+          showError(e);
+        }
+      }
+      busy = false;
+    })();
+  };
+}
+function gesture() {
+  if (!state.gesture) state.gesture = `g${Date.now().toString(36)}-${++state.gestures}`;
+  return state.gesture;
+}
+function endGesture() {
+  state.gesture = null;
+}
+
+const sendParameters = coalescing(async (values) => {
+  const reply = await mutate('PATCH', '/parameters', values, { gesture: gesture() });
+  state.session.parameters = reply.parameters;
+  state.session.revision = reply.revision;
+  await refreshMesh();
+});
+
+function editParameter(name, value) {
+  state.plotted.add(name);
+  let values = { [name]: value };
+  if (!state.live && animated()) {
+    // Editing from a sampled frame starts from what the sliders show there.
+    values = { ...state.shown, [name]: value };
+    state.live = true;
+  }
+  state.shown[name] = value;
+  sendParameters(values);
+}
+
+const sendScene = coalescing(async (scene) => {
+  const reply = await mutate('PATCH', '/scene', scene, { gesture: gesture() });
+  state.session.scene = reply.scene;
+  viewport.setScene(reply.scene);
+  refreshServerImage();
+});
+
+function editScene() {
+  const l = ui.scene.light;
+  const m = ui.scene.material;
+  const scene = {
+    light: { position: [l.x, l.y, l.z], color: [...l.color], ambient: l.ambient },
+    material: { diffuse: [...m.diffuse], specular: [...m.specular], shininess: m.shininess },
+    background: [...ui.scene.background],
+  };
+  viewport.setScene({ ...state.session.scene, ...scene }); // immediate feedback
+  sendScene(scene);
+}
+
+// ---- frames and key frames ---------------------------------------------------------------------
+async function showFrameValues() {
+  const sampled = await api.get(api.sessionPath(`/parameters?frame=${state.frame}`));
+  setSliders(sampled.parameters);
+}
+
+const goToFrame = guarded('Going to the frame', async (frame) => {
+  state.frame = Math.max(0, Math.round(frame));
+  timeline.setFrame(state.frame);
+  curves.setFrame(state.frame);
+  updateCounter();
+  updateKeyButtons();
+  if (!animated()) return;
+  state.live = false;
+  await showFrameValues();
+  await refreshMesh();
+});
+
+function updateCounter() {
+  const end = animated() ? ` / ${lastKey()}` : '';
+  $('frame-counter').textContent = `frame ${state.frame}${end}`;
+}
+
+function updateKeyButtons() {
+  const here = keyFrames().includes(state.frame);
+  $('set-key').textContent = here ? '◆ Update key frame' : '◆ Set key frame';
+  $('delete-key').disabled = timeline.selected === null && !here;
+}
+
+const setKey = guarded('Setting the key frame', async () => {
+  const parameters = state.live || !animated() ? { ...state.session.parameters } : { ...state.shown };
+  const body = { parameters };
+  if ($('key-light').checked) body.light = true;
+  const f = state.frame;
+  const one = { gesture: `key-${Date.now().toString(36)}` }; // the key and the pose undo together
+  if (keyFrames().includes(f)) await mutate('PUT', `/keyframes/${f}`, body, one);
+  else await mutate('POST', '/keyframes', { frame: f, ...body }, one);
+  // The paper's workflow: pose, key, and the playhead moves on to where the next key goes;
+  // the view keeps the pose just keyed, ready to be changed.
+  if (!state.live && animated()) await mutate('PUT', '/parameters', parameters, one);
+  state.frame = f + state.framesBetween;
+  state.live = true;
+  await refreshState();
+});
+
+async function deleteKey(frame) {
+  await mutate('DELETE', `/keyframes/${frame}`);
+  timeline.selected = null;
+  await refreshState();
+}
+
+// ---- curves -------------------------------------------------------------------------------------
+function buildCurveChoice() {
+  const box = $('curve-choice');
+  box.replaceChildren();
+  for (const p of state.model.parameters) {
+    const label = document.createElement('label');
+    const input = Object.assign(document.createElement('input'), { type: 'checkbox', value: p.name });
+    input.checked = state.plotted.has(p.name);
+    const swatch = Object.assign(document.createElement('span'), { className: 'swatch' });
+    input.onchange = () => {
+      if (input.checked) state.plotted.add(p.name);
+      else state.plotted.delete(p.name);
+      scheduleCurves();
+    };
+    label.append(input, swatch, document.createTextNode(p.label));
+    label.dataset.curve = p.name;
+    box.append(label);
+  }
+}
+
+let curveTimer = null;
+function scheduleCurves() {
+  clearTimeout(curveTimer);
+  curveTimer = setTimeout(guarded('Plotting the curves', drawCurves), 120);
+}
+async function drawCurves() {
+  const names = state.model.parameters.map((p) => p.name).filter((n) => state.plotted.has(n));
+  const labels = Object.fromEntries(state.model.parameters.map((p) => [p.name, p.label]));
+  const order = names;
+  document.querySelectorAll('#curve-choice label').forEach((label) => {
+    const i = order.indexOf(label.dataset.curve);
+    label.classList.toggle('on', i >= 0);
+    label.querySelector('input').checked = i >= 0;
+    label.querySelector('.swatch').style.background = i >= 0 ? kCurveColors[i % kCurveColors.length] : 'transparent';
+  });
+  if (names.length === 0) return;
+  const to = viewLength();
+  const step = Math.max(0.25, to / 800);
+  const data = await api.get(
+    api.sessionPath(`/curves?parameters=${names.join(',')}&from=0&to=${to}&step=${step}`),
+  );
+  // Parameters of one range are plotted in their units; a mix of ranges as fractions of each
+  // one's range, so that a 0..1 smile is not flattened beside a 0..25° jaw.
+  const plotted = state.model.parameters.filter((p) => state.plotted.has(p.name));
+  const sameRange = plotted.every((p) => p.min === plotted[0].min && p.max === plotted[0].max);
+  if (!sameRange) {
+    for (const p of plotted) {
+      const scale = (v) => (v - p.min) / (p.max - p.min);
+      data.curves[p.name] = data.curves[p.name].map(scale);
+      data.keys[p.name] = data.keys[p.name].map(([f, v]) => [f, scale(v)]);
+    }
+  }
+  const range = sameRange ? [plotted[0].min, plotted[0].max] : [0, 1];
+  curves.set(data, names, labels, range, sameRange ? plotted[0].unit || '' : 'fraction of each range');
+  curves.setFrame(state.frame);
+}
+
+// ---- playback -----------------------------------------------------------------------------------
+async function prefetchClip() {
+  const revision = state.revision;
+  if (state.clip && state.clip.revision === revision) return state.clip;
+  const frames = lastKey() + 1;
+  const buffers = [];
+  for (let from = 0; from < frames; from += kClipChunk) {
+    const to = Math.min(frames - 1, from + kClipChunk - 1);
+    buffers.push(await api.get(api.sessionPath(`/clip?from=${from}&to=${to}&step=1`), { raw: 'arraybuffer' }));
+  }
+  // The sampled values too, so that the sliders follow the playback.
+  const names = state.model.parameters.map((p) => p.name);
+  const sampled = await api.get(api.sessionPath(`/curves?parameters=${names.join(',')}&from=0&to=${frames - 1}&step=1`));
+  state.clip = { revision, frames, buffers, values: sampled.curves };
+  return state.clip;
+}
+
+const play = guarded('Playing', async () => {
+  if (state.playing) return;
+  if (!animated()) throw new Error('set at least two key frames to play an animation');
+  $('play').disabled = true;
+  const clip = await prefetchClip();
+  $('play').disabled = false;
+  state.playing = true;
+  state.live = false;
+  const fps = state.session.animation.fps;
+  let start = state.frame >= clip.frames - 1 ? 0 : state.frame;
+  let t0 = performance.now();
+  const tick = (now) => {
+    if (!state.playing) return;
+    let f = start + Math.floor(((now - t0) / 1000) * fps);
+    if (f >= clip.frames) {
+      if ($('loop').checked) {
+        start = 0;
+        t0 = now;
+        f = 0;
+      } else {
+        f = clip.frames - 1;
+        state.playing = false;
+      }
+    }
+    if (f !== state.frame || !state.playing) {
+      state.frame = f;
+      viewport.setVertices(clip.buffers[Math.floor(f / kClipChunk)], f % kClipChunk);
+      setSliders(Object.fromEntries(Object.entries(clip.values).map(([name, values]) => [name, values[f]])));
+      timeline.setFrame(f);
+      curves.setFrame(f);
+      updateCounter();
+      refreshServerImage();
+    }
+    if (state.playing) requestAnimationFrame(tick);
+    else goToFrame(state.frame);
+  };
+  requestAnimationFrame(tick);
+});
+
+function stopPlayback() {
+  state.playing = false;
+}
+
+// ---- files --------------------------------------------------------------------------------------
+const saveAnimation = guarded('Saving the animation', async () => {
+  const text = await api.get(api.sessionPath('/animation'), { raw: 'text' });
+  const animation = JSON.parse(text);
+  delete animation.revision;
+  download(new Blob([JSON.stringify(animation, null, 2) + '\n'], { type: 'application/json' }), 'animation.json');
+});
+
+const loadAnimation = guarded('Loading the animation', async (file) => {
+  const text = await file.text();
+  try {
+    JSON.parse(text);
+  } catch (e) {
+    throw new Error(`${file.name} is not JSON (${e.message})`);
+  }
+  try {
+    await mutate('PUT', '/animation', text);
+  } catch (e) {
+    if (e instanceof ApiError && e.status === 422) throw new ApiError(422, e.problem, `${file.name} was not loaded:\n${e.message}`);
+    throw e;
+  }
+  state.frame = 0;
+  state.live = false;
+  await refreshState();
+  message(`Loaded ${file.name}.`, 'info');
+});
+
+const savePicture = guarded('Saving the picture', async () => {
+  const format = $('picture-format').value;
+  const frame = state.live || !animated() ? '' : `&frame=${state.frame}`;
+  const blob = await api.get(api.sessionPath(`/frame.${format}?width=640&height=640${frame}`), { raw: 'blob' });
+  download(blob, `mien-frame-${state.frame}.${format}`);
+});
+
+const exportGif = guarded('Exporting the GIF', async () => {
+  if (!animated()) throw new Error('set key frames first: the export renders the animation');
+  const button = $('export-gif');
+  const progress = $('export-progress');
+  button.disabled = true;
+  progress.hidden = false;
+  progress.value = 0;
+  try {
+    const job = await api.request('POST', api.sessionPath('/exports'), { body: { format: 'gif', width: 256, height: 256 } });
+    for (;;) {
+      const status = await api.get(`/jobs/${job.id}`);
+      progress.value = status.progress;
+      progress.title = `${status.frames_done} of ${status.frames_total} frames`;
+      if (status.state === 'done') break;
+      if (status.state === 'failed') throw new Error(status.error || 'the export failed');
+      await new Promise((resolve) => setTimeout(resolve, 250));
+    }
+    const blob = await api.get(`/jobs/${job.id}/result`, { raw: 'blob' });
+    download(blob, 'mien-animation.gif');
+  } finally {
+    button.disabled = false;
+    setTimeout(() => (progress.hidden = true), 1500);
+  }
+});
+
+// ---- undo / redo --------------------------------------------------------------------------------
+const step = (back) =>
+  guarded(back ? 'Undo' : 'Redo', async () => {
+    try {
+      await mutate('POST', back ? '/undo' : '/redo');
+    } catch (e) {
+      if (e instanceof ApiError && e.status === 409) {
+        message(back ? 'Nothing to undo.' : 'Nothing to redo.', 'info', 2);
+        return;
+      }
+      throw e;
+    }
+    await refreshState();
+  });
+const undo = step(true);
+const redo = step(false);
+
+// ---- wiring -------------------------------------------------------------------------------------
+function wire() {
+  $('new-session').onclick = guarded('Starting a session', () => startSession({ fresh: true }));
+  $('undo').onclick = undo;
+  $('redo').onclick = redo;
+  $('mode').onchange = guarded('Changing the mode', async () => {
+    const reply = await mutate('PATCH', '/scene', { mode: $('mode').value });
+    state.session.scene = reply.scene;
+    viewport.setScene(reply.scene);
+    refreshServerImage();
+  });
+  $('server-render').onchange = () => {
+    $('server-view').hidden = !$('server-render').checked;
+    refreshServerImage();
+  };
+  $('save-animation').onclick = saveAnimation;
+  $('load-animation').onchange = (e) => {
+    const file = e.target.files[0];
+    e.target.value = '';
+    if (file) loadAnimation(file);
+  };
+  $('save-picture').onclick = savePicture;
+  $('export-gif').onclick = exportGif;
+  $('play').onclick = play;
+  $('pause').onclick = () => stopPlayback();
+  $('stop').onclick = () => {
+    stopPlayback();
+    goToFrame(0);
+  };
+  $('set-key').onclick = setKey;
+  $('delete-key').onclick = guarded('Deleting the key frame', () =>
+    deleteKey(timeline.selected !== null ? timeline.selected : state.frame),
+  );
+  document.addEventListener('keydown', (e) => {
+    const typing = ['INPUT', 'SELECT', 'TEXTAREA'].includes(e.target.tagName);
+    const mod = e.ctrlKey || e.metaKey;
+    if (mod && e.key.toLowerCase() === 'z') {
+      if (typing && e.target.type === 'text') return;
+      e.preventDefault();
+      (e.shiftKey ? redo : undo)();
+    } else if (mod && e.key.toLowerCase() === 'y') {
+      e.preventDefault();
+      redo();
+    } else if (typing) {
+      return;
+    } else if (e.key === ' ') {
+      e.preventDefault();
+      if (state.playing) stopPlayback();
+      else play();
+    } else if (e.key === 'k' || e.key === 'K') {
+      setKey();
+    } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+      goToFrame(state.frame + (e.key === 'ArrowLeft' ? -1 : 1));
+    } else if (e.key === 'Delete' && timeline.selected !== null) {
+      deleteKey(timeline.selected).catch((err) => showError(err, 'Deleting the key frame'));
+    }
+  });
+}
+
+async function main() {
+  const [model, presets, mesh] = await Promise.all([
+    api.get('/model'),
+    api.get('/expressions'),
+    api.get('/model/mesh'),
+  ]);
+  state.model = model;
+  state.presets = presets.expressions;
+  viewport.setModel(mesh, model.bounds);
+  buildControls();
+  buildCurveChoice();
+  wire();
+  await startSession();
+  document.body.dataset.ready = 'true'; // for tests and scripts: the editor is up
+}
+
+main().catch((e) => showError(e, 'Starting the editor'));

@@ -1,0 +1,174 @@
+// The timeline: frame ruler, key frames as diamonds, and the playhead. Click or drag on the
+// ruler to scrub; drag a key to move it; click selects; double-click jumps to it; the keyboard
+// steps frames (←/→, Home/End) and deletes the selected key (Delete).
+
+const kKeyRadius = 6;
+
+export class Timeline {
+  // callbacks: onScrub(frame), onSelect(frame|null), onMoveKey(from, to), onDeleteKey(frame)
+  constructor(canvas, callbacks) {
+    this.canvas = canvas;
+    this.cb = callbacks;
+    this.keys = [];
+    this.frame = 0;
+    this.selected = null;
+    this.length = 50;
+    this.drag = null;
+    new ResizeObserver(() => this.draw()).observe(canvas);
+    canvas.addEventListener('pointerdown', (e) => this.pointerDown(e));
+    canvas.addEventListener('pointermove', (e) => this.pointerMove(e));
+    canvas.addEventListener('pointerup', (e) => this.pointerUp(e));
+    canvas.addEventListener('dblclick', (e) => {
+      const key = this.keyAt(e.offsetX, e.offsetY);
+      if (key !== null) this.cb.onScrub(key);
+    });
+    canvas.addEventListener('keydown', (e) => this.keyDown(e));
+  }
+
+  set(keys, frame, length) {
+    this.keys = keys;
+    this.frame = frame;
+    this.length = Math.max(10, length);
+    if (this.selected !== null && !keys.includes(this.selected)) this.selected = null;
+    this.draw();
+  }
+
+  setFrame(frame) {
+    this.frame = frame;
+    this.draw();
+  }
+
+  select(frame) {
+    this.selected = frame;
+    this.cb.onSelect(frame);
+    this.draw();
+  }
+
+  get margin() {
+    return 16;
+  }
+  xOf(frame) {
+    const w = this.canvas.clientWidth - 2 * this.margin;
+    return this.margin + (frame / this.length) * w;
+  }
+  frameOf(x) {
+    const w = this.canvas.clientWidth - 2 * this.margin;
+    return Math.round(Math.min(this.length, Math.max(0, ((x - this.margin) / w) * this.length)));
+  }
+  keyAt(x, y) {
+    const keyY = this.canvas.clientHeight * 0.62;
+    let best = null;
+    for (const k of this.keys) {
+      const d = Math.hypot(this.xOf(k) - x, keyY - y);
+      if (d <= kKeyRadius + 3 && (best === null || d < Math.abs(this.xOf(best) - x))) best = k;
+    }
+    return best;
+  }
+
+  pointerDown(e) {
+    this.canvas.focus();
+    this.canvas.setPointerCapture(e.pointerId);
+    const key = this.keyAt(e.offsetX, e.offsetY);
+    if (key !== null) {
+      this.select(key);
+      this.drag = { key, to: key, moved: false };
+    } else {
+      this.drag = { scrub: true };
+      this.cb.onScrub(this.frameOf(e.offsetX));
+    }
+  }
+  pointerMove(e) {
+    if (!this.drag) return;
+    const f = this.frameOf(e.offsetX);
+    if (this.drag.scrub) {
+      if (f !== this.frame) this.cb.onScrub(f);
+    } else if (f !== this.drag.to && !(this.keys.includes(f) && f !== this.drag.key)) {
+      this.drag.to = f;
+      this.drag.moved = true;
+      this.draw();
+    }
+  }
+  pointerUp() {
+    const drag = this.drag;
+    this.drag = null;
+    if (drag && drag.moved && drag.to !== drag.key) {
+      this.selected = drag.to;
+      this.cb.onMoveKey(drag.key, drag.to);
+    }
+    this.draw();
+  }
+  keyDown(e) {
+    if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+      this.cb.onScrub(Math.max(0, this.frame + (e.key === 'ArrowLeft' ? -1 : 1)));
+    } else if (e.key === 'Home') {
+      this.cb.onScrub(0);
+    } else if (e.key === 'End') {
+      this.cb.onScrub(this.keys.length ? this.keys[this.keys.length - 1] : 0);
+    } else if ((e.key === 'Delete' || e.key === 'Backspace') && this.selected !== null) {
+      this.cb.onDeleteKey(this.selected);
+    } else {
+      return;
+    }
+    e.preventDefault();
+    e.stopPropagation();
+  }
+
+  draw() {
+    const c = this.canvas;
+    const ratio = window.devicePixelRatio || 1;
+    const w = c.clientWidth;
+    const h = c.clientHeight;
+    if (c.width !== Math.round(w * ratio) || c.height !== Math.round(h * ratio)) {
+      c.width = Math.round(w * ratio);
+      c.height = Math.round(h * ratio);
+    }
+    const g = c.getContext('2d');
+    g.setTransform(ratio, 0, 0, ratio, 0, 0);
+    g.clearRect(0, 0, w, h);
+    g.fillStyle = '#1d2024';
+    g.fillRect(0, 0, w, h);
+    // Ruler: a tick per frame when they fit, labels every "nice" step.
+    const pxPerFrame = (w - 2 * this.margin) / this.length;
+    const labelStep = [1, 2, 5, 10, 20, 25, 50, 100, 200, 500, 1000].find((s) => s * pxPerFrame >= 40) || 1000;
+    g.strokeStyle = '#3a4047';
+    g.fillStyle = '#8d96a0';
+    g.font = '10px system-ui, sans-serif';
+    g.textAlign = 'center';
+    for (let f = 0; f <= this.length; f++) {
+      if (pxPerFrame < 4 && f % labelStep !== 0) continue;
+      const x = Math.round(this.xOf(f)) + 0.5;
+      const major = f % labelStep === 0;
+      g.beginPath();
+      g.moveTo(x, major ? 14 : 18);
+      g.lineTo(x, 22);
+      g.stroke();
+      if (major) g.fillText(String(f), x, 11);
+    }
+    // Keys.
+    const keyY = h * 0.62;
+    const shown = this.keys.map((k) => (this.drag && this.drag.key === k ? this.drag.to : k));
+    shown.forEach((k, i) => {
+      const x = this.xOf(k);
+      const selected = this.keys[i] === this.selected;
+      g.fillStyle = selected ? '#e3a76f' : '#c9ced4';
+      g.strokeStyle = selected ? '#fff' : '#1d2024';
+      g.beginPath();
+      g.moveTo(x, keyY - kKeyRadius);
+      g.lineTo(x + kKeyRadius, keyY);
+      g.lineTo(x, keyY + kKeyRadius);
+      g.lineTo(x - kKeyRadius, keyY);
+      g.closePath();
+      g.fill();
+      g.stroke();
+    });
+    // Playhead.
+    const x = Math.round(this.xOf(this.frame)) + 0.5;
+    g.strokeStyle = '#e3a76f';
+    g.lineWidth = 2;
+    g.beginPath();
+    g.moveTo(x, 0);
+    g.lineTo(x, h);
+    g.stroke();
+    g.lineWidth = 1;
+  }
+}

@@ -1,0 +1,149 @@
+// The WebGL view: the server's mesh (rest UVs, indices and surfaces once; deformed positions
+// and normals per frame), orbit and zoom, the four render modes, and the session's light and
+// material. Colours are used as the server's renderer uses them (no sRGB conversion), so the two
+// views can be compared side by side.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+THREE.ColorManagement.enabled = false;
+
+const kFieldOfView = 22; // degrees, as the server's camera
+
+export class Viewport {
+  constructor(container) {
+    this.container = container;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
+    container.append(this.renderer.domElement);
+
+    this.scene = new THREE.Scene();
+    this.camera = new THREE.PerspectiveCamera(kFieldOfView, 1, 1, 1000);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.enableDamping = false;
+    this.controls.addEventListener('change', () => this.draw());
+
+    // Light intensities of π undo three.js's 1/π Lambert factor: albedo × N·L as on the server.
+    this.light = new THREE.PointLight(0xffffff, Math.PI, 0, 0);
+    this.ambient = new THREE.AmbientLight(0xffffff, 0.28 * Math.PI);
+    this.scene.add(this.light, this.ambient);
+
+    this.mode = 'smooth';
+    this.materials = [];
+    this.pending = false;
+    new ResizeObserver(() => this.resize()).observe(container);
+  }
+
+  // mesh: GET /api/v1/model/mesh; bounds: GET /api/v1/model's bounds.
+  setModel(mesh, bounds) {
+    const geometry = new THREE.BufferGeometry();
+    this.vertexCount = mesh.vertices;
+    geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(mesh.positions), 3));
+    geometry.setAttribute('normal', new THREE.BufferAttribute(new Float32Array(mesh.normals), 3));
+    geometry.setAttribute('uv', new THREE.BufferAttribute(new Float32Array(mesh.uvs), 2));
+    geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(mesh.indices), 1));
+    this.skinColor = mesh.skin_color;
+    this.surfaces = mesh.surfaces;
+    const loader = new THREE.TextureLoader();
+    this.materials = mesh.surfaces.map((surface, i) => {
+      geometry.addGroup(surface.first_index, surface.index_count, i);
+      const material = new THREE.MeshPhongMaterial({ side: THREE.DoubleSide });
+      if (surface.material.texture) {
+        material.userData.texture = loader.load(surface.material.texture, (t) => {
+          t.colorSpace = THREE.NoColorSpace;
+          this.draw();
+        });
+        material.userData.texture.flipY = false; // glTF UV convention
+      }
+      return material;
+    });
+    this.mesh = new THREE.Mesh(geometry, this.materials);
+    this.mesh.frustumCulled = false; // the deformed mesh moves; its rest bounds would be wrong
+    this.scene.add(this.mesh);
+
+    const center = new THREE.Vector3().fromArray(bounds.min).add(new THREE.Vector3().fromArray(bounds.max)).multiplyScalar(0.5);
+    const extent = new THREE.Vector3().fromArray(bounds.max).sub(new THREE.Vector3().fromArray(bounds.min)).multiplyScalar(0.5);
+    const radius = Math.max(extent.x, extent.y) * 1.25;
+    const distance = radius / Math.tan(THREE.MathUtils.degToRad(kFieldOfView) / 2) + (bounds.max[2] - center.z);
+    this.camera.position.set(center.x, center.y, center.z + distance);
+    this.camera.near = distance * 0.05;
+    this.camera.far = distance * 10;
+    this.camera.updateProjectionMatrix();
+    this.controls.target.copy(center);
+    this.controls.minDistance = distance * 0.3;
+    this.controls.maxDistance = distance * 4;
+    this.controls.update();
+    this.draw();
+  }
+
+  // buffer: f32 positions then normals (GET …/mesh?format=f32, or one frame of …/clip).
+  setVertices(buffer, frame = 0) {
+    const n = this.vertexCount * 3;
+    const floats = new Float32Array(buffer, frame * n * 8, n * 2);
+    const geometry = this.mesh.geometry;
+    geometry.attributes.position.array.set(floats.subarray(0, n));
+    geometry.attributes.normal.array.set(floats.subarray(n, 2 * n));
+    geometry.attributes.position.needsUpdate = true;
+    geometry.attributes.normal.needsUpdate = true;
+    this.draw();
+  }
+
+  setMode(mode) {
+    this.mode = mode;
+    this.applyMaterials();
+  }
+
+  // scene: the session's scene (light, material, background).
+  setScene(scene) {
+    this.sceneState = scene;
+    const [x, y, z] = scene.light.position;
+    this.light.position.set(x, y, z);
+    this.light.color.setRGB(...scene.light.color);
+    this.ambient.intensity = scene.light.ambient * Math.PI;
+    this.renderer.setClearColor(new THREE.Color(...scene.background), 1);
+    this.mode = scene.mode;
+    this.applyMaterials();
+  }
+
+  applyMaterials() {
+    if (!this.surfaces || !this.sceneState) return;
+    const s = this.sceneState;
+    this.surfaces.forEach((surface, i) => {
+      const m = this.materials[i];
+      const base = surface.material.color;
+      // A skin-tinted surface takes the scene's diffuse colour relative to the skin colour.
+      const tint = surface.material.skin_tinted
+        ? s.material.diffuse.map((d, c) => d / Math.max(this.skinColor[c], 1e-3))
+        : [1, 1, 1];
+      const textured = this.mode === 'textured' && m.userData.texture;
+      m.map = textured ? m.userData.texture : null;
+      const albedo = textured ? tint : base.map((b, c) => b * tint[c]);
+      m.color.setRGB(...albedo);
+      m.specular.setRGB(...s.material.specular.map((v) => v * surface.material.specular));
+      m.shininess = s.material.shininess;
+      m.flatShading = this.mode === 'flat' || this.mode === 'wireframe';
+      m.wireframe = this.mode === 'wireframe';
+      m.needsUpdate = true;
+    });
+    this.draw();
+  }
+
+  resize() {
+    const { clientWidth: w, clientHeight: h } = this.container;
+    if (w === 0 || h === 0) return;
+    this.renderer.setSize(w, h, true);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.draw();
+  }
+
+  // Draws on the next animation frame (several changes in one frame draw once).
+  draw() {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => {
+      this.pending = false;
+      if (this.mesh) this.renderer.render(this.scene, this.camera);
+    });
+  }
+}
