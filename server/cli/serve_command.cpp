@@ -25,7 +25,9 @@ struct ServeOptions {
   int port = 8080;
   std::string data = "./var";
   std::string web;
-  int threads = 8;
+  // One per open connection: an editor tab holds one for its event stream and a few kept-alive
+  // ones (Chromium opens up to six per host), so a handful would starve with two tabs.
+  int threads = 64;
   int render_workers = 2;
   std::string api_key;
   std::string cors_origin;

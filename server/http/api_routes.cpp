@@ -22,8 +22,11 @@ using sessions::Session;
 // Limits on what one response may hold: a clip of positions and normals (64 MiB) and curve samples.
 constexpr size_t kMaxClipBytes = size_t(64) << 20;
 constexpr size_t kMaxCurveSamples = 100000;
-// A comment line on an idle event stream this often.
-constexpr auto kHeartbeat = std::chrono::seconds(10);
+// A comment line on an idle event stream this often. It is also how a stream finds its client
+// gone (the second write after a close fails), which frees the thread it holds: keep it short.
+constexpr auto kHeartbeat = std::chrono::seconds(3);
+// The longest a GET …/mesh?after= waits for a newer revision before answering with the current one.
+constexpr auto kLongPoll = std::chrono::seconds(10);
 
 std::string etag_of(int64_t revision) {
   return "\"r" + std::to_string(revision) + "\"";
@@ -743,7 +746,21 @@ class Api {
 
   // Positions and normals at frames `from`, `from + step`, … ≤ `to` (one frame without an animation).
   Response session_mesh(const Request& request, bool clip) {
-    const auto s = read_session(request);
+    // ?after=R waits (up to kLongPoll) for a revision newer than R: an editor sends a change and
+    // asks for the mesh it makes at the same time, one round trip instead of two.
+    double after = -1;
+    if (auto bad = query_number(request, "after", 0, 9e15, after)) return validation_problem({{"/after", *bad}});
+    if (after >= 0 && after != std::floor(after)) return validation_problem({{"/after", "must be a whole revision"}});
+    std::shared_ptr<sessions::Listener> listener;
+    if (after >= 0 && !clip) listener = c_.sessions->listen(request.path_parameters.at("id"));
+    auto s = read_session(request);
+    const auto deadline = std::chrono::steady_clock::now() + kLongPoll;
+    while (listener && s.ok() && double(s->revision) <= after && std::chrono::steady_clock::now() < deadline &&
+           !listener->closed()) {
+      listener->next(
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+      s = read_session(request);
+    }
     if (!s.ok()) return s.error();
     std::vector<FieldError> errors;
     double frame = 0, from = 0, to = s->animation.last_frame(), step = 1;
@@ -1224,7 +1241,7 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
       [](Api& a, const Request& r) { return a.history_step(r, true); });
   add("POST", session + "/redo", "Redo what was undone",
       [](Api& a, const Request& r) { return a.history_step(r, false); });
-  add("GET", session + "/mesh", "Deformed positions and normals (?frame=&format=json|f32)",
+  add("GET", session + "/mesh", "Deformed positions and normals (?frame=&format=json|f32&after=revision)",
       [](Api& a, const Request& r) { return a.session_mesh(r, false); });
   add("GET", session + "/clip", "Many frames' positions and normals (?from=&to=&step=, f32)",
       [](Api& a, const Request& r) { return a.session_mesh(r, true); });

@@ -441,6 +441,36 @@ TEST_F(Api, MeshesClipsAndCurves) {
   EXPECT_EQ(c.Get(base + "/curves?parameters=nose", s.auth())->status, 422);
 }
 
+// ?after=R waits for the next revision, so a client can send a change and fetch its mesh at once.
+TEST_F(Api, MeshAfterARevisionWaitsForTheChange) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  const std::string rest = c.Get(base + "/mesh?format=f32", s.auth())->body;
+  // Already newer: at once.
+  auto now = c.Get(base + "/mesh?format=f32&after=0", s.auth());
+  ASSERT_EQ(now->status, 200);
+  EXPECT_EQ(now->get_header_value("ETag"), "\"r1\"");
+  // Not yet: the answer waits for the PATCH sent a moment later, and shows it.
+  std::thread patch([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    httplib::Client other("127.0.0.1", server->port());
+    other.Patch(base + "/parameters", s.auth(), R"({"jawangle": 18})", "application/json");
+  });
+  const auto started = std::chrono::steady_clock::now();
+  auto waited = c.Get(base + "/mesh?format=f32&after=1", s.auth());
+  const auto took = std::chrono::steady_clock::now() - started;
+  patch.join();
+  ASSERT_EQ(waited->status, 200);
+  EXPECT_EQ(waited->get_header_value("ETag"), "\"r2\"");
+  EXPECT_NE(waited->body, rest);
+  EXPECT_GE(took, std::chrono::milliseconds(250));
+  EXPECT_LT(took, std::chrono::seconds(5));
+  EXPECT_EQ(c.Get(base + "/mesh?after=-1", s.auth())->status, 422);
+  EXPECT_EQ(c.Get(base + "/mesh?after=1.5", s.auth())->status, 422);
+  // The token is still checked.
+  EXPECT_EQ(c.Get(base + "/mesh?after=99")->status, 401);
+}
+
 // A slider drag sends many changes with one X-Mien-Gesture: they undo as one step.
 TEST_F(Api, ChangesOfOneGestureUndoAsOneStep) {
   const Created s = create(c);

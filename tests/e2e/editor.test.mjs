@@ -2,11 +2,12 @@
 // real `mien serve`. Screenshots of the main states go to test-artifacts/e2e/.
 //   node --test tests/e2e/         (needs build/bin/mien, web/node_modules, tests/node_modules)
 import assert from 'node:assert/strict';
-import { readFileSync, writeFileSync, mkdtempSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 import {
+  artifacts,
   canvasThumb,
   curveCanvas,
   dragSlider,
@@ -374,6 +375,62 @@ describe('the editor', () => {
     });
     await page.locator('#redo').click();
     await until(async () => (await parameters(page)).smile < 0);
+    await finish(t);
+  });
+
+  // Speed is measured here and recorded in docs/performance.md, not asserted (a loaded CI machine
+  // must not turn it red); what is asserted is that the measurements are complete.
+  test('measures slider edit → redrawn face latency and dropped frames over 300 frames at 30 fps', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const slider = await page.locator('[data-parameter=jawangle] .slider').boundingBox();
+    const y = slider.y + slider.height / 2;
+    await page.mouse.move(slider.x + 2, y);
+    await page.mouse.down();
+    for (let i = 1; i <= 60; i++) {
+      await page.mouse.move(slider.x + 2 + ((slider.width - 4) * (i % 30)) / 30, y);
+      await page.waitForTimeout(40); // a hand moving the slider: an input event every 40 ms
+    }
+    await page.mouse.up();
+    await page.waitForTimeout(500);
+    const latencies = await page.evaluate(() => window.mien.stats.editLatencies);
+    assert.ok(latencies.length >= 10, `${latencies.length} edits measured`);
+    const sorted = [...latencies].sort((a, b) => a - b);
+    const at = (q) => sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
+
+    const session = await sessionOf(page);
+    await fetch(`${server.base}/api/v1/sessions/${session.id}/animation`, {
+      method: 'PUT',
+      headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${session.token}` },
+      body: JSON.stringify({
+        format: 'mien-animation',
+        version: 1,
+        fps: 30,
+        interpolation: 'cardinal',
+        keyframes: [
+          { frame: 0, parameters: { jawangle: 0, yangle: -30 } },
+          { frame: 150, parameters: { jawangle: 20, yangle: 30 } },
+          { frame: 299, parameters: { jawangle: 0, yangle: -30 } },
+        ],
+      }),
+    });
+    await until(async () => (await page.locator('#frame-counter').textContent()).includes('/ 299'));
+    await page.locator('#loop').uncheck();
+    await page.locator('#stop').click();
+    await page.locator('#play').click();
+    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 299 / 299', {
+      ms: 60000,
+      what: 'the 300 frames to play',
+    });
+    const playback = await page.evaluate(() => window.mien.stats.playback);
+    assert.equal(playback.shown + playback.dropped, 300, JSON.stringify(playback));
+    const measured = {
+      slider_edit_to_redraw_ms: { edits: latencies.length, p50: at(0.5), p95: at(0.95), max: sorted.at(-1) },
+      playback_300_frames_at_30fps: playback,
+    };
+    mkdirSync(artifacts, { recursive: true });
+    writeFileSync(join(artifacts, 'measurements.json'), JSON.stringify(measured, null, 2) + '\n');
+    console.log(`editor measurements: ${JSON.stringify(measured)}`);
     await finish(t);
   });
 

@@ -72,9 +72,19 @@ const state = {
   plotted: new Set(['jawangle']),
   gesture: null,
   gestures: 0,
+  meshRevision: 0, // the session revision the view shows
+  editAt: null, // when the oldest slider edit not yet sent was made
+  appliedEditAt: null, // … and the oldest one the server has but the view does not show yet
 };
 
+// Measurements the e2e tests read (window.mien.stats): slider edit → redrawn face, in ms, and
+// frames skipped during playback.
+const stats = { editLatencies: [], playback: { shown: 0, dropped: 0, gaps: [] } };
+window.mien = { stats };
+const debug = window.mien;
+
 const viewport = new Viewport($('webgl-view'));
+debug.viewport = viewport; // for the console and the benchmarks
 const curves = new CurvePanel($('curve-plot'));
 const timeline = new Timeline($('timeline'), {
   onScrub: (f) => goToFrame(f),
@@ -182,6 +192,15 @@ async function refreshState({ keepSliders = false } = {}) {
 }
 
 // ---- the mesh and the server's frame ------------------------------------------------------------
+const revisionOf = (response) => Number((/r(\d+)/.exec(response.headers.get('ETag') || '') || [0, 0])[1]);
+
+// Shows a fetched mesh; state.meshRevision keeps a late answer from replacing a newer one.
+function showMesh({ revision, buffer }) {
+  state.meshRevision = revision;
+  viewport.setVertices(buffer);
+  refreshServerImage();
+}
+
 let meshBusy = false;
 let meshAgain = false;
 async function refreshMesh() {
@@ -193,10 +212,12 @@ async function refreshMesh() {
   try {
     do {
       meshAgain = false;
+      const editedAt = state.appliedEditAt; // the first slider edit this mesh shows, if any
+      state.appliedEditAt = null;
       const query = state.live || !animated() ? '' : `&frame=${state.frame}`;
-      const buffer = await api.get(api.sessionPath(`/mesh?format=f32${query}`), { raw: 'arraybuffer' });
-      viewport.setVertices(buffer);
-      refreshServerImage();
+      const response = await api.get(api.sessionPath(`/mesh?format=f32${query}`), { raw: 'response' });
+      showMesh({ revision: revisionOf(response), buffer: await response.arrayBuffer() });
+      if (editedAt !== null) viewport.drawn().then(() => stats.editLatencies.push(performance.now() - editedAt));
     } while (meshAgain);
   } catch (e) {
     showError(e, 'Fetching the mesh');
@@ -260,6 +281,7 @@ function buildControls() {
       const range = p.max - p.min;
       const c = folder
         .add(ui.values, p.name, p.min, p.max, range > 10 ? 0.5 : 0.01)
+        .decimals(range > 10 ? 1 : 2)
         .name(p.label)
         .onChange((v) => editParameter(p.name, v))
         .onFinishChange(() => endGesture());
@@ -439,14 +461,14 @@ function setSliders(values) {
 // ---- editing ------------------------------------------------------------------------------------
 // Slider changes are merged while one request is in flight, so a drag sends as fast as the
 // server answers; all of one drag carry one gesture id and undo as one step.
+// `.settled()` resolves once everything pushed so far has been sent.
 function coalescing(send) {
   let pending = null;
-  let busy = false;
-  return (partial) => {
+  let running = null;
+  const push = (partial) => {
     pending = { ...(pending || {}), ...partial };
-    if (busy) return;
-    busy = true;
-    (async () => {
+    if (running) return;
+    running = (async () => {
       while (pending) {
         const next = pending;
         pending = null;
@@ -456,9 +478,11 @@ function coalescing(send) {
           showError(e);
         }
       }
-      busy = false;
+      running = null;
     })();
   };
+  push.settled = () => running || Promise.resolve();
+  return push;
 }
 function gesture() {
   if (!state.gesture) state.gesture = `g${Date.now().toString(36)}-${++state.gestures}`;
@@ -468,14 +492,41 @@ function endGesture() {
   state.gesture = null;
 }
 
+// Each batch is a PATCH and, at the same time, a GET of the mesh "after" the revision we know:
+// the server answers it as soon as the PATCH lands, so the face is redrawn one round trip after
+// the edit instead of two. The next batch does not wait for the mesh.
 const sendParameters = coalescing(async (values) => {
-  const reply = await mutate('PATCH', '/parameters', values, { gesture: gesture() });
+  const editedAt = state.editAt;
+  state.editAt = null;
+  const cancel = new AbortController();
+  const meshed = api
+    .get(api.sessionPath(`/mesh?format=f32&after=${state.revision}`), { raw: 'response', signal: cancel.signal })
+    .then(async (response) => ({ revision: revisionOf(response), buffer: await response.arrayBuffer() }))
+    .catch(() => null); // a failed PATCH cancels it; a failed GET falls back to refreshMesh below
+  let reply;
+  try {
+    reply = await mutate('PATCH', '/parameters', values, { gesture: gesture() });
+  } catch (e) {
+    cancel.abort();
+    throw e;
+  }
   state.session.parameters = reply.parameters;
   state.session.revision = reply.revision;
-  await refreshMesh();
+  meshed.then((mesh) => {
+    if (!state.live) return;
+    if (!mesh || mesh.revision < reply.revision) {
+      // Another change came first (that mesh is older than ours): fetch ours.
+      if (state.appliedEditAt === null) state.appliedEditAt = editedAt;
+      refreshMesh();
+    } else if (mesh.revision > state.meshRevision) {
+      showMesh(mesh);
+      if (editedAt !== null) viewport.drawn().then(() => stats.editLatencies.push(performance.now() - editedAt));
+    }
+  });
 });
 
 function editParameter(name, value) {
+  if (state.editAt === null) state.editAt = performance.now();
   state.plotted.add(name);
   let values = { [name]: value };
   if (!state.live && animated()) {
@@ -536,6 +587,7 @@ function updateKeyButtons() {
 }
 
 const setKey = guarded('Setting the key frame', async () => {
+  await sendParameters.settled(); // a value typed just before pressing K belongs in the key
   const parameters = state.live || !animated() ? { ...state.session.parameters } : { ...state.shown };
   const body = { parameters };
   if ($('key-light').checked) body.light = true;
@@ -641,24 +693,45 @@ const play = guarded('Playing', async () => {
   state.live = false;
   const fps = state.session.animation.fps;
   let start = state.frame >= clip.frames - 1 ? 0 : state.frame;
-  let t0 = performance.now();
+  // The clock starts when the first frame is on screen: its draw may be slow (a new clip buffer),
+  // and counting from before it would skip frames at once.
+  let t0 = null;
+  let shownFrame = null;
+  let slidersAt = 0;
+  stats.playback = { shown: 0, dropped: 0, gaps: [] }; // gaps: frames that came after a drop
   const tick = (now) => {
     if (!state.playing) return;
-    let f = start + Math.floor(((now - t0) / 1000) * fps);
+    let f = start;
+    if (shownFrame !== null) {
+      if (t0 === null) t0 = now;
+      f = start + Math.max(0, Math.floor(((now - t0) / 1000) * fps));
+    }
     if (f >= clip.frames) {
       if ($('loop').checked) {
         start = 0;
         t0 = now;
         f = 0;
+        shownFrame = -1;
       } else {
         f = clip.frames - 1;
         state.playing = false;
       }
     }
-    if (f !== state.frame || !state.playing) {
+    if (f !== shownFrame) {
+      // A frame that was due but never drawn: the display fell behind the clip.
+      if (shownFrame !== null && f > shownFrame + 1) {
+        stats.playback.dropped += f - shownFrame - 1;
+        stats.playback.gaps.push(f);
+      }
+      stats.playback.shown += 1;
+      shownFrame = f;
       state.frame = f;
       viewport.setVertices(clip.buffers[Math.floor(f / kClipChunk)], f % kClipChunk);
-      setSliders(Object.fromEntries(Object.entries(clip.values).map(([name, values]) => [name, values[f]])));
+      // The sliders follow at 10 Hz: enough to read, and the DOM work stays off most frames.
+      if (now - slidersAt > 100 || !state.playing) {
+        slidersAt = now;
+        setSliders(Object.fromEntries(Object.entries(clip.values).map(([name, values]) => [name, values[f]])));
+      }
       timeline.setFrame(f);
       curves.setFrame(f);
       updateCounter();

@@ -54,14 +54,22 @@ export class CurvePanel {
       data,
       this.container,
     );
+    this.playhead = document.createElement('div');
+    this.playhead.className = 'playhead';
+    this.plot.over.append(this.playhead);
+    this.setFrame(this.frame);
   }
 
+  // The playhead is an element over the plot, moved without redrawing the curves (playback
+  // moves it every frame).
   setFrame(frame) {
     this.frame = frame;
-    if (this.plot) this.plot.redraw(false, false);
+    if (!this.plot) return;
+    const x = this.plot.valToPos(frame, 'x');
+    this.playhead.style.transform = `translateX(${Math.round(x)}px)`;
   }
 
-  // Key markers (hollow circles at each key of each plotted curve) and the playhead.
+  // Key markers: hollow circles at each key of each plotted curve.
   decorate(u) {
     const g = u.ctx;
     const ratio = window.devicePixelRatio || 1;
@@ -79,13 +87,6 @@ export class CurvePanel {
         g.stroke();
       }
     });
-    const x = u.valToPos(this.frame, 'x', true);
-    g.strokeStyle = '#e3a76f';
-    g.lineWidth = 1.5 * ratio;
-    g.beginPath();
-    g.moveTo(x, u.bbox.top);
-    g.lineTo(x, u.bbox.top + u.bbox.height);
-    g.stroke();
     g.restore();
   }
 
@@ -94,6 +95,8 @@ export class CurvePanel {
   }
 
   resize() {
-    if (this.plot) this.plot.setSize(this.size());
+    if (!this.plot) return;
+    this.plot.setSize(this.size());
+    this.setFrame(this.frame);
   }
 }

@@ -14,6 +14,10 @@ export class Timeline {
     this.selected = null;
     this.length = 50;
     this.drag = null;
+    // The playhead is an element over the canvas, moved without redrawing it.
+    this.playhead = document.createElement('div');
+    this.playhead.className = 'playhead';
+    canvas.parentElement.append(this.playhead);
     new ResizeObserver(() => this.draw()).observe(canvas);
     canvas.addEventListener('pointerdown', (e) => this.pointerDown(e));
     canvas.addEventListener('pointermove', (e) => this.pointerMove(e));
@@ -35,7 +39,7 @@ export class Timeline {
 
   setFrame(frame) {
     this.frame = frame;
-    this.draw();
+    this.playhead.style.transform = `translateX(${Math.round(this.xOf(frame)) - 1}px)`;
   }
 
   select(frame) {
@@ -161,14 +165,6 @@ export class Timeline {
       g.fill();
       g.stroke();
     });
-    // Playhead.
-    const x = Math.round(this.xOf(this.frame)) + 0.5;
-    g.strokeStyle = '#e3a76f';
-    g.lineWidth = 2;
-    g.beginPath();
-    g.moveTo(x, 0);
-    g.lineTo(x, h);
-    g.stroke();
-    g.lineWidth = 1;
+    this.setFrame(this.frame);
   }
 }

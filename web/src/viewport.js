@@ -9,10 +9,24 @@ THREE.ColorManagement.enabled = false;
 
 const kFieldOfView = 22; // degrees, as the server's camera
 
+// True when WebGL runs on a CPU rasterizer (SwiftShader, llvmpipe: headless browsers, machines
+// without a GPU). There 4× MSAA costs more than a whole frame at 30 fps (13 of 34 ms measured
+// with SwiftShader on two cores), so the view is drawn without it.
+function softwareRenderer() {
+  const gl = document.createElement('canvas').getContext('webgl2');
+  if (!gl) return false;
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+  gl.getExtension('WEBGL_lose_context')?.loseContext();
+  return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+}
+
 export class Viewport {
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.software = softwareRenderer();
+    // preserveDrawingBuffer: the canvas can be read back (tests, screenshots) after a draw.
+    this.renderer = new THREE.WebGLRenderer({ antialias: !this.software, preserveDrawingBuffer: true });
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
     container.append(this.renderer.domElement);
@@ -144,6 +158,15 @@ export class Viewport {
     requestAnimationFrame(() => {
       this.pending = false;
       if (this.mesh) this.renderer.render(this.scene, this.camera);
+      const waiting = this.waiting || [];
+      this.waiting = [];
+      waiting.forEach((resolve) => resolve());
     });
+  }
+
+  // Resolves once the pending draw has been rendered.
+  drawn() {
+    if (!this.pending) return Promise.resolve();
+    return new Promise((resolve) => (this.waiting = [...(this.waiting || []), resolve]));
   }
 }
