@@ -301,7 +301,10 @@ class Api {
       auto clip = AnimationClip::compile(s->animation, model(), s->parameters, s->scene.light);
       if (!clip.ok()) return problem(500, "Internal Server Error", clip.error().message);
       const SampledFrame sampled = clip->sample(frame);
-      return with_etag({{"frame", frame}, {"parameters", sessions::parameters_to_json(model(), sampled.parameters)}},
+      const glm::vec3 p = sampled.light.position, c = sampled.light.color;
+      return with_etag({{"frame", frame},
+                        {"parameters", sessions::parameters_to_json(model(), sampled.parameters)},
+                        {"light", {{"position", {p.x, p.y, p.z}}, {"color", {c.r, c.g, c.b}}}}},
                        *s);
     }
     return with_etag({{"parameters", sessions::parameters_to_json(model(), s->parameters)}}, *s);

@@ -333,6 +333,8 @@ TEST_F(Api, KeyFramesAndTheAnimationFile) {
   EXPECT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": -3})", "application/json")->status, 422);
   auto sampled = body_of(c.Get(base + "/parameters?frame=10", s.auth()));
   EXPECT_NEAR(sampled["parameters"]["jawangle"].get<double>(), 5.0, 1.5);
+  EXPECT_EQ(sampled["light"]["position"], json::array({25, 30, 70}));  // the light key at 0 holds
+  EXPECT_EQ(sampled["light"]["color"], json::array({1, 1, 1}));
   // PUT moves a key; DELETE removes one; unknown frames are 404.
   auto moved = c.Put(base + "/keyframes/20", s.auth(), R"({"frame": 30})", "application/json");
   ASSERT_EQ(moved->status, 200) << moved->body;

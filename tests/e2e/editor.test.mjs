@@ -42,6 +42,9 @@ async function fresh(options) {
   const page = await openEditor(context, server.base, options);
   return { context, page };
 }
+// Chromium logs every fetch answered 4xx as a console error; tests that provoke one on purpose
+// (and check the message the page shows) allow exactly that line.
+const refused = /^console error: Failed to load resource: the server responded with a status of 422/;
 async function finish({ context, page }, allowed = []) {
   const problems = page.problems.filter((p) => !allowed.some((a) => a.test(p)));
   await context.close();
@@ -146,6 +149,60 @@ describe('the editor', () => {
     }, { what: 'the blend' });
     await shot(t.page, 'blend-fear-sad');
     await finish(t);
+  });
+
+  test('custom expressions, keys that hold the light, scrubbing, tension, and errors in plain words', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const session = await sessionOf(page);
+    // Save the current face as an expression; its button appears and applies it.
+    await typeNumber(page, '[data-parameter=browinner]', 0.7);
+    await until(async () => (await parameters(page)).browinner === 0.7);
+    await page.locator('.lil-gui .controller.string input').fill('worried');
+    await page.locator('.lil-gui .controller.string input').press('Enter');
+    await page.locator('.lil-gui button', { hasText: 'Save current as expression' }).click();
+    const mine = page.locator('[data-expression=worried] button');
+    await mine.waitFor();
+    await page.locator('[data-expression=neutral] button').click();
+    await until(async () => (await parameters(page)).browinner === 0);
+    await mine.click();
+    await until(async () => (await parameters(page)).browinner === 0.7, { what: 'the saved expression' });
+    // A name the server refuses: its reason, shown.
+    await page.locator('.lil-gui .controller.string input').fill('no spaces please');
+    await page.locator('.lil-gui .controller.string input').press('Enter');
+    await page.locator('.lil-gui button', { hasText: 'Save current as expression' }).click();
+    await page.locator('.message', { hasText: 'Saving the expression' }).waitFor();
+    // Keys at 0 and 10, the second with the light moved.
+    await page.locator('#set-key').click();
+    await typeNumber(page, '[data-parameter=jawangle]', 20);
+    await typeNumber(page, '[data-scene=light-x]', -70);
+    await until(async () => (await serverGet(server.base, session, '/scene')).scene.light.position[0] === -70);
+    await page.locator('#key-light').check();
+    await page.locator('#set-key').click();
+    const keys = await until(async () => {
+      const k = (await serverGet(server.base, session, '/keyframes')).keyframes;
+      return k.length === 2 && k;
+    });
+    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 20 / 10');
+    assert.equal(keys[0].light, undefined);
+    assert.deepEqual(keys[1].light.position, [-70, 30, 70]);
+    // Click on the ruler at frame 5: the sliders show the in-between, and so does the face.
+    const box = await page.locator('#timeline').boundingBox();
+    const xOf = (f) => box.x + 16 + (f / 50) * (box.width - 32);
+    await page.mouse.click(xOf(5), box.y + 10);
+    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 5 / 10');
+    const atFive = await serverGet(server.base, session, '/parameters?frame=5');
+    assert.deepEqual(atFive.light.position, [-70, 30, 70]); // the only light key holds everywhere
+    const sampled = atFive.parameters.jawangle;
+    assert.ok(sampled > 0 && sampled < 20);
+    await until(async () => near(Number(await page.locator('[data-parameter=jawangle] input').inputValue()), sampled, 0.06), {
+      what: 'the jaw slider to show the in-between',
+    });
+    // The tension slider reaches the server (cardinal-hold's default is 0.5).
+    await typeNumber(page, '[data-setting=tension]', 0.1);
+    await until(async () => (await serverGet(server.base, session, '/animation')).tension === 0.1);
+    await shot(page, 'scrubbed-to-frame-5');
+    await finish(t, [refused]);
   });
 
   test('three key frames, then play: the frame counter and the pixels advance', async () => {
@@ -278,7 +335,7 @@ describe('the editor', () => {
     await shot(page, 'bad-animation-file');
     const now = await serverGet(server.base, await sessionOf(page), '/animation');
     assert.equal(now.fps, animation.fps);
-    await finish(t, [/status of 422/]);
+    await finish(t, [refused]);
   });
 
   test('save picture downloads a valid BMP; export GIF shows progress and downloads a valid GIF', async () => {

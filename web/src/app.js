@@ -311,7 +311,9 @@ function buildControls() {
   const light = gui.addFolder('Light');
   const material = gui.addFolder('Material');
   const sceneControl = (folder, object, key, name, ...range) => {
-    const c = range.length ? folder.add(object, key, ...range) : folder.addColor(object, key, 1);
+    const c = range.length
+      ? folder.add(object, key, ...range).decimals(range[2] < 1 ? 2 : 0)
+      : folder.addColor(object, key, 1);
     c.name(name).onChange(() => editScene()).onFinishChange(endGesture);
     c.domElement.dataset.scene = `${folder === light ? 'light' : 'material'}-${key}`;
     return c;
@@ -339,7 +341,7 @@ function buildControls() {
   };
   tag(animation.add(ui.animation, 'fps', 1, 120, 1), 'fps').onFinishChange(animationChanged);
   tag(animation.add(ui.animation, 'interpolation', kInterpolations), 'interpolation').onChange(animationChanged);
-  tag(animation.add(ui.animation, 'tension', 0, 1, 0.01), 'tension').onFinishChange(animationChanged);
+  tag(animation.add(ui.animation, 'tension', 0, 1, 0.01).decimals(2), 'tension').onFinishChange(animationChanged);
   tag(animation.add(ui.animation, 'framesBetween', 1, 200, 1), 'frames-between')
     .name('frames between keys')
     .onChange((v) => {
@@ -558,9 +560,13 @@ function editScene() {
 }
 
 // ---- frames and key frames ---------------------------------------------------------------------
+// The sampled parameters and light at the playhead: the sliders show them, and the view is lit
+// as the frame is (a key frame may hold the light).
 async function showFrameValues() {
   const sampled = await api.get(api.sessionPath(`/parameters?frame=${state.frame}`));
   setSliders(sampled.parameters);
+  const scene = state.session.scene;
+  viewport.setScene({ ...scene, light: { ...scene.light, ...sampled.light } });
 }
 
 const goToFrame = guarded('Going to the frame', async (frame) => {
@@ -588,18 +594,22 @@ function updateKeyButtons() {
 
 const setKey = guarded('Setting the key frame', async () => {
   await sendParameters.settled(); // a value typed just before pressing K belongs in the key
-  const parameters = state.live || !animated() ? { ...state.session.parameters } : { ...state.shown };
+  const live = state.live || !animated();
+  const parameters = live ? { ...state.session.parameters } : { ...state.shown };
   const body = { parameters };
   if ($('key-light').checked) body.light = true;
   const f = state.frame;
+  // The paper's workflow: pose, key, and the playhead moves on to where the next key goes (at
+  // once: a scrub while the key is being stored wins); the view keeps the pose just keyed.
+  const next = f + state.framesBetween;
+  state.frame = next;
+  timeline.setFrame(next);
+  updateCounter();
   const one = { gesture: `key-${Date.now().toString(36)}` }; // the key and the pose undo together
   if (keyFrames().includes(f)) await mutate('PUT', `/keyframes/${f}`, body, one);
   else await mutate('POST', '/keyframes', { frame: f, ...body }, one);
-  // The paper's workflow: pose, key, and the playhead moves on to where the next key goes;
-  // the view keeps the pose just keyed, ready to be changed.
-  if (!state.live && animated()) await mutate('PUT', '/parameters', parameters, one);
-  state.frame = f + state.framesBetween;
-  state.live = true;
+  if (!live) await mutate('PUT', '/parameters', parameters, one);
+  if (state.frame === next) state.live = true;
   await refreshState();
 });
 

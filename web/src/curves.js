@@ -69,8 +69,10 @@ export class CurvePanel {
     this.playhead.style.transform = `translateX(${Math.round(x)}px)`;
   }
 
-  // Key markers: hollow circles at each key of each plotted curve.
+  // Key markers: hollow circles at each key of each plotted curve; and the playhead placed
+  // again, now that the scales are laid out.
   decorate(u) {
+    if (this.playhead) this.playhead.style.transform = `translateX(${Math.round(u.valToPos(this.frame, 'x'))}px)`;
     const g = u.ctx;
     const ratio = window.devicePixelRatio || 1;
     g.save();
