@@ -23,3 +23,16 @@ add_executable(mien
 )
 target_include_directories(mien PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien PRIVATE mien_server CLI11::CLI11)
+
+# `cmake --install build --component runtime`: the binary, the head asset and the editor
+# (with the npm modules it loads at run time, without their sources and docs).
+install(TARGETS mien RUNTIME DESTINATION bin COMPONENT runtime)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/core/data/ DESTINATION share/mien COMPONENT runtime)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/web/ DESTINATION share/mien/web COMPONENT runtime
+  PATTERN "README.md" EXCLUDE
+  PATTERN "package.json" EXCLUDE
+  PATTERN "package-lock.json" EXCLUDE
+  PATTERN "node_modules/three/src" EXCLUDE
+  PATTERN "node_modules/three/examples/fonts" EXCLUDE
+  PATTERN "node_modules/three/examples/jsm/libs" EXCLUDE
+  PATTERN "node_modules/.package-lock.json" EXCLUDE)

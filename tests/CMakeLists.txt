@@ -62,3 +62,12 @@ set_tests_properties(e2e_editor PROPERTIES
   RUN_SERIAL TRUE
   TIMEOUT 900
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
+
+# The Dockerfile's stages as scripts (no Docker engine here): build-stage into a scratch prefix,
+# runtime-stage --check, and the installed tree serving on its own.
+add_test(NAME deploy_stages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/stages_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(deploy_stages PROPERTIES LABELS deploy TIMEOUT 600)
+
+# docker/nginx in front of a real `mien serve`, with Debian's nginx on loopback.
+add_test(NAME deploy_nginx COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:mien>)
+set_tests_properties(deploy_nginx PROPERTIES LABELS deploy TIMEOUT 300)

@@ -117,9 +117,12 @@ int run_serve(const ServeOptions& o) {
     while (!expiry_wake.wait_for(lock, kExpiryInterval, [&] { return stopping; })) expire();
   });
 
-  // The editor lives in web/ beside core/ in a checkout (and under share/mien/web when installed).
-  const std::filesystem::path web =
-      o.web.empty() ? default_data_dir().parent_path().parent_path() / "web" : std::filesystem::path(o.web);
+  // The editor: share/mien/web beside the asset when installed, web/ beside core/ in a checkout.
+  const std::filesystem::path data_dir = default_data_dir();
+  const std::filesystem::path web = !o.web.empty() ? std::filesystem::path(o.web)
+                                    : std::filesystem::is_directory(data_dir / "web")
+                                        ? data_dir / "web"
+                                        : data_dir.parent_path().parent_path() / "web";
   http::HttpServer server(router, http::ServerLimits{.threads = o.threads, .cors_origin = o.cors_origin}, web, true,
                           &metrics);
   auto stop_expiry = [&] {
