@@ -71,3 +71,5 @@ set_tests_properties(deploy_stages PROPERTIES LABELS deploy TIMEOUT 600)
 # docker/nginx in front of a real `mien serve`, with Debian's nginx on loopback.
 add_test(NAME deploy_nginx COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:mien>)
 set_tests_properties(deploy_nginx PROPERTIES LABELS deploy TIMEOUT 300)
+add_test(NAME deploy_compose COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/compose_check.mjs)
+set_tests_properties(deploy_compose PROPERTIES LABELS deploy)

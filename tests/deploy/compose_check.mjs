@@ -1,0 +1,34 @@
+// docker/compose.yaml, checked without a Docker engine: it parses, and everything it names
+// exists and agrees with the Dockerfile and the nginx configuration the nginx test uses.
+//   node tests/deploy/compose_check.mjs
+import assert from 'node:assert/strict';
+import { existsSync, readFileSync } from 'node:fs';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import yaml from 'js-yaml';
+
+const docker = resolve(dirname(fileURLToPath(import.meta.url)), '../../docker');
+const compose = yaml.load(readFileSync(join(docker, 'compose.yaml'), 'utf8'));
+const dockerfile = readFileSync(join(docker, 'Dockerfile'), 'utf8');
+
+const mien = compose.services.mien;
+assert.ok(existsSync(resolve(docker, mien.build.context, mien.build.dockerfile)), 'the Dockerfile it builds');
+assert.ok(mien.volumes.includes('mien-data:/data'), 'the named volume on /data');
+assert.ok('mien-data' in compose.volumes, 'the volume is declared');
+assert.match(dockerfile, /^VOLUME \/data$/m);
+assert.match(dockerfile, /^EXPOSE 8080$/m);
+assert.match(dockerfile, /^USER mien$/m);
+assert.match(dockerfile, /HEALTHCHECK[\s\S]*\/api\/v1\/health/);
+assert.ok(mien.ports.some((p) => p.endsWith(':8080')), 'port 8080');
+assert.ok(mien.healthcheck.test.join(' ').includes('/api/v1/health'), 'the health check');
+for (const name of Object.keys(mien.environment)) assert.match(name, /^MIEN_[A-Z_]+$/, name);
+
+const nginx = compose.services.nginx;
+assert.deepEqual(nginx.profiles, ['proxy']);
+assert.equal(nginx.depends_on.mien.condition, 'service_healthy');
+for (const volume of nginx.volumes) {
+  const [source] = volume.split(':');
+  assert.ok(existsSync(resolve(docker, source)), `${source} exists`);
+}
+assert.match(readFileSync(join(docker, 'nginx/upstream.conf'), 'utf8'), /server mien:8080;/);
+console.log('compose.yaml: ok');
