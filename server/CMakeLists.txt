@@ -20,6 +20,7 @@ add_executable(mien
   cli/frame_options.cpp
   cli/animation_commands.cpp
   cli/serve_command.cpp
+  cli/backup_command.cpp
 )
 target_include_directories(mien PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien PRIVATE mien_server CLI11::CLI11)

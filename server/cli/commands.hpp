@@ -16,5 +16,6 @@ Command add_sample_command(CLI::App& app);
 Command add_export_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 Command add_serve_command(CLI::App& app);
+Command add_backup_command(CLI::App& app);
 
 }  // namespace mien::cli

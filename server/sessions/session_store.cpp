@@ -99,4 +99,53 @@ Result<std::vector<std::string>> SessionStore::expire_before(int64_t cutoff) {
   return ids;
 }
 
+Result<int64_t> backup_database(const std::filesystem::path& directory, const std::filesystem::path& out) {
+  const std::filesystem::path file = directory / "mien.sqlite3";
+  if (!std::filesystem::exists(file)) return Error{"no database at " + file.string()};
+  // Both handles close on every path out of here.
+  struct Handle {
+    sqlite3* db = nullptr;
+    ~Handle() { sqlite3_close(db); }
+  } source, target;
+  if (sqlite3_open_v2(file.c_str(), &source.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+    return Error{"cannot open " + file.string() + ": " + sqlite3_errmsg(source.db)};
+  sqlite3_busy_timeout(source.db, 5000);
+  const std::filesystem::path partial = out.string() + ".partial";
+  std::error_code ec;
+  std::filesystem::remove(partial, ec);
+  if (sqlite3_open_v2(partial.c_str(), &target.db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
+    return Error{"cannot create " + partial.string() + ": " + sqlite3_errmsg(target.db)};
+  sqlite3_backup* backup = sqlite3_backup_init(target.db, "main", source.db, "main");
+  if (!backup) return Error{std::string("cannot start the backup: ") + sqlite3_errmsg(target.db)};
+  int rc = SQLITE_OK;
+  // All pages in one step: a snapshot of one moment; busy or locked means a writer is mid-commit.
+  while ((rc = sqlite3_backup_step(backup, -1)) == SQLITE_BUSY || rc == SQLITE_LOCKED) sqlite3_sleep(20);
+  sqlite3_backup_finish(backup);
+  if (rc != SQLITE_DONE) {
+    std::filesystem::remove(partial, ec);
+    return Error{std::string("the backup failed: ") + sqlite3_errstr(rc)};
+  }
+  // The copy must be whole before it replaces anything.
+  sqlite3_stmt* stmt = nullptr;
+  std::string integrity;
+  int64_t sessions = -1;
+  if (sqlite3_prepare_v2(target.db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK &&
+      sqlite3_step(stmt) == SQLITE_ROW)
+    integrity = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+  sqlite3_finalize(stmt);
+  if (sqlite3_prepare_v2(target.db, "SELECT count(*) FROM sessions", -1, &stmt, nullptr) == SQLITE_OK &&
+      sqlite3_step(stmt) == SQLITE_ROW)
+    sessions = sqlite3_column_int64(stmt, 0);
+  sqlite3_finalize(stmt);
+  sqlite3_close(target.db);
+  target.db = nullptr;
+  if (integrity != "ok" || sessions < 0) {
+    std::filesystem::remove(partial, ec);
+    return Error{"the copy failed its integrity check (" + integrity + ")"};
+  }
+  std::filesystem::rename(partial, out, ec);
+  if (ec) return Error{"cannot write " + out.string() + ": " + ec.message()};
+  return sessions;
+}
+
 }  // namespace mien::sessions

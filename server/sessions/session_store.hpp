@@ -22,6 +22,11 @@ struct StoredSession {
   int64_t updated_at = 0;
 };
 
+// Copies the database in DIR to `out` with SQLite's online backup API: a consistent snapshot,
+// taken while a server keeps writing (WAL readers do not block it). Checks the copy's integrity
+// and writes it atomically (a .partial file renamed at the end). Returns the sessions copied.
+Result<int64_t> backup_database(const std::filesystem::path& directory, const std::filesystem::path& out);
+
 class SessionStore {
  public:
   // Opens (creating) DIR/mien.sqlite3.

@@ -2,6 +2,7 @@
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <atomic>
 #include <csignal>
 #include <fstream>
 #include <thread>
@@ -292,6 +293,46 @@ TEST_F(Api, EveryDocumentedOperationExists) {
   EXPECT_GE(operations, 15u);
   EXPECT_EQ(c.Get("/api/v1/nothing")->status, 404);
   EXPECT_EQ(c.Delete("/api/v1/health")->status, 405);
+}
+
+// `mien backup` while the server writes; the copy, put in place of the database, is the
+// state at the moment of the backup.
+TEST_F(Api, AnOnlineBackupRestoresTheStateItWasTakenAt) {
+  const Created s = create(c);
+  const std::string path = "/api/v1/sessions/" + s.id + "/parameters";
+  ASSERT_EQ(c.Patch(path, s.auth(), R"({"smile": 0.6})", "application/json")->status, 200);
+  // Writers keep going during the backup.
+  std::atomic<bool> writing{true};
+  std::thread writer([&] {
+    httplib::Client w("127.0.0.1", server->port());
+    for (int i = 0; writing; ++i) w.Post("/api/v1/sessions", "", "application/json");
+  });
+  const std::filesystem::path copy = dir / "backup.sqlite3";
+  const std::string command = std::string(MIEN_TEST_CLI) + " backup --data " + (dir / "data").string() + " --out " +
+                              copy.string() + " 2>" + (dir / "backup.log").string();
+  const int status = std::system(command.c_str());
+  writing = false;
+  writer.join();
+  ASSERT_EQ(status, 0) << command;
+  ASSERT_EQ(c.Patch(path, s.auth(), R"({"smile": -0.4})", "application/json")->status, 200);  // after it
+  server->stop(SIGTERM);
+  // Restore: the copy as the database of a new data directory.
+  std::filesystem::create_directories(dir / "restored");
+  std::filesystem::copy_file(copy, dir / "restored" / "mien.sqlite3");
+  server = std::make_unique<Server>(dir / "restored");
+  reconnect();
+  const json restored = body_of(client_->Get(path, s.auth()));
+  EXPECT_DOUBLE_EQ(restored["parameters"]["smile"].get<double>(), 0.6);
+  // Bad input: a message and a non-zero exit, nothing written.
+  EXPECT_EQ(WEXITSTATUS(std::system((std::string(MIEN_TEST_CLI) + " backup --data " + (dir / "none").string() +
+                                     " --out " + (dir / "x.sqlite3").string() + " 2>/dev/null")
+                                        .c_str())),
+            1);
+  EXPECT_EQ(WEXITSTATUS(std::system((std::string(MIEN_TEST_CLI) + " backup --data " + (dir / "data").string() +
+                                     " --out " + (dir / "no" / "such" / "x.sqlite3").string() + " 2>/dev/null")
+                                        .c_str())),
+            2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.sqlite3"));
 }
 
 TEST_F(Api, SessionsSurviveARestartAndKillNine) {
