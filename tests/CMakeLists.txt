@@ -73,3 +73,10 @@ add_test(NAME deploy_nginx COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx
 set_tests_properties(deploy_nginx PROPERTIES LABELS deploy TIMEOUT 300)
 add_test(NAME deploy_compose COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/compose_check.mjs)
 set_tests_properties(deploy_compose PROPERTIES LABELS deploy)
+
+# Every ```sh block of README.md and docs/*.md, run as written against a real server.
+add_test(NAME docs_commands COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/docs/doc_commands.test.mjs)
+set_tests_properties(docs_commands PROPERTIES
+  LABELS docs
+  TIMEOUT 600
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")

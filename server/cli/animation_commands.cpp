@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -113,7 +114,14 @@ int run_export(const ExportOptions& o) {
     return fail("export: --out must be FILE.gif, or a frame pattern ending in .png or .bmp, got '" + o.out + "'",
                 kExitUsage);
   if (!gif) {
-    if (auto test = frame_file(o.out, 0); !test.ok()) return fail("export: " + test.error().message, kExitUsage);
+    auto first = frame_file(o.out, 0);
+    if (!first.ok()) return fail("export: " + first.error().message, kExitUsage);
+    // An image sequence goes into its own directory: made when missing, as `mkdir -p` would.
+    const std::filesystem::path directory = std::filesystem::path(*first).parent_path();
+    std::error_code ec;
+    if (!directory.empty() && !std::filesystem::is_directory(directory) &&
+        !std::filesystem::create_directories(directory, ec))
+      return fail("export: cannot create the directory " + directory.string() + ": " + ec.message());
   }
   auto context = context_from(o.frame);
   if (!context.ok()) return fail("export: " + context.error().message, kExitUsage);

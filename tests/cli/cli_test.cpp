@@ -179,7 +179,7 @@ TEST_F(Cli, ExportWritesALoopingGifAndImageSequences) {
     position += 3;
   }
   EXPECT_EQ(frames, 11u);
-  std::filesystem::create_directories(dir / "frames");
+  // The frames' directory is made when missing.
   const ProcessResult png = mien("export " + file + " --out " + (dir / "frames/%04d.png").string() +
                                  " --from 2 --to 6 --fps 5 --width 32 --height 32");
   ASSERT_EQ(png.exit_code, 0) << png.output;
