@@ -95,9 +95,20 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   if (!static_dir.empty() && std::filesystem::is_directory(static_dir)) s.set_mount_point("/", static_dir.string());
 
   const std::string cors = limits.cors_origin;
-  s.set_pre_routing_handler([cors](const httplib::Request& in, httplib::Response& out) {
+  s.set_pre_routing_handler([cors, limits](const httplib::Request& in, httplib::Response& out) {
     request_start = std::chrono::steady_clock::now();
     current_route().clear();
+    size_t header_bytes = 0;
+    for (const auto& [name, value] : in.headers) header_bytes += name.size() + value.size() + 4;
+    if (in.headers.size() > limits.max_headers || header_bytes > limits.max_header_bytes) {
+      write_back(problem(431, "Request Header Fields Too Large",
+                         "the request has " + std::to_string(in.headers.size()) + " headers of " +
+                             std::to_string(header_bytes) + " bytes; at most " + std::to_string(limits.max_headers) +
+                             " and " + std::to_string(limits.max_header_bytes) + " bytes are allowed"),
+                 out);
+      out.set_header("Connection", "close");  // the body, if any, is not read
+      return httplib::Server::HandlerResponse::Handled;
+    }
     if (!cors.empty()) {
       out.set_header("Access-Control-Allow-Origin", cors);
       out.set_header("Access-Control-Expose-Headers",

@@ -16,6 +16,9 @@ struct ServerLimits {
   int read_timeout_seconds = 10;
   int write_timeout_seconds = 60;  // a long export download over a slow link
   int keep_alive_seconds = 5;
+  // Header limits of our own (httplib's: one line ≤ 8 KiB): more gets 431 before any body is read.
+  size_t max_headers = 64;
+  size_t max_header_bytes = 16 << 10;
   int threads = 8;
   std::string cors_origin;  // empty: no CORS headers
 };

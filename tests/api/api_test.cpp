@@ -514,6 +514,33 @@ TEST_F(Api, MeshAfterARevisionWaitsForTheChange) {
   EXPECT_EQ(c.Get(base + "/mesh?after=99")->status, 401);
 }
 
+// Header limits: too many or too large headers are refused before any body is read, with a
+// problem body; the server keeps serving.
+TEST_F(Api, OversizedHeadersAreRefused) {
+  httplib::Headers many;
+  for (int i = 0; i < 70; ++i) many.emplace("X-Header-" + std::to_string(i), "v");
+  auto r = c.Get("/api/v1/health", many);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 431);
+  EXPECT_NE(body_of(r)["detail"].get<std::string>().find("at most 64"), std::string::npos);
+  reconnect();
+  httplib::Headers big;
+  for (int i = 0; i < 3; ++i) big.emplace("X-Big-" + std::to_string(i), std::string(7000, 'b'));
+  r = client_->Post("/api/v1/sessions", big, "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 431);
+  reconnect();
+  // One line over httplib's 8 KiB: a 4xx too.
+  r = client_->Get("/api/v1/health", httplib::Headers{{"X-Huge", std::string(9000, 'h')}});
+  if (r) {
+    EXPECT_GE(r->status, 400);
+    EXPECT_LT(r->status, 500);
+  }
+  reconnect();
+  EXPECT_EQ(client_->Get("/api/v1/health")->status, 200);
+  EXPECT_EQ(body_of(client_->Get("/api/v1/health"))["sessions"], 0);  // nothing was created
+}
+
 // A slider drag sends many changes with one X-Mien-Gesture: they undo as one step.
 TEST_F(Api, ChangesOfOneGestureUndoAsOneStep) {
   const Created s = create(c);
