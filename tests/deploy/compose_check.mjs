@@ -2,7 +2,7 @@
 // exists and agrees with the Dockerfile and the nginx configuration the nginx test uses.
 //   node tests/deploy/compose_check.mjs
 import assert from 'node:assert/strict';
-import { existsSync, readFileSync } from 'node:fs';
+import { existsSync, readFileSync, statSync } from 'node:fs';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import yaml from 'js-yaml';
@@ -22,6 +22,22 @@ assert.match(dockerfile, /HEALTHCHECK[\s\S]*\/api\/v1\/health/);
 assert.ok(mien.ports.some((p) => p.endsWith(':8080')), 'port 8080');
 assert.ok(mien.healthcheck.test.join(' ').includes('/api/v1/health'), 'the health check');
 for (const name of Object.keys(mien.environment)) assert.match(name, /^MIEN_[A-Z_]+$/, name);
+
+// The Dockerfile, as far as it can be checked without building it: both stages on Debian 12,
+// every COPY source present (or a stage's output), every script it runs present and executable.
+const repo = resolve(docker, '..');
+const froms = [...dockerfile.matchAll(/^FROM (\S+)/gm)].map((m) => m[1]);
+assert.equal(froms.length, 2, 'two stages');
+for (const image of froms) assert.match(image, /^debian:bookworm(-slim)?$/);
+for (const m of dockerfile.matchAll(/^COPY (?!--from)(\S+) (\S+)$/gm)) {
+  if (m[1] !== '.') assert.ok(existsSync(join(repo, m[1])), `COPY ${m[1]}`);
+}
+for (const script of ['docker/build-stage', 'docker/runtime-stage', 'script/bootstrap']) {
+  assert.ok(statSync(join(repo, script)).mode & 0o111, `${script} is executable`);
+}
+assert.match(dockerfile, /RUN docker\/build-stage --prefix \/opt\/mien/);
+assert.match(dockerfile, /mien-runtime-stage \/opt\/mien/);
+assert.match(readFileSync(join(docker, 'build-stage'), 'utf8'), /script\/bootstrap --build/);
 
 const nginx = compose.services.nginx;
 assert.deepEqual(nginx.profiles, ['proxy']);
