@@ -4,6 +4,7 @@
 # serve`. API calls go through it, an event stream and an export download among them.
 #   tests/deploy/nginx_test.sh MIEN_BINARY
 set -euo pipefail
+# (grep without -q below: -q stops reading at the first match, and curl, cut off, fails the pipe.)
 root=$(cd "$(dirname "$0")/../.." && pwd)
 mien=${1:?usage: nginx_test.sh MIEN_BINARY}
 t=$(mktemp -d)
@@ -48,12 +49,12 @@ pids+=($!)
 base=http://127.0.0.1:$proxy_port
 for _ in $(seq 100); do curl -fs "$base/api/v1/health" >/dev/null 2>&1 && break; sleep 0.1; done
 
-curl -fsS "$base/api/v1/health" | grep -q '"ok"' || fail "health through nginx"
-curl -fsS "$base/" | grep -q '<title>Mien' || fail "the editor through nginx"
+curl -fsS "$base/api/v1/health" | grep '"ok"' >/dev/null || fail "health through nginx"
+curl -fsS "$base/" | grep '<title>Mien' >/dev/null || fail "the editor through nginx"
 # JSON is gzipped.
 curl -fsS -H 'Accept-Encoding: gzip' -D "$t/headers" -o "$t/model.gz" "$base/api/v1/model"
 grep -qi '^content-encoding: gzip' "$t/headers" || fail "JSON is not gzipped"
-gzip -dc "$t/model.gz" | grep -q '"jawangle"' || fail "the gzipped model"
+gzip -dc "$t/model.gz" | grep '"jawangle"' >/dev/null || fail "the gzipped model"
 
 session=$(curl -fsS -X POST "$base/api/v1/sessions" -d '{"parameters": {"smile": 0.2}}')
 id=$(echo "$session" | json .id)
@@ -74,7 +75,7 @@ curl -fsS -H "$auth" -X POST "$s/keyframes" -d '{"frame": 0}' >/dev/null
 curl -fsS -H "$auth" -X POST "$s/keyframes" -d '{"frame": 12, "parameters": {"jawangle": 20}}' >/dev/null
 job=$(curl -fsS -H "$auth" -X POST "$s/exports" -d '{"format": "gif", "width": 96, "height": 96}' | json .id)
 for _ in $(seq 200); do
-  curl -fsS -H "$auth" "$base/api/v1/jobs/$job" | grep -q '"state":"done"' && break
+  curl -fsS -H "$auth" "$base/api/v1/jobs/$job" | grep '"state":"done"' >/dev/null && break
   sleep 0.1
 done
 curl -fsS -H "$auth" -o "$t/export.gif" "$base/api/v1/jobs/$job/result"
@@ -88,6 +89,6 @@ head -c 1100000 /dev/zero | tr '\0' ' ' > "$t/big.json"
 long=$(head -c 9000 /dev/zero | tr '\0' 'x')
 [ "$(curl -s -o /dev/null -w '%{http_code}' -H "X-Long: $long" "$base/api/v1/health")" = 400 ] ||
   fail "a 9 KB header was not refused"
-curl -s -H "$auth" -X PATCH "$s/parameters" -d '{"jawangle": 99}' | grep -q '"pointer":"/jawangle"' ||
+curl -s -H "$auth" -X PATCH "$s/parameters" -d '{"jawangle": 99}' | grep '"pointer":"/jawangle"' >/dev/null ||
   fail "mien's problem body did not come through"
 echo "nginx: ok"

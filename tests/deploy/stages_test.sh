@@ -4,6 +4,7 @@
 # packages, and the installed tree serves the API and the editor on its own.
 #   tests/deploy/stages_test.sh BUILD_DIR
 set -euo pipefail
+# (grep without -q below: -q stops reading at the first match, and curl, cut off, fails the pipe.)
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build_dir=$(cd "${1:?usage: stages_test.sh BUILD_DIR}" && pwd)
 scratch=$(mktemp -d)
@@ -29,13 +30,13 @@ for _ in $(seq 100); do grep -q "listening on" "$scratch/log" && break; sleep 0.
 port=$(sed -n 's/.*listening on http:\/\/127.0.0.1:\([0-9]*\).*/\1/p' "$scratch/log" | head -1)
 [ -n "$port" ] || { cat "$scratch/log"; fail "the installed server did not start"; }
 base=http://127.0.0.1:$port
-curl -fsS "$base/api/v1/health" | grep -q '"status"' || fail "no health"
-curl -fsS "$base/" | grep -q '<title>Mien' || fail "the editor is not served at /"
+curl -fsS "$base/api/v1/health" | grep '"status"' >/dev/null || fail "no health"
+curl -fsS "$base/" | grep '<title>Mien' >/dev/null || fail "the editor is not served at /"
 curl -fsS -o /dev/null "$base/node_modules/three/build/three.module.js" || fail "three.js is not served"
 curl -fsS -o /dev/null "$base/src/app.js" || fail "the editor's modules are not served"
 # The installed copy of web/ (no README.md in it), not the checkout's.
 [ "$(curl -s -o /dev/null -w '%{http_code}' "$base/README.md")" = 404 ] || fail "serves the checkout's web/"
-curl -fsS "$base/api/v1/model" | grep -q '"jawangle"' || fail "no model"
+curl -fsS "$base/api/v1/model" | grep '"jawangle"' >/dev/null || fail "no model"
 curl -fsS -X POST "$base/api/v1/render" -d '{"expression": "happy", "width": 64, "height": 64}' -o "$scratch/happy.png"
 [ "$(head -c 4 "$scratch/happy.png" | od -An -c | tr -d ' ')" = "211PNG" ] || fail "no PNG from the installed tree"
 echo "stages: ok"
