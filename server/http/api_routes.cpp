@@ -861,10 +861,14 @@ class Api {
     if (count > kMaxCurveSamples)
       errors.push_back({"/step", std::to_string(count) + " samples is more than the " +
                                      std::to_string(kMaxCurveSamples) + " allowed"});
+    // ?light=true adds the sampled light per frame (for playback that is lit as the frames are).
+    const std::string light_query = request.query_value("light").value_or("false");
+    if (light_query != "true" && light_query != "false") errors.push_back({"/light", "must be true or false"});
     if (!errors.empty()) return validation_problem(errors);
     auto clip = AnimationClip::compile(s->animation, model(), s->parameters, s->scene.light);
     if (!clip.ok()) return problem(500, "Internal Server Error", clip.error().message);
     json frames = json::array(), curves = json::object(), keys = json::object();
+    json light_positions = json::array(), light_colors = json::array();
     SampledFrame sampled;
     sampled.parameters.resize(model().parameters.size());
     std::vector<std::vector<double>> values(wanted.size());
@@ -873,6 +877,11 @@ class Api {
       frames.push_back(f);
       clip->sample_into(f, sampled);
       for (size_t w = 0; w < wanted.size(); ++w) values[w].push_back(sampled.parameters[size_t(wanted[w])]);
+      if (light_query == "true") {
+        const glm::vec3 p = sampled.light.position, c = sampled.light.color;
+        light_positions.push_back({p.x, p.y, p.z});
+        light_colors.push_back({c.r, c.g, c.b});
+      }
     }
     for (size_t w = 0; w < wanted.size(); ++w) {
       const std::string& name = model().parameters[size_t(wanted[w])].name;
@@ -881,7 +890,9 @@ class Api {
       for (const Key& key : clip->keys_of(size_t(wanted[w]))) k.push_back({key.frame, key.value});
       keys[name] = k;
     }
-    return with_etag({{"frames", frames}, {"curves", curves}, {"keys", keys}}, *s);
+    json body = {{"frames", frames}, {"curves", curves}, {"keys", keys}};
+    if (light_query == "true") body["light"] = {{"position", light_positions}, {"color", light_colors}};
+    return with_etag(body, *s);
   }
 
   // --- export jobs ----------------------------------------------------------------------------
@@ -1253,7 +1264,7 @@ std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context) {
   add("GET", v1 + "/jobs/{job}", "A job's state and progress", &Api::get_job);
   add("GET", v1 + "/jobs/{job}/result", "A finished job's file (GIF, or a tar of PNG frames)", &Api::get_job_result);
   add("GET", session + "/events", "Server-sent events, one per change (revision, what changed)", &Api::events);
-  add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=)", &Api::curves);
+  add("GET", session + "/curves", "Sampled curves and keys (?parameters=a,b&from=&to=&step=&light=true)", &Api::curves);
   return info;
 }
 

@@ -482,6 +482,13 @@ TEST_F(Api, MeshesClipsAndCurves) {
   EXPECT_EQ(curves["keys"]["jawangle"], json::parse("[[0,0],[10,20]]"));
   EXPECT_EQ(curves["keys"]["smile"], json::array());
   EXPECT_EQ(c.Get(base + "/curves?parameters=nose", s.auth())->status, 422);
+  // With the light: one position and colour per sampled frame (no light keys: the scene's).
+  const json lit = body_of(c.Get(base + "/curves?parameters=jawangle&from=0&to=10&step=5&light=true", s.auth()));
+  ASSERT_EQ(lit["light"]["position"].size(), 3u);
+  EXPECT_EQ(lit["light"]["position"][2], json::array({25, 30, 70}));
+  EXPECT_EQ(lit["light"]["color"][0], json::array({1, 1, 1}));
+  EXPECT_FALSE(curves.contains("light"));
+  EXPECT_EQ(c.Get(base + "/curves?parameters=jawangle&light=yes", s.auth())->status, 422);
 }
 
 // ?after=R waits for the next revision, so a client can send a change and fetch its mesh at once.

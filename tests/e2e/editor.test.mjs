@@ -186,6 +186,9 @@ describe('the editor', () => {
     await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 20 / 10');
     assert.equal(keys[0].light, undefined);
     assert.deepEqual(keys[1].light.position, [-70, 30, 70]);
+    // Move the session's light away; the frames keep the keyed one.
+    await typeNumber(page, '[data-scene=light-x]', 60);
+    await until(async () => (await serverGet(server.base, session, '/scene')).scene.light.position[0] === 60);
     // Click on the ruler at frame 5: the sliders show the in-between, and so does the face.
     const box = await page.locator('#timeline').boundingBox();
     const xOf = (f) => box.x + 16 + (f / 50) * (box.width - 32);
@@ -198,6 +201,15 @@ describe('the editor', () => {
     await until(async () => near(Number(await page.locator('[data-parameter=jawangle] input').inputValue()), sampled, 0.06), {
       what: 'the jaw slider to show the in-between',
     });
+    await until(async () => (await page.evaluate(() => window.mien.viewport.light.position.x)) === -70, {
+      what: 'the view to be lit by the keyed light',
+    });
+    // Playing lights every frame by its sampled light too (the view's light moved away first).
+    await page.evaluate(() => window.mien.viewport.setLight([0, 0, 100], [1, 1, 1]));
+    await page.locator('#play').click();
+    await until(async () => (await page.evaluate(() => window.mien.stats.playback.shown)) > 3);
+    assert.equal(await page.evaluate(() => window.mien.viewport.light.position.x), -70);
+    await page.locator('#pause').click();
     // The tension slider reaches the server (cardinal-hold's default is 0.5).
     await typeNumber(page, '[data-setting=tension]', 0.1);
     await until(async () => (await serverGet(server.base, session, '/animation')).tension === 0.1);

@@ -535,6 +535,7 @@ function editParameter(name, value) {
     // Editing from a sampled frame starts from what the sliders show there.
     values = { ...state.shown, [name]: value };
     state.live = true;
+    viewport.setScene(state.session.scene); // the session's own light again, not the frame's
   }
   state.shown[name] = value;
   sendParameters(values);
@@ -565,8 +566,7 @@ function editScene() {
 async function showFrameValues() {
   const sampled = await api.get(api.sessionPath(`/parameters?frame=${state.frame}`));
   setSliders(sampled.parameters);
-  const scene = state.session.scene;
-  viewport.setScene({ ...scene, light: { ...scene.light, ...sampled.light } });
+  viewport.setLight(sampled.light.position, sampled.light.color);
 }
 
 const goToFrame = guarded('Going to the frame', async (frame) => {
@@ -688,8 +688,10 @@ async function prefetchClip() {
   }
   // The sampled values too, so that the sliders follow the playback.
   const names = state.model.parameters.map((p) => p.name);
-  const sampled = await api.get(api.sessionPath(`/curves?parameters=${names.join(',')}&from=0&to=${frames - 1}&step=1`));
-  state.clip = { revision, frames, buffers, values: sampled.curves };
+  const sampled = await api.get(
+    api.sessionPath(`/curves?parameters=${names.join(',')}&from=0&to=${frames - 1}&step=1&light=true`),
+  );
+  state.clip = { revision, frames, buffers, values: sampled.curves, light: sampled.light };
   return state.clip;
 }
 
@@ -737,6 +739,7 @@ const play = guarded('Playing', async () => {
       shownFrame = f;
       state.frame = f;
       viewport.setVertices(clip.buffers[Math.floor(f / kClipChunk)], f % kClipChunk);
+      viewport.setLight(clip.light.position[f], clip.light.color[f]);
       // The sliders follow at 10 Hz: enough to read, and the DOM work stays off most frames.
       if (now - slidersAt > 100 || !state.playing) {
         slidersAt = now;

@@ -102,6 +102,13 @@ export class Viewport {
     this.draw();
   }
 
+  // The light alone (a frame's sampled light during playback): no material changes.
+  setLight(position, color) {
+    this.light.position.set(...position);
+    this.light.color.setRGB(...color);
+    this.draw();
+  }
+
   setMode(mode) {
     this.mode = mode;
     this.applyMaterials();
