@@ -182,7 +182,9 @@ function followEvents() {
 
 // Reads the whole state again and shows it (after undo/redo, another tab's change, a load…).
 async function refreshState({ keepSliders = false } = {}) {
-  const s = await api.get(api.sessionPath());
+  let s = await api.get(api.sessionPath());
+  // Answered before a change of ours landed (its reply came first): that state is already old.
+  for (let tries = 0; s.revision < state.revision && tries < 5; tries++) s = await api.get(api.sessionPath());
   state.session = s;
   state.revision = Math.max(state.revision, s.revision);
   state.clip = null;
@@ -586,10 +588,13 @@ function updateCounter() {
   $('frame-counter').textContent = `frame ${state.frame}${end}`;
 }
 
+// Cheap enough for every played frame: the DOM is touched only when something changes.
 function updateKeyButtons() {
   const here = keyFrames().includes(state.frame);
-  $('set-key').textContent = here ? '◆ Update key frame' : '◆ Set key frame';
-  $('delete-key').disabled = timeline.selected === null && !here;
+  const label = here ? '◆ Update key frame' : '◆ Set key frame';
+  if ($('set-key').textContent !== label) $('set-key').textContent = label;
+  const disabled = timeline.selected === null && !here;
+  if ($('delete-key').disabled !== disabled) $('delete-key').disabled = disabled;
 }
 
 const setKey = guarded('Setting the key frame', async () => {
@@ -748,6 +753,7 @@ const play = guarded('Playing', async () => {
       timeline.setFrame(f);
       curves.setFrame(f);
       updateCounter();
+      updateKeyButtons();
       refreshServerImage();
     }
     if (state.playing) requestAnimationFrame(tick);
