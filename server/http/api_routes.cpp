@@ -490,11 +490,12 @@ class Api {
     return frame;
   }
 
-  Response put_keyframe(const Request& request) {
+  // A change to the key frame at the path's frame: 422 for a frame that is not a number, 404 when
+  // there is no key there; `change` gets the key (an iterator into the session's key frames).
+  using KeyChange = std::function<void(Session&, std::vector<KeyFrame>::iterator, std::vector<FieldProblem>&)>;
+  Response mutate_keyframe(const Request& request, const KeyChange& change) {
     const auto frame = path_frame(request);
     if (!frame) return validation_problem({{"/frame", "the path's frame is not a number"}});
-    json body;
-    if (auto bad = parse_body(request, body, false)) return *bad;
     bool missing = false;
     Response r = mutate(
         request,
@@ -506,49 +507,44 @@ class Api {
             problems.push_back({"", "no key frame at frame " + format_number(*frame)});
             return;
           }
-          // Fields the body leaves out keep the key's own values.
-          Session keyed = s;
-          keyed.parameters = s.parameters;
-          for (const auto& [name, value] : at->parameters) {
-            const int i = model().find_parameter(name);
-            if (i >= 0) keyed.parameters[size_t(i)] = value;
-          }
-          json merged = body;
-          if (merged.is_object() && !merged.contains("parameters")) {
-            merged["parameters"] = json::object();
-            for (const auto& [name, value] : at->parameters) merged["parameters"][name] = value;
-          }
-          if (merged.is_object() && !merged.contains("name")) merged["name"] = at->name;
-          auto key = keyframe_from(merged, keyed, problems, *frame);
-          if (!problems.empty() || !key) return;
-          if (!body.contains("light")) key->light = at->light;
-          keys.erase(at);
-          if (std::string p = insert_key(s.animation, *key); !p.empty()) problems.push_back({"/frame", p});
+          change(s, at, problems);
         },
         [&](const Session& s) { return keyframes_json(s); });
     if (missing) return not_found("no key frame at frame " + format_number(*frame));
     return r;
   }
 
+  Response put_keyframe(const Request& request) {
+    json body;
+    if (path_frame(request))  // (a bad path frame is mutate_keyframe's 422, checked first)
+      if (auto bad = parse_body(request, body, false)) return *bad;
+    return mutate_keyframe(request,
+                           [&](Session& s, std::vector<KeyFrame>::iterator at, std::vector<FieldProblem>& problems) {
+                             // Fields the body leaves out keep the key's own values.
+                             Session keyed = s;
+                             for (const auto& [name, value] : at->parameters) {
+                               const int i = model().find_parameter(name);
+                               if (i >= 0) keyed.parameters[size_t(i)] = value;
+                             }
+                             json merged = body;
+                             if (merged.is_object() && !merged.contains("parameters")) {
+                               merged["parameters"] = json::object();
+                               for (const auto& [name, value] : at->parameters) merged["parameters"][name] = value;
+                             }
+                             if (merged.is_object() && !merged.contains("name")) merged["name"] = at->name;
+                             auto key = keyframe_from(merged, keyed, problems, at->frame);
+                             if (!problems.empty() || !key) return;
+                             if (!body.contains("light")) key->light = at->light;
+                             s.animation.keyframes.erase(at);
+                             if (std::string p = insert_key(s.animation, *key); !p.empty())
+                               problems.push_back({"/frame", p});
+                           });
+  }
+
   Response delete_keyframe(const Request& request) {
-    const auto frame = path_frame(request);
-    if (!frame) return validation_problem({{"/frame", "the path's frame is not a number"}});
-    bool missing = false;
-    Response r = mutate(
-        request,
-        [&](Session& s, std::vector<FieldProblem>& problems) {
-          auto& keys = s.animation.keyframes;
-          const auto at = std::find_if(keys.begin(), keys.end(), [&](const KeyFrame& k) { return k.frame == *frame; });
-          if (at == keys.end()) {
-            missing = true;
-            problems.push_back({"", "no key frame"});
-            return;
-          }
-          keys.erase(at);
-        },
-        [&](const Session& s) { return keyframes_json(s); });
-    if (missing) return not_found("no key frame at frame " + format_number(*frame));
-    return r;
+    return mutate_keyframe(request, [](Session& s, std::vector<KeyFrame>::iterator at, std::vector<FieldProblem>&) {
+      s.animation.keyframes.erase(at);
+    });
   }
 
   Response get_animation(const Request& request) {
