@@ -36,6 +36,7 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 pkg_check_modules(CRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 pkg_check_modules(LIBARCHIVE REQUIRED IMPORTED_TARGET libarchive)
+find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/io/gif_writer.cpp)
 
 # Where the default face asset lives in the source tree; `mien` falls back to it when
 # MIEN_DATA_DIR is unset and no installed copy sits next to the binary.

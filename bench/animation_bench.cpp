@@ -8,6 +8,7 @@
 
 #include "bench_support.hpp"
 #include "mien/animation.hpp"
+#include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 #include "mien/render.hpp"
 
@@ -70,6 +71,7 @@ void BM_BakeTenThousandFrames(benchmark::State& state) {
 
 constexpr int kExportFrames = 300, kExportSize = 256;
 
+// As `mien export` and export jobs do it: each frame goes into the GIF as soon as it is rendered.
 void render_frames(bool encode, benchmark::State& state) {
   const auto model = bench::default_model();
   const AnimationClip clip = clip_for(Interpolation::cardinal_hold);
@@ -78,13 +80,14 @@ void render_frames(bool encode, benchmark::State& state) {
   SampledFrame out;
   out.parameters.resize(clip.parameter_count());
   for (auto _ : state) {
-    std::vector<Image> frames;
+    GifWriter gif(kExportSize, kExportSize, 25.0);
     for (int f = 0; f < kExportFrames; ++f) {
       clip.sample_into(f, out);
-      frames.push_back(*(*renderer)->render_parameters(out.parameters, scene, kExportSize, kExportSize));
+      auto frame = (*renderer)->render_parameters(out.parameters, scene, kExportSize, kExportSize);
+      if (encode) benchmark::DoNotOptimize(gif.add(*frame));
+      benchmark::DoNotOptimize(frame->rgba.data());
     }
-    if (encode) benchmark::DoNotOptimize(encode_animation(frames, ImageFormat::gif, 25.0));
-    benchmark::DoNotOptimize(frames.data());
+    if (encode) benchmark::DoNotOptimize(gif.finish());
   }
   state.counters["fps"] = benchmark::Counter(kExportFrames, benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -101,5 +104,5 @@ void BM_ExportGif300(benchmark::State& state) {
 BENCHMARK(BM_SampleFrame)->DenseRange(int(Interpolation::step), int(Interpolation::monotone));
 BENCHMARK(BM_BakeTenThousandFrames)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderOnly300)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
-BENCHMARK(BM_ExportGif300)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_ExportGif300)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 BENCHMARK_MAIN();

@@ -8,6 +8,7 @@ add_library(mien_core
   src/render/gl_context.cpp
   src/render/renderer.cpp
   src/io/image_io.cpp
+  src/io/gif_writer.cpp
   src/io/gltf_value.cpp
   src/io/model_json.cpp
 )
@@ -18,7 +19,7 @@ target_include_directories(mien_core
 target_compile_definitions(mien_core PRIVATE MIEN_SOURCE_DATA_DIR="${MIEN_SOURCE_DATA_DIR}")
 target_link_libraries(mien_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE TinyGLTF::TinyGLTF PkgConfig::OIIO PkgConfig::OSMESA PkgConfig::EGL Threads::Threads)
+  PRIVATE TinyGLTF::TinyGLTF PkgConfig::OIIO GIF::GIF PkgConfig::OSMESA PkgConfig::EGL Threads::Threads)
 
 # Internal headers (src/) for the asset tool, which shares the glTF helpers.
 add_library(mien_core_internal INTERFACE)

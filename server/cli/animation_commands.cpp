@@ -13,6 +13,7 @@
 #include "cli/commands.hpp"
 #include "cli/frame_options.hpp"
 #include "mien/animation.hpp"
+#include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 #include "mien/render.hpp"
 
@@ -156,7 +157,8 @@ int run_export(const ExportOptions& o) {
   if (!renderer.ok()) return fail("export: " + renderer.error().message);
 
   Progress progress(count);
-  std::vector<Image> frames;
+  // Frames go into the GIF as they are rendered: memory stays one frame, whatever the length.
+  GifWriter writer(o.frame.width, o.frame.height, fps);
   SampledFrame sampled;
   sampled.parameters.resize(model.parameters.size());
   for (long i = 0; i < count; ++i) {
@@ -166,7 +168,7 @@ int run_export(const ExportOptions& o) {
     auto image = (*renderer)->render_parameters(sampled.parameters, shown, o.frame.width, o.frame.height);
     if (!image.ok()) return fail("export: " + image.error().message);
     if (gif) {
-      frames.push_back(std::move(image).value());
+      if (Status s = writer.add(*image); !s.ok()) return fail("export: " + s.error().message);
     } else {
       const std::string file = *frame_file(o.out, i);
       if (Status s = write_image(*image, file); !s.ok()) return fail("export: " + s.error().message);
@@ -174,7 +176,7 @@ int run_export(const ExportOptions& o) {
     progress.update(i + 1);
   }
   if (gif) {
-    auto bytes = encode_animation(frames, ImageFormat::gif, fps);
+    auto bytes = writer.finish();
     if (!bytes.ok()) return fail("export: " + bytes.error().message);
     if (Status s = write_file(o.out, *bytes); !s.ok()) return fail("export: " + s.error().message);
   }

@@ -3,6 +3,7 @@
 #include <archive.h>
 #include <archive_entry.h>
 
+#include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 #include "sessions/session_service.hpp"
 
@@ -134,7 +135,7 @@ void ExportJobs::run(Job& job) {
   const ExportSpec& spec = job.spec;
   auto clip = AnimationClip::compile(spec.animation, *model_, spec.base, spec.scene.light);
   if (!clip.ok()) return fail(clip.error().message);
-  std::vector<Image> frames;
+  GifWriter gif(spec.width, spec.height, spec.animation.fps);  // frames stream in: memory stays one frame
   TarWriter tar;
   SampledFrame sampled;
   sampled.parameters.resize(model_->parameters.size());
@@ -149,7 +150,7 @@ void ExportJobs::run(Job& job) {
     auto image = renderer->render_parameters(sampled.parameters, scene, spec.width, spec.height);
     if (!image.ok()) return fail(image.error().message);
     if (spec.format == JobFormat::gif) {
-      frames.push_back(std::move(image).value());
+      if (Status s = gif.add(*image); !s.ok()) return fail(s.error().message);
     } else {
       auto png = encode_image(*image, ImageFormat::png);
       if (!png.ok()) return fail(png.error().message);
@@ -162,9 +163,9 @@ void ExportJobs::run(Job& job) {
   }
   std::string bytes;
   if (spec.format == JobFormat::gif) {
-    auto gif = encode_animation(frames, ImageFormat::gif, spec.animation.fps);
-    if (!gif.ok()) return fail(gif.error().message);
-    bytes.assign(gif->begin(), gif->end());
+    auto finished = gif.finish();
+    if (!finished.ok()) return fail(finished.error().message);
+    bytes.assign(finished->begin(), finished->end());
   } else {
     bytes = tar.finish();
   }

@@ -44,7 +44,9 @@ Result<std::vector<uint8_t>> encode_animation(std::span<const Image> frames, Ima
 Status write_file(const std::filesystem::path& path, std::span<const uint8_t> bytes);
 Status write_image(const Image& image, const std::filesystem::path& path);  // format from the extension
 
-Result<Image> decode_image(std::span<const uint8_t> bytes);
+Result<Image> decode_image(std::span<const uint8_t> bytes);  // the first frame
+// Every frame of an animation (GIF, TIFF), each composed over the ones before as a viewer shows it.
+Result<std::vector<Image>> decode_frames(std::span<const uint8_t> bytes, size_t max_frames = 100000);
 Result<Image> read_image(const std::filesystem::path& path);
 
 // Per-channel differences, for golden-image tests: the largest and the mean absolute difference

@@ -6,6 +6,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 
 namespace mien {
@@ -153,6 +154,13 @@ Result<std::vector<uint8_t>> encode_animation(std::span<const Image> frames, Ima
   if (frames.size() > 1 && format != ImageFormat::gif && format != ImageFormat::tiff)
     return Error{"encode: " + std::string(image_format_name(format)) + " holds one image, not an animation"};
 
+  if (format == ImageFormat::gif) {
+    GifWriter writer(width, height, std::clamp(fps, 1.0, 120.0));
+    for (const Image& frame : frames)
+      if (Status s = writer.add(frame); !s.ok()) return s.error();
+    return writer.finish();
+  }
+
   std::vector<unsigned char> bytes;
   OIIO::Filesystem::IOVecOutput proxy(bytes);
   auto out = OIIO::ImageOutput::create(proxy_name(format), &proxy);
@@ -213,7 +221,7 @@ Status write_image(const Image& image, const std::filesystem::path& path) {
   return write_file(path, *bytes);
 }
 
-Result<Image> decode_image(std::span<const uint8_t> bytes) {
+Result<std::vector<Image>> decode_frames(std::span<const uint8_t> bytes, size_t max_frames) {
   const auto format = sniff(bytes);
   if (!format) return Error{"decode: not a PNG, BMP, JPEG, GIF, TIFF or WebP image"};
   OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
@@ -224,27 +232,40 @@ Result<Image> decode_image(std::span<const uint8_t> bytes) {
   config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_pointer);
   config.attribute("oiio:UnassociatedAlpha", 1);  // keep straight alpha, do not premultiply
   if (!in->open(proxy_name(*format), opened, config)) return Error{"decode: " + in->geterror()};
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.width > 16384 || spec.height > 16384)
-    return Error{"decode: image size out of range"};
-  std::vector<uint8_t> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()))
-    return Error{"decode: " + in->geterror()};
-  Image image;
-  image.width = spec.width;
-  image.height = spec.height;
-  image.rgba.resize(size_t(spec.width) * size_t(spec.height) * 4);
-  const int n = spec.nchannels;
-  for (size_t p = 0; p < size_t(spec.width) * size_t(spec.height); ++p) {
-    const uint8_t* src = &pixels[p * size_t(n)];
-    uint8_t* dst = &image.rgba[p * 4];
-    dst[0] = src[0];
-    dst[1] = n >= 3 ? src[1] : src[0];
-    dst[2] = n >= 3 ? src[2] : src[0];
-    dst[3] = n == 4 ? src[3] : (n == 2 ? src[1] : 255);
+  std::vector<Image> frames;
+  // Frames in order: OpenImageIO composes a GIF frame over the ones before it only when it has
+  // read them.
+  for (int subimage = 0; frames.size() < max_frames && in->seek_subimage(subimage, 0); ++subimage) {
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.width > 16384 || spec.height > 16384)
+      return Error{"decode: image size out of range"};
+    std::vector<uint8_t> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+    if (!in->read_image(subimage, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()))
+      return Error{"decode: " + in->geterror()};
+    Image image;
+    image.width = spec.width;
+    image.height = spec.height;
+    image.rgba.resize(size_t(spec.width) * size_t(spec.height) * 4);
+    const int n = spec.nchannels;
+    for (size_t p = 0; p < size_t(spec.width) * size_t(spec.height); ++p) {
+      const uint8_t* src = &pixels[p * size_t(n)];
+      uint8_t* dst = &image.rgba[p * 4];
+      dst[0] = src[0];
+      dst[1] = n >= 3 ? src[1] : src[0];
+      dst[2] = n >= 3 ? src[2] : src[0];
+      dst[3] = n == 4 ? src[3] : (n == 2 ? src[1] : 255);
+    }
+    frames.push_back(std::move(image));
   }
   in->close();
-  return image;
+  if (frames.empty()) return Error{"decode: no image in the file"};
+  return frames;
+}
+
+Result<Image> decode_image(std::span<const uint8_t> bytes) {
+  auto frames = decode_frames(bytes, 1);
+  if (!frames.ok()) return frames.error();
+  return std::move(frames.value().front());
 }
 
 Result<Image> read_image(const std::filesystem::path& path) {
