@@ -37,7 +37,10 @@ void BM_RenderSmooth(benchmark::State& state) {
 }
 
 // The bare program: no per-surface state, no lighting, positions only.
-void BM_BareGl(benchmark::State& state) {
+void bare_gl(benchmark::State& state, bool cull_back_faces) {
+  // Mien's own camera, so that both programs rasterise the same pixels (before this context is
+  // made current: a Renderer makes its own).
+  const glm::mat4 camera = (*Renderer::create(bench::default_model()))->view_projection(kSize, kSize);
   auto context = gl::Context::create(ContextKind::osmesa);
   if (!context.ok()) throw std::runtime_error(context.error().message);
   const gl::Api& g = (*context)->api();
@@ -55,8 +58,7 @@ void BM_BareGl(benchmark::State& state) {
   }
   g.LinkProgram(program);
   g.UseProgram(program);
-  const float scale[16] = {0.07f, 0, 0, 0, 0, 0.07f, 0, 0, 0, 0, -0.03f, 0, 0, 0, 0, 1};
-  g.UniformMatrix4fv(g.GetUniformLocation(program, "m"), 1, GL_FALSE, scale);
+  g.UniformMatrix4fv(g.GetUniformLocation(program, "m"), 1, GL_FALSE, &camera[0][0]);
   GLuint vao, buffers[2];
   g.GenVertexArrays(1, &vao);
   g.BindVertexArray(vao);
@@ -82,6 +84,7 @@ void BM_BareGl(benchmark::State& state) {
   g.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, kSize, kSize);
   g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb[2]);
   g.Enable(GL_DEPTH_TEST);
+  if (cull_back_faces) g.Enable(GL_CULL_FACE);
   std::vector<uint8_t> pixels(size_t(kSize) * kSize * 4);
   for (auto _ : state) {
     g.BindFramebuffer(GL_FRAMEBUFFER, fbo[0]);
@@ -97,6 +100,15 @@ void BM_BareGl(benchmark::State& state) {
     g.ReadPixels(0, 0, kSize, kSize, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
     benchmark::DoNotOptimize(pixels.data());
   }
+}
+
+void BM_BareGl(benchmark::State& state) {
+  bare_gl(state, false);
+}
+// The same with back faces culled, as Mien culls every surface but the ears and mouth cavity:
+// what is left is Mien's shading and per-surface draws.
+void BM_BareGlCulled(benchmark::State& state) {
+  bare_gl(state, true);
 }
 
 Image frame() {
@@ -143,6 +155,7 @@ void BM_EncodePngOiioDefaults(benchmark::State& state) {
 
 BENCHMARK(BM_RenderSmooth)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_BareGl)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_BareGlCulled)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Encode)->DenseRange(int(ImageFormat::png), int(ImageFormat::tiff))->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePngOiioDefaults)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -117,6 +117,9 @@ struct MaterialSpec {
   bool skin_tinted = false;
   float specular = 0.3f;
   float roughness = 0.6f;
+  // glTF's doubleSided: false lets renderers cull back faces. Only open shells whose back can
+  // be seen (the ears, which flare away from the skull) need both sides.
+  bool double_sided = false;
 };
 
 struct SurfaceBuild {
@@ -881,7 +884,7 @@ class FaceBuilder {
     back.position = vec3(mouth.x, mouth.y - 0.6f, mouth.z - 3.9f);
     back.jaw_weight = 0.5f;
     grid.push_back(std::vector<uint32_t>(grid.back().size(), asset_.add_point(back)));
-    ensure_surface("mouth_cavity", {"mouth_cavity", vec3(0.28f, 0.07f, 0.08f), "", false, 0.1f, 0.7f});
+    ensure_surface("mouth_cavity", {"mouth_cavity", vec3(0.28f, 0.07f, 0.08f), "", false, 0.1f, 0.7f, true});
     // Normals face into the pouch (toward the mouth's axis), where the viewer looks from.
     add_grid(asset_.surface("mouth_cavity"), asset_, grid, [&](size_t r, size_t c) {
       const vec3 p = asset_.points[grid[r][c]].position;
@@ -1123,7 +1126,7 @@ class FaceBuilder {
       ids.push_back(ids.front());
       grid.push_back(ids);
     }
-    ensure_surface("ears", {"ears", kSkinColor * vec3(1.0f, 0.95f, 0.95f), "", true, 0.2f, 0.6f});
+    ensure_surface("ears", {"ears", kSkinColor * vec3(1.0f, 0.95f, 0.95f), "", true, 0.2f, 0.6f, true});
     add_grid(asset_.surface("ears"), asset_, grid, [&](size_t, size_t) { return vec3(sx, 0.0f, 0.0f); });
   }
 
@@ -1778,7 +1781,7 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
       // The texture holds the colour; the factor is what untextured modes show.
       material.pbrMetallicRoughness.baseColorFactor = {1.0, 1.0, 1.0, 1.0};
     }
-    material.doubleSided = true;
+    material.doubleSided = surface.material.double_sided;
     json extra{{"skin_tinted", surface.material.skin_tinted},
                {"specular", surface.material.specular},
                {"color", {surface.material.color.x, surface.material.color.y, surface.material.color.z}}};

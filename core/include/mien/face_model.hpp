@@ -77,6 +77,9 @@ struct Material {
   // Skin-toned surfaces follow the scene's diffuse colour (scaled by base_color / skin colour).
   bool skin_tinted = false;
   float specular_scale = 1.0f;
+  // glTF doubleSided: drawn from both sides. Otherwise back faces are culled (the mesh is wound
+  // counter-clockwise seen from outside).
+  bool double_sided = false;
 };
 
 // One glTF primitive: a contiguous range of the global vertex and index arrays.

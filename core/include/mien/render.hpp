@@ -9,6 +9,7 @@
 #include <string>
 #include <string_view>
 
+#include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
 
 #include "mien/error.hpp"
@@ -66,6 +67,10 @@ class Renderer {
                        int width, int height);
   // Deforms `parameters` into the renderer's own buffers, then draws.
   Result<Image> render_parameters(std::span<const double> parameters, const Scene& scene, int width, int height);
+
+  // The fixed camera's view-projection for an image of this size: it frames everything the head
+  // parameters can reach, so an animation never jumps.
+  glm::mat4 view_projection(int width, int height) const;
 
   std::string gl_renderer() const;  // e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
   std::string gl_version() const;

@@ -333,6 +333,7 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::
       const tinygltf::Material& material = gltf.materials[size_t(primitive.material)];
       surface.name = material.name;
       surface.material.name = material.name;
+      surface.material.double_sided = material.doubleSided;
       const auto& factor = material.pbrMetallicRoughness.baseColorFactor;
       surface.material.base_color = glm::vec3(float(factor[0]), float(factor[1]), float(factor[2]));
       const int texture = material.pbrMetallicRoughness.baseColorTexture.index;

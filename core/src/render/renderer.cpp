@@ -364,6 +364,10 @@ Result<std::unique_ptr<Renderer>> Renderer::create(std::shared_ptr<const FaceMod
   return std::unique_ptr<Renderer>(new Renderer(std::move(state)));
 }
 
+glm::mat4 Renderer::view_projection(int width, int height) const {
+  return frame_head(state_->reach, width, height).view_projection;
+}
+
 std::string Renderer::gl_renderer() const {
   if (!state_->context->make_current().ok()) return "";
   return reinterpret_cast<const char*>(state_->gl().GetString(GL_RENDERER));
@@ -434,6 +438,11 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
         g.Uniform3fv(program.uniforms.at("texture_tint"), 1, glm::value_ptr(s.texture_tint(surface, scene)));
         g.BindTexture(GL_TEXTURE_2D, textured ? s.surface_textures[i] : 0);
       }
+      // Culling back faces halves what llvmpipe rasterises for the closed surfaces.
+      if (surface.material.double_sided)
+        g.Disable(GL_CULL_FACE);
+      else
+        g.Enable(GL_CULL_FACE);
       g.DrawElements(GL_TRIANGLES, GLsizei(surface.index_count), GL_UNSIGNED_INT,
                      reinterpret_cast<const void*>(uintptr_t(surface.first_index) * sizeof(uint32_t)));
     }
