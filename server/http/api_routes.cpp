@@ -712,6 +712,7 @@ class Api {
                            {{"color", {c.r, c.g, c.b}},
                             {"skin_tinted", s.material.skin_tinted},
                             {"specular", s.material.specular_scale},
+                            {"double_sided", s.material.double_sided},
                             {"texture", s.material.texture.empty() ? json(nullptr)
                                                                    : json("/api/v1/model/textures/" +
                                                                           s.material.texture.filename().string())}}}});

@@ -61,7 +61,8 @@ export class Viewport {
     const loader = new THREE.TextureLoader();
     this.materials = mesh.surfaces.map((surface, i) => {
       geometry.addGroup(surface.first_index, surface.index_count, i);
-      const material = new THREE.MeshPhongMaterial({ side: THREE.DoubleSide });
+      // As the server renders: back faces culled except on the open shells (glTF doubleSided).
+      const material = new THREE.MeshPhongMaterial({ side: surface.material.double_sided ? THREE.DoubleSide : THREE.FrontSide });
       if (surface.material.texture) {
         material.userData.texture = loader.load(surface.material.texture, (t) => {
           t.colorSpace = THREE.NoColorSpace;

@@ -22,7 +22,8 @@ json describe_model(const FaceModel& model) {
          {"material",
           {{"color", {c.r, c.g, c.b}},
            {"texture", s.material.texture.empty() ? json(nullptr) : json(s.material.texture.filename().string())},
-           {"skin_tinted", s.material.skin_tinted}}}});
+           {"skin_tinted", s.material.skin_tinted},
+           {"double_sided", s.material.double_sided}}}});
   }
   json targets = json::array();
   for (const MorphTarget& t : model.targets) targets.push_back({{"name", t.name}, {"vertices", t.vertices.size()}});
