@@ -1,5 +1,5 @@
-// 8-bit RGBA images (top row first, straight alpha) and their encoding through OpenImageIO,
-// straight into memory.
+// 8-bit RGBA images (top row first, straight alpha) and their encoding straight into memory:
+// through OpenImageIO, except GIF, which goes through GifWriter (mien/gif_writer.hpp).
 #pragma once
 
 #include <cstdint>
