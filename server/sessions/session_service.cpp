@@ -77,11 +77,34 @@ Status SessionService::load() {
     session.value().revision = row.revision;
     sessions_[row.id] = std::move(session).value();
   }
+  auto history = store_->load_history();
+  if (!history.ok()) return history.error();
+  for (const StoredHistoryEntry& entry : *history) {
+    const auto owner = sessions_.find(entry.session);
+    if (owner == sessions_.end()) continue;  // left by a crash between the two deletes
+    nlohmann::json state;
+    try {
+      state = nlohmann::json::parse(entry.state);
+    } catch (const nlohmann::json::exception& e) {
+      return Error{"session " + entry.session + ": a stored undo step is not JSON: " + e.what()};
+    }
+    auto step = state_from_json(state, *model_);
+    if (!step.ok()) return Error{"session " + entry.session + ": a stored undo step: " + step.error().message};
+    step.value().id = owner->second.id;
+    step.value().token_sha256 = owner->second.token_sha256;
+    std::deque<Session>& stack = entry.stack == 0 ? history_[entry.session].undo : history_[entry.session].redo;
+    stack.push_back(std::move(step).value());
+    if (stack.size() > kHistorySteps) stack.pop_front();
+  }
   return Status::success();
 }
 
+StoredSession SessionService::stored(const Session& s) const {
+  return {s.id, s.token_sha256, s.revision, state_to_json(s, *model_).dump(), s.updated_at};
+}
+
 Status SessionService::persist(const Session& s) {
-  return store_->put({s.id, s.token_sha256, s.revision, state_to_json(s, *model_).dump(), s.updated_at});
+  return store_->put(stored(s));
 }
 
 Result<std::pair<Session, std::string>> SessionService::create(Session initial) {
@@ -199,9 +222,13 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
   if (std::string problem = change(copy); !problem.empty()) return Error{problem};
   ++copy.revision;
   copy.updated_at = now_seconds();
-  if (Status s = persist(copy); !s.ok()) return s.error();
   History& h = history_[id];
   const bool same_gesture = !gesture.empty() && gesture == h.gesture && !h.undo.empty() && h.redo.empty();
+  // The change and its undo step are committed together.
+  std::vector<HistoryEdit> edits;
+  if (!same_gesture) edits.push_back({HistoryEdit::Op::push, 0, state_to_json(found->second, *model_).dump()});
+  if (!h.redo.empty()) edits.push_back({HistoryEdit::Op::clear, 1, {}});
+  if (Status s = store_->commit(stored(copy), edits, kHistorySteps); !s.ok()) return s.error();
   if (!same_gesture) h.undo.push_back(found->second);
   if (h.undo.size() > kHistorySteps) h.undo.pop_front();
   h.redo.clear();
@@ -223,7 +250,10 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
   Session restored = from.back();
   restored.revision = found->second.revision + 1;  // revisions only grow, so ETags stay unique
   restored.updated_at = now_seconds();
-  if (Status s = persist(restored); !s.ok()) return s.error();
+  const std::vector<HistoryEdit> edits = {
+      {HistoryEdit::Op::pop, back ? 0 : 1, {}},
+      {HistoryEdit::Op::push, back ? 1 : 0, state_to_json(found->second, *model_).dump()}};
+  if (Status s = store_->commit(stored(restored), edits, kHistorySteps); !s.ok()) return s.error();
   from.pop_back();
   to.push_back(found->second);
   h.gesture.clear();

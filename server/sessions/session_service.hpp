@@ -65,7 +65,8 @@ class SessionService {
   // the server shuts down.
   std::shared_ptr<Listener> listen(const std::string& id);
   void close_listeners();
-  // Steps back or forward through the session's history (kept in memory, kHistorySteps deep);
+  // Steps back or forward through the session's history (kHistorySteps deep, stored with the
+  // session, so it survives a restart);
   // each step is itself a change with a new revision. An empty history is an Error "nothing".
   static constexpr size_t kHistorySteps = 200;
   Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
@@ -85,6 +86,7 @@ class SessionService {
   std::multimap<std::string, std::weak_ptr<Listener>> listeners_;
   bool closing_ = false;
   Status persist(const Session& session);
+  StoredSession stored(const Session& session) const;
   std::shared_ptr<const FaceModel> model_;
   std::unique_ptr<SessionStore> store_;
   mutable std::mutex mutex_;

@@ -33,7 +33,10 @@ Result<std::unique_ptr<SessionStore>> SessionStore::open(const std::filesystem::
   sqlite3_busy_timeout(store->db_, 5000);
   for (const char* sql : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL",
                           "CREATE TABLE IF NOT EXISTS sessions (id TEXT PRIMARY KEY, token_sha256 TEXT NOT NULL, "
-                          "revision INTEGER NOT NULL, state TEXT NOT NULL, updated_at INTEGER NOT NULL)"})
+                          "revision INTEGER NOT NULL, state TEXT NOT NULL, updated_at INTEGER NOT NULL)",
+                          // Undo (stack 0) and redo (stack 1): a restart or an upgrade keeps them.
+                          "CREATE TABLE IF NOT EXISTS history (session TEXT NOT NULL, stack INTEGER NOT NULL, "
+                          "position INTEGER NOT NULL, state TEXT NOT NULL, PRIMARY KEY (session, stack, position))"})
     if (Status s = store->exec(sql); !s.ok()) return s.error();
   return store;
 }
@@ -52,9 +55,10 @@ Status SessionStore::exec(const char* sql) {
   return Status::success();
 }
 
-Status SessionStore::put(const StoredSession& session) {
-  std::lock_guard lock(mutex_);
-  Statement s(db_,
+namespace {
+
+Status write_session(sqlite3* db, const StoredSession& session) {
+  Statement s(db,
               "INSERT INTO sessions (id, token_sha256, revision, state, updated_at) VALUES (?1, ?2, ?3, ?4, ?5) "
               "ON CONFLICT(id) DO UPDATE SET revision = ?3, state = ?4, updated_at = ?5");
   s.text(1, session.id);
@@ -62,16 +66,92 @@ Status SessionStore::put(const StoredSession& session) {
   s.integer(3, session.revision);
   s.text(4, session.state);
   s.integer(5, session.updated_at);
-  if (sqlite3_step(s.handle) != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  if (sqlite3_step(s.handle) != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db)};
   return Status::success();
+}
+
+Status run(sqlite3* db, Statement& s) {
+  if (sqlite3_step(s.handle) != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db)};
+  return Status::success();
+}
+
+Status write_history(sqlite3* db, const std::string& id, const HistoryEdit& edit) {
+  switch (edit.op) {
+    case HistoryEdit::Op::push: {
+      Statement s(db,
+                  "INSERT INTO history (session, stack, position, state) VALUES (?1, ?2, "
+                  "(SELECT coalesce(max(position), 0) + 1 FROM history WHERE session = ?1 AND stack = ?2), ?3)");
+      s.text(1, id);
+      s.integer(2, edit.stack);
+      s.text(3, edit.state);
+      return run(db, s);
+    }
+    case HistoryEdit::Op::pop: {
+      Statement s(db,
+                  "DELETE FROM history WHERE session = ?1 AND stack = ?2 AND position = "
+                  "(SELECT max(position) FROM history WHERE session = ?1 AND stack = ?2)");
+      s.text(1, id);
+      s.integer(2, edit.stack);
+      return run(db, s);
+    }
+    case HistoryEdit::Op::clear: {
+      Statement s(db, "DELETE FROM history WHERE session = ?1 AND stack = ?2");
+      s.text(1, id);
+      s.integer(2, edit.stack);
+      return run(db, s);
+    }
+  }
+  return Status::success();
+}
+
+}  // namespace
+
+Status SessionStore::put(const StoredSession& session) {
+  std::lock_guard lock(mutex_);
+  return write_session(db_, session);
+}
+
+Status SessionStore::commit(const StoredSession& session, const std::vector<HistoryEdit>& edits, size_t keep) {
+  std::lock_guard lock(mutex_);
+  if (Status s = exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+  auto body = [&]() -> Status {
+    if (Status s = write_session(db_, session); !s.ok()) return s;
+    for (const HistoryEdit& edit : edits)
+      if (Status s = write_history(db_, session.id, edit); !s.ok()) return s;
+    Statement trim(db_,
+                   "DELETE FROM history WHERE session = ?1 AND stack = 0 AND position <= "
+                   "(SELECT max(position) FROM history WHERE session = ?1 AND stack = 0) - ?2");
+    trim.text(1, session.id);
+    trim.integer(2, int64_t(keep));
+    return run(db_, trim);
+  };
+  if (Status s = body(); !s.ok()) {
+    (void)exec("ROLLBACK");  // the first error is the one to report
+    return s;
+  }
+  return exec("COMMIT");
+}
+
+Result<std::vector<StoredHistoryEntry>> SessionStore::load_history() {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT session, stack, state FROM history ORDER BY session, stack, position");
+  std::vector<StoredHistoryEntry> out;
+  int rc;
+  while ((rc = sqlite3_step(s.handle)) == SQLITE_ROW)
+    out.push_back({column_text(s.handle, 0), int(sqlite3_column_int64(s.handle, 1)), column_text(s.handle, 2)});
+  if (rc != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  return out;
 }
 
 Status SessionStore::remove(const std::string& id) {
   std::lock_guard lock(mutex_);
+  // History first: a crash in between leaves a session without history, never the reverse.
+  Statement history(db_, "DELETE FROM history WHERE session = ?1");
+  history.text(1, id);
+  if (Status st = run(db_, history); !st.ok()) return st;
   Statement s(db_, "DELETE FROM sessions WHERE id = ?1");
   s.text(1, id);
-  if (sqlite3_step(s.handle) != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
-  return Status::success();
+  return run(db_, s);
 }
 
 Result<std::vector<StoredSession>> SessionStore::load_all() {

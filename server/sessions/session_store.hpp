@@ -27,6 +27,20 @@ struct StoredSession {
 // and writes it atomically (a .partial file renamed at the end). Returns the sessions copied.
 Result<int64_t> backup_database(const std::filesystem::path& directory, const std::filesystem::path& out);
 
+// One edit of a session's undo (stack 0) or redo (stack 1) history, committed together with the
+// session's row: push a state on top, pop the top, or clear the stack.
+struct HistoryEdit {
+  enum class Op { push, pop, clear };
+  Op op = Op::push;
+  int stack = 0;
+  std::string state;  // JSON, for push
+};
+struct StoredHistoryEntry {
+  std::string session;
+  int stack = 0;
+  std::string state;  // JSON; entries come oldest first
+};
+
 class SessionStore {
  public:
   // Opens (creating) DIR/mien.sqlite3.
@@ -34,6 +48,10 @@ class SessionStore {
   ~SessionStore();
 
   Status put(const StoredSession& session);  // insert or replace, committed on return
+  // The session's row and its history edits in one transaction, committed on return; the undo
+  // stack is then trimmed to its `keep` newest entries.
+  Status commit(const StoredSession& session, const std::vector<HistoryEdit>& edits, size_t keep);
+  Result<std::vector<StoredHistoryEntry>> load_history();
   Status remove(const std::string& id);
   Result<std::vector<StoredSession>> load_all();
   // Deletes sessions last changed before `cutoff` (unix seconds); returns their ids.

@@ -357,6 +357,55 @@ TEST_F(Api, SessionsSurviveARestartAndKillNine) {
   EXPECT_EQ(now["revision"], 7);
 }
 
+// Undo and redo are stored with the session: a restart, even kill -9, keeps both.
+TEST_F(Api, UndoAndRedoSurviveKillNine) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  for (int i = 1; i <= 4; ++i)
+    ASSERT_EQ(c.Patch(base + "/parameters", s.auth(), json{{"jawangle", i}}.dump(), "application/json")->status, 200);
+  ASSERT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);  // jawangle 3, redo holds 4
+  server->stop(SIGKILL);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  httplib::Client& c2 = *client_;
+  auto jaw = [&] { return body_of(c2.Get(base + "/parameters", s.auth()))["parameters"]["jawangle"].get<double>(); };
+  EXPECT_EQ(jaw(), 3);
+  ASSERT_EQ(c2.Post(base + "/redo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(jaw(), 4);
+  for (double expected : {3.0, 2.0, 1.0, 0.0}) {
+    ASSERT_EQ(c2.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+    EXPECT_EQ(jaw(), expected);
+  }
+  EXPECT_EQ(c2.Post(base + "/undo", s.auth(), "", "application/json")->status, 409) << "the history began at creation";
+  // A new change clears what could be redone, on disk too.
+  ASSERT_EQ(c2.Patch(base + "/parameters", s.auth(), R"({"smile": 0.5})", "application/json")->status, 200);
+  server->stop(SIGTERM);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  httplib::Client& c3 = *client_;
+  EXPECT_EQ(c3.Post(base + "/redo", s.auth(), "", "application/json")->status, 409);
+  ASSERT_EQ(c3.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(body_of(c3.Get(base + "/parameters", s.auth()))["parameters"]["smile"], 0);
+}
+
+// Only the newest undo steps are kept, in memory and on disk alike.
+TEST_F(Api, StoredHistoryIsTrimmedToItsDepth) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  for (int i = 1; i <= 210; ++i)
+    ASSERT_EQ(c.Patch(base + "/parameters", s.auth(), json{{"smile", i / 210.0}}.dump(), "application/json")->status,
+              200);
+  server->stop(SIGTERM);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  httplib::Client& c2 = *client_;
+  int undone = 0;
+  while (c2.Post(base + "/undo", s.auth(), "", "application/json")->status == 200) ++undone;
+  EXPECT_EQ(undone, 200);
+  const double smile = body_of(c2.Get(base + "/parameters", s.auth()))["parameters"]["smile"].get<double>();
+  EXPECT_NEAR(smile, 10 / 210.0, 1e-9) << "the 200 newest steps, back to the state after edit 10";
+}
+
 TEST_F(Api, KeyFramesAndTheAnimationFile) {
   const Created s = create(c);
   const std::string base = "/api/v1/sessions/" + s.id;
