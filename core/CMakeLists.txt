@@ -24,3 +24,6 @@ target_link_libraries(mien_core
 # Internal headers (src/) for the asset tool, which shares the glTF helpers.
 add_library(mien_core_internal INTERFACE)
 target_include_directories(mien_core_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The deformation inner loops gain ~12% from -O3's vectoriser (docs/performance.md); Debug
+# builds stay unoptimised.
+set_source_files_properties(src/model/deform.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")

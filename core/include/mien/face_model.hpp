@@ -118,6 +118,9 @@ struct FaceModel {
   // the triangles (first index of each) and normal groups whose normals must be recomputed,
   // and the other members of those groups, which copy the group's normal;
   std::vector<uint32_t> dynamic_triangles;
+  // the same triangles' corners as (vertex, normal group) pairs, three per triangle, laid out
+  // for deform's scatter loop (one sequential read instead of two indirections per corner);
+  std::vector<glm::u32vec2> dynamic_corners;
   std::vector<uint32_t> dynamic_groups;
   std::vector<uint32_t> dynamic_copies;
   // consecutive vertices treated alike: rigid runs (rigid_normal_joint set: position and normal

@@ -100,12 +100,13 @@ Status DeformJob::run() const {
   // Elsewhere the surface changed shape: area-weighted normals, recomputed.
   const uint32_t* group = m.normal_group.data();
   for (uint32_t g : m.dynamic_groups) out_normals[g] = glm::vec3(0.0f);
-  for (uint32_t t : m.dynamic_triangles) {
-    const uint32_t a = m.indices[t], b = m.indices[t + 1], c = m.indices[t + 2];
-    const glm::vec3 n = glm::cross(out[b] - out[a], out[c] - out[a]);
-    out_normals[group[a]] += n;
-    out_normals[group[b]] += n;
-    out_normals[group[c]] += n;
+  const glm::u32vec2* corner = m.dynamic_corners.data();
+  for (size_t t = 0; t < m.dynamic_triangles.size(); ++t, corner += 3) {
+    const glm::vec3 a = out[corner[0].x];
+    const glm::vec3 n = glm::cross(out[corner[1].x] - a, out[corner[2].x] - a);
+    out_normals[corner[0].y] += n;
+    out_normals[corner[1].y] += n;
+    out_normals[corner[2].y] += n;
   }
   // A dynamic triangle may touch a rigid vertex and add to its slot: rigid normals are written
   // after the scatter, as the rest normal turned (exact for a rigid neighbourhood).

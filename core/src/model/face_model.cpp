@@ -258,6 +258,9 @@ void FaceModel::finalize() {
     for (int k = 0; k < 3; ++k) dynamic |= rigid_normal_joint[indices[t + size_t(k)]] == kBlended;
     if (dynamic) dynamic_triangles.push_back(uint32_t(t));
   }
+  dynamic_corners.clear();
+  for (uint32_t t : dynamic_triangles)
+    for (uint32_t k = 0; k < 3; ++k) dynamic_corners.push_back({indices[t + k], normal_group[indices[t + k]]});
   bounds_min = glm::vec3(INFINITY);
   bounds_max = glm::vec3(-INFINITY);
   for (const glm::vec3& p : rest_positions) {
