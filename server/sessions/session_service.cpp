@@ -59,19 +59,30 @@ std::string sha256_hex(const std::string& text) {
 SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store)
     : model_(std::move(model)), store_(std::move(store)) {}
 
+namespace {
+
+// A stored state (the sessions' rows and their undo steps alike), with `what` naming it in errors.
+Result<Session> parse_stored_state(const std::string& text, const FaceModel& model, const std::string& what) {
+  nlohmann::json state;
+  try {
+    state = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    return Error{what + " is not JSON: " + e.what()};
+  }
+  auto session = state_from_json(state, model);
+  if (!session.ok()) return Error{what + ": " + session.error().message};
+  return session;
+}
+
+}  // namespace
+
 Status SessionService::load() {
   auto stored = store_->load_all();
   if (!stored.ok()) return stored.error();
   std::lock_guard lock(mutex_);
   for (const StoredSession& row : *stored) {
-    nlohmann::json state;
-    try {
-      state = nlohmann::json::parse(row.state);
-    } catch (const nlohmann::json::exception& e) {
-      return Error{"session " + row.id + ": the stored state is not JSON: " + e.what()};
-    }
-    auto session = state_from_json(state, *model_);
-    if (!session.ok()) return Error{"session " + row.id + ": " + session.error().message};
+    auto session = parse_stored_state(row.state, *model_, "session " + row.id + ": the stored state");
+    if (!session.ok()) return session.error();
     session.value().id = row.id;
     session.value().token_sha256 = row.token_sha256;
     session.value().revision = row.revision;
@@ -82,14 +93,8 @@ Status SessionService::load() {
   for (const StoredHistoryEntry& entry : *history) {
     const auto owner = sessions_.find(entry.session);
     if (owner == sessions_.end()) continue;  // left by a crash between the two deletes
-    nlohmann::json state;
-    try {
-      state = nlohmann::json::parse(entry.state);
-    } catch (const nlohmann::json::exception& e) {
-      return Error{"session " + entry.session + ": a stored undo step is not JSON: " + e.what()};
-    }
-    auto step = state_from_json(state, *model_);
-    if (!step.ok()) return Error{"session " + entry.session + ": a stored undo step: " + step.error().message};
+    auto step = parse_stored_state(entry.state, *model_, "session " + entry.session + ": a stored undo step");
+    if (!step.ok()) return step.error();
     step.value().id = owner->second.id;
     step.value().token_sha256 = owner->second.token_sha256;
     std::deque<Session>& stack = entry.stack == 0 ? history_[entry.session].undo : history_[entry.session].redo;

@@ -15,7 +15,8 @@ namespace {
 
 Image solid(int w, int h, uint8_t r, uint8_t g, uint8_t b) {
   Image image{w, h, std::vector<uint8_t>(size_t(w) * size_t(h) * 4, 255)};
-  for (size_t p = 0; p < size_t(w) * size_t(h); ++p) image.rgba[p * 4] = r, image.rgba[p * 4 + 1] = g, image.rgba[p * 4 + 2] = b;
+  for (size_t p = 0; p < size_t(w) * size_t(h); ++p)
+    image.rgba[p * 4] = r, image.rgba[p * 4 + 1] = g, image.rgba[p * 4 + 2] = b;
   return image;
 }
 
@@ -117,8 +118,8 @@ TEST(GifWriter, ARenderedFaceSurvives) {
   const Scene scene = default_scene(*test::default_model());
   auto open = (*renderer)->render_parameters(test::with((*renderer)->model(), {{"jawangle", 14}, {"yangle", 20}}),
                                              scene, 160, 160);
-  auto turned = (*renderer)->render_parameters(test::with((*renderer)->model(), {{"smile", 1}, {"yangle", -25}}),
-                                               scene, 160, 160);
+  auto turned = (*renderer)->render_parameters(test::with((*renderer)->model(), {{"smile", 1}, {"yangle", -25}}), scene,
+                                               160, 160);
   ASSERT_TRUE(open.ok() && turned.ok());
   auto decoded = decode_frames(encode({*open, *turned}, 25));
   ASSERT_TRUE(decoded.ok());

@@ -45,8 +45,8 @@ struct GifWriter::State {
   std::vector<uint8_t> bytes;
   GifFileType* gif = nullptr;
   long frames = 0;
-  long elapsed_hundredths = 0;  // where the next frame starts
-  std::string error;            // sticky: the first failure
+  long elapsed_hundredths = 0;    // where the next frame starts
+  std::string error;              // sticky: the first failure
   std::vector<uint8_t> previous;  // the last frame's RGBA, for the change mask
   // Scratch, reused from frame to frame.
   std::vector<GifByteType> red, green, blue, quantized, indices, changed_rgb;
@@ -68,8 +68,7 @@ struct GifWriter::State {
     gif = EGifOpen(&bytes, append_bytes, &code);
     if (!gif) return fail(gif_error("cannot start", code));
     EGifSetGifVersion(gif, true);  // GIF89a: delays, transparency, the loop extension
-    if (EGifPutScreenDesc(gif, width, height, 8, 0, nullptr) == GIF_ERROR)
-      return fail(gif_error("screen", gif->Error));
+    if (EGifPutScreenDesc(gif, width, height, 8, 0, nullptr) == GIF_ERROR) return fail(gif_error("screen", gif->Error));
     // NETSCAPE2.0 application extension: loop count 0 = forever.
     static const GifByteType kLoopForever[3] = {1, 0, 0};
     if (EGifPutExtensionLeader(gif, APPLICATION_EXT_FUNC_CODE) == GIF_ERROR ||
@@ -97,9 +96,7 @@ struct GifWriter::State {
     // The rectangle of pixels whose colour changed since the last frame (all of the first).
     int x0 = 0, y0 = 0, x1 = width - 1, y1 = height - 1;
     const bool first = previous.empty();
-    auto changed = [&](size_t p) {
-      return first || std::memcmp(&frame.rgba[p * 4], &previous[p * 4], 3) != 0;
-    };
+    auto changed = [&](size_t p) { return first || std::memcmp(&frame.rgba[p * 4], &previous[p * 4], 3) != 0; };
     if (!first) {
       x0 = width, y0 = height, x1 = -1, y1 = -1;
       for (int y = 0; y < height; ++y)
