@@ -675,7 +675,13 @@ TEST_F(Api, StatelessRender) {
 TEST_F(Api, MetricsCountRequestsByRouteAndStatus) {
   c.Get("/api/v1/health");
   c.Get("/api/v1/sessions/0123456789abcdef0123456789abcdef");
+  // A request is counted after its answer is sent (its duration is part of the line), so the
+  // client can be a moment ahead of the counters: read them until both requests are in.
   auto m = c.Get("/metrics");
+  for (int i = 0; i < 100 && m && m->body.find("status=\"404\"} 1") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    m = c.Get("/metrics");
+  }
   ASSERT_EQ(m->status, 200);
   EXPECT_NE(m->body.find("mien_http_requests_total{method=\"GET\",route=\"/api/v1/health\",status=\"200\"} 1"),
             std::string::npos)
