@@ -26,4 +26,4 @@ add_library(mien_core_internal INTERFACE)
 target_include_directories(mien_core_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The deformation inner loops gain ~12% from -O3's vectoriser (docs/performance.md); Debug
 # builds stay unoptimised.
-set_source_files_properties(src/model/deform.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
+set_source_files_properties(src/model/deform.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-fno-math-errno")

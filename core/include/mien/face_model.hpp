@@ -68,6 +68,17 @@ struct MorphTarget {
   std::string name;
   std::vector<uint32_t> vertices;
   std::vector<glm::vec3> deltas;
+
+  // Derived by FaceModel::finalize(): the same deltas as dense runs of consecutive vertices
+  // (short gaps filled with zero deltas), so deformation adds them with vector instructions
+  // rather than one scattered vertex at a time.
+  struct DenseRun {
+    uint32_t first = 0;   // first vertex
+    uint32_t count = 0;   // vertices
+    uint32_t offset = 0;  // into dense_deltas
+  };
+  std::vector<DenseRun> dense_runs;
+  std::vector<glm::vec3> dense_deltas;
 };
 
 struct Material {
@@ -115,24 +126,28 @@ struct FaceModel {
   // for vertices whose normal only turns with one joint (no morph reaches their triangles),
   // that joint, else kBlended: their normal is the rest normal turned, with no recomputation;
   std::vector<uint8_t> rigid_normal_joint;
-  // the triangles (first index of each) and normal groups whose normals must be recomputed,
-  // and the other members of those groups, which copy the group's normal;
+  // the triangles (first index of each) whose normals must be recomputed, and their corners'
+  // vertices, three per triangle;
   std::vector<uint32_t> dynamic_triangles;
-  // the same triangles' corners as (vertex, normal group) pairs, three per triangle, laid out
-  // for deform's scatter loop (one sequential read instead of two indirections per corner);
-  std::vector<glm::u32vec2> dynamic_corners;
+  std::vector<uint32_t> dynamic_triangle_vertices;
+  // the normal groups recomputed from them: for group dynamic_groups[g], its triangles are
+  // dynamic_group_triangles[dynamic_group_offsets[g] .. dynamic_group_offsets[g + 1]]
+  // (numbers in dynamic_triangles), and the other members of those groups copy its normal;
   std::vector<uint32_t> dynamic_groups;
+  std::vector<uint32_t> dynamic_group_offsets;
+  std::vector<uint32_t> dynamic_group_triangles;
   std::vector<uint32_t> dynamic_copies;
-  // consecutive vertices treated alike: rigid runs (rigid_normal_joint set: position and normal
-  // are one transform of the rest pose) and moving runs (morphed or blended; `joint` is their
-  // single joint or kBlended).
+  // consecutive vertices treated alike. Position runs: one joint (`joint`, or kBlended), and
+  // `morphed` when some target's dense run covers them. Rigid runs: rigid_normal_joint set, so
+  // the normal is the rest normal turned by `joint`.
   struct VertexRun {
     uint32_t first = 0;
     uint32_t count = 0;
     uint8_t joint = 0;
+    bool morphed = false;
   };
+  std::vector<VertexRun> position_runs;
   std::vector<VertexRun> rigid_runs;
-  std::vector<VertexRun> moving_runs;
   static constexpr uint8_t kBlended = 255;
   glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};

@@ -1,6 +1,7 @@
 #include "mien/deform.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstring>
 
 #include <glm/geometric.hpp>
@@ -42,6 +43,93 @@ std::array<Affine, kMaxJoints> pose_joints(const FaceModel& model, std::span<con
   return global;
 }
 
+// The streaming loops below are plain C++ over floats that GCC vectorises; on x86-64 each is
+// also compiled for AVX2 and AVX-512 and the best one for the CPU is chosen when the program
+// loads (function multi-versioning), because Debian builds for the baseline x86-64 and these
+// loops run 2-4x faster with the wider instructions.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MIEN_VECTOR_CLONES [[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]]
+#else
+#define MIEN_VECTOR_CLONES
+#endif
+
+// An affine map as a row-major 3×4 matrix, the form the loops below read.
+struct Rows {
+  float m[12];
+};
+
+Rows rows_of(const glm::mat3& linear, const glm::vec3& offset) {
+  Rows r;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r.m[4 * i + j] = linear[j][i];
+    r.m[4 * i + 3] = offset[i];
+  }
+  return r;
+}
+
+// out[i] = a(in[i]) for `count` xyz triples; `in` may be `out` (each vertex reads its own slot
+// before writing it), but no other overlap.
+MIEN_VECTOR_CLONES void transform_points(const Rows& a, const float* in, float* out, size_t count) {
+  const float m00 = a.m[0], m01 = a.m[1], m02 = a.m[2], t0 = a.m[3];
+  const float m10 = a.m[4], m11 = a.m[5], m12 = a.m[6], t1 = a.m[7];
+  const float m20 = a.m[8], m21 = a.m[9], m22 = a.m[10], t2 = a.m[11];
+  for (size_t i = 0; i < count; ++i) {
+    const float x = in[3 * i], y = in[3 * i + 1], z = in[3 * i + 2];
+    out[3 * i] = m00 * x + m01 * y + m02 * z + t0;
+    out[3 * i + 1] = m10 * x + m11 * y + m12 * z + t1;
+    out[3 * i + 2] = m20 * x + m21 * y + m22 * z + t2;
+  }
+}
+
+MIEN_VECTOR_CLONES void add_scaled(float weight, const float* __restrict delta, float* __restrict out, size_t count) {
+  for (size_t i = 0; i < count; ++i) out[i] += weight * delta[i];
+}
+
+// Area-weighted face normals (the cross product's length is twice the area) of the dynamic
+// triangles, padded to four floats.
+void face_normals(const glm::vec3* __restrict positions, const uint32_t* __restrict corners, size_t triangles,
+                  glm::vec4* __restrict out) {
+  for (size_t t = 0; t < triangles; ++t) {
+    const glm::vec3 a = positions[corners[3 * t]];
+    out[t] = glm::vec4(glm::cross(positions[corners[3 * t + 1]] - a, positions[corners[3 * t + 2]] - a), 0.0f);
+  }
+}
+
+// Each dynamic group's sum of its triangles' face normals (the gather form: every sum is
+// written once, with no scattered read-modify-write).
+void group_sums(const FaceModel& m, const glm::vec4* __restrict faces, glm::vec4* __restrict sums) {
+  const uint32_t* offsets = m.dynamic_group_offsets.data();
+  const uint32_t* triangles = m.dynamic_group_triangles.data();
+  for (size_t g = 0; g < m.dynamic_groups.size(); ++g) {
+    glm::vec4 sum(0.0f);
+    for (uint32_t k = offsets[g]; k < offsets[g + 1]; ++k) sum += faces[triangles[k]];
+    sums[g] = sum;
+  }
+}
+
+// Unit length in place, (0, 0, 1) for a zero vector. A loop of its own so that the square
+// roots and divisions run as vector instructions: inside the gather above they were its
+// bottleneck.
+MIEN_VECTOR_CLONES void normalize_in_place(glm::vec4* vectors, size_t count) {
+  float* v = &vectors[0].x;
+  for (size_t i = 0; i < count; ++i) {
+    const float x = v[4 * i], y = v[4 * i + 1], z = v[4 * i + 2];
+    const float length_squared = x * x + y * y + z * z;
+    const bool nonzero = length_squared > 0.0f;
+    const float scale = nonzero ? 1.0f / std::sqrt(length_squared) : 0.0f;
+    v[4 * i] = x * scale;
+    v[4 * i + 1] = y * scale;
+    v[4 * i + 2] = nonzero ? z * scale : 1.0f;
+  }
+}
+
+// Per-thread scratch for the normal sums: it grows once per thread and model size, so the
+// steady state allocates nothing.
+struct NormalScratch {
+  std::vector<glm::vec4> faces;
+  std::vector<glm::vec4> sums;
+};
+
 }  // namespace
 
 Status DeformJob::validate() const {
@@ -57,32 +145,35 @@ Status DeformJob::run() const {
   const FaceModel& m = *model;
   const glm::vec3* rest = m.rest_positions.data();
   glm::vec3* out = positions.data();
-  glm::vec3* out_normals = normals.data();
-  for (const FaceModel::VertexRun& run : m.moving_runs)
-    std::memcpy(out + run.first, rest + run.first, run.count * sizeof(glm::vec3));
+  float* out_floats = &out[0].x;
 
-  // Morph targets touch moving vertices only (finalize() makes every morphed vertex moving).
+  // Morph targets, over the rest pose where they reach.
+  for (const FaceModel::VertexRun& run : m.position_runs)
+    if (run.morphed) std::memcpy(out + run.first, rest + run.first, run.count * sizeof(glm::vec3));
   for (size_t p = 0; p < m.parameters.size(); ++p) {
     for (const MorphDriver& driver : m.parameters[p].morphs) {
       const float weight = float(driver.weight_at(parameters[p]));
       if (weight == 0.0f) continue;
       const MorphTarget& target = m.targets[size_t(driver.target)];
-      for (size_t k = 0; k < target.vertices.size(); ++k) out[target.vertices[k]] += weight * target.deltas[k];
+      for (const MorphTarget::DenseRun& run : target.dense_runs)
+        add_scaled(weight, &target.dense_deltas[run.offset].x, out_floats + 3 * run.first, 3 * size_t(run.count));
     }
   }
 
+  // Joints: jaw, eyes, head (parents composed in pose_joints).
   const std::array<Affine, kMaxJoints> joints = pose_joints(m, parameters);
-  for (const FaceModel::VertexRun& run : m.moving_runs) {
-    const uint32_t end = run.first + run.count;
+  std::array<Rows, kMaxJoints> joint_rows;
+  for (size_t j = 0; j < m.joints.size(); ++j) joint_rows[j] = rows_of(joints[j].linear, joints[j].offset);
+  for (const FaceModel::VertexRun& run : m.position_runs) {
+    const glm::vec3* source = run.morphed ? out : rest;
     if (run.joint != FaceModel::kBlended) {
-      const Affine a = joints[run.joint];
-      for (uint32_t v = run.first; v < end; ++v) out[v] = a.apply(out[v]);
+      transform_points(joint_rows[run.joint], &source[run.first].x, out_floats + 3 * run.first, run.count);
       continue;
     }
-    for (uint32_t v = run.first; v < end; ++v) {
+    for (uint32_t v = run.first; v < run.first + run.count; ++v) {
       const glm::u8vec4& index = m.joint_indices[v];
       const glm::vec4& weight = m.joint_weights[v];
-      const glm::vec3 moved = out[v];
+      const glm::vec3 moved = source[v];
       glm::vec3 blended(0.0f);
       for (int k = 0; k < kInfluencesPerVertex; ++k)
         if (weight[k] != 0.0f) blended += weight[k] * joints[index[k]].apply(moved);
@@ -90,36 +181,20 @@ Status DeformJob::run() const {
     }
   }
 
-  // Rigid parts: one transform of the rest pose (their normals follow below).
-  for (const FaceModel::VertexRun& run : m.rigid_runs) {
-    const Affine a = joints[run.joint];
-    const uint32_t end = run.first + run.count;
-    for (uint32_t v = run.first; v < end; ++v) out[v] = a.apply(rest[v]);
-  }
-
+  // Normals. Rigid parts: the rest normal turned with its joint.
+  glm::vec3* out_normals = normals.data();
+  for (const FaceModel::VertexRun& run : m.rigid_runs)
+    transform_points(rows_of(joints[run.joint].linear, glm::vec3(0.0f)), &m.rest_normals[run.first].x,
+                     &out_normals[run.first].x, run.count);
   // Elsewhere the surface changed shape: area-weighted normals, recomputed.
+  thread_local NormalScratch scratch;
+  if (scratch.faces.size() < m.dynamic_triangles.size()) scratch.faces.resize(m.dynamic_triangles.size());
+  if (scratch.sums.size() < m.dynamic_groups.size()) scratch.sums.resize(m.dynamic_groups.size());
+  face_normals(out, m.dynamic_triangle_vertices.data(), m.dynamic_triangles.size(), scratch.faces.data());
+  group_sums(m, scratch.faces.data(), scratch.sums.data());
+  normalize_in_place(scratch.sums.data(), m.dynamic_groups.size());
+  for (size_t g = 0; g < m.dynamic_groups.size(); ++g) out_normals[m.dynamic_groups[g]] = glm::vec3(scratch.sums[g]);
   const uint32_t* group = m.normal_group.data();
-  for (uint32_t g : m.dynamic_groups) out_normals[g] = glm::vec3(0.0f);
-  const glm::u32vec2* corner = m.dynamic_corners.data();
-  for (size_t t = 0; t < m.dynamic_triangles.size(); ++t, corner += 3) {
-    const glm::vec3 a = out[corner[0].x];
-    const glm::vec3 n = glm::cross(out[corner[1].x] - a, out[corner[2].x] - a);
-    out_normals[corner[0].y] += n;
-    out_normals[corner[1].y] += n;
-    out_normals[corner[2].y] += n;
-  }
-  // A dynamic triangle may touch a rigid vertex and add to its slot: rigid normals are written
-  // after the scatter, as the rest normal turned (exact for a rigid neighbourhood).
-  const glm::vec3* rest_normals = m.rest_normals.data();
-  for (const FaceModel::VertexRun& run : m.rigid_runs) {
-    const glm::mat3 r = joints[run.joint].linear;
-    const uint32_t end = run.first + run.count;
-    for (uint32_t v = run.first; v < end; ++v) out_normals[v] = r * rest_normals[v];
-  }
-  for (uint32_t g : m.dynamic_groups) {
-    const float length = glm::length(out_normals[g]);
-    out_normals[g] = length > 0.0f ? out_normals[g] / length : glm::vec3(0.0f, 0.0f, 1.0f);
-  }
   for (uint32_t v : m.dynamic_copies) out_normals[v] = out_normals[group[v]];
   return Status::success();
 }

@@ -241,26 +241,78 @@ void FaceModel::finalize() {
   for (size_t v = 0; v < n; ++v)
     if (rigid_normal_joint[v] == kBlended && normal_group[v] != v) dynamic_copies.push_back(uint32_t(v));
   rigid_runs.clear();
-  moving_runs.clear();
   for (uint32_t v = 0; v < n; ++v) {
-    const bool rigid = rigid_normal_joint[v] != kBlended;
-    auto& runs = rigid ? rigid_runs : moving_runs;
-    const uint8_t joint = rigid ? rigid_normal_joint[v] : single_joint[v];
-    if (!runs.empty() && runs.back().first + runs.back().count == v && runs.back().joint == joint) {
-      ++runs.back().count;
+    if (rigid_normal_joint[v] == kBlended) continue;
+    if (!rigid_runs.empty() && rigid_runs.back().first + rigid_runs.back().count == v &&
+        rigid_runs.back().joint == rigid_normal_joint[v]) {
+      ++rigid_runs.back().count;
     } else {
-      runs.push_back({v, 1, joint});
+      rigid_runs.push_back({v, 1, rigid_normal_joint[v], false});
     }
   }
+
+  // Dense morph runs: a gap of up to kMaxGap untouched vertices costs less as zero deltas than
+  // as a new run.
+  constexpr uint32_t kMaxGap = 8;
+  std::vector<bool> covered(n, false);
+  for (MorphTarget& target : targets) {
+    std::vector<std::pair<uint32_t, glm::vec3>> sorted;
+    for (size_t k = 0; k < target.vertices.size(); ++k) sorted.emplace_back(target.vertices[k], target.deltas[k]);
+    std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    target.dense_runs.clear();
+    target.dense_deltas.clear();
+    for (const auto& [vertex, delta] : sorted) {
+      MorphTarget::DenseRun* run = target.dense_runs.empty() ? nullptr : &target.dense_runs.back();
+      if (run == nullptr || vertex > run->first + run->count + kMaxGap) {
+        target.dense_runs.push_back({vertex, 0, uint32_t(target.dense_deltas.size())});
+        run = &target.dense_runs.back();
+      }
+      while (run->first + run->count < vertex) {
+        target.dense_deltas.emplace_back(0.0f);
+        ++run->count;
+      }
+      if (run->first + run->count == vertex + 1) {
+        target.dense_deltas.back() += delta;  // a vertex listed twice
+        continue;
+      }
+      target.dense_deltas.push_back(delta);
+      ++run->count;
+    }
+    for (const MorphTarget::DenseRun& run : target.dense_runs)
+      for (uint32_t v = run.first; v < run.first + run.count; ++v) covered[v] = true;
+  }
+  position_runs.clear();
+  for (uint32_t v = 0; v < n; ++v) {
+    VertexRun* run = position_runs.empty() ? nullptr : &position_runs.back();
+    if (run != nullptr && run->first + run->count == v && run->joint == single_joint[v] && run->morphed == covered[v]) {
+      ++run->count;
+    } else {
+      position_runs.push_back({v, 1, single_joint[v], covered[v]});
+    }
+  }
+
   dynamic_triangles.clear();
+  dynamic_triangle_vertices.clear();
   for (size_t t = 0; t + 2 < indices.size(); t += 3) {
     bool dynamic = false;
     for (int k = 0; k < 3; ++k) dynamic |= rigid_normal_joint[indices[t + size_t(k)]] == kBlended;
-    if (dynamic) dynamic_triangles.push_back(uint32_t(t));
+    if (!dynamic) continue;
+    dynamic_triangles.push_back(uint32_t(t));
+    for (size_t k = 0; k < 3; ++k) dynamic_triangle_vertices.push_back(indices[t + k]);
   }
-  dynamic_corners.clear();
-  for (uint32_t t : dynamic_triangles)
-    for (uint32_t k = 0; k < 3; ++k) dynamic_corners.push_back({indices[t + k], normal_group[indices[t + k]]});
+  // Each dynamic group's triangles, as a compressed sparse row table (deform sums them in
+  // gather form).
+  std::vector<uint32_t> slot(n, UINT32_MAX);
+  for (size_t g = 0; g < dynamic_groups.size(); ++g) slot[dynamic_groups[g]] = uint32_t(g);
+  dynamic_group_offsets.assign(dynamic_groups.size() + 1, 0);
+  for (uint32_t v : dynamic_triangle_vertices)
+    if (const uint32_t g = slot[normal_group[v]]; g != UINT32_MAX) ++dynamic_group_offsets[g + 1];
+  for (size_t g = 0; g < dynamic_groups.size(); ++g) dynamic_group_offsets[g + 1] += dynamic_group_offsets[g];
+  dynamic_group_triangles.assign(dynamic_group_offsets.back(), 0);
+  std::vector<uint32_t> next(dynamic_group_offsets.begin(), dynamic_group_offsets.end() - 1);
+  for (size_t k = 0; k < dynamic_triangle_vertices.size(); ++k)
+    if (const uint32_t g = slot[normal_group[dynamic_triangle_vertices[k]]]; g != UINT32_MAX)
+      dynamic_group_triangles[next[g]++] = uint32_t(k / 3);
   bounds_min = glm::vec3(INFINITY);
   bounds_max = glm::vec3(-INFINITY);
   for (const glm::vec3& p : rest_positions) {

@@ -22,14 +22,13 @@ ParameterValues default_parameters(const FaceModel& model) {
 }
 
 Status validate_parameter(const Parameter& parameter, double value) {
+  if (std::isfinite(value) && value >= parameter.min && value <= parameter.max) return Status::success();
   const std::string range = format_number(parameter.min) + ".." + format_number(parameter.max);
   if (!std::isfinite(value))
     return Error{"parameter '" + parameter.name + "': value " + format_number(value) +
                  " is not a finite number (range " + range + ")"};
-  if (value < parameter.min || value > parameter.max)
-    return Error{"parameter '" + parameter.name + "': value " + format_number(value) + " is outside its range " +
-                 range};
-  return Status::success();
+  return Error{"parameter '" + parameter.name + "': value " + format_number(value) + " is outside its range " +
+               range};
 }
 
 Status validate_parameters(const FaceModel& model, std::span<const double> values) {
