@@ -137,16 +137,17 @@ struct FaceModel {
   std::vector<uint32_t> dynamic_group_offsets;
   std::vector<uint32_t> dynamic_group_triangles;
   std::vector<uint32_t> dynamic_copies;
-  // consecutive vertices treated alike. Position runs: one joint (`joint`, or kBlended), and
-  // `morphed` when some target's dense run covers them. Rigid runs: rigid_normal_joint set, so
-  // the normal is the rest normal turned by `joint`.
+  // consecutive vertices treated alike. Position runs: vertices that follow `joint` alone,
+  // with the blended vertices among them (listed again in blended_vertices, whose positions
+  // deform() blends afterwards). Rigid runs: rigid_normal_joint set, so the normal is the rest
+  // normal turned by `joint`.
   struct VertexRun {
     uint32_t first = 0;
     uint32_t count = 0;
     uint8_t joint = 0;
-    bool morphed = false;
   };
   std::vector<VertexRun> position_runs;
+  std::vector<uint32_t> blended_vertices;
   std::vector<VertexRun> rigid_runs;
   static constexpr uint8_t kBlended = 255;
   glm::vec3 bounds_min{0.0f};

@@ -67,7 +67,7 @@ Rows rows_of(const glm::mat3& linear, const glm::vec3& offset) {
   return r;
 }
 
-// out[i] = a(in[i]) for `count` xyz triples; `in` may be `out` (each vertex reads its own slot
+// out[i] = a(in[i]) for `count` xyz triples; `in` may be `out` (each point reads its own slot
 // before writing it), but no other overlap.
 MIEN_VECTOR_CLONES void transform_points(const Rows& a, const float* in, float* out, size_t count) {
   const float m00 = a.m[0], m01 = a.m[1], m02 = a.m[2], t0 = a.m[3];
@@ -123,11 +123,18 @@ MIEN_VECTOR_CLONES void normalize_in_place(glm::vec4* vectors, size_t count) {
   }
 }
 
-// Per-thread scratch for the normal sums: it grows once per thread and model size, so the
-// steady state allocates nothing.
-struct NormalScratch {
-  std::vector<glm::vec4> faces;
-  std::vector<glm::vec4> sums;
+// Per-thread scratch: it grows once per thread and model size, so the steady state allocates
+// nothing.
+struct Scratch {
+  std::vector<glm::vec3> blended;  // blended vertices' positions, in blended_vertices order
+  std::vector<glm::vec4> faces;    // face normals of the dynamic triangles
+  std::vector<glm::vec4> sums;     // normal sums of the dynamic groups
+
+  void reserve_for(const FaceModel& m) {
+    if (blended.size() < m.blended_vertices.size()) blended.resize(m.blended_vertices.size());
+    if (faces.size() < m.dynamic_triangles.size()) faces.resize(m.dynamic_triangles.size());
+    if (sums.size() < m.dynamic_groups.size()) sums.resize(m.dynamic_groups.size());
+  }
 };
 
 }  // namespace
@@ -147,9 +154,11 @@ Status DeformJob::run() const {
   glm::vec3* out = positions.data();
   float* out_floats = &out[0].x;
 
-  // Morph targets, over the rest pose where they reach.
-  for (const FaceModel::VertexRun& run : m.position_runs)
-    if (run.morphed) std::memcpy(out + run.first, rest + run.first, run.count * sizeof(glm::vec3));
+  thread_local Scratch scratch;
+  scratch.reserve_for(m);
+
+  // Morph targets, over the rest pose.
+  std::memcpy(out, rest, m.vertex_count() * sizeof(glm::vec3));
   for (size_t p = 0; p < m.parameters.size(); ++p) {
     for (const MorphDriver& driver : m.parameters[p].morphs) {
       const float weight = float(driver.weight_at(parameters[p]));
@@ -160,26 +169,23 @@ Status DeformJob::run() const {
     }
   }
 
-  // Joints: jaw, eyes, head (parents composed in pose_joints).
+  // Joints: jaw, eyes, head (parents composed in pose_joints). Blended vertices first, aside,
+  // because the runs' transforms pass over them.
   const std::array<Affine, kMaxJoints> joints = pose_joints(m, parameters);
+  for (size_t k = 0; k < m.blended_vertices.size(); ++k) {
+    const uint32_t v = m.blended_vertices[k];
+    const glm::u8vec4& index = m.joint_indices[v];
+    const glm::vec4& weight = m.joint_weights[v];
+    glm::vec3 blended(0.0f);
+    for (int i = 0; i < kInfluencesPerVertex; ++i)
+      if (weight[i] != 0.0f) blended += weight[i] * joints[index[i]].apply(out[v]);
+    scratch.blended[k] = blended;
+  }
   std::array<Rows, kMaxJoints> joint_rows;
   for (size_t j = 0; j < m.joints.size(); ++j) joint_rows[j] = rows_of(joints[j].linear, joints[j].offset);
-  for (const FaceModel::VertexRun& run : m.position_runs) {
-    const glm::vec3* source = run.morphed ? out : rest;
-    if (run.joint != FaceModel::kBlended) {
-      transform_points(joint_rows[run.joint], &source[run.first].x, out_floats + 3 * run.first, run.count);
-      continue;
-    }
-    for (uint32_t v = run.first; v < run.first + run.count; ++v) {
-      const glm::u8vec4& index = m.joint_indices[v];
-      const glm::vec4& weight = m.joint_weights[v];
-      const glm::vec3 moved = source[v];
-      glm::vec3 blended(0.0f);
-      for (int k = 0; k < kInfluencesPerVertex; ++k)
-        if (weight[k] != 0.0f) blended += weight[k] * joints[index[k]].apply(moved);
-      out[v] = blended;
-    }
-  }
+  for (const FaceModel::VertexRun& run : m.position_runs)
+    transform_points(joint_rows[run.joint], out_floats + 3 * run.first, out_floats + 3 * run.first, run.count);
+  for (size_t k = 0; k < m.blended_vertices.size(); ++k) out[m.blended_vertices[k]] = scratch.blended[k];
 
   // Normals. Rigid parts: the rest normal turned with its joint.
   glm::vec3* out_normals = normals.data();
@@ -187,9 +193,6 @@ Status DeformJob::run() const {
     transform_points(rows_of(joints[run.joint].linear, glm::vec3(0.0f)), &m.rest_normals[run.first].x,
                      &out_normals[run.first].x, run.count);
   // Elsewhere the surface changed shape: area-weighted normals, recomputed.
-  thread_local NormalScratch scratch;
-  if (scratch.faces.size() < m.dynamic_triangles.size()) scratch.faces.resize(m.dynamic_triangles.size());
-  if (scratch.sums.size() < m.dynamic_groups.size()) scratch.sums.resize(m.dynamic_groups.size());
   face_normals(out, m.dynamic_triangle_vertices.data(), m.dynamic_triangles.size(), scratch.faces.data());
   group_sums(m, scratch.faces.data(), scratch.sums.data());
   normalize_in_place(scratch.sums.data(), m.dynamic_groups.size());

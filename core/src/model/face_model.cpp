@@ -247,14 +247,13 @@ void FaceModel::finalize() {
         rigid_runs.back().joint == rigid_normal_joint[v]) {
       ++rigid_runs.back().count;
     } else {
-      rigid_runs.push_back({v, 1, rigid_normal_joint[v], false});
+      rigid_runs.push_back({v, 1, rigid_normal_joint[v]});
     }
   }
 
   // Dense morph runs: a gap of up to kMaxGap untouched vertices costs less as zero deltas than
   // as a new run.
   constexpr uint32_t kMaxGap = 8;
-  std::vector<bool> covered(n, false);
   for (MorphTarget& target : targets) {
     std::vector<std::pair<uint32_t, glm::vec3>> sorted;
     for (size_t k = 0; k < target.vertices.size(); ++k) sorted.emplace_back(target.vertices[k], target.deltas[k]);
@@ -278,19 +277,21 @@ void FaceModel::finalize() {
       target.dense_deltas.push_back(delta);
       ++run->count;
     }
-    for (const MorphTarget::DenseRun& run : target.dense_runs)
-      for (uint32_t v = run.first; v < run.first + run.count; ++v) covered[v] = true;
   }
+  // Position runs: consecutive vertices of one joint. Blended vertices sit inside them (the
+  // run's transform writes them too, and deform overwrites them with their blend), so the runs
+  // stay long: 40 on the default head instead of 154.
   position_runs.clear();
+  blended_vertices.clear();
   for (uint32_t v = 0; v < n; ++v) {
+    if (single_joint[v] == kBlended) blended_vertices.push_back(v);
     VertexRun* run = position_runs.empty() ? nullptr : &position_runs.back();
-    if (run != nullptr && run->first + run->count == v && run->joint == single_joint[v] && run->morphed == covered[v]) {
+    if (run != nullptr && (single_joint[v] == kBlended || single_joint[v] == run->joint)) {
       ++run->count;
     } else {
-      position_runs.push_back({v, 1, single_joint[v], covered[v]});
+      position_runs.push_back({v, 1, single_joint[v] == kBlended ? uint8_t(0) : single_joint[v]});
     }
   }
-
   dynamic_triangles.clear();
   dynamic_triangle_vertices.clear();
   for (size_t t = 0; t + 2 < indices.size(); t += 3) {
