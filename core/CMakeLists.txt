@@ -2,6 +2,7 @@ add_library(mien_core
   src/model/face_model.cpp
   src/model/parameters.cpp
   src/model/deform.cpp
+  src/model/deform_plan.cpp
   src/model/expressions.cpp
   src/animation/interpolation.cpp
   src/animation/animation.cpp

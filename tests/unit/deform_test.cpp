@@ -244,7 +244,7 @@ TEST(Deform, NormalsMatchAFullRecomputationInEveryPose) {
     for (size_t v = 0; v < full.size(); ++v)
       ASSERT_LT(glm::distance(full[v], mesh.normals[v]), 1e-4f) << e.name << " vertex " << v;
   }
-  EXPECT_LT(model().dynamic_triangles.size(), model().triangle_count()) << "nothing is rigid";
+  EXPECT_LT(model().plan.recomputed_triangles.size(), model().triangle_count()) << "nothing is rigid";
 }
 
 TEST(Deform, ManyThreadsShareOneModel) {

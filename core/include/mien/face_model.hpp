@@ -15,6 +15,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "mien/deform_plan.hpp"
 #include "mien/error.hpp"
 
 namespace mien {
@@ -68,17 +69,6 @@ struct MorphTarget {
   std::string name;
   std::vector<uint32_t> vertices;
   std::vector<glm::vec3> deltas;
-
-  // Derived by FaceModel::finalize(): the same deltas as dense runs of consecutive vertices
-  // (short gaps filled with zero deltas), so deformation adds them with vector instructions
-  // rather than one scattered vertex at a time.
-  struct DenseRun {
-    uint32_t first = 0;   // first vertex
-    uint32_t count = 0;   // vertices
-    uint32_t offset = 0;  // into dense_deltas
-  };
-  std::vector<DenseRun> dense_runs;
-  std::vector<glm::vec3> dense_deltas;
 };
 
 struct Material {
@@ -120,36 +110,8 @@ struct FaceModel {
   std::vector<Parameter> parameters;
   glm::vec3 skin_color{0.8f};
 
-  // Derived by finalize() so deformation does only the work a pose needs:
-  // the joint a vertex follows alone (kBlended when it blends several);
-  std::vector<uint8_t> single_joint;
-  // for vertices whose normal only turns with one joint (no morph reaches their triangles),
-  // that joint, else kBlended: their normal is the rest normal turned, with no recomputation;
-  std::vector<uint8_t> rigid_normal_joint;
-  // the triangles (first index of each) whose normals must be recomputed, and their corners'
-  // vertices, three per triangle;
-  std::vector<uint32_t> dynamic_triangles;
-  std::vector<uint32_t> dynamic_triangle_vertices;
-  // the normal groups recomputed from them: for group dynamic_groups[g], its triangles are
-  // dynamic_group_triangles[dynamic_group_offsets[g] .. dynamic_group_offsets[g + 1]]
-  // (numbers in dynamic_triangles), and the other members of those groups copy its normal;
-  std::vector<uint32_t> dynamic_groups;
-  std::vector<uint32_t> dynamic_group_offsets;
-  std::vector<uint32_t> dynamic_group_triangles;
-  std::vector<uint32_t> dynamic_copies;
-  // consecutive vertices treated alike. Position runs: vertices that follow `joint` alone,
-  // with the blended vertices among them (listed again in blended_vertices, whose positions
-  // deform() blends afterwards). Rigid runs: rigid_normal_joint set, so the normal is the rest
-  // normal turned by `joint`.
-  struct VertexRun {
-    uint32_t first = 0;
-    uint32_t count = 0;
-    uint8_t joint = 0;
-  };
-  std::vector<VertexRun> position_runs;
-  std::vector<uint32_t> blended_vertices;
-  std::vector<VertexRun> rigid_runs;
-  static constexpr uint8_t kBlended = 255;
+  // Derived by finalize(): what deformation precomputes (mien/deform_plan.hpp).
+  DeformPlan plan;
   glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};
 
@@ -161,7 +123,8 @@ struct FaceModel {
   int find_surface(std::string_view surface_name) const;      // -1 when unknown
   int find_joint(std::string_view joint_name) const;          // -1 when unknown
 
-  // Derives normal groups, rest normals and bounds from the geometry; loaders call it last.
+  // Derives normal groups, rest normals, bounds and the deformation plan from the geometry and
+  // the rig; loaders call it last.
   void finalize();
 };
 

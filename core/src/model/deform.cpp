@@ -85,33 +85,58 @@ MIEN_VECTOR_CLONES void add_scaled(float weight, const float* __restrict delta, 
   for (size_t i = 0; i < count; ++i) out[i] += weight * delta[i];
 }
 
-// Area-weighted face normals (the cross product's length is twice the area) of the dynamic
-// triangles, padded to four floats.
+// Four floats in one SIMD register (SSE on x86-64, NEON on arm64), with GCC's and Clang's
+// vector extensions: glm's vec4 sums compiled to four dependent scalar additions.
+typedef float Float4 __attribute__((vector_size(16)));
+
+Float4 load4(const glm::vec3& v) {
+  return Float4{v.x, v.y, v.z, 0.0f};
+}
+
+// (y, z, x, w): the lane order of a cross product.
+Float4 yzx(Float4 v) {
+#if defined(__clang__)
+  return __builtin_shufflevector(v, v, 1, 2, 0, 3);
+#else
+  typedef int Int4 __attribute__((vector_size(16)));
+  return __builtin_shuffle(v, Int4{1, 2, 0, 3});
+#endif
+}
+
+// Area-weighted face normals (the cross product's length is twice the area) of the recomputed
+// triangles: a × b = (a · b.yzx − a.yzx · b).yzx.
 void face_normals(const glm::vec3* __restrict positions, const uint32_t* __restrict corners, size_t triangles,
-                  glm::vec4* __restrict out) {
+                  Float4* __restrict out) {
   for (size_t t = 0; t < triangles; ++t) {
-    const glm::vec3 a = positions[corners[3 * t]];
-    out[t] = glm::vec4(glm::cross(positions[corners[3 * t + 1]] - a, positions[corners[3 * t + 2]] - a), 0.0f);
+    const Float4 a = load4(positions[corners[3 * t]]);
+    const Float4 e1 = load4(positions[corners[3 * t + 1]]) - a, e2 = load4(positions[corners[3 * t + 2]]) - a;
+    out[t] = yzx(e1 * yzx(e2) - yzx(e1) * e2);
   }
 }
 
-// Each dynamic group's sum of its triangles' face normals (the gather form: every sum is
+// Each recomputed group's sum of its triangles' face normals (the gather form: every sum is
 // written once, with no scattered read-modify-write).
-void group_sums(const FaceModel& m, const glm::vec4* __restrict faces, glm::vec4* __restrict sums) {
-  const uint32_t* offsets = m.dynamic_group_offsets.data();
-  const uint32_t* triangles = m.dynamic_group_triangles.data();
-  for (size_t g = 0; g < m.dynamic_groups.size(); ++g) {
-    glm::vec4 sum(0.0f);
-    for (uint32_t k = offsets[g]; k < offsets[g + 1]; ++k) sum += faces[triangles[k]];
-    sums[g] = sum;
+void group_sums(const DeformPlan& plan, const Float4* __restrict faces, float* __restrict sums) {
+  const uint32_t* offsets = plan.recomputed_group_offsets.data();
+  const uint32_t* triangles = plan.recomputed_group_triangles.data();
+  for (size_t g = 0; g < plan.recomputed_groups.size(); ++g) {
+    // Two chains of additions, not one: the sum's latency, not its loads, set the pace.
+    Float4 even = {0.0f, 0.0f, 0.0f, 0.0f}, odd = even;
+    uint32_t k = offsets[g];
+    for (; k + 1 < offsets[g + 1]; k += 2) {
+      even += faces[triangles[k]];
+      odd += faces[triangles[k + 1]];
+    }
+    if (k < offsets[g + 1]) even += faces[triangles[k]];
+    const Float4 sum = even + odd;
+    std::memcpy(sums + 4 * g, &sum, sizeof sum);
   }
 }
 
 // Unit length in place, (0, 0, 1) for a zero vector. A loop of its own so that the square
 // roots and divisions run as vector instructions: inside the gather above they were its
 // bottleneck.
-MIEN_VECTOR_CLONES void normalize_in_place(glm::vec4* vectors, size_t count) {
-  float* v = &vectors[0].x;
+MIEN_VECTOR_CLONES void normalize_vec4s(float* v, size_t count) {
   for (size_t i = 0; i < count; ++i) {
     const float x = v[4 * i], y = v[4 * i + 1], z = v[4 * i + 2];
     const float length_squared = x * x + y * y + z * z;
@@ -123,19 +148,40 @@ MIEN_VECTOR_CLONES void normalize_in_place(glm::vec4* vectors, size_t count) {
   }
 }
 
+MIEN_VECTOR_CLONES void normalize_points(float* v, size_t count) {
+  for (size_t i = 0; i < count; ++i) {
+    const float x = v[3 * i], y = v[3 * i + 1], z = v[3 * i + 2];
+    const float length_squared = x * x + y * y + z * z;
+    const bool nonzero = length_squared > 0.0f;
+    const float scale = nonzero ? 1.0f / std::sqrt(length_squared) : 0.0f;
+    v[3 * i] = x * scale;
+    v[3 * i + 1] = y * scale;
+    v[3 * i + 2] = nonzero ? z * scale : 1.0f;
+  }
+}
+
 // Per-thread scratch: it grows once per thread and model size, so the steady state allocates
 // nothing.
 struct Scratch {
-  std::vector<glm::vec3> blended;  // blended vertices' positions, in blended_vertices order
-  std::vector<glm::vec4> faces;    // face normals of the dynamic triangles
-  std::vector<glm::vec4> sums;     // normal sums of the dynamic groups
+  std::vector<float> target_weights;  // per morph target, the sum of its drivers' weights
+  std::vector<glm::vec3> blended;     // blended vertices' positions, in blended_vertices order
+  std::vector<Float4> faces;          // face normals of the recomputed triangles
+  std::vector<float> sums;            // normal sums of the recomputed groups, four floats each
 
   void reserve_for(const FaceModel& m) {
-    if (blended.size() < m.blended_vertices.size()) blended.resize(m.blended_vertices.size());
-    if (faces.size() < m.dynamic_triangles.size()) faces.resize(m.dynamic_triangles.size());
-    if (sums.size() < m.dynamic_groups.size()) sums.resize(m.dynamic_groups.size());
+    const DeformPlan& plan = m.plan;
+    if (target_weights.size() < m.targets.size()) target_weights.resize(m.targets.size());
+    if (blended.size() < plan.blended_vertices.size()) blended.resize(plan.blended_vertices.size());
+    if (faces.size() < plan.recomputed_triangles.size()) faces.resize(plan.recomputed_triangles.size());
+    if (sums.size() < 4 * plan.recomputed_groups.size()) sums.resize(4 * plan.recomputed_groups.size());
   }
 };
+
+// table += weight × values, over the table's runs of an xyz array.
+void add_table(const DenseVertexTable& table, float weight, float* xyz) {
+  for (const DenseVertexTable::Run& run : table.runs)
+    add_scaled(weight, &table.values[run.offset].x, xyz + 3 * size_t(run.first), 3 * size_t(run.count));
+}
 
 }  // namespace
 
@@ -150,30 +196,27 @@ Status DeformJob::validate() const {
 Status DeformJob::run() const {
   if (Status status = validate(); !status.ok()) return status;
   const FaceModel& m = *model;
-  const glm::vec3* rest = m.rest_positions.data();
+  const DeformPlan& plan = m.plan;
   glm::vec3* out = positions.data();
-  float* out_floats = &out[0].x;
-
+  float* out_xyz = &out[0].x;
   thread_local Scratch scratch;
   scratch.reserve_for(m);
 
   // Morph targets, over the rest pose.
-  std::memcpy(out, rest, m.vertex_count() * sizeof(glm::vec3));
-  for (size_t p = 0; p < m.parameters.size(); ++p) {
-    for (const MorphDriver& driver : m.parameters[p].morphs) {
-      const float weight = float(driver.weight_at(parameters[p]));
-      if (weight == 0.0f) continue;
-      const MorphTarget& target = m.targets[size_t(driver.target)];
-      for (const MorphTarget::DenseRun& run : target.dense_runs)
-        add_scaled(weight, &target.dense_deltas[run.offset].x, out_floats + 3 * run.first, 3 * size_t(run.count));
-    }
-  }
+  float* weights = scratch.target_weights.data();
+  std::fill_n(weights, m.targets.size(), 0.0f);
+  for (size_t p = 0; p < m.parameters.size(); ++p)
+    for (const MorphDriver& driver : m.parameters[p].morphs)
+      weights[driver.target] += float(driver.weight_at(parameters[p]));
+  std::memcpy(out, m.rest_positions.data(), m.vertex_count() * sizeof(glm::vec3));
+  for (size_t i = 0; i < m.targets.size(); ++i)
+    if (weights[i] != 0.0f) add_table(plan.morphs[i], weights[i], out_xyz);
 
   // Joints: jaw, eyes, head (parents composed in pose_joints). Blended vertices first, aside,
   // because the runs' transforms pass over them.
   const std::array<Affine, kMaxJoints> joints = pose_joints(m, parameters);
-  for (size_t k = 0; k < m.blended_vertices.size(); ++k) {
-    const uint32_t v = m.blended_vertices[k];
+  for (size_t k = 0; k < plan.blended_vertices.size(); ++k) {
+    const uint32_t v = plan.blended_vertices[k];
     const glm::u8vec4& index = m.joint_indices[v];
     const glm::vec4& weight = m.joint_weights[v];
     glm::vec3 blended(0.0f);
@@ -181,24 +224,46 @@ Status DeformJob::run() const {
       if (weight[i] != 0.0f) blended += weight[i] * joints[index[i]].apply(out[v]);
     scratch.blended[k] = blended;
   }
-  std::array<Rows, kMaxJoints> joint_rows;
-  for (size_t j = 0; j < m.joints.size(); ++j) joint_rows[j] = rows_of(joints[j].linear, joints[j].offset);
-  for (const FaceModel::VertexRun& run : m.position_runs)
-    transform_points(joint_rows[run.joint], out_floats + 3 * run.first, out_floats + 3 * run.first, run.count);
-  for (size_t k = 0; k < m.blended_vertices.size(); ++k) out[m.blended_vertices[k]] = scratch.blended[k];
+  std::array<Rows, kMaxJoints> moves, turns;  // turns: the linear parts, for normals
+  for (size_t j = 0; j < m.joints.size(); ++j) {
+    moves[j] = rows_of(joints[j].linear, joints[j].offset);
+    turns[j] = rows_of(joints[j].linear, glm::vec3(0.0f));
+  }
+  for (const VertexRun& run : plan.position_runs)
+    transform_points(moves[run.joint], out_xyz + 3 * run.first, out_xyz + 3 * run.first, run.count);
+  for (size_t k = 0; k < plan.blended_vertices.size(); ++k) out[plan.blended_vertices[k]] = scratch.blended[k];
 
-  // Normals. Rigid parts: the rest normal turned with its joint.
+  // Normals. The phases write in this order because the polynomial runs and tables pass over
+  // vertices of the other kinds, which the later phases then write.
   glm::vec3* out_normals = normals.data();
-  for (const FaceModel::VertexRun& run : m.rigid_runs)
-    transform_points(rows_of(joints[run.joint].linear, glm::vec3(0.0f)), &m.rest_normals[run.first].x,
-                     &out_normals[run.first].x, run.count);
-  // Elsewhere the surface changed shape: area-weighted normals, recomputed.
-  face_normals(out, m.dynamic_triangle_vertices.data(), m.dynamic_triangles.size(), scratch.faces.data());
-  group_sums(m, scratch.faces.data(), scratch.sums.data());
-  normalize_in_place(scratch.sums.data(), m.dynamic_groups.size());
-  for (size_t g = 0; g < m.dynamic_groups.size(); ++g) out_normals[m.dynamic_groups[g]] = glm::vec3(scratch.sums[g]);
-  const uint32_t* group = m.normal_group.data();
-  for (uint32_t v : m.dynamic_copies) out_normals[v] = out_normals[group[v]];
+  float* normal_xyz = &out_normals[0].x;
+  // Polynomial: constant + first- and second-order terms of the weights, turned, unit length.
+  const glm::vec3* constant = plan.polynomial_constant.data();
+  for (const VertexRun& run : plan.polynomial_runs) {
+    std::memcpy(out_normals + run.first, constant, run.count * sizeof(glm::vec3));
+    constant += run.count;
+  }
+  for (const DeformPlan::NormalTerm& term : plan.normal_terms) {
+    const float weight =
+        term.other_target < 0 ? weights[term.target] : weights[term.target] * weights[term.other_target];
+    if (weight != 0.0f) add_table(term.table, weight, normal_xyz);
+  }
+  for (const VertexRun& run : plan.polynomial_runs) {
+    float* xyz = normal_xyz + 3 * run.first;
+    transform_points(turns[run.joint], xyz, xyz, run.count);
+    normalize_points(xyz, run.count);
+  }
+  // Rigid: the rest normal turned with its joint.
+  for (const VertexRun& run : plan.rigid_runs)
+    transform_points(turns[run.joint], &m.rest_normals[run.first].x, normal_xyz + 3 * run.first, run.count);
+  // Recomputed from the deformed triangles around them.
+  face_normals(out, plan.recomputed_triangle_vertices.data(), plan.recomputed_triangles.size(), scratch.faces.data());
+  float* sums = scratch.sums.data();
+  group_sums(plan, scratch.faces.data(), sums);
+  normalize_vec4s(sums, plan.recomputed_groups.size());
+  for (size_t g = 0; g < plan.recomputed_groups.size(); ++g)
+    out_normals[plan.recomputed_groups[g]] = glm::vec3(sums[4 * g], sums[4 * g + 1], sums[4 * g + 2]);
+  for (uint32_t v : plan.normal_copies) out_normals[v] = out_normals[m.normal_group[v]];
   return Status::success();
 }
 
