@@ -1,6 +1,7 @@
 #include <atomic>
 #include <cmath>
 #include <map>
+#include <random>
 #include <set>
 #include <thread>
 
@@ -245,6 +246,34 @@ TEST(Deform, NormalsMatchAFullRecomputationInEveryPose) {
       ASSERT_LT(glm::distance(full[v], mesh.normals[v]), 1e-4f) << e.name << " vertex " << v;
   }
   EXPECT_LT(model().plan.recomputed_triangles.size(), model().triangle_count()) << "nothing is rigid";
+}
+
+TEST(Deform, NormalsMatchAFullRecomputationInRandomPosesAndAtTheCorners) {
+  // The polynomial normals (every morph weight, alone and in pairs) and the recomputed ones
+  // around the jaw, against recomputing every normal: random poses over every parameter's
+  // whole range, and every parameter at its minimum, then at its maximum.
+  std::vector<ParameterValues> poses;
+  std::mt19937 random(20261212);
+  for (int i = 0; i < 40; ++i) {
+    ParameterValues values = default_parameters(model());
+    for (size_t p = 0; p < values.size(); ++p)
+      values[p] = std::uniform_real_distribution<double>(model().parameters[p].min, model().parameters[p].max)(random);
+    poses.push_back(values);
+  }
+  for (const bool at_max : {false, true}) {
+    ParameterValues values = default_parameters(model());
+    for (size_t p = 0; p < values.size(); ++p) values[p] = at_max ? model().parameters[p].max : model().parameters[p].min;
+    poses.push_back(values);
+  }
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const DeformedMesh mesh = *deform(model(), poses[i]);
+    std::vector<vec3> full(mesh.normals.size());
+    compute_normals_into(model(), mesh.positions, full);
+    for (size_t v = 0; v < full.size(); ++v)
+      ASSERT_LT(glm::distance(full[v], mesh.normals[v]), 1e-4f) << "pose " << i << " vertex " << v;
+  }
+  EXPECT_GT(model().plan.polynomial_groups, 0u);
+  EXPECT_FALSE(model().plan.normal_terms.empty());
 }
 
 TEST(Deform, ManyThreadsShareOneModel) {
