@@ -8,6 +8,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 THREE.ColorManagement.enabled = false;
 
 const kFieldOfView = 22; // degrees, as the server's camera
+const kFrameInterval = 1000 / 60; // ms
 
 // True when WebGL runs on a CPU rasterizer (SwiftShader, llvmpipe: headless browsers, machines
 // without a GPU). There 4× MSAA costs more than a whole frame at 30 fps (13 of 34 ms measured
@@ -159,17 +160,30 @@ export class Viewport {
     this.draw();
   }
 
-  // Draws on the next animation frame (several changes in one frame draw once).
+  // Draws once the current task's changes are made (a microtask) when nothing was drawn during
+  // the last frame interval, otherwise on the next animation frame; either way, several changes
+  // draw once. Drawing without waiting for the next frame, as the three.js editor does, shows an
+  // edit up to a frame sooner.
   draw() {
     if (this.pending) return;
     this.pending = true;
-    requestAnimationFrame(() => {
+    const draw = (now) => {
       this.pending = false;
-      if (this.mesh) this.renderer.render(this.scene, this.camera);
-      const waiting = this.waiting || [];
-      this.waiting = [];
-      waiting.forEach((resolve) => resolve());
-    });
+      this.render(now);
+    };
+    if (performance.now() - (this.lastDraw ?? -Infinity) >= kFrameInterval) {
+      queueMicrotask(() => draw(performance.now()));
+    } else {
+      requestAnimationFrame(draw);
+    }
+  }
+
+  render(now) {
+    this.lastDraw = now;
+    if (this.mesh) this.renderer.render(this.scene, this.camera);
+    const waiting = this.waiting || [];
+    this.waiting = [];
+    waiting.forEach((resolve) => resolve());
   }
 
   // Resolves once the pending draw has been rendered.
