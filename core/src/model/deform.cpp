@@ -105,11 +105,20 @@ Float4 yzx(Float4 v) {
 
 // Area-weighted face normals (the cross product's length is twice the area) of the recomputed
 // triangles: a × b = (a · b.yzx − a.yzx · b).yzx.
-void face_normals(const glm::vec3* __restrict positions, const uint32_t* __restrict corners, size_t triangles,
-                  Float4* __restrict out) {
+void face_normals(const glm::vec3* __restrict positions, size_t vertex_count, const uint32_t* __restrict corners,
+                  size_t triangles, Float4* __restrict out) {
+  // One 16-byte load per corner (its w is the next vertex's x, unused), except for the last
+  // vertex, which has no next one.
+  const uint32_t last = uint32_t(vertex_count - 1);
+  auto load = [&](uint32_t v) {
+    if (v == last) return load4(positions[v]);
+    Float4 f;
+    std::memcpy(&f, &positions[v], sizeof f);
+    return f;
+  };
   for (size_t t = 0; t < triangles; ++t) {
-    const Float4 a = load4(positions[corners[3 * t]]);
-    const Float4 e1 = load4(positions[corners[3 * t + 1]]) - a, e2 = load4(positions[corners[3 * t + 2]]) - a;
+    const Float4 a = load(corners[3 * t]);
+    const Float4 e1 = load(corners[3 * t + 1]) - a, e2 = load(corners[3 * t + 2]) - a;
     out[t] = yzx(e1 * yzx(e2) - yzx(e1) * e2);
   }
 }
@@ -257,7 +266,8 @@ Status DeformJob::run() const {
   for (const VertexRun& run : plan.rigid_runs)
     transform_points(turns[run.joint], &m.rest_normals[run.first].x, normal_xyz + 3 * run.first, run.count);
   // Recomputed from the deformed triangles around them.
-  face_normals(out, plan.recomputed_triangle_vertices.data(), plan.recomputed_triangles.size(), scratch.faces.data());
+  face_normals(out, m.vertex_count(), plan.recomputed_triangle_vertices.data(), plan.recomputed_triangles.size(),
+               scratch.faces.data());
   float* sums = scratch.sums.data();
   group_sums(plan, scratch.faces.data(), sums);
   normalize_vec4s(sums, plan.recomputed_groups.size());
