@@ -262,7 +262,8 @@ TEST(Deform, NormalsMatchAFullRecomputationInRandomPosesAndAtTheCorners) {
   }
   for (const bool at_max : {false, true}) {
     ParameterValues values = default_parameters(model());
-    for (size_t p = 0; p < values.size(); ++p) values[p] = at_max ? model().parameters[p].max : model().parameters[p].min;
+    for (size_t p = 0; p < values.size(); ++p)
+      values[p] = at_max ? model().parameters[p].max : model().parameters[p].min;
     poses.push_back(values);
   }
   for (size_t i = 0; i < poses.size(); ++i) {
