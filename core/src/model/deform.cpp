@@ -138,25 +138,13 @@ void group_sums(const DeformPlan& plan, const Float4* __restrict faces, float* _
     }
     if (k < offsets[g + 1]) even += faces[triangles[k]];
     const Float4 sum = even + odd;
-    std::memcpy(sums + 4 * g, &sum, sizeof sum);
+    std::memcpy(sums + 3 * g, &sum, 3 * sizeof(float));
   }
 }
 
-// Unit length in place, (0, 0, 1) for a zero vector. A loop of its own so that the square
-// roots and divisions run as vector instructions: inside the gather above they were its
-// bottleneck.
-MIEN_VECTOR_CLONES void normalize_vec4s(float* v, size_t count) {
-  for (size_t i = 0; i < count; ++i) {
-    const float x = v[4 * i], y = v[4 * i + 1], z = v[4 * i + 2];
-    const float length_squared = x * x + y * y + z * z;
-    const bool nonzero = length_squared > 0.0f;
-    const float scale = nonzero ? 1.0f / std::sqrt(length_squared) : 0.0f;
-    v[4 * i] = x * scale;
-    v[4 * i + 1] = y * scale;
-    v[4 * i + 2] = nonzero ? z * scale : 1.0f;
-  }
-}
-
+// Unit length in place for `count` xyz triples, (0, 0, 1) for a zero vector. A loop of its own
+// so that the square roots and divisions run as vector instructions: inside the gather of the
+// recomputed sums they were its bottleneck.
 MIEN_VECTOR_CLONES void normalize_points(float* v, size_t count) {
   for (size_t i = 0; i < count; ++i) {
     const float x = v[3 * i], y = v[3 * i + 1], z = v[3 * i + 2];
@@ -175,14 +163,14 @@ struct Scratch {
   std::vector<float> target_weights;  // per morph target, the sum of its drivers' weights
   std::vector<glm::vec3> blended;     // blended vertices' positions, in blended_vertices order
   std::vector<Float4> faces;          // face normals of the recomputed triangles
-  std::vector<float> sums;            // normal sums of the recomputed groups, four floats each
+  std::vector<float> sums;            // normal sums of the recomputed groups, xyz
 
   void reserve_for(const FaceModel& m) {
     const DeformPlan& plan = m.plan;
     if (target_weights.size() < m.targets.size()) target_weights.resize(m.targets.size());
     if (blended.size() < plan.blended_vertices.size()) blended.resize(plan.blended_vertices.size());
     if (faces.size() < plan.recomputed_triangles.size()) faces.resize(plan.recomputed_triangles.size());
-    if (sums.size() < 4 * plan.recomputed_groups.size()) sums.resize(4 * plan.recomputed_groups.size());
+    if (sums.size() < 3 * plan.recomputed_groups.size()) sums.resize(3 * plan.recomputed_groups.size());
   }
 };
 
@@ -270,9 +258,9 @@ Status DeformJob::run() const {
                scratch.faces.data());
   float* sums = scratch.sums.data();
   group_sums(plan, scratch.faces.data(), sums);
-  normalize_vec4s(sums, plan.recomputed_groups.size());
+  normalize_points(sums, plan.recomputed_groups.size());
   for (size_t g = 0; g < plan.recomputed_groups.size(); ++g)
-    out_normals[plan.recomputed_groups[g]] = glm::vec3(sums[4 * g], sums[4 * g + 1], sums[4 * g + 2]);
+    out_normals[plan.recomputed_groups[g]] = glm::vec3(sums[3 * g], sums[3 * g + 1], sums[3 * g + 2]);
   for (uint32_t v : plan.normal_copies) out_normals[v] = out_normals[m.normal_group[v]];
   return Status::success();
 }
