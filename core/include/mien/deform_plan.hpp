@@ -43,7 +43,6 @@ struct DenseVertexTable {
 
   // From (vertex, vector) pairs in any order; a vertex listed twice gets their sum.
   static DenseVertexTable from(std::vector<std::pair<uint32_t, glm::dvec3>> entries);
-  bool empty() const { return runs.empty(); }
 };
 
 struct DeformPlan {
