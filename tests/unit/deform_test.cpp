@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "mien/deform.hpp"
 #include "mien/parameters.hpp"
@@ -275,6 +276,117 @@ TEST(Deform, NormalsMatchAFullRecomputationInRandomPosesAndAtTheCorners) {
   }
   EXPECT_GT(model().plan.polynomial_groups, 0u);
   EXPECT_FALSE(model().plan.normal_terms.empty());
+}
+
+// Positions by the textbook formula, in double precision: every morph target's weighted deltas
+// over the rest pose, then Σ_k weight_k · global_k(p) over the vertex's joint influences, with
+// each joint's global pose composed from its parents' (DESIGN.md §2). Nothing of DeformPlan.
+std::vector<glm::dvec3> reference_positions(const FaceModel& m, const ParameterValues& values) {
+  std::vector<glm::dvec3> p(m.rest_positions.begin(), m.rest_positions.end());
+  for (size_t i = 0; i < m.parameters.size(); ++i)
+    for (const MorphDriver& driver : m.parameters[i].morphs) {
+      const double weight = driver.weight_at(values[i]);
+      const MorphTarget& target = m.targets[size_t(driver.target)];
+      for (size_t k = 0; k < target.vertices.size(); ++k)
+        p[target.vertices[k]] += weight * glm::dvec3(target.deltas[k]);
+    }
+  std::vector<glm::dmat4> global(m.joints.size());
+  for (size_t j = 0; j < m.joints.size(); ++j) {
+    glm::dmat4 turn(1.0);
+    for (size_t i = 0; i < m.parameters.size(); ++i)
+      for (const RotationDriver& driver : m.parameters[i].rotations)
+        if (size_t(driver.joint) == j)
+          turn = turn * glm::rotate(glm::dmat4(1.0), glm::radians(values[i] * driver.degrees_per_unit),
+                                    glm::dvec3(driver.axis));
+    const glm::dvec3 pivot(m.joints[j].pivot);
+    const glm::dmat4 local = glm::translate(glm::dmat4(1.0), pivot) * turn * glm::translate(glm::dmat4(1.0), -pivot);
+    global[j] = m.joints[j].parent < 0 ? local : global[size_t(m.joints[j].parent)] * local;
+  }
+  for (size_t v = 0; v < p.size(); ++v) {
+    glm::dvec3 skinned(0.0);
+    for (int k = 0; k < kInfluencesPerVertex; ++k)
+      skinned += double(m.joint_weights[v][k]) * glm::dvec3(global[m.joint_indices[v][k]] * glm::dvec4(p[v], 1.0));
+    p[v] = skinned;
+  }
+  return p;
+}
+
+std::vector<ParameterValues> random_poses(const FaceModel& m, int count, unsigned seed) {
+  std::mt19937 random(seed);
+  std::vector<ParameterValues> poses;
+  for (int i = 0; i < count; ++i) {
+    ParameterValues values = default_parameters(m);
+    for (size_t p = 0; p < values.size(); ++p)
+      values[p] = std::uniform_real_distribution<double>(m.parameters[p].min, m.parameters[p].max)(random);
+    poses.push_back(values);
+  }
+  return poses;
+}
+
+// Largest distance between deform()'s positions and the reference over the poses, and the
+// largest distance between its normals and a recomputation from its positions.
+std::pair<double, double> worst_errors(const FaceModel& m, const std::vector<ParameterValues>& poses) {
+  double position = 0.0, normal = 0.0;
+  for (const ParameterValues& values : poses) {
+    const DeformedMesh mesh = *deform(m, values);
+    const std::vector<glm::dvec3> expected = reference_positions(m, values);
+    std::vector<vec3> full(mesh.normals.size());
+    compute_normals_into(m, mesh.positions, full);
+    for (size_t v = 0; v < expected.size(); ++v) {
+      position = std::max(position, glm::distance(glm::dvec3(mesh.positions[v]), expected[v]));
+      normal = std::max(normal, double(glm::distance(full[v], mesh.normals[v])));
+    }
+  }
+  return {position, normal};
+}
+
+// Model units are centimetres and the head is about 25 across: float rounding stays far below
+// 1e-4 (one micrometre), while any wrong transform or weight moves vertices by millimetres.
+constexpr double kSameSpot = 1e-4;
+
+TEST(Deform, PositionsMatchLinearBlendSkinningOfTheMorphedRestPose) {
+  auto poses = random_poses(model(), 30, 7);
+  poses.push_back(test::with(model(), {}));
+  const auto [position, normal] = worst_errors(model(), poses);
+  EXPECT_LT(position, kSameSpot);
+  EXPECT_LT(normal, 1e-4);
+  // The default rig takes the fast paths only: children of the head, blended with it.
+  EXPECT_TRUE(model().plan.blended_vertices.empty());
+  EXPECT_FALSE(model().plan.child_blends.empty());
+}
+
+TEST(Deform, RigsWithoutAFastPathDeformAsTheTextbookSays) {
+  // A copy of the default rig with influences that the plan moves aside, one by one: three joints
+  // at once, two siblings, and a grandchild of the head (a chin joint under the jaw, turned by
+  // smile) followed alone and blended with the jaw.
+  FaceModel rig = model();
+  const int head = rig.find_joint("head"), jaw = rig.find_joint("jaw");
+  const int eye_r = rig.find_joint("eye_r"), eye_l = rig.find_joint("eye_l");
+  rig.joints.push_back({"chin", jaw, rig.joints[size_t(jaw)].pivot + glm::vec3(0.0f, -3.0f, 4.0f)});
+  const int chin = int(rig.joints.size()) - 1;
+  rig.parameters[size_t(rig.find_parameter("smile"))].rotations.push_back({chin, glm::vec3(0, 0, 1), 12.0});
+  const std::vector<uint32_t> skin = test::surface_vertices(rig, "skin");
+  for (size_t k = 0; k < skin.size(); ++k) {
+    const uint32_t v = skin[k];
+    switch (k % 4) {
+      case 0:
+        rig.joint_indices[v] = {head, jaw, eye_r, 0}, rig.joint_weights[v] = {0.5f, 0.3f, 0.2f, 0.0f};
+        break;
+      case 1:
+        rig.joint_indices[v] = {eye_r, eye_l, 0, 0}, rig.joint_weights[v] = {0.6f, 0.4f, 0.0f, 0.0f};
+        break;
+      case 2:
+        rig.joint_indices[v] = {uint8_t(chin), 0, 0, 0}, rig.joint_weights[v] = {1.0f, 0.0f, 0.0f, 0.0f};
+        break;
+      default:
+        rig.joint_indices[v] = {uint8_t(chin), jaw, 0, 0}, rig.joint_weights[v] = {0.7f, 0.3f, 0.0f, 0.0f};
+    }
+  }
+  rig.finalize();
+  EXPECT_EQ(rig.plan.blended_vertices.size(), skin.size());
+  const auto [position, normal] = worst_errors(rig, random_poses(rig, 20, 11));
+  EXPECT_LT(position, kSameSpot);
+  EXPECT_LT(normal, 1e-4);
 }
 
 TEST(Deform, ManyThreadsShareOneModel) {

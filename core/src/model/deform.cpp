@@ -11,6 +11,10 @@
 
 #include "mien/parameters.hpp"
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#include "model/xyz_blocks.hpp"
+#endif
+
 namespace mien {
 namespace {
 
@@ -23,7 +27,12 @@ struct Affine {
   Affine then(const Affine& outer) const { return {outer.linear * linear, outer.linear * offset + outer.offset}; }
 };
 
-std::array<Affine, kMaxJoints> pose_joints(const FaceModel& model, std::span<const double> parameters) {
+// Each joint's pose relative to its parent (local) and to the model (global).
+struct JointPoses {
+  std::array<Affine, kMaxJoints> local, global;
+};
+
+JointPoses pose_joints(const FaceModel& model, std::span<const double> parameters) {
   std::array<glm::mat3, kMaxJoints> rotation;
   rotation.fill(glm::mat3(1.0f));
   for (size_t p = 0; p < model.parameters.size(); ++p) {
@@ -34,23 +43,32 @@ std::array<Affine, kMaxJoints> pose_joints(const FaceModel& model, std::span<con
           rotation[size_t(driver.joint)] * glm::mat3(glm::rotate(glm::mat4(1.0f), radians, driver.axis));
     }
   }
-  std::array<Affine, kMaxJoints> global;
+  JointPoses poses;
   for (size_t j = 0; j < model.joints.size(); ++j) {
     const Joint& joint = model.joints[j];
-    const Affine local{rotation[j], joint.pivot - rotation[j] * joint.pivot};
-    global[j] = joint.parent < 0 ? local : local.then(global[size_t(joint.parent)]);
+    poses.local[j] = {rotation[j], joint.pivot - rotation[j] * joint.pivot};
+    poses.global[j] = joint.parent < 0 ? poses.local[j] : poses.local[j].then(poses.global[size_t(joint.parent)]);
   }
-  return global;
+  return poses;
 }
 
 // The streaming loops below are plain C++ over floats that GCC vectorises; on x86-64 each is
 // also compiled for AVX2 and AVX-512 and the best one for the CPU is chosen when the program
 // loads (function multi-versioning), because Debian builds for the baseline x86-64 and these
-// loops run 2-4x faster with the wider instructions.
+// loops run 2-4x faster with the wider instructions. The normalising loops have a body of their
+// own for AVX-512 (MIEN_AVX512_BODY), in blocks of xyz_blocks.hpp: GCC's vectorised form of them
+// stores lane by lane and took 2.8x as long; the blocks do not pay on AVX2, whose compiled
+// 16-lane shuffles are slower than the plain loop, nor for the transforms, which GCC vectorises
+// well.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define MIEN_VECTOR_CLONES [[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]]
+#define MIEN_AVX512_BODY 1
+#define MIEN_BASELINE [[gnu::target("default")]]
+#define MIEN_AVX2 [[gnu::target("arch=x86-64-v3")]]
+#define MIEN_AVX512 [[gnu::target("arch=x86-64-v4")]]
 #else
 #define MIEN_VECTOR_CLONES
+#define MIEN_AVX512_BODY 0
 #endif
 
 // An affine map as a row-major 3×4 matrix, the form the loops below read.
@@ -80,6 +98,63 @@ MIEN_VECTOR_CLONES void transform_points(const Rows& a, const float* in, float* 
     out[3 * i + 2] = m20 * x + m21 * y + m22 * z + t2;
   }
 }
+
+// v[i] += weight[i] × toward(v[i]): a parent blend, with toward = the child's local pose minus
+// the identity.
+MIEN_VECTOR_CLONES void blend_toward(const Rows& toward, const float* __restrict weight, float* v, size_t count) {
+  const float m00 = toward.m[0], m01 = toward.m[1], m02 = toward.m[2], t0 = toward.m[3];
+  const float m10 = toward.m[4], m11 = toward.m[5], m12 = toward.m[6], t1 = toward.m[7];
+  const float m20 = toward.m[8], m21 = toward.m[9], m22 = toward.m[10], t2 = toward.m[11];
+  for (size_t i = 0; i < count; ++i) {
+    const float x = v[3 * i], y = v[3 * i + 1], z = v[3 * i + 2];
+    v[3 * i] = x + weight[i] * (m00 * x + m01 * y + m02 * z + t0);
+    v[3 * i + 1] = y + weight[i] * (m10 * x + m11 * y + m12 * z + t1);
+    v[3 * i + 2] = z + weight[i] * (m20 * x + m21 * y + m22 * z + t2);
+  }
+}
+
+// v[i] = unit(a(v[i])) for `count` xyz triples (a's offset unused), or unit(v[i]) when a is
+// null; (0, 0, 1) for a zero vector.
+[[gnu::always_inline]] inline void normalize_loop(const Rows* a, float* v, size_t count) {
+  const Rows r = a != nullptr ? *a : Rows{{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}};
+  for (size_t i = 0; i < count; ++i) {
+    const float x0 = v[3 * i], y0 = v[3 * i + 1], z0 = v[3 * i + 2];
+    const float x = r.m[0] * x0 + r.m[1] * y0 + r.m[2] * z0;
+    const float y = r.m[4] * x0 + r.m[5] * y0 + r.m[6] * z0;
+    const float z = r.m[8] * x0 + r.m[9] * y0 + r.m[10] * z0;
+    const float length_squared = x * x + y * y + z * z;
+    const bool nonzero = length_squared > 0.0f;
+    const float scale = nonzero ? 1.0f / std::sqrt(length_squared) : 0.0f;
+    v[3 * i] = x * scale;
+    v[3 * i + 1] = y * scale;
+    v[3 * i + 2] = nonzero ? z * scale : 1.0f;
+  }
+}
+
+#if MIEN_AVX512_BODY
+#pragma GCC diagnostic ignored "-Wpsabi"  // vectors cross no call: see xyz_blocks.hpp
+#define MIEN_INLINE_LAMBDA __attribute__((always_inline, target("arch=x86-64-v4")))
+MIEN_AVX512 void normalize_points(const Rows* a, float* v, size_t count) {
+  using xyz::Block;
+  if (a == nullptr) {
+    xyz::for_each_block(v, v, count, [](const Block& p) MIEN_INLINE_LAMBDA { return xyz::normalized(p); });
+  } else {
+    const Rows r = *a;
+    xyz::for_each_block(v, v, count,
+                        [&](const Block& p) MIEN_INLINE_LAMBDA { return xyz::normalized(xyz::transform(r.m, p)); });
+  }
+}
+MIEN_AVX2 void normalize_points(const Rows* a, float* v, size_t count) {
+  normalize_loop(a, v, count);
+}
+MIEN_BASELINE void normalize_points(const Rows* a, float* v, size_t count) {
+  normalize_loop(a, v, count);
+}
+#else
+void normalize_points(const Rows* a, float* v, size_t count) {
+  normalize_loop(a, v, count);
+}
+#endif
 
 MIEN_VECTOR_CLONES void add_scaled(float weight, const float* __restrict delta, float* __restrict out, size_t count) {
   for (size_t i = 0; i < count; ++i) out[i] += weight * delta[i];
@@ -142,21 +217,6 @@ void group_sums(const DeformPlan& plan, const Float4* __restrict faces, float* _
   }
 }
 
-// Unit length in place for `count` xyz triples, (0, 0, 1) for a zero vector. A loop of its own
-// so that the square roots and divisions run as vector instructions: inside the gather of the
-// recomputed sums they were its bottleneck.
-MIEN_VECTOR_CLONES void normalize_points(float* v, size_t count) {
-  for (size_t i = 0; i < count; ++i) {
-    const float x = v[3 * i], y = v[3 * i + 1], z = v[3 * i + 2];
-    const float length_squared = x * x + y * y + z * z;
-    const bool nonzero = length_squared > 0.0f;
-    const float scale = nonzero ? 1.0f / std::sqrt(length_squared) : 0.0f;
-    v[3 * i] = x * scale;
-    v[3 * i + 1] = y * scale;
-    v[3 * i + 2] = nonzero ? z * scale : 1.0f;
-  }
-}
-
 // Per-thread scratch: it grows once per thread and model size, so the steady state allocates
 // nothing.
 struct Scratch {
@@ -209,9 +269,11 @@ Status DeformJob::run() const {
   for (size_t i = 0; i < m.targets.size(); ++i)
     if (weights[i] != 0.0f) add_table(plan.morphs[i], weights[i], out_xyz);
 
-  // Joints: jaw, eyes, head (parents composed in pose_joints). Blended vertices first, aside,
-  // because the runs' transforms pass over them.
-  const std::array<Affine, kMaxJoints> joints = pose_joints(m, parameters);
+  // Joints: jaw, eyes, head (parents composed in pose_joints). Vertices that follow joints in a
+  // way the plan has no runs for are blended aside first, because the runs pass over them. Then
+  // the root's children move their vertices in the root's frame, and each root moves its runs.
+  const JointPoses poses = pose_joints(m, parameters);
+  const std::array<Affine, kMaxJoints>& joints = poses.global;
   for (size_t k = 0; k < plan.blended_vertices.size(); ++k) {
     const uint32_t v = plan.blended_vertices[k];
     const glm::u8vec4& index = m.joint_indices[v];
@@ -220,6 +282,12 @@ Status DeformJob::run() const {
     for (int i = 0; i < kInfluencesPerVertex; ++i)
       if (weight[i] != 0.0f) blended += weight[i] * joints[index[i]].apply(out[v]);
     scratch.blended[k] = blended;
+  }
+  for (const DeformPlan::ChildBlend& blend : plan.child_blends) {
+    const Affine& local = poses.local[blend.joint];
+    const Rows toward = rows_of(local.linear - glm::mat3(1.0f), local.offset);
+    for (const DenseVertexTable::Run& run : blend.runs)
+      blend_toward(toward, blend.weights.data() + run.offset, out_xyz + 3 * size_t(run.first), run.count);
   }
   std::array<Rows, kMaxJoints> moves, turns;  // turns: the linear parts, for normals
   for (size_t j = 0; j < m.joints.size(); ++j) {
@@ -230,10 +298,13 @@ Status DeformJob::run() const {
     transform_points(moves[run.joint], out_xyz + 3 * run.first, out_xyz + 3 * run.first, run.count);
   for (size_t k = 0; k < plan.blended_vertices.size(); ++k) out[plan.blended_vertices[k]] = scratch.blended[k];
 
-  // Normals. The phases write in this order because the polynomial runs and tables pass over
-  // vertices of the other kinds, which the later phases then write.
+  // Normals. The phases write in this order because the runs of each pass over vertices that
+  // the later phases then write.
   glm::vec3* out_normals = normals.data();
   float* normal_xyz = &out_normals[0].x;
+  // Rigid: the rest normal turned with its joint.
+  for (const VertexRun& run : plan.rigid_runs)
+    transform_points(turns[run.joint], &m.rest_normals[run.first].x, normal_xyz + 3 * run.first, run.count);
   // Polynomial: constant + first- and second-order terms of the weights, turned, unit length.
   const glm::vec3* constant = plan.polynomial_constant.data();
   for (const VertexRun& run : plan.polynomial_runs) {
@@ -245,20 +316,14 @@ Status DeformJob::run() const {
         term.other_target < 0 ? weights[term.target] : weights[term.target] * weights[term.other_target];
     if (weight != 0.0f) add_table(term.table, weight, normal_xyz);
   }
-  for (const VertexRun& run : plan.polynomial_runs) {
-    float* xyz = normal_xyz + 3 * run.first;
-    transform_points(turns[run.joint], xyz, xyz, run.count);
-    normalize_points(xyz, run.count);
-  }
-  // Rigid: the rest normal turned with its joint.
-  for (const VertexRun& run : plan.rigid_runs)
-    transform_points(turns[run.joint], &m.rest_normals[run.first].x, normal_xyz + 3 * run.first, run.count);
+  for (const VertexRun& run : plan.polynomial_runs)
+    normalize_points(&turns[run.joint], normal_xyz + 3 * run.first, run.count);
   // Recomputed from the deformed triangles around them.
   face_normals(out, m.vertex_count(), plan.recomputed_triangle_vertices.data(), plan.recomputed_triangles.size(),
                scratch.faces.data());
   float* sums = scratch.sums.data();
   group_sums(plan, scratch.faces.data(), sums);
-  normalize_points(sums, plan.recomputed_groups.size());
+  normalize_points(nullptr, sums, plan.recomputed_groups.size());
   for (size_t g = 0; g < plan.recomputed_groups.size(); ++g)
     out_normals[plan.recomputed_groups[g]] = glm::vec3(sums[3 * g], sums[3 * g + 1], sums[3 * g + 2]);
   for (uint32_t v : plan.normal_copies) out_normals[v] = out_normals[m.normal_group[v]];

@@ -1,6 +1,8 @@
 #include "mien/deform_plan.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <optional>
 
 #include <glm/geometric.hpp>
 
@@ -10,6 +12,12 @@ namespace mien {
 namespace {
 
 constexpr uint8_t kUnseen = kBlendedJoint - 1;
+// A rigid run passes over up to this many other vertices: turning a few normals more costs less
+// than starting another run.
+constexpr uint32_t kRigidGap = 64;
+// Vertices that follow a root's child alone get position runs of their own from this many in a
+// row (below it, a blend of weight one in the root's runs costs less than a run).
+constexpr uint32_t kOwnRun = 64;
 
 // Per normal group (named by its lowest vertex): the one joint that every vertex of every
 // triangle around it has as `joint_of`, or kBlendedJoint when they differ.
@@ -28,14 +36,16 @@ std::vector<uint8_t> neighbourhood_joint(const FaceModel& model, const std::vect
   return joint;
 }
 
-// Runs of consecutive `selected` vertices with the same joint; gaps of up to `max_gap`
-// unselected vertices stay inside a run.
+// Runs of consecutive `selected` vertices with the same joint. A run may pass over gaps of up to
+// `max_gap` vertices that are `fillable` (a later phase writes them again).
 std::vector<VertexRun> runs_of(const std::vector<uint32_t>& selected, const std::vector<uint8_t>& joint,
-                               uint32_t max_gap) {
+                               uint32_t max_gap, const std::vector<bool>& fillable) {
   std::vector<VertexRun> runs;
   for (uint32_t v : selected) {
     VertexRun* run = runs.empty() ? nullptr : &runs.back();
-    if (run != nullptr && run->joint == joint[v] && v <= run->first + run->count + max_gap) {
+    bool extends = run != nullptr && run->joint == joint[v] && v <= run->first + run->count + max_gap;
+    for (uint32_t gap = extends ? run->first + run->count : v; gap < v && extends; ++gap) extends = fillable[gap];
+    if (extends) {
       run->count = v - run->first + 1;
     } else {
       runs.push_back({v, 1, joint[v]});
@@ -49,7 +59,8 @@ std::vector<VertexRun> runs_of(const std::vector<uint32_t>& selected, const std:
 // group. A triangle's corners are rest + Σ w_i delta_i, so with edges e1 = E1 + Σ w_i e1_i and
 // e2 = E2 + Σ w_i e2_i its area vector e1 × e2 is
 //   E1×E2 + Σ_i w_i (E1×e2_i + e1_i×E2) + Σ_i w_i² e1_i×e2_i + Σ_{i<j} w_i w_j (e1_i×e2_j + e1_j×e2_i).
-void derive_polynomial_normals(const FaceModel& model, const std::vector<uint32_t>& groups, DeformPlan& plan) {
+void derive_polynomial_normals(const FaceModel& model, const std::vector<uint32_t>& groups,
+                               const std::vector<bool>& fillable, DeformPlan& plan) {
   const size_t n = model.vertex_count();
   const size_t target_count = model.targets.size();
   std::vector<std::vector<std::pair<int, glm::dvec3>>> deltas_at(n);
@@ -110,7 +121,7 @@ void derive_polynomial_normals(const FaceModel& model, const std::vector<uint32_
   }
 
   plan.polynomial_groups = groups.size();
-  plan.polynomial_runs = runs_of(groups, plan.single_joint, DenseVertexTable::kMaxGap);
+  plan.polynomial_runs = runs_of(groups, plan.single_joint, DenseVertexTable::kMaxGap, fillable);
   plan.polynomial_constant.clear();
   for (const VertexRun& run : plan.polynomial_runs)
     for (uint32_t v = run.first; v < run.first + run.count; ++v)
@@ -122,6 +133,43 @@ void derive_polynomial_normals(const FaceModel& model, const std::vector<uint32_
       plan.normal_terms.push_back({int(i), j == target_count ? -1 : int(j), DenseVertexTable::from(term(i, j))});
     }
   }
+}
+
+// A vertex's (child joint, its weight) when the vertex follows a child of a root joint alone
+// (weight one) or blended with that root, with weights that add up to one.
+std::optional<std::pair<size_t, float>> child_blend_of(const FaceModel& model, uint32_t v) {
+  int joints[2];
+  float weights[2];
+  int found = 0;
+  for (int k = 0; k < kInfluencesPerVertex; ++k) {
+    if (model.joint_weights[v][k] == 0.0f) continue;
+    if (found == 2) return std::nullopt;
+    joints[found] = model.joint_indices[v][k];
+    weights[found++] = model.joint_weights[v][k];
+  }
+  auto parent = [&](int joint) { return model.joints[size_t(joint)].parent; };
+  auto is_root_child = [&](int joint) { return parent(joint) >= 0 && parent(parent(joint)) < 0; };
+  if (found == 1 && is_root_child(joints[0])) return std::pair{size_t(joints[0]), 1.0f};
+  if (found != 2 || std::abs(weights[0] + weights[1] - 1.0f) > 1e-6f) return std::nullopt;
+  for (int child = 0; child < 2; ++child)
+    if (is_root_child(joints[child]) && parent(joints[child]) == joints[1 - child])
+      return std::pair{size_t(joints[child]), weights[child]};
+  return std::nullopt;
+}
+
+DeformPlan::ChildBlend child_blend_table(uint8_t joint, const std::vector<std::pair<uint32_t, float>>& weights) {
+  DeformPlan::ChildBlend blend;
+  blend.joint = joint;
+  for (const auto& [vertex, weight] : weights) {  // in vertex order
+    DenseVertexTable::Run* run = blend.runs.empty() ? nullptr : &blend.runs.back();
+    if (run == nullptr || vertex > run->first + run->count + DenseVertexTable::kMaxGap) {
+      blend.runs.push_back({vertex, 0, uint32_t(blend.weights.size())});
+      run = &blend.runs.back();
+    }
+    for (; run->first + run->count <= vertex; ++run->count) blend.weights.push_back(0.0f);
+    blend.weights.back() = weight;
+  }
+  return blend;
 }
 
 }  // namespace
@@ -160,9 +208,34 @@ DeformPlan DeformPlan::derive(const FaceModel& model) {
     for (size_t k = 0; k < target.vertices.size(); ++k) entries.emplace_back(target.vertices[k], target.deltas[k]);
     plan.morphs.push_back(DenseVertexTable::from(std::move(entries)));
   }
+  // Positions end in the frame of a root joint: a vertex that follows a root's child, wholly or
+  // blended with the root, is first moved in the root's frame (child_blends); one that follows
+  // joints in some other way is blended aside (blended_vertices).
+  // Long stretches of vertices that follow one joint alone (an eye, the lower teeth) keep runs of
+  // their own, which move them in one step instead of two.
+  std::vector<uint8_t> root_joint(n, kBlendedJoint);
+  std::vector<bool> own_run(n, false);
+  for (uint32_t first = 0, end; first < n; first = end) {
+    for (end = first + 1; end < n && plan.single_joint[end] == plan.single_joint[first];) ++end;
+    if (plan.single_joint[first] != kBlendedJoint && end - first >= kOwnRun)
+      std::fill(own_run.begin() + first, own_run.begin() + end, true);
+  }
+  std::vector<std::vector<std::pair<uint32_t, float>>> child_weights(model.joints.size());
   for (uint32_t v = 0; v < n; ++v) {
     const uint8_t joint = plan.single_joint[v];
-    if (joint == kBlendedJoint) plan.blended_vertices.push_back(v);
+    if (joint != kBlendedJoint && (model.joints[joint].parent < 0 || own_run[v])) {
+      root_joint[v] = joint;
+    } else if (const auto blend = child_blend_of(model, v)) {
+      root_joint[v] = uint8_t(model.joints[blend->first].parent);
+      child_weights[blend->first].emplace_back(v, blend->second);
+    } else {
+      plan.blended_vertices.push_back(v);
+    }
+  }
+  for (size_t j = 0; j < model.joints.size(); ++j)
+    if (!child_weights[j].empty()) plan.child_blends.push_back(child_blend_table(uint8_t(j), child_weights[j]));
+  for (uint32_t v = 0; v < n; ++v) {
+    const uint8_t joint = root_joint[v];
     VertexRun* run = plan.position_runs.empty() ? nullptr : &plan.position_runs.back();
     if (run != nullptr && (joint == kBlendedJoint || joint == run->joint)) {
       ++run->count;
@@ -198,8 +271,15 @@ DeformPlan DeformPlan::derive(const FaceModel& model) {
       recomputed[v] = true;
     }
   }
-  plan.rigid_runs = runs_of(rigid, plan.rigid_normal_joint, 0);
-  derive_polynomial_normals(model, polynomial, plan);
+  // Rigid normals are written first, so their runs may pass over any other vertex; polynomial
+  // runs, written next, only over those that the recomputation and the copies write last.
+  std::vector<bool> not_rigid(n);
+  for (uint32_t v = 0; v < n; ++v) not_rigid[v] = plan.rigid_normal_joint[v] == kBlendedJoint;
+  plan.rigid_runs = runs_of(rigid, plan.rigid_normal_joint, kRigidGap, not_rigid);
+  std::vector<bool> written_last(n, false);
+  for (uint32_t v : plan.normal_copies) written_last[v] = true;
+  for (uint32_t v : plan.recomputed_groups) written_last[v] = true;
+  derive_polynomial_normals(model, polynomial, written_last, plan);
 
   const std::vector<uint32_t>& indices = model.indices;
   for (size_t t = 0; t + 2 < indices.size(); t += 3) {
