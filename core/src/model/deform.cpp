@@ -180,8 +180,9 @@ Float4 yzx(Float4 v) {
 
 // Area-weighted face normals (the cross product's length is twice the area) of the recomputed
 // triangles: a × b = (a · b.yzx − a.yzx · b).yzx.
-void face_normals(const glm::vec3* __restrict positions, size_t vertex_count, const uint32_t* __restrict corners,
-                  size_t triangles, Float4* __restrict out) {
+[[gnu::always_inline]] inline void face_normals_loop(const glm::vec3* __restrict positions, size_t vertex_count,
+                                                     const uint32_t* __restrict corners, size_t triangles,
+                                                     Float4* __restrict out) {
   // One 16-byte load per corner (its w is the next vertex's x, unused), except for the last
   // vertex, which has no next one.
   const uint32_t last = uint32_t(vertex_count - 1);
@@ -197,6 +198,44 @@ void face_normals(const glm::vec3* __restrict positions, size_t vertex_count, co
     out[t] = yzx(e1 * yzx(e2) - yzx(e1) * e2);
   }
 }
+
+#if MIEN_AVX512_BODY
+// Four triangles at a time, one in each 128-bit lane: the corners' masked loads read x, y and z
+// only (so nothing past the last vertex) and the lane shuffles of the cross product stay
+// within lanes.
+MIEN_AVX512 void face_normals(const glm::vec3* __restrict positions, size_t vertex_count,
+                              const uint32_t* __restrict corners, size_t triangles, Float4* __restrict out) {
+  const float* xyz = &positions[0].x;
+  auto corner = [&](size_t t, int k)
+                    MIEN_INLINE_LAMBDA { return _mm_maskz_loadu_ps(0x7, xyz + 3 * size_t(corners[3 * t + k])); };
+  auto four = [&](size_t t, int k) MIEN_INLINE_LAMBDA {
+    const __m512 v = _mm512_castps128_ps512(corner(t, k));
+    return _mm512_insertf32x4(_mm512_insertf32x4(_mm512_insertf32x4(v, corner(t + 1, k), 1), corner(t + 2, k), 2),
+                              corner(t + 3, k), 3);
+  };
+  auto yzx4 = [](__m512 v) MIEN_INLINE_LAMBDA { return _mm512_permute_ps(v, _MM_SHUFFLE(3, 0, 2, 1)); };
+  size_t t = 0;
+  for (; t + 4 <= triangles; t += 4) {
+    const __m512 a = four(t, 0);
+    const __m512 e1 = _mm512_sub_ps(four(t, 1), a), e2 = _mm512_sub_ps(four(t, 2), a);
+    _mm512_storeu_ps(&out[t], yzx4(_mm512_fmsub_ps(e1, yzx4(e2), _mm512_mul_ps(yzx4(e1), e2))));
+  }
+  face_normals_loop(positions, vertex_count, corners + 3 * t, triangles - t, out + t);
+}
+MIEN_AVX2 void face_normals(const glm::vec3* __restrict positions, size_t vertex_count,
+                            const uint32_t* __restrict corners, size_t triangles, Float4* __restrict out) {
+  face_normals_loop(positions, vertex_count, corners, triangles, out);
+}
+MIEN_BASELINE void face_normals(const glm::vec3* __restrict positions, size_t vertex_count,
+                                const uint32_t* __restrict corners, size_t triangles, Float4* __restrict out) {
+  face_normals_loop(positions, vertex_count, corners, triangles, out);
+}
+#else
+void face_normals(const glm::vec3* __restrict positions, size_t vertex_count, const uint32_t* __restrict corners,
+                  size_t triangles, Float4* __restrict out) {
+  face_normals_loop(positions, vertex_count, corners, triangles, out);
+}
+#endif
 
 // Each recomputed group's sum of its triangles' face normals (the gather form: every sum is
 // written once, with no scattered read-modify-write).
