@@ -22,6 +22,20 @@ target_compile_definitions(mien_unit_tests PRIVATE
 add_dependencies(mien_unit_tests build_face_asset)
 gtest_discover_tests(mien_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# The deformation tests again, against the plain loops that CPUs without AVX-512 run (this
+# machine's would always take the AVX-512 versions): deform.cpp compiled with
+# MIEN_PORTABLE_LOOPS, whose definitions the linker takes instead of libmien_core's.
+add_executable(mien_portable_deform_tests
+  unit/test_support.cpp
+  unit/deform_test.cpp
+  ${CMAKE_SOURCE_DIR}/core/src/model/deform.cpp
+)
+target_include_directories(mien_portable_deform_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/core/src)
+target_link_libraries(mien_portable_deform_tests PRIVATE mien_core GTest::gtest GTest::gtest_main Threads::Threads)
+target_compile_definitions(mien_portable_deform_tests PRIVATE MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}" MIEN_PORTABLE_LOOPS)
+set_source_files_properties(${CMAKE_SOURCE_DIR}/core/src/model/deform.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-fno-math-errno")
+gtest_discover_tests(mien_portable_deform_tests TEST_PREFIX "portable_loops." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 add_executable(mien_allocation_tests unit/allocation_test.cpp unit/test_support.cpp)
 target_include_directories(mien_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_allocation_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)

@@ -11,8 +11,13 @@
 
 #include "mien/parameters.hpp"
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// MIEN_PORTABLE_LOOPS builds the plain loops alone, as on CPUs without these extensions (the
+// tests compile deform.cpp that way too, since this machine would always pick AVX-512).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(MIEN_PORTABLE_LOOPS)
+#define MIEN_X86_VERSIONS 1
 #include "model/xyz_blocks.hpp"
+#else
+#define MIEN_X86_VERSIONS 0
 #endif
 
 namespace mien {
@@ -60,7 +65,7 @@ JointPoses pose_joints(const FaceModel& model, std::span<const double> parameter
 // stores lane by lane and took 2.8x as long; the blocks do not pay on AVX2, whose compiled
 // 16-lane shuffles are slower than the plain loop, nor for the transforms, which GCC vectorises
 // well.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if MIEN_X86_VERSIONS
 #define MIEN_VECTOR_CLONES [[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]]
 #define MIEN_AVX512_BODY 1
 #define MIEN_BASELINE [[gnu::target("default")]]
@@ -213,7 +218,7 @@ MIEN_AVX512 void face_normals(const glm::vec3* __restrict positions, size_t vert
     return _mm512_insertf32x4(_mm512_insertf32x4(_mm512_insertf32x4(v, corner(t + 1, k), 1), corner(t + 2, k), 2),
                               corner(t + 3, k), 3);
   };
-  auto yzx4 = [](__m512 v) MIEN_INLINE_LAMBDA { return _mm512_permute_ps(v, _MM_SHUFFLE(3, 0, 2, 1)); };
+  auto yzx4 = [](__m512 v) MIEN_INLINE_LAMBDA { return _mm512_shuffle_ps(v, v, _MM_SHUFFLE(3, 0, 2, 1)); };
   size_t t = 0;
   for (; t + 4 <= triangles; t += 4) {
     const __m512 a = four(t, 0);
