@@ -61,19 +61,17 @@ JointPoses pose_joints(const FaceModel& model, std::span<const double> parameter
 // also compiled for AVX2 and AVX-512 and the best one for the CPU is chosen when the program
 // loads (function multi-versioning), because Debian builds for the baseline x86-64 and these
 // loops run 2-4x faster with the wider instructions. The normalising loops have a body of their
-// own for AVX-512 (MIEN_AVX512_BODY), in blocks of xyz_blocks.hpp: GCC's vectorised form of them
+// own for AVX-512, in blocks of xyz_blocks.hpp: GCC's vectorised form of them
 // stores lane by lane and took 2.8x as long; the blocks do not pay on AVX2, whose compiled
 // 16-lane shuffles are slower than the plain loop, nor for the transforms, which GCC vectorises
 // well.
 #if MIEN_X86_VERSIONS
 #define MIEN_VECTOR_CLONES [[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]]
-#define MIEN_AVX512_BODY 1
 #define MIEN_BASELINE [[gnu::target("default")]]
 #define MIEN_AVX2 [[gnu::target("arch=x86-64-v3")]]
 #define MIEN_AVX512 [[gnu::target("arch=x86-64-v4")]]
 #else
 #define MIEN_VECTOR_CLONES
-#define MIEN_AVX512_BODY 0
 #endif
 
 // An affine map as a row-major 3×4 matrix, the form the loops below read.
@@ -104,8 +102,8 @@ MIEN_VECTOR_CLONES void transform_points(const Rows& a, const float* in, float* 
   }
 }
 
-// v[i] += weight[i] × toward(v[i]): a parent blend, with toward = the child's local pose minus
-// the identity.
+// v[i] += weight[i] × toward(v[i]): a child joint's blend in its root's frame, with toward = the
+// child's local pose minus the identity.
 MIEN_VECTOR_CLONES void blend_toward(const Rows& toward, const float* __restrict weight, float* v, size_t count) {
   const float m00 = toward.m[0], m01 = toward.m[1], m02 = toward.m[2], t0 = toward.m[3];
   const float m10 = toward.m[4], m11 = toward.m[5], m12 = toward.m[6], t1 = toward.m[7];
@@ -118,10 +116,10 @@ MIEN_VECTOR_CLONES void blend_toward(const Rows& toward, const float* __restrict
   }
 }
 
-// v[i] = unit(a(v[i])) for `count` xyz triples (a's offset unused), or unit(v[i]) when a is
-// null; (0, 0, 1) for a zero vector.
-[[gnu::always_inline]] inline void normalize_loop(const Rows* a, float* v, size_t count) {
-  const Rows r = a != nullptr ? *a : Rows{{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}};
+// v[i] = unit(turn(v[i])) for `count` xyz triples (turn's offset unused); (0, 0, 1) for a zero
+// vector.
+[[gnu::always_inline]] inline void normalize_loop(const Rows& turn, float* v, size_t count) {
+  const Rows r = turn;  // a copy: v cannot alias it, so its entries stay in registers
   for (size_t i = 0; i < count; ++i) {
     const float x0 = v[3 * i], y0 = v[3 * i + 1], z0 = v[3 * i + 2];
     const float x = r.m[0] * x0 + r.m[1] * y0 + r.m[2] * z0;
@@ -136,28 +134,23 @@ MIEN_VECTOR_CLONES void blend_toward(const Rows& toward, const float* __restrict
   }
 }
 
-#if MIEN_AVX512_BODY
+#if MIEN_X86_VERSIONS
 #pragma GCC diagnostic ignored "-Wpsabi"  // vectors cross no call: see xyz_blocks.hpp
 #define MIEN_INLINE_LAMBDA __attribute__((always_inline, target("arch=x86-64-v4")))
-MIEN_AVX512 void normalize_points(const Rows* a, float* v, size_t count) {
-  using xyz::Block;
-  if (a == nullptr) {
-    xyz::for_each_block(v, v, count, [](const Block& p) MIEN_INLINE_LAMBDA { return xyz::normalized(p); });
-  } else {
-    const Rows r = *a;
-    xyz::for_each_block(v, v, count,
-                        [&](const Block& p) MIEN_INLINE_LAMBDA { return xyz::normalized(xyz::transform(r.m, p)); });
-  }
+MIEN_AVX512 void normalize_points(const Rows& turn, float* v, size_t count) {
+  const Rows r = turn;
+  xyz::for_each_block(v, v, count,
+                      [&](const xyz::Block& p) MIEN_INLINE_LAMBDA { return xyz::normalized(xyz::transform(r.m, p)); });
 }
-MIEN_AVX2 void normalize_points(const Rows* a, float* v, size_t count) {
-  normalize_loop(a, v, count);
+MIEN_AVX2 void normalize_points(const Rows& turn, float* v, size_t count) {
+  normalize_loop(turn, v, count);
 }
-MIEN_BASELINE void normalize_points(const Rows* a, float* v, size_t count) {
-  normalize_loop(a, v, count);
+MIEN_BASELINE void normalize_points(const Rows& turn, float* v, size_t count) {
+  normalize_loop(turn, v, count);
 }
 #else
-void normalize_points(const Rows* a, float* v, size_t count) {
-  normalize_loop(a, v, count);
+void normalize_points(const Rows& turn, float* v, size_t count) {
+  normalize_loop(turn, v, count);
 }
 #endif
 
@@ -204,7 +197,7 @@ Float4 yzx(Float4 v) {
   }
 }
 
-#if MIEN_AVX512_BODY
+#if MIEN_X86_VERSIONS
 // Four triangles at a time, one in each 128-bit lane: the corners' masked loads read x, y and z
 // only (so nothing past the last vertex) and the lane shuffles of the cross product stay
 // within lanes.
@@ -361,13 +354,13 @@ Status DeformJob::run() const {
     if (weight != 0.0f) add_table(term.table, weight, normal_xyz);
   }
   for (const VertexRun& run : plan.polynomial_runs)
-    normalize_points(&turns[run.joint], normal_xyz + 3 * run.first, run.count);
+    normalize_points(turns[run.joint], normal_xyz + 3 * run.first, run.count);
   // Recomputed from the deformed triangles around them.
   face_normals(out, m.vertex_count(), plan.recomputed_triangle_vertices.data(), plan.recomputed_triangles.size(),
                scratch.faces.data());
   float* sums = scratch.sums.data();
   group_sums(plan, scratch.faces.data(), sums);
-  normalize_points(nullptr, sums, plan.recomputed_groups.size());
+  normalize_points(rows_of(glm::mat3(1.0f), glm::vec3(0.0f)), sums, plan.recomputed_groups.size());
   for (size_t g = 0; g < plan.recomputed_groups.size(); ++g)
     out_normals[plan.recomputed_groups[g]] = glm::vec3(sums[3 * g], sums[3 * g + 1], sums[3 * g + 2]);
   for (uint32_t v : plan.normal_copies) out_normals[v] = out_normals[m.normal_group[v]];
