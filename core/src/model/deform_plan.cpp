@@ -149,8 +149,8 @@ std::optional<std::pair<size_t, float>> child_blend_of(const FaceModel& model, u
   }
   auto parent = [&](int joint) { return model.joints[size_t(joint)].parent; };
   auto is_root_child = [&](int joint) { return parent(joint) >= 0 && parent(parent(joint)) < 0; };
-  if (found == 1 && is_root_child(joints[0])) return std::pair{size_t(joints[0]), 1.0f};
-  if (found != 2 || std::abs(weights[0] + weights[1] - 1.0f) > 1e-6f) return std::nullopt;
+  if (found == 0 || std::abs((found == 2 ? weights[0] + weights[1] : weights[0]) - 1.0f) > 1e-6f) return std::nullopt;
+  if (found == 1) return is_root_child(joints[0]) ? std::optional{std::pair{size_t(joints[0]), 1.0f}} : std::nullopt;
   for (int child = 0; child < 2; ++child)
     if (is_root_child(joints[child]) && parent(joints[child]) == joints[1 - child])
       return std::pair{size_t(joints[child]), weights[child]};
@@ -210,9 +210,9 @@ DeformPlan DeformPlan::derive(const FaceModel& model) {
   }
   // Positions end in the frame of a root joint: a vertex that follows a root's child, wholly or
   // blended with the root, is first moved in the root's frame (child_blends); one that follows
-  // joints in some other way is blended aside (blended_vertices).
-  // Long stretches of vertices that follow one joint alone (an eye, the lower teeth) keep runs of
-  // their own, which move them in one step instead of two.
+  // joints in some other way is blended aside (blended_vertices). Long stretches of vertices
+  // that follow one joint alone (an eye, the lower teeth) keep runs of their own instead, which
+  // move them in one step instead of two.
   std::vector<uint8_t> root_joint(n, kBlendedJoint);
   std::vector<bool> own_run(n, false);
   for (uint32_t first = 0, end; first < n; first = end) {
