@@ -357,8 +357,8 @@ TEST(Deform, PositionsMatchLinearBlendSkinningOfTheMorphedRestPose) {
 
 TEST(Deform, RigsWithoutAFastPathDeformAsTheTextbookSays) {
   // A copy of the default rig with influences that the plan moves aside, one by one: three joints
-  // at once, two siblings, and a grandchild of the head (a chin joint under the jaw, turned by
-  // smile) followed alone and blended with the jaw.
+  // at once, two siblings, a grandchild of the head (a chin joint under the jaw, turned by smile)
+  // followed alone and blended with the jaw, and a lone influence of weight 0.9.
   FaceModel rig = model();
   const int head = rig.find_joint("head"), jaw = rig.find_joint("jaw");
   const int eye_r = rig.find_joint("eye_r"), eye_l = rig.find_joint("eye_l");
@@ -368,7 +368,7 @@ TEST(Deform, RigsWithoutAFastPathDeformAsTheTextbookSays) {
   const std::vector<uint32_t> skin = test::surface_vertices(rig, "skin");
   for (size_t k = 0; k < skin.size(); ++k) {
     const uint32_t v = skin[k];
-    switch (k % 4) {
+    switch (k % 5) {
       case 0:
         rig.joint_indices[v] = {head, jaw, eye_r, 0}, rig.joint_weights[v] = {0.5f, 0.3f, 0.2f, 0.0f};
         break;
