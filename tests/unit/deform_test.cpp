@@ -378,8 +378,11 @@ TEST(Deform, RigsWithoutAFastPathDeformAsTheTextbookSays) {
       case 2:
         rig.joint_indices[v] = {uint8_t(chin), 0, 0, 0}, rig.joint_weights[v] = {1.0f, 0.0f, 0.0f, 0.0f};
         break;
-      default:
+      case 3:
         rig.joint_indices[v] = {uint8_t(chin), jaw, 0, 0}, rig.joint_weights[v] = {0.7f, 0.3f, 0.0f, 0.0f};
+        break;
+      default:
+        rig.joint_indices[v] = {jaw, 0, 0, 0}, rig.joint_weights[v] = {0.9f, 0.0f, 0.0f, 0.0f};
     }
   }
   rig.finalize();
