@@ -2,17 +2,16 @@
 // deform.cpp's AVX-512 normalising loops compute. Positions and normals are stored interleaved
 // (glm::vec3 arrays). GCC vectorises plain loops over them, but for these loops it stores the
 // results lane by lane (about fifty scalar stores per sixteen points), so they load and store
-// whole blocks and shuffle between the layouts themselves, with GCC's and Clang's vector
-// extensions; with AVX-512 each shuffle is one two-source permute.
+// whole blocks and shuffle between the layouts themselves, with GCC's vector extensions; with
+// AVX-512 each shuffle is one two-source permute.
 #pragma once
 
 #include <cmath>
 #include <cstddef>
-#include <cstring>
 
 #include <immintrin.h>
 
-// x86-64 with AVX-512 only (the tails use its masked loads and stores). Every helper is always
+// GCC on x86-64 with AVX-512 only (the tails use its masked loads and stores). Every helper is always
 // inlined and compiled for AVX-512: its callers are the AVX-512 versions of multi-versioned
 // functions, and a helper left out of line would be compiled for the baseline. For the same
 // reason no vector crosses a call, whatever -Wpsabi says about passing them.
@@ -35,11 +34,7 @@ MIEN_INLINE Lanes splat(float value) {
   return Lanes{} + value;
 }
 
-#if defined(__clang__)
-#define MIEN_SHUFFLE2(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
-#else
 #define MIEN_SHUFFLE2(a, b, ...) __builtin_shuffle(a, b, LaneIndex{__VA_ARGS__})
-#endif
 
 // 48 interleaved floats (x0 y0 z0 x1 …) in three vectors as x, y and z: the first shuffle takes
 // what the first two vectors hold, the second the rest from the third.
