@@ -46,12 +46,6 @@ struct DenseVertexTable {
 };
 
 struct DeformPlan {
-  // Per vertex: the joint it follows alone, or kBlendedJoint.
-  std::vector<uint8_t> single_joint;
-  // Per vertex: the joint that turns its rest normal when nothing around it changes shape, else
-  // kBlendedJoint.
-  std::vector<uint8_t> rigid_normal_joint;
-
   // Positions. Per morph target, its deltas.
   std::vector<DenseVertexTable> morphs;
   // Positions end in the frame of a root joint (the head), so that one transform per root moves
@@ -71,7 +65,8 @@ struct DeformPlan {
   std::vector<VertexRun> position_runs;
   std::vector<uint32_t> blended_vertices;
 
-  // Normals, rigid: runs of vertices whose rigid_normal_joint is set, written first (a run may
+  // Normals, rigid: runs of vertices whose rest normal, turned with their joint, is their normal
+  // (nothing around them changes shape), written first (a run may
   // pass over other vertices, which the later phases write).
   std::vector<VertexRun> rigid_runs;
 

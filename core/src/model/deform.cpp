@@ -200,7 +200,8 @@ Float4 yzx(Float4 v) {
 #if MIEN_X86_VERSIONS
 // Four triangles at a time, one in each 128-bit lane: the corners' masked loads read x, y and z
 // only (so nothing past the last vertex) and the lane shuffles of the cross product stay
-// within lanes.
+// within lanes. Without AVX-512 the four-float loop above is the whole of it (AVX2 adds nothing
+// to it), so there is no AVX2 version.
 MIEN_AVX512 void face_normals(const glm::vec3* __restrict positions, size_t vertex_count,
                               const uint32_t* __restrict corners, size_t triangles, Float4* __restrict out) {
   const float* xyz = &positions[0].x;
@@ -219,10 +220,6 @@ MIEN_AVX512 void face_normals(const glm::vec3* __restrict positions, size_t vert
     _mm512_storeu_ps(&out[t], yzx4(_mm512_fmsub_ps(e1, yzx4(e2), _mm512_mul_ps(yzx4(e1), e2))));
   }
   face_normals_loop(positions, vertex_count, corners + 3 * t, triangles - t, out + t);
-}
-MIEN_AVX2 void face_normals(const glm::vec3* __restrict positions, size_t vertex_count,
-                            const uint32_t* __restrict corners, size_t triangles, Float4* __restrict out) {
-  face_normals_loop(positions, vertex_count, corners, triangles, out);
 }
 MIEN_BASELINE void face_normals(const glm::vec3* __restrict positions, size_t vertex_count,
                                 const uint32_t* __restrict corners, size_t triangles, Float4* __restrict out) {

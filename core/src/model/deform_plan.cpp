@@ -60,7 +60,8 @@ std::vector<VertexRun> runs_of(const std::vector<uint32_t>& selected, const std:
 // e2 = E2 + Σ w_i e2_i its area vector e1 × e2 is
 //   E1×E2 + Σ_i w_i (E1×e2_i + e1_i×E2) + Σ_i w_i² e1_i×e2_i + Σ_{i<j} w_i w_j (e1_i×e2_j + e1_j×e2_i).
 void derive_polynomial_normals(const FaceModel& model, const std::vector<uint32_t>& groups,
-                               const std::vector<bool>& fillable, DeformPlan& plan) {
+                               const std::vector<uint8_t>& single_joint, const std::vector<bool>& fillable,
+                               DeformPlan& plan) {
   const size_t n = model.vertex_count();
   const size_t target_count = model.targets.size();
   std::vector<std::vector<std::pair<int, glm::dvec3>>> deltas_at(n);
@@ -121,7 +122,7 @@ void derive_polynomial_normals(const FaceModel& model, const std::vector<uint32_
   }
 
   plan.polynomial_groups = groups.size();
-  plan.polynomial_runs = runs_of(groups, plan.single_joint, DenseVertexTable::kMaxGap, fillable);
+  plan.polynomial_runs = runs_of(groups, single_joint, DenseVertexTable::kMaxGap, fillable);
   plan.polynomial_constant.clear();
   for (const VertexRun& run : plan.polynomial_runs)
     for (uint32_t v = run.first; v < run.first + run.count; ++v)
@@ -157,18 +158,28 @@ std::optional<std::pair<size_t, float>> child_blend_of(const FaceModel& model, u
   return std::nullopt;
 }
 
+// Puts `value` at `vertex` in runs of consecutive vertices over `values`, vertices in increasing
+// order: a gap of up to kMaxGap vertices stays inside a run as zeros, and the same vertex again
+// adds to its value.
+template <class T>
+void place_in_runs(std::vector<DenseVertexTable::Run>& runs, std::vector<T>& values, uint32_t vertex, const T& value) {
+  DenseVertexTable::Run* run = runs.empty() ? nullptr : &runs.back();
+  if (run != nullptr && run->first + run->count == vertex + 1) {
+    values.back() += value;
+    return;
+  }
+  if (run == nullptr || vertex > run->first + run->count + DenseVertexTable::kMaxGap) {
+    runs.push_back({vertex, 0, uint32_t(values.size())});
+    run = &runs.back();
+  }
+  for (; run->first + run->count <= vertex; ++run->count) values.push_back(T(0));
+  values.back() = value;
+}
+
 DeformPlan::ChildBlend child_blend_table(uint8_t joint, const std::vector<std::pair<uint32_t, float>>& weights) {
   DeformPlan::ChildBlend blend;
   blend.joint = joint;
-  for (const auto& [vertex, weight] : weights) {  // in vertex order
-    DenseVertexTable::Run* run = blend.runs.empty() ? nullptr : &blend.runs.back();
-    if (run == nullptr || vertex > run->first + run->count + DenseVertexTable::kMaxGap) {
-      blend.runs.push_back({vertex, 0, uint32_t(blend.weights.size())});
-      run = &blend.runs.back();
-    }
-    for (; run->first + run->count <= vertex; ++run->count) blend.weights.push_back(0.0f);
-    blend.weights.back() = weight;
-  }
+  for (const auto& [vertex, weight] : weights) place_in_runs(blend.runs, blend.weights, vertex, weight);
   return blend;
 }
 
@@ -178,19 +189,7 @@ DenseVertexTable DenseVertexTable::from(std::vector<std::pair<uint32_t, glm::dve
   std::stable_sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   DenseVertexTable table;
   std::vector<glm::dvec3> sums;
-  for (const auto& [vertex, value] : entries) {
-    Run* run = table.runs.empty() ? nullptr : &table.runs.back();
-    if (run != nullptr && run->first + run->count == vertex + 1) {
-      sums.back() += value;  // the same vertex again
-      continue;
-    }
-    if (run == nullptr || vertex > run->first + run->count + kMaxGap) {
-      table.runs.push_back({vertex, 0, uint32_t(sums.size())});
-      run = &table.runs.back();
-    }
-    for (; run->first + run->count <= vertex; ++run->count) sums.emplace_back(0.0);
-    sums.back() = value;
-  }
+  for (const auto& [vertex, value] : entries) place_in_runs(table.runs, sums, vertex, value);
   table.values.assign(sums.begin(), sums.end());
   return table;
 }
@@ -198,9 +197,10 @@ DenseVertexTable DenseVertexTable::from(std::vector<std::pair<uint32_t, glm::dve
 DeformPlan DeformPlan::derive(const FaceModel& model) {
   DeformPlan plan;
   const size_t n = model.vertex_count();
-  plan.single_joint.assign(n, kBlendedJoint);
+  // Per vertex: the joint it follows alone, or kBlendedJoint.
+  std::vector<uint8_t> single_joint(n, kBlendedJoint);
   for (size_t v = 0; v < n && v < model.joint_weights.size(); ++v)
-    if (model.joint_weights[v].x == 1.0f) plan.single_joint[v] = model.joint_indices[v].x;
+    if (model.joint_weights[v].x == 1.0f) single_joint[v] = model.joint_indices[v].x;
 
   // Positions.
   for (const MorphTarget& target : model.targets) {
@@ -216,13 +216,13 @@ DeformPlan DeformPlan::derive(const FaceModel& model) {
   std::vector<uint8_t> root_joint(n, kBlendedJoint);
   std::vector<bool> own_run(n, false);
   for (uint32_t first = 0, end; first < n; first = end) {
-    for (end = first + 1; end < n && plan.single_joint[end] == plan.single_joint[first];) ++end;
-    if (plan.single_joint[first] != kBlendedJoint && end - first >= kOwnRun)
+    for (end = first + 1; end < n && single_joint[end] == single_joint[first];) ++end;
+    if (single_joint[first] != kBlendedJoint && end - first >= kOwnRun)
       std::fill(own_run.begin() + first, own_run.begin() + end, true);
   }
   std::vector<std::vector<std::pair<uint32_t, float>>> child_weights(model.joints.size());
   for (uint32_t v = 0; v < n; ++v) {
-    const uint8_t joint = plan.single_joint[v];
+    const uint8_t joint = single_joint[v];
     if (joint != kBlendedJoint && (model.joints[joint].parent < 0 || own_run[v])) {
       root_joint[v] = joint;
     } else if (const auto blend = child_blend_of(model, v)) {
@@ -246,19 +246,20 @@ DeformPlan DeformPlan::derive(const FaceModel& model) {
 
   // Normals. A group is rigid when every vertex around it follows one joint and no morph moves
   // any of them; polynomial when they follow one joint and morphs move some; else recomputed.
-  std::vector<uint8_t> moving_joint = plan.single_joint;
+  std::vector<uint8_t> moving_joint = single_joint;
   for (const MorphTarget& target : model.targets)
     for (uint32_t v : target.vertices) moving_joint[v] = kBlendedJoint;
   const std::vector<uint8_t> rigid_joint = neighbourhood_joint(model, moving_joint);
-  const std::vector<uint8_t> group_joint = neighbourhood_joint(model, plan.single_joint);
-  plan.rigid_normal_joint.assign(n, kBlendedJoint);
+  const std::vector<uint8_t> group_joint = neighbourhood_joint(model, single_joint);
+  // Per vertex: the joint that turns its rest normal when nothing around it changes shape.
+  std::vector<uint8_t> rigid_normal_joint(n, kBlendedJoint);
   std::vector<uint32_t> rigid, polynomial;
   std::vector<bool> recomputed(n, false);
   for (uint32_t v = 0; v < n; ++v) {
     const uint32_t g = model.normal_group[v];
     const uint8_t joint = rigid_joint[g];
     if (joint != kBlendedJoint && joint != kUnseen) {
-      plan.rigid_normal_joint[v] = joint;
+      rigid_normal_joint[v] = joint;
       rigid.push_back(v);
       continue;
     }
@@ -274,12 +275,12 @@ DeformPlan DeformPlan::derive(const FaceModel& model) {
   // Rigid normals are written first, so their runs may pass over any other vertex; polynomial
   // runs, written next, only over those that the recomputation and the copies write last.
   std::vector<bool> not_rigid(n);
-  for (uint32_t v = 0; v < n; ++v) not_rigid[v] = plan.rigid_normal_joint[v] == kBlendedJoint;
-  plan.rigid_runs = runs_of(rigid, plan.rigid_normal_joint, kRigidGap, not_rigid);
+  for (uint32_t v = 0; v < n; ++v) not_rigid[v] = rigid_normal_joint[v] == kBlendedJoint;
+  plan.rigid_runs = runs_of(rigid, rigid_normal_joint, kRigidGap, not_rigid);
   std::vector<bool> written_last(n, false);
   for (uint32_t v : plan.normal_copies) written_last[v] = true;
   for (uint32_t v : plan.recomputed_groups) written_last[v] = true;
-  derive_polynomial_normals(model, polynomial, written_last, plan);
+  derive_polynomial_normals(model, polynomial, single_joint, written_last, plan);
 
   const std::vector<uint32_t>& indices = model.indices;
   for (size_t t = 0; t + 2 < indices.size(); t += 3) {
