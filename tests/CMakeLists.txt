@@ -13,6 +13,7 @@ add_executable(mien_unit_tests
   unit/render_test.cpp
   unit/interpolation_test.cpp
   unit/animation_test.cpp
+  unit/json_reader_test.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_unit_tests PRIVATE mien_core GTest::gtest GTest::gtest_main Threads::Threads)
@@ -95,3 +96,8 @@ set_tests_properties(docs_commands PROPERTIES
   LABELS docs
   TIMEOUT 600
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
+
+# What the suite may call: only programs that script/bootstrap's packages bring (script/test
+# runs every test with PATH limited to them).
+add_test(NAME provided_path COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/provided_path_test.sh)
+set_tests_properties(provided_path PROPERTIES LABELS tools)
