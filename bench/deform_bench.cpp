@@ -21,8 +21,9 @@ void BM_Deform(benchmark::State& state) {
   const auto model = model_for(state.range(0));
   const ParameterValues pose = bench::busy_pose(*model);
   std::vector<glm::vec3> positions(model->vertex_count()), normals(model->vertex_count());
+  DeformScratch scratch;
   for (auto _ : state) {
-    Status status = deform_into(*model, pose, positions, normals);
+    Status status = deform_into(*model, pose, positions, normals, scratch);
     benchmark::DoNotOptimize(status);
     benchmark::DoNotOptimize(positions.data());
     benchmark::ClobberMemory();
@@ -52,13 +53,14 @@ void BM_DeformRatioInterleaved(benchmark::State& state) {
   const ParameterValues pose = bench::busy_pose(*model);
   const size_t n = model->vertex_count();
   std::vector<glm::vec3> positions(n), normals(n), source(2 * n, glm::vec3(1.0f));
+  DeformScratch scratch;
   const int batch = n < 10000 ? 64 : 2;  // batches of about 0.1 ms
   using Clock = std::chrono::steady_clock;
   Clock::duration deform_time{}, memcpy_time{};
   for (auto _ : state) {
     const auto t0 = Clock::now();
     for (int i = 0; i < batch; ++i) {
-      Status status = deform_into(*model, pose, positions, normals);
+      Status status = deform_into(*model, pose, positions, normals, scratch);
       benchmark::DoNotOptimize(status);
       benchmark::ClobberMemory();
     }

@@ -8,6 +8,7 @@ add_library(mien_server STATIC
   sessions/session_store.cpp
   sessions/session_service.cpp
   sessions/export_jobs.cpp
+  render/render_pool.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)

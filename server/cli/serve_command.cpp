@@ -14,7 +14,7 @@
 #include "http/api_routes.hpp"
 #include "http/http_server.hpp"
 #include "http/metrics.hpp"
-#include "http/render_queue.hpp"
+#include "render/render_pool.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::cli {
@@ -69,33 +69,23 @@ int run_serve(const ServeOptions& o) {
   context.model = loaded->model;
   context.expressions = &loaded->expressions;
   context.sessions = &service;
-  sessions::ExportJobs jobs(loaded->model);
+  // Every frame, interactive or exported, is rendered by one of the pool's workers; the export
+  // worker waits for room in the queue rather than being turned away.
+  server::RenderPool renders(loaded->model, o.render_workers, o.render_workers * kQueuedRendersPerWorker);
+  sessions::ExportJobs jobs(loaded->model, [&renders](const ParameterValues& values, const Scene& scene, int width,
+                                                      int height) {
+    return renders.render_when_free(values, scene, width, height);
+  });
   context.jobs = &jobs;
   context.api_key = o.api_key;
-  auto model = loaded->model;
-  http::RenderQueue queue(o.render_workers, o.render_workers * kQueuedRendersPerWorker);
-  context.render = [model, &queue](const ParameterValues& values, const Scene& scene, int width,
-                                   int height) -> Result<Image> {
-    Result<Image> result = Error{http::kRenderBusy};
-    queue.run([&] {
-      // One renderer (and GL context) per server thread, made on first use.
-      thread_local std::unique_ptr<Renderer> renderer;
-      if (!renderer) {
-        auto created = Renderer::create(model);
-        if (!created.ok()) {
-          result = created.error();
-          return;
-        }
-        renderer = std::move(created).value();
-      }
-      result = renderer->render_parameters(values, scene, width, height);
-    });
-    return result;
+  context.render = [&renders](const ParameterValues& values, const Scene& scene, int width, int height) {
+    return renders.render(values, scene, width, height);
   };
   http::Metrics metrics;
   context.metrics = [&] {
-    return metrics.text(
-        {{"mien_sessions", double(service.count())}, {"mien_render_queue_depth", double(queue.depth())}});
+    return metrics.text({{"mien_sessions", double(service.count())},
+                         {"mien_render_queue_depth", double(renders.depth())},
+                         {"mien_renderers", double(renders.renderers())}});
   };
   const auto routes = http::add_api_routes(router, context);
   context.openapi = http::openapi_document(routes);

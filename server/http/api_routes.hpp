@@ -24,14 +24,12 @@ struct ApiContext {
   sessions::SessionService* sessions = nullptr;
   sessions::ExportJobs* jobs = nullptr;
   std::string api_key;  // empty: anyone may create sessions
-  // Renders a frame (the server gives each request thread its own renderer).
+  // Renders a frame on one of the server's render workers; Error{ErrorCode::busy} when they
+  // are all busy and the queue is full.
   std::function<Result<Image>(const ParameterValues&, const Scene&, int, int)> render;
   nlohmann::json openapi;
   std::function<std::string()> metrics;  // Prometheus text
 };
-
-// What ApiContext::render returns when the render queue is full: answered as 503.
-inline constexpr const char* kRenderBusy = "busy";
 
 struct RouteInfo {
   std::string method, path, summary;

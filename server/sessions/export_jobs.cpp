@@ -46,8 +46,8 @@ class TarWriter {
 
 }  // namespace
 
-ExportJobs::ExportJobs(std::shared_ptr<const FaceModel> model)
-    : model_(std::move(model)), worker_([this] { work(); }) {}
+ExportJobs::ExportJobs(std::shared_ptr<const FaceModel> model, RenderFrame render)
+    : model_(std::move(model)), render_(std::move(render)), worker_([this] { work(); }) {}
 
 ExportJobs::~ExportJobs() {
   {
@@ -125,13 +125,6 @@ void ExportJobs::run(Job& job) {
     job.status.state = "failed";
     job.status.error = message;
   };
-  // The worker thread's own renderer (GL contexts belong to one thread).
-  thread_local std::unique_ptr<Renderer> renderer;
-  if (!renderer) {
-    auto created = Renderer::create(model_);
-    if (!created.ok()) return fail(created.error().message);
-    renderer = std::move(created).value();
-  }
   const ExportSpec& spec = job.spec;
   auto clip = AnimationClip::compile(spec.animation, *model_, spec.base, spec.scene.light);
   if (!clip.ok()) return fail(clip.error().message);
@@ -147,7 +140,7 @@ void ExportJobs::run(Job& job) {
     clip->sample_into(spec.from + double(i), sampled);
     Scene scene = spec.scene;
     scene.light = sampled.light;
-    auto image = renderer->render_parameters(sampled.parameters, scene, spec.width, spec.height);
+    auto image = render_(sampled.parameters, scene, spec.width, spec.height);
     if (!image.ok()) return fail(image.error().message);
     if (spec.format == JobFormat::gif) {
       if (Status s = gif.add(*image); !s.ok()) return fail(s.error().message);

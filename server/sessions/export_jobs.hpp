@@ -5,6 +5,7 @@
 
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -43,9 +44,13 @@ struct JobStatus {
   size_t result_bytes = 0;
 };
 
+// Renders one frame; the server passes its render pool's, so export frames take turns with
+// interactive ones on the same renderers.
+using RenderFrame = std::function<Result<Image>(const ParameterValues&, const Scene&, int width, int height)>;
+
 class ExportJobs {
  public:
-  explicit ExportJobs(std::shared_ptr<const FaceModel> model);
+  ExportJobs(std::shared_ptr<const FaceModel> model, RenderFrame render);
   ~ExportJobs();  // finishes the running job, drops the queued ones
 
   std::string submit(const std::string& session_id, const std::string& token_sha256, ExportSpec spec);
@@ -65,6 +70,7 @@ class ExportJobs {
   void trim();  // with mutex_ held
 
   std::shared_ptr<const FaceModel> model_;
+  RenderFrame render_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::map<std::string, std::shared_ptr<Job>> jobs_;

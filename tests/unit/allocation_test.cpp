@@ -61,10 +61,11 @@ TEST(Deform, SteadyStateAllocatesNothing) {
   const FaceModel& model = *test::default_model();
   std::vector<glm::vec3> positions(model.vertex_count()), normals(model.vertex_count());
   const ParameterValues values = test::with(model, {{"smile", 0.5}, {"jawangle", 12}, {"yangle", 20}, {"eyelid", 0.4}});
-  ASSERT_TRUE(deform_into(model, values, positions, normals).ok());
+  DeformScratch scratch;
+  ASSERT_TRUE(deform_into(model, values, positions, normals, scratch).ok());
   allocations = 0;
   counting = true;
-  const Status status = deform_into(model, values, positions, normals);
+  const Status status = deform_into(model, values, positions, normals, scratch);
   counting = false;
   EXPECT_TRUE(status.ok());
   EXPECT_EQ(allocations, 0u);

@@ -1,8 +1,10 @@
 // Deformation: parameters → positions and normals of every surface, in the order morphs, jaw,
 // eyes, head (DESIGN.md §2). The caller owns the output buffers; the steady state allocates
-// nothing, and any number of threads may deform one shared model at once.
+// nothing when the caller also owns the working memory (DeformScratch), and any number of
+// threads may deform one shared model at once, each with its own scratch.
 #pragma once
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -13,6 +15,22 @@
 
 namespace mien {
 
+// Deformation's working memory: summed morph weights, blended vertices, face normals. It is
+// sized for a model on first use and reused after that; one per thread of work, never shared.
+class DeformScratch {
+ public:
+  DeformScratch();
+  ~DeformScratch();
+  DeformScratch(DeformScratch&&) noexcept;
+  DeformScratch& operator=(DeformScratch&&) noexcept;
+
+  struct Buffers;  // defined where deformation uses them
+  Buffers& buffers() { return *buffers_; }
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
 struct DeformJob {
   // Inputs.
   const FaceModel* model = nullptr;
@@ -20,11 +38,16 @@ struct DeformJob {
   // Outputs, model.vertex_count() elements each.
   std::span<glm::vec3> positions;
   std::span<glm::vec3> normals;
+  // Working memory; null: a temporary one, allocated for this run.
+  DeformScratch* scratch = nullptr;
 
   Status validate() const;
   Status run() const;  // validates first; on error the outputs are untouched
 };
 
+Status deform_into(const FaceModel& model, std::span<const double> parameters, std::span<glm::vec3> positions,
+                   std::span<glm::vec3> normals, DeformScratch& scratch);
+// The same with a temporary scratch (allocates; for one-off deformations).
 Status deform_into(const FaceModel& model, std::span<const double> parameters, std::span<glm::vec3> positions,
                    std::span<glm::vec3> normals);
 

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -253,7 +254,9 @@ void group_sums(const DeformPlan& plan, const Float4* __restrict faces, float* _
 
 // Per-thread scratch: it grows once per thread and model size, so the steady state allocates
 // nothing.
-struct Scratch {
+}  // namespace
+
+struct DeformScratch::Buffers {
   std::vector<float> target_weights;  // per morph target, the sum of its drivers' weights
   std::vector<glm::vec3> blended;     // blended vertices' positions, in blended_vertices order
   std::vector<Float4> faces;          // face normals of the recomputed triangles
@@ -267,6 +270,13 @@ struct Scratch {
     if (sums.size() < 3 * plan.recomputed_groups.size()) sums.resize(3 * plan.recomputed_groups.size());
   }
 };
+
+DeformScratch::DeformScratch() : buffers_(std::make_unique<Buffers>()) {}
+DeformScratch::~DeformScratch() = default;
+DeformScratch::DeformScratch(DeformScratch&&) noexcept = default;
+DeformScratch& DeformScratch::operator=(DeformScratch&&) noexcept = default;
+
+namespace {
 
 // table += weight × values, over the table's runs of an xyz array.
 void add_table(const DenseVertexTable& table, float weight, float* xyz) {
@@ -290,7 +300,8 @@ Status DeformJob::run() const {
   const DeformPlan& plan = m.plan;
   glm::vec3* out = positions.data();
   float* out_xyz = &out[0].x;
-  thread_local Scratch scratch;
+  std::optional<DeformScratch> temporary;  // only when the caller gave none
+  DeformScratch::Buffers& scratch = (this->scratch ? *this->scratch : temporary.emplace()).buffers();
   scratch.reserve_for(m);
 
   // Morph targets, over the rest pose.
@@ -362,6 +373,11 @@ Status DeformJob::run() const {
     out_normals[plan.recomputed_groups[g]] = glm::vec3(sums[3 * g], sums[3 * g + 1], sums[3 * g + 2]);
   for (uint32_t v : plan.normal_copies) out_normals[v] = out_normals[m.normal_group[v]];
   return Status::success();
+}
+
+Status deform_into(const FaceModel& model, std::span<const double> parameters, std::span<glm::vec3> positions,
+                   std::span<glm::vec3> normals, DeformScratch& scratch) {
+  return DeformJob{&model, parameters, positions, normals, &scratch}.run();
 }
 
 Status deform_into(const FaceModel& model, std::span<const double> parameters, std::span<glm::vec3> positions,

@@ -120,6 +120,7 @@ struct Renderer::State {
   int fbo_width = 0, fbo_height = 0;
   Bounds reach;                               // what the camera frames
   std::vector<glm::vec3> positions, normals;  // render_parameters' own buffers
+  DeformScratch deform_scratch;
 
   const gl::Api& gl() const { return context->api(); }
 
@@ -380,7 +381,7 @@ std::string Renderer::gl_version() const {
 
 Result<Image> Renderer::render_parameters(std::span<const double> parameters, const Scene& scene, int width,
                                           int height) {
-  if (Status s = deform_into(*state_->model, parameters, state_->positions, state_->normals); !s.ok()) return s.error();
+  if (Status s = deform_into(*state_->model, parameters, state_->positions, state_->normals, state_->deform_scratch); !s.ok()) return s.error();
   return render(state_->positions, state_->normals, scene, width, height);
 }
 

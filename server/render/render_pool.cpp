@@ -1,0 +1,105 @@
+#include "render/render_pool.hpp"
+
+#include <future>
+
+namespace mien::server {
+
+struct RenderPool::Job {
+  ParameterValues parameters;
+  Scene scene;
+  int width = 0, height = 0;
+  std::promise<Result<Image>> result;
+};
+
+RenderPool::RenderPool(std::shared_ptr<const FaceModel> model, int workers, int capacity, ContextKind context)
+    : model_(std::move(model)), context_(context), capacity_(capacity) {
+  workers_.reserve(size_t(workers));
+  for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { work(); });
+}
+
+RenderPool::~RenderPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  job_ready_.notify_all();
+  room_.notify_all();
+  for (std::thread& worker : workers_) worker.join();
+  for (const auto& job : queue_) job->result.set_value(Error{"the server stopped", ErrorCode::busy});
+}
+
+Result<Image> RenderPool::render(const ParameterValues& parameters, const Scene& scene, int width, int height) {
+  return submit(parameters, scene, width, height, false);
+}
+
+Result<Image> RenderPool::render_when_free(const ParameterValues& parameters, const Scene& scene, int width,
+                                           int height) {
+  return submit(parameters, scene, width, height, true);
+}
+
+Result<Image> RenderPool::submit(const ParameterValues& parameters, const Scene& scene, int width, int height,
+                                 bool wait) {
+  auto job = std::make_shared<Job>();
+  job->parameters = parameters;
+  job->scene = scene;
+  job->width = width;
+  job->height = height;
+  std::future<Result<Image>> result = job->result.get_future();
+  {
+    std::unique_lock lock(mutex_);
+    // Room means a free worker or a free queue place: a job is only refused when it would wait
+    // behind `capacity_` others.
+    auto has_room = [&] { return stopping_ || int(queue_.size()) < capacity_; };
+    if (wait) {
+      room_.wait(lock, has_room);
+    } else if (!has_room()) {
+      return Error{"every renderer is busy and the render queue is full", ErrorCode::busy};
+    }
+    if (stopping_) return Error{"the server stopped", ErrorCode::busy};
+    queue_.push_back(job);
+  }
+  job_ready_.notify_one();
+  return result.get();
+}
+
+void RenderPool::work() {
+  // Made on this thread and used only here: a GL context is current on one thread at a time.
+  std::unique_ptr<Renderer> renderer;
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock lock(mutex_);
+      job_ready_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      job = std::move(queue_.front());
+      queue_.pop_front();
+      ++rendering_;
+    }
+    room_.notify_one();
+    if (!renderer) {
+      auto created = Renderer::create(model_, context_);
+      if (created.ok()) {
+        renderer = std::move(created).value();
+        std::lock_guard lock(mutex_);
+        ++renderers_;
+      } else {
+        job->result.set_value(created.error());
+      }
+    }
+    if (renderer) job->result.set_value(renderer->render_parameters(job->parameters, job->scene, job->width, job->height));
+    std::lock_guard lock(mutex_);
+    --rendering_;
+  }
+}
+
+int RenderPool::renderers() const {
+  std::lock_guard lock(mutex_);
+  return renderers_;
+}
+
+int RenderPool::depth() const {
+  std::lock_guard lock(mutex_);
+  return int(queue_.size()) + rendering_;
+}
+
+}  // namespace mien::server
