@@ -12,6 +12,7 @@ add_library(mien_core
   src/io/gif_writer.cpp
   src/io/gltf_value.cpp
   src/io/model_json.cpp
+  src/io/json_reader.cpp
 )
 add_library(mien::core ALIAS mien_core)
 target_include_directories(mien_core

@@ -32,9 +32,18 @@ std::string etag_of(int64_t revision) {
   return "\"r" + std::to_string(revision) + "\"";
 }
 
+// A revision no session has: what an If-Match that names no current ETag is compared as.
+constexpr int64_t kNoRevision = -1;
+
+std::string trim(const std::string& s) {
+  const size_t first = s.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  return s.substr(first, s.find_last_not_of(" \t") - first + 1);
+}
+
+// The revision of a strong ETag of this API ("r12"); a weak one (W/"r12") never matches.
 std::optional<int64_t> revision_of_etag(const std::string& tag) {
-  std::string t = tag;
-  if (t.rfind("W/", 0) == 0) t = t.substr(2);
+  const std::string& t = tag;
   if (t.size() < 4 || t.front() != '"' || t.back() != '"' || t[1] != 'r') return std::nullopt;
   int64_t revision = 0;
   const auto r = std::from_chars(t.data() + 2, t.data() + t.size() - 1, revision);
@@ -126,21 +135,35 @@ class Api {
     return {std::move(s), {}};
   }
 
-  std::optional<Response> if_match(const Request& request, std::optional<int64_t>& revision) const {
+  // If-Match (RFC 9110 §13.1.1): "*" or a list of entity tags, compared strongly. The change
+  // goes ahead only from the session's current revision when its tag is listed; any other
+  // value, in this API's form or not, makes the change fail as stale (412).
+  std::optional<int64_t> if_match(const Request& request) const {
     const auto header = request.header("if-match");
-    if (!header || *header == "*") return std::nullopt;
-    revision = revision_of_etag(*header);
-    if (!revision)
-      return problem(400, "Bad Request", "If-Match: '" + *header + "' is not an ETag of this API (\"r<revision>\")");
-    return std::nullopt;
+    if (!header || trim(*header) == "*") return std::nullopt;
+    const auto current = c_.sessions->get(request.path_parameters.at("id"));
+    if (current) {
+      size_t start = 0;
+      while (start <= header->size()) {
+        const size_t comma = std::min(header->find(',', start), header->size());
+        if (revision_of_etag(trim(header->substr(start, comma - start))) == current->revision)
+          return current->revision;
+        start = comma + 1;
+      }
+    }
+    return kNoRevision;
   }
 
   // Runs a validated change; maps stale revisions to 412 and problems to 422.
+  // `created` (when set) says whether the change made a new resource at that Location: 201.
+  struct Created {
+    bool is_new = false;
+    std::string location;
+  };
   Response mutate(const Request& request, const std::function<void(Session&, std::vector<FieldProblem>&)>& change,
-                  const std::function<json(const Session&)>& reply) {
+                  const std::function<json(const Session&)>& reply, const Created* created = nullptr) {
     if (auto denied = authorise(request)) return *denied;
-    std::optional<int64_t> revision;
-    if (auto bad = if_match(request, revision)) return *bad;
+    const std::optional<int64_t> revision = if_match(request);
     const std::string gesture = request.header("x-mien-gesture").value_or("");
     if (gesture.size() > 64) return validation_problem({{"/headers/X-Mien-Gesture", "must be at most 64 characters"}});
     std::vector<FieldProblem> problems;
@@ -154,10 +177,9 @@ class Api {
     if (!result.ok()) {
       if (result.error().message == sessions::SessionService::kStale) {
         const auto current = c_.sessions->get(request.path_parameters.at("id"));
-        Response r =
-            problem(412, "Precondition Failed",
-                    "the session changed: it is at revision " + std::to_string(current ? current->revision : 0) +
-                        ", not " + std::to_string(*revision));
+        Response r = problem(412, "Precondition Failed",
+                             "If-Match names no current ETag of this session: it is at " +
+                                 (current ? etag_of(current->revision) : std::string("no revision")));
         if (current) r.headers["ETag"] = etag_of(current->revision);
         return r;
       }
@@ -166,8 +188,10 @@ class Api {
     }
     json body = reply(*result);
     body["revision"] = result->revision;
-    Response r = Response::json(200, body);
+    const bool is_new = created && created->is_new;
+    Response r = Response::json(is_new ? 201 : 200, body);
     r.headers["ETag"] = etag_of(result->revision);
+    if (is_new) r.headers["Location"] = created->location;
     return r;
   }
 
@@ -256,7 +280,7 @@ class Api {
           sessions::patch_parameters(model(), initial.parameters, body["parameters"], "/parameters", problems);
     if (body.contains("scene")) initial.scene = sessions::patch_scene(initial.scene, body["scene"], "/scene", problems);
     if (body.contains("animation")) {
-      std::vector<AnimationIssue> issues;
+      InputIssues issues;
       auto animation = animation_from_json(body["animation"], model(), &issues);
       for (const auto& i : issues) problems.push_back({"/animation" + i.pointer, i.message});
       if (animation.ok()) initial.animation = *animation;
@@ -472,14 +496,16 @@ class Api {
   Response post_keyframe(const Request& request) {
     json body;
     if (auto bad = parse_body(request, body, false)) return *bad;
+    Created created{true, ""};
     return mutate(
         request,
         [&](Session& s, std::vector<FieldProblem>& problems) {
           auto key = keyframe_from(body, s, problems, std::nullopt);
           if (!problems.empty() || !key) return;
-          if (std::string p = insert_key(s.animation, *key); !p.empty()) problems.push_back({"/frame", p});
+          if (std::string p = insert_key(s.animation, *key); !p.empty()) return problems.push_back({"/frame", p});
+          created.location = "/api/v1/sessions/" + s.id + "/keyframes/" + frame_key(key->frame);
         },
-        [&](const Session& s) { return keyframes_json(s); });
+        [&](const Session& s) { return keyframes_json(s); }, &created);
   }
 
   std::optional<double> path_frame(const Request& request) {
@@ -562,7 +588,7 @@ class Api {
     return mutate(
         request,
         [&](Session& s, std::vector<FieldProblem>& problems) {
-          std::vector<AnimationIssue> issues;
+          InputIssues issues;
           auto animation = animation_from_json(body, model(), &issues);
           for (const auto& i : issues) problems.push_back({i.pointer, i.message});
           if (animation.ok()) s.animation = *animation;
@@ -587,7 +613,7 @@ class Api {
             merged[key] = value;
           }
           if (!problems.empty()) return;
-          std::vector<AnimationIssue> issues;
+          InputIssues issues;
           auto animation = animation_from_json(merged, model(), &issues);
           for (const auto& i : issues) problems.push_back({i.pointer, i.message});
           if (animation.ok()) s.animation = *animation;
@@ -616,9 +642,11 @@ class Api {
     json body;
     if (auto bad = parse_body(request, body, true)) return *bad;
     const std::string name = request.path_parameters.at("name");
+    Created created{false, "/api/v1/sessions/" + request.path_parameters.at("id") + "/expressions/" + name};
     return mutate(
         request,
         [&](Session& s, std::vector<FieldProblem>& problems) {
+          created.is_new = !s.expressions.contains(name);
           if (!valid_name(name)) return problems.push_back({"", "an expression name is 1..64 letters, digits, - or _"});
           if (c_.expressions->find(name))
             return problems.push_back({"", "'" + name + "' is a preset; choose another name"});
@@ -632,7 +660,8 @@ class Api {
         },
         [&](const Session& s) {
           return json{{"name", name}, {"parameters", sessions::parameters_to_json(model(), s.expressions.at(name))}};
-        });
+        },
+        &created);
   }
 
   Response delete_custom_expression(const Request& request) {
@@ -658,13 +687,12 @@ class Api {
   // --- undo / redo ----------------------------------------------------------------------------
   Response history_step(const Request& request, bool back) {
     if (auto denied = authorise(request)) return *denied;
-    std::optional<int64_t> revision;
-    if (auto bad = if_match(request, revision)) return *bad;
+    const std::optional<int64_t> revision = if_match(request);
     auto result = back ? c_.sessions->undo(request.path_parameters.at("id"), revision)
                        : c_.sessions->redo(request.path_parameters.at("id"), revision);
     if (!result.ok()) {
       if (result.error().message == sessions::SessionService::kStale)
-        return problem(412, "Precondition Failed", "the session changed since that revision");
+        return problem(412, "Precondition Failed", "If-Match names no current ETag of this session");
       if (result.error().message == "nothing")
         return problem(409, "Conflict", back ? "there is nothing to undo" : "there is nothing to redo");
       return problem(500, "Internal Server Error", result.error().message);
@@ -1077,7 +1105,7 @@ class Api {
                           ImageFormat format) {
     auto image = c_.render(values, scene, width, height);
     if (!image.ok()) {
-      if (image.error().message == kRenderBusy) {
+      if (image.error().code == ErrorCode::busy) {
         Response busy = problem(503, "Service Unavailable", "every renderer is busy and the render queue is full");
         busy.headers["Retry-After"] = "1";
         return busy;
@@ -1167,7 +1195,7 @@ class Api {
     }
     std::optional<Animation> animation;
     if (body.contains("animation")) {
-      std::vector<AnimationIssue> issues;
+      InputIssues issues;
       auto parsed = animation_from_json(body["animation"], model(), &issues);
       for (const auto& i : issues) problems.push_back({"/animation" + i.pointer, i.message});
       if (parsed.ok()) animation = *parsed;

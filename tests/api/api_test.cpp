@@ -180,6 +180,21 @@ TEST_F(Api, IfMatchWithAStaleRevisionIs412) {
   EXPECT_EQ(stale->status, 412);
   EXPECT_EQ(stale->get_header_value("ETag"), "\"r2\"");
   EXPECT_EQ(body_of(c.Get(path, s.auth()))["parameters"]["smile"], 0.1);
+  // RFC 9110 §13.1.1: any value that names no current ETag is 412, in this API's form or not;
+  // a list matches when one of its tags does; weak tags never match (strong comparison).
+  for (const char* tag : {"\"r1\"", "garbage", "\"x\"", "W/\"r2\"", "\"r99999999999999999999\""}) {
+    httplib::Headers bad = s.auth();
+    bad.emplace("If-Match", tag);
+    EXPECT_EQ(c.Patch(path, bad, R"({"smile": 0.3})", "application/json")->status, 412) << tag;
+    EXPECT_EQ(c.Post("/api/v1/sessions/" + s.id + "/undo", bad, "", "application/json")->status, 412) << tag;
+  }
+  EXPECT_EQ(body_of(c.Get(path, s.auth()))["parameters"]["smile"], 0.1);
+  httplib::Headers listed = s.auth();
+  listed.emplace("If-Match", "\"r1\", \"r2\"");
+  EXPECT_EQ(c.Patch(path, listed, R"({"smile": 0.4})", "application/json")->status, 200);
+  httplib::Headers any = s.auth();
+  any.emplace("If-Match", "*");
+  EXPECT_EQ(c.Patch(path, any, R"({"smile": 0.5})", "application/json")->status, 200);
 }
 
 TEST_F(Api, EightConcurrentEditorsLoseNoUpdate) {
@@ -412,13 +427,17 @@ TEST_F(Api, KeyFramesAndTheAnimationFile) {
   c.Patch(base + "/parameters", s.auth(), R"({"jawangle": 10})", "application/json");
   auto first =
       c.Post(base + "/keyframes", s.auth(), R"({"frame": 0, "name": "start", "light": true})", "application/json");
-  ASSERT_EQ(first->status, 200) << first->body;
+  ASSERT_EQ(first->status, 201) << first->body;
+  EXPECT_EQ(first->get_header_value("Location"), base + "/keyframes/0");
   // Parameters default to the current ones: all of them.
   EXPECT_EQ(body_of(first)["keyframes"][0]["parameters"]["jawangle"], 10);
   EXPECT_TRUE(body_of(first)["keyframes"][0].contains("light"));
-  ASSERT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": 20, "parameters": {"jawangle": 0}})", "application/json")
-                ->status,
-            200);
+  auto second =
+      c.Post(base + "/keyframes", s.auth(), R"({"frame": 20.5, "parameters": {"jawangle": 0}})", "application/json");
+  ASSERT_EQ(second->status, 201);
+  EXPECT_EQ(second->get_header_value("Location"), base + "/keyframes/20.5");
+  EXPECT_EQ(c.Get(base + "/keyframes", s.auth())->status, 200);
+  ASSERT_EQ(c.Put(second->get_header_value("Location"), s.auth(), R"({"frame": 20})", "application/json")->status, 200);
   EXPECT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": 20})", "application/json")->status, 422);  // exists
   EXPECT_EQ(c.Post(base + "/keyframes", s.auth(), R"({"frame": -3})", "application/json")->status, 422);
   auto sampled = body_of(c.Get(base + "/parameters?frame=10", s.auth()));
@@ -465,7 +484,12 @@ TEST_F(Api, CustomExpressionsUndoAndRedo) {
   const Created s = create(c);
   const std::string base = "/api/v1/sessions/" + s.id;
   c.Patch(base + "/parameters", s.auth(), R"({"smile": 0.7, "eyebrow": 0.4})", "application/json");
-  ASSERT_EQ(c.Put(base + "/expressions/smug", s.auth(), "", "application/json")->status, 200);
+  auto saved = c.Put(base + "/expressions/smug", s.auth(), "", "application/json");
+  ASSERT_EQ(saved->status, 201);  // new
+  EXPECT_EQ(saved->get_header_value("Location"), base + "/expressions/smug");
+  auto replaced = c.Put(base + "/expressions/smug", s.auth(), "", "application/json");
+  EXPECT_EQ(replaced->status, 200);  // replaced
+  EXPECT_EQ(replaced->get_header_value("Location"), "");
   EXPECT_EQ(body_of(c.Get(base + "/expressions/smug", s.auth()))["parameters"]["smile"], 0.7);
   EXPECT_EQ(c.Put(base + "/expressions/happy", s.auth(), "", "application/json")->status, 422);  // a preset
   EXPECT_EQ(c.Put(base + "/expressions/no%20spaces", s.auth(), "", "application/json")->status, 422);
@@ -726,6 +750,52 @@ TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
   EXPECT_EQ(other, 0);
   EXPECT_GE(ok, 1);
   EXPECT_GE(unavailable, 1) << "20 renders at once never filled a queue of 8";
+}
+
+// Renderers belong to the render workers: frames from many connections (each on whichever HTTP
+// thread takes it) and an export job never make more renderers than there are workers.
+TEST_F(Api, RenderersAreOnlyThoseOfTheRenderWorkers) {
+  Server pool(dir / "pool", {"--threads", "24", "--render-workers", "2"});
+  httplib::Client setup = pool.client();
+  const Created s = create(setup);
+  ASSERT_EQ(setup.Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(), R"({"frame": 0})", "application/json")
+                ->status,
+            201);
+  ASSERT_EQ(setup.Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(), R"({"frame": 4, "parameters": {"jawangle": 15}})",
+                       "application/json")
+                ->status,
+            201);
+  auto job = setup.Post("/api/v1/sessions/" + s.id + "/exports", s.auth(), R"({"width": 64, "height": 64})",
+                        "application/json");
+  ASSERT_EQ(job->status, 202);
+  std::atomic<int> frames = 0, failures = 0;
+  std::vector<std::thread> clients;
+  for (int t = 0; t < 4; ++t)
+    clients.emplace_back([&, t] {
+      for (int i = 0; i < 5; ++i) {
+        httplib::Client fresh = pool.client();  // a new connection per request, as curl in a loop
+        auto r = fresh.Get("/api/v1/sessions/" + s.id + "/frame.png?width=" + std::to_string(64 + 16 * t) +
+                               "&frame=" + std::to_string(i),
+                           s.auth());
+        if (r && r->status == 200 && r->body.rfind("\x89PNG", 0) == 0)
+          ++frames;
+        else
+          ++failures;
+      }
+    });
+  for (auto& c : clients) c.join();
+  EXPECT_EQ(frames, 20);
+  EXPECT_EQ(failures, 0);
+  const std::string job_path = "/api/v1/jobs/" + body_of(job)["id"].get<std::string>();
+  for (int i = 0; i < 200 && body_of(setup.Get(job_path, s.auth()))["state"] != "done"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  EXPECT_EQ(body_of(setup.Get(job_path, s.auth()))["state"], "done");
+  const std::string metrics = setup.Get("/metrics")->body;
+  const auto at = metrics.find("\nmien_renderers ");
+  ASSERT_NE(at, std::string::npos) << metrics;
+  const int renderers = std::stoi(metrics.substr(at + 16));
+  EXPECT_GE(renderers, 1);
+  EXPECT_LE(renderers, 2) << "more renderers than render workers";
 }
 
 TEST_F(Api, IdleSessionsExpire) {

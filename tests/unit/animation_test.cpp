@@ -58,13 +58,13 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
   };
   const std::string head = R"({"format":"mien-animation","version":1,)";
   const Case cases[] = {
-      {"[1]", "/: an animation must be a JSON object"},
+      {"[1]", "/: must be an object (an animation document"},
       {R"({"format":"mien-animation","version":1,"speed":2})", "/speed: unknown field 'speed'"},
       {R"({"version":1})", "/format: is required (\"mien-animation\")"},
       {R"({"format":"gltf","version":1})", "/format: must be \"mien-animation\""},
       {R"({"format":"mien-animation","version":2})", "/version: unsupported version 2 (this Mien reads version 1)"},
       {head + R"("fps":0})", "/fps: value 0 is outside its range 1..120"},
-      {head + R"("fps":"fast"})", "/fps: must be a number"},
+      {head + R"("fps":"fast"})", "/fps: must be a number in 1..120"},
       {head + R"("interpolation":"spline"})",
        "/interpolation: unknown interpolation 'spline' (known: step, linear, bspline, cardinal, cardinal-hold, "
        "monotone)"},
@@ -72,8 +72,15 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
       {head + R"("tracks":{"nose":{}}})", "/tracks/nose: unknown parameter 'nose'"},
       {head + R"("tracks":{"smile":{"easing":1}}})", "/tracks/smile/easing: unknown field 'easing'"},
       {head + R"("keyframes":[{"parameters":{}}]})", "/keyframes/0/frame: is required"},
-      {head + R"("keyframes":[{"frame":-1}]})", "/keyframes/0/frame: must be a finite number ≥ 0"},
-      {head + R"("keyframes":[{"frame":1e999}]})", "malformed JSON: number overflow parsing '1e999'"},
+      {head + R"("keyframes":[{"frame":-1}]})", "/keyframes/0/frame: value -1 is outside its range 0..1000000"},
+      {head + R"("keyframes":[{"frame":1e308}]})", "/keyframes/0/frame: value 1e+308 is outside its range 0..1000000"},
+      {head + R"("fps":30,"fps":25})", "/fps: the member name 'fps' appears twice in one object"},
+      {head + R"("keyframes":[{"frame":0},{"frame":1,"parameters":{"smile":0.1,"smile":0.2}}]})",
+       "/keyframes/1/parameters/smile: the member name 'smile' appears twice"},
+      {head + R"("keyframes":[{"frame":0,"name":")" + std::string(129, 'x') + R"("}]})",
+       "/keyframes/0/name: is 129 bytes long, more than the 128 allowed"},
+      {std::string(65, '[') + std::string(65, ']'), "/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0: nests deeper than the 64 levels allowed"},
+      {head + R"("keyframes":[{"frame":1e999}]})", "/: malformed JSON: number overflow parsing '1e999'"},
       {head + R"("keyframes":[{"frame":1},{"frame":1}]})",
        "/keyframes/1/frame: duplicate frame 1 (also /keyframes/0/frame)"},
       {head + R"("keyframes":[{"frame":0,"parameters":{"jawangle":40}}]})",
@@ -81,12 +88,12 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
       {head + R"("keyframes":[{"frame":0,"parameters":{"nose":1}}]})",
        "/keyframes/0/parameters/nose: unknown parameter 'nose'"},
       {head + R"("keyframes":[{"frame":0,"parameters":{"smile":"big"}}]})",
-       "/keyframes/0/parameters/smile: must be a number"},
-      {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2]}}]})", "/keyframes/0/light/color: is required"},
+       "/keyframes/0/parameters/smile: must be a number in -1..1"},
+      {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2]}}]})", "/keyframes/0/light/position: must be an array of three numbers"},
       {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2,3],"color":[2,0,0]}}]})",
        "/keyframes/0/light/color/0: value 2 is outside its range 0..1"},
       {head + R"("keyframes":[{"frame":0,"tag":1}]})", "/keyframes/0/tag: unknown field 'tag'"},
-      {"{\n  \"format\": \"mien-animation\",\n  \"version\": 1,,\n}", "malformed JSON at line 3, column 16"},
+      {"{\n  \"format\": \"mien-animation\",\n  \"version\": 1,,\n}", "/: malformed JSON at line 3, column 16"},
   };
   for (const Case& c : cases) {
     auto result = parse_animation(c.text, model());
@@ -98,8 +105,8 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
     many += (i ? "," : "") + std::string("{\"frame\":") + std::to_string(i) + "}";
   many += "]}";
   EXPECT_EQ(parse_animation(many, model()).error().message,
-            "/keyframes: has 10001 key frames, more than the 10000 allowed");
-  std::vector<AnimationIssue> issues;
+            "/keyframes: has 10001 items, more than the 10000 allowed");
+  InputIssues issues;
   (void)parse_animation(head + R"("fps":0,"tension":9})", model(), &issues);
   EXPECT_EQ(issues.size(), 2u);
 }

@@ -1,4 +1,4 @@
-// Key-frame animation (issue #3): key frames hold values for some parameters and optionally
+// Key-frame animation: key frames hold values for some parameters and optionally
 // the light; every parameter's curve passes through the keys that hold it, interpolated per
 // track (mien/interpolation.hpp). A parameter no key holds keeps its base value.
 //
@@ -20,6 +20,7 @@
 #include "mien/error.hpp"
 #include "mien/face_model.hpp"
 #include "mien/interpolation.hpp"
+#include "mien/json_reader.hpp"
 #include "mien/parameters.hpp"
 #include "mien/render.hpp"
 
@@ -29,6 +30,11 @@ inline constexpr double kMinFps = 1.0;
 inline constexpr double kMaxFps = 120.0;
 inline constexpr double kDefaultFps = 25.0;
 inline constexpr size_t kMaxKeyFrames = 10000;
+// The last frame a key may sit at: over 9 hours at 30 fps, far past any clip, and small enough
+// that frame arithmetic (sampling steps, export ranges) stays exact in a double.
+inline constexpr double kMaxFrame = 1e6;
+inline constexpr size_t kMaxKeyNameLength = 128;  // a key frame's name, in bytes
+inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and similar names
 inline constexpr int kAnimationFormatVersion = 1;
 // Light positions in the file are bounded like the scene's (centimetres, model space).
 inline constexpr double kMaxLightCoordinate = 1000.0;
@@ -71,20 +77,14 @@ struct Animation {
   double last_frame() const { return keyframes.empty() ? 0.0 : keyframes.back().frame; }
 };
 
-// One problem in an animation document, at a JSON pointer (RFC 6901).
-struct AnimationIssue {
-  std::string pointer;
-  std::string message;
-};
-
 // Reads the strict, versioned JSON form; every issue found goes to `issues` (when given) and
 // the first one is the Error's message: "/keyframes/2/parameters/jawangle: value 40 is outside
 // its range 0..25".
 Result<Animation> animation_from_json(const nlohmann::json& document, const FaceModel& model,
-                                      std::vector<AnimationIssue>* issues = nullptr);
+                                      InputIssues* issues = nullptr);
 // The same from text; malformed JSON is reported with its line and column.
 Result<Animation> parse_animation(std::string_view text, const FaceModel& model,
-                                  std::vector<AnimationIssue>* issues = nullptr);
+                                  InputIssues* issues = nullptr);
 Result<Animation> load_animation(const std::filesystem::path& file, const FaceModel& model);
 nlohmann::json animation_to_json(const Animation& animation);
 Status save_animation(const Animation& animation, const std::filesystem::path& file);

@@ -13,20 +13,6 @@ namespace {
 
 using nlohmann::json;
 
-// RFC 6901: "~" → "~0", "/" → "~1".
-std::string pointer_token(const std::string& key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~')
-      out += "~0";
-    else if (c == '/')
-      out += "~1";
-    else
-      out += c;
-  }
-  return out;
-}
-
 std::string known_interpolations() {
   std::string names;
   for (Interpolation i : {Interpolation::step, Interpolation::linear, Interpolation::bspline, Interpolation::cardinal,
@@ -35,194 +21,110 @@ std::string known_interpolations() {
   return names;
 }
 
-class Reader {
+// The animation document's shape, over a JsonReader; `model` names the parameters and ranges.
+class AnimationReader {
  public:
-  Reader(const FaceModel& model, std::vector<AnimationIssue>& issues) : model_(model), issues_(issues) {}
+  explicit AnimationReader(const FaceModel& model) : model_(model) {}
 
-  void issue(const std::string& pointer, const std::string& message) { issues_.push_back({pointer, message}); }
-
-  // Reports every member of `object` not in `allowed`.
-  void only(const json& object, const std::string& pointer, std::initializer_list<const char*> allowed) {
-    for (const auto& [key, value] : object.items()) {
-      bool known = false;
-      for (const char* a : allowed) known |= key == a;
-      if (!known) issue(pointer + "/" + pointer_token(key), "unknown field '" + key + "'");
-    }
-  }
-
-  std::optional<double> number(const json& value, const std::string& pointer, double min, double max) {
-    if (!value.is_number()) {
-      issue(pointer, "must be a number");
-      return std::nullopt;
-    }
-    const double v = value.get<double>();
-    if (!std::isfinite(v)) {
-      issue(pointer, "must be a finite number");
-      return std::nullopt;
-    }
-    if (v < min || v > max) {
-      issue(pointer,
-            "value " + format_number(v) + " is outside its range " + format_number(min) + ".." + format_number(max));
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<Interpolation> interpolation(const json& value, const std::string& pointer) {
-    if (!value.is_string()) {
-      issue(pointer, "must be a string (" + known_interpolations() + ")");
-      return std::nullopt;
-    }
-    const auto parsed = parse_interpolation(value.get<std::string>());
-    if (!parsed)
-      issue(pointer,
-            "unknown interpolation '" + value.get<std::string>() + "' (known: " + known_interpolations() + ")");
+  std::optional<Interpolation> interpolation(const JsonReader& value) const {
+    const auto name = value.string(kMaxNameLength);
+    if (!name) return std::nullopt;
+    const auto parsed = parse_interpolation(*name);
+    if (!parsed) value.issue("unknown interpolation '" + *name + "' (known: " + known_interpolations() + ")");
     return parsed;
   }
 
-  std::optional<glm::vec3> vec3(const json& value, const std::string& pointer, double min, double max) {
-    if (!value.is_array() || value.size() != 3) {
-      issue(pointer, "must be an array of three numbers");
-      return std::nullopt;
-    }
-    glm::vec3 out;
-    bool ok = true;
-    for (int i = 0; i < 3; ++i) {
-      const auto c = number(value[size_t(i)], pointer + "/" + std::to_string(i), min, max);
-      ok &= c.has_value();
-      if (c) out[i] = float(*c);
-    }
-    return ok ? std::optional<glm::vec3>(out) : std::nullopt;
-  }
-
-  TrackSettings track(const json& value, const std::string& pointer) {
+  TrackSettings track(const JsonReader& value) const {
     TrackSettings settings;
-    if (!value.is_object()) {
-      issue(pointer, "must be an object with 'interpolation' and/or 'tension'");
-      return settings;
-    }
-    only(value, pointer, {"interpolation", "tension"});
-    if (value.contains("interpolation"))
-      settings.interpolation = interpolation(value["interpolation"], pointer + "/interpolation");
-    if (value.contains("tension")) settings.tension = number(value["tension"], pointer + "/tension", 0.0, 1.0);
+    if (!value.object("with 'interpolation' and/or 'tension'")) return settings;
+    value.only({"interpolation", "tension"});
+    if (value.has("interpolation")) settings.interpolation = interpolation(value["interpolation"]);
+    settings.tension = value.optional_number("tension", 0.0, 1.0);
     return settings;
   }
 
-  std::optional<KeyFrame> keyframe(const json& value, const std::string& pointer) {
-    if (!value.is_object()) {
-      issue(pointer, "a key frame must be an object");
-      return std::nullopt;
-    }
-    only(value, pointer, {"frame", "name", "parameters", "light"});
+  std::optional<KeyFrame> keyframe(const JsonReader& value) const {
+    if (!value.object("{frame, name?, parameters?, light?}")) return std::nullopt;
+    value.only({"frame", "name", "parameters", "light"});
     KeyFrame key;
-    bool ok = true;
-    if (!value.contains("frame")) {
-      issue(pointer + "/frame", "is required");
-      ok = false;
-    } else if (!value["frame"].is_number() || !std::isfinite(value["frame"].get<double>()) ||
-               value["frame"].get<double>() < 0.0) {
-      issue(pointer + "/frame", "must be a finite number ≥ 0");
-      ok = false;
-    } else {
-      key.frame = value["frame"].get<double>();
-    }
-    if (value.contains("name")) {
-      if (value["name"].is_string())
-        key.name = value["name"].get<std::string>();
-      else
-        issue(pointer + "/name", "must be a string");
-    }
-    if (value.contains("parameters")) {
-      const json& parameters = value["parameters"];
-      if (!parameters.is_object()) {
-        issue(pointer + "/parameters", "must be an object of parameter values");
-      } else {
-        for (const auto& [name, v] : parameters.items()) {
-          const std::string at = pointer + "/parameters/" + pointer_token(name);
+    const auto frame = value.required_number("frame", 0.0, kMaxFrame);
+    if (frame) key.frame = *frame;
+    if (const auto name = value.optional_string("name", kMaxKeyNameLength)) key.name = *name;
+    if (value.has("parameters")) {
+      const JsonReader parameters = value["parameters"];
+      if (parameters.object("of parameter values, e.g. {\"jawangle\": 12}")) {
+        for (const auto& [name, v] : parameters.members()) {
           const int index = model_.find_parameter(name);
           if (index < 0) {
-            issue(at, "unknown parameter '" + name + "'");
+            v.issue("unknown parameter '" + name + "'");
             continue;
           }
           const Parameter& p = model_.parameters[size_t(index)];
-          if (const auto n = number(v, at, p.min, p.max)) key.parameters[name] = *n;
+          if (const auto n = v.number(p.min, p.max)) key.parameters[name] = *n;
         }
       }
     }
-    if (value.contains("light")) {
-      const json& light = value["light"];
-      if (!light.is_object()) {
-        issue(pointer + "/light", "must be an object with 'position' and 'color'");
-      } else {
-        only(light, pointer + "/light", {"position", "color"});
-        for (const char* field : {"position", "color"})
-          if (!light.contains(field)) issue(pointer + "/light/" + field, "is required");
-        const auto position = light.contains("position") ? vec3(light["position"], pointer + "/light/position",
-                                                                -kMaxLightCoordinate, kMaxLightCoordinate)
-                                                         : std::nullopt;
-        const auto color =
-            light.contains("color") ? vec3(light["color"], pointer + "/light/color", 0.0, 1.0) : std::nullopt;
+    if (value.has("light")) {
+      const JsonReader light = value["light"];
+      if (light.object("{position, color}")) {
+        light.only({"position", "color"});
+        std::optional<glm::vec3> position, color;
+        if (light.has("position"))
+          position = light["position"].vec3(-kMaxLightCoordinate, kMaxLightCoordinate);
+        else
+          light.issues().push_back({light.pointer() + "/position", "is required"});
+        if (light.has("color"))
+          color = light["color"].vec3(0.0, 1.0);
+        else
+          light.issues().push_back({light.pointer() + "/color", "is required"});
         if (position && color) key.light = LightKey{*position, *color};
       }
     }
-    return ok ? std::optional<KeyFrame>(std::move(key)) : std::nullopt;
+    return frame ? std::optional<KeyFrame>(std::move(key)) : std::nullopt;
   }
 
-  Animation document(const json& doc) {
+  Animation document(const JsonReader& doc) const {
     Animation animation;
-    if (!doc.is_object()) {
-      issue("", "an animation must be a JSON object");
-      return animation;
+    if (!doc.object("(an animation document: {format, version, keyframes, ...})")) return animation;
+    doc.only({"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes"});
+    if (!doc.has("format"))
+      doc.issues().push_back({"/format", "is required (\"mien-animation\")"});
+    else if (doc.value()["format"] != "mien-animation")
+      doc["format"].issue("must be \"mien-animation\"");
+    if (!doc.has("version")) {
+      doc.issues().push_back({"/version", "is required (" + std::to_string(kAnimationFormatVersion) + ")"});
+    } else if (!doc.value()["version"].is_number_integer() ||
+               doc.value()["version"].get<int64_t>() != kAnimationFormatVersion) {
+      doc["version"].issue("unsupported version " + doc.value()["version"].dump() + " (this Mien reads version " +
+                           std::to_string(kAnimationFormatVersion) + ")");
     }
-    only(doc, "", {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes"});
-    if (!doc.contains("format"))
-      issue("/format", "is required (\"mien-animation\")");
-    else if (doc["format"] != "mien-animation")
-      issue("/format", "must be \"mien-animation\"");
-    if (!doc.contains("version")) {
-      issue("/version", "is required (" + std::to_string(kAnimationFormatVersion) + ")");
-    } else if (!doc["version"].is_number_integer() || doc["version"].get<int64_t>() != kAnimationFormatVersion) {
-      issue("/version", "unsupported version " + doc["version"].dump() + " (this Mien reads version " +
-                            std::to_string(kAnimationFormatVersion) + ")");
-    }
-    if (doc.contains("fps"))
-      if (const auto fps = number(doc["fps"], "/fps", kMinFps, kMaxFps)) animation.fps = *fps;
-    if (doc.contains("interpolation"))
-      if (const auto i = interpolation(doc["interpolation"], "/interpolation")) animation.interpolation = *i;
-    if (doc.contains("tension"))
-      if (const auto t = number(doc["tension"], "/tension", 0.0, 1.0)) animation.tension = *t;
-    if (doc.contains("tracks")) {
-      const json& tracks = doc["tracks"];
-      if (!tracks.is_object()) {
-        issue("/tracks", "must be an object of per-parameter settings");
-      } else {
-        for (const auto& [name, value] : tracks.items()) {
-          const std::string at = "/tracks/" + pointer_token(name);
+    if (const auto fps = doc.optional_number("fps", kMinFps, kMaxFps)) animation.fps = *fps;
+    if (doc.has("interpolation"))
+      if (const auto i = interpolation(doc["interpolation"])) animation.interpolation = *i;
+    if (const auto t = doc.optional_number("tension", 0.0, 1.0)) animation.tension = *t;
+    if (doc.has("tracks")) {
+      const JsonReader tracks = doc["tracks"];
+      if (tracks.object("of per-parameter settings")) {
+        for (const auto& [name, value] : tracks.members()) {
           if (name != kLightTrack && model_.find_parameter(name) < 0) {
-            issue(at, "unknown parameter '" + name + "'");
+            value.issue("unknown parameter '" + name + "'");
             continue;
           }
-          animation.tracks[name] = track(value, at);
+          animation.tracks[name] = track(value);
         }
       }
     }
-    if (doc.contains("keyframes")) {
-      const json& keys = doc["keyframes"];
-      if (!keys.is_array()) {
-        issue("/keyframes", "must be an array of key frames");
-      } else if (keys.size() > kMaxKeyFrames) {
-        issue("/keyframes", "has " + std::to_string(keys.size()) + " key frames, more than the " +
-                                std::to_string(kMaxKeyFrames) + " allowed");
-      } else {
+    if (doc.has("keyframes")) {
+      const JsonReader keys = doc["keyframes"];
+      if (keys.array("of key frames", kMaxKeyFrames)) {
         std::map<double, size_t> seen;
         for (size_t i = 0; i < keys.size(); ++i) {
-          const std::string at = "/keyframes/" + std::to_string(i);
-          auto key = keyframe(keys[i], at);
+          auto key = keyframe(keys[i]);
           if (!key) continue;
           const auto [it, inserted] = seen.emplace(key->frame, i);
           if (!inserted) {
-            issue(at + "/frame", "duplicate frame " + format_number(key->frame) + " (also /keyframes/" +
-                                     std::to_string(it->second) + "/frame)");
+            keys[i]["frame"].issue("duplicate frame " + format_number(key->frame) + " (also /keyframes/" +
+                                   std::to_string(it->second) + "/frame)");
             continue;
           }
           animation.keyframes.push_back(std::move(*key));
@@ -236,14 +138,7 @@ class Reader {
 
  private:
   const FaceModel& model_;
-  std::vector<AnimationIssue>& issues_;
 };
-
-Error first_issue(const std::vector<AnimationIssue>& issues) {
-  std::string message = (issues[0].pointer.empty() ? "/" : issues[0].pointer) + ": " + issues[0].message;
-  if (issues.size() > 1) message += " (and " + std::to_string(issues.size() - 1) + " more)";
-  return Error{message};
-}
 
 json vec3_json(glm::vec3 v) {
   return json::array({double(v.x), double(v.y), double(v.z)});
@@ -251,44 +146,22 @@ json vec3_json(glm::vec3 v) {
 
 }  // namespace
 
-Result<Animation> animation_from_json(const json& document, const FaceModel& model,
-                                      std::vector<AnimationIssue>* issues) {
-  std::vector<AnimationIssue> local;
-  std::vector<AnimationIssue>& found = issues ? *issues : local;
+Result<Animation> animation_from_json(const json& document, const FaceModel& model, InputIssues* issues) {
+  InputIssues local;
+  InputIssues& found = issues ? *issues : local;
   const size_t before = found.size();
-  Animation animation = Reader(model, found).document(document);
-  if (found.size() > before) return first_issue(std::vector<AnimationIssue>(found.begin() + long(before), found.end()));
+  Animation animation = AnimationReader(model).document(JsonReader(document, found));
+  if (found.size() > before) return issues_error(found, before);
   return animation;
 }
 
-Result<Animation> parse_animation(std::string_view text, const FaceModel& model, std::vector<AnimationIssue>* issues) {
-  json document;
-  try {
-    document = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // Line and column of the byte where parsing stopped.
-    size_t line = 1, column = 1;
-    for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
-    const std::string message = "malformed JSON at line " + std::to_string(line) + ", column " +
-                                std::to_string(column) + " (byte " + std::to_string(e.byte) + ")";
-    if (issues) issues->push_back({"", message});
-    return Error{message};
-  } catch (const json::exception& e) {
-    // e.g. a number too large for a double ("1e999"): nlohmann reports it as out_of_range.
-    std::string what = e.what();
-    if (const size_t bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
-    const std::string message = "malformed JSON: " + what;
-    if (issues) issues->push_back({"", message});
-    return Error{message};
-  }
-  return animation_from_json(document, model, issues);
+Result<Animation> parse_animation(std::string_view text, const FaceModel& model, InputIssues* issues) {
+  InputIssues local;
+  InputIssues& found = issues ? *issues : local;
+  const size_t before = found.size();
+  const auto document = parse_json(text, found);
+  if (!document) return issues_error(found, before);
+  return animation_from_json(*document, model, issues ? issues : &local);
 }
 
 Result<Animation> load_animation(const std::filesystem::path& file, const FaceModel& model) {
