@@ -2,7 +2,19 @@
 add_library(mien_server STATIC
   http/http_types.cpp
   http/http_server.cpp
-  http/api_routes.cpp
+  http/api.cpp
+  http/route_table.cpp
+  http/schemas.cpp
+  http/routes/support.cpp
+  http/routes/service.cpp
+  http/routes/model.cpp
+  http/routes/sessions.cpp
+  http/routes/parameters.cpp
+  http/routes/animation.cpp
+  http/routes/expressions.cpp
+  http/routes/mesh.cpp
+  http/routes/render.cpp
+  http/routes/jobs.cpp
   http/metrics.cpp
   sessions/session.cpp
   sessions/session_store.cpp

@@ -11,7 +11,7 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
-#include "http/api_routes.hpp"
+#include "http/api.hpp"
 #include "http/http_server.hpp"
 #include "http/metrics.hpp"
 #include "render/render_pool.hpp"
@@ -87,8 +87,9 @@ int run_serve(const ServeOptions& o) {
                          {"mien_render_queue_depth", double(renders.depth())},
                          {"mien_renderers", double(renders.renderers())}});
   };
-  const auto routes = http::add_api_routes(router, context);
-  context.openapi = http::openapi_document(routes);
+  const http::RouteList routes = http::api_routes(context);
+  http::install_routes(router, routes);
+  context.openapi = http::openapi_document(routes, http::api_schemas(*loaded->model));
 
   // Idle sessions expire after the TTL: once before serving, then every kExpiryInterval.
   auto expire = [&] {

@@ -49,33 +49,6 @@ void write_back(Response response, httplib::Response& out) {
   out.set_header("Content-Type", response.content_type);
 }
 
-const char* status_title(int status) {
-  switch (status) {
-    case 400:
-      return "Bad Request";
-    case 404:
-      return "Not Found";
-    case 405:
-      return "Method Not Allowed";
-    case 408:
-      return "Request Timeout";
-    case 413:
-      return "Content Too Large";
-    case 414:
-      return "URI Too Long";
-    case 416:
-      return "Range Not Satisfiable";
-    case 431:
-      return "Request Header Fields Too Large";
-    case 500:
-      return "Internal Server Error";
-    case 503:
-      return "Service Unavailable";
-    default:
-      return status >= 500 ? "Server Error" : "Client Error";
-  }
-}
-
 }  // namespace
 
 HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests,

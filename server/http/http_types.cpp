@@ -79,27 +79,56 @@ std::vector<std::pair<std::string, std::string>> Router::routes() const {
   return out;
 }
 
-Response problem(int status, const std::string& title, const std::string& detail,
-                 const std::vector<FieldError>& errors) {
+Response problem(int status, const std::string& title, const std::string& detail, const InputIssues& errors) {
   nlohmann::json body = {{"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", detail}};
   if (!errors.empty()) {
     body["errors"] = nlohmann::json::array();
-    for (const FieldError& e : errors) body["errors"].push_back({{"pointer", e.pointer}, {"message", e.message}});
+    for (const InputIssue& e : errors) body["errors"].push_back({{"pointer", e.pointer}, {"message", e.message}});
   }
   Response response = Response::json(status, body);
   response.content_type = "application/problem+json";
   return response;
 }
 
-Response validation_problem(const std::vector<FieldError>& errors) {
-  std::string detail =
-      errors.empty() ? "the request is invalid" : errors.front().pointer + ": " + errors.front().message;
-  if (errors.size() > 1) detail += " (and " + std::to_string(errors.size() - 1) + " more)";
-  return problem(422, "Unprocessable Content", detail, errors);
+namespace {
+std::string detail_of(const InputIssues& errors, const char* otherwise) {
+  return errors.empty() ? std::string(otherwise) : issues_error(errors).message;
+}
+}  // namespace
+
+Response validation_problem(const InputIssues& errors) {
+  return problem(422, status_title(422), detail_of(errors, "the request is invalid"), errors);
+}
+
+Response malformed_body_problem(const InputIssues& errors) {
+  return problem(400, status_title(400), detail_of(errors, "the body is not JSON"), errors);
 }
 
 Response not_found(const std::string& detail) {
-  return problem(404, "Not Found", detail);
+  return problem(404, status_title(404), detail);
+}
+
+const char* status_title(int status) {
+  switch (status) {
+    case 400: return "Bad Request";
+    case 401: return "Unauthorized";
+    case 403: return "Forbidden";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 408: return "Request Timeout";
+    case 409: return "Conflict";
+    case 412: return "Precondition Failed";
+    case 413: return "Content Too Large";
+    case 414: return "URI Too Long";
+    case 415: return "Unsupported Media Type";
+    case 416: return "Range Not Satisfiable";
+    case 422: return "Unprocessable Content";
+    case 429: return "Too Many Requests";
+    case 431: return "Request Header Fields Too Large";
+    case 500: return "Internal Server Error";
+    case 503: return "Service Unavailable";
+    default: return status >= 500 ? "Server Error" : "Client Error";
+  }
 }
 
 }  // namespace mien::http

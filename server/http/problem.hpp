@@ -1,22 +1,21 @@
-// RFC 9457 problem details (application/problem+json). Validation problems carry an `errors`
-// list of {pointer, message}, one per bad field.
+// RFC 9457 problem details (application/problem+json). Problems about the request's content
+// carry an `errors` list of {pointer, message}, one per bad field.
 #pragma once
 
 #include <string>
-#include <vector>
 
 #include "http/http_types.hpp"
+#include "mien/json_reader.hpp"
 
 namespace mien::http {
 
-struct FieldError {
-  std::string pointer;  // RFC 6901 JSON pointer into the request ("" for the whole body)
-  std::string message;
-};
-
-Response problem(int status, const std::string& title, const std::string& detail,
-                 const std::vector<FieldError>& errors = {});
-Response validation_problem(const std::vector<FieldError>& errors);  // 422
+Response problem(int status, const std::string& title, const std::string& detail, const InputIssues& errors = {});
+// 422: the body is JSON but its content is wrong (ranges, names, shapes).
+Response validation_problem(const InputIssues& errors);
+// 400: the body is not I-JSON (malformed, a member name twice, nested too deep).
+Response malformed_body_problem(const InputIssues& errors);
 Response not_found(const std::string& detail);
+// The standard reason phrase of a status ("Precondition Failed").
+const char* status_title(int status);
 
 }  // namespace mien::http

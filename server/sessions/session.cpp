@@ -11,58 +11,7 @@ json vec3(glm::vec3 v) {
   return json::array({v.x, v.y, v.z});
 }
 
-std::string token(const std::string& key) {
-  std::string out;
-  for (char c : key) out += c == '~' ? "~0" : c == '/' ? "~1" : std::string(1, c);
-  return out;
-}
-
-bool read_vec3(const json& value, const std::string& pointer, double min, double max, glm::vec3& out,
-               std::vector<FieldProblem>& errors) {
-  if (!value.is_array() || value.size() != 3) {
-    errors.push_back({pointer, "must be an array of three numbers"});
-    return false;
-  }
-  glm::vec3 v;
-  for (int i = 0; i < 3; ++i) {
-    const json& c = value[size_t(i)];
-    if (!c.is_number() || !std::isfinite(c.get<double>()) || c.get<double>() < min || c.get<double>() > max) {
-      errors.push_back(
-          {pointer + "/" + std::to_string(i), "must be a number in " + format_number(min) + ".." + format_number(max)});
-      return false;
-    }
-    v[i] = c.get<float>();
-  }
-  out = v;
-  return true;
-}
-
-bool read_number(const json& value, const std::string& pointer, double min, double max, float& out,
-                 std::vector<FieldProblem>& errors) {
-  if (!value.is_number() || !std::isfinite(value.get<double>())) {
-    errors.push_back({pointer, "must be a number"});
-    return false;
-  }
-  const double v = value.get<double>();
-  if (v < min || v > max) {
-    errors.push_back({pointer, "value " + format_number(v) + " is outside its range " + format_number(min) + ".." +
-                                   format_number(max)});
-    return false;
-  }
-  out = float(v);
-  return true;
-}
-
 }  // namespace
-
-void reject_unknown_fields(const json& object, const std::string& pointer, std::initializer_list<const char*> allowed,
-                           std::vector<FieldProblem>& errors) {
-  for (const auto& [key, value] : object.items()) {
-    bool known = false;
-    for (const char* a : allowed) known |= key == a;
-    if (!known) errors.push_back({pointer + "/" + token(key), "unknown field '" + key + "'"});
-  }
-}
 
 json parameters_to_json(const FaceModel& model, const ParameterValues& values) {
   json out = json::object();
@@ -78,82 +27,66 @@ json scene_to_json(const Scene& s) {
       {"background", s.transparent ? json("transparent") : vec3(s.background)}};
 }
 
-Scene patch_scene(const Scene& scene, const json& patch, const std::string& prefix, std::vector<FieldProblem>& errors) {
+Scene patch_scene(const Scene& scene, const JsonReader& patch) {
   Scene s = scene;
-  if (!patch.is_object()) {
-    errors.push_back({prefix, "must be an object"});
-    return s;
-  }
-  reject_unknown_fields(patch, prefix, {"mode", "light", "material", "background"}, errors);
-  if (patch.contains("mode")) {
-    const auto mode = patch["mode"].is_string() ? parse_render_mode(patch["mode"].get<std::string>()) : std::nullopt;
-    if (!mode)
-      errors.push_back({prefix + "/mode", "must be one of wireframe, flat, smooth, textured"});
-    else
-      s.mode = *mode;
-  }
-  if (patch.contains("light")) {
-    const json& light = patch["light"];
-    if (!light.is_object()) {
-      errors.push_back({prefix + "/light", "must be an object"});
-    } else {
-      reject_unknown_fields(light, prefix + "/light", {"position", "color", "ambient"}, errors);
-      if (light.contains("position"))
-        read_vec3(light["position"], prefix + "/light/position", -1000, 1000, s.light.position, errors);
-      if (light.contains("color")) read_vec3(light["color"], prefix + "/light/color", 0, 1, s.light.color, errors);
-      if (light.contains("ambient"))
-        read_number(light["ambient"], prefix + "/light/ambient", 0, 1, s.light.ambient, errors);
+  if (!patch.object("{mode?, light?, material?, background?}")) return s;
+  patch.only({"mode", "light", "material", "background"});
+  if (patch.has("mode")) {
+    const JsonReader mode = patch["mode"];
+    if (const auto name = mode.string(kMaxNameLength)) {
+      if (const auto parsed = parse_render_mode(*name))
+        s.mode = *parsed;
+      else
+        mode.issue("must be one of wireframe, flat, smooth, textured");
     }
   }
-  if (patch.contains("material")) {
-    const json& material = patch["material"];
-    if (!material.is_object()) {
-      errors.push_back({prefix + "/material", "must be an object"});
-    } else {
-      reject_unknown_fields(material, prefix + "/material", {"diffuse", "specular", "shininess"}, errors);
-      if (material.contains("diffuse"))
-        read_vec3(material["diffuse"], prefix + "/material/diffuse", 0, 1, s.diffuse, errors);
-      if (material.contains("specular"))
-        read_vec3(material["specular"], prefix + "/material/specular", 0, 1, s.specular, errors);
-      if (material.contains("shininess"))
-        read_number(material["shininess"], prefix + "/material/shininess", 1, 256, s.shininess, errors);
+  if (patch.has("light")) {
+    const JsonReader light = patch["light"];
+    if (light.object("{position?, color?, ambient?}")) {
+      light.only({"position", "color", "ambient"});
+      if (light.has("position"))
+        if (auto v = light["position"].vec3(-kMaxLightCoordinate, kMaxLightCoordinate)) s.light.position = *v;
+      if (light.has("color"))
+        if (auto v = light["color"].vec3(0, 1)) s.light.color = *v;
+      if (auto v = light.optional_number("ambient", 0, 1)) s.light.ambient = float(*v);
     }
   }
-  if (patch.contains("background")) {
-    if (patch["background"] == "transparent") {
+  if (patch.has("material")) {
+    const JsonReader material = patch["material"];
+    if (material.object("{diffuse?, specular?, shininess?}")) {
+      material.only({"diffuse", "specular", "shininess"});
+      if (material.has("diffuse"))
+        if (auto v = material["diffuse"].vec3(0, 1)) s.diffuse = *v;
+      if (material.has("specular"))
+        if (auto v = material["specular"].vec3(0, 1)) s.specular = *v;
+      if (auto v = material.optional_number("shininess", kMinShininess, kMaxShininess)) s.shininess = float(*v);
+    }
+  }
+  if (patch.has("background")) {
+    const JsonReader background = patch["background"];
+    if (background.value() == "transparent") {
       s.transparent = true;
-    } else if (read_vec3(patch["background"], prefix + "/background", 0, 1, s.background, errors)) {
+    } else if (background.value().is_string()) {
+      background.issue("must be \"transparent\" or an array of three numbers in 0..1");
+    } else if (auto v = background.vec3(0, 1)) {
+      s.background = *v;
       s.transparent = false;
     }
   }
   return s;
 }
 
-ParameterValues patch_parameters(const FaceModel& model, const ParameterValues& values, const json& patch,
-                                 const std::string& prefix, std::vector<FieldProblem>& errors) {
+ParameterValues patch_parameters(const FaceModel& model, const ParameterValues& values, const JsonReader& patch) {
   ParameterValues out = values;
-  if (!patch.is_object()) {
-    errors.push_back({prefix, "must be an object of parameter values, e.g. {\"jawangle\": 12}"});
-    return out;
-  }
-  for (const auto& [name, value] : patch.items()) {
-    const std::string pointer = prefix + "/" + token(name);
+  if (!patch.object("of parameter values, e.g. {\"jawangle\": 12}")) return out;
+  for (const auto& [name, value] : patch.members()) {
     const int index = model.find_parameter(name);
     if (index < 0) {
-      errors.push_back({pointer, "unknown parameter '" + name + "'"});
-      continue;
-    }
-    if (!value.is_number()) {
-      errors.push_back({pointer, "must be a number"});
+      value.issue("unknown parameter '" + name + "'");
       continue;
     }
     const Parameter& p = model.parameters[size_t(index)];
-    if (Status s = validate_parameter(p, value.get<double>()); !s.ok()) {
-      errors.push_back({pointer, "value " + format_number(value.get<double>()) + " is outside its range " +
-                                     format_number(p.min) + ".." + format_number(p.max)});
-      continue;
-    }
-    out[size_t(index)] = value.get<double>();
+    if (const auto v = value.number(p.min, p.max)) out[size_t(index)] = *v;
   }
   return out;
 }
@@ -173,23 +106,31 @@ json state_to_json(const Session& session, const FaceModel& model) {
 
 Result<Session> state_from_json(const json& state, const FaceModel& model) {
   Session session;
-  std::vector<FieldProblem> errors;
+  InputIssues issues;
+  const JsonReader stored(state, issues);
+  if (!stored.object("(a stored session)")) return Error{"stored state: " + issues_error(issues).message};
   session.revision = state.value("revision", int64_t(1));
   session.created_at = state.value("created_at", int64_t(0));
   session.updated_at = state.value("updated_at", int64_t(0));
-  session.parameters = patch_parameters(model, default_parameters(model), state.value("parameters", json::object()),
-                                        "/parameters", errors);
-  session.scene = patch_scene(default_scene(model), state.value("scene", json::object()), "/scene", errors);
-  if (state.contains("animation")) {
+  if (stored.has("parameters"))
+    session.parameters = patch_parameters(model, default_parameters(model), stored["parameters"]);
+  else
+    session.parameters = default_parameters(model);
+  session.scene = stored.has("scene") ? patch_scene(default_scene(model), stored["scene"]) : default_scene(model);
+  if (stored.has("animation")) {
     auto animation = animation_from_json(state["animation"], model);
     if (!animation.ok()) return Error{"stored animation: " + animation.error().message};
     session.animation = *animation;
   }
-  const json custom = state.value("expressions", json::object());
-  for (const auto& [name, value] : custom.items())
-    session.expressions[name] = patch_parameters(model, default_parameters(model),
-                                                 value.value("parameters", json::object()), "/expressions", errors);
-  if (!errors.empty()) return Error{"stored state: " + errors.front().pointer + ": " + errors.front().message};
+  if (stored.has("expressions") && stored["expressions"].object("of the session's expressions")) {
+    for (const auto& [name, value] : stored["expressions"].members()) {
+      if (!value.object("{parameters}")) continue;
+      session.expressions[name] = value.has("parameters")
+                                      ? patch_parameters(model, default_parameters(model), value["parameters"])
+                                      : default_parameters(model);
+    }
+  }
+  if (!issues.empty()) return Error{"stored state: " + issues_error(issues).message};
   return session;
 }
 

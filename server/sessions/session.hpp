@@ -1,4 +1,4 @@
-// A face session: small plain data, everything a frame needs derives from it (DESIGN.md §2).
+// A face session: small plain data; everything a frame needs derives from it.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +9,7 @@
 
 #include "mien/animation.hpp"
 #include "mien/expressions.hpp"
+#include "mien/json_reader.hpp"
 #include "mien/parameters.hpp"
 #include "mien/render.hpp"
 
@@ -33,18 +34,14 @@ Result<Session> state_from_json(const nlohmann::json& state, const FaceModel& mo
 nlohmann::json parameters_to_json(const FaceModel& model, const ParameterValues& values);
 nlohmann::json scene_to_json(const Scene& scene);
 
-// Applies a (partial) scene object; problems go to `errors` with pointers under `prefix`.
-struct FieldProblem {
-  std::string pointer;
-  std::string message;
-};
-Scene patch_scene(const Scene& scene, const nlohmann::json& patch, const std::string& prefix,
-                  std::vector<FieldProblem>& errors);
-// Adds an "unknown field" problem for every member of `object` not in `allowed`.
-void reject_unknown_fields(const nlohmann::json& object, const std::string& pointer,
-                           std::initializer_list<const char*> allowed, std::vector<FieldProblem>& errors);
-// Applies an object of parameter values; unknown names and bad values go to `errors`.
-ParameterValues patch_parameters(const FaceModel& model, const ParameterValues& values, const nlohmann::json& patch,
-                                 const std::string& prefix, std::vector<FieldProblem>& errors);
+// Bounds on what a session holds, besides the animation's own (mien/animation.hpp).
+inline constexpr size_t kMaxSessionExpressions = 100;  // the session's own expressions
+inline constexpr size_t kMaxExpressionNameLength = 64;
+inline constexpr double kMinShininess = 1.0, kMaxShininess = 256.0;
+
+// Applies a (partial) scene object; problems go to the reader's issues.
+Scene patch_scene(const Scene& scene, const JsonReader& patch);
+// Applies an object of parameter values; unknown names and bad values are issues.
+ParameterValues patch_parameters(const FaceModel& model, const ParameterValues& values, const JsonReader& patch);
 
 }  // namespace mien::sessions

@@ -217,14 +217,15 @@ void SessionService::publish(const std::string& id, const Session& session, cons
 }
 
 Result<Session> SessionService::mutate(const std::string& id, std::optional<int64_t> if_match,
-                                       const std::function<std::string(Session&)>& change, const std::string& what,
+                                       const std::function<bool(Session&)>& change, const std::string& what,
                                        const std::string& gesture) {
   std::lock_guard lock(mutex_);
   const auto found = sessions_.find(id);
-  if (found == sessions_.end()) return Error{"no session " + id};
-  if (if_match && *if_match != found->second.revision) return Error{kStale};
+  if (found == sessions_.end()) return Error{"no session " + id, ErrorCode::not_found};
+  if (if_match && *if_match != found->second.revision)
+    return Error{"the session is at revision " + std::to_string(found->second.revision), ErrorCode::stale_revision};
   Session copy = found->second;
-  if (std::string problem = change(copy); !problem.empty()) return Error{problem};
+  if (!change(copy)) return Error{"the change is invalid", ErrorCode::invalid_input};
   ++copy.revision;
   copy.updated_at = now_seconds();
   History& h = history_[id];
@@ -246,12 +247,13 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
 Result<Session> SessionService::step(const std::string& id, std::optional<int64_t> if_match, bool back) {
   std::lock_guard lock(mutex_);
   const auto found = sessions_.find(id);
-  if (found == sessions_.end()) return Error{"no session " + id};
-  if (if_match && *if_match != found->second.revision) return Error{kStale};
+  if (found == sessions_.end()) return Error{"no session " + id, ErrorCode::not_found};
+  if (if_match && *if_match != found->second.revision)
+    return Error{"the session is at revision " + std::to_string(found->second.revision), ErrorCode::stale_revision};
   History& h = history_[id];
   std::deque<Session>& from = back ? h.undo : h.redo;
   std::deque<Session>& to = back ? h.redo : h.undo;
-  if (from.empty()) return Error{"nothing"};
+  if (from.empty()) return Error{back ? "there is nothing to undo" : "there is nothing to redo", ErrorCode::nothing_to_do};
   Session restored = from.back();
   restored.revision = found->second.revision + 1;  // revisions only grow, so ETags stay unique
   restored.updated_at = now_seconds();

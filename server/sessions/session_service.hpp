@@ -40,6 +40,11 @@ class Listener {
   bool closed_ = false;
 };
 
+// Sessions one server holds at most: far more than its editors use at once (idle ones expire
+// after the TTL), and a bound that a script creating sessions in a loop runs into instead of
+// the machine's memory.
+inline constexpr size_t kMaxSessions = 10000;
+
 class SessionService {
  public:
   SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store);
@@ -51,14 +56,14 @@ class SessionService {
   Access check(const std::string& id, const std::optional<std::string>& bearer) const;
   Status remove(const std::string& id);
 
-  // Applies `change` to a copy of the session; if it returns an empty string the copy, with the
-  // revision incremented, is stored and becomes the session. A stale `if_match` revision stops
-  // it first (returned as kStale).
-  static constexpr const char* kStale = "stale";
+  // Applies `change` to a copy of the session; if it returns true the copy, with the revision
+  // incremented, is stored and becomes the session; false leaves the session as it was
+  // (ErrorCode::invalid_input). An `if_match` revision other than the current one stops it
+  // first (ErrorCode::stale_revision); an unknown id is ErrorCode::not_found.
   // Changes sent with the same non-empty `gesture` one after another (a slider drag) make one undo
   // step: the state before the first of them.
   Result<Session> mutate(const std::string& id, std::optional<int64_t> if_match,
-                         const std::function<std::string(Session&)>& change, const std::string& what = "state",
+                         const std::function<bool(Session&)>& change, const std::string& what = "state",
                          const std::string& gesture = "");
 
   // Listens to a session's changes; every listener is closed when the session is deleted or
@@ -67,7 +72,8 @@ class SessionService {
   void close_listeners();
   // Steps back or forward through the session's history (kHistorySteps deep, stored with the
   // session, so it survives a restart);
-  // each step is itself a change with a new revision. An empty history is an Error "nothing".
+  // each step is itself a change with a new revision. An empty history is
+  // ErrorCode::nothing_to_do.
   static constexpr size_t kHistorySteps = 200;
   Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
   Result<Session> redo(const std::string& id, std::optional<int64_t> if_match);

@@ -89,6 +89,8 @@ TEST(JsonReader, ReadsGoodValues) {
   EXPECT_EQ(r["n"].number(0, 1), 0.5);
   EXPECT_EQ(r["w"].whole_number(0, 20), 12);  // a whole number written with a fraction
   EXPECT_EQ(r["u"].whole_number(0, 20), 7);
+  EXPECT_FALSE(r["u"].whole_number(16, 20));  // below the minimum
+  issues.clear();
   EXPECT_EQ(r["s"].string(2), "ok");
   EXPECT_EQ(r["v"].vec3(0, 3), glm::vec3(1, 2, 3));
   EXPECT_EQ(r["b"].boolean(), true);

@@ -1,5 +1,6 @@
 #include "mien/json_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -216,8 +217,11 @@ std::optional<int64_t> JsonReader::whole_number(int64_t min, int64_t max) const 
     issue("must be a whole number in " + range);
     return std::nullopt;
   }
-  const bool fits = value_->is_number_unsigned() ? value_->get<uint64_t>() <= uint64_t(max)
-                                                 : value_->get<int64_t>() >= min && value_->get<int64_t>() <= max;
+  // Unsigned values past int64's range are too large for any bound.
+  const bool fits = value_->is_number_unsigned()
+                        ? value_->get<uint64_t>() <= uint64_t(std::max<int64_t>(max, 0)) &&
+                              int64_t(value_->get<uint64_t>()) >= min
+                        : value_->get<int64_t>() >= min && value_->get<int64_t>() <= max;
   if (!fits) {
     issue("value " + value_->dump() + " is outside its range " + range);
     return std::nullopt;

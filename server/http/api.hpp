@@ -1,14 +1,15 @@
-// The /api/v1 routes: handlers are plain functions of Request → Response over an ApiContext.
+// The /api/v1 service: what its routes share (ApiContext) and the list of its routes. Each
+// resource's routes live in http/routes/<resource>.cpp; handlers are plain functions of
+// Request → Response over the context.
 #pragma once
 
 #include <functional>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "http/http_types.hpp"
+#include "http/route_table.hpp"
 #include "mien/expressions.hpp"
 #include "mien/face_model.hpp"
 #include "mien/image.hpp"
@@ -27,15 +28,15 @@ struct ApiContext {
   // Renders a frame on one of the server's render workers; Error{ErrorCode::busy} when they
   // are all busy and the queue is full.
   std::function<Result<Image>(const ParameterValues&, const Scene&, int, int)> render;
-  nlohmann::json openapi;
+  nlohmann::json openapi;                // this API's own document, served at /api/v1/openapi.json
   std::function<std::string()> metrics;  // Prometheus text
 };
 
-struct RouteInfo {
-  std::string method, path, summary;
-};
-
-std::vector<RouteInfo> add_api_routes(Router& router, ApiContext& context);
-nlohmann::json openapi_document(const std::vector<RouteInfo>& routes);
+// Every route of the API, in the order the document lists them. The handlers keep a reference
+// to `context`, which must outlive them.
+RouteList api_routes(ApiContext& context);
+// The API's component schemas (request and response bodies), with the model's parameters and
+// every bound named.
+nlohmann::json api_schemas(const FaceModel& model);
 
 }  // namespace mien::http

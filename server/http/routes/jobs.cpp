@@ -1,0 +1,146 @@
+// Export jobs: an animation rendered to a GIF or a tar of PNG frames in the background, with
+// progress to poll and a file to download.
+#include <cmath>
+
+#include "http/routes/routes.hpp"
+#include "http/routes/support.hpp"
+#include "mien/animation.hpp"
+
+namespace mien::http::routes {
+namespace {
+
+json job_json(const sessions::JobStatus& j) {
+  json out = {{"id", j.id},
+              {"session", j.session_id},
+              {"state", j.state},
+              {"frames_done", j.frames_done},
+              {"frames_total", j.frames_total},
+              {"progress", j.frames_total ? double(j.frames_done) / double(j.frames_total) : 0.0}};
+  if (!j.error.empty()) out["error"] = j.error;
+  if (j.state == "done") {
+    out["result"] = kV1 + "/jobs/" + j.id + "/result";
+    out["bytes"] = j.result_bytes;
+  }
+  return out;
+}
+
+Response post_export(const SessionAccess& access, const Request& request) {
+  const auto s = access.read(request);
+  if (!s.ok()) return s.problem;
+  json body;
+  if (auto bad = read_body(request, body, true)) return *bad;
+  InputIssues issues;
+  const JsonReader r(body, issues);
+  if (!r.object("{format?, width?, height?, mode?, from?, to?}")) return validation_problem(issues);
+  r.only({"format", "width", "height", "mode", "from", "to"});
+  sessions::ExportSpec spec;
+  spec.animation = s->animation;
+  spec.base = s->parameters;
+  spec.scene = s->scene;
+  spec.to = s->animation.last_frame();
+  if (r.has("format")) {
+    const auto format = r["format"].string(kMaxNameLength);
+    if (format == "gif")
+      spec.format = sessions::JobFormat::gif;
+    else if (format == "png-frames")
+      spec.format = sessions::JobFormat::png_frames;
+    else if (format)
+      r["format"].issue("must be gif or png-frames");
+  }
+  if (r.has("width"))
+    if (const auto w = r["width"].whole_number(kMinImageSize, kMaxImageSize)) spec.width = int(*w);
+  if (r.has("height"))
+    if (const auto h = r["height"].whole_number(kMinImageSize, kMaxImageSize)) spec.height = int(*h);
+  if (const auto from = r.optional_number("from", 0, kMaxFrame)) spec.from = *from;
+  if (const auto to = r.optional_number("to", 0, kMaxFrame)) spec.to = *to;
+  if (r.has("mode")) {
+    const auto name = r["mode"].string(kMaxNameLength);
+    if (const auto mode = name ? parse_render_mode(*name) : std::nullopt)
+      spec.scene.mode = *mode;
+    else if (name)
+      r["mode"].issue("must be one of wireframe, flat, smooth, textured");
+  }
+  if (spec.to < spec.from) issues.push_back({"/to", "must not be before from"});
+  const double frames = std::floor(spec.to - spec.from + 1e-9) + 1;
+  if (issues.empty() && frames > double(sessions::kMaxJobFrames))
+    issues.push_back({"/to", format_number(frames) + " frames is more than the " +
+                                 std::to_string(sessions::kMaxJobFrames) + " an export may have"});
+  if (spec.format == sessions::JobFormat::gif) spec.scene.transparent = false;
+  if (!issues.empty()) return validation_problem(issues);
+  ApiContext& c = access.context();
+  const std::string id = c.jobs->submit(s->id, s->token_sha256, std::move(spec));
+  Response response = Response::json(202, job_json(*c.jobs->status(id)));
+  response.headers["Location"] = kV1 + "/jobs/" + id;
+  return response;
+}
+
+// A job is read with the bearer token of the session that started it.
+std::optional<Response> authorise_job(ApiContext& c, const Request& request, sessions::JobStatus& status) {
+  const auto found = c.jobs->status(request.path_parameters.at("job"));
+  if (!found) return not_found("no job " + request.path_parameters.at("job"));
+  const auto header = request.header("authorization");
+  if (!header || header->rfind("Bearer ", 0) != 0) {
+    Response r = problem(401, status_title(401), "a job needs its session's 'Authorization: Bearer <token>'");
+    r.headers["WWW-Authenticate"] = "Bearer";
+    return r;
+  }
+  if (sessions::sha256_hex(header->substr(7)) != found->token_sha256)
+    return problem(403, status_title(403), "the token does not open this job");
+  status = *found;
+  return std::nullopt;
+}
+
+}  // namespace
+
+void add_job_routes(RouteList& routes, ApiContext& c) {
+  auto access = std::make_shared<SessionAccess>(c);
+  routes.push_back({
+      .method = "POST",
+      .path = kSessionPath + "/exports",
+      .summary = "Start an export job {format: gif|png-frames, width, height, mode, from, to}",
+      .request_schema = "ExportRequest",
+      .body_required = false,
+      .answers = {{202, "Accepted; Location names the job to poll", "Job"}},
+      .errors = {400, 401, 403, 404, 413, 422},
+      .access = Access::session_token,
+      .handler = [access](const Request& r) { return post_export(*access, r); },
+  });
+  routes.push_back({
+      .method = "GET",
+      .path = kV1 + "/jobs/{job}",
+      .summary = "A job's state and progress",
+      .answers = {{200, "The job", "Job"}},
+      .errors = {401, 403, 404},
+      .access = Access::session_token,
+      .handler =
+          [&c](const Request& r) {
+            sessions::JobStatus status;
+            if (auto denied = authorise_job(c, r, status)) return *denied;
+            return Response::json(200, job_json(status));
+          },
+  });
+  routes.push_back({
+      .method = "GET",
+      .path = kV1 + "/jobs/{job}/result",
+      .summary = "A finished job's file (GIF, or a tar of PNG frames)",
+      .answers = {{200, "The animated GIF", "", "image/gif"}, {200, "The PNG frames in a tar", "", "application/x-tar"}},
+      .errors = {401, 403, 404, 409},
+      .access = Access::session_token,
+      .handler =
+          [&c](const Request& r) {
+            sessions::JobStatus status;
+            if (auto denied = authorise_job(c, r, status)) return *denied;
+            const auto bytes = c.jobs->result(status.id);
+            if (!bytes)
+              return problem(409, status_title(409),
+                             "the job is " + status.state + (status.error.empty() ? "" : ": " + status.error));
+            Response response;
+            response.content_type = status.content_type;
+            response.body = **bytes;
+            response.headers["Content-Disposition"] = "attachment; filename=\"" + status.filename + "\"";
+            return response;
+          },
+  });
+}
+
+}  // namespace mien::http::routes

@@ -1,0 +1,188 @@
+#include "http/routes/support.hpp"
+
+#include <charconv>
+#include <cmath>
+
+#include "mien/parameters.hpp"
+
+namespace mien::http::routes {
+namespace {
+
+// A revision no session has: what an If-Match that names no current ETag is compared as.
+constexpr int64_t kNoRevision = -1;
+// X-Mien-Gesture: a client's name for one drag or similar run of changes.
+constexpr size_t kMaxGestureLength = 64;
+
+std::string trim(std::string_view s) {
+  const size_t first = s.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return "";
+  return std::string(s.substr(first, s.find_last_not_of(" \t") - first + 1));
+}
+
+// The revision of a strong ETag of this API ("r12"); a weak one (W/"r12") never matches.
+std::optional<int64_t> revision_of_etag(const std::string& t) {
+  if (t.size() < 4 || t.front() != '"' || t.back() != '"' || t[1] != 'r') return std::nullopt;
+  int64_t revision = 0;
+  const auto r = std::from_chars(t.data() + 2, t.data() + t.size() - 1, revision);
+  if (r.ec != std::errc() || r.ptr != t.data() + t.size() - 1) return std::nullopt;
+  return revision;
+}
+
+// What a change touched, for the events: the path segment after the session id.
+std::string changed_part(const Request& request) {
+  const std::string marker = "/sessions/" + request.path_parameters.at("id") + "/";
+  const size_t at = request.path.find(marker);
+  if (at == std::string::npos) return "state";
+  const std::string rest = request.path.substr(at + marker.size());
+  return rest.substr(0, rest.find('/'));
+}
+
+}  // namespace
+
+std::string etag_of(int64_t revision) {
+  return "\"r" + std::to_string(revision) + "\"";
+}
+
+std::optional<Response> read_body(const Request& request, json& body, bool empty_allowed) {
+  if (request.body.empty()) {
+    if (empty_allowed) {
+      body = json::object();
+      return std::nullopt;
+    }
+    return malformed_body_problem({{"", "the request needs a JSON body"}});
+  }
+  InputIssues issues;
+  auto parsed = parse_json(request.body, issues);
+  if (!parsed) return malformed_body_problem(issues);
+  body = std::move(*parsed);
+  return std::nullopt;
+}
+
+std::optional<double> query_number(const Request& request, const std::string& name, double min, double max,
+                                   InputIssues& issues) {
+  const auto text = request.query_value(name);
+  if (!text) return std::nullopt;
+  double value = 0;
+  const auto r = std::from_chars(text->data(), text->data() + text->size(), value);
+  if (r.ec != std::errc() || r.ptr != text->data() + text->size() || !std::isfinite(value)) {
+    issues.push_back({"/" + name, "'" + text->substr(0, 64) + "' is not a number"});
+    return std::nullopt;
+  }
+  if (value < min || value > max) {
+    issues.push_back({"/" + name, "value " + format_number(value) + " is outside its range " + format_number(min) +
+                                      ".." + format_number(max)});
+    return std::nullopt;
+  }
+  return value;
+}
+
+std::optional<std::string> query_choice(const Request& request, const std::string& name,
+                                        std::initializer_list<std::string_view> allowed, InputIssues& issues) {
+  const auto text = request.query_value(name);
+  if (!text) return std::nullopt;
+  std::string list;
+  for (std::string_view a : allowed) {
+    if (*text == a) return *text;
+    list += (list.empty() ? "" : ", ") + std::string(a);
+  }
+  issues.push_back({"/" + name, "must be one of " + list});
+  return std::nullopt;
+}
+
+std::optional<Response> SessionAccess::authorise(const Request& request) const {
+  const std::string& id = request.path_parameters.at("id");
+  std::optional<std::string> bearer;
+  if (const auto header = request.header("authorization"); header && header->rfind("Bearer ", 0) == 0)
+    bearer = header->substr(7);
+  switch (context_.sessions->check(id, bearer)) {
+    case sessions::Access::granted:
+      return std::nullopt;
+    case sessions::Access::no_session:
+      return not_found("no session " + id);
+    case sessions::Access::missing_token: {
+      Response r = problem(401, status_title(401), "this session needs 'Authorization: Bearer <token>'");
+      r.headers["WWW-Authenticate"] = "Bearer";
+      return r;
+    }
+    case sessions::Access::wrong_token:
+      break;
+  }
+  return problem(403, status_title(403), "the token does not open this session");
+}
+
+SessionRead SessionAccess::read(const Request& request) const {
+  if (auto denied = authorise(request)) return {std::nullopt, *denied};
+  auto s = context_.sessions->get(request.path_parameters.at("id"));
+  if (!s) return {std::nullopt, not_found("no session " + request.path_parameters.at("id"))};
+  return {std::move(s), {}};
+}
+
+Response SessionAccess::with_etag(json body, const Session& s) const {
+  body["revision"] = s.revision;
+  Response r = Response::json(200, body);
+  r.headers["ETag"] = etag_of(s.revision);
+  return r;
+}
+
+std::optional<int64_t> SessionAccess::if_match(const Request& request) const {
+  const auto header = request.header("if-match");
+  if (!header || trim(*header) == "*") return std::nullopt;
+  const auto current = context_.sessions->get(request.path_parameters.at("id"));
+  if (!current) return kNoRevision;
+  size_t start = 0;
+  while (start <= header->size()) {
+    const size_t comma = std::min(header->find(',', start), header->size());
+    if (revision_of_etag(trim(std::string_view(*header).substr(start, comma - start))) == current->revision)
+      return current->revision;
+    start = comma + 1;
+  }
+  return kNoRevision;
+}
+
+Response SessionAccess::change(const Request& request, const Change& change,
+                               const std::function<json(const Session&)>& reply, const Creation* creation) const {
+  if (auto denied = authorise(request)) return *denied;
+  const std::optional<int64_t> revision = if_match(request);
+  const std::string gesture = request.header("x-mien-gesture").value_or("");
+  if (gesture.size() > kMaxGestureLength)
+    return validation_problem(
+        {{"/headers/X-Mien-Gesture", "must be at most " + std::to_string(kMaxGestureLength) + " characters"}});
+  InputIssues issues;
+  const std::string& id = request.path_parameters.at("id");
+  auto result = context_.sessions->mutate(
+      id, revision,
+      [&](Session& s) {
+        change(s, issues);
+        return issues.empty();
+      },
+      changed_part(request), gesture);
+  if (!result.ok()) {
+    switch (result.error().code) {
+      case ErrorCode::stale_revision: {
+        const auto current = context_.sessions->get(id);
+        Response r = problem(412, status_title(412),
+                             "If-Match names no current ETag of this session: it is at " +
+                                 (current ? etag_of(current->revision) : std::string("no revision")));
+        if (current) r.headers["ETag"] = etag_of(current->revision);
+        return r;
+      }
+      case ErrorCode::not_found:
+        return not_found(result.error().message);
+      case ErrorCode::invalid_input:
+        if (!issues.empty()) return validation_problem(issues);
+        break;
+      default:
+        break;
+    }
+    return problem(500, status_title(500), result.error().message);
+  }
+  json body = reply(*result);
+  body["revision"] = result->revision;
+  const bool created = creation && creation->created;
+  Response r = Response::json(created ? 201 : 200, body);
+  r.headers["ETag"] = etag_of(result->revision);
+  if (created) r.headers["Location"] = creation->location;
+  return r;
+}
+
+}  // namespace mien::http::routes

@@ -1,0 +1,349 @@
+// The JSON Schemas (2020-12, as OpenAPI 3.1 uses them) of every request and response body.
+// Bounds come from the same named constants the readers check, and parameter names and
+// ranges from the model, so a client generated from the document knows both.
+#include "http/api.hpp"
+#include "mien/animation.hpp"
+#include "sessions/export_jobs.hpp"
+#include "sessions/session.hpp"
+
+namespace mien::http {
+namespace {
+
+using nlohmann::json;
+
+json ref(const std::string& name) {
+  return {{"$ref", "#/components/schemas/" + name}};
+}
+json number(double min, double max) {
+  return {{"type", "number"}, {"minimum", min}, {"maximum", max}};
+}
+json integer(double min, double max) {
+  return {{"type", "integer"}, {"minimum", min}, {"maximum", max}};
+}
+json whole() {
+  return {{"type", "integer"}, {"minimum", 0}};
+}
+json string(size_t max_length) {
+  return {{"type", "string"}, {"maxLength", max_length}};
+}
+json vec3(double min, double max) {
+  return {{"type", "array"}, {"items", number(min, max)}, {"minItems", 3}, {"maxItems", 3}};
+}
+json numbers() {
+  return {{"type", "array"}, {"items", {{"type", "number"}}}};
+}
+json enumeration(std::initializer_list<const char*> values) {
+  json list = json::array();
+  for (const char* v : values) list.push_back(v);
+  return {{"type", "string"}, {"enum", list}};
+}
+json nullable(json schema) {
+  return {{"oneOf", json::array({std::move(schema), {{"type", "null"}}})}};
+}
+// An object with exactly these properties; `required` of them must be there.
+json object(json properties, std::vector<std::string> required = {}, std::string description = "") {
+  json o = {{"type", "object"}, {"properties", std::move(properties)}, {"additionalProperties", false}};
+  if (!required.empty()) o["required"] = required;
+  if (!description.empty()) o["description"] = description;
+  return o;
+}
+// `schema` with a `revision` property that must be there: the answer to a session read or change.
+json revised(json schema) {
+  schema["properties"]["revision"] = {{"type", "integer"}, {"minimum", 1}, {"description", "The session's revision"}};
+  schema["required"].push_back("revision");
+  return schema;
+}
+
+json interpolation_enum() {
+  return enumeration({"step", "linear", "bspline", "cardinal", "cardinal-hold", "monotone"});
+}
+const char* const kModesDescription = "How the face is drawn";
+json mode_enum() {
+  return enumeration({"wireframe", "flat", "smooth", "textured"});
+}
+
+// The parameter values of `model`; with `all_required`, every parameter (as answers give).
+json parameters(const FaceModel& model, bool all_required) {
+  json properties = json::object();
+  std::vector<std::string> names;
+  for (const Parameter& p : model.parameters) {
+    json s = number(p.min, p.max);
+    s["description"] = p.label + (p.unit.empty() ? "" : " (" + p.unit + ")");
+    properties[p.name] = s;
+    names.push_back(p.name);
+  }
+  json o = object(properties, all_required ? names : std::vector<std::string>{},
+                  "Parameter values by name; each within its range");
+  if (!all_required) o["examples"] = json::array({{{"jawangle", 12}, {"smile", 0.5}}});
+  return o;
+}
+
+json scene(bool all_required) {
+  const auto required = [&](std::vector<std::string> names) {
+    return all_required ? names : std::vector<std::string>{};
+  };
+  json mode = mode_enum();
+  mode["description"] = kModesDescription;
+  return object(
+      {{"mode", mode},
+       {"light", object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)},
+                         {"color", vec3(0, 1)},
+                         {"ambient", number(0, 1)}},
+                        required({"position", "color", "ambient"}), "Position in model centimetres; colour in 0..1")},
+       {"material", object({{"diffuse", vec3(0, 1)},
+                            {"specular", vec3(0, 1)},
+                            {"shininess", number(sessions::kMinShininess, sessions::kMaxShininess)}},
+                           required({"diffuse", "specular", "shininess"}))},
+       {"background", {{"oneOf", json::array({vec3(0, 1), {{"const", "transparent"}}})}}}},
+      required({"mode", "light", "material", "background"}));
+}
+
+json light_key() {
+  return object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)}, {"color", vec3(0, 1)}},
+                {"position", "color"});
+}
+
+json keyframe(const FaceModel& model) {
+  return object({{"frame", number(0, kMaxFrame)},
+                 {"name", string(kMaxKeyNameLength)},
+                 {"parameters", parameters(model, false)},
+                 {"light", light_key()}},
+                {"frame"});
+}
+
+// The animation file (docs/animation.md). Answers always hold every field.
+json animation(const FaceModel& model, bool as_answered) {
+  json track_names = json::array({kLightTrack});
+  for (const Parameter& p : model.parameters) track_names.push_back(p.name);
+  json tracks = {{"type", "object"},
+                 {"propertyNames", {{"enum", track_names}}},
+                 {"additionalProperties", object({{"interpolation", interpolation_enum()}, {"tension", number(0, 1)}})}};
+  json keys = {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}};
+  std::vector<std::string> required = {"format", "version"};
+  if (as_answered) required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes"};
+  json a = object({{"format", {{"const", "mien-animation"}}},
+                   {"version", {{"const", kAnimationFormatVersion}}},
+                   {"fps", number(kMinFps, kMaxFps)},
+                   {"interpolation", interpolation_enum()},
+                   {"tension", number(0, 1)},
+                   {"tracks", tracks},
+                   {"keyframes", keys}},
+                  required, "A key-frame animation (the mien-animation file format, version 1)");
+  if (!as_answered)
+    a["examples"] = json::array(
+        {{{"format", "mien-animation"},
+          {"version", 1},
+          {"fps", 25},
+          {"interpolation", "cardinal-hold"},
+          {"keyframes", json::array({{{"frame", 0}, {"parameters", {{"jawangle", 0}}}},
+                                     {{"frame", 12}, {"parameters", {{"jawangle", 18}}}}})}}});
+  return a;
+}
+
+// A key frame in a request: the frame, and what the key holds (default: every current parameter).
+json keyframe_input(const FaceModel& model, bool frame_required) {
+  json light = {{"oneOf", json::array({{{"type", "boolean"}},
+                                       object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)},
+                                               {"color", vec3(0, 1)},
+                                               {"ambient", number(0, 1)}})})},
+                {"description", "true: the scene's current light; or a light of its own"}};
+  json o = object({{"frame", number(0, kMaxFrame)},
+                   {"parameters", parameters(model, false)},
+                   {"light", light},
+                   {"name", string(kMaxKeyNameLength)}},
+                  frame_required ? std::vector<std::string>{"frame"} : std::vector<std::string>{});
+  o["examples"] = json::array({{{"frame", 12}, {"parameters", {{"jawangle", 18}}}}});
+  return o;
+}
+
+json session_state(const FaceModel& model, bool with_token) {
+  json expressions = {{"type", "object"},
+                      {"maxProperties", sessions::kMaxSessionExpressions},
+                      {"additionalProperties", object({{"parameters", parameters(model, true)}}, {"parameters"})}};
+  json properties = {{"id", {{"type", "string"}}},
+                     {"parameters", parameters(model, true)},
+                     {"scene", scene(true)},
+                     {"animation", animation(model, true)},
+                     {"expressions", expressions},
+                     {"created_at", {{"type", "integer"}, {"description", "Unix seconds"}}},
+                     {"updated_at", {{"type", "integer"}, {"description", "Unix seconds"}}}};
+  std::vector<std::string> required = {"id", "parameters", "scene", "animation", "expressions", "created_at",
+                                       "updated_at"};
+  if (with_token) {
+    properties["token"] = {{"type", "string"}, {"description", "The session's bearer token; shown only once"}};
+    required.push_back("token");
+  }
+  return revised(object(properties, required));
+}
+
+json model_schema() {
+  json parameter = object({{"name", {{"type", "string"}}},
+                           {"label", {{"type", "string"}}},
+                           {"group", {{"type", "string"}}},
+                           {"min", {{"type", "number"}}},
+                           {"max", {{"type", "number"}}},
+                           {"default", {{"type", "number"}}},
+                           {"unit", {{"type", "string"}}},
+                           {"description", {{"type", "string"}}}},
+                          {"name", "label", "group", "min", "max", "default", "unit", "description"});
+  json surface = object({{"name", {{"type", "string"}}},
+                         {"vertices", whole()},
+                         {"triangles", whole()},
+                         {"material", object({{"color", vec3(0, 1)},
+                                              {"texture", nullable({{"type", "string"}})},
+                                              {"skin_tinted", {{"type", "boolean"}}},
+                                              {"double_sided", {{"type", "boolean"}}}},
+                                             {"color", "texture", "skin_tinted", "double_sided"})}},
+                        {"name", "vertices", "triangles", "material"});
+  json target = object({{"name", {{"type", "string"}}}, {"vertices", whole()}}, {"name", "vertices"});
+  json joint = object({{"name", {{"type", "string"}}},
+                       {"parent", nullable({{"type", "string"}})},
+                       {"pivot", vec3(-1e6, 1e6)}},
+                      {"name", "parent", "pivot"});
+  return object({{"name", {{"type", "string"}}},
+                 {"vertices", whole()},
+                 {"triangles", whole()},
+                 {"parameters", {{"type", "array"}, {"items", parameter}}},
+                 {"surfaces", {{"type", "array"}, {"items", surface}}},
+                 {"morph_targets", {{"type", "array"}, {"items", target}}},
+                 {"joints", {{"type", "array"}, {"items", joint}}},
+                 {"bounds", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"})}},
+                {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds"});
+}
+
+json model_mesh() {
+  json surface = object({{"name", {{"type", "string"}}},
+                         {"first_vertex", whole()},
+                         {"vertex_count", whole()},
+                         {"first_index", whole()},
+                         {"index_count", whole()},
+                         {"material", object({{"color", vec3(0, 1)},
+                                              {"skin_tinted", {{"type", "boolean"}}},
+                                              {"specular", {{"type", "number"}}},
+                                              {"double_sided", {{"type", "boolean"}}},
+                                              {"texture", nullable({{"type", "string"}})}},
+                                             {"color", "skin_tinted", "specular", "double_sided", "texture"})}},
+                        {"name", "first_vertex", "vertex_count", "first_index", "index_count", "material"});
+  return object({{"vertices", whole()},
+                 {"positions", numbers()},
+                 {"normals", numbers()},
+                 {"uvs", numbers()},
+                 {"indices", {{"type", "array"}, {"items", whole()}}},
+                 {"surfaces", {{"type", "array"}, {"items", surface}}},
+                 {"skin_color", vec3(0, 1)}},
+                {"vertices", "positions", "normals", "uvs", "indices", "surfaces", "skin_color"});
+}
+
+}  // namespace
+
+json api_schemas(const FaceModel& model) {
+  json s = json::object();
+  s["Problem"] = object(
+      {{"type", {{"type", "string"}}},
+       {"title", {{"type", "string"}}},
+       {"status", integer(400, 599)},
+       {"detail", {{"type", "string"}}},
+       {"errors",
+        {{"type", "array"},
+         {"description", "One entry per bad field: an RFC 6901 pointer into the body (or /name for a query parameter)"},
+         {"items", object({{"pointer", {{"type", "string"}}}, {"message", {{"type", "string"}}}},
+                          {"pointer", "message"})}}}},
+      {"type", "title", "status", "detail"}, "RFC 9457 problem details");
+  s["Health"] = object({{"status", {{"const", "ok"}}}, {"sessions", whole()}, {"version", {{"type", "string"}}}},
+                       {"status", "sessions", "version"});
+  s["Model"] = model_schema();
+  s["ModelMesh"] = model_mesh();
+  s["ExpressionPresets"] = object(
+      {{"expressions",
+        {{"type", "array"},
+         {"items", object({{"name", {{"type", "string"}}},
+                           {"description", {{"type", "string"}}},
+                           {"parameters", parameters(model, true)}},
+                          {"name", "description", "parameters"})}}}},
+      {"expressions"});
+  s["Parameters"] = parameters(model, false);
+  s["ScenePatch"] = scene(false);
+  s["Animation"] = animation(model, false);
+  s["AnimationRevised"] = revised(animation(model, true));
+  s["AnimationPatch"] = object(
+      {{"fps", number(kMinFps, kMaxFps)}, {"interpolation", interpolation_enum()}, {"tension", number(0, 1)},
+       {"tracks", animation(model, false)["properties"]["tracks"]}});
+  s["SessionCreate"] = object({{"parameters", ref("Parameters")}, {"scene", ref("ScenePatch")}, {"animation", ref("Animation")}},
+                              {}, "Where the session starts; each part defaults (neutral face, default scene, no keys)");
+  s["SessionState"] = session_state(model, false);
+  s["SessionCreated"] = session_state(model, true);
+  s["ParametersChanged"] = revised(object({{"parameters", parameters(model, true)}}, {"parameters"}));
+  s["ParametersAt"] = revised(object(
+      {{"parameters", parameters(model, true)},
+       {"frame", number(0, kMaxFrame)},
+       {"light", object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)}, {"color", vec3(0, 1)}},
+                        {"position", "color"})}},
+      {"parameters"}));
+  json blend = {{"type", "object"},
+                {"minProperties", 1},
+                {"additionalProperties", number(0, 1)},
+                {"description", "Expression weights (presets or the session's own)"}};
+  s["ExpressionChoice"] = {
+      {"oneOf", json::array({object({{"name", string(sessions::kMaxExpressionNameLength)}}, {"name"}),
+                             object({{"blend", blend}}, {"blend"})})},
+      {"examples", json::array({{{"name", "happy"}}, {{"blend", {{"happy", 0.7}, {"surprise", 0.3}}}}})}};
+  s["SceneRevised"] = revised(object({{"scene", scene(true)}}, {"scene"}));
+  s["KeyFrameInput"] = keyframe_input(model, true);
+  s["KeyFrameChange"] = keyframe_input(model, false);
+  s["KeyFrames"] = revised(
+      object({{"keyframes", {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}}}},
+             {"keyframes"}));
+  const json pair = {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 2}, {"maxItems", 2}};
+  const json sampled_light =
+      object({{"position", {{"type", "array"}, {"items", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)}}},
+              {"color", {{"type", "array"}, {"items", vec3(0, 1)}}}},
+             {"position", "color"});
+  s["Curves"] = revised(object({{"frames", numbers()},
+                                {"curves", {{"type", "object"}, {"additionalProperties", numbers()}}},
+                                {"keys", {{"type", "object"}, {"additionalProperties", {{"type", "array"}, {"items", pair}}}}},
+                                {"light", sampled_light}},
+                               {"frames", "curves", "keys"},
+                               "Per parameter, its value at each sampled frame, and its keys as [frame, value]"));
+  s["SessionMesh"] = object(
+      {{"vertices", whole()}, {"revision", integer(1, 9e15)}, {"positions", numbers()}, {"normals", numbers()}},
+      {"vertices", "revision", "positions", "normals"});
+  s["SessionExpressionInput"] = object({{"parameters", ref("Parameters")}}, {},
+                                       "The expression's parameters (unnamed ones neutral); without them, the current ones");
+  s["SessionExpression"] = revised(object(
+      {{"name", string(sessions::kMaxExpressionNameLength)}, {"parameters", parameters(model, true)}},
+      {"name", "parameters"}));
+  s["SessionExpressionNames"] = revised(object(
+      {{"expressions", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"expressions"}));
+  s["ExportRequest"] = object({{"format", enumeration({"gif", "png-frames"})},
+                               {"width", integer(kMinImageSize, kMaxImageSize)},
+                               {"height", integer(kMinImageSize, kMaxImageSize)},
+                               {"mode", mode_enum()},
+                               {"from", number(0, kMaxFrame)},
+                               {"to", number(0, kMaxFrame)}},
+                              {}, "At most " + std::to_string(sessions::kMaxJobFrames) + " frames, one per whole frame");
+  s["ExportRequest"]["examples"] = json::array({{{"format", "gif"}, {"width", 256}, {"height", 256}}});
+  s["Job"] = object({{"id", {{"type", "string"}}},
+                     {"session", {{"type", "string"}}},
+                     {"state", enumeration({"queued", "running", "done", "failed"})},
+                     {"frames_done", whole()},
+                     {"frames_total", whole()},
+                     {"progress", number(0, 1)},
+                     {"error", {{"type", "string"}}},
+                     {"result", {{"type", "string"}, {"description", "Where the file is, once done"}}},
+                     {"bytes", whole()}},
+                    {"id", "session", "state", "frames_done", "frames_total", "progress"});
+  s["RenderRequest"] = object({{"parameters", ref("Parameters")},
+                               {"expression", string(sessions::kMaxExpressionNameLength)},
+                               {"blend", blend},
+                               {"animation", ref("Animation")},
+                               {"frame", number(0, kMaxFrame)},
+                               {"scene", ref("ScenePatch")},
+                               {"width", integer(kMinImageSize, kMaxImageSize)},
+                               {"height", integer(kMinImageSize, kMaxImageSize)},
+                               {"format", enumeration({"png", "bmp", "jpg", "jpeg", "webp"})}},
+                              {}, "Everything a frame needs; parameters apply over the expression or blend");
+  s["RenderRequest"]["examples"] = json::array({{{"expression", "happy"}, {"width", 256}, {"height", 256}}});
+  return s;
+}
+
+}  // namespace mien::http
