@@ -67,7 +67,21 @@ target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MIEN_TEST_CLI="$<TARGET_FILE:mien>")
 add_dependencies(mien_api_tests mien)
-gtest_discover_tests(mien_api_tests PROPERTIES LABELS api DISCOVERY_TIMEOUT 60)
+# Every response they receive is logged and then checked against the OpenAPI document
+# (api/validate_responses.mjs, with ajv): the log is emptied first, checked after them all.
+set(MIEN_API_RESPONSE_LOG ${CMAKE_CURRENT_BINARY_DIR}/api-responses)
+add_test(NAME api_response_log_reset
+  COMMAND sh -c "rm -rf '${MIEN_API_RESPONSE_LOG}' && mkdir -p '${MIEN_API_RESPONSE_LOG}'")
+set_tests_properties(api_response_log_reset PROPERTIES LABELS api FIXTURES_SETUP api_response_log)
+gtest_discover_tests(mien_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS api
+  ENVIRONMENT "MIEN_API_RESPONSE_LOG=${MIEN_API_RESPONSE_LOG}"
+  FIXTURES_REQUIRED api_response_log FIXTURES_SETUP api_responses)
+add_test(NAME api_responses_match_the_openapi_document
+  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/validate_responses.mjs ${MIEN_API_RESPONSE_LOG})
+set_tests_properties(api_responses_match_the_openapi_document PROPERTIES
+  LABELS api
+  FIXTURES_REQUIRED "api_response_log;api_responses"
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
 
 # The browser editor end to end: Debian's Chromium driven by playwright-core (tests/package.json)
 # against a real `mien serve`; screenshots in test-artifacts/e2e/. Alone, so that a busy machine
@@ -101,3 +115,9 @@ set_tests_properties(docs_commands PROPERTIES
 # runs every test with PATH limited to them).
 add_test(NAME provided_path COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/provided_path_test.sh)
 set_tests_properties(provided_path PROPERTIES LABELS tools)
+
+# A client generated from the OpenAPI document (openapi-typescript) type-checks and runs a
+# small example script (api/typed-client/example.ts) against a real server.
+add_test(NAME api_typed_client
+  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/typed_client.mjs ${CMAKE_CURRENT_BINARY_DIR}/typed-client)
+set_tests_properties(api_typed_client PROPERTIES LABELS api ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")

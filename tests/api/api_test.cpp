@@ -5,6 +5,7 @@
 #include <atomic>
 #include <csignal>
 #include <fstream>
+#include <mutex>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -20,6 +21,73 @@ namespace mien {
 namespace {
 
 using nlohmann::json;
+
+// An httplib client that appends every response it receives to
+// MIEN_API_RESPONSE_LOG/<pid>.jsonl (when set); tests/api/validate_responses.mjs then checks
+// each against the OpenAPI document: its status must be documented for its route, and a JSON
+// body must match that answer's schema.
+class Client : public httplib::Client {
+ public:
+  using httplib::Client::Client;
+  template <class... A>
+  httplib::Result Get(const std::string& path, A&&... a) {
+    return logged("GET", path, httplib::Client::Get(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Get(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("GET", path, httplib::Client::Get(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Post(const std::string& path, A&&... a) {
+    return logged("POST", path, httplib::Client::Post(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Post(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("POST", path, httplib::Client::Post(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Put(const std::string& path, A&&... a) {
+    return logged("PUT", path, httplib::Client::Put(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Put(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("PUT", path, httplib::Client::Put(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Patch(const std::string& path, A&&... a) {
+    return logged("PATCH", path, httplib::Client::Patch(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Patch(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("PATCH", path, httplib::Client::Patch(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Delete(const std::string& path, A&&... a) {
+    return logged("DELETE", path, httplib::Client::Delete(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Delete(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("DELETE", path, httplib::Client::Delete(path, headers, std::forward<A>(a)...));
+  }
+
+ private:
+  static httplib::Result logged(const char* method, const std::string& path, httplib::Result result) {
+    const char* dir = std::getenv("MIEN_API_RESPONSE_LOG");
+    if (!dir || !result) return result;
+    const std::string type = result->get_header_value("Content-Type");
+    json record = {{"method", method},
+                   {"path", path.substr(0, path.find('?'))},
+                   {"status", result->status},
+                   {"content_type", type}};
+    if (type.find("json") != std::string::npos && !result->body.empty())
+      record["body"] = json::parse(result->body, nullptr, false);
+    static std::mutex mutex;
+    std::lock_guard lock(mutex);
+    std::ofstream(std::string(dir) + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)
+        << record.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
+    return result;
+  }
+};
 
 // One `mien serve` process: started on port 0, its port read from its start-up line.
 class Server {
@@ -62,8 +130,8 @@ class Server {
     pid_ = -1;
   }
   int port() const { return port_; }
-  httplib::Client client() const {
-    httplib::Client c("127.0.0.1", port_);
+  Client client() const {
+    Client c("127.0.0.1", port_);
     c.set_read_timeout(30, 0);
     return c;
   }
@@ -84,7 +152,7 @@ struct Created {
   httplib::Headers auth() const { return {{"Authorization", "Bearer " + token}}; }
 };
 
-Created create(httplib::Client& c, const std::string& body = "") {
+Created create(Client& c, const std::string& body = "") {
   auto r = c.Post("/api/v1/sessions", body, "application/json");
   EXPECT_TRUE(r);
   if (!r) return {};
@@ -97,12 +165,9 @@ class Api : public ::testing::Test {
  protected:
   std::filesystem::path dir = test::temporary_directory("api");
   std::unique_ptr<Server> server = std::make_unique<Server>(dir / "data");
-  std::unique_ptr<httplib::Client> client_ = std::make_unique<httplib::Client>("127.0.0.1", server->port());
-  httplib::Client& c = *client_;
-  void reconnect() {
-    client_ = std::make_unique<httplib::Client>("127.0.0.1", server->port());
-    client_->set_read_timeout(30, 0);
-  }
+  std::unique_ptr<Client> client_ = std::make_unique<Client>(server->client());
+  Client& c = *client_;
+  void reconnect() { client_ = std::make_unique<Client>(server->client()); }
   void SetUp() override { ASSERT_GT(server->port(), 0) << "the server did not start"; }
 };
 
@@ -205,7 +270,7 @@ TEST_F(Api, EightConcurrentEditorsLoseNoUpdate) {
   std::atomic<int> failures = 0;
   for (int k = 0; k < kClients; ++k)
     clients.emplace_back([&] {
-      httplib::Client mine = server->client();
+      Client mine = server->client();
       for (int e = 0; e < kEdits;) {
         auto current = mine.Get(path, s.auth());
         if (!current || current->status != 200) {
@@ -319,7 +384,7 @@ TEST_F(Api, AnOnlineBackupRestoresTheStateItWasTakenAt) {
   // Writers keep going during the backup.
   std::atomic<bool> writing{true};
   std::thread writer([&] {
-    httplib::Client w("127.0.0.1", server->port());
+    Client w = server->client();
     for (int i = 0; writing; ++i) w.Post("/api/v1/sessions", "", "application/json");
   });
   const std::filesystem::path copy = dir / "backup.sqlite3";
@@ -357,7 +422,7 @@ TEST_F(Api, SessionsSurviveARestartAndKillNine) {
   server->stop(SIGTERM);
   server = std::make_unique<Server>(dir / "data");
   reconnect();
-  httplib::Client& c = *client_;
+  Client& c = *client_;
   json now = body_of(c.Get(path, s.auth()));
   EXPECT_EQ(now["parameters"]["jawangle"], 7);
   // kill -9 right after acknowledged edits: every one of them is there after the restart.
@@ -366,7 +431,7 @@ TEST_F(Api, SessionsSurviveARestartAndKillNine) {
   server->stop(SIGKILL);
   server = std::make_unique<Server>(dir / "data");
   reconnect();
-  httplib::Client& c2 = *client_;
+  Client& c2 = *client_;
   now = body_of(c2.Get(path, s.auth()));
   EXPECT_DOUBLE_EQ(now["parameters"]["smile"].get<double>(), 0.5);
   EXPECT_EQ(now["revision"], 7);
@@ -382,7 +447,7 @@ TEST_F(Api, UndoAndRedoSurviveKillNine) {
   server->stop(SIGKILL);
   server = std::make_unique<Server>(dir / "data");
   reconnect();
-  httplib::Client& c2 = *client_;
+  Client& c2 = *client_;
   auto jaw = [&] { return body_of(c2.Get(base + "/parameters", s.auth()))["parameters"]["jawangle"].get<double>(); };
   EXPECT_EQ(jaw(), 3);
   ASSERT_EQ(c2.Post(base + "/redo", s.auth(), "", "application/json")->status, 200);
@@ -397,7 +462,7 @@ TEST_F(Api, UndoAndRedoSurviveKillNine) {
   server->stop(SIGTERM);
   server = std::make_unique<Server>(dir / "data");
   reconnect();
-  httplib::Client& c3 = *client_;
+  Client& c3 = *client_;
   EXPECT_EQ(c3.Post(base + "/redo", s.auth(), "", "application/json")->status, 409);
   ASSERT_EQ(c3.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
   EXPECT_EQ(body_of(c3.Get(base + "/parameters", s.auth()))["parameters"]["smile"], 0);
@@ -413,7 +478,7 @@ TEST_F(Api, StoredHistoryIsTrimmedToItsDepth) {
   server->stop(SIGTERM);
   server = std::make_unique<Server>(dir / "data");
   reconnect();
-  httplib::Client& c2 = *client_;
+  Client& c2 = *client_;
   int undone = 0;
   while (c2.Post(base + "/undo", s.auth(), "", "application/json")->status == 200) ++undone;
   EXPECT_EQ(undone, 200);
@@ -576,7 +641,7 @@ TEST_F(Api, MeshAfterARevisionWaitsForTheChange) {
   // Not yet: the answer waits for the PATCH sent a moment later, and shows it.
   std::thread patch([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    httplib::Client other("127.0.0.1", server->port());
+    Client other = server->client();
     other.Patch(base + "/parameters", s.auth(), R"({"jawangle": 18})", "application/json");
   });
   const auto started = std::chrono::steady_clock::now();
@@ -718,7 +783,7 @@ TEST_F(Api, MetricsCountRequestsByRouteAndStatus) {
 
 TEST_F(Api, CorsPreflightWhenAnOriginIsAllowed) {
   Server cors(dir / "cors", {"--cors-origin", "https://editor.example"});
-  httplib::Client x = cors.client();
+  Client x = cors.client();
   auto preflight =
       x.Options("/api/v1/sessions", {{"Origin", "https://editor.example"}, {"Access-Control-Request-Method", "POST"}});
   ASSERT_TRUE(preflight);
@@ -731,13 +796,13 @@ TEST_F(Api, CorsPreflightWhenAnOriginIsAllowed) {
 
 TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
   Server busy(dir / "busy", {"--threads", "24", "--render-workers", "1"});
-  httplib::Client setup = busy.client();
+  Client setup = busy.client();
   const Created s = create(setup);
   std::atomic<int> ok = 0, unavailable = 0, other = 0;
   std::vector<std::thread> clients;
   for (int i = 0; i < 20; ++i)
     clients.emplace_back([&] {
-      httplib::Client mine = busy.client();
+      Client mine = busy.client();
       auto r = mine.Get("/api/v1/sessions/" + s.id + "/frame.png?width=1536&height=1536", s.auth());
       if (r && r->status == 200)
         ++ok;
@@ -756,7 +821,7 @@ TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
 // thread takes it) and an export job never make more renderers than there are workers.
 TEST_F(Api, RenderersAreOnlyThoseOfTheRenderWorkers) {
   Server pool(dir / "pool", {"--threads", "24", "--render-workers", "2"});
-  httplib::Client setup = pool.client();
+  Client setup = pool.client();
   const Created s = create(setup);
   ASSERT_EQ(setup.Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(), R"({"frame": 0})", "application/json")
                 ->status,
@@ -773,7 +838,7 @@ TEST_F(Api, RenderersAreOnlyThoseOfTheRenderWorkers) {
   for (int t = 0; t < 4; ++t)
     clients.emplace_back([&, t] {
       for (int i = 0; i < 5; ++i) {
-        httplib::Client fresh = pool.client();  // a new connection per request, as curl in a loop
+        Client fresh = pool.client();  // a new connection per request, as curl in a loop
         auto r = fresh.Get("/api/v1/sessions/" + s.id + "/frame.png?width=" + std::to_string(64 + 16 * t) +
                                "&frame=" + std::to_string(i),
                            s.auth());
@@ -812,7 +877,7 @@ TEST_F(Api, EventsReachEveryEditorOfASession) {
   const std::string base = "/api/v1/sessions/" + s.id;
   // Two listeners (two editors); each collects what it receives until it saw revision 3.
   auto listen = [&](std::string& received) {
-    httplib::Client mine = server->client();
+    Client mine = server->client();
     mine.Get(base + "/events", s.auth(), [&](const char* data, size_t length) {
       received.append(data, length);
       return received.find("\"revision\":3") == std::string::npos;
@@ -837,7 +902,7 @@ TEST_F(Api, EventsReachEveryEditorOfASession) {
 TEST_F(Api, SigtermStopsTheServerEvenWithAnOpenEventStream) {
   const Created s = create(c);
   std::thread listener([&] {
-    httplib::Client mine = server->client();
+    Client mine = server->client();
     mine.Get("/api/v1/sessions/" + s.id + "/events", s.auth(), [](const char*, size_t) { return true; });
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -977,7 +1042,7 @@ TEST_F(Api, GarbageBodiesAndQueriesNeverGive5xx) {
 
 TEST_F(Api, AnApiKeyGuardsSessionCreation) {
   Server guarded(dir / "guarded", {"--api-key", "secret"});
-  httplib::Client g = guarded.client();
+  Client g = guarded.client();
   EXPECT_EQ(g.Post("/api/v1/sessions", "", "application/json")->status, 401);
   EXPECT_EQ(g.Post("/api/v1/sessions", {{"X-API-Key", "secret"}}, "", "application/json")->status, 201);
 }
