@@ -4,6 +4,7 @@ add_library(mien_core
   src/model/deform.cpp
   src/model/deform_plan.cpp
   src/model/expressions.cpp
+  src/model/scene.cpp
   src/animation/interpolation.cpp
   src/animation/animation.cpp
   src/render/gl_context.cpp
@@ -13,6 +14,8 @@ add_library(mien_core
   src/io/gltf_value.cpp
   src/io/model_json.cpp
   src/io/json_reader.cpp
+  src/io/file_io.cpp
+  src/io/gltf_face_reader.cpp
 )
 add_library(mien::core ALIAS mien_core)
 target_include_directories(mien_core

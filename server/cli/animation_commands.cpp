@@ -15,6 +15,7 @@
 #include "mien/animation.hpp"
 #include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
+#include "mien/file_io.hpp"
 #include "mien/render.hpp"
 
 namespace mien::cli {

@@ -24,7 +24,13 @@ struct HttpServer::Impl {
 
 namespace {
 
-thread_local std::chrono::steady_clock::time_point request_start;
+// The request this thread is serving, from pre-routing to the logger: httplib runs all three
+// for one request on one thread, and gives no per-request slot to carry these in.
+struct InFlight {
+  std::chrono::steady_clock::time_point start;
+  std::string route;
+};
+thread_local InFlight in_flight;
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
@@ -69,8 +75,7 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
 
   const std::string cors = limits.cors_origin;
   s.set_pre_routing_handler([cors, limits](const httplib::Request& in, httplib::Response& out) {
-    request_start = std::chrono::steady_clock::now();
-    current_route().clear();
+    in_flight = {std::chrono::steady_clock::now(), {}};
     size_t header_bytes = 0;
     for (const auto& [name, value] : in.headers) header_bytes += name.size() + value.size() + 4;
     if (in.headers.size() > limits.max_headers || header_bytes > limits.max_header_bytes) {
@@ -104,7 +109,9 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     for (const auto& [name, value] : in.headers) request.headers[lower(name)] = value;
     for (const auto& [name, value] : in.params) request.query.emplace(name, value);
     request.body = in.body;
-    write_back(impl_->router.dispatch(request), out);
+    Response response = impl_->router.dispatch(request);
+    in_flight.route = request.route;
+    write_back(std::move(response), out);
   };
   for (const char* pattern : {"/api/.*", "/metrics"}) {
     s.Get(pattern, handle);
@@ -135,8 +142,8 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   });
   s.set_logger([this](const httplib::Request& in, const httplib::Response& out) {
     const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - request_start).count();
-    if (impl_->metrics) impl_->metrics->record(in.method, current_route(), out.status, ms / 1000.0);
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - in_flight.start).count();
+    if (impl_->metrics) impl_->metrics->record(in.method, in_flight.route, out.status, ms / 1000.0);
     if (!impl_->log_requests) return;
     const nlohmann::json line = {{"method", in.method},
                                  {"path", in.path},

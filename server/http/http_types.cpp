@@ -2,7 +2,6 @@
 #include <sstream>
 
 #include "http/http_types.hpp"
-#include "http/metrics.hpp"
 #include "http/problem.hpp"
 
 namespace mien::http {
@@ -59,7 +58,7 @@ Response Router::dispatch(Request& request) const {
     allowed.push_back(route.method);
     if (route.method != request.method && !(request.method == "HEAD" && route.method == "GET")) continue;
     request.path_parameters = std::move(parameters);
-    current_route() = route.pattern;
+    request.route = route.pattern;
     return route.handler(request);
   }
   if (path_matched) {

@@ -15,6 +15,7 @@ namespace mien::http {
 struct Request {
   std::string method;
   std::string path;
+  std::string route;  // the pattern the router matched ("" before routing, or for none)
   std::map<std::string, std::string> path_parameters;  // {id} and friends from the route
   std::multimap<std::string, std::string> query;
   std::map<std::string, std::string> headers;  // names in lower case

@@ -5,11 +5,6 @@
 
 namespace mien::http {
 
-std::string& current_route() {
-  thread_local std::string route;
-  return route;
-}
-
 void Metrics::record(const std::string& method, const std::string& route, int status, double seconds) {
   std::lock_guard lock(mutex_);
   ++requests_[{method, route.empty() ? "other" : route, status}];

@@ -25,7 +25,4 @@ class Metrics {
   double sum_ = 0.0;
 };
 
-// The route pattern the current thread's request matched ("" for none), for the metrics.
-std::string& current_route();
-
 }  // namespace mien::http

@@ -92,7 +92,7 @@ json scene(bool all_required) {
                         required({"position", "color", "ambient"}), "Position in model centimetres; colour in 0..1")},
        {"material", object({{"diffuse", vec3(0, 1)},
                             {"specular", vec3(0, 1)},
-                            {"shininess", number(sessions::kMinShininess, sessions::kMaxShininess)}},
+                            {"shininess", number(kMinShininess, kMaxShininess)}},
                            required({"diffuse", "specular", "shininess"}))},
        {"background", {{"oneOf", json::array({vec3(0, 1), {{"const", "transparent"}}})}}}},
       required({"mode", "light", "material", "background"}));

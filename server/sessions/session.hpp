@@ -37,7 +37,6 @@ nlohmann::json scene_to_json(const Scene& scene);
 // Bounds on what a session holds, besides the animation's own (mien/animation.hpp).
 inline constexpr size_t kMaxSessionExpressions = 100;  // the session's own expressions
 inline constexpr size_t kMaxExpressionNameLength = 64;
-inline constexpr double kMinShininess = 1.0, kMaxShininess = 256.0;
 
 // Applies a (partial) scene object; problems go to the reader's issues.
 Scene patch_scene(const Scene& scene, const JsonReader& patch);

@@ -1,5 +1,5 @@
 // Every interpolation kind against values worked out by hand from the definitions in
-// core/include/mien/interpolation.hpp (and issue #3 §2), on uniform and non-uniform keys.
+// core/include/mien/interpolation.hpp, on uniform and non-uniform keys.
 #include <cmath>
 #include <vector>
 

@@ -22,7 +22,7 @@
 #include "mien/interpolation.hpp"
 #include "mien/json_reader.hpp"
 #include "mien/parameters.hpp"
-#include "mien/render.hpp"
+#include "mien/scene.hpp"
 
 namespace mien {
 
@@ -36,8 +36,6 @@ inline constexpr double kMaxFrame = 1e6;
 inline constexpr size_t kMaxKeyNameLength = 128;  // a key frame's name, in bytes
 inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and similar names
 inline constexpr int kAnimationFormatVersion = 1;
-// Light positions in the file are bounded like the scene's (centimetres, model space).
-inline constexpr double kMaxLightCoordinate = 1000.0;
 
 struct LightKey {
   glm::vec3 position{0.0f};

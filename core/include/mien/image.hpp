@@ -41,7 +41,6 @@ inline constexpr int kWebpQuality = 90;
 Result<std::vector<uint8_t>> encode_image(const Image& image, ImageFormat format);
 // Several frames in one file (GIF, TIFF), each shown for 1/fps seconds; GIF loops forever.
 Result<std::vector<uint8_t>> encode_animation(std::span<const Image> frames, ImageFormat format, double fps);
-Status write_file(const std::filesystem::path& path, std::span<const uint8_t> bytes);
 Status write_image(const Image& image, const std::filesystem::path& path);  // format from the extension
 
 Result<Image> decode_image(std::span<const uint8_t> bytes);  // the first frame

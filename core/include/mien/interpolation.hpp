@@ -1,4 +1,4 @@
-// In-betweening of one parameter track: the curve through its key frames (issue #3, §2).
+// In-betweening of one parameter track: the curve through its key frames.
 // Keys (f_i, p_i) have strictly increasing frames. On segment i, h_i = f_{i+1} − f_i and
 // F = (f − f_i) / h_i. Before the first key the curve holds the first value, after the last
 // the last; one key is a constant.

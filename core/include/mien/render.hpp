@@ -15,12 +15,9 @@
 #include "mien/error.hpp"
 #include "mien/face_model.hpp"
 #include "mien/image.hpp"
+#include "mien/scene.hpp"
 
 namespace mien {
-
-enum class RenderMode { wireframe, flat, smooth, textured };
-std::optional<RenderMode> parse_render_mode(std::string_view name);
-std::string_view render_mode_name(RenderMode mode);
 
 enum class ContextKind { osmesa, egl };
 std::optional<ContextKind> parse_context_kind(std::string_view name);
@@ -32,26 +29,6 @@ inline constexpr int kDefaultImageSize = 512;
 // 4× is what llvmpipe offers (GL_MAX_SAMPLES) and hides stair-steps on the face's silhouette.
 inline constexpr int kMsaaSamples = 4;
 
-struct Light {
-  glm::vec3 position{25.0f, 30.0f, 70.0f};  // model space, centimetres
-  glm::vec3 color{1.0f, 1.0f, 1.0f};
-  float ambient = 0.28f;
-};
-
-struct Scene {
-  RenderMode mode = RenderMode::smooth;
-  Light light;
-  glm::vec3 diffuse{0.87f, 0.66f, 0.55f};  // the skin's colour; skin-toned surfaces follow it
-  glm::vec3 specular{0.35f, 0.35f, 0.35f};
-  float shininess = 24.0f;
-  glm::vec3 background{0.16f, 0.17f, 0.19f};
-  bool transparent = false;
-};
-
-// The scene a new session starts with: the asset's own skin colour as diffuse.
-Scene default_scene(const FaceModel& model);
-// "scene.shininess: value 0 is outside its range 1..256" and friends.
-Status validate_scene(const Scene& scene);
 Status validate_image_size(int width, int height);
 
 class Renderer {

@@ -6,7 +6,7 @@
 #include <set>
 #include <sstream>
 
-#include "mien/image.hpp"
+#include "mien/file_io.hpp"
 
 namespace mien {
 namespace {

@@ -7,6 +7,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include "mien/gif_writer.hpp"
+#include "mien/file_io.hpp"
 #include "mien/image.hpp"
 
 namespace mien {
@@ -196,21 +197,6 @@ Result<std::vector<uint8_t>> encode_animation(std::span<const Image> frames, Ima
   }
   if (!out->close()) return Error{"encode: " + out->geterror()};
   return std::vector<uint8_t>(bytes.begin(), bytes.end());
-}
-
-Status write_file(const std::filesystem::path& path, std::span<const uint8_t> bytes) {
-  // Write beside the target, then rename: a reader never sees half a file.
-  const std::filesystem::path temporary = path.string() + ".partial";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) return Error{"cannot write " + path.string() + ": " + std::strerror(errno)};
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    if (!out) return Error{"cannot write " + path.string() + ": " + std::strerror(errno)};
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) return Error{"cannot write " + path.string() + ": " + ec.message()};
-  return Status::success();
 }
 
 Status write_image(const Image& image, const std::filesystem::path& path) {

@@ -12,7 +12,7 @@ namespace {
 // The context this thread made current last. OSMesa and EGL share Mesa's GL dispatch but each
 // remembers only its own current context and skips a make-current of the one it thinks is
 // current; so switching from one API's context to another's releases the old one through its
-// own API first.
+// own API first. Per thread because GL's own notion of "current" is per thread.
 thread_local Context* current_context = nullptr;
 
 void switch_away_from_current(Context* next) {

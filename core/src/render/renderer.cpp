@@ -495,28 +495,6 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
   return image;
 }
 
-std::optional<RenderMode> parse_render_mode(std::string_view name) {
-  if (name == "wireframe") return RenderMode::wireframe;
-  if (name == "flat") return RenderMode::flat;
-  if (name == "smooth") return RenderMode::smooth;
-  if (name == "textured") return RenderMode::textured;
-  return std::nullopt;
-}
-
-std::string_view render_mode_name(RenderMode mode) {
-  switch (mode) {
-    case RenderMode::wireframe:
-      return "wireframe";
-    case RenderMode::flat:
-      return "flat";
-    case RenderMode::smooth:
-      return "smooth";
-    case RenderMode::textured:
-      return "textured";
-  }
-  return "smooth";
-}
-
 std::optional<ContextKind> parse_context_kind(std::string_view name) {
   if (name == "osmesa") return ContextKind::osmesa;
   if (name == "egl") return ContextKind::egl;
@@ -527,12 +505,6 @@ std::string_view context_kind_name(ContextKind kind) {
   return kind == ContextKind::egl ? "egl" : "osmesa";
 }
 
-Scene default_scene(const FaceModel& model) {
-  Scene scene;
-  scene.diffuse = model.skin_color;
-  return scene;
-}
-
 Status validate_image_size(int width, int height) {
   for (auto [name, value] : {std::pair{"width", width}, std::pair{"height", height}})
     if (value < kMinImageSize || value > kMaxImageSize)
@@ -541,26 +513,5 @@ Status validate_image_size(int width, int height) {
   return Status::success();
 }
 
-Status validate_scene(const Scene& scene) {
-  auto check_color = [](const char* name, glm::vec3 c) -> Status {
-    for (int i = 0; i < 3; ++i)
-      if (!std::isfinite(c[i]) || c[i] < 0.0f || c[i] > 1.0f)
-        return Error{std::string(name) + ": component " + format_number(c[i]) + " is outside its range 0..1"};
-    return Status::success();
-  };
-  if (Status s = check_color("light.color", scene.light.color); !s.ok()) return s;
-  if (Status s = check_color("diffuse", scene.diffuse); !s.ok()) return s;
-  if (Status s = check_color("specular", scene.specular); !s.ok()) return s;
-  if (Status s = check_color("background", scene.background); !s.ok()) return s;
-  for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(scene.light.position[i]) || std::abs(scene.light.position[i]) > 1000.0f)
-      return Error{"light.position: component " + format_number(scene.light.position[i]) +
-                   " is outside its range -1000..1000"};
-  if (!std::isfinite(scene.light.ambient) || scene.light.ambient < 0.0f || scene.light.ambient > 1.0f)
-    return Error{"light.ambient: value " + format_number(scene.light.ambient) + " is outside its range 0..1"};
-  if (!std::isfinite(scene.shininess) || scene.shininess < 1.0f || scene.shininess > 256.0f)
-    return Error{"shininess: value " + format_number(scene.shininess) + " is outside its range 1..256"};
-  return Status::success();
-}
 
 }  // namespace mien

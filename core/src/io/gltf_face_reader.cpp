@@ -1,0 +1,353 @@
+// The glTF 2.0 face reader: a FaceModel from a .gltf/.glb file (tinygltf), with the parameter
+// rig from the asset's `extras` (docs/model.md).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include <tiny_gltf.h>
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "io/gltf_value.hpp"
+#include "mien/face_model.hpp"
+
+namespace mien {
+namespace {
+
+using nlohmann::json;
+
+Error load_error(const std::filesystem::path& file, const std::string& what) {
+  return Error{"face asset " + file.string() + ": " + what};
+}
+
+// Reads accessor `index` as `components` floats per element, converting integer types and
+// applying sparse substitution (glTF §3.6.2.3). Morph targets written sparse have no bufferView.
+Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, int components) {
+  if (index < 0 || index >= int(gltf.accessors.size())) return Error{"accessor index out of range"};
+  const tinygltf::Accessor& accessor = gltf.accessors[size_t(index)];
+  if (tinygltf::GetNumComponentsInType(uint32_t(accessor.type)) != components)
+    return Error{"accessor " + std::to_string(index) + " has the wrong element type"};
+  std::vector<float> out(accessor.count * size_t(components), 0.0f);
+
+  auto read_element = [&](const unsigned char* src, float* dst, int component_type, bool normalized) {
+    for (int c = 0; c < components; ++c) {
+      switch (component_type) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT:
+          std::memcpy(&dst[c], src + 4 * c, 4);
+          break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+          dst[c] = float(src[c]) / (normalized ? 255.0f : 1.0f);
+          break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+          uint16_t v;
+          std::memcpy(&v, src + 2 * c, 2);
+          dst[c] = float(v) / (normalized ? 65535.0f : 1.0f);
+          break;
+        }
+        default:
+          dst[c] = 0.0f;
+      }
+    }
+  };
+  const int component_size = tinygltf::GetComponentSizeInBytes(uint32_t(accessor.componentType));
+  if (component_size <= 0) return Error{"accessor " + std::to_string(index) + " has a bad component type"};
+
+  if (accessor.bufferView >= 0) {
+    const tinygltf::BufferView& view = gltf.bufferViews[size_t(accessor.bufferView)];
+    const tinygltf::Buffer& buffer = gltf.buffers[size_t(view.buffer)];
+    const size_t stride = view.byteStride ? view.byteStride : size_t(component_size * components);
+    const size_t begin = view.byteOffset + accessor.byteOffset;
+    if (accessor.count > 0 &&
+        begin + stride * (accessor.count - 1) + size_t(component_size * components) > buffer.data.size())
+      return Error{"accessor " + std::to_string(index) + " reads past its buffer"};
+    for (size_t i = 0; i < accessor.count; ++i)
+      read_element(buffer.data.data() + begin + i * stride, &out[i * size_t(components)], accessor.componentType,
+                   accessor.normalized);
+  }
+  if (accessor.sparse.isSparse) {
+    const auto& sparse = accessor.sparse;
+    const tinygltf::BufferView& index_view = gltf.bufferViews[size_t(sparse.indices.bufferView)];
+    const tinygltf::BufferView& value_view = gltf.bufferViews[size_t(sparse.values.bufferView)];
+    const auto& index_data = gltf.buffers[size_t(index_view.buffer)].data;
+    const auto& value_data = gltf.buffers[size_t(value_view.buffer)].data;
+    const int index_size = tinygltf::GetComponentSizeInBytes(uint32_t(sparse.indices.componentType));
+    const size_t index_begin = index_view.byteOffset + size_t(sparse.indices.byteOffset);
+    const size_t value_begin = value_view.byteOffset + size_t(sparse.values.byteOffset);
+    const size_t element_size = size_t(component_size * components);
+    if (index_begin + size_t(sparse.count) * size_t(index_size) > index_data.size() ||
+        value_begin + size_t(sparse.count) * element_size > value_data.size())
+      return Error{"sparse accessor " + std::to_string(index) + " reads past its buffer"};
+    for (int i = 0; i < sparse.count; ++i) {
+      uint32_t target = 0;
+      const unsigned char* src = index_data.data() + index_begin + size_t(i) * size_t(index_size);
+      if (index_size == 1)
+        target = *src;
+      else if (index_size == 2) {
+        uint16_t v;
+        std::memcpy(&v, src, 2);
+        target = v;
+      } else
+        std::memcpy(&target, src, 4);
+      if (target >= accessor.count)
+        return Error{"sparse accessor " + std::to_string(index) + " has an index out of range"};
+      read_element(value_data.data() + value_begin + size_t(i) * element_size, &out[target * size_t(components)],
+                   accessor.componentType, accessor.normalized);
+    }
+  }
+  return out;
+}
+
+Result<std::vector<uint32_t>> read_indices(const tinygltf::Model& gltf, int index) {
+  if (index < 0 || index >= int(gltf.accessors.size())) return Error{"index accessor out of range"};
+  const tinygltf::Accessor& accessor = gltf.accessors[size_t(index)];
+  const tinygltf::BufferView& view = gltf.bufferViews[size_t(accessor.bufferView)];
+  const auto& data = gltf.buffers[size_t(view.buffer)].data;
+  const int size = tinygltf::GetComponentSizeInBytes(uint32_t(accessor.componentType));
+  const size_t begin = view.byteOffset + accessor.byteOffset;
+  if (begin + accessor.count * size_t(size) > data.size()) return Error{"index accessor reads past its buffer"};
+  std::vector<uint32_t> out(accessor.count);
+  for (size_t i = 0; i < accessor.count; ++i) {
+    const unsigned char* src = data.data() + begin + i * size_t(size);
+    if (size == 1)
+      out[i] = *src;
+    else if (size == 2) {
+      uint16_t v;
+      std::memcpy(&v, src, 2);
+      out[i] = v;
+    } else
+      std::memcpy(&out[i], src, 4);
+  }
+  return out;
+}
+
+glm::vec3 vec3_from(const std::vector<double>& v, glm::vec3 fallback) {
+  return v.size() == 3 ? glm::vec3(float(v[0]), float(v[1]), float(v[2])) : fallback;
+}
+
+// Reads the parameter table in the asset's extras (see docs/model.md for its form).
+Status read_rig(const json& rig, FaceModel& model, const std::map<std::string, int>& target_index) {
+  if (!rig.is_object() || rig.value("format", "") != "mien-rig" || rig.value("version", 0) != 1)
+    return Error{"extras.mien is not a version 1 'mien-rig' table"};
+  for (const json& p : rig.at("parameters")) {
+    Parameter parameter;
+    parameter.name = p.at("name").get<std::string>();
+    parameter.label = p.value("label", parameter.name);
+    parameter.group = p.value("group", "other");
+    parameter.unit = p.value("unit", "");
+    parameter.description = p.value("description", "");
+    parameter.min = p.at("min").get<double>();
+    parameter.max = p.at("max").get<double>();
+    parameter.default_value = p.at("default").get<double>();
+    if (!(parameter.min < parameter.max) || parameter.default_value < parameter.min ||
+        parameter.default_value > parameter.max)
+      return Error{"parameter '" + parameter.name + "' has an empty range or a default outside it"};
+    if (model.find_parameter(parameter.name) >= 0) return Error{"parameter '" + parameter.name + "' is listed twice"};
+    for (const json& m : p.value("morphs", json::array())) {
+      MorphDriver driver;
+      const std::string target = m.at("target").get<std::string>();
+      const auto found = target_index.find(target);
+      if (found == target_index.end())
+        return Error{"parameter '" + parameter.name + "' drives unknown morph target '" + target + "'"};
+      driver.target = found->second;
+      for (const json& key : m.at("keys")) driver.keys.emplace_back(key.at(0).get<double>(), key.at(1).get<double>());
+      if (driver.keys.empty()) return Error{"parameter '" + parameter.name + "' has a morph driver without keys"};
+      parameter.morphs.push_back(std::move(driver));
+    }
+    for (const json& r : p.value("rotations", json::array())) {
+      RotationDriver driver;
+      const std::string joint = r.at("joint").get<std::string>();
+      driver.joint = model.find_joint(joint);
+      if (driver.joint < 0) return Error{"parameter '" + parameter.name + "' turns unknown joint '" + joint + "'"};
+      const auto axis = r.at("axis").get<std::vector<double>>();
+      driver.axis = glm::normalize(vec3_from(axis, glm::vec3(1, 0, 0)));
+      driver.degrees_per_unit = r.at("degrees_per_unit").get<double>();
+      parameter.rotations.push_back(driver);
+    }
+    model.parameters.push_back(std::move(parameter));
+  }
+  return Status::success();
+}
+
+}  // namespace
+
+Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::path& gltf_file) {
+  tinygltf::TinyGLTF loader;
+  // Textures are read by the renderer through OpenImageIO, not here.
+  loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
+                           void*) { return true; },
+                        nullptr);
+  tinygltf::Model gltf;
+  std::string error_text, warning_text;
+  if (!std::filesystem::exists(gltf_file)) return load_error(gltf_file, "file not found");
+  if (!loader.LoadASCIIFromFile(&gltf, &error_text, &warning_text, gltf_file.string()))
+    return load_error(gltf_file, error_text.empty() ? "not a readable glTF file" : error_text);
+  if (gltf.meshes.size() != 1) return load_error(gltf_file, "expected exactly one mesh");
+  if (gltf.skins.size() != 1) return load_error(gltf_file, "expected exactly one skin");
+
+  auto model = std::make_shared<FaceModel>();
+  model->name = gltf.meshes[0].name;
+  const std::filesystem::path base_dir = gltf_file.parent_path();
+
+  // Joints: node translations accumulate to model-space pivots (the asset uses translations only).
+  const tinygltf::Skin& skin = gltf.skins[0];
+  if (int(skin.joints.size()) > kMaxJoints) return load_error(gltf_file, "more joints than supported");
+  std::map<int, int> node_parent;
+  for (size_t n = 0; n < gltf.nodes.size(); ++n)
+    for (int child : gltf.nodes[n].children) node_parent[child] = int(n);
+  for (int node_index : skin.joints) {
+    Joint joint;
+    const tinygltf::Node& node = gltf.nodes[size_t(node_index)];
+    joint.name = node.name;
+    for (int n = node_index; n >= 0;) {
+      joint.pivot += vec3_from(gltf.nodes[size_t(n)].translation, glm::vec3(0.0f));
+      const auto up = node_parent.find(n);
+      n = up == node_parent.end() ? -1 : up->second;
+    }
+    const auto up = node_parent.find(node_index);
+    if (up != node_parent.end()) {
+      for (size_t j = 0; j < skin.joints.size(); ++j)
+        if (skin.joints[j] == up->second) joint.parent = int(j);
+      if (joint.parent < 0 || joint.parent >= int(model->joints.size()))
+        return load_error(gltf_file, "joint '" + joint.name + "' must follow its parent");
+    }
+    model->joints.push_back(joint);
+  }
+
+  const tinygltf::Mesh& mesh = gltf.meshes[0];
+  std::vector<std::string> target_names;
+  if (mesh.extras.Has("targetNames")) {
+    const json names = io::to_json(mesh.extras.Get("targetNames"));
+    for (const auto& name : names) target_names.push_back(name.get<std::string>());
+  }
+  const size_t target_count = mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size();
+  if (target_names.size() != target_count)
+    return load_error(gltf_file, "mesh.extras.targetNames must name every morph target");
+  model->targets.resize(target_count);
+  std::map<std::string, int> target_index;
+  for (size_t t = 0; t < target_count; ++t) {
+    model->targets[t].name = target_names[t];
+    target_index[target_names[t]] = int(t);
+  }
+
+  for (const tinygltf::Primitive& primitive : mesh.primitives) {
+    Surface surface;
+    surface.first_vertex = uint32_t(model->rest_positions.size());
+    surface.first_index = uint32_t(model->indices.size());
+    if (primitive.material >= 0) {
+      const tinygltf::Material& material = gltf.materials[size_t(primitive.material)];
+      surface.name = material.name;
+      surface.material.name = material.name;
+      surface.material.double_sided = material.doubleSided;
+      const auto& factor = material.pbrMetallicRoughness.baseColorFactor;
+      surface.material.base_color = glm::vec3(float(factor[0]), float(factor[1]), float(factor[2]));
+      const int texture = material.pbrMetallicRoughness.baseColorTexture.index;
+      if (texture >= 0) {
+        const int source = gltf.textures[size_t(texture)].source;
+        surface.material.texture = base_dir / gltf.images[size_t(source)].uri;
+      }
+      if (material.extras.Has("mien")) {
+        const json extra = io::to_json(material.extras.Get("mien"));
+        surface.material.skin_tinted = extra.value("skin_tinted", false);
+        surface.material.specular_scale = extra.value("specular", 1.0f);
+        // A textured material's factor is white (the texture holds the colour); the colour that
+        // untextured modes show is kept here.
+        if (extra.contains("color")) {
+          const auto c = extra["color"].get<std::vector<double>>();
+          surface.material.base_color = vec3_from(c, surface.material.base_color);
+        }
+      }
+    }
+    auto attribute = [&](const char* name) {
+      const auto found = primitive.attributes.find(name);
+      return found == primitive.attributes.end() ? -1 : found->second;
+    };
+    auto positions = read_floats(gltf, attribute("POSITION"), 3);
+    auto uvs = read_floats(gltf, attribute("TEXCOORD_0"), 2);
+    auto joints = read_floats(gltf, attribute("JOINTS_0"), 4);
+    auto weights = read_floats(gltf, attribute("WEIGHTS_0"), 4);
+    auto indices = read_indices(gltf, primitive.indices);
+    for (const auto* part : {&positions, &uvs, &joints, &weights})
+      if (!part->ok()) return load_error(gltf_file, surface.name + ": " + part->error().message);
+    if (!indices.ok()) return load_error(gltf_file, surface.name + ": " + indices.error().message);
+    const size_t count = positions->size() / 3;
+    if (uvs->size() / 2 != count || joints->size() / 4 != count || weights->size() / 4 != count)
+      return load_error(gltf_file, surface.name + ": attribute counts differ");
+    surface.vertex_count = uint32_t(count);
+    for (size_t i = 0; i < count; ++i) {
+      model->rest_positions.emplace_back((*positions)[3 * i], (*positions)[3 * i + 1], (*positions)[3 * i + 2]);
+      model->uvs.emplace_back((*uvs)[2 * i], (*uvs)[2 * i + 1]);
+      glm::u8vec4 joint_index;
+      for (int k = 0; k < 4; ++k) {
+        const float j = (*joints)[4 * i + size_t(k)];
+        if (j < 0 || j >= float(model->joints.size()))
+          return load_error(gltf_file, surface.name + ": joint index out of range");
+        joint_index[k] = uint8_t(j);
+      }
+      model->joint_indices.push_back(joint_index);
+      model->joint_weights.emplace_back((*weights)[4 * i], (*weights)[4 * i + 1], (*weights)[4 * i + 2],
+                                        (*weights)[4 * i + 3]);
+    }
+    // _WELD holds each vertex's point number, shared by the copies of one point across
+    // surfaces and UV splits (an application-specific attribute, glTF §3.7.2.1).
+    const int weld_accessor = attribute("_WELD");
+    if (weld_accessor >= 0) {
+      auto weld = read_floats(gltf, weld_accessor, 1);
+      if (!weld.ok() || weld->size() != count) return load_error(gltf_file, surface.name + ": bad _WELD attribute");
+      model->normal_group.resize(surface.first_vertex);  // filled below via point numbers
+      static_assert(sizeof(float) == 4);
+      for (float point : *weld) model->normal_group.push_back(uint32_t(point));
+    }
+    for (uint32_t index : *indices) {
+      if (index >= count) return load_error(gltf_file, surface.name + ": index out of range");
+      model->indices.push_back(surface.first_vertex + index);
+    }
+    surface.index_count = uint32_t(indices->size());
+    if (primitive.targets.size() != target_count)
+      return load_error(gltf_file, surface.name + ": every primitive needs every morph target");
+    for (size_t t = 0; t < target_count; ++t) {
+      const auto found = primitive.targets[t].find("POSITION");
+      if (found == primitive.targets[t].end()) continue;
+      auto deltas = read_floats(gltf, found->second, 3);
+      if (!deltas.ok() || deltas->size() != count * 3)
+        return load_error(gltf_file, surface.name + ": bad morph target " + target_names[t] +
+                                         (deltas.ok() ? std::string(": wrong count") : ": " + deltas.error().message));
+      for (size_t i = 0; i < count; ++i) {
+        const glm::vec3 d((*deltas)[3 * i], (*deltas)[3 * i + 1], (*deltas)[3 * i + 2]);
+        if (d != glm::vec3(0.0f)) {
+          model->targets[t].vertices.push_back(surface.first_vertex + uint32_t(i));
+          model->targets[t].deltas.push_back(d);
+        }
+      }
+    }
+    model->surfaces.push_back(std::move(surface));
+  }
+  if (model->rest_positions.empty()) return load_error(gltf_file, "the mesh has no vertices");
+
+  // Point numbers → normal groups named by their first vertex.
+  if (model->normal_group.size() == model->rest_positions.size()) {
+    std::map<uint32_t, uint32_t> first_of_point;
+    for (uint32_t v = 0; v < model->normal_group.size(); ++v) {
+      const auto [it, inserted] = first_of_point.emplace(model->normal_group[v], v);
+      model->normal_group[v] = it->second;
+    }
+  } else {
+    model->normal_group.clear();
+  }
+
+  if (!gltf.extras.Has("mien")) return load_error(gltf_file, "extras.mien (the parameter table) is missing");
+  try {
+    const json rig = io::to_json(gltf.extras.Get("mien"));
+    if (Status status = read_rig(rig, *model, target_index); !status.ok())
+      return load_error(gltf_file, status.error().message);
+    const std::string skin_surface = rig.value("skin_surface", "skin");
+    const int skin_index = model->find_surface(skin_surface);
+    if (skin_index >= 0) model->skin_color = model->surfaces[size_t(skin_index)].material.base_color;
+  } catch (const json::exception& e) {
+    return load_error(gltf_file, std::string("bad parameter table: ") + e.what());
+  }
+  model->finalize();
+  return std::shared_ptr<const FaceModel>(std::move(model));
+}
+
+}  // namespace mien
