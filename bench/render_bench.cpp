@@ -2,6 +2,7 @@
 // triangles into the same kind of target (4× MSAA, resolve, glReadPixels) with a trivial
 // shader and one draw call. Target: Mien's frame ≤ 1.5× the bare one. Also: encode time per
 // image format, and OpenImageIO's default PNG settings against ours.
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <vector>
@@ -185,6 +186,28 @@ void BM_Encode(benchmark::State& state) {
   state.counters["bytes"] = double(bytes);
 }
 
+// What GET …/frame.png?width=512&height=512 does for a new session, in process: deform the
+// neutral face, render it in the default scene, encode the PNG. bench/http/frames.mjs compares
+// the same frame over fresh HTTP connections with this.
+void BM_SessionFramePng512(benchmark::State& state) {
+  const auto model = bench::default_model();
+  auto renderer = Renderer::create(model);
+  if (!renderer.ok()) throw std::runtime_error(renderer.error().message);
+  const ParameterValues neutral = default_parameters(*model);
+  const Scene scene = default_scene(*model);
+  std::vector<double> ms;  // per frame, for the percentiles HTTP latencies compare with
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto image = (*renderer)->render_parameters(neutral, scene, kSize, kSize);
+    auto png = encode_image(*image, ImageFormat::png);
+    benchmark::DoNotOptimize(png);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  state.counters["p50_ms"] = ms[ms.size() / 2];
+  state.counters["p95_ms"] = ms[std::min(ms.size() - 1, ms.size() * 95 / 100)];
+}
+
 // PNG with OpenImageIO's defaults, for comparison with kPngCompressionLevel and no filter.
 void BM_EncodePngOiioDefaults(benchmark::State& state) {
   const Image image = frame();
@@ -211,4 +234,5 @@ BENCHMARK(BM_BareGlCulled)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_RenderRatioInterleaved)->Unit(benchmark::kMillisecond)->MinTime(4.0)->UseRealTime();
 BENCHMARK(BM_Encode)->DenseRange(int(ImageFormat::png), int(ImageFormat::tiff))->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodePngOiioDefaults)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SessionFramePng512)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK_MAIN();

@@ -2,6 +2,7 @@
 add_library(mien_server STATIC
   http/http_types.cpp
   http/http_server.cpp
+  http/connection_threads.cpp
   http/api.cpp
   http/route_table.cpp
   http/schemas.cpp

@@ -28,6 +28,9 @@ struct ServeOptions {
   // One per open connection: an editor tab holds one for its event stream and a few kept-alive
   // ones (Chromium opens up to six per host), so a handful would starve with two tabs.
   int threads = 64;
+  // Each open connection has a thread; more start while all are busy, up to this many, so
+  // clients that connect and then stall (or hold event streams) cannot starve the rest.
+  int max_connections = 1024;
   int render_workers = 2;
   std::string api_key;
   std::string cors_origin;
@@ -57,6 +60,10 @@ int run_serve(const ServeOptions& o) {
         kExitUsage);
   if (o.threads < 1 || o.threads > 256)
     return fail("serve: --threads: value " + std::to_string(o.threads) + " is outside its range 1..256", kExitUsage);
+  if (o.max_connections < o.threads || o.max_connections > 16384)
+    return fail("serve: --max-connections: value " + std::to_string(o.max_connections) + " is outside its range " +
+                    std::to_string(o.threads) + "..16384 (at least --threads)",
+                kExitUsage);
   auto loaded = load_default_model();
   if (!loaded.ok()) return fail(loaded.error().message);
   auto store = sessions::SessionStore::open(o.data);
@@ -82,10 +89,12 @@ int run_serve(const ServeOptions& o) {
     return renders.render(values, scene, width, height);
   };
   http::Metrics metrics;
+  const http::HttpServer* listening = nullptr;  // set once the server exists
   context.metrics = [&] {
     return metrics.text({{"mien_sessions", double(service.count())},
                          {"mien_render_queue_depth", double(renders.depth())},
-                         {"mien_renderers", double(renders.renderers())}});
+                         {"mien_renderers", double(renders.renderers())},
+                         {"mien_http_threads", listening ? double(listening->connection_threads()) : 0.0}});
   };
   const http::RouteList routes = http::api_routes(context);
   http::install_routes(router, routes);
@@ -114,8 +123,9 @@ int run_serve(const ServeOptions& o) {
                                     : std::filesystem::is_directory(data_dir / "web")
                                         ? data_dir / "web"
                                         : data_dir.parent_path().parent_path() / "web";
-  http::HttpServer server(router, http::ServerLimits{.threads = o.threads, .cors_origin = o.cors_origin}, web, true,
+  http::HttpServer server(router, http::ServerLimits{.threads = o.threads, .max_connections = o.max_connections, .cors_origin = o.cors_origin}, web, true,
                           &metrics);
+  listening = &server;
   auto stop_expiry = [&] {
     {
       std::lock_guard lock(expiry_mutex);
@@ -159,7 +169,11 @@ Command add_serve_command(CLI::App& app) {
   c->add_option("--port", o->port, "Port (0: any free port)")->envname("MIEN_PORT")->capture_default_str();
   c->add_option("--data", o->data, "Directory for the session database")->envname("MIEN_DATA")->capture_default_str();
   c->add_option("--web", o->web, "Directory of the editor's static files")->envname("MIEN_WEB");
-  c->add_option("--threads", o->threads, "HTTP worker threads")->envname("MIEN_THREADS")->capture_default_str();
+  c->add_option("--threads", o->threads, "HTTP threads kept ready")->envname("MIEN_THREADS")->capture_default_str();
+  c->add_option("--max-connections", o->max_connections,
+                "Connections served at once (more threads start while all are busy)")
+      ->envname("MIEN_MAX_CONNECTIONS")
+      ->capture_default_str();
   c->add_option("--render-workers", o->render_workers, "Renders at once (more wait; a full queue answers 503)")
       ->envname("MIEN_RENDER_WORKERS")
       ->capture_default_str();

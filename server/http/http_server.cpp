@@ -1,12 +1,15 @@
 #include "http/http_server.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include <httplib.h>
+#include <sys/socket.h>
 
+#include "http/connection_threads.hpp"
 #include "http/problem.hpp"
 
 namespace mien::http {
@@ -19,10 +22,16 @@ struct HttpServer::Impl {
   bool log_requests;
 
   Metrics* metrics = nullptr;
+  std::atomic<ConnectionThreads*> threads = nullptr;  // httplib owns it while listening
+  int listening_socket = -1;
   Impl(const Router& r, ServerLimits l, bool log) : router(r), limits(l), log_requests(log) {}
 };
 
 namespace {
+
+// Connections the kernel completes and queues before the server accepts them (the kernel caps
+// it at net.core.somaxconn, 4096 on Debian 12).
+constexpr int kListenBacklog = 1024;
 
 // The request this thread is serving, from pre-routing to the logger: httplib runs all three
 // for one request on one thread, and gives no per-request slot to carry these in.
@@ -62,8 +71,11 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     : impl_(std::make_unique<Impl>(router, limits, log_requests)) {
   impl_->metrics = metrics;
   httplib::Server& s = impl_->server;
-  const int threads = limits.threads;
-  s.new_task_queue = [threads] { return new httplib::ThreadPool(size_t(threads)); };
+  s.new_task_queue = [this, limits] {
+    auto* threads = new ConnectionThreads(size_t(limits.threads), size_t(limits.max_connections));
+    impl_->threads = threads;
+    return threads;
+  };
   s.set_read_timeout(limits.read_timeout_seconds, 0);
   s.set_write_timeout(limits.write_timeout_seconds, 0);
   s.set_keep_alive_timeout(limits.keep_alive_seconds);
@@ -71,6 +83,13 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   // Small JSON answers would otherwise wait out Nagle's algorithm against the client's delayed
   // ACK (≈ 40 ms each on Linux): measured with bench/http/run.
   s.set_tcp_nodelay(true);
+  // httplib listens with a backlog of 5: a burst of connections (a script's parallel requests,
+  // clients that connect and stall) overflows it and each connection past it waits out a SYN
+  // retransmission (1 s). Keep the socket to listen on it again with a deeper queue in bind().
+  s.set_socket_options([this](int socket) {
+    httplib::default_socket_options(socket);
+    impl_->listening_socket = socket;
+  });
   if (!static_dir.empty() && std::filesystem::is_directory(static_dir)) s.set_mount_point("/", static_dir.string());
 
   const std::string cors = limits.cors_origin;
@@ -141,8 +160,12 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     write_back(problem(500, "Internal Server Error", "the server failed to handle this request"), out);
   });
   s.set_logger([this](const httplib::Request& in, const httplib::Response& out) {
+    // A connection that closed or timed out before a whole request line arrived: nothing to
+    // log (httplib reports it as a 400 of an empty request).
+    if (in.method.empty()) return;
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - in_flight.start).count();
+    in_flight = {};
     if (impl_->metrics) impl_->metrics->record(in.method, in_flight.route, out.status, ms / 1000.0);
     if (!impl_->log_requests) return;
     const nlohmann::json line = {{"method", in.method},
@@ -166,6 +189,11 @@ bool HttpServer::bind(const std::string& host, int port, std::string& error) {
     error = "cannot listen on " + host + ":" + std::to_string(port);
     return false;
   }
+  if (impl_->listening_socket >= 0 && ::listen(impl_->listening_socket, kListenBacklog) != 0) {
+    error = "cannot listen on " + host + ":" + std::to_string(port) + " with a backlog of " +
+            std::to_string(kListenBacklog);
+    return false;
+  }
   return true;
 }
 
@@ -177,6 +205,11 @@ void HttpServer::run() {
 }
 void HttpServer::stop() {
   impl_->server.stop();
+}
+
+size_t HttpServer::connection_threads() const {
+  ConnectionThreads* threads = impl_->threads;
+  return threads ? threads->threads() : 0;
 }
 
 }  // namespace mien::http

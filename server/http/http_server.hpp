@@ -19,7 +19,8 @@ struct ServerLimits {
   // Header limits of our own (httplib's: one line ≤ 8 KiB): more gets 431 before any body is read.
   size_t max_headers = 64;
   size_t max_header_bytes = 16 << 10;
-  int threads = 8;
+  int threads = 8;           // connection threads kept ready
+  int max_connections = 1024;  // connections served at once, each on a thread of its own while open
   std::string cors_origin;  // empty: no CORS headers
 };
 
@@ -34,6 +35,8 @@ class HttpServer {
   int port() const;
   void run();   // serves until stop()
   void stop();  // stops accepting; in-flight requests finish
+
+  size_t connection_threads() const;  // threads serving or ready to serve connections now
 
  private:
   struct Impl;

@@ -1,5 +1,8 @@
 // The real `mien serve` on a free loopback port, spoken to over HTTP.
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <atomic>
@@ -861,6 +864,35 @@ TEST_F(Api, RenderersAreOnlyThoseOfTheRenderWorkers) {
   const int renderers = std::stoi(metrics.substr(at + 16));
   EXPECT_GE(renderers, 1);
   EXPECT_LE(renderers, 2) << "more renderers than render workers";
+}
+
+// Clients that connect, send half a request line and then nothing hold a thread each until
+// their read timeout (10 s); the server starts more threads, so others are still answered.
+TEST_F(Api, StalledClientsDoNotStopOthersBeingAnswered) {
+  std::vector<int> stalled;
+  for (int i = 0; i < 200; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(uint16_t(server->port()));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+    ASSERT_EQ(::send(fd, "GET /api/v1/hea", 15, 0), 15);
+    stalled.push_back(fd);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // every one of them taken up
+  Client quick = server->client();
+  quick.set_read_timeout(3, 0);  // well under the stalled ones' 10 s
+  for (int i = 0; i < 20; ++i) {
+    auto health = quick.Get("/api/v1/health");
+    ASSERT_TRUE(health) << "no answer while 200 clients stall (request " << i << ")";
+    EXPECT_EQ(health->status, 200);
+  }
+  const std::string metrics = quick.Get("/metrics")->body;
+  const auto at = metrics.find("\nmien_http_threads ");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_GE(std::stoi(metrics.substr(at + 19)), 200) << "a thread per stalled connection";
+  for (int fd : stalled) ::close(fd);
 }
 
 TEST_F(Api, IdleSessionsExpire) {
