@@ -16,6 +16,8 @@ add_library(mien_core
   src/io/json_reader.cpp
   src/io/file_io.cpp
   src/io/gltf_face_reader.cpp
+  src/io/png_codec.cpp
+  src/io/oiio_loader.cpp
 )
 add_library(mien::core ALIAS mien_core)
 target_include_directories(mien_core
@@ -24,7 +26,17 @@ target_include_directories(mien_core
 target_compile_definitions(mien_core PRIVATE MIEN_SOURCE_DATA_DIR="${MIEN_SOURCE_DATA_DIR}")
 target_link_libraries(mien_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE TinyGLTF::TinyGLTF PkgConfig::OIIO GIF::GIF PkgConfig::OSMESA PkgConfig::EGL Threads::Threads)
+  PRIVATE TinyGLTF::TinyGLTF PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF PkgConfig::OSMESA PkgConfig::EGL
+          Threads::Threads ${CMAKE_DL_LIBS})
+
+# The formats that need OpenImageIO, as a plugin loaded on first use (src/io/oiio_codecs.hpp):
+# lib/mien/ beside bin/, in the build tree as when installed.
+add_library(mien_oiio MODULE src/io/oiio_plugin.cpp)
+target_include_directories(mien_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(mien_oiio PRIVATE PkgConfig::OIIO glm::glm)
+set_target_properties(mien_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/mien)
+add_dependencies(mien_core mien_oiio)
+install(TARGETS mien_oiio LIBRARY DESTINATION lib/mien COMPONENT runtime)
 
 # Internal headers (src/) for the asset tool, which shares the glTF helpers.
 add_library(mien_core_internal INTERFACE)

@@ -121,3 +121,6 @@ set_tests_properties(provided_path PROPERTIES LABELS tools)
 add_test(NAME api_typed_client
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/typed_client.mjs ${CMAKE_CURRENT_BINARY_DIR}/typed-client)
 set_tests_properties(api_typed_client PROPERTIES LABELS api ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
+
+# The fuzz harnesses' committed corpora, replayed (fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

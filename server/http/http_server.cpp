@@ -165,14 +165,16 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     if (in.method.empty()) return;
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - in_flight.start).count();
+    const std::string route = std::move(in_flight.route);
     in_flight = {};
-    if (impl_->metrics) impl_->metrics->record(in.method, in_flight.route, out.status, ms / 1000.0);
+    if (impl_->metrics) impl_->metrics->record(in.method, route, out.status, ms / 1000.0);
     if (!impl_->log_requests) return;
     const nlohmann::json line = {{"method", in.method},
                                  {"path", in.path},
                                  {"status", out.status},
                                  {"duration_ms", std::round(ms * 1000.0) / 1000.0}};
-    std::printf("%s\n", line.dump().c_str());
+    // (The path is the client's bytes, not always UTF-8.)
+    std::printf("%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     std::fflush(stdout);
   });
 }

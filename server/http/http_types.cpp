@@ -19,7 +19,9 @@ std::optional<std::string> Request::query_value(const std::string& name) const {
 Response Response::json(int status, const nlohmann::json& body) {
   Response response;
   response.status = status;
-  response.body = body.dump();
+  // Messages quote what the client sent (a path segment, a query value), which need not be
+  // UTF-8: such bytes become U+FFFD instead of failing the answer.
+  response.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return response;
 }
 

@@ -116,6 +116,10 @@ struct FaceModel {
   glm::vec3 bounds_max{0.0f};
 
   static Result<std::shared_ptr<const FaceModel>> load(const std::filesystem::path& gltf_file);
+  // The same from the file's text; `gltf_file` names it in errors and its folder holds the
+  // buffers and textures the text refers to.
+  static Result<std::shared_ptr<const FaceModel>> parse(std::string_view gltf_text,
+                                                        const std::filesystem::path& gltf_file);
 
   size_t vertex_count() const { return rest_positions.size(); }
   size_t triangle_count() const { return indices.size() / 3; }

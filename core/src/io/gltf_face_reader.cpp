@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <map>
 
 #include <tiny_gltf.h>
@@ -15,6 +17,10 @@
 namespace mien {
 namespace {
 
+// Elements one accessor may hold: 16 times the default head's largest, far past any face, and
+// a bound on what a file can make the reader allocate before it checks the buffers.
+constexpr size_t kMaxAccessorElements = size_t(1) << 24;
+
 using nlohmann::json;
 
 Error load_error(const std::filesystem::path& file, const std::string& what) {
@@ -25,9 +31,12 @@ Error load_error(const std::filesystem::path& file, const std::string& what) {
 // applying sparse substitution (glTF §3.6.2.3). Morph targets written sparse have no bufferView.
 Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, int components) {
   if (index < 0 || index >= int(gltf.accessors.size())) return Error{"accessor index out of range"};
-  const tinygltf::Accessor& accessor = gltf.accessors[size_t(index)];
+  const tinygltf::Accessor& accessor = gltf.accessors.at(size_t(index));
   if (tinygltf::GetNumComponentsInType(uint32_t(accessor.type)) != components)
     return Error{"accessor " + std::to_string(index) + " has the wrong element type"};
+  if (accessor.count > kMaxAccessorElements)
+    return Error{"accessor " + std::to_string(index) + " has more than " + std::to_string(kMaxAccessorElements) +
+                 " elements"};
   std::vector<float> out(accessor.count * size_t(components), 0.0f);
 
   auto read_element = [&](const unsigned char* src, float* dst, int component_type, bool normalized) {
@@ -54,8 +63,8 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
   if (component_size <= 0) return Error{"accessor " + std::to_string(index) + " has a bad component type"};
 
   if (accessor.bufferView >= 0) {
-    const tinygltf::BufferView& view = gltf.bufferViews[size_t(accessor.bufferView)];
-    const tinygltf::Buffer& buffer = gltf.buffers[size_t(view.buffer)];
+    const tinygltf::BufferView& view = gltf.bufferViews.at(size_t(accessor.bufferView));
+    const tinygltf::Buffer& buffer = gltf.buffers.at(size_t(view.buffer));
     const size_t stride = view.byteStride ? view.byteStride : size_t(component_size * components);
     const size_t begin = view.byteOffset + accessor.byteOffset;
     if (accessor.count > 0 &&
@@ -67,11 +76,13 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
   }
   if (accessor.sparse.isSparse) {
     const auto& sparse = accessor.sparse;
-    const tinygltf::BufferView& index_view = gltf.bufferViews[size_t(sparse.indices.bufferView)];
-    const tinygltf::BufferView& value_view = gltf.bufferViews[size_t(sparse.values.bufferView)];
-    const auto& index_data = gltf.buffers[size_t(index_view.buffer)].data;
-    const auto& value_data = gltf.buffers[size_t(value_view.buffer)].data;
+    const tinygltf::BufferView& index_view = gltf.bufferViews.at(size_t(sparse.indices.bufferView));
+    const tinygltf::BufferView& value_view = gltf.bufferViews.at(size_t(sparse.values.bufferView));
+    const auto& index_data = gltf.buffers.at(size_t(index_view.buffer)).data;
+    const auto& value_data = gltf.buffers.at(size_t(value_view.buffer)).data;
     const int index_size = tinygltf::GetComponentSizeInBytes(uint32_t(sparse.indices.componentType));
+    if ((index_size != 1 && index_size != 2 && index_size != 4) || sparse.count < 0)
+      return Error{"sparse accessor " + std::to_string(index) + " has a bad index type or count"};
     const size_t index_begin = index_view.byteOffset + size_t(sparse.indices.byteOffset);
     const size_t value_begin = value_view.byteOffset + size_t(sparse.values.byteOffset);
     const size_t element_size = size_t(component_size * components);
@@ -100,10 +111,12 @@ Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, i
 
 Result<std::vector<uint32_t>> read_indices(const tinygltf::Model& gltf, int index) {
   if (index < 0 || index >= int(gltf.accessors.size())) return Error{"index accessor out of range"};
-  const tinygltf::Accessor& accessor = gltf.accessors[size_t(index)];
-  const tinygltf::BufferView& view = gltf.bufferViews[size_t(accessor.bufferView)];
-  const auto& data = gltf.buffers[size_t(view.buffer)].data;
+  const tinygltf::Accessor& accessor = gltf.accessors.at(size_t(index));
+  const tinygltf::BufferView& view = gltf.bufferViews.at(size_t(accessor.bufferView));
+  const auto& data = gltf.buffers.at(size_t(view.buffer)).data;
   const int size = tinygltf::GetComponentSizeInBytes(uint32_t(accessor.componentType));
+  if (size != 1 && size != 2 && size != 4) return Error{"index accessor has a bad component type"};
+  if (accessor.count > kMaxAccessorElements) return Error{"index accessor has too many elements"};
   const size_t begin = view.byteOffset + accessor.byteOffset;
   if (begin + accessor.count * size_t(size) > data.size()) return Error{"index accessor reads past its buffer"};
   std::vector<uint32_t> out(accessor.count);
@@ -169,38 +182,62 @@ Status read_rig(const json& rig, FaceModel& model, const std::map<std::string, i
   return Status::success();
 }
 
+Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf, const std::filesystem::path& gltf_file);
+
 }  // namespace
 
 Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::path& gltf_file) {
+  if (!std::filesystem::exists(gltf_file)) return load_error(gltf_file, "file not found");
+  std::ifstream in(gltf_file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) return load_error(gltf_file, "cannot read the file");
+  return parse(text, gltf_file);
+}
+
+Result<std::shared_ptr<const FaceModel>> FaceModel::parse(std::string_view gltf_text,
+                                                          const std::filesystem::path& gltf_file) {
   tinygltf::TinyGLTF loader;
-  // Textures are read by the renderer through OpenImageIO, not here.
+  // Textures are read by the renderer, not here.
   loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
                            void*) { return true; },
                         nullptr);
   tinygltf::Model gltf;
   std::string error_text, warning_text;
-  if (!std::filesystem::exists(gltf_file)) return load_error(gltf_file, "file not found");
-  if (!loader.LoadASCIIFromFile(&gltf, &error_text, &warning_text, gltf_file.string()))
+  if (!loader.LoadASCIIFromString(&gltf, &error_text, &warning_text, gltf_text.data(),
+                                  static_cast<unsigned int>(gltf_text.size()), gltf_file.parent_path().string()))
     return load_error(gltf_file, error_text.empty() ? "not a readable glTF file" : error_text);
+  // Every index the file holds is checked (.at() throws); whatever is wrong ends here as one
+  // message instead of a read out of bounds.
+  try {
+    return from_gltf(gltf, gltf_file);
+  } catch (const std::exception& e) {
+    return load_error(gltf_file, std::string("inconsistent glTF: ") + e.what());
+  }
+}
+
+namespace {
+
+Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf, const std::filesystem::path& gltf_file) {
   if (gltf.meshes.size() != 1) return load_error(gltf_file, "expected exactly one mesh");
   if (gltf.skins.size() != 1) return load_error(gltf_file, "expected exactly one skin");
 
   auto model = std::make_shared<FaceModel>();
-  model->name = gltf.meshes[0].name;
+  model->name = gltf.meshes.at(0).name;
   const std::filesystem::path base_dir = gltf_file.parent_path();
 
   // Joints: node translations accumulate to model-space pivots (the asset uses translations only).
-  const tinygltf::Skin& skin = gltf.skins[0];
+  const tinygltf::Skin& skin = gltf.skins.at(0);
   if (int(skin.joints.size()) > kMaxJoints) return load_error(gltf_file, "more joints than supported");
   std::map<int, int> node_parent;
   for (size_t n = 0; n < gltf.nodes.size(); ++n)
-    for (int child : gltf.nodes[n].children) node_parent[child] = int(n);
+    for (int child : gltf.nodes.at(n).children) node_parent[child] = int(n);
   for (int node_index : skin.joints) {
     Joint joint;
-    const tinygltf::Node& node = gltf.nodes[size_t(node_index)];
+    const tinygltf::Node& node = gltf.nodes.at(size_t(node_index));
     joint.name = node.name;
-    for (int n = node_index; n >= 0;) {
-      joint.pivot += vec3_from(gltf.nodes[size_t(n)].translation, glm::vec3(0.0f));
+    // Up the node tree to the root (a cycle, which glTF forbids, stops after every node).
+    for (int n = node_index, steps = 0; n >= 0 && steps <= int(gltf.nodes.size()); ++steps) {
+      joint.pivot += vec3_from(gltf.nodes.at(size_t(n)).translation, glm::vec3(0.0f));
       const auto up = node_parent.find(n);
       n = up == node_parent.end() ? -1 : up->second;
     }
@@ -214,7 +251,7 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::
     model->joints.push_back(joint);
   }
 
-  const tinygltf::Mesh& mesh = gltf.meshes[0];
+  const tinygltf::Mesh& mesh = gltf.meshes.at(0);
   std::vector<std::string> target_names;
   if (mesh.extras.Has("targetNames")) {
     const json names = io::to_json(mesh.extras.Get("targetNames"));
@@ -235,16 +272,16 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::
     surface.first_vertex = uint32_t(model->rest_positions.size());
     surface.first_index = uint32_t(model->indices.size());
     if (primitive.material >= 0) {
-      const tinygltf::Material& material = gltf.materials[size_t(primitive.material)];
+      const tinygltf::Material& material = gltf.materials.at(size_t(primitive.material));
       surface.name = material.name;
       surface.material.name = material.name;
       surface.material.double_sided = material.doubleSided;
       const auto& factor = material.pbrMetallicRoughness.baseColorFactor;
-      surface.material.base_color = glm::vec3(float(factor[0]), float(factor[1]), float(factor[2]));
+      surface.material.base_color = glm::vec3(float(factor.at(0)), float(factor.at(1)), float(factor.at(2)));
       const int texture = material.pbrMetallicRoughness.baseColorTexture.index;
       if (texture >= 0) {
-        const int source = gltf.textures[size_t(texture)].source;
-        surface.material.texture = base_dir / gltf.images[size_t(source)].uri;
+        const int source = gltf.textures.at(size_t(texture)).source;
+        surface.material.texture = base_dir / gltf.images.at(size_t(source)).uri;
       }
       if (material.extras.Has("mien")) {
         const json extra = io::to_json(material.extras.Get("mien"));
@@ -349,5 +386,7 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::load(const std::filesystem::
   model->finalize();
   return std::shared_ptr<const FaceModel>(std::move(model));
 }
+
+}  // namespace
 
 }  // namespace mien

@@ -3,12 +3,12 @@
 #include <cstring>
 #include <fstream>
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include "mien/gif_writer.hpp"
 #include "mien/file_io.hpp"
 #include "mien/image.hpp"
+
+#include "io/oiio_codecs.hpp"
+#include "io/png_codec.hpp"
 
 namespace mien {
 namespace {
@@ -17,11 +17,6 @@ std::string lower(std::string_view s) {
   std::string out(s);
   std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   return out;
-}
-
-// OpenImageIO picks its writer by file name; these names never touch the disk (ioproxy).
-std::string proxy_name(ImageFormat format) {
-  return "memory." + std::string(image_format_extension(format));
 }
 
 // The format of encoded bytes, from their magic numbers.
@@ -37,32 +32,6 @@ std::optional<ImageFormat> sniff(std::span<const uint8_t> b) {
   if (b.size() >= 12 && std::memcmp(b.data(), "RIFF", 4) == 0 && std::memcmp(b.data() + 8, "WEBP", 4) == 0)
     return ImageFormat::webp;
   return std::nullopt;
-}
-
-void configure(OIIO::ImageSpec& spec, ImageFormat format) {
-  switch (format) {
-    case ImageFormat::png:
-      spec.attribute("png:compressionLevel", kPngCompressionLevel);
-      spec.attribute("png:filter", 8);  // PNG_FILTER_NONE
-      break;
-    case ImageFormat::jpeg:
-      spec.attribute("Compression", "jpeg:" + std::to_string(kJpegQuality));
-      break;
-    case ImageFormat::webp:
-      spec.attribute("Compression", "webp:" + std::to_string(kWebpQuality));
-      break;
-    default:
-      break;
-  }
-}
-
-// Formats without alpha get the colour channels only.
-std::vector<uint8_t> channels_for(const Image& image, ImageFormat format, int& channels) {
-  channels = image_format_keeps_alpha(format) ? 4 : 3;
-  if (channels == 4) return image.rgba;
-  std::vector<uint8_t> rgb(size_t(image.width) * size_t(image.height) * 3);
-  for (size_t i = 0, j = 0; i < image.rgba.size(); i += 4, j += 3) std::memcpy(&rgb[j], &image.rgba[i], 3);
-  return rgb;
 }
 
 }  // namespace
@@ -162,41 +131,10 @@ Result<std::vector<uint8_t>> encode_animation(std::span<const Image> frames, Ima
     return writer.finish();
   }
 
-  std::vector<unsigned char> bytes;
-  OIIO::Filesystem::IOVecOutput proxy(bytes);
-  auto out = OIIO::ImageOutput::create(proxy_name(format), &proxy);
-  if (!out) return Error{"encode: OpenImageIO cannot write " + std::string(image_format_name(format))};
-  int channels = 4;
-  std::vector<uint8_t> first = channels_for(frames[0], format, channels);
-  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
-  if (channels == 4) {
-    spec.alpha_channel = 3;
-    spec.attribute("oiio:UnassociatedAlpha", 1);  // our pixels carry straight alpha
-  }
-  configure(spec, format);
-  if (frames.size() > 1) {
-    // FramesPerSecond is a rational; GIF stores delays in hundredths of a second.
-    const int numerator = int(std::lround(fps * 100.0));
-    spec.attribute("FramesPerSecond", OIIO::TypeRational, std::array<int, 2>{numerator, 100}.data());
-    spec.attribute("oiio:LoopCount", 0);  // loop forever
-    spec.attribute("gif:LoopCount", 0);
-  }
-  if (frames.size() == 1) {
-    if (!out->open(proxy_name(format), spec)) return Error{"encode: " + out->geterror()};
-    if (!out->write_image(OIIO::TypeDesc::UINT8, first.data())) return Error{"encode: " + out->geterror()};
-  } else {
-    if (!out->supports("multiimage")) return Error{"encode: this format cannot hold several frames"};
-    std::vector<OIIO::ImageSpec> specs(frames.size(), spec);
-    if (!out->open(proxy_name(format), int(specs.size()), specs.data())) return Error{"encode: " + out->geterror()};
-    for (size_t f = 0; f < frames.size(); ++f) {
-      if (f > 0 && !out->open(proxy_name(format), spec, OIIO::ImageOutput::AppendSubimage))
-        return Error{"encode: " + out->geterror()};
-      const std::vector<uint8_t> pixels = f == 0 ? first : channels_for(frames[f], format, channels);
-      if (!out->write_image(OIIO::TypeDesc::UINT8, pixels.data())) return Error{"encode: " + out->geterror()};
-    }
-  }
-  if (!out->close()) return Error{"encode: " + out->geterror()};
-  return std::vector<uint8_t>(bytes.begin(), bytes.end());
+  if (format == ImageFormat::png) return png::encode(frames[0]);
+  auto oiio = oiio_codecs();
+  if (!oiio.ok()) return Error{"encode: " + oiio.error().message};
+  return (*oiio)->encode(frames, format, fps);
 }
 
 Status write_image(const Image& image, const std::filesystem::path& path) {
@@ -210,42 +148,17 @@ Status write_image(const Image& image, const std::filesystem::path& path) {
 Result<std::vector<Image>> decode_frames(std::span<const uint8_t> bytes, size_t max_frames) {
   const auto format = sniff(bytes);
   if (!format) return Error{"decode: not a PNG, BMP, JPEG, GIF, TIFF or WebP image"};
-  OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
-  auto in = OIIO::ImageInput::create(proxy_name(*format), false, nullptr, &proxy);
-  if (!in) return Error{"decode: OpenImageIO cannot read " + std::string(image_format_name(*format))};
-  OIIO::ImageSpec opened, config;
-  OIIO::Filesystem::IOProxy* proxy_pointer = &proxy;
-  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_pointer);
-  config.attribute("oiio:UnassociatedAlpha", 1);  // keep straight alpha, do not premultiply
-  if (!in->open(proxy_name(*format), opened, config)) return Error{"decode: " + in->geterror()};
-  std::vector<Image> frames;
-  // Frames in order: OpenImageIO composes a GIF frame over the ones before it only when it has
-  // read them.
-  for (int subimage = 0; frames.size() < max_frames && in->seek_subimage(subimage, 0); ++subimage) {
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.width > 16384 || spec.height > 16384)
-      return Error{"decode: image size out of range"};
-    std::vector<uint8_t> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-    if (!in->read_image(subimage, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()))
-      return Error{"decode: " + in->geterror()};
-    Image image;
-    image.width = spec.width;
-    image.height = spec.height;
-    image.rgba.resize(size_t(spec.width) * size_t(spec.height) * 4);
-    const int n = spec.nchannels;
-    for (size_t p = 0; p < size_t(spec.width) * size_t(spec.height); ++p) {
-      const uint8_t* src = &pixels[p * size_t(n)];
-      uint8_t* dst = &image.rgba[p * 4];
-      dst[0] = src[0];
-      dst[1] = n >= 3 ? src[1] : src[0];
-      dst[2] = n >= 3 ? src[2] : src[0];
-      dst[3] = n == 4 ? src[3] : (n == 2 ? src[1] : 255);
-    }
-    frames.push_back(std::move(image));
+  if (max_frames == 0) return Error{"decode: no frames asked for"};
+  if (*format == ImageFormat::png) {
+    auto image = png::decode(bytes);
+    if (!image.ok()) return image.error();
+    std::vector<Image> frames;
+    frames.push_back(std::move(image).value());
+    return frames;
   }
-  in->close();
-  if (frames.empty()) return Error{"decode: no image in the file"};
-  return frames;
+  auto oiio = oiio_codecs();
+  if (!oiio.ok()) return Error{"decode: " + oiio.error().message};
+  return (*oiio)->decode(bytes, *format, max_frames);
 }
 
 Result<Image> decode_image(std::span<const uint8_t> bytes) {

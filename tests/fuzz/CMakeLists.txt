@@ -1,0 +1,23 @@
+# Fuzz harnesses for every parser of outside input (DESIGN.md: every loader gets one). In the
+# ordinary builds each is linked with replay_main.cpp and replays its committed corpus
+# (corpus/<harness>/) as a test; with MIEN_FUZZ (script/fuzz, clang) each is a libFuzzer
+# program under ASan and UBSan.
+set(MIEN_FUZZ_HARNESSES animation_json session_json gltf_model texture_image query_string http_request)
+
+add_library(mien_fuzz_support STATIC fuzz_support.cpp)
+target_include_directories(mien_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mien_fuzz_support PUBLIC mien_server PkgConfig::HTTPLIB)
+
+foreach(harness ${MIEN_FUZZ_HARNESSES})
+  if(MIEN_FUZZ)
+    add_executable(mien_fuzz_${harness} fuzz_${harness}.cpp)
+    target_link_options(mien_fuzz_${harness} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(mien_fuzz_${harness} PRIVATE mien_fuzz_support)
+  else()
+    add_executable(mien_fuzz_${harness}_replay fuzz_${harness}.cpp replay_main.cpp)
+    target_link_libraries(mien_fuzz_${harness}_replay PRIVATE mien_fuzz_support)
+    add_test(NAME fuzz_corpus_${harness}
+      COMMAND mien_fuzz_${harness}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${harness})
+    set_tests_properties(fuzz_corpus_${harness} PROPERTIES LABELS fuzz TIMEOUT 600)
+  endif()
+endforeach()

@@ -1,0 +1,98 @@
+#include "fuzz_support.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <thread>
+
+#include <unistd.h>
+
+#include "mien/expressions.hpp"
+#include "render/render_pool.hpp"
+#include "sessions/export_jobs.hpp"
+#include "sessions/session_service.hpp"
+#include "sessions/session_store.hpp"
+
+namespace mien::fuzz {
+
+std::shared_ptr<const FaceModel> shared_model() {
+  static const std::shared_ptr<const FaceModel> loaded = [] {
+    auto m = FaceModel::load(default_face_path());
+    if (!m.ok()) {
+      std::fprintf(stderr, "fuzz: %s\n", m.error().message.c_str());
+      std::abort();
+    }
+    return *m;
+  }();
+  return loaded;
+}
+
+const FaceModel& model() {
+  return *shared_model();
+}
+
+struct Service::Parts {
+  std::filesystem::path data;
+  ExpressionLibrary expressions;
+  std::unique_ptr<sessions::SessionService> sessions;
+  std::unique_ptr<server::RenderPool> renders;
+  std::unique_ptr<sessions::ExportJobs> jobs;
+  http::ApiContext context;
+  std::unique_ptr<http::HttpServer> http;
+  std::thread serving;
+};
+
+Service& service() {
+  static Service* made = [] {
+    auto* s = new Service;  // lives for the whole fuzzing process
+    s->parts = std::make_unique<Service::Parts>();
+    Service::Parts& p = *s->parts;
+    p.data = std::filesystem::temp_directory_path() / ("mien-fuzz-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(p.data);
+    auto store = sessions::SessionStore::open(p.data.string());
+    auto expressions = ExpressionLibrary::load(default_expressions_path(), model());
+    if (!store.ok() || !expressions.ok()) std::abort();
+    p.expressions = *expressions;
+    p.sessions = std::make_unique<sessions::SessionService>(shared_model(), std::move(store).value());
+    p.renders = std::make_unique<server::RenderPool>(shared_model(), 1, 4);
+    p.jobs = std::make_unique<sessions::ExportJobs>(
+        shared_model(), [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
+          return p.renders->render_when_free(v, scene, w, h);
+        });
+    p.context.model = shared_model();
+    p.context.expressions = &p.expressions;
+    p.context.sessions = p.sessions.get();
+    p.context.jobs = p.jobs.get();
+    p.context.render = [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
+      return p.renders->render(v, scene, w, h);
+    };
+    p.context.metrics = [] { return std::string(); };
+    const http::RouteList routes = http::api_routes(p.context);
+    http::install_routes(s->router, routes);
+    p.context.openapi = http::openapi_document(routes, http::api_schemas(model()));
+    sessions::Session initial;
+    initial.parameters = p.expressions.neutral().values;
+    initial.scene = default_scene(model());
+    auto created = p.sessions->create(initial);
+    if (!created.ok()) std::abort();
+    s->session_id = created->first.id;
+    s->token = created->second;
+    return s;
+  }();
+  return *made;
+}
+
+int Service::port() {
+  Parts& p = *parts;
+  if (!p.http) {
+    p.http = std::make_unique<http::HttpServer>(router, http::ServerLimits{.threads = 4, .cors_origin = ""}, std::filesystem::path(),
+                                                false);
+    std::string error;
+    if (!p.http->bind("127.0.0.1", 0, error)) std::abort();
+    p.serving = std::thread([&p] { p.http->run(); });
+    p.serving.detach();
+  }
+  return p.http->port();
+}
+
+}  // namespace mien::fuzz
