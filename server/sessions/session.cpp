@@ -109,9 +109,15 @@ Result<Session> state_from_json(const json& state, const FaceModel& model) {
   InputIssues issues;
   const JsonReader stored(state, issues);
   if (!stored.object("(a stored session)")) return Error{"stored state: " + issues_error(issues).message};
-  session.revision = state.value("revision", int64_t(1));
-  session.created_at = state.value("created_at", int64_t(0));
-  session.updated_at = state.value("updated_at", int64_t(0));
+  // Revisions count up from 1; times are unix seconds (int64 both, and never past 2^53 so that
+  // a JSON number holds them exactly).
+  constexpr int64_t kMaxStoredNumber = int64_t(1) << 53;
+  if (stored.has("revision"))
+    session.revision = stored["revision"].whole_number(1, kMaxStoredNumber).value_or(1);
+  if (stored.has("created_at"))
+    session.created_at = stored["created_at"].whole_number(0, kMaxStoredNumber).value_or(0);
+  if (stored.has("updated_at"))
+    session.updated_at = stored["updated_at"].whole_number(0, kMaxStoredNumber).value_or(0);
   if (stored.has("parameters"))
     session.parameters = patch_parameters(model, default_parameters(model), stored["parameters"]);
   else

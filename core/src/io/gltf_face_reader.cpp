@@ -317,7 +317,7 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf, 
       glm::u8vec4 joint_index;
       for (int k = 0; k < 4; ++k) {
         const float j = (*joints)[4 * i + size_t(k)];
-        if (j < 0 || j >= float(model->joints.size()))
+        if (!(j >= 0 && j < float(model->joints.size())))  // (NaN fails too)
           return load_error(gltf_file, surface.name + ": joint index out of range");
         joint_index[k] = uint8_t(j);
       }
@@ -333,7 +333,11 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf, 
       if (!weld.ok() || weld->size() != count) return load_error(gltf_file, surface.name + ": bad _WELD attribute");
       model->normal_group.resize(surface.first_vertex);  // filled below via point numbers
       static_assert(sizeof(float) == 4);
-      for (float point : *weld) model->normal_group.push_back(uint32_t(point));
+      for (float point : *weld) {
+        if (!(point >= 0.0f && point < 16777216.0f))  // whole numbers a float holds exactly
+          return load_error(gltf_file, surface.name + ": _WELD point number out of range");
+        model->normal_group.push_back(uint32_t(point));
+      }
     }
     for (uint32_t index : *indices) {
       if (index >= count) return load_error(gltf_file, surface.name + ": index out of range");

@@ -27,6 +27,9 @@ std::string proxy_name(ImageFormat format) {
   return "memory.png";
 }
 
+// Images larger than this on either side are refused (textures are at most 4096 pixels).
+constexpr int kMaxDecodedSide = 8192;
+
 // BMP and JPEG as the paper's tools read them: opaque (mien::image_format_keeps_alpha).
 bool keeps_alpha(ImageFormat format) {
   return format == ImageFormat::png || format == ImageFormat::webp || format == ImageFormat::tiff;
@@ -115,8 +118,9 @@ Result<std::vector<Image>> decode(std::span<const uint8_t> bytes, ImageFormat kn
   // read them.
   for (int subimage = 0; frames.size() < max_frames && in->seek_subimage(subimage, 0); ++subimage) {
     const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.width > 16384 || spec.height > 16384)
+    if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxDecodedSide || spec.height > kMaxDecodedSide)
       return Error{"decode: image size out of range"};
+    if (spec.nchannels < 1 || spec.nchannels > 4) return Error{"decode: not 1 to 4 channels"};
     std::vector<uint8_t> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
     if (!in->read_image(subimage, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data()))
       return Error{"decode: " + in->geterror()};
@@ -141,7 +145,25 @@ Result<std::vector<Image>> decode(std::span<const uint8_t> bytes, ImageFormat kn
 }
 
 
-const OiioCodecs kCodecs = {encode, decode};
+// OpenImageIO's readers can throw (a GIF with impossible dimensions, found by fuzzing: length_error
+// from its frame buffer); every way out of the plugin is a Result.
+Result<std::vector<uint8_t>> encode_guarded(std::span<const Image> frames, ImageFormat format, double fps) {
+  try {
+    return encode(frames, format, fps);
+  } catch (const std::exception& e) {
+    return Error{std::string("encode: ") + e.what()};
+  }
+}
+
+Result<std::vector<Image>> decode_guarded(std::span<const uint8_t> bytes, ImageFormat format, size_t max_frames) {
+  try {
+    return decode(bytes, format, max_frames);
+  } catch (const std::exception& e) {
+    return Error{std::string("decode: ") + e.what()};
+  }
+}
+
+const OiioCodecs kCodecs = {encode_guarded, decode_guarded};
 
 }  // namespace
 }  // namespace mien

@@ -14,8 +14,8 @@ namespace {
 // libdeflate's fastest level: on a 512×512 frame 1.7 ms and 85 kB, where zlib's level 3 through
 // libpng or OpenImageIO took 3.9–4.0 ms for 92 kB (measured on this project's frames).
 constexpr int kDeflateLevel = 1;
-// Decoded images larger than this on either side are refused (a texture is at most 4096²).
-constexpr uint32_t kMaxDecodedSide = 16384;
+// Decoded images larger than this on either side are refused (textures are at most 4096 pixels).
+constexpr uint32_t kMaxDecodedSide = 8192;
 
 void put32(std::vector<uint8_t>& out, uint32_t v) {
   for (int shift = 24; shift >= 0; shift -= 8) out.push_back(uint8_t(v >> shift));
