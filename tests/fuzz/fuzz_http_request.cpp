@@ -17,7 +17,7 @@ namespace {
 // Sends `bytes`, closes the sending side, and returns what the server answered.
 std::string exchange(int port, const uint8_t* bytes, size_t size) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  timeval timeout{2, 0};
+  timeval timeout{0, 500000};  // an event stream's first event comes at once
   ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
   sockaddr_in address{};
   address.sin_family = AF_INET;
@@ -44,8 +44,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   mien::fuzz::Service& service = mien::fuzz::service();
   // The session's id and token stand in for placeholders, so inputs can reach its routes.
   std::string bytes(reinterpret_cast<const char*>(data), size);
+  // ?after= of a mesh is a deliberate wait of up to 10 s: neutralised, as are the waits of
+  // no answer (each costs the receive timeout).
   for (const auto& [placeholder, value] : {std::pair{std::string("{id}"), service.session_id},
-                                           std::pair{std::string("{token}"), service.token}})
+                                           std::pair{std::string("{token}"), service.token},
+                                           std::pair{std::string("after="), std::string("later=")}})
     for (size_t at; (at = bytes.find(placeholder)) != std::string::npos;) bytes.replace(at, placeholder.size(), value);
   const std::string answer =
       exchange(service.port(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());

@@ -80,6 +80,28 @@ TEST(Image, AnimationsHoldEveryFrame) {
   EXPECT_EQ(encode_animation(mixed, ImageFormat::gif, 25).error().message, "encode: frames differ in size");
 }
 
+// PNGs other than our own RGBA (written by oiiotool: 8-bit grey, 16-bit RGB) decode to RGBA,
+// as the textures of a user's avatar may be any of them.
+TEST(Image, AnyKindOfPngDecodesToRgba) {
+  for (const char* name : {"checker-gray8.png", "checker-rgb16.png"}) {
+    auto image = read_image(test::source_dir() / "tests/data/png" / name);
+    ASSERT_TRUE(image.ok()) << name << ": " << image.error().message;
+    ASSERT_EQ(image->width, 16);
+    ASSERT_EQ(image->height, 16);
+    const uint8_t* a = image->pixel(0, 0);
+    const uint8_t* b = image->pixel(4, 0);  // the next square of the 4-pixel checker
+    EXPECT_EQ(a[0], a[1]) << name;
+    EXPECT_EQ(a[1], a[2]) << name;
+    EXPECT_EQ(a[3], 255) << name;
+    EXPECT_EQ(std::abs(int(a[0]) - int(b[0])), 255) << name;
+  }
+  // A PNG cut short is an error, not a partial image.
+  auto whole = encode_image(read_image(test::source_dir() / "core/data/eye.png").value(), ImageFormat::png);
+  ASSERT_TRUE(whole.ok());
+  const std::vector<uint8_t> cut(whole->begin(), whole->begin() + long(whole->size() / 2));
+  EXPECT_FALSE(decode_image(cut).ok());
+}
+
 TEST(Image, DecodingGarbageIsAnError) {
   const std::vector<uint8_t> garbage = {1, 2, 3, 4, 5};
   EXPECT_EQ(decode_image(garbage).error().message, "decode: not a PNG, BMP, JPEG, GIF, TIFF or WebP image");
