@@ -2,13 +2,13 @@
 // tests/api/typed-client/example.ts must type-check against them (tsc --strict), and the
 // compiled script must then work against the same real server.
 //   node typed_client.mjs WORK_DIR   (MIEN_BIN names the mien binary)
-import { execFileSync, spawn } from 'node:child_process';
-import { copyFileSync, mkdirSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { execFileSync } from 'node:child_process';
+import { copyFileSync, mkdirSync, rmSync, writeFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
 import assert from 'node:assert/strict';
 import openapiTS, { astToString } from 'openapi-typescript';
+import { startServer } from './server.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const work = process.argv[2];
@@ -17,19 +17,9 @@ assert.ok(work && mien, 'usage: MIEN_BIN=… node typed_client.mjs WORK_DIR');
 rmSync(work, { recursive: true, force: true });
 mkdirSync(work, { recursive: true });
 
-const data = mkdtempSync(join(tmpdir(), 'mien-typed-'));
-const server = spawn(mien, ['serve', '--port', '0', '--data', data], { stdio: ['ignore', 'ignore', 'pipe'] });
+const server = await startServer(mien);
 try {
-  const port = await new Promise((resolve, reject) => {
-    let log = '';
-    server.stderr.on('data', (chunk) => {
-      log += chunk;
-      const m = /listening on http:\/\/127\.0\.0\.1:(\d+)/.exec(log);
-      if (m) resolve(Number(m[1]));
-    });
-    server.on('exit', (code) => reject(new Error(`mien serve exited with ${code}: ${log}`)));
-  });
-  const base = `http://127.0.0.1:${port}`;
+  const base = server.base;
   const document = await (await fetch(`${base}/api/v1/openapi.json`)).json();
   writeFileSync(join(work, 'mien-api.d.ts'), astToString(await openapiTS(document)));
   copyFileSync(join(here, 'typed-client/example.ts'), join(work, 'example.ts'));
@@ -43,6 +33,5 @@ try {
   assert.deepEqual(result, { patched: 200, jaw: 12, added: 201, frames: [10], refused: 422, pointer: '/jawangle' });
   console.log('typed client: generated, type-checked and ran:', JSON.stringify(result));
 } finally {
-  server.kill('SIGTERM');
-  rmSync(data, { recursive: true, force: true });
+  server.stop();
 }

@@ -4,12 +4,11 @@
 // against its schema (ajv, JSON Schema 2020-12 as OpenAPI 3.1 uses it). So the document
 // cannot drift from what the server does.
 //   node validate_responses.mjs LOG_DIR   (MIEN_BIN names the mien binary)
-import { spawn } from 'node:child_process';
-import { mkdtempSync, readdirSync, readFileSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { readdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import Ajv2020 from 'ajv/dist/2020.js';
 import addFormats from 'ajv-formats';
+import { startServer } from './server.mjs';
 
 const logDir = process.argv[2];
 const mien = process.env.MIEN_BIN;
@@ -20,23 +19,11 @@ if (!logDir || !mien) {
 
 // The document, from a server of our own (the one the tests used is gone by now).
 async function fetchDocument() {
-  const data = mkdtempSync(join(tmpdir(), 'mien-openapi-'));
-  const server = spawn(mien, ['serve', '--port', '0', '--data', data], { stdio: ['ignore', 'ignore', 'pipe'] });
+  const server = await startServer(mien);
   try {
-    const port = await new Promise((resolve, reject) => {
-      let log = '';
-      server.stderr.on('data', (chunk) => {
-        log += chunk;
-        const m = /listening on http:\/\/127\.0\.0\.1:(\d+)/.exec(log);
-        if (m) resolve(Number(m[1]));
-      });
-      server.on('exit', (code) => reject(new Error(`mien serve exited with ${code}: ${log}`)));
-    });
-    const response = await fetch(`http://127.0.0.1:${port}/api/v1/openapi.json`);
-    return await response.json();
+    return await (await fetch(`${server.base}/api/v1/openapi.json`)).json();
   } finally {
-    server.kill('SIGTERM');
-    rmSync(data, { recursive: true, force: true });
+    server.stop();
   }
 }
 

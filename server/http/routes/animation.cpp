@@ -231,12 +231,7 @@ void add_animation_routes(RouteList& routes, ApiContext& c) {
       .answers = {{200, "The key frames, by frame", "KeyFrames"}},
       .errors = kSessionReadErrors,
       .access = Access::session_token,
-      .handler =
-          [access](const Request& r) {
-            const auto s = access->read(r);
-            if (!s.ok()) return s.problem;
-            return access->with_etag(keyframes_reply(*s), *s);
-          },
+      .handler = [access](const Request& r) { return access->reply(r, keyframes_reply); },
   });
   routes.push_back({
       .method = "POST",

@@ -135,9 +135,7 @@ void add_parameter_routes(RouteList& routes, ApiContext& c) {
       .access = Access::session_token,
       .handler =
           [access](const Request& r) {
-            const auto s = access->read(r);
-            if (!s.ok()) return s.problem;
-            return access->with_etag({{"scene", sessions::scene_to_json(s->scene)}}, *s);
+            return access->reply(r, [](const Session& s) { return json{{"scene", sessions::scene_to_json(s.scene)}}; });
           },
   });
   routes.push_back({

@@ -137,11 +137,11 @@ void add_session_routes(RouteList& routes, ApiContext& c) {
       .access = Access::session_token,
       .handler =
           [access](const Request& r) {
-            const auto s = access->read(r);
-            if (!s.ok()) return s.problem;
-            json body = sessions::state_to_json(*s, access->model());
-            body["id"] = s->id;
-            return access->with_etag(body, *s);
+            return access->reply(r, [&](const Session& s) {
+              json body = sessions::state_to_json(s, access->model());
+              body["id"] = s.id;
+              return body;
+            });
           },
   });
   routes.push_back({

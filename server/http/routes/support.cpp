@@ -124,6 +124,12 @@ Response SessionAccess::with_etag(json body, const Session& s) const {
   return r;
 }
 
+Response SessionAccess::reply(const Request& request, const std::function<json(const Session&)>& reply) const {
+  const auto s = read(request);
+  if (!s.ok()) return s.problem;
+  return with_etag(reply(*s), *s);
+}
+
 std::optional<int64_t> SessionAccess::if_match(const Request& request) const {
   const auto header = request.header("if-match");
   if (!header || trim(*header) == "*") return std::nullopt;

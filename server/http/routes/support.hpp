@@ -65,6 +65,8 @@ class SessionAccess {
   SessionRead read(const Request& request) const;
   // `body` with the session's revision, and its ETag.
   Response with_etag(json body, const Session& session) const;
+  // A read of the path's session answered with `reply(session)` and its ETag.
+  Response reply(const Request& request, const std::function<json(const Session&)>& reply) const;
 
   // The revision an If-Match names, for the service's compare: nullopt without If-Match (or
   // with "*"); the current revision when the header lists its strong ETag; otherwise a revision
