@@ -85,9 +85,8 @@ int run_serve(const ServeOptions& o) {
   });
   context.jobs = &jobs;
   context.api_key = o.api_key;
-  context.render = [&renders](const ParameterValues& values, const Scene& scene, int width, int height) {
-    return renders.render(values, scene, width, height);
-  };
+  context.render = [&renders](const ParameterValues& values, const Scene& scene, int width, int height,
+                              ImageFormat format) { return renders.render_encoded(values, scene, width, height, format); };
   http::Metrics metrics;
   const http::HttpServer* listening = nullptr;  // set once the server exists
   context.metrics = [&] {

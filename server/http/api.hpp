@@ -25,9 +25,9 @@ struct ApiContext {
   sessions::SessionService* sessions = nullptr;
   sessions::ExportJobs* jobs = nullptr;
   std::string api_key;  // empty: anyone may create sessions
-  // Renders a frame on one of the server's render workers; Error{ErrorCode::busy} when they
-  // are all busy and the queue is full.
-  std::function<Result<Image>(const ParameterValues&, const Scene&, int, int)> render;
+  // Renders and encodes a frame on one of the server's render workers; Error{ErrorCode::busy}
+  // when they are all busy and the queue is full.
+  std::function<Result<std::vector<uint8_t>>(const ParameterValues&, const Scene&, int, int, ImageFormat)> render;
   nlohmann::json openapi;                // this API's own document, served at /api/v1/openapi.json
   std::function<std::string()> metrics;  // Prometheus text
 };

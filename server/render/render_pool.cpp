@@ -1,6 +1,7 @@
 #include "render/render_pool.hpp"
 
 #include <future>
+#include <optional>
 
 namespace mien::server {
 
@@ -8,7 +9,16 @@ struct RenderPool::Job {
   ParameterValues parameters;
   Scene scene;
   int width = 0, height = 0;
+  std::optional<ImageFormat> encode;  // set: the worker also encodes, into `encoded`
   std::promise<Result<Image>> result;
+  std::promise<Result<std::vector<uint8_t>>> encoded;
+
+  void fail(const Error& error) {
+    if (encode)
+      encoded.set_value(error);
+    else
+      result.set_value(error);
+  }
 };
 
 RenderPool::RenderPool(std::shared_ptr<const FaceModel> model, int workers, int capacity, ContextKind context)
@@ -25,30 +35,24 @@ RenderPool::~RenderPool() {
   job_ready_.notify_all();
   room_.notify_all();
   for (std::thread& worker : workers_) worker.join();
-  for (const auto& job : queue_) job->result.set_value(Error{"the server stopped", ErrorCode::busy});
+  for (const auto& job : queue_) job->fail(Error{"the server stopped", ErrorCode::busy});
 }
 
-Result<Image> RenderPool::render(const ParameterValues& parameters, const Scene& scene, int width, int height) {
-  return submit(parameters, scene, width, height, false);
-}
-
-Result<Image> RenderPool::render_when_free(const ParameterValues& parameters, const Scene& scene, int width,
-                                           int height) {
-  return submit(parameters, scene, width, height, true);
-}
-
-Result<Image> RenderPool::submit(const ParameterValues& parameters, const Scene& scene, int width, int height,
-                                 bool wait) {
+std::shared_ptr<RenderPool::Job> RenderPool::make_job(const ParameterValues& parameters, const Scene& scene,
+                                                     int width, int height) {
   auto job = std::make_shared<Job>();
   job->parameters = parameters;
   job->scene = scene;
   job->width = width;
   job->height = height;
-  std::future<Result<Image>> result = job->result.get_future();
+  return job;
+}
+
+Status RenderPool::enqueue(const std::shared_ptr<Job>& job, bool wait) {
   {
     std::unique_lock lock(mutex_);
-    // Room means a free worker or a free queue place: a job is only refused when it would wait
-    // behind `capacity_` others.
+    // Room means a free queue place: a job is only refused when it would wait behind
+    // `capacity_` others.
     auto has_room = [&] { return stopping_ || int(queue_.size()) < capacity_; };
     if (wait) {
       room_.wait(lock, has_room);
@@ -59,6 +63,30 @@ Result<Image> RenderPool::submit(const ParameterValues& parameters, const Scene&
     queue_.push_back(job);
   }
   job_ready_.notify_one();
+  return Status::success();
+}
+
+Result<Image> RenderPool::render(const ParameterValues& parameters, const Scene& scene, int width, int height) {
+  auto job = make_job(parameters, scene, width, height);
+  auto result = job->result.get_future();
+  if (Status s = enqueue(job, false); !s.ok()) return s.error();
+  return result.get();
+}
+
+Result<Image> RenderPool::render_when_free(const ParameterValues& parameters, const Scene& scene, int width,
+                                           int height) {
+  auto job = make_job(parameters, scene, width, height);
+  auto result = job->result.get_future();
+  if (Status s = enqueue(job, true); !s.ok()) return s.error();
+  return result.get();
+}
+
+Result<std::vector<uint8_t>> RenderPool::render_encoded(const ParameterValues& parameters, const Scene& scene,
+                                                        int width, int height, ImageFormat format) {
+  auto job = make_job(parameters, scene, width, height);
+  job->encode = format;
+  auto result = job->encoded.get_future();
+  if (Status s = enqueue(job, false); !s.ok()) return s.error();
   return result.get();
 }
 
@@ -83,10 +111,18 @@ void RenderPool::work() {
         std::lock_guard lock(mutex_);
         ++renderers_;
       } else {
-        job->result.set_value(created.error());
+        job->fail(created.error());
       }
     }
-    if (renderer) job->result.set_value(renderer->render_parameters(job->parameters, job->scene, job->width, job->height));
+    if (renderer) {
+      auto image = renderer->render_parameters(job->parameters, job->scene, job->width, job->height);
+      if (!job->encode)
+        job->result.set_value(std::move(image));
+      else if (!image.ok())
+        job->encoded.set_value(image.error());
+      else
+        job->encoded.set_value(encode_image(*image, *job->encode));
+    }
     std::lock_guard lock(mutex_);
     --rendering_;
   }

@@ -32,6 +32,10 @@ class RenderPool {
 
   // Renders on a worker and waits for it. A full queue is Error{ErrorCode::busy} at once.
   Result<Image> render(const ParameterValues& parameters, const Scene& scene, int width, int height);
+  // The same, encoded as `format` by the worker too: the pixels stay in the cache of the core
+  // that made them, and the request thread is handed the bytes.
+  Result<std::vector<uint8_t>> render_encoded(const ParameterValues& parameters, const Scene& scene, int width,
+                                              int height, ImageFormat format);
   // The same, but waits for room in the queue instead of refusing (work that is itself queued,
   // like an export job's frames, rather than a request someone is waiting on).
   Result<Image> render_when_free(const ParameterValues& parameters, const Scene& scene, int width, int height);
@@ -41,7 +45,8 @@ class RenderPool {
 
  private:
   struct Job;
-  Result<Image> submit(const ParameterValues& parameters, const Scene& scene, int width, int height, bool wait);
+  std::shared_ptr<Job> make_job(const ParameterValues& parameters, const Scene& scene, int width, int height);
+  Status enqueue(const std::shared_ptr<Job>& job, bool wait);
   void work();
 
   std::shared_ptr<const FaceModel> model_;

@@ -63,8 +63,8 @@ Service& service() {
     p.context.expressions = &p.expressions;
     p.context.sessions = p.sessions.get();
     p.context.jobs = p.jobs.get();
-    p.context.render = [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
-      return p.renders->render(v, scene, w, h);
+    p.context.render = [&p](const ParameterValues& v, const Scene& scene, int w, int h, ImageFormat format) {
+      return p.renders->render_encoded(v, scene, w, h, format);
     };
     p.context.metrics = [] { return std::string(); };
     const http::RouteList routes = http::api_routes(p.context);

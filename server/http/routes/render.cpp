@@ -14,17 +14,15 @@ const char* const kModes = "must be one of wireframe, flat, smooth, textured";
 
 Response image_response(ApiContext& c, const ParameterValues& values, const Scene& scene, int width, int height,
                         ImageFormat format) {
-  auto image = c.render(values, scene, width, height);
-  if (!image.ok()) {
-    if (image.error().code == ErrorCode::busy) {
+  auto bytes = c.render(values, scene, width, height, format);
+  if (!bytes.ok()) {
+    if (bytes.error().code == ErrorCode::busy) {
       Response busy = problem(503, status_title(503), "every renderer is busy and the render queue is full");
       busy.headers["Retry-After"] = "1";
       return busy;
     }
-    return problem(500, status_title(500), image.error().message);
+    return problem(500, status_title(500), bytes.error().message);
   }
-  auto bytes = encode_image(*image, format);
-  if (!bytes.ok()) return problem(500, status_title(500), bytes.error().message);
   Response r;
   r.content_type = std::string(image_mime_type(format));
   r.body.assign(bytes->begin(), bytes->end());
