@@ -37,8 +37,11 @@ struct ServeOptions {
   double session_ttl_days = 30;
 };
 
-// How many renders may wait for a worker before requests get 503 (per worker).
-constexpr int kQueuedRendersPerWorker = 8;
+// How many renders may wait for a worker before requests get 503 (per worker). With the
+// default two workers, 32 connections asking for frames at once all wait instead of some
+// being refused (the soak, bench/http/soak.mjs, saw 503s at 8); a frame at the back waits
+// about 16 renders, well under 0.2 s.
+constexpr int kQueuedRendersPerWorker = 16;
 // How often idle sessions are looked for.
 constexpr auto kExpiryInterval = std::chrono::minutes(10);
 

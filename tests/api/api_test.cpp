@@ -798,12 +798,12 @@ TEST_F(Api, CorsPreflightWhenAnOriginIsAllowed) {
 }
 
 TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
-  Server busy(dir / "busy", {"--threads", "24", "--render-workers", "1"});
+  Server busy(dir / "busy", {"--threads", "48", "--render-workers", "1"});
   Client setup = busy.client();
   const Created s = create(setup);
   std::atomic<int> ok = 0, unavailable = 0, other = 0;
   std::vector<std::thread> clients;
-  for (int i = 0; i < 20; ++i)
+  for (int i = 0; i < 40; ++i)  // one worker: 16 may wait, one renders
     clients.emplace_back([&] {
       Client mine = busy.client();
       auto r = mine.Get("/api/v1/sessions/" + s.id + "/frame.png?width=1536&height=1536", s.auth());
@@ -817,7 +817,7 @@ TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
   for (auto& t : clients) t.join();
   EXPECT_EQ(other, 0);
   EXPECT_GE(ok, 1);
-  EXPECT_GE(unavailable, 1) << "20 renders at once never filled a queue of 8";
+  EXPECT_GE(unavailable, 1) << "40 renders at once never filled a queue of 16";
 }
 
 // Renderers belong to the render workers: frames from many connections (each on whichever HTTP
