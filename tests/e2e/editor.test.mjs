@@ -343,7 +343,7 @@ describe('the editor', () => {
     await box.waitFor();
     const text = await box.textContent();
     assert.match(text, /fps: value 500 is outside its range 1\.\.120/);
-    assert.match(text, /keyframes\/0\/frame: must be a finite number/);
+    assert.match(text, /keyframes\/0\/frame: value -1 is outside its range 0\.\.1000000/);
     await shot(page, 'bad-animation-file');
     const now = await serverGet(server.base, await sessionOf(page), '/animation');
     assert.equal(now.fps, animation.fps);
