@@ -19,9 +19,11 @@ for program in /usr/local/bin/*; do
   dpkg -S "$program" >/dev/null 2>&1 && continue
   [ ! -e "$dir/bin/$(basename "$program")" ] || fail "$(basename "$program") (installed by hand) counts as provided"
 done
-if dpkg-query -W -f='${Status}' hyperfine 2>/dev/null | grep -q "install ok installed" &&
-  ! "$root/script/bootstrap" --list | grep -qx hyperfine; then
-  [ ! -e "$dir/bin/hyperfine" ] || fail "hyperfine counts as provided though bootstrap does not install it"
+# clang (script/fuzz installs it, the tests never call it) is not provided even where it is
+# installed.
+listed=$("$root/script/bootstrap" --list)
+if dpkg-query -W -f='${Status}' clang 2>/dev/null | grep -q "install ok installed" && ! grep -qx clang <<<"$listed"; then
+  [ ! -e "$dir/bin/clang" ] || fail "clang counts as provided though bootstrap does not install it"
 fi
 # The suite itself runs under that limit when script/test starts it.
 if [ -n "${MIEN_PROVIDED_PATH:-}" ]; then
