@@ -1,33 +1,9 @@
 // What the HTTP benchmarks share: a real `mien serve` on a free loopback port, timing of
 // requests over fresh connections, percentiles, and the server's resident memory.
-import { spawn } from 'node:child_process';
-import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { readFileSync } from 'node:fs';
 import http from 'node:http';
-import { tmpdir } from 'node:os';
-import { join } from 'node:path';
 
-export async function startServer(mien, args = []) {
-  const data = mkdtempSync(join(tmpdir(), 'mien-bench-'));
-  const child = spawn(mien, ['serve', '--port', '0', '--data', data, ...args], { stdio: ['ignore', 'ignore', 'pipe'] });
-  const port = await new Promise((resolve, reject) => {
-    let log = '';
-    child.stderr.on('data', (chunk) => {
-      log += chunk;
-      const m = /listening on http:\/\/127\.0\.0\.1:(\d+)/.exec(log);
-      if (m) resolve(Number(m[1]));
-    });
-    child.on('exit', (code) => reject(new Error(`mien serve exited with ${code}: ${log}`)));
-  });
-  return {
-    port,
-    pid: child.pid,
-    base: `http://127.0.0.1:${port}`,
-    stop() {
-      child.kill('SIGTERM');
-      rmSync(data, { recursive: true, force: true });
-    },
-  };
-}
+export { startServer } from '../../tests/api/server.mjs';
 
 // One request on a connection of its own (no keep-alive agent): what curl in a loop does.
 export function request(base, path, { method = 'GET', headers = {}, body, timeoutMs = 30000 } = {}) {

@@ -13,9 +13,9 @@
 #include "cli/commands.hpp"
 #include "cli/frame_options.hpp"
 #include "mien/animation.hpp"
+#include "mien/file_io.hpp"
 #include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
-#include "mien/file_io.hpp"
 #include "mien/render.hpp"
 
 namespace mien::cli {

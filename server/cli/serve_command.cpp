@@ -82,14 +82,16 @@ int run_serve(const ServeOptions& o) {
   // Every frame, interactive or exported, is rendered by one of the pool's workers; the export
   // worker waits for room in the queue rather than being turned away.
   server::RenderPool renders(loaded->model, o.render_workers, o.render_workers * kQueuedRendersPerWorker);
-  sessions::ExportJobs jobs(loaded->model, [&renders](const ParameterValues& values, const Scene& scene, int width,
-                                                      int height) {
-    return renders.render_when_free(values, scene, width, height);
-  });
+  sessions::ExportJobs jobs(loaded->model,
+                            [&renders](const ParameterValues& values, const Scene& scene, int width, int height) {
+                              return renders.render_when_free(values, scene, width, height);
+                            });
   context.jobs = &jobs;
   context.api_key = o.api_key;
   context.render = [&renders](const ParameterValues& values, const Scene& scene, int width, int height,
-                              ImageFormat format) { return renders.render_encoded(values, scene, width, height, format); };
+                              ImageFormat format) {
+    return renders.render_encoded(values, scene, width, height, format);
+  };
   http::Metrics metrics;
   const http::HttpServer* listening = nullptr;  // set once the server exists
   context.metrics = [&] {
@@ -125,8 +127,10 @@ int run_serve(const ServeOptions& o) {
                                     : std::filesystem::is_directory(data_dir / "web")
                                         ? data_dir / "web"
                                         : data_dir.parent_path().parent_path() / "web";
-  http::HttpServer server(router, http::ServerLimits{.threads = o.threads, .max_connections = o.max_connections, .cors_origin = o.cors_origin}, web, true,
-                          &metrics);
+  http::HttpServer server(
+      router,
+      http::ServerLimits{.threads = o.threads, .max_connections = o.max_connections, .cors_origin = o.cors_origin}, web,
+      true, &metrics);
   listening = &server;
   auto stop_expiry = [&] {
     {

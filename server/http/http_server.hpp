@@ -19,9 +19,9 @@ struct ServerLimits {
   // Header limits of our own (httplib's: one line ≤ 8 KiB): more gets 431 before any body is read.
   size_t max_headers = 64;
   size_t max_header_bytes = 16 << 10;
-  int threads = 8;           // connection threads kept ready
+  int threads = 8;             // connection threads kept ready
   int max_connections = 1024;  // connections served at once, each on a thread of its own while open
-  std::string cors_origin;  // empty: no CORS headers
+  std::string cors_origin;     // empty: no CORS headers
 };
 
 class HttpServer {

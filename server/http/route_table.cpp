@@ -48,7 +48,8 @@ json responses_of(const RouteSpec& route) {
     const std::string description = r.contains("description") ? r["description"].get<std::string>() + "; " : "";
     r["description"] = description + a.description;
     if (!a.content_type.empty()) r["content"][a.content_type] = {{"schema", answer_schema(a)}};
-    if (a.status == 201) r["headers"]["Location"] = {{"description", "The new resource"}, {"schema", {{"type", "string"}}}};
+    if (a.status == 201)
+      r["headers"]["Location"] = {{"description", "The new resource"}, {"schema", {{"type", "string"}}}};
     if (a.schema.find("Revised") != std::string::npos || route.conditional || route.access == Access::session_token)
       if (a.status == 200 || a.status == 201)
         r["headers"]["ETag"] = {{"description", "The session's revision (\"r<revision>\")"},
@@ -59,8 +60,7 @@ json responses_of(const RouteSpec& route) {
   for (int status : errors) {
     json r = {{"description", status_title(status)},
               {"content", {{"application/problem+json", {{"schema", ref("Problem")}}}}}};
-    if (status == 401)
-      r["headers"]["WWW-Authenticate"] = {{"description", "Bearer"}, {"schema", {{"type", "string"}}}};
+    if (status == 401) r["headers"]["WWW-Authenticate"] = {{"description", "Bearer"}, {"schema", {{"type", "string"}}}};
     if (status == 412)
       r["headers"]["ETag"] = {{"description", "The session's current revision"}, {"schema", {{"type", "string"}}}};
     if (status == 503)
@@ -104,7 +104,8 @@ json parameters_of(const RouteSpec& route) {
 json openapi_document(const RouteList& routes, const json& schemas) {
   json paths = json::object();
   for (const RouteSpec& route : routes) {
-    json operation = {{"summary", route.summary}, {"operationId", operation_id(route)}, {"responses", responses_of(route)}};
+    json operation = {
+        {"summary", route.summary}, {"operationId", operation_id(route)}, {"responses", responses_of(route)}};
     if (json parameters = parameters_of(route); !parameters.empty()) operation["parameters"] = parameters;
     if (!route.request_schema.empty())
       operation["requestBody"] = {{"required", route.body_required},
@@ -125,20 +126,19 @@ json openapi_document(const RouteList& routes, const json& schemas) {
     for (char& ch : method) ch = char(std::tolower(static_cast<unsigned char>(ch)));
     paths[route.path][method] = operation;
   }
-  return json{
-      {"openapi", "3.1.0"},
-      {"info",
-       {{"title", "Mien"},
-        {"version", "0.1.0"},
-        {"description", "Parametric facial animation service"},
-        {"license", {{"name", "GPL-3.0-or-later"}, {"identifier", "GPL-3.0-or-later"}}}}},
-      {"servers", json::array({{{"url", "/"}, {"description", "This server"}}})},
-      {"paths", paths},
-      {"components",
-       {{"securitySchemes",
-         {{"bearer", {{"type", "http"}, {"scheme", "bearer"}, {"description", "A session's token"}}},
-          {"apiKey", {{"type", "apiKey"}, {"in", "header"}, {"name", "X-API-Key"}}}}},
-        {"schemas", schemas}}}};
+  return json{{"openapi", "3.1.0"},
+              {"info",
+               {{"title", "Mien"},
+                {"version", "0.1.0"},
+                {"description", "Parametric facial animation service"},
+                {"license", {{"name", "GPL-3.0-or-later"}, {"identifier", "GPL-3.0-or-later"}}}}},
+              {"servers", json::array({{{"url", "/"}, {"description", "This server"}}})},
+              {"paths", paths},
+              {"components",
+               {{"securitySchemes",
+                 {{"bearer", {{"type", "http"}, {"scheme", "bearer"}, {"description", "A session's token"}}},
+                  {"apiKey", {{"type", "apiKey"}, {"in", "header"}, {"name", "X-API-Key"}}}}},
+                {"schemas", schemas}}}};
 }
 
 }  // namespace mien::http

@@ -16,7 +16,7 @@ namespace mien::http {
 struct Answer {
   int status = 200;
   std::string description = {};
-  std::string schema = {};                           // a component schema's name; "" for no JSON body
+  std::string schema = {};                        // a component schema's name; "" for no JSON body
   std::string content_type = "application/json";  // "" for no body (204, 304)
 };
 
@@ -38,7 +38,7 @@ struct RouteSpec {
   std::string path = {};  // "/api/v1/sessions/{id}/parameters": {name} matches one segment
   std::string summary = {};
   std::string request_schema = {};  // the JSON body's component schema; "" for no body
-  bool body_required = true;   // with request_schema: false when an empty body means {}
+  bool body_required = true;        // with request_schema: false when an empty body means {}
   std::vector<Answer> answers = {};
   std::vector<int> errors = {};  // every error status the handler can answer (the HTTP layer's own are added)
   std::vector<QueryParameter> query = {};

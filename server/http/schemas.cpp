@@ -90,10 +90,9 @@ json scene(bool all_required) {
                          {"color", vec3(0, 1)},
                          {"ambient", number(0, 1)}},
                         required({"position", "color", "ambient"}), "Position in model centimetres; colour in 0..1")},
-       {"material", object({{"diffuse", vec3(0, 1)},
-                            {"specular", vec3(0, 1)},
-                            {"shininess", number(kMinShininess, kMaxShininess)}},
-                           required({"diffuse", "specular", "shininess"}))},
+       {"material",
+        object({{"diffuse", vec3(0, 1)}, {"specular", vec3(0, 1)}, {"shininess", number(kMinShininess, kMaxShininess)}},
+               required({"diffuse", "specular", "shininess"}))},
        {"background", {{"oneOf", json::array({vec3(0, 1), {{"const", "transparent"}}})}}}},
       required({"mode", "light", "material", "background"}));
 }
@@ -115,9 +114,10 @@ json keyframe(const FaceModel& model) {
 json animation(const FaceModel& model, bool as_answered) {
   json track_names = json::array({kLightTrack});
   for (const Parameter& p : model.parameters) track_names.push_back(p.name);
-  json tracks = {{"type", "object"},
-                 {"propertyNames", {{"enum", track_names}}},
-                 {"additionalProperties", object({{"interpolation", interpolation_enum()}, {"tension", number(0, 1)}})}};
+  json tracks = {
+      {"type", "object"},
+      {"propertyNames", {{"enum", track_names}}},
+      {"additionalProperties", object({{"interpolation", interpolation_enum()}, {"tension", number(0, 1)}})}};
   json keys = {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}};
   std::vector<std::string> required = {"format", "version"};
   if (as_answered) required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes"};
@@ -130,13 +130,12 @@ json animation(const FaceModel& model, bool as_answered) {
                    {"keyframes", keys}},
                   required, "A key-frame animation (the mien-animation file format, version 1)");
   if (!as_answered)
-    a["examples"] = json::array(
-        {{{"format", "mien-animation"},
-          {"version", 1},
-          {"fps", 25},
-          {"interpolation", "cardinal-hold"},
-          {"keyframes", json::array({{{"frame", 0}, {"parameters", {{"jawangle", 0}}}},
-                                     {{"frame", 12}, {"parameters", {{"jawangle", 18}}}}})}}});
+    a["examples"] = json::array({{{"format", "mien-animation"},
+                                  {"version", 1},
+                                  {"fps", 25},
+                                  {"interpolation", "cardinal-hold"},
+                                  {"keyframes", json::array({{{"frame", 0}, {"parameters", {{"jawangle", 0}}}},
+                                                             {{"frame", 12}, {"parameters", {{"jawangle", 18}}}}})}}});
   return a;
 }
 
@@ -167,8 +166,8 @@ json session_state(const FaceModel& model, bool with_token) {
                      {"expressions", expressions},
                      {"created_at", {{"type", "integer"}, {"description", "Unix seconds"}}},
                      {"updated_at", {{"type", "integer"}, {"description", "Unix seconds"}}}};
-  std::vector<std::string> required = {"id", "parameters", "scene", "animation", "expressions", "created_at",
-                                       "updated_at"};
+  std::vector<std::string> required = {"id",          "parameters", "scene",     "animation",
+                                       "expressions", "created_at", "updated_at"};
   if (with_token) {
     properties["token"] = {{"type", "string"}, {"description", "The session's bearer token; shown only once"}};
     required.push_back("token");
@@ -196,10 +195,9 @@ json model_schema() {
                                              {"color", "texture", "skin_tinted", "double_sided"})}},
                         {"name", "vertices", "triangles", "material"});
   json target = object({{"name", {{"type", "string"}}}, {"vertices", whole()}}, {"name", "vertices"});
-  json joint = object({{"name", {{"type", "string"}}},
-                       {"parent", nullable({{"type", "string"}})},
-                       {"pivot", vec3(-1e6, 1e6)}},
-                      {"name", "parent", "pivot"});
+  json joint =
+      object({{"name", {{"type", "string"}}}, {"parent", nullable({{"type", "string"}})}, {"pivot", vec3(-1e6, 1e6)}},
+             {"name", "parent", "pivot"});
   return object({{"name", {{"type", "string"}}},
                  {"vertices", whole()},
                  {"triangles", whole()},
@@ -246,39 +244,40 @@ json api_schemas(const FaceModel& model) {
        {"errors",
         {{"type", "array"},
          {"description", "One entry per bad field: an RFC 6901 pointer into the body (or /name for a query parameter)"},
-         {"items", object({{"pointer", {{"type", "string"}}}, {"message", {{"type", "string"}}}},
-                          {"pointer", "message"})}}}},
+         {"items",
+          object({{"pointer", {{"type", "string"}}}, {"message", {{"type", "string"}}}}, {"pointer", "message"})}}}},
       {"type", "title", "status", "detail"}, "RFC 9457 problem details");
   s["Health"] = object({{"status", {{"const", "ok"}}}, {"sessions", whole()}, {"version", {{"type", "string"}}}},
                        {"status", "sessions", "version"});
   s["Model"] = model_schema();
   s["ModelMesh"] = model_mesh();
-  s["ExpressionPresets"] = object(
-      {{"expressions",
-        {{"type", "array"},
-         {"items", object({{"name", {{"type", "string"}}},
-                           {"description", {{"type", "string"}}},
-                           {"parameters", parameters(model, true)}},
-                          {"name", "description", "parameters"})}}}},
-      {"expressions"});
+  s["ExpressionPresets"] = object({{"expressions",
+                                    {{"type", "array"},
+                                     {"items", object({{"name", {{"type", "string"}}},
+                                                       {"description", {{"type", "string"}}},
+                                                       {"parameters", parameters(model, true)}},
+                                                      {"name", "description", "parameters"})}}}},
+                                  {"expressions"});
   s["Parameters"] = parameters(model, false);
   s["ScenePatch"] = scene(false);
   s["Animation"] = animation(model, false);
   s["AnimationRevised"] = revised(animation(model, true));
-  s["AnimationPatch"] = object(
-      {{"fps", number(kMinFps, kMaxFps)}, {"interpolation", interpolation_enum()}, {"tension", number(0, 1)},
-       {"tracks", animation(model, false)["properties"]["tracks"]}});
-  s["SessionCreate"] = object({{"parameters", ref("Parameters")}, {"scene", ref("ScenePatch")}, {"animation", ref("Animation")}},
-                              {}, "Where the session starts; each part defaults (neutral face, default scene, no keys)");
+  s["AnimationPatch"] = object({{"fps", number(kMinFps, kMaxFps)},
+                                {"interpolation", interpolation_enum()},
+                                {"tension", number(0, 1)},
+                                {"tracks", animation(model, false)["properties"]["tracks"]}});
+  s["SessionCreate"] =
+      object({{"parameters", ref("Parameters")}, {"scene", ref("ScenePatch")}, {"animation", ref("Animation")}}, {},
+             "Where the session starts; each part defaults (neutral face, default scene, no keys)");
   s["SessionState"] = session_state(model, false);
   s["SessionCreated"] = session_state(model, true);
   s["ParametersChanged"] = revised(object({{"parameters", parameters(model, true)}}, {"parameters"}));
-  s["ParametersAt"] = revised(object(
-      {{"parameters", parameters(model, true)},
-       {"frame", number(0, kMaxFrame)},
-       {"light", object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)}, {"color", vec3(0, 1)}},
-                        {"position", "color"})}},
-      {"parameters"}));
+  s["ParametersAt"] = revised(
+      object({{"parameters", parameters(model, true)},
+              {"frame", number(0, kMaxFrame)},
+              {"light", object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)}, {"color", vec3(0, 1)}},
+                               {"position", "color"})}},
+             {"parameters"}));
   json blend = {{"type", "object"},
                 {"minProperties", 1},
                 {"additionalProperties", number(0, 1)},
@@ -290,37 +289,38 @@ json api_schemas(const FaceModel& model) {
   s["SceneRevised"] = revised(object({{"scene", scene(true)}}, {"scene"}));
   s["KeyFrameInput"] = keyframe_input(model, true);
   s["KeyFrameChange"] = keyframe_input(model, false);
-  s["KeyFrames"] = revised(
-      object({{"keyframes", {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}}}},
-             {"keyframes"}));
+  s["KeyFrames"] = revised(object(
+      {{"keyframes", {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}}}}, {"keyframes"}));
   const json pair = {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 2}, {"maxItems", 2}};
   const json sampled_light =
       object({{"position", {{"type", "array"}, {"items", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)}}},
               {"color", {{"type", "array"}, {"items", vec3(0, 1)}}}},
              {"position", "color"});
-  s["Curves"] = revised(object({{"frames", numbers()},
-                                {"curves", {{"type", "object"}, {"additionalProperties", numbers()}}},
-                                {"keys", {{"type", "object"}, {"additionalProperties", {{"type", "array"}, {"items", pair}}}}},
-                                {"light", sampled_light}},
-                               {"frames", "curves", "keys"},
-                               "Per parameter, its value at each sampled frame, and its keys as [frame, value]"));
-  s["SessionMesh"] = object(
-      {{"vertices", whole()}, {"revision", integer(1, 9e15)}, {"positions", numbers()}, {"normals", numbers()}},
-      {"vertices", "revision", "positions", "normals"});
-  s["SessionExpressionInput"] = object({{"parameters", ref("Parameters")}}, {},
-                                       "The expression's parameters (unnamed ones neutral); without them, the current ones");
-  s["SessionExpression"] = revised(object(
-      {{"name", string(sessions::kMaxExpressionNameLength)}, {"parameters", parameters(model, true)}},
-      {"name", "parameters"}));
-  s["SessionExpressionNames"] = revised(object(
-      {{"expressions", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"expressions"}));
-  s["ExportRequest"] = object({{"format", enumeration({"gif", "png-frames"})},
-                               {"width", integer(kMinImageSize, kMaxImageSize)},
-                               {"height", integer(kMinImageSize, kMaxImageSize)},
-                               {"mode", mode_enum()},
-                               {"from", number(0, kMaxFrame)},
-                               {"to", number(0, kMaxFrame)}},
-                              {}, "At most " + std::to_string(sessions::kMaxJobFrames) + " frames, one per whole frame");
+  s["Curves"] = revised(object(
+      {{"frames", numbers()},
+       {"curves", {{"type", "object"}, {"additionalProperties", numbers()}}},
+       {"keys", {{"type", "object"}, {"additionalProperties", {{"type", "array"}, {"items", pair}}}}},
+       {"light", sampled_light}},
+      {"frames", "curves", "keys"}, "Per parameter, its value at each sampled frame, and its keys as [frame, value]"));
+  s["SessionMesh"] =
+      object({{"vertices", whole()}, {"revision", integer(1, 9e15)}, {"positions", numbers()}, {"normals", numbers()}},
+             {"vertices", "revision", "positions", "normals"});
+  s["SessionExpressionInput"] =
+      object({{"parameters", ref("Parameters")}}, {},
+             "The expression's parameters (unnamed ones neutral); without them, the current ones");
+  s["SessionExpression"] =
+      revised(object({{"name", string(sessions::kMaxExpressionNameLength)}, {"parameters", parameters(model, true)}},
+                     {"name", "parameters"}));
+  s["SessionExpressionNames"] =
+      revised(object({{"expressions", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"expressions"}));
+  s["ExportRequest"] =
+      object({{"format", enumeration({"gif", "png-frames"})},
+              {"width", integer(kMinImageSize, kMaxImageSize)},
+              {"height", integer(kMinImageSize, kMaxImageSize)},
+              {"mode", mode_enum()},
+              {"from", number(0, kMaxFrame)},
+              {"to", number(0, kMaxFrame)}},
+             {}, "At most " + std::to_string(sessions::kMaxJobFrames) + " frames, one per whole frame");
   s["ExportRequest"]["examples"] = json::array({{{"format", "gif"}, {"width", 256}, {"height", 256}}});
   s["Job"] = object({{"id", {{"type", "string"}}},
                      {"session", {{"type", "string"}}},

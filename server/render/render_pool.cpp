@@ -38,8 +38,8 @@ RenderPool::~RenderPool() {
   for (const auto& job : queue_) job->fail(Error{"the server stopped", ErrorCode::busy});
 }
 
-std::shared_ptr<RenderPool::Job> RenderPool::make_job(const ParameterValues& parameters, const Scene& scene,
-                                                     int width, int height) {
+std::shared_ptr<RenderPool::Job> RenderPool::make_job(const ParameterValues& parameters, const Scene& scene, int width,
+                                                      int height) {
   auto job = std::make_shared<Job>();
   job->parameters = parameters;
   job->scene = scene;

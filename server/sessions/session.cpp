@@ -112,12 +112,9 @@ Result<Session> state_from_json(const json& state, const FaceModel& model) {
   // Revisions count up from 1; times are unix seconds (int64 both, and never past 2^53 so that
   // a JSON number holds them exactly).
   constexpr int64_t kMaxStoredNumber = int64_t(1) << 53;
-  if (stored.has("revision"))
-    session.revision = stored["revision"].whole_number(1, kMaxStoredNumber).value_or(1);
-  if (stored.has("created_at"))
-    session.created_at = stored["created_at"].whole_number(0, kMaxStoredNumber).value_or(0);
-  if (stored.has("updated_at"))
-    session.updated_at = stored["updated_at"].whole_number(0, kMaxStoredNumber).value_or(0);
+  if (stored.has("revision")) session.revision = stored["revision"].whole_number(1, kMaxStoredNumber).value_or(1);
+  if (stored.has("created_at")) session.created_at = stored["created_at"].whole_number(0, kMaxStoredNumber).value_or(0);
+  if (stored.has("updated_at")) session.updated_at = stored["updated_at"].whole_number(0, kMaxStoredNumber).value_or(0);
   if (stored.has("parameters"))
     session.parameters = patch_parameters(model, default_parameters(model), stored["parameters"]);
   else

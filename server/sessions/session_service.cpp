@@ -253,7 +253,8 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
   History& h = history_[id];
   std::deque<Session>& from = back ? h.undo : h.redo;
   std::deque<Session>& to = back ? h.redo : h.undo;
-  if (from.empty()) return Error{back ? "there is nothing to undo" : "there is nothing to redo", ErrorCode::nothing_to_do};
+  if (from.empty())
+    return Error{back ? "there is nothing to undo" : "there is nothing to redo", ErrorCode::nothing_to_do};
   Session restored = from.back();
   restored.revision = found->second.revision + 1;  // revisions only grow, so ETags stay unique
   restored.updated_at = now_seconds();

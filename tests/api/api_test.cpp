@@ -826,11 +826,12 @@ TEST_F(Api, RenderersAreOnlyThoseOfTheRenderWorkers) {
   Server pool(dir / "pool", {"--threads", "24", "--render-workers", "2"});
   Client setup = pool.client();
   const Created s = create(setup);
-  ASSERT_EQ(setup.Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(), R"({"frame": 0})", "application/json")
-                ->status,
-            201);
-  ASSERT_EQ(setup.Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(), R"({"frame": 4, "parameters": {"jawangle": 15}})",
-                       "application/json")
+  ASSERT_EQ(
+      setup.Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(), R"({"frame": 0})", "application/json")->status,
+      201);
+  ASSERT_EQ(setup
+                .Post("/api/v1/sessions/" + s.id + "/keyframes", s.auth(),
+                      R"({"frame": 4, "parameters": {"jawangle": 15}})", "application/json")
                 ->status,
             201);
   auto job = setup.Post("/api/v1/sessions/" + s.id + "/exports", s.auth(), R"({"width": 64, "height": 64})",

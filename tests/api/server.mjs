@@ -1,13 +1,13 @@
-// A real `mien serve` on a free loopback port for the Node API checks, with a scratch data
-// directory; stop() ends it and removes the directory.
+// A real `mien serve` on a free loopback port for the Node API checks and the HTTP benchmarks,
+// with a scratch data directory; stop() ends it and removes the directory.
 import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-export async function startServer(mien) {
+export async function startServer(mien, args = []) {
   const data = mkdtempSync(join(tmpdir(), 'mien-api-'));
-  const child = spawn(mien, ['serve', '--port', '0', '--data', data], { stdio: ['ignore', 'ignore', 'pipe'] });
+  const child = spawn(mien, ['serve', '--port', '0', '--data', data, ...args], { stdio: ['ignore', 'ignore', 'pipe'] });
   const port = await new Promise((resolve, reject) => {
     let log = '';
     child.stderr.on('data', (chunk) => {
@@ -18,6 +18,8 @@ export async function startServer(mien) {
     child.on('exit', (code) => reject(new Error(`mien serve exited with ${code}: ${log}`)));
   });
   return {
+    port,
+    pid: child.pid,
     base: `http://127.0.0.1:${port}`,
     stop() {
       child.kill('SIGTERM');

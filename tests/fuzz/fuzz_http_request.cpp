@@ -46,12 +46,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string bytes(reinterpret_cast<const char*>(data), size);
   // ?after= of a mesh is a deliberate wait of up to 10 s: neutralised, as are the waits of
   // no answer (each costs the receive timeout).
-  for (const auto& [placeholder, value] : {std::pair{std::string("{id}"), service.session_id},
-                                           std::pair{std::string("{token}"), service.token},
-                                           std::pair{std::string("after="), std::string("later=")}})
+  for (const auto& [placeholder, value] :
+       {std::pair{std::string("{id}"), service.session_id}, std::pair{std::string("{token}"), service.token},
+        std::pair{std::string("after="), std::string("later=")}})
     for (size_t at; (at = bytes.find(placeholder)) != std::string::npos;) bytes.replace(at, placeholder.size(), value);
-  const std::string answer =
-      exchange(service.port(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+  const std::string answer = exchange(service.port(), reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   // Every status line in the answer (keep-alive may carry several) is below 500.
   for (size_t at = answer.find("HTTP/1.1 "); at != std::string::npos; at = answer.find("HTTP/1.1 ", at + 1))
     if (answer.compare(at + 9, 1, "5") == 0) {

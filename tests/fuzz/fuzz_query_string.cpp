@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string session = "/api/v1/sessions/" + service.session_id;
   // (Not /clip: its query is /mesh's, and a valid one makes up to 64 MiB of frames.)
   for (const std::string& path : {session + "/mesh", session + "/curves", session + "/parameters",
-                                 session + "/frame.png", std::string("/api/v1/model/mesh")}) {
+                                  session + "/frame.png", std::string("/api/v1/model/mesh")}) {
     mien::http::Request request;
     request.method = "GET";
     request.path = path;

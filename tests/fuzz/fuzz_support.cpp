@@ -55,10 +55,10 @@ Service& service() {
     p.expressions = *expressions;
     p.sessions = std::make_unique<sessions::SessionService>(shared_model(), std::move(store).value());
     p.renders = std::make_unique<server::RenderPool>(shared_model(), 1, 4);
-    p.jobs = std::make_unique<sessions::ExportJobs>(
-        shared_model(), [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
-          return p.renders->render_when_free(v, scene, w, h);
-        });
+    p.jobs = std::make_unique<sessions::ExportJobs>(shared_model(),
+                                                    [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
+                                                      return p.renders->render_when_free(v, scene, w, h);
+                                                    });
     p.context.model = shared_model();
     p.context.expressions = &p.expressions;
     p.context.sessions = p.sessions.get();
@@ -85,8 +85,8 @@ Service& service() {
 int Service::port() {
   Parts& p = *parts;
   if (!p.http) {
-    p.http = std::make_unique<http::HttpServer>(router, http::ServerLimits{.threads = 4, .cors_origin = ""}, std::filesystem::path(),
-                                                false);
+    p.http = std::make_unique<http::HttpServer>(router, http::ServerLimits{.threads = 4, .cors_origin = ""},
+                                                std::filesystem::path(), false);
     std::string error;
     if (!p.http->bind("127.0.0.1", 0, error)) std::abort();
     p.serving = std::thread([&p] { p.http->run(); });

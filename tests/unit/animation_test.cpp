@@ -79,7 +79,9 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
        "/keyframes/1/parameters/smile: the member name 'smile' appears twice"},
       {head + R"("keyframes":[{"frame":0,"name":")" + std::string(129, 'x') + R"("}]})",
        "/keyframes/0/name: is 129 bytes long, more than the 128 allowed"},
-      {std::string(65, '[') + std::string(65, ']'), "/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0: nests deeper than the 64 levels allowed"},
+      {std::string(65, '[') + std::string(65, ']'),
+       "/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/0/"
+       "0/0/0/0/0/0/0/0/0: nests deeper than the 64 levels allowed"},
       {head + R"("keyframes":[{"frame":1e999}]})", "/: malformed JSON: number overflow parsing '1e999'"},
       {head + R"("keyframes":[{"frame":1},{"frame":1}]})",
        "/keyframes/1/frame: duplicate frame 1 (also /keyframes/0/frame)"},
@@ -89,7 +91,8 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
        "/keyframes/0/parameters/nose: unknown parameter 'nose'"},
       {head + R"("keyframes":[{"frame":0,"parameters":{"smile":"big"}}]})",
        "/keyframes/0/parameters/smile: must be a number in -1..1"},
-      {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2]}}]})", "/keyframes/0/light/position: must be an array of three numbers"},
+      {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2]}}]})",
+       "/keyframes/0/light/position: must be an array of three numbers"},
       {head + R"("keyframes":[{"frame":0,"light":{"position":[1,2,3],"color":[2,0,0]}}]})",
        "/keyframes/0/light/color/0: value 2 is outside its range 0..1"},
       {head + R"("keyframes":[{"frame":0,"tag":1}]})", "/keyframes/0/tag: unknown field 'tag'"},
@@ -104,8 +107,7 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
   for (size_t i = 0; i <= kMaxKeyFrames; ++i)
     many += (i ? "," : "") + std::string("{\"frame\":") + std::to_string(i) + "}";
   many += "]}";
-  EXPECT_EQ(parse_animation(many, model()).error().message,
-            "/keyframes: has 10001 items, more than the 10000 allowed");
+  EXPECT_EQ(parse_animation(many, model()).error().message, "/keyframes: has 10001 items, more than the 10000 allowed");
   InputIssues issues;
   (void)parse_animation(head + R"("fps":0,"tension":9})", model(), &issues);
   EXPECT_EQ(issues.size(), 2u);

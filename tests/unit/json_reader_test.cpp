@@ -23,8 +23,9 @@ TEST(ParseJson, AcceptsIJson) {
 
 TEST(ParseJson, RefusesAMemberNameTwiceAtItsPointer) {
   EXPECT_EQ(issues_of(R"({"jawangle": 1, "jawangle": 2})"),
-            (InputIssues{{"/jawangle", "the member name 'jawangle' appears twice in one object (I-JSON, RFC 7493, "
-                                       "forbids it)"}}));
+            (InputIssues{{"/jawangle",
+                          "the member name 'jawangle' appears twice in one object (I-JSON, RFC 7493, "
+                          "forbids it)"}}));
   // Inside arrays and nested objects, with the pointer's escapes (RFC 6901).
   EXPECT_EQ(issues_of(R"({"k": [0, [1], {"x": 1}, {"a/b": 1, "a/b": 2}]})")[0].pointer, "/k/3/a~1b");
   EXPECT_EQ(issues_of(R"([{"s": {"t": 1}}, {"s": {"t": 1, "t": 2}}])")[0].pointer, "/1/s/t");

@@ -81,8 +81,7 @@ struct Animation {
 Result<Animation> animation_from_json(const nlohmann::json& document, const FaceModel& model,
                                       InputIssues* issues = nullptr);
 // The same from text; malformed JSON is reported with its line and column.
-Result<Animation> parse_animation(std::string_view text, const FaceModel& model,
-                                  InputIssues* issues = nullptr);
+Result<Animation> parse_animation(std::string_view text, const FaceModel& model, InputIssues* issues = nullptr);
 Result<Animation> load_animation(const std::filesystem::path& file, const FaceModel& model);
 nlohmann::json animation_to_json(const Animation& animation);
 Status save_animation(const Animation& animation, const std::filesystem::path& file);

@@ -12,12 +12,12 @@ namespace mien {
 // What kind of failure an Error is, for callers that act on it (an HTTP layer choosing a
 // status, a retry loop). The message is for people; code is what programs switch on.
 enum class ErrorCode {
-  failed,           // anything not named below
-  invalid_input,    // the caller's data is wrong; the message says where and why
-  not_found,        // the thing asked for does not exist
-  stale_revision,   // a conditional change was based on an older revision
-  nothing_to_do,    // e.g. undo with an empty history
-  busy,             // no capacity now; the same request may succeed later
+  failed,          // anything not named below
+  invalid_input,   // the caller's data is wrong; the message says where and why
+  not_found,       // the thing asked for does not exist
+  stale_revision,  // a conditional change was based on an older revision
+  nothing_to_do,   // e.g. undo with an empty history
+  busy,            // no capacity now; the same request may succeed later
 };
 
 struct Error {

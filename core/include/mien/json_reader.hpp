@@ -61,7 +61,7 @@ class JsonReader {
   bool object(std::string_view shape) const;
   // Records "unknown field 'x'" for every member not named.
   void only(std::initializer_list<std::string_view> names) const;
-  bool has(std::string_view name) const;  // false for non-objects
+  bool has(std::string_view name) const;               // false for non-objects
   JsonReader operator[](std::string_view name) const;  // a member that has() found
   // Each member in document order, as (name, reader).
   std::vector<std::pair<std::string, JsonReader>> members() const;

@@ -217,7 +217,8 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::parse(std::string_view gltf_
 
 namespace {
 
-Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf, const std::filesystem::path& gltf_file) {
+Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
+                                                   const std::filesystem::path& gltf_file) {
   if (gltf.meshes.size() != 1) return load_error(gltf_file, "expected exactly one mesh");
   if (gltf.skins.size() != 1) return load_error(gltf_file, "expected exactly one skin");
 

@@ -3,8 +3,8 @@
 #include <cstring>
 #include <fstream>
 
-#include "mien/gif_writer.hpp"
 #include "mien/file_io.hpp"
+#include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 
 #include "io/oiio_codecs.hpp"

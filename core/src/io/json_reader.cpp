@@ -77,8 +77,8 @@ class DocumentWalk {
  private:
   struct Frame {
     bool array = false;
-    size_t items = 0;       // arrays: children started so far
-    std::string child;      // the current child's pointer token
+    size_t items = 0;             // arrays: children started so far
+    std::string child;            // the current child's pointer token
     std::set<std::string> names;  // objects: member names seen
   };
 
@@ -107,8 +107,7 @@ std::string position_of(std::string_view text, size_t byte) {
       ++column;
     }
   }
-  return "line " + std::to_string(line) + ", column " + std::to_string(column) + " (byte " + std::to_string(byte) +
-         ")";
+  return "line " + std::to_string(line) + ", column " + std::to_string(column) + " (byte " + std::to_string(byte) + ")";
 }
 
 // Whole bounds in full ("0..1000000", not "0..1e+06"): they are what a person types.
@@ -182,8 +181,7 @@ bool JsonReader::array(std::string_view shape, size_t max_items) const {
     return false;
   }
   if (value_->size() > max_items) {
-    issue("has " + std::to_string(value_->size()) + " items, more than the " + std::to_string(max_items) +
-          " allowed");
+    issue("has " + std::to_string(value_->size()) + " items, more than the " + std::to_string(max_items) + " allowed");
     return false;
   }
   return true;
@@ -218,10 +216,9 @@ std::optional<int64_t> JsonReader::whole_number(int64_t min, int64_t max) const 
     return std::nullopt;
   }
   // Unsigned values past int64's range are too large for any bound.
-  const bool fits = value_->is_number_unsigned()
-                        ? value_->get<uint64_t>() <= uint64_t(std::max<int64_t>(max, 0)) &&
-                              int64_t(value_->get<uint64_t>()) >= min
-                        : value_->get<int64_t>() >= min && value_->get<int64_t>() <= max;
+  const bool fits = value_->is_number_unsigned() ? value_->get<uint64_t>() <= uint64_t(std::max<int64_t>(max, 0)) &&
+                                                       int64_t(value_->get<uint64_t>()) >= min
+                                                 : value_->get<int64_t>() >= min && value_->get<int64_t>() <= max;
   if (!fits) {
     issue("value " + value_->dump() + " is outside its range " + range);
     return std::nullopt;

@@ -15,7 +15,8 @@ constexpr const char* kPluginName = "libmien_oiio.so";
 // build tree and an installed tree are laid out alike).
 std::vector<std::filesystem::path> plugin_candidates() {
   std::vector<std::filesystem::path> out;
-  if (const char* dir = std::getenv("MIEN_PLUGIN_DIR"); dir && *dir) out.push_back(std::filesystem::path(dir) / kPluginName);
+  if (const char* dir = std::getenv("MIEN_PLUGIN_DIR"); dir && *dir)
+    out.push_back(std::filesystem::path(dir) / kPluginName);
   std::error_code ec;
   const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
@@ -54,8 +55,8 @@ Result<const OiioCodecs*> oiio_codecs() {
       codecs = entry();  // the plugin stays loaded for the life of the process
       return;
     }
-    error = "this format needs OpenImageIO support (" + std::string(kPluginName) + "), which is not installed (looked in " +
-            tried + ")";
+    error = "this format needs OpenImageIO support (" + std::string(kPluginName) +
+            "), which is not installed (looked in " + tried + ")";
   });
   if (!codecs) return Error{error};
   return codecs;

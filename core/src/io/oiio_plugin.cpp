@@ -17,12 +17,18 @@ namespace {
 // OpenImageIO picks its writer by file name; these names never touch the disk (ioproxy).
 std::string proxy_name(ImageFormat format) {
   switch (format) {
-    case ImageFormat::png: return "memory.png";
-    case ImageFormat::bmp: return "memory.bmp";
-    case ImageFormat::jpeg: return "memory.jpg";
-    case ImageFormat::webp: return "memory.webp";
-    case ImageFormat::gif: return "memory.gif";
-    case ImageFormat::tiff: return "memory.tif";
+    case ImageFormat::png:
+      return "memory.png";
+    case ImageFormat::bmp:
+      return "memory.bmp";
+    case ImageFormat::jpeg:
+      return "memory.jpg";
+    case ImageFormat::webp:
+      return "memory.webp";
+    case ImageFormat::gif:
+      return "memory.gif";
+    case ImageFormat::tiff:
+      return "memory.tif";
   }
   return "memory.png";
 }
@@ -60,7 +66,6 @@ std::vector<uint8_t> channels_for(const Image& image, ImageFormat format, int& c
   for (size_t i = 0, j = 0; i < image.rgba.size(); i += 4, j += 3) std::memcpy(&rgb[j], &image.rgba[i], 3);
   return rgb;
 }
-
 
 Result<std::vector<uint8_t>> encode(std::span<const Image> frames, ImageFormat format, double fps) {
   const int width = frames[0].width, height = frames[0].height;
@@ -100,8 +105,6 @@ Result<std::vector<uint8_t>> encode(std::span<const Image> frames, ImageFormat f
   if (!out->close()) return Error{"encode: " + out->geterror()};
   return std::vector<uint8_t>(bytes.begin(), bytes.end());
 }
-
-
 
 Result<std::vector<Image>> decode(std::span<const uint8_t> bytes, ImageFormat known, size_t max_frames) {
   const std::optional<ImageFormat> format = known;
@@ -143,7 +146,6 @@ Result<std::vector<Image>> decode(std::span<const uint8_t> bytes, ImageFormat kn
   if (frames.empty()) return Error{"decode: no image in the file"};
   return frames;
 }
-
 
 // OpenImageIO's readers can throw (a GIF with impossible dimensions, found by fuzzing: length_error
 // from its frame buffer); every way out of the plugin is a Result.

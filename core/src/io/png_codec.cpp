@@ -51,8 +51,8 @@ Result<std::vector<uint8_t>> encode(const Image& image) {
   Compressor compressor;
   if (!compressor.c) return Error{"encode: out of memory"};
   std::vector<uint8_t> deflated(libdeflate_zlib_compress_bound(compressor.c, scanlines.size()));
-  const size_t size = libdeflate_zlib_compress(compressor.c, scanlines.data(), scanlines.size(), deflated.data(),
-                                               deflated.size());
+  const size_t size =
+      libdeflate_zlib_compress(compressor.c, scanlines.data(), scanlines.size(), deflated.data(), deflated.size());
   if (size == 0) return Error{"encode: deflate failed"};
 
   std::vector<uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};

@@ -381,7 +381,9 @@ std::string Renderer::gl_version() const {
 
 Result<Image> Renderer::render_parameters(std::span<const double> parameters, const Scene& scene, int width,
                                           int height) {
-  if (Status s = deform_into(*state_->model, parameters, state_->positions, state_->normals, state_->deform_scratch); !s.ok()) return s.error();
+  if (Status s = deform_into(*state_->model, parameters, state_->positions, state_->normals, state_->deform_scratch);
+      !s.ok())
+    return s.error();
   return render(state_->positions, state_->normals, scene, width, height);
 }
 
@@ -512,6 +514,5 @@ Status validate_image_size(int width, int height) {
                    std::to_string(kMinImageSize) + ".." + std::to_string(kMaxImageSize)};
   return Status::success();
 }
-
 
 }  // namespace mien

@@ -57,7 +57,8 @@ std::optional<KeyFrame> keyframe_from(const FaceModel& model, const JsonReader& 
 // "" when the key went in, else why not.
 std::string insert_key(Animation& animation, KeyFrame key) {
   for (const KeyFrame& k : animation.keyframes)
-    if (k.frame == key.frame) return "a key frame exists at frame " + format_number(key.frame) + " (PUT it to change it)";
+    if (k.frame == key.frame)
+      return "a key frame exists at frame " + format_number(key.frame) + " (PUT it to change it)";
   if (animation.keyframes.size() >= kMaxKeyFrames)
     return "the animation already has the " + std::to_string(kMaxKeyFrames) + " key frames allowed";
   animation.keyframes.push_back(std::move(key));
@@ -167,7 +168,8 @@ Response curves(const SessionAccess& access, const Request& request) {
   const FaceModel& model = access.model();
   InputIssues issues;
   const double from = query_number(request, "from", 0, kMaxFrame, issues).value_or(0);
-  const double to = query_number(request, "to", 0, kMaxFrame, issues).value_or(std::max(1.0, s->animation.last_frame()));
+  const double to =
+      query_number(request, "to", 0, kMaxFrame, issues).value_or(std::max(1.0, s->animation.last_frame()));
   const double step = query_number(request, "step", 0.01, kMaxFrame, issues).value_or(1);
   std::vector<int> wanted;
   const std::string list = request.query_value("parameters").value_or("");
@@ -184,8 +186,8 @@ Response curves(const SessionAccess& access, const Request& request) {
   if (to < from) issues.push_back({"/to", "must not be before from"});
   const size_t count = issues.empty() ? size_t(std::floor((to - from) / step + 1e-9)) + 1 : 0;
   if (count > kMaxCurveSamples)
-    issues.push_back({"/step", std::to_string(count) + " samples is more than the " +
-                                   std::to_string(kMaxCurveSamples) + " allowed"});
+    issues.push_back({"/step", std::to_string(count) + " samples is more than the " + std::to_string(kMaxCurveSamples) +
+                                   " allowed"});
   // ?light=true adds the sampled light per frame (for playback that is lit as the frames are).
   const bool with_light = query_choice(request, "light", {"true", "false"}, issues).value_or("false") == "true";
   if (!issues.empty()) return validation_problem(issues);

@@ -23,7 +23,8 @@ Response put_expression(const SessionAccess& access, const Request& request) {
       [&](Session& s, InputIssues& issues) {
         creation.created = !s.expressions.contains(name);
         if (!valid_name(name))
-          return issues.push_back({"", "an expression name is 1.." + std::to_string(sessions::kMaxExpressionNameLength) +
+          return issues.push_back({"", "an expression name is 1.." +
+                                           std::to_string(sessions::kMaxExpressionNameLength) +
                                            " letters, digits, - or _"});
         if (presets.find(name)) return issues.push_back({"", "'" + name + "' is a preset; choose another name"});
         if (creation.created && s.expressions.size() >= sessions::kMaxSessionExpressions)
@@ -32,14 +33,14 @@ Response put_expression(const SessionAccess& access, const Request& request) {
         const JsonReader r(body, issues);
         if (!r.object("{parameters?}")) return;
         r.only({"parameters"});
-        const ParameterValues values = r.has("parameters")
-                                           ? sessions::patch_parameters(access.model(), presets.neutral().values,
-                                                                        r["parameters"])
-                                           : s.parameters;
+        const ParameterValues values =
+            r.has("parameters") ? sessions::patch_parameters(access.model(), presets.neutral().values, r["parameters"])
+                                : s.parameters;
         if (issues.empty()) s.expressions[name] = values;
       },
       [&](const Session& s) {
-        return json{{"name", name}, {"parameters", sessions::parameters_to_json(access.model(), s.expressions.at(name))}};
+        return json{{"name", name},
+                    {"parameters", sessions::parameters_to_json(access.model(), s.expressions.at(name))}};
       },
       &creation);
 }

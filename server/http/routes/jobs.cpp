@@ -123,7 +123,8 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
       .method = "GET",
       .path = kV1 + "/jobs/{job}/result",
       .summary = "A finished job's file (GIF, or a tar of PNG frames)",
-      .answers = {{200, "The animated GIF", "", "image/gif"}, {200, "The PNG frames in a tar", "", "application/x-tar"}},
+      .answers = {{200, "The animated GIF", "", "image/gif"},
+                  {200, "The PNG frames in a tar", "", "application/x-tar"}},
       .errors = {401, 403, 404, 409},
       .access = Access::session_token,
       .handler =

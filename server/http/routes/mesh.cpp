@@ -44,7 +44,8 @@ class MeshRoutes {
     const auto deadline = std::chrono::steady_clock::now() + kLongPoll;
     while (listener && s.ok() && double(s->revision) <= *after && std::chrono::steady_clock::now() < deadline &&
            !listener->closed()) {
-      listener->next(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+      listener->next(
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
       s = access_.read(request);
     }
     if (!s.ok()) return s.problem;

@@ -32,20 +32,19 @@ Response model_mesh(const FaceModel& m, const Request& request) {
   json surfaces = json::array();
   for (const Surface& s : m.surfaces) {
     const glm::vec3 c = s.material.base_color;
-    surfaces.push_back(
-        {{"name", s.name},
-         {"first_vertex", s.first_vertex},
-         {"vertex_count", s.vertex_count},
-         {"first_index", s.first_index},
-         {"index_count", s.index_count},
-         {"material",
-          {{"color", {c.r, c.g, c.b}},
-           {"skin_tinted", s.material.skin_tinted},
-           {"specular", s.material.specular_scale},
-           {"double_sided", s.material.double_sided},
-           {"texture", s.material.texture.empty()
-                           ? json(nullptr)
-                           : json(kV1 + "/model/textures/" + s.material.texture.filename().string())}}}});
+    surfaces.push_back({{"name", s.name},
+                        {"first_vertex", s.first_vertex},
+                        {"vertex_count", s.vertex_count},
+                        {"first_index", s.first_index},
+                        {"index_count", s.index_count},
+                        {"material",
+                         {{"color", {c.r, c.g, c.b}},
+                          {"skin_tinted", s.material.skin_tinted},
+                          {"specular", s.material.specular_scale},
+                          {"double_sided", s.material.double_sided},
+                          {"texture", s.material.texture.empty() ? json(nullptr)
+                                                                 : json(kV1 + "/model/textures/" +
+                                                                        s.material.texture.filename().string())}}}});
   }
   std::vector<float> positions, normals, uvs;
   append(positions, m.rest_positions);

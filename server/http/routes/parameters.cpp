@@ -36,8 +36,8 @@ Response set_parameters(const SessionAccess& access, const Request& request, boo
   return access.change(
       request,
       [&](Session& s, InputIssues& issues) {
-        s.parameters = sessions::patch_parameters(access.model(), merge ? s.parameters : neutral,
-                                                  JsonReader(body, issues));
+        s.parameters =
+            sessions::patch_parameters(access.model(), merge ? s.parameters : neutral, JsonReader(body, issues));
       },
       [&](const Session& s) { return parameters_reply(access.model(), s); });
 }
@@ -153,8 +153,12 @@ void add_parameter_routes(RouteList& routes, ApiContext& c) {
             if (auto bad = read_body(request, body, false)) return *bad;
             return access->change(
                 request,
-                [&](Session& s, InputIssues& issues) { s.scene = sessions::patch_scene(s.scene, JsonReader(body, issues)); },
-                [](const Session& s) { return json{{"scene", sessions::scene_to_json(s.scene)}}; });
+                [&](Session& s, InputIssues& issues) {
+                  s.scene = sessions::patch_scene(s.scene, JsonReader(body, issues));
+                },
+                [](const Session& s) {
+                  return json{{"scene", sessions::scene_to_json(s.scene)}};
+                });
           },
   });
 }

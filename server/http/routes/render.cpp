@@ -60,7 +60,8 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
     }
   }
   if (scene.transparent && !image_format_keeps_alpha(format))
-    issues.push_back({"/background", std::string(image_format_name(format)) + " has no alpha channel; use png or webp"});
+    issues.push_back(
+        {"/background", std::string(image_format_name(format)) + " has no alpha channel; use png or webp"});
   if (!issues.empty()) return validation_problem(issues);
 
   // The same revision and query make the same image.

@@ -10,9 +10,10 @@ void add_service_routes(RouteList& routes, ApiContext& c) {
       .path = kV1 + "/health",
       .summary = "Liveness and a session count",
       .answers = {{200, "The server is up", "Health"}},
-      .handler = [&c](const Request&) {
-        return Response::json(200, {{"status", "ok"}, {"sessions", c.sessions->count()}, {"version", "0.1.0"}});
-      },
+      .handler =
+          [&c](const Request&) {
+            return Response::json(200, {{"status", "ok"}, {"sessions", c.sessions->count()}, {"version", "0.1.0"}});
+          },
   });
   routes.push_back({
       .method = "GET",
@@ -26,12 +27,13 @@ void add_service_routes(RouteList& routes, ApiContext& c) {
       .path = "/metrics",
       .summary = "Prometheus metrics: requests, latency, sessions, render queue and renderers",
       .answers = {{200, "The text exposition format, version 0.0.4", "", "text/plain"}},
-      .handler = [&c](const Request&) {
-        Response r;
-        r.content_type = "text/plain; version=0.0.4";
-        r.body = c.metrics ? c.metrics() : "";
-        return r;
-      },
+      .handler =
+          [&c](const Request&) {
+            Response r;
+            r.content_type = "text/plain; version=0.0.4";
+            r.body = c.metrics ? c.metrics() : "";
+            return r;
+          },
   });
 }
 
