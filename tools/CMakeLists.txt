@@ -15,3 +15,9 @@ add_custom_target(contact-sheet
   COMMAND contact_sheet ${CMAKE_SOURCE_DIR}/docs/contact-sheet.png
   DEPENDS contact_sheet
   COMMENT "Rendering docs/contact-sheet.png")
+
+# docs/visemes.png: `cmake --build build --target viseme-sheet`.
+add_custom_target(viseme-sheet
+  COMMAND contact_sheet --visemes ${CMAKE_SOURCE_DIR}/docs/visemes.png
+  DEPENDS contact_sheet
+  COMMENT "Rendering docs/visemes.png")

@@ -111,7 +111,7 @@ TEST(Expressions, LoadingRejectsBadFiles) {
   EXPECT_EQ(write(R"({"format":"mien-expressions","version":1,"expressions":[{"name":"happy","parameters":{}}]})")
                 .error()
                 .message,
-            "expressions " + (dir / "e.json").string() + ": the first expression must be 'neutral'");
+            "expressions " + (dir / "e.json").string() + ": the first entry must be 'neutral'");
 }
 
 }  // namespace

@@ -18,11 +18,12 @@ TEST(Parameters, TheRigHasTheDocumentedParametersWithTheirRangesAndDefaults) {
     const char* name;
     double min, max, default_value;
   };
-  const Expected expected[] = {{"xangle", -30, 30, 0},  {"yangle", -45, 45, 0},  {"zangle", -30, 30, 0},
-                               {"jawangle", 0, 25, 0},  {"lipwidth", -1, 1, 0},  {"smile", -1, 1, 0},
-                               {"eyebrow", -1, 1, 0},   {"eyelid", 0, 1, 1},     {"gazeheight", -1, 1, 0},
-                               {"gazewidth", -1, 1, 0}, {"pupil", 0, 1, 0.5},    {"upperlip", 0, 1, 0},
-                               {"browinner", -1, 1, 0}, {"browsqueeze", 0, 1, 0}};
+  const Expected expected[] = {
+      {"xangle", -30, 30, 0},   {"yangle", -45, 45, 0},   {"zangle", -30, 30, 0}, {"jawangle", 0, 25, 0},
+      {"lipwidth", -1, 1, 0},   {"smile", -1, 1, 0},      {"eyebrow", -1, 1, 0},  {"eyelid", 0, 1, 1},
+      {"gazeheight", -1, 1, 0}, {"gazewidth", -1, 1, 0},  {"pupil", 0, 1, 0.5},   {"upperlip", 0, 1, 0},
+      {"browinner", -1, 1, 0},  {"browsqueeze", 0, 1, 0}, {"lipround", 0, 1, 0},  {"lippress", 0, 1, 0},
+      {"liptuck", 0, 1, 0},     {"tongueup", 0, 1, 0},    {"tongueout", 0, 1, 0}};
   for (const Expected& e : expected) {
     const int index = model().find_parameter(e.name);
     ASSERT_GE(index, 0) << e.name;

@@ -34,6 +34,15 @@ const ExpressionLibrary& default_expressions() {
   return library;
 }
 
+const ExpressionLibrary& default_visemes() {
+  static const ExpressionLibrary library = [] {
+    auto loaded = ExpressionLibrary::load_visemes(data_dir() / "visemes.json", *default_model());
+    if (!loaded.ok()) throw std::runtime_error(loaded.error().message);
+    return *loaded;
+  }();
+  return library;
+}
+
 std::vector<uint32_t> surface_vertices(const FaceModel& model, const std::string& surface) {
   const int index = model.find_surface(surface);
   if (index < 0) throw std::runtime_error("no surface " + surface);
@@ -76,6 +85,48 @@ std::string first_hit_surface(const FaceModel& model, const std::vector<glm::vec
     }
   }
   return hit;
+}
+
+namespace {
+// Does the open segment p→q pass through the interior of triangle abc? (Möller–Trumbore.)
+bool segment_crosses_triangle(glm::vec3 p, glm::vec3 q, glm::vec3 a, glm::vec3 b, glm::vec3 c) {
+  constexpr float kMargin = 1e-4f;
+  const glm::vec3 d = q - p, e1 = b - a, e2 = c - a, h = glm::cross(d, e2);
+  const float det = glm::dot(e1, h);
+  if (std::abs(det) < 1e-12f) return false;
+  const float inv = 1.0f / det;
+  const glm::vec3 s = p - a;
+  const float u = glm::dot(s, h) * inv;
+  if (u <= kMargin || u >= 1 - kMargin) return false;
+  const glm::vec3 r = glm::cross(s, e1);
+  const float v = glm::dot(d, r) * inv;
+  if (v <= kMargin || u + v >= 1 - kMargin) return false;
+  const float t = glm::dot(e2, r) * inv;
+  return t > kMargin && t < 1 - kMargin;
+}
+}  // namespace
+
+int surface_crossings(const FaceModel& model, const std::vector<glm::vec3>& positions, const std::string& piercing,
+                      const std::string& pierced) {
+  const Surface& a = model.surfaces[size_t(model.find_surface(piercing))];
+  const Surface& b = model.surfaces[size_t(model.find_surface(pierced))];
+  // Points that coincide (the lips where they meet, a shared seam) touch rather than cross.
+  auto touching = [&](glm::vec3 p, glm::vec3 q) { return glm::distance(p, q) < 1e-3f; };
+  int crossings = 0;
+  for (uint32_t i = a.first_index; i < a.first_index + a.index_count; i += 3)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t e0 = model.indices[i + uint32_t(k)], e1 = model.indices[i + uint32_t((k + 1) % 3)];
+      if (e0 > e1) continue;  // each edge once (both triangles list it)
+      const glm::vec3 p = positions[e0], q = positions[e1];
+      for (uint32_t j = b.first_index; j < b.first_index + b.index_count; j += 3) {
+        const glm::vec3 ta = positions[model.indices[j]], tb = positions[model.indices[j + 1]],
+                        tc = positions[model.indices[j + 2]];
+        bool shared = false;
+        for (glm::vec3 t : {ta, tb, tc}) shared = shared || touching(t, p) || touching(t, q);
+        if (!shared && segment_crosses_triangle(p, q, ta, tb, tc)) ++crossings;
+      }
+    }
+  return crossings;
 }
 
 std::filesystem::path temporary_directory(const std::string& name) {

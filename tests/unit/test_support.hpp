@@ -17,6 +17,7 @@ std::filesystem::path source_dir();
 std::filesystem::path data_dir();
 std::shared_ptr<const FaceModel> default_model();
 const ExpressionLibrary& default_expressions();
+const ExpressionLibrary& default_visemes();
 
 // Vertices of the named surface, as global indices.
 std::vector<uint32_t> surface_vertices(const FaceModel& model, const std::string& surface);
@@ -25,6 +26,11 @@ ParameterValues with(const FaceModel& model, const NamedValues& values);
 // The surface whose triangle a ray from `origin` along `direction` hits first, or "" for none.
 std::string first_hit_surface(const FaceModel& model, const std::vector<glm::vec3>& positions, glm::vec3 origin,
                               glm::vec3 direction);
+
+// How many edges of surface `piercing` pass through a triangle of surface `pierced` (the same
+// surface for self-intersection); edges that only touch a triangle where points coincide don't count.
+int surface_crossings(const FaceModel& model, const std::vector<glm::vec3>& positions, const std::string& piercing,
+                      const std::string& pierced);
 
 // A fresh empty directory under the system's temporary directory.
 std::filesystem::path temporary_directory(const std::string& name);

@@ -399,6 +399,7 @@ class FaceBuilder {
     add_back_of_head();
     for (int side = 0; side < 2; ++side) add_ear(side);
     add_mask_morphs();
+    add_speech_morphs();
     derive_embedded_morphs();
   }
 
@@ -994,8 +995,11 @@ class FaceBuilder {
   // A domed tongue resting on the mouth floor, following the jaw.
   void add_tongue() {
     const vec3 m = mouth_center_;
-    const vec3 center(m.x, m.y - 0.85f, m.z - 2.75f);
-    const vec3 radii(1.65f, 0.42f, 1.75f);
+    // Sized to lie inside the mouth cavity's pouch (add_mouth_cavity) in every mouth shape.
+    const vec3 center(m.x, m.y - 0.85f, m.z - 2.4f);
+    const vec3 radii(1.5f, 0.42f, 1.35f);
+    tongue_center_ = center;
+    tongue_radii_ = radii;
     constexpr int kRings = 8, kSegments = 24;
     std::vector<std::vector<uint32_t>> grid;
     for (int r = 0; r <= kRings; ++r) {
@@ -1008,8 +1012,14 @@ class FaceBuilder {
         p.position = center + radii * d;
         p.position.y -= 0.12f * (p.position.z - center.z) / radii.z;  // tip slightly lower
         p.uv = vec2(0.5f + 0.5f * d.x, 0.5f + 0.5f * d.z);
-        p.jaw_weight = 1.0f;
-        ids.push_back(r == 0 && s > 0 ? ids.front() : asset_.add_point(p));
+        // The root of the tongue turns less with the jaw than its tip, as the pouch's back does.
+        p.jaw_weight = 1.0f - 0.45f * smoothstep(0.0f, 1.0f, (center.z - p.position.z) / radii.z);
+        if (r == 0 && s > 0) {
+          ids.push_back(ids.front());
+        } else {
+          ids.push_back(asset_.add_point(p));
+          tongue_points_.push_back(ids.back());
+        }
       }
       ids.push_back(ids.front());
       grid.push_back(ids);
@@ -1224,6 +1234,96 @@ class FaceBuilder {
     }
   }
 
+  // ---- speech morphs ----------------------------------------------------------------------------
+  // The mouth shapes speech needs beyond jaw, width and smile (docs/visemes.png): rounding with
+  // protrusion (oo, w), pressed lips (p, b, m), the lower lip tucked under the upper teeth (f, v),
+  // and the tongue tip raised (t, d, n, l) or pushed forward between the teeth (th). Lip deltas
+  // are strongest at the middle and vanish at the corners, so the corners stay joined.
+  void add_speech_morphs() {
+    const auto n = mesh_.positions.size();
+    const vec3 m = mouth_center_;
+    const vec3 corner_r = point(lm_.outer_upper.front()), corner_l = point(lm_.outer_upper.back());
+    const float half_width = 0.5f * std::abs(corner_l.x - corner_r.x);
+    const float inner_half = std::abs(point(lm_.inner_upper.front()).x - m.x);
+    for (const char* name : {"lip_round", "lip_press", "lower_lip_tuck", "tongue_up", "tongue_out"})
+      asset_.target(name);
+    Target* round = &asset_.target("lip_round");
+    Target* press = &asset_.target("lip_press");
+    Target* tuck = &asset_.target("lower_lip_tuck");
+    Target* tongue_up = &asset_.target("tongue_up");
+    Target* tongue_out = &asset_.target("tongue_out");
+    // 1 at the middle of the mouth, 0 at (and beyond) the inner corners.
+    auto middle = [&](float x) {
+      const float t = std::clamp((x - m.x) / inner_half, -1.0f, 1.0f);
+      return 1.0f - t * t;
+    };
+    // Height above (+) or below (−) the line where the lips meet, and how far a vermilion point
+    // lies from that line relative to the lip's thickness there (0 on the line, 1 at the edge).
+    auto lip_depth = [&](vec3 p) {
+      const float h = p.y - lip_midline_y(p.x);
+      return std::clamp(std::abs(h) / 0.75f, 0.0f, 1.0f);
+    };
+    for (uint32_t v = 0; v < n; ++v) {
+      const vec3 p = point(v);
+      const bool upper = upper_lip_points_.count(v) > 0, lower = lower_lip_points_.count(v) > 0;
+      const float lips = (upper || lower) ? 1.0f : gaussian(glm::distance(p, m), 1.4f) * 0.7f;
+      const float mid = middle(p.x);
+      const float sx = std::clamp((p.x - m.x) / half_width, -1.5f, 1.5f);
+      // Rounding: corners drawn in, lips pushed forward, and a small round opening at the middle.
+      {
+        vec3 d(0.0f);
+        for (const vec3& corner : {corner_r, corner_l}) {
+          const float cs = sign_of(corner.x);
+          d += gaussian(glm::distance(p, corner), 1.6f) * vec3(-0.62f * cs, 0.0f, 0.3f);
+        }
+        d.z += 0.62f * lips;
+        const float open = 0.2f * mid * (1.0f - 0.6f * lip_depth(p));
+        if (upper && !lower) d.y += open;
+        if (lower && !upper) d.y -= open;
+        d.x -= 0.05f * sx * lips;
+        round->delta[v] = d;
+      }
+      // Press: the lips thin toward the line where they meet and draw back a little.
+      if (upper != lower) {
+        const float h = p.y - lip_midline_y(p.x);
+        press->delta[v] = vec3(0.0f, -0.42f * h * (0.4f + 0.6f * mid), -0.16f * (0.5f + 0.5f * mid));
+      } else {
+        press->delta[v] = vec3(0.0f, 0.0f, -0.08f * lips);
+      }
+      // Tuck: the lower lip rolls up and back until its inner edge rests on the upper teeth's
+      // biting edge (1 cm behind where the lips meet); the upper lip lifts to show them.
+      if (lower && !upper) {
+        const float depth = lip_depth(p);
+        tuck->delta[v] = mid * vec3(0.0f, -0.04f + 0.26f * depth, -0.86f + 0.62f * depth);
+      } else if (upper && !lower) {
+        tuck->delta[v] = mid * vec3(0.0f, 0.34f * (1.0f - 0.55f * lip_depth(p)), -0.05f);
+      } else if (!upper && !lower && p.y < m.y) {
+        // The skin below the lower lip follows its roll.
+        tuck->delta[v] = gaussian(glm::distance(p, m + vec3(0, -1.1f, 0.5f)), 0.9f) * vec3(0.0f, 0.16f, -0.18f);
+      }
+    }
+    // The tongue: its front half moves, most at the tip, so the sides stay behind the teeth.
+    const vec3 c = tongue_center_, r = tongue_radii_;
+    for (uint32_t v : tongue_points_) {
+      const vec3 p = point(v);
+      const float front = std::clamp((p.z - c.z) / r.z, 0.0f, 1.0f);
+      const float w = smoothstep(0.15f, 1.0f, front);
+      const float x = (p.x - c.x) / r.x;
+      // Up: the tip rises to the ridge behind the upper incisors and curls back a little.
+      const float rise = std::pow(smoothstep(-0.4f, 1.0f, front), 1.5f);
+      tongue_up->delta[v] = rise * vec3(-0.2f * x, 1.75f, -0.2f);
+      // Out: the tip narrows and slides forward between the incisors; the sides, beside the
+      // lower teeth, stay where they are.
+      const float narrow = 1.0f - smoothstep(0.2f, 0.65f, std::abs(x));
+      // The tip flattens as it goes: its underside (the dome's rim) rises more than its top.
+      const float height = std::clamp((p.y - c.y) / r.y, 0.0f, 1.0f);
+      // The lift reaches further back than the slide, so the underside clears the lower incisors.
+      const float lift = smoothstep(-0.2f, 0.7f, (p.z - c.z) / r.z) * (1.0f - smoothstep(0.35f, 0.9f, std::abs(x)));
+      tongue_out->delta[v] =
+          vec3(-0.7f * w * w * (p.x - c.x), lift * (0.75f + 0.8f * (1.0f - height)), 0.9f * w * w * narrow);
+    }
+  }
+
   // Generated points that are embedded in the mask (eyebrows, sockets' outer edge is already
   // mask points) take the mask's deltas and jaw weight by barycentric interpolation.
   void derive_embedded_morphs() {
@@ -1297,6 +1397,8 @@ class FaceBuilder {
   std::array<std::vector<uint32_t>, 2> socket_inner_;
   std::vector<std::vector<uint32_t>> cavity_rings_;
   vec3 mouth_center_{0.0f};
+  std::vector<uint32_t> tongue_points_;
+  vec3 tongue_center_{0.0f}, tongue_radii_{1.0f};
   struct Embedded {
     uint32_t point;
     Embedding embedding;
@@ -1345,6 +1447,25 @@ json FaceBuilder::rig() const {
   parameters.push_back(p);
   p = param("upperlip", "Upper lip raise", "mouth", 0, 1, 0, "", "Raises the upper lip, baring the upper teeth.");
   p["morphs"] = {{{"target", "upper_lip_raise"}, {"keys", keys({{0, 0}, {1, 1}})}}};
+  parameters.push_back(p);
+  p = param("lipround", "Lip rounding", "mouth", 0, 1, 0, "",
+            "Rounds the lips and pushes them forward into an O (oo, oh, w).");
+  p["morphs"] = {{{"target", "lip_round"}, {"keys", keys({{0, 0}, {1, 1}})}}};
+  parameters.push_back(p);
+  p = param("lippress", "Lip press", "mouth", 0, 1, 0, "",
+            "Presses the closed lips together and thins them (p, b, m).");
+  p["morphs"] = {{{"target", "lip_press"}, {"keys", keys({{0, 0}, {1, 1}})}}};
+  parameters.push_back(p);
+  p = param("liptuck", "Lower lip tuck", "mouth", 0, 1, 0, "", "Draws the lower lip up under the upper teeth (f, v).");
+  p["morphs"] = {{{"target", "lower_lip_tuck"}, {"keys", keys({{0, 0}, {1, 1}})}}};
+  parameters.push_back(p);
+  p = param("tongueup", "Tongue tip up", "mouth", 0, 1, 0, "",
+            "Raises the tongue tip to the ridge behind the upper teeth (t, d, n, l).");
+  p["morphs"] = {{{"target", "tongue_up"}, {"keys", keys({{0, 0}, {1, 1}})}}};
+  parameters.push_back(p);
+  p = param("tongueout", "Tongue tip forward", "mouth", 0, 1, 0, "",
+            "Pushes the tongue tip forward between the teeth (th).");
+  p["morphs"] = {{{"target", "tongue_out"}, {"keys", keys({{0, 0}, {1, 1}})}}};
   parameters.push_back(p);
   p = param("eyebrow", "Eyebrows", "eyes", -1, 1, 0, "", "+ raises both brows, − lowers them.");
   p["morphs"] = {{{"target", "brow_up"}, {"keys", keys({{0, 0}, {1, 1}})}},

@@ -20,16 +20,24 @@ struct Expression {
   ParameterValues values;  // every parameter, model order
 };
 
+struct SetFileKind;
+
+// A named list of parameter sets: the expressions, or the visemes (mouth shapes for speech).
 class ExpressionLibrary {
  public:
   // Reads core/data/expressions.json; values a preset leaves out are the model defaults.
   static Result<ExpressionLibrary> load(const std::filesystem::path& file, const FaceModel& model);
+  // Reads core/data/visemes.json: the same form, "sil" first, mouth parameters only.
+  static Result<ExpressionLibrary> load_visemes(const std::filesystem::path& file, const FaceModel& model);
 
   const Expression* find(std::string_view name) const;
   const std::vector<Expression>& expressions() const { return expressions_; }
+  // The first set ("neutral", or "sil" for visemes).
   const Expression& neutral() const { return expressions_.front(); }
 
  private:
+  static Result<ExpressionLibrary> load_sets(const std::filesystem::path& file, const FaceModel& model,
+                                             const SetFileKind& kind);
   std::vector<Expression> expressions_;  // "neutral" first
 };
 
@@ -47,5 +55,6 @@ Result<ParameterValues> blend_expressions(const FaceModel& model, const Expressi
                                           const NamedValues& weights);
 
 std::filesystem::path default_expressions_path();
+std::filesystem::path default_visemes_path();
 
 }  // namespace mien
