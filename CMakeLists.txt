@@ -46,6 +46,8 @@ pkg_check_modules(CRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 pkg_check_modules(LIBARCHIVE REQUIRED IMPORTED_TARGET libarchive)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)           # PNG in (textures, frames read back)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate) # PNG out, fast
+pkg_check_modules(ESPEAK REQUIRED IMPORTED_TARGET espeak-ng)    # speech: text to phonemes and audio
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)     # WAV out (and audio in)
 find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/io/gif_writer.cpp)
 
 # Where the default face asset lives in the source tree; `mien` falls back to it when

@@ -18,6 +18,9 @@ add_library(mien_core
   src/io/gltf_face_reader.cpp
   src/io/png_codec.cpp
   src/io/oiio_loader.cpp
+  src/speech/espeak_engine.cpp
+  src/speech/lipsync.cpp
+  src/audio/wav.cpp
 )
 add_library(mien::core ALIAS mien_core)
 target_include_directories(mien_core
@@ -26,7 +29,7 @@ target_include_directories(mien_core
 target_compile_definitions(mien_core PRIVATE MIEN_SOURCE_DATA_DIR="${MIEN_SOURCE_DATA_DIR}")
 target_link_libraries(mien_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE TinyGLTF::TinyGLTF PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF PkgConfig::OSMESA PkgConfig::EGL
+  PRIVATE TinyGLTF::TinyGLTF PkgConfig::ESPEAK PkgConfig::SNDFILE PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF PkgConfig::OSMESA PkgConfig::EGL
           Threads::Threads ${CMAKE_DL_LIBS})
 
 # The formats that need OpenImageIO, as a plugin loaded on first use (src/io/oiio_codecs.hpp):

@@ -110,6 +110,28 @@ json keyframe(const FaceModel& model) {
                 {"frame"});
 }
 
+json timed_phoneme() {
+  return object({{"symbol", {{"type", "string"}, {"maxLength", 32}, {"description", "IPA; empty for a pause"}}},
+                 {"start", number(0, kMaxClipSeconds)},
+                 {"end", number(0, kMaxClipSeconds)}},
+                {"symbol", "start", "end"}, "Seconds from the start of the utterance");
+}
+
+// A speech clip as the animation file stores it (docs/speech.md).
+json stored_speech_clip() {
+  return object({{"id", string(kMaxNameLength)},
+                 {"text", string(kMaxSpeechTextBytes)},
+                 {"voice", string(kMaxVoiceNameLength)},
+                 {"rate", number(kMinSpeechRate, kMaxSpeechRate)},
+                 {"pitch", number(kMinSpeechPitch, kMaxSpeechPitch)},
+                 {"ssml", {{"type", "boolean"}}},
+                 {"start", number(0, kMaxFrame)},
+                 {"duration", number(0, kMaxClipSeconds)},
+                 {"phonemes", {{"type", "array"}, {"items", timed_phoneme()}, {"maxItems", kMaxPhonemesPerClip}}}},
+                {"id", "text", "voice", "start", "duration", "phonemes"},
+                "An utterance: its inputs (to rebuild the audio) and espeak-ng's timed phonemes (to rebuild the mouth)");
+}
+
 // The animation file (docs/animation.md). Answers always hold every field.
 json animation(const FaceModel& model, bool as_answered) {
   json track_names = json::array({kLightTrack});
@@ -120,15 +142,21 @@ json animation(const FaceModel& model, bool as_answered) {
       {"additionalProperties", object({{"interpolation", interpolation_enum()}, {"tension", number(0, 1)}})}};
   json keys = {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}};
   std::vector<std::string> required = {"format", "version"};
-  if (as_answered) required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes"};
+  if (as_answered)
+    required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech"};
+  json version = as_answered ? json{{"const", kAnimationFormatVersion}}
+                             : json{{"type", "integer"}, {"enum", json::array({1, kAnimationFormatVersion})}};
   json a = object({{"format", {{"const", "mien-animation"}}},
-                   {"version", {{"const", kAnimationFormatVersion}}},
+                   {"version", version},
                    {"fps", number(kMinFps, kMaxFps)},
                    {"interpolation", interpolation_enum()},
                    {"tension", number(0, 1)},
                    {"tracks", tracks},
-                   {"keyframes", keys}},
-                  required, "A key-frame animation (the mien-animation file format, version 1)");
+                   {"keyframes", keys},
+                   {"speech", {{"type", "array"}, {"items", stored_speech_clip()}, {"maxItems", kMaxSpeechClips}}}},
+                  required,
+                  "A key-frame animation with speech (the mien-animation file format, version 2; version 1 files, "
+                  "without speech, still load)");
   if (!as_answered)
     a["examples"] = json::array({{{"format", "mien-animation"},
                                   {"version", 1},

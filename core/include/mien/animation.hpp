@@ -23,6 +23,8 @@
 #include "mien/json_reader.hpp"
 #include "mien/parameters.hpp"
 #include "mien/scene.hpp"
+#include "mien/lipsync.hpp"
+#include "mien/speech.hpp"
 
 namespace mien {
 
@@ -35,7 +37,10 @@ inline constexpr size_t kMaxKeyFrames = 10000;
 inline constexpr double kMaxFrame = 1e6;
 inline constexpr size_t kMaxKeyNameLength = 128;  // a key frame's name, in bytes
 inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and similar names
-inline constexpr int kAnimationFormatVersion = 1;
+// Version 2 adds speech clips; version 1 files still load.
+inline constexpr int kAnimationFormatVersion = 2;
+inline constexpr size_t kMaxPhonemesPerClip = 50000;
+inline constexpr double kMaxClipSeconds = 3600.0;
 
 struct LightKey {
   glm::vec3 position{0.0f};
@@ -69,11 +74,19 @@ struct Animation {
   double tension = kDefaultTension;
   std::map<std::string, TrackSettings> tracks;  // per-parameter (or "light") overrides
   std::vector<KeyFrame> keyframes;              // strictly increasing frames
+  std::vector<SpeechClip> speech;               // in time order, never overlapping
 
   bool operator==(const Animation&) const = default;
-  // The last key's frame (0 without keys).
-  double last_frame() const { return keyframes.empty() ? 0.0 : keyframes.back().frame; }
+  // The last key's frame, or the end of the last speech clip if later (0 without either).
+  double last_frame() const;
+  // Where a new clip goes by default: after the last one, else at frame 0.
+  double end_of_speech() const;
+  const SpeechClip* find_clip(std::string_view id) const;
 };
+
+// Checks clips against each other and the animation: unique ids, no overlaps (issues point at
+// /speech/N/...). animation_from_json runs it; so do the speech routes before adding a clip.
+void check_speech_clips(const std::vector<SpeechClip>& clips, double fps, InputIssues& issues);
 
 // Reads the strict, versioned JSON form; every issue found goes to `issues` (when given) and
 // the first one is the Error's message: "/keyframes/2/parameters/jawangle: value 40 is outside
@@ -84,6 +97,8 @@ Result<Animation> animation_from_json(const nlohmann::json& document, const Face
 Result<Animation> parse_animation(std::string_view text, const FaceModel& model, InputIssues* issues = nullptr);
 Result<Animation> load_animation(const std::filesystem::path& file, const FaceModel& model);
 nlohmann::json animation_to_json(const Animation& animation);
+// One clip as the file stores it: {id, text, voice, rate, pitch, ssml, start, duration, phonemes}.
+nlohmann::json speech_clip_to_json(const SpeechClip& clip);
 Status save_animation(const Animation& animation, const std::filesystem::path& file);
 
 struct SampledFrame {
@@ -94,8 +109,10 @@ struct SampledFrame {
 class AnimationClip {
  public:
   // Compiles `animation` for `model`; `base` and `base_light` are what tracks without keys hold.
+  // Speech clips layer over the keys (mien/lipsync.hpp) with `lipsync`, or the model's shared
+  // rig when it is null.
   static Result<AnimationClip> compile(const Animation& animation, const FaceModel& model, const ParameterValues& base,
-                                       const Light& base_light);
+                                       const Light& base_light, const LipSync* lipsync = nullptr);
 
   // Samples at any real frame (before the first key: the first; after the last: the last),
   // clamped to each parameter's range. `out.parameters` must have one slot per parameter.
@@ -108,6 +125,7 @@ class AnimationClip {
   // The keys of one parameter's track (empty when no key holds it), for plots and editors.
   const std::vector<Key>& keys_of(size_t parameter) const { return parameters_[parameter].keys; }
   TrackCurve curve_of(size_t parameter) const;
+  const SpeechLayer& speech() const { return speech_; }
 
  private:
   struct Track {
@@ -121,6 +139,7 @@ class AnimationClip {
   std::vector<Track> parameters_;
   std::array<Track, 6> light_;  // position x, y, z; colour r, g, b
   Light base_light_;
+  SpeechLayer speech_;
   double fps_ = kDefaultFps;
   double last_frame_ = 0.0;
 };

@@ -84,6 +84,7 @@ class JsonReader {
   std::optional<std::string> optional_string(std::string_view name, size_t max_length) const;
   // A member that must be present: "is required" when it is not.
   std::optional<double> required_number(std::string_view name, double min, double max) const;
+  std::optional<std::string> required_string(std::string_view name, size_t max_length) const;
 
  private:
   const nlohmann::json* value_;

@@ -83,20 +83,66 @@ class AnimationReader {
     return frame ? std::optional<KeyFrame>(std::move(key)) : std::nullopt;
   }
 
+  std::optional<SpeechClip> speech_clip(const JsonReader& value) const {
+    if (!value.object("{id, text, voice, rate, pitch, ssml?, start, duration, phonemes}")) return std::nullopt;
+    value.only({"id", "text", "voice", "rate", "pitch", "ssml", "start", "duration", "phonemes", "visemes", "end"});
+    SpeechClip clip;
+    bool ok = true;
+    auto text = [&](const char* name, size_t max, std::string& into) {
+      if (const auto v = value.required_string(name, max)) into = *v;
+      else ok = false;
+    };
+    text("id", kMaxNameLength, clip.id);
+    text("text", kMaxSpeechTextBytes, clip.input.text);
+    text("voice", kMaxVoiceNameLength, clip.input.voice);
+    if (const auto v = value.optional_number("rate", kMinSpeechRate, kMaxSpeechRate)) clip.input.rate = *v;
+    if (const auto v = value.optional_number("pitch", kMinSpeechPitch, kMaxSpeechPitch)) clip.input.pitch = *v;
+    if (value.has("ssml"))
+      if (const auto v = value["ssml"].boolean()) clip.input.ssml = *v;
+    if (const auto v = value.required_number("start", 0.0, kMaxFrame)) clip.start_frame = *v;
+    else ok = false;
+    if (const auto v = value.required_number("duration", 0.0, kMaxClipSeconds)) clip.duration = *v;
+    else ok = false;
+    if (!value.has("phonemes")) {
+      value.issues().push_back({value.pointer() + "/phonemes", "is required"});
+      return std::nullopt;
+    }
+    const JsonReader phonemes = value["phonemes"];
+    if (!phonemes.array("of {symbol, start, end}", kMaxPhonemesPerClip)) return std::nullopt;
+    double previous = 0.0;
+    for (size_t i = 0; i < phonemes.size(); ++i) {
+      const JsonReader p = phonemes[i];
+      if (!p.object("{symbol, start, end}")) continue;
+      p.only({"symbol", "start", "end", "viseme"});
+      TimedPhoneme phoneme;
+      const auto symbol = p.required_string("symbol", 32);
+      const auto start = p.required_number("start", 0.0, kMaxClipSeconds);
+      const auto end = p.required_number("end", 0.0, kMaxClipSeconds);
+      if (!symbol || !start || !end) continue;
+      if (*end < *start) p["end"].issue("is before the phoneme's start " + format_number(*start));
+      if (*start < previous) p["start"].issue("is before the previous phoneme's start");
+      previous = *start;
+      clip.phonemes.push_back({*symbol, *start, *end});
+    }
+    return ok ? std::optional<SpeechClip>(std::move(clip)) : std::nullopt;
+  }
+
   Animation document(const JsonReader& doc) const {
     Animation animation;
     if (!doc.object("(an animation document: {format, version, keyframes, ...})")) return animation;
-    doc.only({"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes"});
+    doc.only({"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech"});
     if (!doc.has("format"))
       doc.issues().push_back({"/format", "is required (\"mien-animation\")"});
     else if (doc.value()["format"] != "mien-animation")
       doc["format"].issue("must be \"mien-animation\"");
     if (!doc.has("version")) {
       doc.issues().push_back({"/version", "is required (" + std::to_string(kAnimationFormatVersion) + ")"});
-    } else if (!doc.value()["version"].is_number_integer() ||
-               doc.value()["version"].get<int64_t>() != kAnimationFormatVersion) {
-      doc["version"].issue("unsupported version " + doc.value()["version"].dump() + " (this Mien reads version " +
+    } else if (!doc.value()["version"].is_number_integer() || doc.value()["version"].get<int64_t>() < 1 ||
+               doc.value()["version"].get<int64_t>() > kAnimationFormatVersion) {
+      doc["version"].issue("unsupported version " + doc.value()["version"].dump() + " (this Mien reads versions 1.." +
                            std::to_string(kAnimationFormatVersion) + ")");
+    } else if (doc.value()["version"].get<int64_t>() < 2 && doc.has("speech")) {
+      doc["speech"].issue("needs version 2");
     }
     if (const auto fps = doc.optional_number("fps", kMinFps, kMaxFps)) animation.fps = *fps;
     if (doc.has("interpolation"))
@@ -133,6 +179,16 @@ class AnimationReader {
                   [](const KeyFrame& a, const KeyFrame& b) { return a.frame < b.frame; });
       }
     }
+    if (doc.has("speech")) {
+      const JsonReader clips = doc["speech"];
+      if (clips.array("of speech clips", kMaxSpeechClips)) {
+        for (size_t i = 0; i < clips.size(); ++i)
+          if (auto clip = speech_clip(clips[i])) animation.speech.push_back(std::move(*clip));
+        check_speech_clips(animation.speech, animation.fps, doc.issues());
+        std::sort(animation.speech.begin(), animation.speech.end(),
+                  [](const SpeechClip& a, const SpeechClip& b) { return a.start_frame < b.start_frame; });
+      }
+    }
     return animation;
   }
 
@@ -145,6 +201,52 @@ json vec3_json(glm::vec3 v) {
 }
 
 }  // namespace
+
+void check_speech_clips(const std::vector<SpeechClip>& clips, double fps, InputIssues& issues) {
+  std::vector<size_t> order(clips.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return clips[a].start_frame < clips[b].start_frame; });
+  std::map<std::string, size_t> ids;
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const auto [it, inserted] = ids.emplace(clips[i].id, i);
+    if (!inserted)
+      issues.push_back({"/speech/" + std::to_string(i) + "/id",
+                        "duplicate id '" + clips[i].id + "' (also /speech/" + std::to_string(it->second) + ")"});
+  }
+  for (size_t k = 1; k < order.size(); ++k) {
+    const SpeechClip &before = clips[order[k - 1]], &after = clips[order[k]];
+    if (after.start_frame < before.end_frame(fps) - 1e-6)
+      issues.push_back({"/speech/" + std::to_string(order[k]) + "/start",
+                        "frame " + format_number(after.start_frame) + " overlaps clip '" + before.id +
+                            "', which speaks until frame " + format_number(before.end_frame(fps))});
+  }
+}
+
+double Animation::last_frame() const {
+  double last = keyframes.empty() ? 0.0 : keyframes.back().frame;
+  for (const SpeechClip& clip : speech) last = std::max(last, clip.end_frame(fps));
+  return last;
+}
+
+double Animation::end_of_speech() const {
+  double end = 0.0;
+  for (const SpeechClip& clip : speech) end = std::max(end, clip.end_frame(fps));
+  return end;
+}
+
+const SpeechClip* Animation::find_clip(std::string_view id) const {
+  for (const SpeechClip& clip : speech)
+    if (clip.id == id) return &clip;
+  return nullptr;
+}
+
+json speech_clip_to_json(const SpeechClip& clip) {
+  json phonemes = json::array();
+  for (const TimedPhoneme& p : clip.phonemes) phonemes.push_back({{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}});
+  return json{{"id", clip.id},         {"text", clip.input.text},   {"voice", clip.input.voice},
+              {"rate", clip.input.rate}, {"pitch", clip.input.pitch}, {"ssml", clip.input.ssml},
+              {"start", clip.start_frame}, {"duration", clip.duration}, {"phonemes", phonemes}};
+}
 
 Result<Animation> animation_from_json(const json& document, const FaceModel& model, InputIssues* issues) {
   InputIssues local;
@@ -192,13 +294,16 @@ json animation_to_json(const Animation& animation) {
     if (k.light) key["light"] = {{"position", vec3_json(k.light->position)}, {"color", vec3_json(k.light->color)}};
     keys.push_back(key);
   }
+  json speech = json::array();
+  for (const SpeechClip& clip : animation.speech) speech.push_back(speech_clip_to_json(clip));
   return json{{"format", "mien-animation"},
               {"version", kAnimationFormatVersion},
               {"fps", animation.fps},
               {"interpolation", std::string(interpolation_name(animation.interpolation))},
               {"tension", animation.tension},
               {"tracks", tracks},
-              {"keyframes", keys}};
+              {"keyframes", keys},
+              {"speech", speech}};
 }
 
 Status save_animation(const Animation& animation, const std::filesystem::path& file) {
@@ -207,8 +312,15 @@ Status save_animation(const Animation& animation, const std::filesystem::path& f
 }
 
 Result<AnimationClip> AnimationClip::compile(const Animation& animation, const FaceModel& model,
-                                             const ParameterValues& base, const Light& base_light) {
+                                             const ParameterValues& base, const Light& base_light,
+                                             const LipSync* lipsync) {
   if (base.size() != model.parameters.size()) return Error{"animation: the base parameters have the wrong size"};
+  std::shared_ptr<const LipSync> shared;
+  if (!animation.speech.empty() && lipsync == nullptr) {
+    shared = LipSync::shared(model);
+    lipsync = shared.get();
+    if (lipsync == nullptr) return Error{"animation: this face has no speech rig (visemes.json) for its speech clips"};
+  }
   AnimationClip clip;
   clip.fps_ = animation.fps;
   clip.last_frame_ = animation.last_frame();
@@ -246,6 +358,11 @@ Result<AnimationClip> AnimationClip::compile(const Animation& animation, const F
       if (key.light)
         track.keys.push_back({key.frame, c < 3 ? key.light->position[int(c)] : key.light->color[int(c - 3)]});
   }
+  if (!animation.speech.empty()) {
+    std::vector<ClipMouth> mouths;
+    for (const SpeechClip& speech : animation.speech) mouths.push_back(lipsync->mouth(speech, animation.fps));
+    clip.speech_ = SpeechLayer(std::move(mouths), animation.fps, model);
+  }
   return clip;
 }
 
@@ -262,6 +379,7 @@ void AnimationClip::sample_into(double frame, SampledFrame& out) const {
   };
   for (size_t p = 0; p < parameters_.size() && p < out.parameters.size(); ++p)
     out.parameters[p] = value_of(parameters_[p]);
+  if (!speech_.empty()) speech_.apply(frame, out.parameters);
   out.light = base_light_;
   for (int c = 0; c < 3; ++c) {
     out.light.position[c] = float(value_of(light_[size_t(c)]));

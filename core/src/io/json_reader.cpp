@@ -278,4 +278,12 @@ std::optional<double> JsonReader::required_number(std::string_view name, double 
   return (*this)[name].number(min, max);
 }
 
+std::optional<std::string> JsonReader::required_string(std::string_view name, size_t max_length) const {
+  if (!has(name)) {
+    issues_->push_back({pointer_ + "/" + json_pointer_token(name), "is required"});
+    return std::nullopt;
+  }
+  return (*this)[name].string(max_length);
+}
+
 }  // namespace mien

@@ -1,0 +1,27 @@
+// Sound tracks: 16-bit mono PCM, and WAV files of them (through libsndfile).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "mien/error.hpp"
+
+namespace mien {
+
+struct SoundTrack {
+  int sample_rate = 22050;
+  std::vector<int16_t> samples;
+
+  double seconds() const { return sample_rate > 0 ? double(samples.size()) / sample_rate : 0.0; }
+};
+
+// Adds `samples` into `track` from `at_seconds` on (growing it as needed), saturating.
+void mix_into(SoundTrack& track, std::span<const int16_t> samples, double at_seconds);
+
+// A RIFF/WAVE file of the track (PCM, 16-bit).
+Result<std::vector<uint8_t>> encode_wav(const SoundTrack& track);
+// Reads any format libsndfile knows, mixed down to mono 16-bit.
+Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes);
+
+}  // namespace mien

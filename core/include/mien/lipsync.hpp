@@ -1,0 +1,121 @@
+// From timed phonemes to a moving mouth (docs/speech.md):
+//   phonemes → visemes      PhonemeVisemeTable (core/data/phoneme-visemes.json)
+//   visemes → mouth keys    co-articulation by dominance (core/data/visemes.json)
+//   keys → the speech layer over an animation's own keys (SpeechLayer, used by AnimationClip)
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "mien/error.hpp"
+#include "mien/expressions.hpp"
+#include "mien/face_model.hpp"
+#include "mien/interpolation.hpp"
+#include "mien/speech.hpp"
+
+namespace mien {
+
+// One viseme as it sounds: seconds from the start of the utterance.
+struct VisemeSpan {
+  std::string viseme;
+  std::string phoneme;  // the phoneme it came from ("" for a pause)
+  double start = 0.0;
+  double end = 0.0;
+};
+
+class PhonemeVisemeTable {
+ public:
+  static Result<PhonemeVisemeTable> load(const std::filesystem::path& file);
+
+  struct Mapping {
+    std::vector<std::string> visemes;  // one per segment of the symbol (diphthongs, clusters: several)
+    std::vector<std::string> unknown;  // segments no rule knew; they took the table's "unknown" viseme
+  };
+  // The rule, in order: the symbol as it is; without stress, length, tone and diacritic marks;
+  // split greedily into the longest listed symbols; anything left is "unknown" (never silence).
+  Mapping map(std::string_view symbol) const;
+  const std::string& unknown_viseme() const { return unknown_; }
+
+ private:
+  std::vector<std::pair<std::string, std::string>> symbols_;  // longest first
+  std::vector<std::string> ignored_;                           // UTF-8 marks dropped before lookup
+  std::string unknown_;
+};
+
+enum class LayerMode { override_value, add_offset };
+
+// Keys of one mouth parameter in one clip, in animation frames.
+struct MouthTrack {
+  size_t parameter = 0;
+  LayerMode mode = LayerMode::override_value;
+  std::vector<Key> keys;
+};
+
+struct ClipMouth {
+  double start_frame = 0.0, end_frame = 0.0;
+  std::vector<VisemeSpan> visemes;
+  std::vector<MouthTrack> tracks;
+  std::vector<std::string> unknown_symbols;
+};
+
+// The face's speech rig: its visemes, how each mouth parameter layers, the dominance model and
+// the phoneme table. Immutable, shared by every session and thread.
+class LipSync {
+ public:
+  static Result<std::shared_ptr<const LipSync>> load(const FaceModel& model, const std::filesystem::path& data_dir);
+  // The default data's rig for `model`, loaded on first use (null when the model lacks the
+  // speech parameters).
+  static std::shared_ptr<const LipSync> shared(const FaceModel& model);
+
+  const ExpressionLibrary& visemes() const { return visemes_; }
+  const PhonemeVisemeTable& table() const { return table_; }
+
+  std::vector<VisemeSpan> viseme_spans(const std::vector<TimedPhoneme>& phonemes,
+                                       std::vector<std::string>* unknown = nullptr) const;
+  // The co-articulated mouth for `clip` at `fps`.
+  ClipMouth mouth(const SpeechClip& clip, double fps) const;
+
+  struct Dominance {
+    double alpha = 0.5;
+    std::vector<bool> owns;  // per model parameter
+    bool closure = false;
+  };
+
+ private:
+  const FaceModel* model_ = nullptr;
+  ExpressionLibrary visemes_;
+  PhonemeVisemeTable table_;
+  std::vector<size_t> layered_;       // the parameters speech moves
+  std::vector<LayerMode> modes_;      // per layered parameter
+  std::vector<Dominance> dominance_;  // per viseme, library order
+  double spread_ = 0.04;
+  double own_factor_ = 4.0;
+};
+
+// Seconds a clip's layer takes to fade in before its start and out after its end.
+inline constexpr double kSpeechFadeSeconds = 0.1;
+
+// Every clip's mouth over an animation; samples into a frame's parameters (the layer rule).
+class SpeechLayer {
+ public:
+  SpeechLayer() = default;
+  SpeechLayer(std::vector<ClipMouth> clips, double fps, const FaceModel& model);
+
+  bool empty() const { return clips_.empty(); }
+  // Combines the layer into `parameters` (the animation's own values at `frame`), clamped.
+  void apply(double frame, std::span<double> parameters) const;
+  const std::vector<ClipMouth>& clips() const { return clips_; }
+
+ private:
+  std::vector<ClipMouth> clips_;  // in time order, never overlapping
+  std::vector<double> min_, max_;
+  std::vector<double> rest_;  // sil's values
+  double fade_frames_ = 0.0;
+};
+
+std::filesystem::path default_phoneme_table_path();
+
+}  // namespace mien

@@ -1,0 +1,92 @@
+// Speech: text → timed phonemes and audio, through libespeak-ng (docs/speech.md).
+//
+// A SpeechClip is what an animation stores for one utterance: its inputs (so the audio can be
+// rebuilt) and the phonemes espeak-ng timed (so loading gives the same mouth without
+// re-synthesising). The mouth itself comes from mien/lipsync.hpp.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mien/error.hpp"
+#include "mien/json_reader.hpp"
+
+namespace mien {
+
+// Bounds on what a caller may ask for; each error names the field and its range.
+inline constexpr size_t kMaxSpeechTextBytes = 5000;  // about five minutes of speech
+inline constexpr double kMinSpeechRate = 80.0, kMaxSpeechRate = 450.0;  // words per minute (espeak-ng's range)
+inline constexpr double kDefaultSpeechRate = 175.0;
+inline constexpr double kMinSpeechPitch = 0.0, kMaxSpeechPitch = 100.0;  // espeak-ng's pitch scale
+inline constexpr double kDefaultSpeechPitch = 50.0;
+inline constexpr size_t kMaxVoiceNameLength = 64;
+inline constexpr size_t kMaxSpeechClips = 100;  // per animation
+inline constexpr const char* kDefaultVoice = "en-us";
+inline constexpr int kSpeechSampleRate = 22050;  // espeak-ng's output: 16-bit mono
+
+struct SpeechInput {
+  std::string text;
+  std::string voice = kDefaultVoice;
+  double rate = kDefaultSpeechRate;
+  double pitch = kDefaultSpeechPitch;
+  bool ssml = false;
+
+  bool operator==(const SpeechInput&) const = default;
+};
+
+// One phoneme as espeak-ng reported it: its IPA name (empty for a pause) and when it sounds,
+// in seconds from the start of the utterance. A phoneme lasts until the next one starts.
+struct TimedPhoneme {
+  std::string symbol;
+  double start = 0.0;
+  double end = 0.0;
+
+  bool operator==(const TimedPhoneme&) const = default;
+};
+
+struct SpeechClip {
+  std::string id;
+  SpeechInput input;
+  double start_frame = 0.0;  // where the utterance's time 0 sits in the animation
+  double duration = 0.0;     // seconds: the end of the audio
+  std::vector<TimedPhoneme> phonemes;
+
+  bool operator==(const SpeechClip&) const = default;
+  double end_frame(double fps) const { return start_frame + duration * fps; }
+};
+
+struct Synthesis {
+  std::vector<TimedPhoneme> phonemes;
+  std::vector<int16_t> samples;  // kSpeechSampleRate Hz, mono
+  double duration = 0.0;         // seconds
+};
+
+struct Voice {
+  std::string name;        // "English_(America)"
+  std::string identifier;  // "gmw/en-US"
+  std::string language;    // "en-us": what `voice` takes
+  std::string gender;      // "male", "female" or "unknown"
+};
+
+// The process's one espeak-ng engine (the library keeps global state and is not thread-safe):
+// every call is serialised behind one lock.
+class SpeechEngine {
+ public:
+  static SpeechEngine& instance();
+
+  // Ok when espeak-ng and its data load; the error says why not.
+  Status available();
+  std::vector<Voice> voices();
+  // Synthesises `input`. Unknown voices and out-of-range rate or pitch are invalid_input.
+  Result<Synthesis> synthesize(const SpeechInput& input);
+
+ private:
+  SpeechEngine() = default;
+};
+
+// Checks the bounds above and that the voice exists; each issue points at its field
+// ("/voice": "unknown voice 'xx' (GET /api/v1/voices lists them)").
+InputIssues speech_input_issues(const SpeechInput& input);
+
+}  // namespace mien

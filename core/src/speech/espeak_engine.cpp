@@ -1,0 +1,163 @@
+// SpeechEngine over libespeak-ng's classic API: only espeak_Initialize with
+// espeakINITIALIZE_PHONEME_EVENTS delivers phoneme events (the espeak_ng_* initialisation does
+// not), and espeakINITIALIZE_PHONEME_IPA names them in IPA.
+#include <algorithm>
+#include <cstring>
+#include <mutex>
+#include <optional>
+
+#include <espeak-ng/speak_lib.h>
+
+#include "mien/parameters.hpp"
+#include "mien/speech.hpp"
+
+namespace mien {
+namespace {
+
+std::mutex engine_lock;  // espeak-ng is one global state machine
+
+// What the synthesis callback fills in; reached through espeak's user_data.
+struct Collector {
+  std::vector<int16_t> samples;
+  std::vector<TimedPhoneme> phonemes;
+  double end = 0.0;
+};
+
+// The synthesis in progress; set and cleared under engine_lock (synchronous mode calls back on
+// the synthesising thread).
+Collector* current = nullptr;
+
+int on_synthesis(short* wav, int count, espeak_EVENT* events) {
+  Collector* collector = current;
+  if (collector == nullptr) return 0;
+  for (espeak_EVENT* e = events; e->type != espeakEVENT_LIST_TERMINATED; ++e) {
+    const double at = double(e->audio_position) / 1000.0;
+    if (e->type == espeakEVENT_PHONEME) {
+      // id.string holds up to 8 bytes and is not always NUL-terminated.
+      const char* name = e->id.string;
+      const std::string symbol(name, strnlen(name, sizeof(e->id.string)));
+      if (!collector->phonemes.empty()) collector->phonemes.back().end = at;
+      collector->phonemes.push_back({symbol, at, at});
+    } else if (e->type == espeakEVENT_END || e->type == espeakEVENT_MSG_TERMINATED) {
+      collector->end = std::max(collector->end, at);
+    }
+  }
+  if (wav != nullptr && count > 0) collector->samples.insert(collector->samples.end(), wav, wav + count);
+  return 0;  // continue
+}
+
+// Initialises once; later calls return the first outcome.
+const std::optional<std::string>& initialisation_error() {
+  static const std::optional<std::string> error = []() -> std::optional<std::string> {
+    const int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr,
+                                       espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_PHONEME_IPA |
+                                           espeakINITIALIZE_DONT_EXIT);
+    if (rate <= 0) return "espeak-ng could not start (is espeak-ng-data installed?)";
+    if (rate != kSpeechSampleRate) return "espeak-ng speaks at " + std::to_string(rate) + " Hz, not 22050";
+    espeak_SetSynthCallback(on_synthesis);
+    return std::nullopt;
+  }();
+  return error;
+}
+
+std::string lowercase(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+std::vector<Voice> list_voices_locked() {
+  std::vector<Voice> voices;
+  const espeak_VOICE** list = espeak_ListVoices(nullptr);
+  for (size_t i = 0; list != nullptr && list[i] != nullptr; ++i) {
+    const espeak_VOICE* v = list[i];
+    Voice voice;
+    voice.name = v->name ? v->name : "";
+    voice.identifier = v->identifier ? v->identifier : "";
+    // languages: a priority byte, then a NUL-terminated name, repeated; the first is the main one.
+    if (v->languages && v->languages[0] != 0) voice.language = v->languages + 1;
+    voice.gender = v->gender == 1 ? "male" : v->gender == 2 ? "female" : "unknown";
+    voices.push_back(std::move(voice));
+  }
+  std::sort(voices.begin(), voices.end(), [](const Voice& a, const Voice& b) { return a.language < b.language; });
+  return voices;
+}
+
+// The voice espeak should load for `wanted`: a language ("en-us"), a name or an identifier.
+std::optional<std::string> resolve_voice_locked(const std::string& wanted) {
+  const std::string w = lowercase(wanted);
+  for (const Voice& v : list_voices_locked())
+    if (lowercase(v.language) == w || lowercase(v.name) == w || lowercase(v.identifier) == w) return v.identifier;
+  return std::nullopt;
+}
+
+}  // namespace
+
+SpeechEngine& SpeechEngine::instance() {
+  static SpeechEngine engine;
+  return engine;
+}
+
+Status SpeechEngine::available() {
+  std::lock_guard lock(engine_lock);
+  if (const auto& error = initialisation_error()) return Error{*error};
+  return Status::success();
+}
+
+std::vector<Voice> SpeechEngine::voices() {
+  std::lock_guard lock(engine_lock);
+  if (initialisation_error()) return {};
+  return list_voices_locked();
+}
+
+InputIssues speech_input_issues(const SpeechInput& input) {
+  InputIssues issues;
+  if (input.text.find_first_not_of(" \t\r\n") == std::string::npos)
+    issues.push_back({"/text", "must not be empty"});
+  else if (input.text.size() > kMaxSpeechTextBytes)
+    issues.push_back({"/text", "is " + std::to_string(input.text.size()) + " bytes; at most " +
+                                   std::to_string(kMaxSpeechTextBytes) + " are allowed"});
+  if (!(input.rate >= kMinSpeechRate && input.rate <= kMaxSpeechRate))
+    issues.push_back({"/rate", "value " + format_number(input.rate) + " is outside its range " +
+                                   format_number(kMinSpeechRate) + ".." + format_number(kMaxSpeechRate) +
+                                   " (words per minute)"});
+  if (!(input.pitch >= kMinSpeechPitch && input.pitch <= kMaxSpeechPitch))
+    issues.push_back({"/pitch", "value " + format_number(input.pitch) + " is outside its range " +
+                                    format_number(kMinSpeechPitch) + ".." + format_number(kMaxSpeechPitch)});
+  if (input.voice.empty() || input.voice.size() > kMaxVoiceNameLength) {
+    issues.push_back({"/voice", "must be 1.." + std::to_string(kMaxVoiceNameLength) + " characters"});
+  } else {
+    std::lock_guard lock(engine_lock);
+    if (!initialisation_error() && !resolve_voice_locked(input.voice))
+      issues.push_back({"/voice", "unknown voice '" + input.voice + "' (GET /api/v1/voices lists them)"});
+  }
+  return issues;
+}
+
+Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
+  if (const InputIssues issues = speech_input_issues(input); !issues.empty())
+    return Error{issues.front().pointer + ": " + issues.front().message, ErrorCode::invalid_input};
+  std::lock_guard lock(engine_lock);
+  if (const auto& error = initialisation_error()) return Error{*error};
+  const auto identifier = resolve_voice_locked(input.voice);
+  if (!identifier) return Error{"/voice: unknown voice '" + input.voice + "'", ErrorCode::invalid_input};
+  if (espeak_SetVoiceByName(identifier->c_str()) != EE_OK)
+    return Error{"espeak-ng could not load voice '" + input.voice + "'"};
+  espeak_SetParameter(espeakRATE, int(std::lround(input.rate)), 0);
+  espeak_SetParameter(espeakPITCH, int(std::lround(input.pitch)), 0);
+  Collector collector;
+  current = &collector;
+  unsigned flags = espeakCHARS_UTF8 | (input.ssml ? espeakSSML : 0u);
+  const espeak_ERROR result = espeak_Synth(input.text.c_str(), input.text.size() + 1, 0, POS_CHARACTER, 0, flags,
+                                           nullptr, &collector);
+  espeak_Synchronize();
+  current = nullptr;
+  if (result != EE_OK) return Error{"espeak-ng failed to synthesise the text (error " + std::to_string(result) + ")"};
+  Synthesis synthesis;
+  synthesis.duration = std::max(collector.end, double(collector.samples.size()) / kSpeechSampleRate);
+  if (!collector.phonemes.empty()) collector.phonemes.back().end = std::max(collector.phonemes.back().end, synthesis.duration);
+  synthesis.phonemes = std::move(collector.phonemes);
+  synthesis.samples = std::move(collector.samples);
+  return synthesis;
+}
+
+}  // namespace mien

@@ -1,0 +1,380 @@
+#include "mien/lipsync.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <mutex>
+
+#include <nlohmann/json.hpp>
+
+#include "mien/parameters.hpp"
+
+namespace mien {
+namespace {
+
+using nlohmann::json;
+
+Result<json> read_json_file(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) return Error{file.string() + ": cannot open the file"};
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    return Error{file.string() + ": " + e.what()};
+  }
+}
+
+// Splits UTF-8 text into code points (each as its bytes).
+std::vector<std::string> code_points(std::string_view text) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 1;
+    out.emplace_back(text.substr(i, std::min(n, text.size() - i)));
+    i += n;
+  }
+  return out;
+}
+
+// Durations of the parts of a phoneme that splits into `n` visemes: a diphthong's first target
+// holds longer (60/40, as Rhubarb Lip Sync splits them); longer clusters split evenly.
+std::vector<double> part_shares(size_t n) {
+  if (n == 2) return {0.6, 0.4};
+  return std::vector<double>(n, 1.0 / double(n));
+}
+
+double smoothstep(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+}  // namespace
+
+// ---- phonemes → visemes ---------------------------------------------------------------------
+
+Result<PhonemeVisemeTable> PhonemeVisemeTable::load(const std::filesystem::path& file) {
+  auto doc = read_json_file(file);
+  if (!doc.ok()) return doc.error();
+  const json& d = *doc;
+  if (d.value("format", "") != "mien-phoneme-visemes" || d.value("version", 0) != 1 || !d.contains("phonemes") ||
+      !d["phonemes"].is_object())
+    return Error{file.string() + ": not a version 1 'mien-phoneme-visemes' file"};
+  PhonemeVisemeTable table;
+  for (const auto& [symbol, viseme] : d["phonemes"].items()) {
+    if (!viseme.is_string()) return Error{file.string() + ": phoneme '" + symbol + "' must map to a viseme name"};
+    table.symbols_.emplace_back(symbol, viseme.get<std::string>());
+  }
+  std::stable_sort(table.symbols_.begin(), table.symbols_.end(),
+                   [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
+  table.ignored_ = code_points(d.value("ignored_marks", ""));
+  table.unknown_ = d.value("unknown", "DD");
+  return table;
+}
+
+PhonemeVisemeTable::Mapping PhonemeVisemeTable::map(std::string_view symbol) const {
+  Mapping mapping;
+  auto exact = [&](std::string_view s) -> const std::string* {
+    for (const auto& [key, viseme] : symbols_)
+      if (key == s) return &viseme;
+    return nullptr;
+  };
+  if (const std::string* v = exact(symbol)) {
+    mapping.visemes.push_back(*v);
+    return mapping;
+  }
+  std::string bare;
+  for (const std::string& cp : code_points(symbol))
+    if (std::find(ignored_.begin(), ignored_.end(), cp) == ignored_.end()) bare += cp;
+  if (const std::string* v = exact(bare)) {
+    mapping.visemes.push_back(*v);
+    return mapping;
+  }
+  for (size_t i = 0; i < bare.size();) {
+    bool matched = false;
+    for (const auto& [key, viseme] : symbols_)
+      if (bare.compare(i, key.size(), key) == 0) {
+        if (mapping.visemes.empty() || mapping.visemes.back() != viseme) mapping.visemes.push_back(viseme);
+        i += key.size();
+        matched = true;
+        break;
+      }
+    if (!matched) {
+      const std::string cp = code_points(std::string_view(bare).substr(i)).front();
+      mapping.unknown.push_back(cp);
+      mapping.visemes.push_back(unknown_);
+      i += cp.size();
+    }
+  }
+  return mapping;
+}
+
+std::filesystem::path default_phoneme_table_path() {
+  return default_data_dir() / "phoneme-visemes.json";
+}
+
+// ---- the speech rig ---------------------------------------------------------------------------
+
+Result<std::shared_ptr<const LipSync>> LipSync::load(const FaceModel& model, const std::filesystem::path& data_dir) {
+  auto lipsync = std::make_shared<LipSync>();
+  lipsync->model_ = &model;
+  auto visemes = ExpressionLibrary::load_visemes(data_dir / "visemes.json", model);
+  if (!visemes.ok()) return visemes.error();
+  lipsync->visemes_ = std::move(visemes).value();
+  auto table = PhonemeVisemeTable::load(data_dir / "phoneme-visemes.json");
+  if (!table.ok()) return table.error();
+  lipsync->table_ = std::move(table).value();
+  if (!lipsync->visemes_.find(lipsync->table_.unknown_viseme()))
+    return Error{"phoneme-visemes.json: its 'unknown' viseme is not in visemes.json"};
+
+  auto doc = read_json_file(data_dir / "visemes.json");
+  if (!doc.ok()) return doc.error();
+  const std::string where = (data_dir / "visemes.json").string();
+  try {
+    for (const auto& [name, mode] : doc->at("layer").items()) {
+      if (name == "about") continue;
+      const int p = model.find_parameter(name);
+      if (p < 0) return Error{where + ": layer: unknown parameter '" + name + "'"};
+      const std::string m = mode.get<std::string>();
+      if (m != "override" && m != "add") return Error{where + ": layer: '" + name + "' must be override or add"};
+      lipsync->layered_.push_back(size_t(p));
+      lipsync->modes_.push_back(m == "add" ? LayerMode::add_offset : LayerMode::override_value);
+    }
+    const json& co = doc->at("coarticulation");
+    lipsync->spread_ = co.at("spread_seconds").get<double>();
+    lipsync->own_factor_ = co.at("own_factor").get<double>();
+    for (const Expression& v : lipsync->visemes_.expressions()) {
+      const json& entry = co.at("visemes").at(v.name);
+      Dominance d;
+      d.alpha = entry.at("alpha").get<double>();
+      d.closure = entry.value("closure", false);
+      d.owns.assign(model.parameters.size(), false);
+      for (const auto& owned : entry.at("own")) {
+        const int p = model.find_parameter(owned.get<std::string>());
+        if (p < 0) return Error{where + ": " + v.name + " owns unknown parameter " + owned.dump()};
+        d.owns[size_t(p)] = true;
+      }
+      lipsync->dominance_.push_back(std::move(d));
+    }
+  } catch (const json::exception& e) {
+    return Error{where + ": " + e.what()};
+  }
+  // Every parameter a viseme moves must be layered, or speech would leave it behind.
+  const ParameterValues& rest = lipsync->visemes_.neutral().values;
+  for (const Expression& v : lipsync->visemes_.expressions())
+    for (size_t p = 0; p < rest.size(); ++p)
+      if (v.values[p] != rest[p] &&
+          std::find(lipsync->layered_.begin(), lipsync->layered_.end(), p) == lipsync->layered_.end())
+        return Error{where + ": viseme " + v.name + " moves " + model.parameters[p].name + ", which 'layer' lacks"};
+  return std::shared_ptr<const LipSync>(std::move(lipsync));
+}
+
+std::shared_ptr<const LipSync> LipSync::shared(const FaceModel& model) {
+  static std::mutex lock;
+  static std::map<const FaceModel*, std::shared_ptr<const LipSync>> loaded;
+  std::lock_guard guard(lock);
+  auto found = loaded.find(&model);
+  if (found != loaded.end() && found->second && found->second->model_ == &model &&
+      found->second->visemes_.neutral().values.size() == model.parameters.size())
+    return found->second;
+  auto result = load(model, default_data_dir());
+  std::shared_ptr<const LipSync> rig = result.ok() ? *result : nullptr;
+  loaded[&model] = rig;
+  return rig;
+}
+
+std::vector<VisemeSpan> LipSync::viseme_spans(const std::vector<TimedPhoneme>& phonemes,
+                                              std::vector<std::string>* unknown) const {
+  std::vector<VisemeSpan> spans;
+  auto push = [&](const std::string& viseme, const std::string& phoneme, double start, double end) {
+    if (end <= start) return;
+    if (!spans.empty() && spans.back().viseme == viseme && spans.back().phoneme.empty() == phoneme.empty()) {
+      spans.back().end = end;  // one shape held across both
+      if (!phoneme.empty()) spans.back().phoneme += phoneme;
+      return;
+    }
+    spans.push_back({viseme, phoneme, start, end});
+  };
+  for (const TimedPhoneme& p : phonemes) {
+    // "(en)" and the like mark a switch of language, not a sound: the previous shape holds.
+    if (p.symbol.size() > 2 && p.symbol.front() == '(' && p.symbol.back() == ')') {
+      if (!spans.empty()) spans.back().end = std::max(spans.back().end, p.end);
+      continue;
+    }
+    if (p.symbol.empty()) {
+      push("sil", "", p.start, p.end);
+      continue;
+    }
+    const PhonemeVisemeTable::Mapping m = table_.map(p.symbol);
+    if (unknown) unknown->insert(unknown->end(), m.unknown.begin(), m.unknown.end());
+    const std::vector<double> shares = part_shares(m.visemes.size());
+    double t = p.start;
+    for (size_t k = 0; k < m.visemes.size(); ++k) {
+      const double end = k + 1 == m.visemes.size() ? p.end : t + shares[k] * (p.end - p.start);
+      push(m.visemes[k], p.symbol, t, end);
+      t = end;
+    }
+  }
+  return spans;
+}
+
+// ---- co-articulation ------------------------------------------------------------------------
+//
+// Key times: one key at the centre of every span; a closure viseme (PP, FF) instead holds its
+// shape from `lead` before its sound to 70% of the way through it; a pause longer than two
+// frames rests at sil from 0.1 s (or a third of it) after its start to as long before its end.
+// Key values: the dominance blend  M_p(t) = Σ_j D_jp(t) V_jp / Σ_j D_jp(t), with
+//   D_jp(t) = α_j · (owns(j, p) ? own_factor : 1) · exp(−max(0, |t − c_j| − h_j) / spread)
+// (c_j the span's centre, h_j half its length); a closure key takes its owned values exactly.
+// Keys nearer than one frame merge (a closure key wins), so no shape is shorter than a frame.
+
+ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
+  ClipMouth out;
+  out.start_frame = clip.start_frame;
+  out.end_frame = clip.end_frame(fps);
+  out.visemes = viseme_spans(clip.phonemes, &out.unknown_symbols);
+  const double frame = 1.0 / fps;
+  const size_t n = model_->parameters.size();
+
+  struct SpanInfo {
+    size_t viseme;
+    double centre, half;
+  };
+  std::vector<SpanInfo> info;
+  for (const VisemeSpan& s : out.visemes) {
+    const auto& list = visemes_.expressions();
+    size_t index = 0;
+    for (size_t i = 0; i < list.size(); ++i)
+      if (list[i].name == s.viseme) index = i;
+    info.push_back({index, 0.5 * (s.start + s.end), 0.5 * (s.end - s.start)});
+  }
+  auto blend_at = [&](double t) {
+    ParameterValues value(n, 0.0), weight(n, 0.0);
+    for (size_t j = 0; j < info.size(); ++j) {
+      const double distance = std::max(0.0, std::abs(t - info[j].centre) - info[j].half);
+      if (distance > 12.0 * spread_) continue;
+      const Dominance& d = dominance_[info[j].viseme];
+      const ParameterValues& v = visemes_.expressions()[info[j].viseme].values;
+      const double falloff = std::exp(-distance / spread_);
+      for (size_t p : layered_) {
+        const double w = d.alpha * (d.owns[p] ? own_factor_ : 1.0) * falloff;
+        value[p] += w * v[p];
+        weight[p] += w;
+      }
+    }
+    const ParameterValues& rest = visemes_.neutral().values;
+    for (size_t p : layered_) value[p] = weight[p] > 0 ? value[p] / weight[p] : rest[p];
+    return value;
+  };
+
+  struct PendingKey {
+    double time;
+    ParameterValues values;
+    bool closure;
+  };
+  std::vector<PendingKey> keys;
+  const ParameterValues& rest = visemes_.neutral().values;
+  keys.push_back({0.0, rest, false});
+  for (size_t j = 0; j < out.visemes.size(); ++j) {
+    const VisemeSpan& s = out.visemes[j];
+    const Dominance& d = dominance_[info[j].viseme];
+    const ParameterValues& target = visemes_.expressions()[info[j].viseme].values;
+    const double length = s.end - s.start;
+    if (s.viseme == "sil") {
+      if (length > 2.0 * frame) {
+        const double in = std::min(0.1, length / 3.0);
+        keys.push_back({s.start + in, rest, true});
+        keys.push_back({s.end - in, rest, true});
+      } else {
+        keys.push_back({info[j].centre, blend_at(info[j].centre), false});
+      }
+      continue;
+    }
+    if (d.closure) {
+      // Rhubarb Lip Sync's rule: the lips close 40–120 ms before a bilabial sounds; here one
+      // frame, within those bounds, and never before the previous shape's centre.
+      double lead = std::clamp(frame, 0.04, 0.12);
+      if (j > 0) lead = std::min(lead, std::max(0.0, s.start - info[j - 1].centre - 0.5 * frame));
+      for (double t : {s.start - lead, s.start + 0.7 * length}) {
+        ParameterValues v = blend_at(t);
+        for (size_t p : layered_)
+          if (d.owns[p]) v[p] = target[p];
+        keys.push_back({t, std::move(v), true});
+      }
+      continue;
+    }
+    keys.push_back({info[j].centre, blend_at(info[j].centre), false});
+  }
+  keys.push_back({clip.duration, rest, false});
+  std::stable_sort(keys.begin(), keys.end(), [](const PendingKey& a, const PendingKey& b) { return a.time < b.time; });
+  // Merge keys closer than one frame.
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t k = 0; k + 1 < keys.size(); ++k) {
+      PendingKey &a = keys[k], &b = keys[k + 1];
+      if (b.time - a.time >= frame - 1e-9) continue;
+      const bool first_or_last = k == 0 || k + 2 == keys.size();
+      if (a.closure && !b.closure && k + 2 != keys.size()) {
+        keys.erase(keys.begin() + long(k) + 1);
+      } else if (b.closure && !a.closure && k != 0) {
+        keys.erase(keys.begin() + long(k));
+      } else if (first_or_last) {
+        // The clip's ends stay where they are; the inner key goes.
+        keys.erase(keys.begin() + long(k == 0 ? 1 : k));
+      } else {
+        PendingKey m{0.5 * (a.time + b.time), ParameterValues(n), a.closure || b.closure};
+        for (size_t p = 0; p < n; ++p) m.values[p] = 0.5 * (a.values[p] + b.values[p]);
+        keys[k] = std::move(m);
+        keys.erase(keys.begin() + long(k) + 1);
+      }
+      merged = true;
+      break;
+    }
+  }
+  for (size_t i = 0; i < layered_.size(); ++i) {
+    MouthTrack track;
+    track.parameter = layered_[i];
+    track.mode = modes_[i];
+    for (const PendingKey& k : keys) track.keys.push_back({clip.start_frame + k.time * fps, k.values[layered_[i]]});
+    out.tracks.push_back(std::move(track));
+  }
+  return out;
+}
+
+// ---- the layer ----------------------------------------------------------------------------------
+
+SpeechLayer::SpeechLayer(std::vector<ClipMouth> clips, double fps, const FaceModel& model)
+    : clips_(std::move(clips)), fade_frames_(kSpeechFadeSeconds * fps) {
+  std::sort(clips_.begin(), clips_.end(),
+            [](const ClipMouth& a, const ClipMouth& b) { return a.start_frame < b.start_frame; });
+  for (const Parameter& p : model.parameters) {
+    min_.push_back(p.min);
+    max_.push_back(p.max);
+    rest_.push_back(p.default_value);
+  }
+}
+
+void SpeechLayer::apply(double frame, std::span<double> parameters) const {
+  for (const ClipMouth& clip : clips_) {
+    if (frame < clip.start_frame - fade_frames_) return;  // clips are in time order
+    if (frame > clip.end_frame + fade_frames_) continue;
+    double weight = 1.0;
+    if (fade_frames_ > 0 && frame < clip.start_frame)
+      weight = smoothstep(1.0 - (clip.start_frame - frame) / fade_frames_);
+    else if (fade_frames_ > 0 && frame > clip.end_frame)
+      weight = smoothstep(1.0 - (frame - clip.end_frame) / fade_frames_);
+    for (const MouthTrack& track : clip.tracks) {
+      if (track.parameter >= parameters.size() || track.keys.empty()) continue;
+      const double speech = TrackCurve{track.keys, Interpolation::monotone, 0.0, 0.0}.sample(frame);
+      double& value = parameters[track.parameter];
+      if (track.mode == LayerMode::add_offset)
+        value += weight * (speech - rest_[track.parameter]);
+      else
+        value += weight * (speech - value);
+      value = std::clamp(value, min_[track.parameter], max_[track.parameter]);
+    }
+    return;
+  }
+}
+
+}  // namespace mien
