@@ -15,6 +15,7 @@ add_executable(mien_unit_tests
   unit/animation_test.cpp
   unit/json_reader_test.cpp
   unit/viseme_test.cpp
+  unit/lipsync_test.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_unit_tests PRIVATE mien_core GTest::gtest GTest::gtest_main Threads::Threads)

@@ -119,17 +119,18 @@ json timed_phoneme() {
 
 // A speech clip as the animation file stores it (docs/speech.md).
 json stored_speech_clip() {
-  return object({{"id", string(kMaxNameLength)},
-                 {"text", string(kMaxSpeechTextBytes)},
-                 {"voice", string(kMaxVoiceNameLength)},
-                 {"rate", number(kMinSpeechRate, kMaxSpeechRate)},
-                 {"pitch", number(kMinSpeechPitch, kMaxSpeechPitch)},
-                 {"ssml", {{"type", "boolean"}}},
-                 {"start", number(0, kMaxFrame)},
-                 {"duration", number(0, kMaxClipSeconds)},
-                 {"phonemes", {{"type", "array"}, {"items", timed_phoneme()}, {"maxItems", kMaxPhonemesPerClip}}}},
-                {"id", "text", "voice", "start", "duration", "phonemes"},
-                "An utterance: its inputs (to rebuild the audio) and espeak-ng's timed phonemes (to rebuild the mouth)");
+  return object(
+      {{"id", string(kMaxNameLength)},
+       {"text", string(kMaxSpeechTextBytes)},
+       {"voice", string(kMaxVoiceNameLength)},
+       {"rate", number(kMinSpeechRate, kMaxSpeechRate)},
+       {"pitch", number(kMinSpeechPitch, kMaxSpeechPitch)},
+       {"ssml", {{"type", "boolean"}}},
+       {"start", number(0, kMaxFrame)},
+       {"duration", number(0, kMaxClipSeconds)},
+       {"phonemes", {{"type", "array"}, {"items", timed_phoneme()}, {"maxItems", kMaxPhonemesPerClip}}}},
+      {"id", "text", "voice", "start", "duration", "phonemes"},
+      "An utterance: its inputs (to rebuild the audio) and espeak-ng's timed phonemes (to rebuild the mouth)");
 }
 
 // The animation file (docs/animation.md). Answers always hold every field.
@@ -142,8 +143,7 @@ json animation(const FaceModel& model, bool as_answered) {
       {"additionalProperties", object({{"interpolation", interpolation_enum()}, {"tension", number(0, 1)}})}};
   json keys = {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}};
   std::vector<std::string> required = {"format", "version"};
-  if (as_answered)
-    required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech"};
+  if (as_answered) required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech"};
   json version = as_answered ? json{{"const", kAnimationFormatVersion}}
                              : json{{"type", "integer"}, {"enum", json::array({1, kAnimationFormatVersion})}};
   json a = object({{"format", {{"const", "mien-animation"}}},

@@ -21,9 +21,9 @@
 #include "mien/face_model.hpp"
 #include "mien/interpolation.hpp"
 #include "mien/json_reader.hpp"
+#include "mien/lipsync.hpp"
 #include "mien/parameters.hpp"
 #include "mien/scene.hpp"
-#include "mien/lipsync.hpp"
 #include "mien/speech.hpp"
 
 namespace mien {

@@ -24,6 +24,7 @@ struct VisemeSpan {
   std::string phoneme;  // the phoneme it came from ("" for a pause)
   double start = 0.0;
   double end = 0.0;
+  double last_start = 0.0;  // where the last of its phonemes starts (a span may hold several)
 };
 
 class PhonemeVisemeTable {
@@ -41,7 +42,7 @@ class PhonemeVisemeTable {
 
  private:
   std::vector<std::pair<std::string, std::string>> symbols_;  // longest first
-  std::vector<std::string> ignored_;                           // UTF-8 marks dropped before lookup
+  std::vector<std::string> ignored_;                          // UTF-8 marks dropped before lookup
   std::string unknown_;
 };
 
@@ -91,6 +92,7 @@ class LipSync {
   std::vector<size_t> layered_;       // the parameters speech moves
   std::vector<LayerMode> modes_;      // per layered parameter
   std::vector<Dominance> dominance_;  // per viseme, library order
+  int jaw_ = -1;                      // jawangle, which dips between vowels
   double spread_ = 0.04;
   double own_factor_ = 4.0;
 };

@@ -15,7 +15,7 @@
 namespace mien {
 
 // Bounds on what a caller may ask for; each error names the field and its range.
-inline constexpr size_t kMaxSpeechTextBytes = 5000;  // about five minutes of speech
+inline constexpr size_t kMaxSpeechTextBytes = 5000;                     // about five minutes of speech
 inline constexpr double kMinSpeechRate = 80.0, kMaxSpeechRate = 450.0;  // words per minute (espeak-ng's range)
 inline constexpr double kDefaultSpeechRate = 175.0;
 inline constexpr double kMinSpeechPitch = 0.0, kMaxSpeechPitch = 100.0;  // espeak-ng's pitch scale

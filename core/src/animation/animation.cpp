@@ -89,8 +89,10 @@ class AnimationReader {
     SpeechClip clip;
     bool ok = true;
     auto text = [&](const char* name, size_t max, std::string& into) {
-      if (const auto v = value.required_string(name, max)) into = *v;
-      else ok = false;
+      if (const auto v = value.required_string(name, max))
+        into = *v;
+      else
+        ok = false;
     };
     text("id", kMaxNameLength, clip.id);
     text("text", kMaxSpeechTextBytes, clip.input.text);
@@ -99,10 +101,14 @@ class AnimationReader {
     if (const auto v = value.optional_number("pitch", kMinSpeechPitch, kMaxSpeechPitch)) clip.input.pitch = *v;
     if (value.has("ssml"))
       if (const auto v = value["ssml"].boolean()) clip.input.ssml = *v;
-    if (const auto v = value.required_number("start", 0.0, kMaxFrame)) clip.start_frame = *v;
-    else ok = false;
-    if (const auto v = value.required_number("duration", 0.0, kMaxClipSeconds)) clip.duration = *v;
-    else ok = false;
+    if (const auto v = value.required_number("start", 0.0, kMaxFrame))
+      clip.start_frame = *v;
+    else
+      ok = false;
+    if (const auto v = value.required_number("duration", 0.0, kMaxClipSeconds))
+      clip.duration = *v;
+    else
+      ok = false;
     if (!value.has("phonemes")) {
       value.issues().push_back({value.pointer() + "/phonemes", "is required"});
       return std::nullopt;
@@ -205,7 +211,8 @@ json vec3_json(glm::vec3 v) {
 void check_speech_clips(const std::vector<SpeechClip>& clips, double fps, InputIssues& issues) {
   std::vector<size_t> order(clips.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return clips[a].start_frame < clips[b].start_frame; });
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return clips[a].start_frame < clips[b].start_frame; });
   std::map<std::string, size_t> ids;
   for (size_t i = 0; i < clips.size(); ++i) {
     const auto [it, inserted] = ids.emplace(clips[i].id, i);
@@ -242,10 +249,17 @@ const SpeechClip* Animation::find_clip(std::string_view id) const {
 
 json speech_clip_to_json(const SpeechClip& clip) {
   json phonemes = json::array();
-  for (const TimedPhoneme& p : clip.phonemes) phonemes.push_back({{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}});
-  return json{{"id", clip.id},         {"text", clip.input.text},   {"voice", clip.input.voice},
-              {"rate", clip.input.rate}, {"pitch", clip.input.pitch}, {"ssml", clip.input.ssml},
-              {"start", clip.start_frame}, {"duration", clip.duration}, {"phonemes", phonemes}};
+  for (const TimedPhoneme& p : clip.phonemes)
+    phonemes.push_back({{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}});
+  return json{{"id", clip.id},
+              {"text", clip.input.text},
+              {"voice", clip.input.voice},
+              {"rate", clip.input.rate},
+              {"pitch", clip.input.pitch},
+              {"ssml", clip.input.ssml},
+              {"start", clip.start_frame},
+              {"duration", clip.duration},
+              {"phonemes", phonemes}};
 }
 
 Result<Animation> animation_from_json(const json& document, const FaceModel& model, InputIssues* issues) {

@@ -49,9 +49,9 @@ int on_synthesis(short* wav, int count, espeak_EVENT* events) {
 // Initialises once; later calls return the first outcome.
 const std::optional<std::string>& initialisation_error() {
   static const std::optional<std::string> error = []() -> std::optional<std::string> {
-    const int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr,
-                                       espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_PHONEME_IPA |
-                                           espeakINITIALIZE_DONT_EXIT);
+    const int rate =
+        espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr,
+                          espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_PHONEME_IPA | espeakINITIALIZE_DONT_EXIT);
     if (rate <= 0) return "espeak-ng could not start (is espeak-ng-data installed?)";
     if (rate != kSpeechSampleRate) return "espeak-ng speaks at " + std::to_string(rate) + " Hz, not 22050";
     espeak_SetSynthCallback(on_synthesis);
@@ -85,8 +85,12 @@ std::vector<Voice> list_voices_locked() {
 // The voice espeak should load for `wanted`: a language ("en-us"), a name or an identifier.
 std::optional<std::string> resolve_voice_locked(const std::string& wanted) {
   const std::string w = lowercase(wanted);
-  for (const Voice& v : list_voices_locked())
+  const std::vector<Voice> voices = list_voices_locked();
+  for (const Voice& v : voices)
     if (lowercase(v.language) == w || lowercase(v.name) == w || lowercase(v.identifier) == w) return v.identifier;
+  // A bare language ("fr") takes its first regional voice ("fr-fr"), as espeak-ng itself does.
+  for (const Voice& v : voices)
+    if (lowercase(v.language).rfind(w + "-", 0) == 0) return v.identifier;
   return std::nullopt;
 }
 
@@ -147,14 +151,15 @@ Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
   Collector collector;
   current = &collector;
   unsigned flags = espeakCHARS_UTF8 | (input.ssml ? espeakSSML : 0u);
-  const espeak_ERROR result = espeak_Synth(input.text.c_str(), input.text.size() + 1, 0, POS_CHARACTER, 0, flags,
-                                           nullptr, &collector);
+  const espeak_ERROR result =
+      espeak_Synth(input.text.c_str(), input.text.size() + 1, 0, POS_CHARACTER, 0, flags, nullptr, &collector);
   espeak_Synchronize();
   current = nullptr;
   if (result != EE_OK) return Error{"espeak-ng failed to synthesise the text (error " + std::to_string(result) + ")"};
   Synthesis synthesis;
   synthesis.duration = std::max(collector.end, double(collector.samples.size()) / kSpeechSampleRate);
-  if (!collector.phonemes.empty()) collector.phonemes.back().end = std::max(collector.phonemes.back().end, synthesis.duration);
+  if (!collector.phonemes.empty())
+    collector.phonemes.back().end = std::max(collector.phonemes.back().end, synthesis.duration);
   synthesis.phonemes = std::move(collector.phonemes);
   synthesis.samples = std::move(collector.samples);
   return synthesis;

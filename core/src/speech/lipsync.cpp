@@ -44,6 +44,11 @@ std::vector<double> part_shares(size_t n) {
   return std::vector<double>(n, 1.0 / double(n));
 }
 
+// The visemes of vowels (and of the vowel parts of diphthongs).
+bool is_vowel(std::string_view viseme) {
+  return viseme == "aa" || viseme == "E" || viseme == "ih" || viseme == "oh" || viseme == "ou";
+}
+
 double smoothstep(double t) {
   t = std::clamp(t, 0.0, 1.0);
   return t * t * (3.0 - 2.0 * t);
@@ -118,6 +123,7 @@ std::filesystem::path default_phoneme_table_path() {
 Result<std::shared_ptr<const LipSync>> LipSync::load(const FaceModel& model, const std::filesystem::path& data_dir) {
   auto lipsync = std::make_shared<LipSync>();
   lipsync->model_ = &model;
+  lipsync->jaw_ = model.find_parameter("jawangle");
   auto visemes = ExpressionLibrary::load_visemes(data_dir / "visemes.json", model);
   if (!visemes.ok()) return visemes.error();
   lipsync->visemes_ = std::move(visemes).value();
@@ -191,9 +197,10 @@ std::vector<VisemeSpan> LipSync::viseme_spans(const std::vector<TimedPhoneme>& p
     if (!spans.empty() && spans.back().viseme == viseme && spans.back().phoneme.empty() == phoneme.empty()) {
       spans.back().end = end;  // one shape held across both
       if (!phoneme.empty()) spans.back().phoneme += phoneme;
+      spans.back().last_start = start;
       return;
     }
-    spans.push_back({viseme, phoneme, start, end});
+    spans.push_back({viseme, phoneme, start, end, start});
   };
   for (const TimedPhoneme& p : phonemes) {
     // "(en)" and the like mark a switch of language, not a sound: the previous shape holds.
@@ -226,7 +233,8 @@ std::vector<VisemeSpan> LipSync::viseme_spans(const std::vector<TimedPhoneme>& p
 // Key values: the dominance blend  M_p(t) = Σ_j D_jp(t) V_jp / Σ_j D_jp(t), with
 //   D_jp(t) = α_j · (owns(j, p) ? own_factor : 1) · exp(−max(0, |t − c_j| − h_j) / spread)
 // (c_j the span's centre, h_j half its length); a closure key takes its owned values exactly.
-// Keys nearer than one frame merge (a closure key wins), so no shape is shorter than a frame.
+// Keys nearer than one frame merge (closure > clip end > pause > other; equals average), so no
+// shape is shorter than a frame. Last, a consonant's jaw is capped by its neighbouring vowels'.
 
 ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
   ClipMouth out;
@@ -267,14 +275,17 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
     return value;
   };
 
+  // When keys nearer than a frame merge, the higher rank survives; equal ranks average.
+  enum Rank { ordinary = 0, pause = 1, clip_end = 2, closure = 3 };
   struct PendingKey {
     double time;
     ParameterValues values;
-    bool closure;
+    Rank rank;
+    bool vowel = false;
   };
   std::vector<PendingKey> keys;
   const ParameterValues& rest = visemes_.neutral().values;
-  keys.push_back({0.0, rest, false});
+  keys.push_back({0.0, rest, clip_end});
   for (size_t j = 0; j < out.visemes.size(); ++j) {
     const VisemeSpan& s = out.visemes[j];
     const Dominance& d = dominance_[info[j].viseme];
@@ -283,29 +294,37 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
     if (s.viseme == "sil") {
       if (length > 2.0 * frame) {
         const double in = std::min(0.1, length / 3.0);
-        keys.push_back({s.start + in, rest, true});
-        keys.push_back({s.end - in, rest, true});
+        keys.push_back({s.start + in, rest, pause});
+        keys.push_back({s.end - in, rest, pause});
       } else {
-        keys.push_back({info[j].centre, blend_at(info[j].centre), false});
+        keys.push_back({info[j].centre, blend_at(info[j].centre), ordinary});
       }
       continue;
     }
     if (d.closure) {
-      // Rhubarb Lip Sync's rule: the lips close 40–120 ms before a bilabial sounds; here one
-      // frame, within those bounds, and never before the previous shape's centre.
+      // Rhubarb Lip Sync's rule: the lips close 40–120 ms before a bilabial sounds. Here one
+      // frame ahead, within those bounds, but at least a frame after the previous shape's key so
+      // that shape (a vowel) keeps its own key; the hold ends 70% into the sound, a frame before
+      // the next shape's key. A closure too short to hold is one key at the sound's start.
       double lead = std::clamp(frame, 0.04, 0.12);
-      if (j > 0) lead = std::min(lead, std::max(0.0, s.start - info[j - 1].centre - 0.5 * frame));
-      for (double t : {s.start - lead, s.start + 0.7 * length}) {
+      if (j > 0) lead = std::min(lead, std::max(0.0, s.start - info[j - 1].centre - frame));
+      lead = std::min(lead, s.start);
+      const double onset = s.start - lead;
+      double release = s.last_start + 0.7 * (s.end - s.last_start);
+      if (j + 1 < out.visemes.size()) release = std::min(release, info[j + 1].centre - frame);
+      std::vector<double> times = {onset, release};
+      if (release - onset < frame) times = {s.start};
+      for (double t : times) {
         ParameterValues v = blend_at(t);
         for (size_t p : layered_)
           if (d.owns[p]) v[p] = target[p];
-        keys.push_back({t, std::move(v), true});
+        keys.push_back({t, std::move(v), closure});
       }
       continue;
     }
-    keys.push_back({info[j].centre, blend_at(info[j].centre), false});
+    keys.push_back({info[j].centre, blend_at(info[j].centre), ordinary, is_vowel(s.viseme)});
   }
-  keys.push_back({clip.duration, rest, false});
+  keys.push_back({clip.duration, rest, clip_end});
   std::stable_sort(keys.begin(), keys.end(), [](const PendingKey& a, const PendingKey& b) { return a.time < b.time; });
   // Merge keys closer than one frame.
   for (bool merged = true; merged;) {
@@ -313,16 +332,12 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
     for (size_t k = 0; k + 1 < keys.size(); ++k) {
       PendingKey &a = keys[k], &b = keys[k + 1];
       if (b.time - a.time >= frame - 1e-9) continue;
-      const bool first_or_last = k == 0 || k + 2 == keys.size();
-      if (a.closure && !b.closure && k + 2 != keys.size()) {
-        keys.erase(keys.begin() + long(k) + 1);
-      } else if (b.closure && !a.closure && k != 0) {
-        keys.erase(keys.begin() + long(k));
-      } else if (first_or_last) {
-        // The clip's ends stay where they are; the inner key goes.
-        keys.erase(keys.begin() + long(k == 0 ? 1 : k));
+      if (a.rank != b.rank) {
+        keys.erase(keys.begin() + long(a.rank > b.rank ? k + 1 : k));
       } else {
-        PendingKey m{0.5 * (a.time + b.time), ParameterValues(n), a.closure || b.closure};
+        // Two closures keep the earlier time: the lips must be shut when the sound starts.
+        const double time = a.rank == closure ? a.time : 0.5 * (a.time + b.time);
+        PendingKey m{time, ParameterValues(n), a.rank, a.vowel || b.vowel};
         for (size_t p = 0; p < n; ++p) m.values[p] = 0.5 * (a.values[p] + b.values[p]);
         keys[k] = std::move(m);
         keys.erase(keys.begin() + long(k) + 1);
@@ -331,6 +346,24 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
       break;
     }
   }
+  // The jaw dips between vowels: a consonant's key opens it no wider than the vowel keys on
+  // either side, so each vowel is where the jaw peaks.
+  if (jaw_ >= 0)
+    for (size_t k = 0; k < keys.size(); ++k) {
+      if (keys[k].vowel || keys[k].rank != ordinary) continue;
+      double cap = INFINITY;
+      for (size_t i = k; i-- > 0 && keys[i].rank != pause && keys[i].rank != clip_end;)
+        if (keys[i].vowel) {
+          cap = std::min(cap, keys[i].values[size_t(jaw_)]);
+          break;
+        }
+      for (size_t i = k + 1; i < keys.size() && keys[i].rank != pause && keys[i].rank != clip_end; ++i)
+        if (keys[i].vowel) {
+          cap = std::min(cap, keys[i].values[size_t(jaw_)]);
+          break;
+        }
+      if (std::isfinite(cap)) keys[k].values[size_t(jaw_)] = std::min(keys[k].values[size_t(jaw_)], cap);
+    }
   for (size_t i = 0; i < layered_.size(); ++i) {
     MouthTrack track;
     track.parameter = layered_[i];
