@@ -16,6 +16,7 @@ add_library(mien_server STATIC
   http/routes/mesh.cpp
   http/routes/render.cpp
   http/routes/jobs.cpp
+  http/routes/speech.cpp
   http/metrics.cpp
   sessions/session.cpp
   sessions/session_store.cpp

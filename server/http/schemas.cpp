@@ -286,6 +286,54 @@ json api_schemas(const FaceModel& model) {
                                                        {"parameters", parameters(model, true)}},
                                                       {"name", "description", "parameters"})}}}},
                                   {"expressions"});
+  s["Visemes"] = object({{"visemes", s["ExpressionPresets"]["properties"]["expressions"]}}, {"visemes"});
+  s["Voices"] = object({{"voices",
+                         {{"type", "array"},
+                          {"items", object({{"name", {{"type", "string"}}},
+                                            {"language", {{"type", "string"}}},
+                                            {"identifier", {{"type", "string"}}},
+                                            {"gender", enumeration({"male", "female", "unknown"})}},
+                                           {"name", "language", "identifier", "gender"})}}}},
+                       {"voices"});
+  json speech_request =
+      object({{"text", {{"type", "string"}, {"minLength", 1}, {"maxLength", kMaxSpeechTextBytes}}},
+              {"voice",
+               {{"type", "string"},
+                {"maxLength", kMaxVoiceNameLength},
+                {"description", "A language (en-us), voice name or identifier; default en-us"}}},
+              {"rate", number(kMinSpeechRate, kMaxSpeechRate)},
+              {"pitch", number(kMinSpeechPitch, kMaxSpeechPitch)},
+              {"ssml", {{"type", "boolean"}, {"description", "The text is SSML (espeak-ng's own support)"}}},
+              {"start", number(0, kMaxFrame)}},
+             {"text"}, "rate in words per minute; start: the frame the speech begins at");
+  speech_request["examples"] = json::array({{{"text", "Hello, how are you?"}, {"voice", "en-us"}}});
+  s["SpeechRequest"] = speech_request;
+  s["StatelessSpeechRequest"] = speech_request;
+  s["StatelessSpeechRequest"]["properties"]["fps"] = number(kMinFps, kMaxFps);
+  json answered_phoneme = timed_phoneme();
+  answered_phoneme["properties"]["visemes"] = {{"type", "array"}, {"items", {{"type", "string"}}}};
+  answered_phoneme["required"].push_back("visemes");
+  json clip = stored_speech_clip();
+  clip["properties"]["phonemes"] = {{"type", "array"}, {"items", answered_phoneme}};
+  clip["properties"]["end"] = number(0, kMaxFrame);
+  clip["properties"]["visemes"] = {{"type", "array"},
+                                   {"items", object({{"viseme", {{"type", "string"}}},
+                                                     {"phoneme", {{"type", "string"}}},
+                                                     {"start", {{"type", "number"}}},
+                                                     {"end", {{"type", "number"}}},
+                                                     {"frame", {{"type", "number"}}}},
+                                                    {"viseme", "phoneme", "start", "end", "frame"})}};
+  clip["properties"]["unknown_symbols"] = {{"type", "array"}, {"items", {{"type", "string"}}}};
+  for (const char* r : {"end", "visemes", "unknown_symbols", "rate", "pitch", "ssml"}) clip["required"].push_back(r);
+  s["SpeechClip"] = revised(clip);
+  s["SpeechClips"] = revised(object({{"clips", {{"type", "array"}, {"items", clip}}}}, {"clips"}));
+  s["SpeechClipIds"] = revised(object({{"clips", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"clips"}));
+  json result = clip;
+  result["properties"]["fps"] = number(kMinFps, kMaxFps);
+  result["properties"]["keyframes"] = {{"type", "array"}, {"items", keyframe(model)}};
+  result["properties"]["animation"] = animation(model, true);
+  for (const char* r : {"fps", "keyframes", "animation"}) result["required"].push_back(r);
+  s["SpeechResult"] = result;
   s["Parameters"] = parameters(model, false);
   s["ScenePatch"] = scene(false);
   s["Animation"] = animation(model, false);

@@ -14,5 +14,6 @@ void add_expression_routes(RouteList& routes, ApiContext& context);  // the sess
 void add_mesh_routes(RouteList& routes, ApiContext& context);        // deformed meshes and clips
 void add_render_routes(RouteList& routes, ApiContext& context);      // frames, stateless renders
 void add_job_routes(RouteList& routes, ApiContext& context);         // export jobs
+void add_speech_routes(RouteList& routes, ApiContext& context);      // voices, visemes, speech clips, audio
 
 }  // namespace mien::http::routes

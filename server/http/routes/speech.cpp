@@ -1,0 +1,401 @@
+// Speech: voices and visemes, text → timed phonemes, visemes and mouth keys (stateless or as a
+// session's speech clips), and the sound track (docs/speech.md).
+#include <list>
+#include <mutex>
+
+#include "http/routes/routes.hpp"
+#include "http/routes/support.hpp"
+#include "mien/animation.hpp"
+#include "mien/audio.hpp"
+#include "mien/lipsync.hpp"
+#include "mien/model_json.hpp"
+
+namespace mien::http::routes {
+namespace {
+
+// What a speech request asks for.
+struct SpeechRequest {
+  SpeechInput input;
+  std::optional<double> start;
+  double fps = kDefaultFps;
+};
+
+// {text, voice?, rate?, pitch?, ssml?, start?} (and fps? for stateless requests).
+SpeechRequest read_speech_request(const json& body, bool takes_fps, InputIssues& issues) {
+  SpeechRequest request;
+  const JsonReader r(body, issues);
+  if (!r.object("{text, voice?, rate?, pitch?, ssml?, start?}")) return request;
+  if (takes_fps)
+    r.only({"text", "voice", "rate", "pitch", "ssml", "start", "fps"});
+  else
+    r.only({"text", "voice", "rate", "pitch", "ssml", "start"});
+  if (!r.has("text"))
+    issues.push_back({"/text", "is required"});
+  else if (const auto text = r["text"].string(kMaxSpeechTextBytes))
+    request.input.text = *text;
+  if (const auto voice = r.optional_string("voice", kMaxVoiceNameLength)) request.input.voice = *voice;
+  if (r.has("rate")) request.input.rate = r["rate"].number(-1e300, 1e300).value_or(kDefaultSpeechRate);
+  if (r.has("pitch")) request.input.pitch = r["pitch"].number(-1e300, 1e300).value_or(kDefaultSpeechPitch);
+  if (r.has("ssml"))
+    if (const auto ssml = r["ssml"].boolean()) request.input.ssml = *ssml;
+  request.start = r.optional_number("start", 0.0, kMaxFrame);
+  if (takes_fps)
+    if (const auto fps = r.optional_number("fps", kMinFps, kMaxFps)) request.fps = *fps;
+  // The bounds and the voice, for each field not already found wrong.
+  for (const InputIssue& more : speech_input_issues(request.input)) {
+    const bool known =
+        std::any_of(issues.begin(), issues.end(), [&](const InputIssue& i) { return i.pointer == more.pointer; });
+    if (!known) issues.push_back(more);
+  }
+  return request;
+}
+
+// Synthesis answers for the same input are the same: a small cache spares espeak-ng the work
+// of rebuilding audio the session routes already made.
+class SynthesisCache {
+ public:
+  Result<std::shared_ptr<const Synthesis>> get(const SpeechInput& input) {
+    const std::string key =
+        json{{"t", input.text}, {"v", input.voice}, {"r", input.rate}, {"p", input.pitch}, {"s", input.ssml}}.dump();
+    {
+      std::lock_guard lock(lock_);
+      for (auto it = entries_.begin(); it != entries_.end(); ++it)
+        if (it->first == key) {
+          entries_.splice(entries_.begin(), entries_, it);
+          return it->second;
+        }
+    }
+    auto made = SpeechEngine::instance().synthesize(input);
+    if (!made.ok()) return made.error();
+    auto shared = std::make_shared<const Synthesis>(std::move(made).value());
+    std::lock_guard lock(lock_);
+    entries_.emplace_front(key, shared);
+    if (entries_.size() > kEntries) entries_.pop_back();
+    return shared;
+  }
+
+ private:
+  static constexpr size_t kEntries = 64;
+  std::mutex lock_;
+  std::list<std::pair<std::string, std::shared_ptr<const Synthesis>>> entries_;
+};
+
+SynthesisCache& synthesis_cache() {
+  static SynthesisCache cache;
+  return cache;
+}
+
+Response synthesis_problem(const Error& error) {
+  if (error.code == ErrorCode::invalid_input) {
+    const size_t colon = error.message.find(": ");
+    return validation_problem({{error.message.substr(0, colon), error.message.substr(colon + 2)}});
+  }
+  return problem(500, status_title(500), "speech synthesis failed: " + error.message);
+}
+
+json phonemes_json(const std::vector<TimedPhoneme>& phonemes, const PhonemeVisemeTable& table) {
+  json out = json::array();
+  for (const TimedPhoneme& p : phonemes) {
+    json visemes = json::array();
+    if (p.symbol.empty())
+      visemes.push_back("sil");
+    else
+      for (const std::string& v : table.map(p.symbol).visemes) visemes.push_back(v);
+    out.push_back({{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}, {"visemes", visemes}});
+  }
+  return out;
+}
+
+json visemes_json(const ClipMouth& mouth, double fps) {
+  json out = json::array();
+  for (const VisemeSpan& v : mouth.visemes)
+    out.push_back({{"viseme", v.viseme},
+                   {"phoneme", v.phoneme},
+                   {"start", v.start},
+                   {"end", v.end},
+                   {"frame", mouth.start_frame + v.start * fps}});
+  return out;
+}
+
+// The mouth's keys as key frames: one per key time, holding every speech parameter.
+json mouth_keyframes(const ClipMouth& mouth, const FaceModel& model) {
+  std::map<double, json> by_frame;
+  for (const MouthTrack& t : mouth.tracks)
+    for (const Key& k : t.keys) by_frame[k.frame][model.parameters[t.parameter].name] = k.value;
+  json out = json::array();
+  for (const auto& [frame, parameters] : by_frame) out.push_back({{"frame", frame}, {"parameters", parameters}});
+  return out;
+}
+
+// A clip as the API answers it: what the file stores, with its frames, visemes and any
+// phoneme symbols that took the table's fallback.
+json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync) {
+  const ClipMouth mouth = lipsync.mouth(clip, fps);
+  json out = speech_clip_to_json(clip);
+  out["end"] = clip.end_frame(fps);
+  out["phonemes"] = phonemes_json(clip.phonemes, lipsync.table());
+  out["visemes"] = visemes_json(mouth, fps);
+  out["unknown_symbols"] = mouth.unknown_symbols;
+  return out;
+}
+
+std::string next_clip_id(const Animation& animation) {
+  for (size_t n = 1;; ++n) {
+    const std::string id = "clip-" + std::to_string(n);
+    if (!animation.find_clip(id)) return id;
+  }
+}
+
+Response wav_response(const SoundTrack& track) {
+  auto wav = encode_wav(track);
+  if (!wav.ok()) return problem(500, status_title(500), wav.error().message);
+  Response r;
+  r.content_type = "audio/wav";
+  r.body.assign(reinterpret_cast<const char*>(wav->data()), wav->size());
+  return r;
+}
+
+// ---- stateless ---------------------------------------------------------------------------------
+
+Response stateless_speech(ApiContext& c, const LipSync& lipsync, const Request& request, bool as_wav) {
+  json body;
+  if (auto bad = read_body(request, body, false)) return *bad;
+  InputIssues issues;
+  const SpeechRequest asked = read_speech_request(body, true, issues);
+  if (!issues.empty()) return validation_problem(issues);
+  auto synthesis = synthesis_cache().get(asked.input);
+  if (!synthesis.ok()) return synthesis_problem(synthesis.error());
+  if (as_wav) {
+    SoundTrack track;
+    track.samples = (*synthesis)->samples;
+    return wav_response(track);
+  }
+  Animation animation;
+  animation.fps = asked.fps;
+  SpeechClip clip;
+  clip.id = "clip-1";
+  clip.input = asked.input;
+  clip.start_frame = asked.start.value_or(0.0);
+  clip.duration = (*synthesis)->duration;
+  clip.phonemes = (*synthesis)->phonemes;
+  animation.speech.push_back(clip);
+  const ClipMouth mouth = lipsync.mouth(clip, asked.fps);
+  json out = clip_json(clip, asked.fps, lipsync);
+  out["fps"] = asked.fps;
+  out["keyframes"] = mouth_keyframes(mouth, *c.model);
+  out["animation"] = animation_to_json(animation);
+  return Response::json(200, out);
+}
+
+// ---- the session's clips ------------------------------------------------------------------------
+
+Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Request& request) {
+  json body;
+  if (auto bad = read_body(request, body, false)) return *bad;
+  InputIssues issues;
+  const SpeechRequest asked = read_speech_request(body, false, issues);
+  if (!issues.empty()) return validation_problem(issues);
+  auto synthesis = synthesis_cache().get(asked.input);
+  if (!synthesis.ok()) return synthesis_problem(synthesis.error());
+  std::string id;
+  Creation creation{true, ""};
+  const std::string base = kV1 + "/sessions/" + request.path_parameters.at("id") + "/speech/";
+  return access.change(
+      request,
+      [&](Session& s, InputIssues& found) {
+        if (s.animation.speech.size() >= kMaxSpeechClips)
+          return found.push_back(
+              {"", "the animation already has the " + std::to_string(kMaxSpeechClips) + " speech clips allowed"});
+        SpeechClip clip;
+        clip.id = id = next_clip_id(s.animation);
+        clip.input = asked.input;
+        clip.start_frame = asked.start.value_or(s.animation.end_of_speech());
+        clip.duration = (*synthesis)->duration;
+        clip.phonemes = (*synthesis)->phonemes;
+        if (clip.end_frame(s.animation.fps) > kMaxFrame)
+          return found.push_back({"/start", "the clip would end past frame " + format_number(kMaxFrame)});
+        std::vector<SpeechClip> clips = s.animation.speech;
+        clips.push_back(clip);
+        InputIssues overlap;
+        check_speech_clips(clips, s.animation.fps, overlap);
+        for (const InputIssue& i : overlap) found.push_back({"/start", i.message});
+        if (!found.empty()) return;
+        s.animation.speech = std::move(clips);
+        std::sort(s.animation.speech.begin(), s.animation.speech.end(),
+                  [](const SpeechClip& a, const SpeechClip& b) { return a.start_frame < b.start_frame; });
+        creation.location = base + id;
+      },
+      [&](const Session& s) { return clip_json(*s.animation.find_clip(id), s.animation.fps, lipsync); }, &creation);
+}
+
+Response delete_clip(const SessionAccess& access, const Request& request) {
+  const std::string& id = request.path_parameters.at("clip");
+  bool missing = false;
+  Response r = access.change(
+      request,
+      [&](Session& s, InputIssues& issues) {
+        auto& clips = s.animation.speech;
+        const auto it = std::find_if(clips.begin(), clips.end(), [&](const SpeechClip& c) { return c.id == id; });
+        if (it == clips.end()) {
+          missing = true;
+          return issues.push_back({"", "no such clip"});
+        }
+        clips.erase(it);
+      },
+      [](const Session& s) {
+        json ids = json::array();
+        for (const SpeechClip& c : s.animation.speech) ids.push_back(c.id);
+        return json{{"clips", ids}};
+      });
+  if (missing) return not_found("no speech clip '" + id + "' in this session");
+  return r;
+}
+
+// The whole animation's sound: each clip's audio at its start frame, silence elsewhere, as long
+// as the animation (its last key or the end of its last clip).
+Response session_audio(const SessionAccess& access, const Request& request) {
+  const auto s = access.read(request);
+  if (!s.ok()) return s.problem;
+  const std::string etag = "\"a" + std::to_string(s->revision) + "\"";
+  if (const auto none_match = request.header("if-none-match"); none_match && *none_match == etag) {
+    Response r;
+    r.status = 304;
+    r.content_type = "";
+    r.headers["ETag"] = etag;
+    return r;
+  }
+  SoundTrack track;
+  track.sample_rate = kSpeechSampleRate;
+  const double fps = s->animation.fps;
+  for (const SpeechClip& clip : s->animation.speech) {
+    auto synthesis = synthesis_cache().get(clip.input);
+    if (!synthesis.ok()) return synthesis_problem(synthesis.error());
+    mix_into(track, (*synthesis)->samples, clip.start_frame / fps);
+  }
+  const size_t length = size_t(std::ceil(s->animation.last_frame() / fps * kSpeechSampleRate));
+  if (track.samples.size() < length) track.samples.resize(length, 0);
+  Response r = wav_response(track);
+  if (r.status == 200) {
+    r.headers["ETag"] = etag;
+    r.headers["Cache-Control"] = "no-cache";
+  }
+  return r;
+}
+
+}  // namespace
+
+void add_speech_routes(RouteList& routes, ApiContext& c) {
+  auto access = std::make_shared<SessionAccess>(c);
+  const std::shared_ptr<const LipSync> lipsync = LipSync::shared(*c.model);
+  if (!lipsync) return;  // a face without the speech rig has no speech routes
+  routes.push_back({
+      .method = "GET",
+      .path = kV1 + "/voices",
+      .summary = "Every espeak-ng voice: what `voice` takes",
+      .answers = {{200, "The voices, by language", "Voices"}},
+      .handler =
+          [](const Request&) {
+            json voices = json::array();
+            for (const Voice& v : SpeechEngine::instance().voices())
+              voices.push_back(
+                  {{"name", v.name}, {"language", v.language}, {"identifier", v.identifier}, {"gender", v.gender}});
+            return Response::json(200, {{"voices", voices}});
+          },
+  });
+  routes.push_back({
+      .method = "GET",
+      .path = kV1 + "/visemes",
+      .summary = "The visemes: the mouth shapes speech uses (the Oculus set), as parameter sets",
+      .answers = {{200, "Every viseme with its parameter values", "Visemes"}},
+      .handler =
+          [&c, lipsync](const Request&) {
+            return Response::json(200, {{"visemes", describe_expressions(*c.model, lipsync->visemes())}});
+          },
+  });
+  routes.push_back({
+      .method = "POST",
+      .path = kV1 + "/speech",
+      .summary = "Text to timed phonemes, visemes and mouth key frames (no session)",
+      .request_schema = "StatelessSpeechRequest",
+      .answers = {{200, "The clip, its mouth key frames and an animation file holding it", "SpeechResult"}},
+      .errors = {400, 413, 422, 500},
+      .access = Access::api_key,
+      .handler = [&c, lipsync](const Request& r) { return stateless_speech(c, *lipsync, r, false); },
+  });
+  routes.push_back({
+      .method = "POST",
+      .path = kV1 + "/speech.wav",
+      .summary = "Text to speech audio (no session)",
+      .request_schema = "StatelessSpeechRequest",
+      .answers = {{200, "16-bit mono PCM WAV at 22 050 Hz", "", "audio/wav"}},
+      .errors = {400, 413, 422, 500},
+      .access = Access::api_key,
+      .handler = [&c, lipsync](const Request& r) { return stateless_speech(c, *lipsync, r, true); },
+  });
+  routes.push_back({
+      .method = "GET",
+      .path = kSessionPath + "/speech",
+      .summary = "The session's speech clips",
+      .answers = {{200, "Every clip, in time order", "SpeechClips"}},
+      .errors = kSessionReadErrors,
+      .access = Access::session_token,
+      .handler =
+          [access, lipsync](const Request& r) {
+            return access->reply(r, [&](const Session& s) {
+              json clips = json::array();
+              for (const SpeechClip& clip : s.animation.speech)
+                clips.push_back(clip_json(clip, s.animation.fps, *lipsync));
+              return json{{"clips", clips}};
+            });
+          },
+  });
+  routes.push_back({
+      .method = "POST",
+      .path = kSessionPath + "/speech",
+      .summary = "Say something: a speech clip layered over the animation's mouth",
+      .request_schema = "SpeechRequest",
+      .answers = {{201, "The clip; Location names it", "SpeechClip"}},
+      .errors = {400, 401, 403, 404, 412, 413, 422, 500},
+      .access = Access::session_token,
+      .conditional = true,
+      .handler = [access, lipsync](const Request& r) { return post_clip(*access, *lipsync, r); },
+  });
+  routes.push_back({
+      .method = "GET",
+      .path = kSessionPath + "/speech/{clip}",
+      .summary = "One speech clip: its phonemes, visemes and frames",
+      .answers = {{200, "The clip", "SpeechClip"}},
+      .errors = kSessionReadErrors,
+      .access = Access::session_token,
+      .handler =
+          [access, lipsync](const Request& r) {
+            const auto s = access->read(r);
+            if (!s.ok()) return s.problem;
+            const SpeechClip* clip = s->animation.find_clip(r.path_parameters.at("clip"));
+            if (!clip) return not_found("no speech clip '" + r.path_parameters.at("clip") + "' in this session");
+            return access->with_etag(clip_json(*clip, s->animation.fps, *lipsync), *s);
+          },
+  });
+  routes.push_back({
+      .method = "DELETE",
+      .path = kSessionPath + "/speech/{clip}",
+      .summary = "Remove a speech clip",
+      .answers = {{200, "The ids of the clips that are left", "SpeechClipIds"}},
+      .errors = {401, 403, 404, 412},
+      .access = Access::session_token,
+      .conditional = true,
+      .handler = [access](const Request& r) { return delete_clip(*access, r); },
+  });
+  routes.push_back({
+      .method = "GET",
+      .path = kSessionPath + "/audio.wav",
+      .summary = "The animation's sound track: every clip's speech at its frame, silence elsewhere",
+      .answers = {{200, "16-bit mono PCM WAV at 22 050 Hz from frame 0; its ETag names the revision", "", "audio/wav"},
+                  {304, "Not modified: If-None-Match named this track's ETag", "", ""}},
+      .errors = {401, 403, 404, 500},
+      .access = Access::session_token,
+      .handler = [access](const Request& r) { return session_audio(*access, r); },
+  });
+}
+
+}  // namespace mien::http::routes

@@ -1,0 +1,177 @@
+// What the API tests share: a logging client, the real `mien serve` in a child process, and
+// a fixture with a fresh server per test.
+#pragma once
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "unit/test_support.hpp"
+
+namespace mien {
+
+using nlohmann::json;
+
+// An httplib client that appends every response it receives to
+// MIEN_API_RESPONSE_LOG/<pid>.jsonl (when set); tests/api/validate_responses.mjs then checks
+// each against the OpenAPI document: its status must be documented for its route, and a JSON
+// body must match that answer's schema.
+class Client : public httplib::Client {
+ public:
+  using httplib::Client::Client;
+  template <class... A>
+  httplib::Result Get(const std::string& path, A&&... a) {
+    return logged("GET", path, httplib::Client::Get(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Get(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("GET", path, httplib::Client::Get(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Post(const std::string& path, A&&... a) {
+    return logged("POST", path, httplib::Client::Post(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Post(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("POST", path, httplib::Client::Post(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Put(const std::string& path, A&&... a) {
+    return logged("PUT", path, httplib::Client::Put(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Put(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("PUT", path, httplib::Client::Put(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Patch(const std::string& path, A&&... a) {
+    return logged("PATCH", path, httplib::Client::Patch(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Patch(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("PATCH", path, httplib::Client::Patch(path, headers, std::forward<A>(a)...));
+  }
+  template <class... A>
+  httplib::Result Delete(const std::string& path, A&&... a) {
+    return logged("DELETE", path, httplib::Client::Delete(path, std::forward<A>(a)...));
+  }
+  template <class... A>  // (headers as a braced list cannot be deduced)
+  httplib::Result Delete(const std::string& path, const httplib::Headers& headers, A&&... a) {
+    return logged("DELETE", path, httplib::Client::Delete(path, headers, std::forward<A>(a)...));
+  }
+
+ private:
+  static httplib::Result logged(const char* method, const std::string& path, httplib::Result result) {
+    const char* dir = std::getenv("MIEN_API_RESPONSE_LOG");
+    if (!dir || !result) return result;
+    const std::string type = result->get_header_value("Content-Type");
+    json record = {{"method", method},
+                   {"path", path.substr(0, path.find('?'))},
+                   {"status", result->status},
+                   {"content_type", type}};
+    if (type.find("json") != std::string::npos && !result->body.empty())
+      record["body"] = json::parse(result->body, nullptr, false);
+    static std::mutex mutex;
+    std::lock_guard lock(mutex);
+    std::ofstream(std::string(dir) + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)
+        << record.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
+    return result;
+  }
+};
+
+// One `mien serve` process: started on port 0, its port read from its start-up line.
+class Server {
+ public:
+  explicit Server(const std::filesystem::path& data, std::vector<std::string> extra = {}) : data_(data) {
+    log_ = data.string() + ".log";
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      std::vector<std::string> args = {MIEN_TEST_CLI, "serve", "--port", "0", "--data", data.string()};
+      if (std::find(extra.begin(), extra.end(), "--threads") == extra.end())
+        args.insert(args.end(), {"--threads", "8"});
+      args.insert(args.end(), extra.begin(), extra.end());
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    for (int i = 0; i < 200 && port_ == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+      std::ifstream in(log_);
+      std::string line;
+      while (std::getline(in, line)) {
+        const auto at = line.find("listening on http://127.0.0.1:");
+        if (at != std::string::npos) port_ = std::stoi(line.substr(at + 30));
+      }
+    }
+    if (port_ == 0) ADD_FAILURE() << "mien serve did not start; its log is " << log_;
+  }
+  ~Server() { stop(SIGTERM); }
+
+  void stop(int signal) {
+    if (pid_ <= 0) return;
+    ::kill(pid_, signal);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+  int port() const { return port_; }
+  Client client() const {
+    Client c("127.0.0.1", port_);
+    c.set_read_timeout(30, 0);
+    return c;
+  }
+
+ private:
+  std::filesystem::path data_;
+  std::string log_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+};
+
+inline json body_of(const httplib::Result& r) {
+  return r ? json::parse(r->body) : json();
+}
+
+struct Created {
+  std::string id, token;
+  httplib::Headers auth() const { return {{"Authorization", "Bearer " + token}}; }
+};
+
+inline Created create(Client& c, const std::string& body = "") {
+  auto r = c.Post("/api/v1/sessions", body, "application/json");
+  EXPECT_TRUE(r);
+  if (!r) return {};
+  EXPECT_EQ(r->status, 201);
+  const json j = body_of(r);
+  return {j["id"], j["token"]};
+}
+
+class Api : public ::testing::Test {
+ protected:
+  std::filesystem::path dir = test::temporary_directory("api");
+  std::unique_ptr<Server> server = std::make_unique<Server>(dir / "data");
+  std::unique_ptr<Client> client_ = std::make_unique<Client>(server->client());
+  Client& c = *client_;
+  // A new client for the (restarted) server: `c` names the old one, so take *client_ after.
+  void reconnect() { client_ = std::make_unique<Client>(server->client()); }
+  void SetUp() override { ASSERT_GT(server->port(), 0) << "the server did not start"; }
+};
+
+}  // namespace mien

@@ -1,0 +1,119 @@
+// Speech over HTTP: voices, visemes, stateless speech and audio, a session's clips with undo,
+// If-Match, events and durability, and the sound track.
+#include <set>
+
+#include "api/api_support.hpp"
+#include "mien/audio.hpp"
+
+namespace mien {
+namespace {
+
+std::span<const uint8_t> bytes_of(const std::string& body) {
+  return {reinterpret_cast<const uint8_t*>(body.data()), body.size()};
+}
+
+TEST_F(Api, VoicesAndVisemesAreListed) {
+  const json voices = body_of(c.Get("/api/v1/voices"))["voices"];
+  EXPECT_GT(voices.size(), 100u);
+  std::set<std::string> languages;
+  for (const json& v : voices) languages.insert(v["language"].get<std::string>());
+  for (const char* l : {"en-us", "de", "fr-fr", "es", "it", "fi", "hi", "cmn"}) EXPECT_TRUE(languages.count(l)) << l;
+  const json visemes = body_of(c.Get("/api/v1/visemes"))["visemes"];
+  ASSERT_EQ(visemes.size(), 15u);
+  EXPECT_EQ(visemes[0]["name"], "sil");
+  EXPECT_EQ(visemes[1]["parameters"]["lippress"], 1.0);
+}
+
+TEST_F(Api, StatelessSpeechGivesPhonemesVisemesKeysAndAudio) {
+  auto r = c.Post("/api/v1/speech", R"({"text":"Hello, my friend.","voice":"en-us","fps":30})", "application/json");
+  ASSERT_EQ(r->status, 200);
+  const json j = body_of(r);
+  EXPECT_EQ(j["fps"], 30.0);
+  EXPECT_GT(j["phonemes"].size(), 8u);
+  EXPECT_NEAR(j["end"].get<double>(), j["duration"].get<double>() * 30.0, 1e-6);
+  EXPECT_GT(j["keyframes"].size(), 8u);
+  EXPECT_EQ(j["animation"]["speech"].size(), 1u);
+  std::set<std::string> visemes;
+  for (const json& v : j["visemes"]) visemes.insert(v["viseme"].get<std::string>());
+  EXPECT_TRUE(visemes.count("PP")) << "the m of 'my'";
+  // The animation it returns loads as a session's animation.
+  const Created s = create(c, json{{"animation", j["animation"]}}.dump());
+  EXPECT_EQ(body_of(c.Get("/api/v1/sessions/" + s.id + "/speech", s.auth()))["clips"].size(), 1u);
+
+  auto wav = c.Post("/api/v1/speech.wav", R"({"text":"Hello, my friend."})", "application/json");
+  ASSERT_EQ(wav->status, 200);
+  EXPECT_EQ(wav->get_header_value("Content-Type"), "audio/wav");
+  const auto audio = decode_audio(bytes_of(wav->body));
+  ASSERT_TRUE(audio.ok());
+  EXPECT_EQ(audio->sample_rate, 22050);
+  EXPECT_NEAR(audio->seconds(), j["duration"].get<double>(), 0.02);
+}
+
+TEST_F(Api, BadSpeechInputIs422WithAPointerPerField) {
+  auto r = c.Post("/api/v1/speech", R"({"text":"","voice":"xx-none","rate":10,"pitch":200})", "application/json");
+  ASSERT_EQ(r->status, 422);
+  const json problem = body_of(r);
+  std::set<std::string> pointers;
+  for (const json& e : problem["errors"]) pointers.insert(e["pointer"].get<std::string>());
+  EXPECT_EQ(pointers, (std::set<std::string>{"/text", "/voice", "/rate", "/pitch"}));
+  const std::string long_text = json{{"text", std::string(6000, 'a')}}.dump();
+  auto too_long = c.Post("/api/v1/speech", long_text, "application/json");
+  ASSERT_EQ(too_long->status, 422);
+  EXPECT_EQ(body_of(too_long)["errors"][0]["pointer"], "/text");
+  EXPECT_EQ(c.Post("/api/v1/speech", R"({"voice":"en-us"})", "application/json")->status, 422);
+  EXPECT_EQ(c.Post("/api/v1/speech", R"({"text":"hi","colour":1})", "application/json")->status, 422);
+  EXPECT_EQ(c.Post("/api/v1/speech", "{", "application/json")->status, 400);
+}
+
+TEST_F(Api, SpeechClipsFollowEachOtherUndoAndSurviveKillNine) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  auto first = c.Post(base + "/speech", s.auth(), R"({"text":"Hello there."})", "application/json");
+  ASSERT_EQ(first->status, 201);
+  const json one = body_of(first);
+  EXPECT_EQ(first->get_header_value("Location"), base + "/speech/" + one["id"].get<std::string>());
+  EXPECT_EQ(one["start"], 0.0);
+  auto second = c.Post(base + "/speech", s.auth(), R"({"text":"And again.","rate":220})", "application/json");
+  ASSERT_EQ(second->status, 201);
+  const json two = body_of(second);
+  EXPECT_DOUBLE_EQ(two["start"].get<double>(), one["end"].get<double>()) << "a new clip follows the last";
+  // Overlaps are refused; If-Match with a stale revision is 412.
+  auto overlap = c.Post(base + "/speech", s.auth(), R"({"text":"Overlap.","start":3})", "application/json");
+  ASSERT_EQ(overlap->status, 422);
+  EXPECT_EQ(body_of(overlap)["errors"][0]["pointer"], "/start");
+  httplib::Headers stale = s.auth();
+  stale.emplace("If-Match", "\"r1\"");
+  EXPECT_EQ(c.Post(base + "/speech", stale, R"({"text":"Late."})", "application/json")->status, 412);
+  // The sound track covers both clips from frame 0.
+  auto audio = c.Get(base + "/audio.wav", s.auth());
+  ASSERT_EQ(audio->status, 200);
+  const auto track = decode_audio(bytes_of(audio->body));
+  ASSERT_TRUE(track.ok());
+  EXPECT_NEAR(track->seconds(), two["end"].get<double>() / 25.0, 0.05);
+  httplib::Headers again = s.auth();
+  again.emplace("If-None-Match", audio->get_header_value("ETag"));
+  EXPECT_EQ(c.Get(base + "/audio.wav", again)->status, 304);
+  // Undo removes the second clip; redo brings it back.
+  EXPECT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(body_of(c.Get(base + "/speech", s.auth()))["clips"].size(), 1u);
+  EXPECT_EQ(c.Post(base + "/redo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(c.Get(base + "/speech/" + two["id"].get<std::string>(), s.auth())->status, 200);
+  // kill -9 and restart: the clips and the audio are back.
+  server->stop(SIGKILL);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  Client& c2 = *client_;
+  const json clips = body_of(c2.Get(base + "/speech", s.auth()))["clips"];
+  ASSERT_EQ(clips.size(), 2u);
+  EXPECT_EQ(clips[1]["phonemes"], two["phonemes"]);
+  auto rebuilt = c2.Get(base + "/audio.wav", s.auth());
+  ASSERT_EQ(rebuilt->status, 200);
+  EXPECT_EQ(rebuilt->body, audio->body) << "the audio rebuilt from the stored clips differs";
+  // Delete, then the clip is gone.
+  EXPECT_EQ(c2.Delete(base + "/speech/" + one["id"].get<std::string>(), s.auth())->status, 200);
+  EXPECT_EQ(c2.Get(base + "/speech/" + one["id"].get<std::string>(), s.auth())->status, 404);
+  EXPECT_EQ(c2.Delete(base + "/speech/nope", s.auth())->status, 404);
+}
+
+}  // namespace
+}  // namespace mien
