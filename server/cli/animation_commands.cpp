@@ -13,10 +13,12 @@
 #include "cli/commands.hpp"
 #include "cli/frame_options.hpp"
 #include "mien/animation.hpp"
+#include "mien/audio.hpp"
 #include "mien/file_io.hpp"
 #include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 #include "mien/render.hpp"
+#include "mien/speech.hpp"
 
 namespace mien::cli {
 namespace {
@@ -108,6 +110,8 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
+int export_animation(const Loaded& loaded, const ExportOptions& o);
+
 int run_export(const ExportOptions& o) {
   if (o.out.empty()) return fail("export: --out is required (anim.gif or frames/%04d.png)", kExitUsage);
   const auto format = image_format_from_path(o.out);
@@ -125,10 +129,18 @@ int run_export(const ExportOptions& o) {
         !std::filesystem::create_directories(directory, ec))
       return fail("export: cannot create the directory " + directory.string() + ": " + ec.message());
   }
-  auto context = context_from(o.frame);
-  if (!context.ok()) return fail("export: " + context.error().message, kExitUsage);
   auto loaded = load_with_animation(o.file);
   if (!loaded.ok()) return fail("export: " + loaded.error().message, kExitUsage);
+  return export_animation(*loaded, o);
+}
+
+// Renders `loaded.animation` as the options ask (the output's format already checked).
+int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
+  const Loaded* loaded = &loaded_animation;
+  const auto format = image_format_from_path(o.out);
+  const bool gif = format == ImageFormat::gif;
+  auto context = context_from(o.frame);
+  if (!context.ok()) return fail("export: " + context.error().message, kExitUsage);
   const FaceModel& model = *loaded->model.model;
   auto parameters = base_parameters(o.frame, loaded->model);
   if (!parameters.ok()) return fail("export: " + parameters.error().message, kExitUsage);
@@ -290,7 +302,91 @@ int run_plot(const PlotOptions& o) {
   return 0;
 }
 
+// ---- speak ------------------------------------------------------------------------------------
+
+struct SpeakOptions {
+  FrameOptions frame;
+  std::string text, voice = kDefaultVoice, out;
+  double rate = kDefaultSpeechRate, pitch = kDefaultSpeechPitch, start = 0.0, fps = kDefaultFps;
+  bool ssml = false;
+};
+
+int run_speak(const SpeakOptions& o) {
+  if (o.out.empty()) return fail("speak: --out is required (hello.json, hello.wav or hello.gif)", kExitUsage);
+  const std::string extension = std::filesystem::path(o.out).extension().string();
+  if (extension != ".json" && extension != ".wav" && extension != ".gif")
+    return fail("speak: --out must end in .json (an animation), .wav (the audio) or .gif (frames), got '" + o.out + "'",
+                kExitUsage);
+  if (!(o.fps >= kMinFps && o.fps <= kMaxFps))
+    return fail("speak: --fps: value " + format_number(o.fps) + " is outside its range 1..120", kExitUsage);
+  if (!(o.start >= 0 && o.start <= kMaxFrame))
+    return fail(
+        "speak: --start: value " + format_number(o.start) + " is outside its range 0.." + format_number(kMaxFrame),
+        kExitUsage);
+  SpeechInput input{o.text, o.voice, o.rate, o.pitch, o.ssml};
+  if (const InputIssues issues = speech_input_issues(input); !issues.empty()) {
+    const std::string option = issues.front().pointer == "/text" ? "the text" : "--" + issues.front().pointer.substr(1);
+    return fail("speak: " + option + ": " + issues.front().message, kExitUsage);
+  }
+  auto synthesis = SpeechEngine::instance().synthesize(input);
+  if (!synthesis.ok()) return fail("speak: " + synthesis.error().message);
+  if (extension == ".wav") {
+    SoundTrack track;
+    mix_into(track, synthesis->samples, o.start / o.fps);
+    auto wav = encode_wav(track);
+    if (!wav.ok()) return fail("speak: " + wav.error().message);
+    if (Status s = write_file(o.out, *wav); !s.ok()) return fail("speak: " + s.error().message);
+    return 0;
+  }
+  auto loaded = load_default_model();
+  if (!loaded.ok()) return fail(loaded.error().message);
+  Loaded spoken{std::move(loaded).value(), Animation{}};
+  spoken.animation.fps = o.fps;
+  SpeechClip clip;
+  clip.id = "clip-1";
+  clip.input = input;
+  clip.start_frame = o.start;
+  clip.duration = synthesis->duration;
+  clip.phonemes = synthesis->phonemes;
+  spoken.animation.speech.push_back(std::move(clip));
+  if (extension == ".json") {
+    if (Status s = save_animation(spoken.animation, o.out); !s.ok()) return fail("speak: " + s.error().message);
+    return 0;
+  }
+  ExportOptions e;
+  e.frame = o.frame;
+  e.out = o.out;
+  return export_animation(spoken, e);
+}
+
 }  // namespace
+
+Command add_speak_command(CLI::App& app) {
+  auto o = std::make_shared<SpeakOptions>();
+  CLI::App* c = app.add_subcommand("speak", "Make the face say something: an animation, its audio, or frames");
+  c->add_option("text", o->text, "What to say (SSML with --ssml)")->required();
+  c->add_option("--voice", o->voice, "An espeak-ng voice or language, e.g. en-us, de, fr (`mien voices` lists them)")
+      ->capture_default_str();
+  c->add_option("--rate", o->rate, "Words per minute (80..450)")->capture_default_str();
+  c->add_option("--pitch", o->pitch, "Pitch (0..100)")->capture_default_str();
+  c->add_flag("--ssml", o->ssml, "The text is SSML");
+  c->add_option("--start", o->start, "The frame the speech starts at")->capture_default_str();
+  c->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str();
+  c->add_option("--out", o->out, "hello.json (an animation file), hello.wav (the audio) or hello.gif (frames)");
+  add_frame_options(*c, o->frame);
+  return [o]() { return run_speak(*o); };
+}
+
+Command add_voices_command(CLI::App& app) {
+  CLI::App* c = app.add_subcommand("voices", "List espeak-ng's voices: language, gender, name");
+  return []() {
+    if (Status s = SpeechEngine::instance().available(); !s.ok()) return fail("voices: " + s.error().message);
+    for (const Voice& v : SpeechEngine::instance().voices())
+      std::printf("%-12s %-8s %s\n", v.language.c_str(), v.gender.c_str(), v.name.c_str());
+    return 0;
+  };
+  (void)c;
+}
 
 Command add_sample_command(CLI::App& app) {
   auto o = std::make_shared<SampleOptions>();

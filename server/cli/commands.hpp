@@ -15,6 +15,8 @@ Command add_render_command(CLI::App& app);
 Command add_sample_command(CLI::App& app);
 Command add_export_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
+Command add_speak_command(CLI::App& app);
+Command add_voices_command(CLI::App& app);
 Command add_serve_command(CLI::App& app);
 Command add_backup_command(CLI::App& app);
 

@@ -1,10 +1,14 @@
 #include "cli/frame_options.hpp"
 
+#include "mien/lipsync.hpp"
+
 namespace mien::cli {
 
 void add_frame_options(CLI::App& c, FrameOptions& o) {
   c.add_option("--expression", o.expression, "Start from a preset: neutral, fear, sad, tired, surprise, angry, happy");
   c.add_option("--blend", o.blend, "Blend presets, e.g. fear=0.5,sad=0.5 (weights 0..1)");
+  c.add_option("--viseme", o.viseme,
+               "Shape the mouth as a viseme: sil, PP, FF, TH, DD, kk, CH, SS, nn, RR, aa, E, ih, oh, ou");
   c.add_option("--set", o.set, "Set parameters on top, e.g. jawangle=12,smile=0.5");
   c.add_option("--mode", o.mode, "wireframe, flat, smooth or textured")->capture_default_str();
   c.add_option("--width", o.width, "Image width in pixels (16..4096)")->capture_default_str();
@@ -38,6 +42,23 @@ Result<ParameterValues> base_parameters(const FrameOptions& o, const LoadedModel
     auto blended = blend_expressions(model, loaded.expressions, *weights);
     if (!blended.ok()) return Error{"--blend: " + blended.error().message};
     parameters = std::move(blended).value();
+  }
+  if (!o.viseme.empty()) {
+    const auto lipsync = LipSync::shared(model);
+    if (!lipsync) return Error{"--viseme: this face has no visemes"};
+    const Expression* v = lipsync->visemes().find(o.viseme);
+    if (!v) {
+      std::string names;
+      for (const auto& x : lipsync->visemes().expressions()) names += (names.empty() ? "" : ", ") + x.name;
+      return Error{"--viseme: unknown viseme '" + o.viseme + "' (known: " + names + ")"};
+    }
+    // The viseme's mouth replaces the mouth parameters it sets; the rest of the face stays.
+    const ParameterValues& rest = lipsync->visemes().neutral().values;
+    for (size_t p = 0; p < parameters.size(); ++p)
+      if (v->values[p] != rest[p] || model.parameters[p].group == "mouth") {
+        const bool expression_owned = model.parameters[p].name == "smile" || model.parameters[p].name == "upperlip";
+        if (!expression_owned) parameters[p] = v->values[p];
+      }
   }
   if (!o.set.empty()) {
     auto assignments = parse_assignments(o.set, "--set");

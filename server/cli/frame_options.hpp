@@ -14,7 +14,7 @@
 namespace mien::cli {
 
 struct FrameOptions {
-  std::string expression, blend, set, mode = "smooth", light_pos, light_color, diffuse, specular, background;
+  std::string expression, blend, viseme, set, mode = "smooth", light_pos, light_color, diffuse, specular, background;
   std::string context = "osmesa";
   int width = kDefaultImageSize, height = kDefaultImageSize;
   double shininess = -1, ambient = -1;
@@ -22,7 +22,8 @@ struct FrameOptions {
 
 void add_frame_options(CLI::App& command, FrameOptions& options);
 
-// The parameters before any animation: neutral, then --expression or --blend, then --set.
+// The parameters before any animation: neutral, then --expression or --blend, then --viseme's
+// mouth, then --set.
 Result<ParameterValues> base_parameters(const FrameOptions& options, const LoadedModel& loaded);
 // The scene from the options; `keeps_alpha` says whether the output format can be transparent.
 Result<Scene> scene_from(const FrameOptions& options, const FaceModel& model, bool keeps_alpha,

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "mien/animation.hpp"
+#include "mien/audio.hpp"
 #include "mien/image.hpp"
 #include "unit/test_support.hpp"
 
@@ -233,6 +235,57 @@ TEST_F(Cli, AnUnwritableOutputIsAFailure) {
   const ProcessResult run = mien("render --width 32 --height 32 --out /nonexistent/dir/face.png");
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_NE(run.output.find("cannot write /nonexistent/dir/face.png"), std::string::npos) << run.output;
+}
+
+}  // namespace
+}  // namespace mien
+
+namespace mien {
+namespace {
+
+TEST_F(Cli, RenderShapesTheMouthAsAViseme) {
+  const auto closed = dir / "sil.png", open = dir / "aa.png";
+  ASSERT_EQ(mien("render --viseme sil --width 96 --height 96 --out " + closed.string()).exit_code, 0);
+  const ProcessResult aa = mien("render --viseme aa --expression happy --width 96 --height 96 --out " + open.string());
+  ASSERT_EQ(aa.exit_code, 0) << aa.output;
+  EXPECT_NE(read_image(closed)->rgba, read_image(open)->rgba);
+  const ProcessResult bad = mien("render --viseme xx --out " + closed.string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("unknown viseme 'xx' (known: sil, PP"), std::string::npos) << bad.output;
+}
+
+TEST_F(Cli, SpeakWritesAnAnimationItsAudioAndFrames) {
+  const auto json_file = dir / "hello.json", wav = dir / "hello.wav", gif = dir / "hello.gif";
+  const std::string text = "\"Hello, how are you?\"";
+  ASSERT_EQ(mien("speak " + text + " --voice en-us --out " + json_file.string()).exit_code, 0);
+  auto animation = load_animation(json_file, *test::default_model());
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  ASSERT_EQ(animation->speech.size(), 1u);
+  EXPECT_EQ(animation->speech[0].input.text, "Hello, how are you?");
+  EXPECT_GT(animation->speech[0].phonemes.size(), 10u);
+  // The file is what `sample` and `export` read: the mouth moves during the clip.
+  const ProcessResult sampled = mien("sample " + json_file.string() + " --frame 12");
+  ASSERT_EQ(sampled.exit_code, 0) << sampled.output;
+  EXPECT_NE(sampled.output.find("\"jawangle\""), std::string::npos);
+
+  ASSERT_EQ(mien("speak " + text + " --rate 200 --pitch 60 --out " + wav.string()).exit_code, 0);
+  std::ifstream in(wav, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const auto audio = decode_audio({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()});
+  ASSERT_TRUE(audio.ok());
+  EXPECT_GT(audio->seconds(), 0.7);
+
+  const ProcessResult frames = mien("speak " + text + " --width 64 --height 64 --out " + gif.string());
+  ASSERT_EQ(frames.exit_code, 0) << frames.output;
+  EXPECT_GT(std::filesystem::file_size(gif), 1000u);
+
+  for (const std::string& bad :
+       {std::string("speak \"\" --out ") + json_file.string(), "speak hi --voice nowhere --out " + json_file.string(),
+        "speak hi --rate 5 --out " + json_file.string(), std::string("speak hi --out x.mp3")}) {
+    const ProcessResult run = mien(bad);
+    EXPECT_EQ(run.exit_code, 2) << bad << ": " << run.output;
+    EXPECT_NE(run.output.find("speak: "), std::string::npos) << run.output;
+  }
 }
 
 }  // namespace

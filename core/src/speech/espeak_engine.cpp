@@ -132,7 +132,8 @@ InputIssues speech_input_issues(const SpeechInput& input) {
   } else {
     std::lock_guard lock(engine_lock);
     if (!initialisation_error() && !resolve_voice_locked(input.voice))
-      issues.push_back({"/voice", "unknown voice '" + input.voice + "' (GET /api/v1/voices lists them)"});
+      issues.push_back(
+          {"/voice", "unknown voice '" + input.voice + "' (GET /api/v1/voices or `mien voices` lists them)"});
   }
   return issues;
 }
