@@ -94,6 +94,12 @@ set_tests_properties(e2e_editor PROPERTIES
   RUN_SERIAL TRUE
   TIMEOUT 900
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
+add_test(NAME e2e_speech COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.test.mjs)
+set_tests_properties(e2e_speech PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 900
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
 
 # The Dockerfile's stages as scripts (no Docker engine here): build-stage into a scratch prefix,
 # runtime-stage --check, and the installed tree serving on its own.

@@ -56,6 +56,8 @@ export async function launchBrowser() {
       '--use-gl=angle',
       '--use-angle=swiftshader',
       '--enable-unsafe-swiftshader',
+      // Web Audio plays without a click first (the tests click, but not always before sound).
+      '--autoplay-policy=no-user-gesture-required',
     ],
   });
 }

@@ -3,6 +3,7 @@
 import GUI from 'lil-gui';
 import { Api, ApiError, download, openEvents } from './api.js';
 import { CurvePanel, kCurveColors } from './curves.js';
+import { SoundTrack } from './sound.js';
 import { Timeline } from './timeline.js';
 import { Viewport } from './viewport.js';
 
@@ -75,12 +76,16 @@ const state = {
   meshRevision: 0, // the session revision the view shows
   editAt: null, // when the oldest slider edit not yet sent was made
   appliedEditAt: null, // … and the oldest one the server has but the view does not show yet
+  speech: [], // the session's speech clips (GET /speech), for the timeline
+  speechRevision: -1,
 };
 
 // Measurements the e2e tests read (window.mien.stats): slider edit → redrawn face, in ms, and
 // frames skipped during playback.
-const stats = { editLatencies: [], playback: { shown: 0, dropped: 0, gaps: [] } };
-window.mien = { stats };
+// During playback with sound, `sync` holds [shown frame, the audio's frame] pairs.
+const stats = { editLatencies: [], playback: { shown: 0, dropped: 0, gaps: [] }, sync: [] };
+const sound = new SoundTrack();
+window.mien = { stats, sound };
 const debug = window.mien;
 
 const viewport = new Viewport($('webgl-view'));
@@ -97,8 +102,11 @@ const timeline = new Timeline($('timeline'), {
 });
 
 const keyFrames = () => state.session.animation.keyframes.map((k) => k.frame);
-const lastKey = () => Math.max(0, ...keyFrames());
-const animated = () => state.session && state.session.animation.keyframes.length > 0;
+const speechClips = () => (state.session ? state.session.animation.speech || [] : []);
+const speechEnd = () => Math.max(0, ...speechClips().map((c) => c.start + c.duration * state.session.animation.fps));
+// The animation's last frame: its last key or the end of its last speech clip.
+const lastKey = () => Math.ceil(Math.max(0, ...keyFrames(), speechEnd()));
+const animated = () => state.session && (state.session.animation.keyframes.length > 0 || speechClips().length > 0);
 // Frames the timeline and the curve panel show: past the last key by the frames between keys.
 const viewLength = () => Math.max(lastKey() + state.framesBetween, 50);
 
@@ -189,8 +197,33 @@ async function refreshState({ keepSliders = false } = {}) {
   state.revision = Math.max(state.revision, s.revision);
   state.clip = null;
   applyState({ keepSliders });
+  await refreshSpeech();
   if (!state.live && animated()) await showFrameValues();
   await refreshMesh();
+}
+
+// The clips with their visemes for the timeline (only when the speech changed).
+async function refreshSpeech() {
+  const clips = speechClips();
+  const key = JSON.stringify(clips.map((c) => [c.id, c.start, c.duration]));
+  // The sound follows every revision that changed the track (new clips, a longer animation).
+  const trackKey = `${key}@${lastKey()}`;
+  if (trackKey !== state.trackKey) {
+    state.trackKey = trackKey;
+    sound.load(api, state.revision, clips.length > 0).catch((e) => showError(e, 'Loading the sound'));
+  }
+  if (key === state.speechKey) return;
+  state.speechKey = key;
+  state.speech = clips.length ? (await api.get(api.sessionPath('/speech'))).clips : [];
+  const fps = state.session.animation.fps;
+  timeline.setClips(
+    state.speech.map((c) => ({
+      id: c.id,
+      start: c.start,
+      end: c.end,
+      visemes: c.visemes.map((v) => ({ viseme: v.viseme, frame: v.frame, end: c.start + v.end * fps })),
+    })),
+  );
 }
 
 // ---- the mesh and the server's frame ------------------------------------------------------------
@@ -571,8 +604,10 @@ async function showFrameValues() {
   viewport.setLight(sampled.light.position, sampled.light.color);
 }
 
-const goToFrame = guarded('Going to the frame', async (frame) => {
+const goToFrame = guarded('Going to the frame', async (frame, { scrub = true } = {}) => {
   state.frame = Math.max(0, Math.round(frame));
+  // Scrubbing plays a grain of the sound at the playhead, as video editors do.
+  if (scrub && !state.playing && sound.ready) sound.scrub(state.frame / state.session.animation.fps);
   timeline.setFrame(state.frame);
   curves.setFrame(state.frame);
   updateCounter();
@@ -702,14 +737,25 @@ async function prefetchClip() {
 
 const play = guarded('Playing', async () => {
   if (state.playing) return;
-  if (!animated()) throw new Error('set at least two key frames to play an animation');
+  if (!animated()) throw new Error('set at least two key frames (or speak) to play an animation');
   $('play').disabled = true;
-  const clip = await prefetchClip();
-  $('play').disabled = false;
+  sound.audio(); // inside the click: browsers start sound only after a user gesture
+  let clip;
+  try {
+    clip = await prefetchClip();
+    await sound.load(api, state.revision, speechClips().length > 0);
+  } finally {
+    $('play').disabled = false;
+  }
   state.playing = true;
   state.live = false;
   const fps = state.session.animation.fps;
   let start = state.frame >= clip.frames - 1 ? 0 : state.frame;
+  stats.sync = [];
+  let syncT0 = null;
+  // With sound, the sound is the clock: the frame is where the audio is.
+  const withSound = sound.ready;
+  if (withSound) sound.start(start / fps);
   // The clock starts when the first frame is on screen: its draw may be slow (a new clip buffer),
   // and counting from before it would skip frames at once.
   let t0 = null;
@@ -719,7 +765,11 @@ const play = guarded('Playing', async () => {
   const tick = (now) => {
     if (!state.playing) return;
     let f = start;
-    if (shownFrame !== null) {
+    if (withSound) {
+      // The sound ending is the clip's end.
+      const heard = sound.position(now);
+      f = heard === null ? clip.frames : Math.max(0, Math.floor(heard * fps + 1e-6));
+    } else if (shownFrame !== null) {
       if (t0 === null) t0 = now;
       f = start + Math.max(0, Math.floor(((now - t0) / 1000) * fps));
     }
@@ -729,9 +779,12 @@ const play = guarded('Playing', async () => {
         t0 = now;
         f = 0;
         shownFrame = -1;
+        syncT0 = null;
+        if (withSound) sound.start(0);
       } else {
         f = clip.frames - 1;
         state.playing = false;
+        sound.stop();
       }
     }
     if (f !== shownFrame) {
@@ -742,6 +795,14 @@ const play = guarded('Playing', async () => {
       }
       stats.playback.shown += 1;
       shownFrame = f;
+      // For the tests: the shown frame, the sound's frame by the context's own clock (less its
+      // output latency) and the wall clock's since the sound started.
+      if (withSound && sound.playing && stats.sync.length < 20000) {
+        const c = sound.context;
+        const latency = (c.baseLatency || 0) + (c.outputLatency || 0);
+        if (syncT0 === null) syncT0 = { now, frame: f };
+        stats.sync.push([f, (c.currentTime - latency - sound.startedAt) * fps, syncT0.frame + ((now - syncT0.now) / 1000) * fps]);
+      }
       state.frame = f;
       viewport.setVertices(clip.buffers[Math.floor(f / kClipChunk)], f % kClipChunk);
       viewport.setLight(clip.light.position[f], clip.light.color[f]);
@@ -757,13 +818,14 @@ const play = guarded('Playing', async () => {
       refreshServerImage();
     }
     if (state.playing) requestAnimationFrame(tick);
-    else goToFrame(state.frame);
+    else goToFrame(state.frame, { scrub: false });
   };
   requestAnimationFrame(tick);
 });
 
 function stopPlayback() {
   state.playing = false;
+  sound.stop();
 }
 
 // ---- files --------------------------------------------------------------------------------------
@@ -825,6 +887,43 @@ const exportGif = guarded('Exporting the GIF', async () => {
   }
 });
 
+// ---- speech -------------------------------------------------------------------------------------
+// A clip after the last one, or at the playhead (Shift).
+const speak = guarded('Speaking', async (atPlayhead) => {
+  const text = $('speech-text').value.trim();
+  if (!text) throw new Error('type something to say first');
+  const body = { text, voice: $('speech-voice').value, rate: Number($('speech-rate').value) };
+  if (atPlayhead) body.start = state.frame;
+  $('speak').disabled = true;
+  try {
+    const clip = await mutate('POST', '/speech', body);
+    state.live = false;
+    await refreshState();
+    message(`Added “${text}”: frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}.`, 'info');
+  } finally {
+    $('speak').disabled = false;
+  }
+});
+
+const deleteSpeech = guarded('Removing the speech', async () => {
+  const clip = state.speech.find((c) => state.frame >= c.start && state.frame <= c.end);
+  if (!clip) throw new Error('put the playhead on a speech clip to remove it');
+  await mutate('DELETE', `/speech/${clip.id}`);
+  await refreshState();
+});
+
+async function loadVoices() {
+  const { voices } = await api.get('/voices');
+  const select = $('speech-voice');
+  for (const v of voices) {
+    const option = document.createElement('option');
+    option.value = v.language;
+    option.textContent = `${v.language} — ${v.name}`;
+    select.append(option);
+  }
+  select.value = voices.some((v) => v.language === 'en-us') ? 'en-us' : voices[0]?.language || '';
+}
+
 // ---- undo / redo --------------------------------------------------------------------------------
 const step = (back) =>
   guarded(back ? 'Undo' : 'Redo', async () => {
@@ -869,8 +968,13 @@ function wire() {
   $('pause').onclick = () => stopPlayback();
   $('stop').onclick = () => {
     stopPlayback();
-    goToFrame(0);
+    goToFrame(0, { scrub: false });
   };
+  $('speak').onclick = (e) => speak(e.shiftKey);
+  $('speech-text').addEventListener('keydown', (e) => {
+    if (e.key === 'Enter') speak(e.shiftKey);
+  });
+  $('delete-speech').onclick = deleteSpeech;
   $('set-key').onclick = setKey;
   $('delete-key').onclick = guarded('Deleting the key frame', () =>
     deleteKey(timeline.selected !== null ? timeline.selected : state.frame),
@@ -913,6 +1017,7 @@ async function main() {
   buildControls();
   buildCurveChoice();
   wire();
+  await loadVoices();
   await startSession();
   document.body.dataset.ready = 'true'; // for tests and scripts: the editor is up
 }

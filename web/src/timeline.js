@@ -10,6 +10,7 @@ export class Timeline {
     this.canvas = canvas;
     this.cb = callbacks;
     this.keys = [];
+    this.clips = []; // speech: [{id, start, end, visemes: [{viseme, frame, end}]}] in frames
     this.frame = 0;
     this.selected = null;
     this.length = 50;
@@ -34,6 +35,12 @@ export class Timeline {
     this.frame = frame;
     this.length = Math.max(10, length);
     if (this.selected !== null && !keys.includes(this.selected)) this.selected = null;
+    this.draw();
+  }
+
+  // Speech clips drawn under the keys, each viseme a labelled cell.
+  setClips(clips) {
+    this.clips = clips;
     this.draw();
   }
 
@@ -148,8 +155,30 @@ export class Timeline {
       g.stroke();
       if (major) g.fillText(String(f), x, 11);
     }
+    // Speech clips: a band along the bottom, one cell per viseme, labelled where they fit.
+    const bandTop = h - 20;
+    for (const clip of this.clips) {
+      const x0 = this.xOf(clip.start);
+      const x1 = this.xOf(clip.end);
+      g.fillStyle = '#2d4a5e';
+      g.fillRect(x0, bandTop, Math.max(1, x1 - x0), 18);
+      g.font = '9px system-ui, sans-serif';
+      for (const v of clip.visemes) {
+        const a = this.xOf(v.frame);
+        const b = this.xOf(v.end);
+        g.strokeStyle = '#1d2024';
+        g.beginPath();
+        g.moveTo(Math.round(a) + 0.5, bandTop);
+        g.lineTo(Math.round(a) + 0.5, bandTop + 18);
+        g.stroke();
+        if (v.viseme !== 'sil' && b - a >= g.measureText(v.viseme).width + 2) {
+          g.fillStyle = '#d6e6f2';
+          g.fillText(v.viseme, (a + b) / 2, bandTop + 13);
+        }
+      }
+    }
     // Keys.
-    const keyY = h * 0.62;
+    const keyY = this.clips.length ? h * 0.45 : h * 0.62;
     const shown = this.keys.map((k) => (this.drag && this.drag.key === k ? this.drag.to : k));
     shown.forEach((k, i) => {
       const x = this.xOf(k);

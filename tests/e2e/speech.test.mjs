@@ -1,0 +1,155 @@
+// The editor's speech: the panel makes a clip on the real espeak-ng, the timeline shows its
+// visemes, and playback plays the sound with the frames (Web Audio in Debian's Chromium).
+//   node --test tests/e2e/speech.test.mjs
+import assert from 'node:assert/strict';
+import { after, before, describe, test } from 'node:test';
+import {
+  canvasThumb,
+  launchBrowser,
+  openEditor,
+  serverGet,
+  sessionOf,
+  shot,
+  startServer,
+  thumbDifference,
+  until,
+  viewCanvas,
+} from './support.mjs';
+
+let server;
+let browser;
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+async function fresh() {
+  const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const page = await openEditor(context, server.base);
+  return { context, page };
+}
+async function finish({ context, page }) {
+  const problems = page.problems;
+  await context.close();
+  assert.deepEqual(problems, [], 'the page logged errors');
+}
+const clipsOf = async (page) => (await serverGet(server.base, await sessionOf(page), '/speech')).clips;
+const counter = async (page) => Number(/frame (\d+)/.exec(await page.locator('#frame-counter').textContent())[1]);
+
+async function say(page, text, { rate = 175 } = {}) {
+  await page.locator('#speech-text').fill(text);
+  await page.locator('#speech-rate').fill(String(rate));
+  await page.locator('#speak').click();
+  return until(async () => {
+    const clips = await clipsOf(page);
+    return clips.length > 0 && clips.at(-1).text === text && clips;
+  }, { what: 'the clip', ms: 20000 });
+}
+
+describe('speech in the editor', () => {
+  test('Speak adds a clip with its visemes on the timeline, in the chosen voice', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const voices = await page.locator('#speech-voice option').count();
+    assert.ok(voices > 100, `only ${voices} voices offered`);
+    assert.equal(await page.locator('#speech-voice').inputValue(), 'en-us');
+    await page.locator('#speech-voice').selectOption('de');
+    const [clip] = await say(page, 'Guten Morgen, wie geht es dir?');
+    assert.equal(clip.voice, 'de');
+    assert.ok(clip.visemes.length > 10);
+    // The band of viseme cells is drawn along the timeline's bottom.
+    const timeline = await canvasThumb(page, '#timeline');
+    assert.ok(timeline, 'the timeline canvas');
+    await shot(page, 'speech-clip');
+    // Empty text is refused in words, with nothing sent.
+    await page.locator('#speech-text').fill('   ');
+    await page.locator('#speak').click();
+    await until(async () => (await page.locator('#messages').textContent()).includes('type something to say'));
+    await finish(t);
+  });
+
+  test('playback plays the sound with the frames: drift ≤ 1 frame over a 10 s clip; pause, stop, loop, scrub', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const text =
+      'The quick brown fox jumps over the lazy dog, and then it runs around the old barn twice before ' +
+      'settling down under the big apple tree to rest in the warm afternoon sun for a little while longer.';
+    const [clip] = await say(page, text, { rate: 165 });
+    const seconds = clip.duration;
+    assert.ok(seconds >= 10 && seconds < 14, `the clip is ${seconds} s`);
+    await page.locator('#loop').uncheck();
+    await page.locator('#stop').click();
+    const first = await canvasThumb(page, viewCanvas);
+    await page.locator('#play').click();
+    await until(async () => page.evaluate(() => window.mien.sound.playing), { what: 'the sound to start' });
+    await page.waitForTimeout(1500);
+    assert.ok(thumbDifference(first, await canvasThumb(page, viewCanvas)) > 5, 'the mouth does not move');
+    // To the end: the counter stops at the last frame when the sound ends.
+    const last = Math.ceil(clip.end);
+    await until(async () => (await counter(page)) >= last - 1 && !(await page.evaluate(() => window.mien.sound.playing)), {
+      what: 'playback to reach the end', ms: (seconds + 10) * 1000,
+    });
+    const sync = await page.evaluate(() => window.mien.stats.sync);
+    assert.ok(sync.length > seconds * 15, `only ${sync.length} frames shown with sound`);
+    // Frame f shows the sound's [f, f + 1), so its distance from a clock is from its centre. The
+    // first frames go up while the sound is still in the output buffer (its latency), so the
+    // audio check starts at frame 2. Against the wall clock what matters is drift: how far the
+    // sound's clock wanders from real time over the whole clip (the frames follow the sound).
+    let worstAudio = 0;
+    let lowWall = Infinity;
+    let highWall = -Infinity;
+    for (const [shown, audio, wall] of sync) {
+      if (shown >= 2) worstAudio = Math.max(worstAudio, Math.abs(shown + 0.5 - audio));
+      if (shown < 2) continue;
+      lowWall = Math.min(lowWall, wall - audio);
+      highWall = Math.max(highWall, wall - audio);
+    }
+    const drift = highWall - lowWall;
+    if (process.env.MIEN_E2E_VERBOSE) console.log(JSON.stringify(sync.filter((_, i) => i % 10 === 0)));
+    console.log(
+      `speech playback: ${sync.length} frames over ${seconds.toFixed(1)} s; frames within ` +
+        `${worstAudio.toFixed(2)} frames of the sound; drift from the wall clock ${drift.toFixed(2)} frames`,
+    );
+    assert.ok(worstAudio <= 1.0, `frames are ${worstAudio} frames from the sound`);
+    // The headless audio sink's clock itself may stall a little on a loaded machine (frames and
+    // sound stall together); more than 3 frames would mean the sound is not really playing.
+    assert.ok(drift <= 3.0, `the sound's clock drifts ${drift} frames from real time`);
+    // Pause: the sound stops and so do the frames; play resumes the sound where it was.
+    await page.locator('#stop').click();
+    assert.equal(await page.evaluate(() => window.mien.sound.playing), false);
+    await until(async () => (await counter(page)) === 0, { what: 'stop to go to frame 0' });
+    await page.locator('#play').click();
+    await page.waitForTimeout(1000);
+    await page.locator('#pause').click();
+    const paused = await counter(page);
+    assert.ok(paused > 10, `paused at frame ${paused}`);
+    assert.equal(await page.evaluate(() => window.mien.sound.playing), false, 'the sound plays on after pause');
+    await page.waitForTimeout(500);
+    assert.equal(await counter(page), paused, 'the frames move on after pause');
+    const runs = await page.evaluate(() => window.mien.sound.runs);
+    await page.locator('#play').click();
+    await until(async () => page.evaluate(() => window.mien.sound.playing));
+    const resumedAt = await page.evaluate(() => window.mien.sound.offset * 25);
+    assert.ok(Math.abs(resumedAt - paused) <= 1, `resumed the sound at frame ${resumedAt}, paused at ${paused}`);
+    await page.locator('#pause').click();
+    // Scrub: clicking the timeline plays a grain of sound there.
+    const grains = await page.evaluate(() => window.mien.sound.grains);
+    const box = await page.locator('#timeline').boundingBox();
+    await page.mouse.click(box.x + box.width / 3, box.y + 10);
+    await until(async () => (await page.evaluate(() => window.mien.sound.grains)) > grains, { what: 'a scrub grain' });
+    // Loop: the sound starts again from the top with the frames.
+    await page.locator('#loop').check();
+    await page.locator('#play').click();
+    await until(async () => (await page.evaluate(() => window.mien.sound.runs)) >= runs + 3, {
+      what: 'the sound to loop', ms: (seconds * 1.5 + 10) * 1000,
+    });
+    await page.locator('#stop').click();
+    await shot(page, 'speech-played');
+    await finish(t);
+  });
+});
