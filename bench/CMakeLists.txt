@@ -8,3 +8,6 @@ target_link_libraries(mien_bench_render PRIVATE mien_core mien_core_internal ben
 
 add_executable(mien_bench_animation animation_bench.cpp bench_support.cpp)
 target_link_libraries(mien_bench_animation PRIVATE mien_core benchmark::benchmark)
+
+add_executable(mien_bench_speech speech_bench.cpp bench_support.cpp)
+target_link_libraries(mien_bench_speech PRIVATE mien_core benchmark::benchmark)

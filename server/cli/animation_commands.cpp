@@ -17,6 +17,7 @@
 #include "mien/file_io.hpp"
 #include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
+#include "mien/lipsync.hpp"
 #include "mien/render.hpp"
 #include "mien/speech.hpp"
 
@@ -201,6 +202,7 @@ int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
 struct PlotOptions {
   std::string file, parameter, out;
   bool compare = false;
+  bool speech = false;
 };
 
 std::string svg_number(double v) {
@@ -209,10 +211,119 @@ std::string svg_number(double v) {
   return buffer;
 }
 
+std::string xml_escape(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    if (ch == '<')
+      out += "&lt;";
+    else if (ch == '>')
+      out += "&gt;";
+    else if (ch == '&')
+      out += "&amp;";
+    else if (ch == '"')
+      out += "&quot;";
+    else
+      out += ch;
+  }
+  return out;
+}
+
+// A speech clip as a picture: its phonemes, its visemes, and the mouth parameters it moves (each
+// as a fraction of its range) over the clip's frames, with the co-articulated keys marked.
+Result<std::string> speech_plot(const Loaded& loaded) {
+  const Animation& animation = loaded.animation;
+  if (animation.speech.empty()) return Error{"the animation has no speech clip to plot"};
+  const FaceModel& model = *loaded.model.model;
+  const auto lipsync = LipSync::shared(model);
+  if (!lipsync) return Error{"this face has no visemes"};
+  const SpeechClip& clip = animation.speech.front();
+  const ClipMouth mouth = lipsync->mouth(clip, animation.fps);
+  auto compiled = AnimationClip::compile(animation, model, loaded.model.expressions.neutral().values, Light{});
+  if (!compiled.ok()) return compiled.error();
+  const double fps = animation.fps, x0 = clip.start_frame, x1 = std::max(clip.end_frame(fps), x0 + 1);
+  constexpr double kWidth = 1000, kLeft = 90, kRight = 20, kTop = 40, kRow = 26, kCurves = 260, kBottom = 40;
+  const double height = kTop + 2 * kRow + 10 + kCurves + kBottom;
+  auto sx = [&](double frame) { return kLeft + (frame - x0) / (x1 - x0) * (kWidth - kLeft - kRight); };
+  const double curve_top = kTop + 2 * kRow + 10;
+  auto sy = [&](double fraction) { return curve_top + (1.0 - fraction) * kCurves; };
+  std::ostringstream svg;
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << height
+      << "\" viewBox=\"0 0 " << kWidth << " " << height << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
+  svg << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  svg << "<text x=\"" << kWidth / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">“"
+      << xml_escape(clip.input.text) << "” (" << xml_escape(clip.input.voice) << ", " << format_number(clip.input.rate)
+      << " wpm, " << format_number(fps) << " fps)</text>\n";
+  auto row = [&](double y, const char* label, const std::string& cls, double start, double end, const std::string& text,
+                 const char* fill) {
+    const double a = sx(x0 + start * fps), b = sx(x0 + end * fps);
+    svg << "<rect class=\"" << cls << "\" x=\"" << svg_number(a) << "\" y=\"" << svg_number(y) << "\" width=\""
+        << svg_number(std::max(0.5, b - a)) << "\" height=\"" << kRow - 4 << "\" fill=\"" << fill
+        << "\" stroke=\"white\"/>\n";
+    if (b - a > 7.0 * double(std::max<size_t>(1, text.size() / 2)))
+      svg << "<text x=\"" << svg_number((a + b) / 2) << "\" y=\"" << svg_number(y + 15) << "\" text-anchor=\"middle\">"
+          << xml_escape(text) << "</text>\n";
+    (void)label;
+  };
+  svg << "<text x=\"" << kLeft - 8 << "\" y=\"" << kTop + 15 << "\" text-anchor=\"end\">phonemes</text>\n";
+  for (const TimedPhoneme& p : clip.phonemes)
+    if (!p.symbol.empty()) row(kTop, "phonemes", "phoneme", p.start, p.end, p.symbol, "#e8e1f3");
+  svg << "<text x=\"" << kLeft - 8 << "\" y=\"" << kTop + kRow + 15 << "\" text-anchor=\"end\">visemes</text>\n";
+  for (const VisemeSpan& v : mouth.visemes)
+    row(kTop + kRow, "visemes", "viseme", v.start, v.end, v.viseme, v.viseme == "sil" ? "#f2f2f2" : "#d9ebf7");
+  // Curves: each speech parameter's layered value, as a fraction of its range.
+  svg << "<g stroke=\"#444\" fill=\"none\"><path d=\"M" << kLeft << " " << curve_top << " V" << curve_top + kCurves
+      << " H" << kWidth - kRight << "\"/></g>\n";
+  for (int t = 0; t <= 4; ++t) {
+    const double f = x0 + (x1 - x0) * t / 4.0;
+    svg << "<text x=\"" << svg_number(sx(f)) << "\" y=\"" << curve_top + kCurves + 16 << "\" text-anchor=\"middle\">"
+        << svg_number(f) << "</text>\n";
+    svg << "<path d=\"M" << kLeft << " " << svg_number(sy(t / 4.0)) << " H" << kWidth - kRight
+        << "\" stroke=\"#eee\"/>\n";
+    svg << "<text x=\"" << kLeft - 6 << "\" y=\"" << svg_number(sy(t / 4.0) + 4) << "\" text-anchor=\"end\">"
+        << format_number(t / 4.0) << "</text>\n";
+  }
+  svg << "<text x=\"" << kWidth / 2 << "\" y=\"" << height - 8 << "\" text-anchor=\"middle\">frame (curves: "
+      << "fraction of each parameter's range)</text>\n";
+  const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+  size_t c = 0;
+  for (const MouthTrack& track : mouth.tracks) {
+    const Parameter& p = model.parameters[track.parameter];
+    auto fraction = [&](double v) { return (v - p.min) / (p.max - p.min); };
+    const char* color = colors[c % std::size(colors)];
+    svg << "<polyline class=\"curve\" data-parameter=\"" << p.name << "\" fill=\"none\" stroke=\"" << color
+        << "\" stroke-width=\"1.8\" points=\"";
+    constexpr int kSamples = 800;
+    for (int s = 0; s <= kSamples; ++s) {
+      const double f = x0 + (x1 - x0) * s / kSamples;
+      svg << svg_number(sx(f)) << "," << svg_number(sy(fraction(compiled->sample(f).parameters[track.parameter])))
+          << " ";
+    }
+    svg << "\"/>\n";
+    for (const Key& k : track.keys)
+      svg << "<circle cx=\"" << svg_number(sx(k.frame)) << "\" cy=\"" << svg_number(sy(fraction(k.value)))
+          << "\" r=\"2\" fill=\"" << color << "\"/>\n";
+    svg << "<text x=\"" << kWidth - kRight - 4 << "\" y=\"" << curve_top + 12 * double(c + 1)
+        << "\" text-anchor=\"end\" fill=\"" << color << "\">" << p.name << "</text>\n";
+    ++c;
+  }
+  svg << "</svg>\n";
+  return svg.str();
+}
+
 int run_plot(const PlotOptions& o) {
   if (o.out.empty()) return fail("plot: --out FILE.svg is required", kExitUsage);
+  if (!o.speech && o.parameter.empty()) return fail("plot: --parameter NAME (or --speech) is required", kExitUsage);
   auto loaded = load_with_animation(o.file);
   if (!loaded.ok()) return fail("plot: " + loaded.error().message, kExitUsage);
+  if (o.speech) {
+    auto text = speech_plot(*loaded);
+    if (!text.ok()) return fail("plot: " + text.error().message, kExitUsage);
+    if (Status s =
+            write_file(o.out, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text->data()), text->size()));
+        !s.ok())
+      return fail("plot: " + s.error().message);
+    return 0;
+  }
   const FaceModel& model = *loaded->model.model;
   const int index = model.find_parameter(o.parameter);
   if (index < 0) return fail("plot: --parameter: unknown parameter '" + o.parameter + "'", kExitUsage);
@@ -412,8 +523,9 @@ Command add_plot_command(CLI::App& app) {
   auto o = std::make_shared<PlotOptions>();
   CLI::App* c = app.add_subcommand("plot", "Plot one parameter's curve (SVG), keys marked");
   c->add_option("file", o->file, "Animation file (JSON)")->required();
-  c->add_option("--parameter", o->parameter, "The parameter to plot")->required();
+  c->add_option("--parameter", o->parameter, "The parameter to plot");
   c->add_flag("--compare", o->compare, "Overlay every interpolation method");
+  c->add_flag("--speech", o->speech, "Plot the first speech clip: phonemes, visemes and mouth curves");
   c->add_option("--out", o->out, "Output file (.svg)");
   return [o]() { return run_plot(*o); };
 }

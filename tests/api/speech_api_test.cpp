@@ -108,11 +108,45 @@ TEST_F(Api, SpeechClipsFollowEachOtherUndoAndSurviveKillNine) {
   EXPECT_EQ(clips[1]["phonemes"], two["phonemes"]);
   auto rebuilt = c2.Get(base + "/audio.wav", s.auth());
   ASSERT_EQ(rebuilt->status, 200);
-  EXPECT_EQ(rebuilt->body, audio->body) << "the audio rebuilt from the stored clips differs";
+  // espeak-ng varies a few milliseconds from run to run; the rebuilt track is fitted to the
+  // stored phonemes, so it has the same length and the same loudness where each sound is.
+  const auto again_track = decode_audio(bytes_of(rebuilt->body));
+  ASSERT_TRUE(again_track.ok());
+  ASSERT_EQ(again_track->samples.size(), track->samples.size());
+  constexpr size_t kBin = 441;  // 20 ms
+  double differ = 0, total = 0;
+  for (size_t b = 0; b + kBin <= track->samples.size(); b += kBin) {
+    double e1 = 0, e2 = 0;
+    for (size_t i = b; i < b + kBin; ++i)
+      e1 += std::abs(double(track->samples[i])), e2 += std::abs(double(again_track->samples[i]));
+    differ += std::abs(e1 - e2);
+    total += e1;
+  }
+  EXPECT_LT(differ / total, 0.15) << "the rebuilt audio's envelope differs from the first";
   // Delete, then the clip is gone.
   EXPECT_EQ(c2.Delete(base + "/speech/" + one["id"].get<std::string>(), s.auth())->status, 200);
   EXPECT_EQ(c2.Get(base + "/speech/" + one["id"].get<std::string>(), s.auth())->status, 404);
   EXPECT_EQ(c2.Delete(base + "/speech/nope", s.auth())->status, 404);
+}
+
+TEST_F(Api, SpeechChangesReachTheEventStream) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  std::string received;
+  std::thread listener([&] {
+    Client mine = server->client();
+    mine.Get(base + "/events", s.auth(), [&](const char* data, size_t length) {
+      received.append(data, length);
+      return received.find("\"revision\":3") == std::string::npos;
+    });
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  auto added = c.Post(base + "/speech", s.auth(), R"({"text":"Hi."})", "application/json");
+  ASSERT_EQ(added->status, 201);
+  ASSERT_EQ(c.Delete(base + "/speech/" + body_of(added)["id"].get<std::string>(), s.auth())->status, 200);
+  listener.join();
+  EXPECT_NE(received.find("data: {\"changed\":\"speech\",\"revision\":2}"), std::string::npos) << received;
+  EXPECT_NE(received.find("data: {\"changed\":\"speech\",\"revision\":3}"), std::string::npos) << received;
 }
 
 }  // namespace

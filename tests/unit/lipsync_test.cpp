@@ -1,6 +1,7 @@
 // Speech on real espeak-ng: phonemes and audio, the IPA → viseme table over eight languages,
 // co-articulation's timing, and the speech layer over key frames.
 #include <cmath>
+#include <map>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -67,6 +68,20 @@ TEST(Speech, EspeakTimesEachPhonemeInIpaAndGivesTheAudio) {
   EXPECT_GT(loud, 1000) << "the audio is silent";
 }
 
+TEST(Speech, RebuiltAudioIsFittedToTheStoredPhonemes) {
+  // espeak-ng's output varies a little from one utterance to the next.
+  const std::string text = "The quick brown fox jumps over the lazy dog, again and again.";
+  const Synthesis first = say(text), second = say(text);
+  const auto fitted = fit_audio_to_clip(second, first.phonemes, first.duration);
+  EXPECT_EQ(fitted.size(), size_t(std::llround(first.duration * kSpeechSampleRate)));
+  // Fitting a synthesis to its own phonemes changes nothing.
+  const auto same = fit_audio_to_clip(first, first.phonemes, double(first.samples.size()) / kSpeechSampleRate);
+  EXPECT_EQ(same, first.samples);
+  // Different phonemes (another espeak-ng): the whole utterance stretches to the duration.
+  const auto stretched = fit_audio_to_clip(first, {{"x", 0.0, 1.0}}, 2.0 * first.duration);
+  EXPECT_EQ(stretched.size(), size_t(std::llround(2.0 * first.duration * kSpeechSampleRate)));
+}
+
 TEST(Speech, ListsEveryVoiceAndRejectsUnknownOnesRatesAndPitches) {
   const auto voices = SpeechEngine::instance().voices();
   EXPECT_GT(voices.size(), 100u);
@@ -129,6 +144,29 @@ TEST(Visemes, TheTableCoversEightLanguagesWithoutTheFallback) {
     for (const VisemeSpan& v : spans)
       if (v.viseme == "sil") EXPECT_TRUE(v.phoneme.empty()) << voice << ": '" << v.phoneme << "' became silence";
   }
+}
+
+TEST(Visemes, EveryVoiceSpeaksAndItsPhonemesMapWithoutTheFallback) {
+  // Numbers are read in each voice's own language: a sample of every one of them.
+  std::map<std::string, std::string> unknown_by_voice;
+  for (const Voice& voice : SpeechEngine::instance().voices()) {
+    SpeechInput input;
+    input.text = "0 1 2 3 4 5 6 7 8 9 10 11 12 20 30 100 1000";
+    input.voice = voice.language;
+    auto s = SpeechEngine::instance().synthesize(input);
+    ASSERT_TRUE(s.ok()) << voice.language << ": " << s.error().message;
+    // (A few voices' data have no rules for digits — chr, cv, he, nog, qya, sjn, tk — and say
+    // next to nothing; they still speak words.)
+    if (s->phonemes.size() > 2) EXPECT_GT(s->samples.size(), size_t(kSpeechSampleRate)) << voice.language;
+    std::vector<std::string> unknown;
+    lipsync().viseme_spans(s->phonemes, &unknown);
+    for (const std::string& u : unknown) unknown_by_voice[voice.language] += u + " ";
+  }
+  EXPECT_TRUE(unknown_by_voice.empty()) << [&] {
+    std::string all;
+    for (const auto& [voice, symbols] : unknown_by_voice) all += voice + ": " + symbols + "\n";
+    return all;
+  }();
 }
 
 TEST(Visemes, UnknownSymbolsFollowTheStatedRuleAndNeverBecomeSilence) {

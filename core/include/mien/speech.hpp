@@ -85,6 +85,14 @@ class SpeechEngine {
   SpeechEngine() = default;
 };
 
+// espeak-ng does not give the same samples twice for the same input (its state carries from one
+// utterance to the next: a 10 s sentence varies by up to 10 ms), and another version may time
+// it differently. So a clip's audio is rebuilt to fit the clip: each phoneme's samples are
+// stretched onto the stored phoneme's span (when the phonemes are the same symbols), else the
+// whole utterance onto the stored duration. The stretch is a fraction of a percent.
+std::vector<int16_t> fit_audio_to_clip(const Synthesis& synthesis, const std::vector<TimedPhoneme>& phonemes,
+                                       double duration);
+
 // Checks the bounds above and that the voice exists; each issue points at its field
 // ("/voice": "unknown voice 'xx' (GET /api/v1/voices lists them)").
 InputIssues speech_input_issues(const SpeechInput& input);

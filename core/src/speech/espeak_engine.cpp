@@ -2,6 +2,7 @@
 // espeakINITIALIZE_PHONEME_EVENTS delivers phoneme events (the espeak_ng_* initialisation does
 // not), and espeakINITIALIZE_PHONEME_IPA names them in IPA.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <mutex>
 #include <optional>
@@ -164,6 +165,38 @@ Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
   synthesis.phonemes = std::move(collector.phonemes);
   synthesis.samples = std::move(collector.samples);
   return synthesis;
+}
+
+std::vector<int16_t> fit_audio_to_clip(const Synthesis& synthesis, const std::vector<TimedPhoneme>& phonemes,
+                                       double duration) {
+  // Matching time points (seconds): source → target.
+  std::vector<std::pair<double, double>> anchors = {{0.0, 0.0}};
+  bool same = synthesis.phonemes.size() == phonemes.size();
+  for (size_t i = 0; same && i < phonemes.size(); ++i) same = synthesis.phonemes[i].symbol == phonemes[i].symbol;
+  if (same)
+    for (size_t i = 0; i < phonemes.size(); ++i)
+      if (phonemes[i].start > anchors.back().second && synthesis.phonemes[i].start > anchors.back().first)
+        anchors.emplace_back(synthesis.phonemes[i].start, phonemes[i].start);
+  const double source_end = double(synthesis.samples.size()) / kSpeechSampleRate;
+  if (duration > anchors.back().second && source_end > anchors.back().first) anchors.emplace_back(source_end, duration);
+  const size_t count = size_t(std::llround(duration * kSpeechSampleRate));
+  std::vector<int16_t> out(count, 0);
+  if (synthesis.samples.empty()) return out;
+  size_t segment = 0;
+  for (size_t n = 0; n < count; ++n) {
+    const double t = double(n) / kSpeechSampleRate;
+    while (segment + 2 < anchors.size() && t >= anchors[segment + 1].second) ++segment;
+    const auto [s0, t0] = anchors[segment];
+    const auto [s1, t1] = segment + 1 < anchors.size() ? anchors[segment + 1] : std::make_pair(s0 + 1.0, t0 + 1.0);
+    const double source = (s0 + (t - t0) * (s1 - s0) / (t1 - t0)) * kSpeechSampleRate;
+    const double i = std::floor(source);
+    const double f = source - i;
+    const auto at = [&](double k) {
+      return k >= 0 && k < double(synthesis.samples.size()) ? double(synthesis.samples[size_t(k)]) : 0.0;
+    };
+    out[n] = int16_t(std::clamp(std::lround(at(i) * (1 - f) + at(i + 1) * f), -32768L, 32767L));
+  }
+  return out;
 }
 
 }  // namespace mien

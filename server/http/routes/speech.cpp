@@ -270,7 +270,7 @@ Response session_audio(const SessionAccess& access, const Request& request) {
   for (const SpeechClip& clip : s->animation.speech) {
     auto synthesis = synthesis_cache().get(clip.input);
     if (!synthesis.ok()) return synthesis_problem(synthesis.error());
-    mix_into(track, (*synthesis)->samples, clip.start_frame / fps);
+    mix_into(track, fit_audio_to_clip(**synthesis, clip.phonemes, clip.duration), clip.start_frame / fps);
   }
   const size_t length = size_t(std::ceil(s->animation.last_frame() / fps * kSpeechSampleRate));
   if (track.samples.size() < length) track.samples.resize(length, 0);

@@ -1,0 +1,94 @@
+// Speech. Targets (issue #14): text → clip and audio for 10 s of speech at ≥ 100× real time
+// (synthesis on libespeak-ng, phonemes → visemes → co-articulated keys); sampling a frame with
+// speech layered over the keys within 1.2× of sampling it without.
+#include <cmath>
+
+#include <benchmark/benchmark.h>
+
+#include "bench_support.hpp"
+#include "mien/animation.hpp"
+#include "mien/lipsync.hpp"
+#include "mien/speech.hpp"
+
+namespace {
+
+using namespace mien;
+
+// About ten seconds at espeak-ng's default rate.
+constexpr const char* kTenSeconds =
+    "The quick brown fox jumps over the lazy dog, and then it runs around the old barn twice before settling "
+    "down under the big apple tree to rest in the warm afternoon sun for a little while longer.";
+
+SpeechInput ten_seconds() {
+  SpeechInput input;
+  input.text = kTenSeconds;
+  input.rate = 165;
+  return input;
+}
+
+SpeechClip clip_of(const Synthesis& s, double start) {
+  SpeechClip clip;
+  clip.id = "clip-1";
+  clip.input = ten_seconds();
+  clip.start_frame = start;
+  clip.duration = s.duration;
+  clip.phonemes = s.phonemes;
+  return clip;
+}
+
+// Text to everything a session stores and answers: phonemes, audio, visemes and mouth keys.
+void BM_TextToClipAndAudio(benchmark::State& state) {
+  const auto model = bench::default_model();
+  const auto lipsync = LipSync::shared(*model);
+  double seconds = 0.0;
+  for (auto _ : state) {
+    auto synthesis = SpeechEngine::instance().synthesize(ten_seconds());
+    const ClipMouth mouth = lipsync->mouth(clip_of(*synthesis, 0.0), kDefaultFps);
+    benchmark::DoNotOptimize(mouth.tracks.data());
+    benchmark::DoNotOptimize(synthesis->samples.data());
+    seconds = synthesis->duration;
+  }
+  state.counters["speech_seconds"] = seconds;
+  // Seconds of speech made per second of work: the real-time factor.
+  state.counters["realtime_x"] = benchmark::Counter(seconds, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// A 100-key animation (every parameter keyed) sampled across its length, with or without a
+// ten-second clip layered over its middle.
+Animation keyed(const FaceModel& model) {
+  Animation animation;
+  for (int k = 0; k < 100; ++k) {
+    KeyFrame key;
+    key.frame = k * 3.0;
+    for (const Parameter& p : model.parameters)
+      key.parameters[p.name] = p.min + (p.max - p.min) * (0.5 + 0.5 * std::sin(k * 0.7 + p.max));
+    animation.keyframes.push_back(key);
+  }
+  return animation;
+}
+
+void BM_SampleFrameWithSpeech(benchmark::State& state) {
+  const auto model = bench::default_model();
+  Animation animation = keyed(*model);
+  const bool speech = state.range(0) == 1;
+  if (speech) animation.speech.push_back(clip_of(*SpeechEngine::instance().synthesize(ten_seconds()), 20.0));
+  const AnimationClip clip =
+      *AnimationClip::compile(animation, *model, default_parameters(*model), Light{}, LipSync::shared(*model).get());
+  SampledFrame out;
+  out.parameters.resize(clip.parameter_count());
+  // Frames 20..290: the clip covers all but the first and last frames sampled.
+  double frame = 20.0;
+  for (auto _ : state) {
+    clip.sample_into(frame, out);
+    benchmark::DoNotOptimize(out.parameters.data());
+    frame += 0.37;
+    if (frame > 290.0) frame = 20.0;
+  }
+  state.SetLabel(speech ? "with speech" : "keys only");
+}
+
+}  // namespace
+
+BENCHMARK(BM_TextToClipAndAudio)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SampleFrameWithSpeech)->Arg(0)->Arg(1);
+BENCHMARK_MAIN();
