@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <vector>
 
 namespace mien {
 
@@ -31,6 +32,11 @@ struct Key {
   double frame = 0.0;
   double value = 0.0;
 };
+
+// The monotone curve's slope (value per frame) at every key, for callers that precompute it.
+std::vector<double> pchip_slopes(std::span<const Key> keys);
+// The cubic Hermite between (f0, p0) and (f1, p1) with slopes m0, m1, at `frame`.
+double hermite_at(const Key& a, const Key& b, double m0, double m1, double frame);
 
 struct TrackCurve {
   std::span<const Key> keys;  // strictly increasing frames, at least one

@@ -112,7 +112,21 @@ class SpeechLayer {
   const std::vector<ClipMouth>& clips() const { return clips_; }
 
  private:
+  // A clip compiled for sampling: every track's keys share their frames (one search serves
+  // them all), with each track's monotone slopes precomputed.
+  struct CompiledTrack {
+    size_t parameter;
+    LayerMode mode;
+    std::vector<Key> keys;
+    std::vector<double> slopes;
+  };
+  struct CompiledClip {
+    double start_frame, end_frame;
+    std::vector<double> frames;
+    std::vector<CompiledTrack> tracks;
+  };
   std::vector<ClipMouth> clips_;  // in time order, never overlapping
+  std::vector<CompiledClip> compiled_;
   std::vector<double> min_, max_;
   std::vector<double> rest_;  // sil's values
   double fade_frames_ = 0.0;

@@ -58,6 +58,18 @@ double pchip_slope(std::span<const Key> keys, size_t k) {
 
 }  // namespace
 
+std::vector<double> pchip_slopes(std::span<const Key> keys) {
+  std::vector<double> slopes(keys.size(), 0.0);
+  if (keys.size() >= 2)
+    for (size_t k = 0; k < keys.size(); ++k) slopes[k] = pchip_slope(keys, k);
+  return slopes;
+}
+
+double hermite_at(const Key& a, const Key& b, double m0, double m1, double frame) {
+  const double h = b.frame - a.frame;
+  return hermite(a.value, b.value, m0, m1, h, (frame - a.frame) / h);
+}
+
 double TrackCurve::sample(double frame) const {
   const size_t n = keys.size();
   if (n == 0) return 0.0;

@@ -385,20 +385,41 @@ SpeechLayer::SpeechLayer(std::vector<ClipMouth> clips, double fps, const FaceMod
     max_.push_back(p.max);
     rest_.push_back(p.default_value);
   }
+  for (const ClipMouth& clip : clips_) {
+    CompiledClip c{clip.start_frame, clip.end_frame, {}, {}};
+    if (!clip.tracks.empty())
+      for (const Key& k : clip.tracks.front().keys) c.frames.push_back(k.frame);
+    for (const MouthTrack& t : clip.tracks) {
+      if (t.keys.size() != c.frames.size() || t.parameter >= model.parameters.size()) continue;
+      c.tracks.push_back({t.parameter, t.mode, t.keys, pchip_slopes(t.keys)});
+    }
+    compiled_.push_back(std::move(c));
+  }
 }
 
 void SpeechLayer::apply(double frame, std::span<double> parameters) const {
-  for (const ClipMouth& clip : clips_) {
+  for (const CompiledClip& clip : compiled_) {
     if (frame < clip.start_frame - fade_frames_) return;  // clips are in time order
     if (frame > clip.end_frame + fade_frames_) continue;
+    if (clip.frames.empty()) return;
     double weight = 1.0;
     if (fade_frames_ > 0 && frame < clip.start_frame)
       weight = smoothstep(1.0 - (clip.start_frame - frame) / fade_frames_);
     else if (fade_frames_ > 0 && frame > clip.end_frame)
       weight = smoothstep(1.0 - (frame - clip.end_frame) / fade_frames_);
-    for (const MouthTrack& track : clip.tracks) {
-      if (track.parameter >= parameters.size() || track.keys.empty()) continue;
-      const double speech = TrackCurve{track.keys, Interpolation::monotone, 0.0, 0.0}.sample(frame);
+    // The segment [k, k+1] holding `frame`; before the first key or after the last, that key.
+    const auto after = std::upper_bound(clip.frames.begin(), clip.frames.end(), frame);
+    const size_t k = size_t(after - clip.frames.begin());
+    const bool before = k == 0, beyond = k >= clip.frames.size();
+    for (const CompiledTrack& track : clip.tracks) {
+      if (track.parameter >= parameters.size()) continue;
+      double speech;
+      if (before || clip.frames.size() == 1)
+        speech = track.keys.front().value;
+      else if (beyond)
+        speech = track.keys.back().value;
+      else
+        speech = hermite_at(track.keys[k - 1], track.keys[k], track.slopes[k - 1], track.slopes[k], frame);
       double& value = parameters[track.parameter];
       if (track.mode == LayerMode::add_offset)
         value += weight * (speech - rest_[track.parameter]);
