@@ -130,6 +130,7 @@ class AnimationClip {
  private:
   struct Track {
     std::vector<Key> keys;
+    std::vector<double> tangents;  // TrackCurve::tangents(), precomputed
     Interpolation interpolation = Interpolation::cardinal_hold;
     double tension = kDefaultTension;
     double hold_tolerance = 0.0;

@@ -43,8 +43,13 @@ struct TrackCurve {
   Interpolation interpolation = Interpolation::cardinal_hold;
   double tension = kDefaultTension;  // cardinal kinds, 0..1
   double hold_tolerance = 0.0;       // cardinal-hold: kHoldTolerance × (max − min)
+  // The Hermite kinds' tangent at each key (value per frame), precomputed by tangents() for
+  // curves sampled many times; empty: computed at each sample.
+  std::span<const double> key_tangents = {};
 
   double sample(double frame) const;
+  // The tangent at every key for cardinal, cardinal-hold and monotone (empty for the others).
+  std::vector<double> tangents() const;
 };
 
 }  // namespace mien

@@ -372,6 +372,11 @@ Result<AnimationClip> AnimationClip::compile(const Animation& animation, const F
       if (key.light)
         track.keys.push_back({key.frame, c < 3 ? key.light->position[int(c)] : key.light->color[int(c - 3)]});
   }
+  // Tangents once here, not at every sample.
+  for (Track& track : clip.parameters_)
+    track.tangents = TrackCurve{track.keys, track.interpolation, track.tension, track.hold_tolerance}.tangents();
+  for (Track& track : clip.light_)
+    track.tangents = TrackCurve{track.keys, track.interpolation, track.tension, track.hold_tolerance}.tangents();
   if (!animation.speech.empty()) {
     std::vector<ClipMouth> mouths;
     for (const SpeechClip& speech : animation.speech) mouths.push_back(lipsync->mouth(speech, animation.fps));
@@ -382,13 +387,13 @@ Result<AnimationClip> AnimationClip::compile(const Animation& animation, const F
 
 TrackCurve AnimationClip::curve_of(size_t parameter) const {
   const Track& t = parameters_[parameter];
-  return TrackCurve{t.keys, t.interpolation, t.tension, t.hold_tolerance};
+  return TrackCurve{t.keys, t.interpolation, t.tension, t.hold_tolerance, t.tangents};
 }
 
 void AnimationClip::sample_into(double frame, SampledFrame& out) const {
   auto value_of = [frame](const Track& t) {
     if (t.keys.empty()) return t.base;
-    const double v = TrackCurve{t.keys, t.interpolation, t.tension, t.hold_tolerance}.sample(frame);
+    const double v = TrackCurve{t.keys, t.interpolation, t.tension, t.hold_tolerance, t.tangents}.sample(frame);
     return std::clamp(v, t.min, t.max);
   };
   for (size_t p = 0; p < parameters_.size() && p < out.parameters.size(); ++p)

@@ -70,6 +70,27 @@ double hermite_at(const Key& a, const Key& b, double m0, double m1, double frame
   return hermite(a.value, b.value, m0, m1, h, (frame - a.frame) / h);
 }
 
+std::vector<double> TrackCurve::tangents() const {
+  const size_t n = keys.size();
+  std::vector<double> out;
+  if (n < 2) return out;
+  switch (interpolation) {
+    case Interpolation::cardinal:
+      for (size_t k = 0; k < n; ++k) out.push_back(cardinal_tangent(keys, k, tension));
+      return out;
+    case Interpolation::cardinal_hold:
+      for (size_t k = 0; k < n; ++k) {
+        const bool borders_hold = (k > 0 && held(keys, k - 1, hold_tolerance)) || held(keys, k, hold_tolerance);
+        out.push_back(borders_hold ? 0.0 : cardinal_tangent(keys, k, tension));
+      }
+      return out;
+    case Interpolation::monotone:
+      return pchip_slopes(keys);
+    default:
+      return out;
+  }
+}
+
 double TrackCurve::sample(double frame) const {
   const size_t n = keys.size();
   if (n == 0) return 0.0;
@@ -100,10 +121,12 @@ double TrackCurve::sample(double frame) const {
              6.0;
     }
     case Interpolation::cardinal:
+      if (!key_tangents.empty()) return hermite(a.value, b.value, key_tangents[i], key_tangents[i + 1], h, t);
       return hermite(a.value, b.value, cardinal_tangent(keys, i, tension), cardinal_tangent(keys, i + 1, tension), h,
                      t);
     case Interpolation::cardinal_hold: {
       if (held(keys, i, hold_tolerance)) return a.value;
+      if (!key_tangents.empty()) return hermite(a.value, b.value, key_tangents[i], key_tangents[i + 1], h, t);
       // A key bordering a held segment has a zero tangent, so the curve meets the hold C1.
       auto tangent = [&](size_t k) {
         const bool borders_hold = (k > 0 && held(keys, k - 1, hold_tolerance)) || held(keys, k, hold_tolerance);
@@ -112,6 +135,7 @@ double TrackCurve::sample(double frame) const {
       return hermite(a.value, b.value, tangent(i), tangent(i + 1), h, t);
     }
     case Interpolation::monotone:
+      if (!key_tangents.empty()) return hermite(a.value, b.value, key_tangents[i], key_tangents[i + 1], h, t);
       return hermite(a.value, b.value, pchip_slope(keys, i), pchip_slope(keys, i + 1), h, t);
   }
   return a.value;
