@@ -10,9 +10,11 @@
 #include <sstream>
 #include <string>
 
+#include <csignal>
 #include "cli/commands.hpp"
 #include "cli/frame_options.hpp"
 #include "mien/animation.hpp"
+
 #include "mien/audio.hpp"
 #include "mien/file_io.hpp"
 #include "mien/gif_writer.hpp"
@@ -435,6 +437,7 @@ int run_speak(const SpeakOptions& o) {
         "speak: --start: value " + format_number(o.start) + " is outside its range 0.." + format_number(kMaxFrame),
         kExitUsage);
   SpeechInput input{o.text, o.voice, o.rate, o.pitch, o.ssml};
+  use_speech_worker();
   if (const InputIssues issues = speech_input_issues(input); !issues.empty()) {
     const std::string option = issues.front().pointer == "/text" ? "the text" : "--" + issues.front().pointer.substr(1);
     return fail("speak: " + option + ": " + issues.front().message, kExitUsage);
@@ -472,6 +475,15 @@ int run_speak(const SpeakOptions& o) {
 
 }  // namespace
 
+// espeak-ng runs in a worker process, so text it crashes on is an error message, not a crash.
+void use_speech_worker() {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return;
+  std::signal(SIGPIPE, SIG_IGN);  // a worker that died must be an error, not our death
+  SpeechEngine::instance().use_worker(self.string());
+}
+
 Command add_speak_command(CLI::App& app) {
   auto o = std::make_shared<SpeakOptions>();
   CLI::App* c = app.add_subcommand("speak", "Make the face say something: an animation, its audio, or frames");
@@ -486,6 +498,14 @@ Command add_speak_command(CLI::App& app) {
   c->add_option("--out", o->out, "hello.json (an animation file), hello.wav (the audio) or hello.gif (frames)");
   add_frame_options(*c, o->frame);
   return [o]() { return run_speak(*o); };
+}
+
+// The process `mien serve` and `mien speak` run libespeak-ng in (mien/speech.hpp): requests on
+// stdin, answers on stdout. Not for people; hidden from --help.
+Command add_speech_worker_command(CLI::App& app) {
+  CLI::App* c = app.add_subcommand("speech-worker", "");
+  c->group("");
+  return []() { return SpeechEngine::serve_worker(0, 1); };
 }
 
 Command add_voices_command(CLI::App& app) {

@@ -17,6 +17,9 @@ Command add_export_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 Command add_speak_command(CLI::App& app);
 Command add_voices_command(CLI::App& app);
+Command add_speech_worker_command(CLI::App& app);
+// Makes this process run libespeak-ng in a `mien speech-worker` child (mien/speech.hpp).
+void use_speech_worker();
 Command add_serve_command(CLI::App& app);
 Command add_backup_command(CLI::App& app);
 

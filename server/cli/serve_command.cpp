@@ -52,6 +52,7 @@ extern "C" void on_signal(int) {
 }
 
 int run_serve(const ServeOptions& o) {
+  use_speech_worker();
   if (o.port < 0 || o.port > 65535)
     return fail("serve: --port: value " + std::to_string(o.port) + " is outside its range 0..65535", kExitUsage);
   if (o.render_workers < 1 || o.render_workers > 64)

@@ -132,6 +132,7 @@ class Server {
     pid_ = -1;
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   Client client() const {
     Client c("127.0.0.1", port_);
     c.set_read_timeout(30, 0);

@@ -1,5 +1,7 @@
 // Speech over HTTP: voices, visemes, stateless speech and audio, a session's clips with undo,
 // If-Match, events and durability, and the sound track.
+#include <fstream>
+#include <iterator>
 #include <set>
 
 #include "api/api_support.hpp"
@@ -127,6 +129,49 @@ TEST_F(Api, SpeechClipsFollowEachOtherUndoAndSurviveKillNine) {
   EXPECT_EQ(c2.Delete(base + "/speech/" + one["id"].get<std::string>(), s.auth())->status, 200);
   EXPECT_EQ(c2.Get(base + "/speech/" + one["id"].get<std::string>(), s.auth())->status, 404);
   EXPECT_EQ(c2.Delete(base + "/speech/nope", s.auth())->status, 404);
+}
+
+TEST_F(Api, TextThatCrashesEspeakIs422AndTheServerSpeaksOn) {
+  // Found by the speech_text fuzzer: libespeak-ng 1.51 can die (SIGSEGV, SIGABRT) inside
+  // espeak_Synth on this text in Hindi. Whether it does depends on the library's state, so
+  // it is sent several times: every answer is a success or a 422 at /text, never a 5xx, and
+  // the server speaks on after each.
+  std::ifstream in(test::source_dir() / "tests/data/speech/espeak-crash.txt", std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_FALSE(text.empty());
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    auto r = c.Post("/api/v1/speech", json{{"text", text}, {"voice", "hi"}, {"ssml", attempt % 2 == 0}}.dump(),
+                    "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_TRUE(r->status == 200 || r->status == 422) << r->status << " " << r->body;
+    if (r->status == 422) {
+      const json problem = body_of(r);
+      EXPECT_EQ(problem["errors"][0]["pointer"], "/text");
+      EXPECT_NE(problem["detail"].get<std::string>().find("espeak-ng crashed"), std::string::npos);
+    }
+    EXPECT_EQ(c.Post("/api/v1/speech", R"({"text":"Still here."})", "application/json")->status, 200);
+  }
+}
+
+TEST_F(Api, AWorkerThatDiesIsReplacedAndTheNextTextIsSpoken) {
+  // The worker is the server's child `mien speech-worker`; kill it as a crash would.
+  ASSERT_EQ(c.Post("/api/v1/speech", R"({"text":"One."})", "application/json")->status, 200);
+  // (A thread's children are listed under that thread: the worker's parent is an HTTP thread.)
+  std::vector<pid_t> workers;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/" + std::to_string(server->pid()) + "/task")) {
+    std::ifstream children(task.path() / "children");
+    for (pid_t pid; children >> pid;) {
+      std::ifstream cmdline("/proc/" + std::to_string(pid) + "/cmdline");
+      const std::string args((std::istreambuf_iterator<char>(cmdline)), {});
+      if (args.find("speech-worker") != std::string::npos) workers.push_back(pid);
+    }
+  }
+  ASSERT_EQ(workers.size(), 1u) << "no speech worker under the server";
+  ::kill(workers[0], SIGSEGV);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  auto again = c.Post("/api/v1/speech", R"({"text":"Two."})", "application/json");
+  ASSERT_EQ(again->status, 200) << again->body;
+  EXPECT_GT(body_of(again)["phonemes"].size(), 2u);
 }
 
 TEST_F(Api, SpeechChangesReachTheEventStream) {

@@ -19,5 +19,11 @@ foreach(harness ${MIEN_FUZZ_HARNESSES})
     add_test(NAME fuzz_corpus_${harness}
       COMMAND mien_fuzz_${harness}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${harness})
     set_tests_properties(fuzz_corpus_${harness} PROPERTIES LABELS fuzz TIMEOUT 600)
+    if(harness STREQUAL "speech_text")
+      # libespeak-ng crashes on some of its corpus: it runs in `mien speech-worker`, as it does
+      # for `mien serve` (mien/speech.hpp).
+      add_dependencies(mien_fuzz_${harness}_replay mien)
+      set_tests_properties(fuzz_corpus_${harness} PROPERTIES ENVIRONMENT "MIEN_SPEECH_WORKER=$<TARGET_FILE:mien>")
+    endif()
   endif()
 endforeach()

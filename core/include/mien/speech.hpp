@@ -81,8 +81,22 @@ class SpeechEngine {
   // Synthesises `input`. Unknown voices and out-of-range rate or pitch are invalid_input.
   Result<Synthesis> synthesize(const SpeechInput& input);
 
+  // libespeak-ng can crash on some text (fuzzing found a SEGV inside espeak_Synth). With a
+  // worker set, synthesis runs in a child process (`EXECUTABLE speech-worker`, started on first
+  // use and again after a crash): a crash there is an invalid_input error for that text, and
+  // the caller lives on. `mien serve` and `mien speak` set it; so does $MIEN_SPEECH_WORKER.
+  // Writing to a worker that died raises SIGPIPE: a process using one ignores it.
+  void use_worker(const std::string& executable);
+  int worker_pid();  // -1 before the first synthesis
+  // The worker's side: reads requests on `in`, answers on `out`, until `in` ends (exit code).
+  static int serve_worker(int in, int out);
+
  private:
-  SpeechEngine() = default;
+  SpeechEngine();
+  Result<Synthesis> synthesize_here(const SpeechInput& input);
+  Result<Synthesis> synthesize_in_worker(const SpeechInput& input, bool retried = false);
+  std::string worker_;
+  int worker_pid_ = -1, to_worker_ = -1, from_worker_ = -1;
 };
 
 // espeak-ng does not give the same samples twice for the same input (its state carries from one

@@ -7,7 +7,18 @@
 #include <mutex>
 #include <optional>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+
 #include <espeak-ng/speak_lib.h>
+#include <nlohmann/json.hpp>
 
 #include "mien/parameters.hpp"
 #include "mien/speech.hpp"
@@ -102,6 +113,20 @@ SpeechEngine& SpeechEngine::instance() {
   return engine;
 }
 
+SpeechEngine::SpeechEngine() {
+  if (const char* worker = std::getenv("MIEN_SPEECH_WORKER"); worker && *worker) worker_ = worker;
+}
+
+void SpeechEngine::use_worker(const std::string& executable) {
+  std::lock_guard lock(engine_lock);
+  worker_ = executable;
+}
+
+int SpeechEngine::worker_pid() {
+  std::lock_guard lock(engine_lock);
+  return worker_pid_;
+}
+
 Status SpeechEngine::available() {
   std::lock_guard lock(engine_lock);
   if (const auto& error = initialisation_error()) return Error{*error};
@@ -144,6 +169,182 @@ Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
     return Error{issues.front().pointer + ": " + issues.front().message, ErrorCode::invalid_input};
   std::lock_guard lock(engine_lock);
   if (const auto& error = initialisation_error()) return Error{*error};
+  return worker_.empty() ? synthesize_here(input) : synthesize_in_worker(input);
+}
+
+// ---- the worker process ---------------------------------------------------------------------
+// Requests are one JSON line {text, voice, rate, pitch, ssml}; answers one JSON line
+// {ok, error?, duration, phonemes: [[symbol, start, end]…], samples: N} and then N 16-bit
+// samples, raw.
+
+namespace {
+
+constexpr int kWorkerTimeoutMs = 60000;  // an utterance of 5 000 bytes takes well under a second
+
+bool write_all(int fd, const void* data, size_t size) {
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    size -= size_t(n);
+  }
+  return true;
+}
+
+// Reads exactly `size` bytes, waiting at most until `deadline`.
+bool read_all(int fd, void* data, size_t size, std::chrono::steady_clock::time_point deadline) {
+  char* p = static_cast<char*>(data);
+  while (size > 0) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return false;
+    pollfd poll_fd{fd, POLLIN, 0};
+    const int ready = ::poll(&poll_fd, 1, int(left.count()));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready <= 0) return false;
+    const ssize_t n = ::read(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    size -= size_t(n);
+  }
+  return true;
+}
+
+bool read_line(int fd, std::string& line, std::chrono::steady_clock::time_point deadline) {
+  line.clear();
+  char ch;
+  while (read_all(fd, &ch, 1, deadline)) {
+    if (ch == '\n') return true;
+    line += ch;
+    if (line.size() > (64u << 20)) return false;
+  }
+  return false;
+}
+
+}  // namespace
+
+int SpeechEngine::serve_worker(int in, int out) {
+  ::signal(SIGPIPE, SIG_IGN);
+  std::string line;
+  const auto forever = std::chrono::steady_clock::time_point::max();
+  while (read_line(in, line, forever)) {
+    nlohmann::json answer;
+    std::vector<int16_t> samples;
+    try {
+      const nlohmann::json request = nlohmann::json::parse(line);
+      SpeechInput input{request.at("text").get<std::string>(), request.at("voice").get<std::string>(),
+                        request.at("rate").get<double>(), request.at("pitch").get<double>(),
+                        request.at("ssml").get<bool>()};
+      std::lock_guard lock(engine_lock);
+      auto made = initialisation_error() ? Result<Synthesis>(Error{*initialisation_error()})
+                                         : instance().synthesize_here(input);
+      if (made.ok()) {
+        nlohmann::json phonemes = nlohmann::json::array();
+        for (const TimedPhoneme& p : made->phonemes) phonemes.push_back({p.symbol, p.start, p.end});
+        answer = {
+            {"ok", true}, {"duration", made->duration}, {"phonemes", phonemes}, {"samples", made->samples.size()}};
+        samples = std::move(made->samples);
+      } else {
+        answer = {{"ok", false}, {"error", made.error().message}, {"code", int(made.error().code)}};
+      }
+    } catch (const std::exception& e) {
+      answer = {{"ok", false}, {"error", std::string("bad request: ") + e.what()}, {"code", 0}};
+    }
+    const std::string text = answer.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+    if (!write_all(out, text.data(), text.size()) || !write_all(out, samples.data(), samples.size() * sizeof(int16_t)))
+      return 1;
+  }
+  return 0;
+}
+
+Result<Synthesis> SpeechEngine::synthesize_in_worker(const SpeechInput& input, bool retried) {
+  auto stop_worker = [&] {
+    if (to_worker_ >= 0) ::close(to_worker_);
+    if (from_worker_ >= 0) ::close(from_worker_);
+    to_worker_ = from_worker_ = -1;
+    int status = 0;
+    if (worker_pid_ > 0) {
+      ::kill(worker_pid_, SIGKILL);
+      ::waitpid(worker_pid_, &status, 0);
+    }
+    worker_pid_ = -1;
+    return status;
+  };
+  if (worker_pid_ <= 0) {
+    int down[2], up[2];
+    if (::pipe2(down, O_CLOEXEC) != 0) return Error{"speech worker: cannot make a pipe"};
+    if (::pipe2(up, O_CLOEXEC) != 0) {
+      ::close(down[0]), ::close(down[1]);
+      return Error{"speech worker: cannot make a pipe"};
+    }
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, down[0], 0);
+    posix_spawn_file_actions_adddup2(&actions, up[1], 1);
+    // Nothing else of ours (the listening socket, the database) goes to the worker.
+    posix_spawn_file_actions_addclosefrom_np(&actions, 3);
+    std::string program = worker_, command = "speech-worker";
+    char* argv[] = {program.data(), command.data(), nullptr};
+    pid_t pid = -1;
+    const int spawned = ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(down[0]);
+    ::close(up[1]);
+    if (spawned != 0) {
+      ::close(down[1]), ::close(up[0]);
+      return Error{"speech worker: cannot start " + worker_ + ": " + std::strerror(spawned)};
+    }
+    worker_pid_ = pid;
+    to_worker_ = down[1];
+    from_worker_ = up[0];
+  }
+  const std::string request = nlohmann::json{{"text", input.text},
+                                             {"voice", input.voice},
+                                             {"rate", input.rate},
+                                             {"pitch", input.pitch},
+                                             {"ssml", input.ssml}}
+                                  .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
+                              "\n";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kWorkerTimeoutMs);
+  std::string line;
+  if (!write_all(to_worker_, request.data(), request.size())) {
+    // The worker was gone before this text reached it: a new one gets it.
+    stop_worker();
+    if (retried) return Error{"the speech worker cannot be started"};
+    return synthesize_in_worker(input, true);
+  }
+  if (!read_line(from_worker_, line, deadline)) {
+    const int status = stop_worker();
+    if (WIFSIGNALED(status) && WTERMSIG(status) != SIGKILL)
+      return Error{"/text: espeak-ng crashed on this text (signal " + std::to_string(WTERMSIG(status)) +
+                       "); it cannot be spoken",
+                   ErrorCode::invalid_input};
+    return Error{"the speech worker took more than a minute on this text; it was stopped"};
+  }
+  try {
+    const nlohmann::json answer = nlohmann::json::parse(line);
+    if (!answer.at("ok").get<bool>())
+      return Error{answer.at("error").get<std::string>(), ErrorCode(answer.value("code", 0))};
+    Synthesis synthesis;
+    synthesis.duration = answer.at("duration").get<double>();
+    for (const auto& p : answer.at("phonemes"))
+      synthesis.phonemes.push_back({p.at(0).get<std::string>(), p.at(1).get<double>(), p.at(2).get<double>()});
+    synthesis.samples.resize(answer.at("samples").get<size_t>());
+    if (!read_all(from_worker_, synthesis.samples.data(), synthesis.samples.size() * sizeof(int16_t), deadline)) {
+      stop_worker();
+      return Error{"the speech worker stopped answering; it was restarted"};
+    }
+    return synthesis;
+  } catch (const std::exception& e) {
+    stop_worker();
+    return Error{std::string("the speech worker answered nonsense: ") + e.what()};
+  }
+}
+
+Result<Synthesis> SpeechEngine::synthesize_here(const SpeechInput& input) {
   const auto identifier = resolve_voice_locked(input.voice);
   if (!identifier) return Error{"/voice: unknown voice '" + input.voice + "'", ErrorCode::invalid_input};
   if (espeak_SetVoiceByName(identifier->c_str()) != EE_OK)

@@ -97,9 +97,10 @@ json phonemes_json(const std::vector<TimedPhoneme>& phonemes, const PhonemeVisem
   json out = json::array();
   for (const TimedPhoneme& p : phonemes) {
     json visemes = json::array();
+    const bool language_switch = p.symbol.size() > 2 && p.symbol.front() == '(' && p.symbol.back() == ')';
     if (p.symbol.empty())
       visemes.push_back("sil");
-    else
+    else if (!language_switch)  // "(en)": not a sound
       for (const std::string& v : table.map(p.symbol).visemes) visemes.push_back(v);
     out.push_back({{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}, {"visemes", visemes}});
   }
