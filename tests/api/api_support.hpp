@@ -111,7 +111,7 @@ class Server {
       ::execv(argv[0], argv.data());
       ::_exit(127);
     }
-    for (int i = 0; i < 200 && port_ == 0; ++i) {
+    for (int i = 0; i < 600 && port_ == 0; ++i) {  // up to 15 s: slow under the sanitizers on a busy machine
       std::this_thread::sleep_for(std::chrono::milliseconds(25));
       std::ifstream in(log_);
       std::string line;

@@ -168,7 +168,16 @@ TEST_F(Api, AWorkerThatDiesIsReplacedAndTheNextTextIsSpoken) {
   }
   ASSERT_EQ(workers.size(), 1u) << "no speech worker under the server";
   ::kill(workers[0], SIGSEGV);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  // Until it is dead (a zombie: the server reaps it on its next request). Under AddressSanitizer
+  // its SEGV handler reports first, which takes a while.
+  auto state = [&] {
+    std::ifstream stat("/proc/" + std::to_string(workers[0]) + "/stat");
+    std::string pid, name, s;
+    stat >> pid >> name >> s;
+    return s;
+  };
+  for (int i = 0; i < 300 && state() != "Z" && !state().empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   auto again = c.Post("/api/v1/speech", R"({"text":"Two."})", "application/json");
   ASSERT_EQ(again->status, 200) << again->body;
   EXPECT_GT(body_of(again)["phonemes"].size(), 2u);
