@@ -176,8 +176,7 @@ TEST_F(Api, AWorkerThatDiesIsReplacedAndTheNextTextIsSpoken) {
     stat >> pid >> name >> s;
     return s;
   };
-  for (int i = 0; i < 300 && state() != "Z" && !state().empty(); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < 300 && state() != "Z"; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   auto again = c.Post("/api/v1/speech", R"({"text":"Two."})", "application/json");
   ASSERT_EQ(again->status, 200) << again->body;
   EXPECT_GT(body_of(again)["phonemes"].size(), 2u);

@@ -273,6 +273,15 @@ Result<Synthesis> SpeechEngine::synthesize_in_worker(const SpeechInput& input, b
     worker_pid_ = -1;
     return status;
   };
+  // A worker that died since the last request (killed, out of memory) is replaced first, so the
+  // text it never saw is not blamed for its death.
+  if (worker_pid_ > 0) {
+    int status = 0;
+    if (::waitpid(worker_pid_, &status, WNOHANG) == worker_pid_) {
+      worker_pid_ = -1;
+      stop_worker();
+    }
+  }
   if (worker_pid_ <= 0) {
     int down[2], up[2];
     if (::pipe2(down, O_CLOEXEC) != 0) return Error{"speech worker: cannot make a pipe"};
