@@ -154,7 +154,9 @@ TEST_F(Api, TextThatCrashesEspeakIs422AndTheServerSpeaksOn) {
 }
 
 TEST_F(Api, AWorkerThatDiesIsReplacedAndTheNextTextIsSpoken) {
-  // The worker is the server's child `mien speech-worker`; kill it as a crash would.
+  // The worker is the server's child `mien speech-worker`; kill it between two requests (with
+  // SIGKILL: under AddressSanitizer a SIGSEGV's report keeps it alive for a while, racing the
+  // next request).
   ASSERT_EQ(c.Post("/api/v1/speech", R"({"text":"One."})", "application/json")->status, 200);
   // (A thread's children are listed under that thread: the worker's parent is an HTTP thread.)
   std::vector<pid_t> workers;
@@ -167,9 +169,8 @@ TEST_F(Api, AWorkerThatDiesIsReplacedAndTheNextTextIsSpoken) {
     }
   }
   ASSERT_EQ(workers.size(), 1u) << "no speech worker under the server";
-  ::kill(workers[0], SIGSEGV);
-  // Until it is dead (a zombie: the server reaps it on its next request). Under AddressSanitizer
-  // its SEGV handler reports first, which takes a while.
+  ::kill(workers[0], SIGKILL);
+  // Until it is dead (a zombie: the server reaps it on its next request).
   auto state = [&] {
     std::ifstream stat("/proc/" + std::to_string(workers[0]) + "/stat");
     std::string pid, name, s;
