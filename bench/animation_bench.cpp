@@ -16,23 +16,10 @@ namespace {
 
 using namespace mien;
 
-// 100 keys, every parameter held by every key, values swinging across each range.
-Animation hundred_keys(const FaceModel& model, Interpolation interpolation) {
-  Animation animation;
-  animation.interpolation = interpolation;
-  for (int k = 0; k < 100; ++k) {
-    KeyFrame key;
-    key.frame = k * 3.0;
-    for (const Parameter& p : model.parameters)
-      key.parameters[p.name] = p.min + (p.max - p.min) * (0.5 + 0.5 * std::sin(k * 0.7 + p.max));
-    animation.keyframes.push_back(key);
-  }
-  return animation;
-}
-
 AnimationClip clip_for(Interpolation interpolation) {
   const auto model = bench::default_model();
-  return *AnimationClip::compile(hundred_keys(*model, interpolation), *model, default_parameters(*model), Light{});
+  return *AnimationClip::compile(bench::hundred_keys(*model, interpolation), *model, default_parameters(*model),
+                                 Light{});
 }
 
 void BM_SampleFrame(benchmark::State& state) {

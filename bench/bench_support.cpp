@@ -1,5 +1,6 @@
 #include "bench_support.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace mien::bench {
@@ -54,6 +55,19 @@ ParameterValues busy_pose(const FaceModel& model) {
                                     {"pupil", 0.7}});
   if (!values.ok()) throw std::runtime_error(values.error().message);
   return *values;
+}
+
+Animation hundred_keys(const FaceModel& model, Interpolation interpolation) {
+  Animation animation;
+  animation.interpolation = interpolation;
+  for (int k = 0; k < 100; ++k) {
+    KeyFrame key;
+    key.frame = k * 3.0;
+    for (const Parameter& p : model.parameters)
+      key.parameters[p.name] = p.min + (p.max - p.min) * (0.5 + 0.5 * std::sin(k * 0.7 + p.max));
+    animation.keyframes.push_back(key);
+  }
+  return animation;
 }
 
 }  // namespace mien::bench

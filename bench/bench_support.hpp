@@ -3,6 +3,7 @@
 
 #include <memory>
 
+#include "mien/animation.hpp"
 #include "mien/face_model.hpp"
 #include "mien/parameters.hpp"
 
@@ -14,5 +15,8 @@ std::shared_ptr<const FaceModel> default_model();
 std::shared_ptr<const FaceModel> tiled_model(int copies);
 // A busy pose: every kind of driver active (morphs, in-betweens, jaw, eyes, head).
 ParameterValues busy_pose(const FaceModel& model);
+// 100 keys three frames apart, every parameter held by every key, values swinging across each
+// range: what the sampling benchmarks sample.
+Animation hundred_keys(const FaceModel& model, Interpolation interpolation);
 
 }  // namespace mien::bench

@@ -53,23 +53,11 @@ void BM_TextToClipAndAudio(benchmark::State& state) {
   state.counters["realtime_x"] = benchmark::Counter(seconds, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// A 100-key animation (every parameter keyed) sampled across its length, with or without a
+// The 100-key animation of mien_bench_animation sampled across its length, with or without a
 // ten-second clip layered over its middle.
-Animation keyed(const FaceModel& model) {
-  Animation animation;
-  for (int k = 0; k < 100; ++k) {
-    KeyFrame key;
-    key.frame = k * 3.0;
-    for (const Parameter& p : model.parameters)
-      key.parameters[p.name] = p.min + (p.max - p.min) * (0.5 + 0.5 * std::sin(k * 0.7 + p.max));
-    animation.keyframes.push_back(key);
-  }
-  return animation;
-}
-
 void BM_SampleFrameWithSpeech(benchmark::State& state) {
   const auto model = bench::default_model();
-  Animation animation = keyed(*model);
+  Animation animation = bench::hundred_keys(*model, Interpolation::cardinal_hold);
   const bool speech = state.range(0) == 1;
   if (speech) animation.speech.push_back(clip_of(*SpeechEngine::instance().synthesize(ten_seconds()), 20.0));
   const AnimationClip clip =

@@ -255,7 +255,7 @@ Result<std::string> speech_plot(const Loaded& loaded) {
   svg << "<text x=\"" << kWidth / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">“"
       << xml_escape(clip.input.text) << "” (" << xml_escape(clip.input.voice) << ", " << format_number(clip.input.rate)
       << " wpm, " << format_number(fps) << " fps)</text>\n";
-  auto row = [&](double y, const char* label, const std::string& cls, double start, double end, const std::string& text,
+  auto row = [&](double y, const std::string& cls, double start, double end, const std::string& text,
                  const char* fill) {
     const double a = sx(x0 + start * fps), b = sx(x0 + end * fps);
     svg << "<rect class=\"" << cls << "\" x=\"" << svg_number(a) << "\" y=\"" << svg_number(y) << "\" width=\""
@@ -264,14 +264,13 @@ Result<std::string> speech_plot(const Loaded& loaded) {
     if (b - a > 7.0 * double(std::max<size_t>(1, text.size() / 2)))
       svg << "<text x=\"" << svg_number((a + b) / 2) << "\" y=\"" << svg_number(y + 15) << "\" text-anchor=\"middle\">"
           << xml_escape(text) << "</text>\n";
-    (void)label;
   };
   svg << "<text x=\"" << kLeft - 8 << "\" y=\"" << kTop + 15 << "\" text-anchor=\"end\">phonemes</text>\n";
   for (const TimedPhoneme& p : clip.phonemes)
-    if (!p.symbol.empty()) row(kTop, "phonemes", "phoneme", p.start, p.end, p.symbol, "#e8e1f3");
+    if (!p.symbol.empty()) row(kTop, "phoneme", p.start, p.end, p.symbol, "#e8e1f3");
   svg << "<text x=\"" << kLeft - 8 << "\" y=\"" << kTop + kRow + 15 << "\" text-anchor=\"end\">visemes</text>\n";
   for (const VisemeSpan& v : mouth.visemes)
-    row(kTop + kRow, "visemes", "viseme", v.start, v.end, v.viseme, v.viseme == "sil" ? "#f2f2f2" : "#d9ebf7");
+    row(kTop + kRow, "viseme", v.start, v.end, v.viseme, v.viseme == "sil" ? "#f2f2f2" : "#d9ebf7");
   // Curves: each speech parameter's layered value, as a fraction of its range.
   svg << "<g stroke=\"#444\" fill=\"none\"><path d=\"M" << kLeft << " " << curve_top << " V" << curve_top + kCurves
       << " H" << kWidth - kRight << "\"/></g>\n";

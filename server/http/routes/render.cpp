@@ -69,13 +69,7 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
   for (const auto& [k, v] : request.query) query += k + "=" + v + "&";
   const std::string etag =
       "\"r" + std::to_string(s->revision) + "-" + sessions::sha256_hex(request.path + "?" + query).substr(0, 16) + "\"";
-  if (const auto none_match = request.header("if-none-match"); none_match && *none_match == etag) {
-    Response r;
-    r.status = 304;
-    r.content_type = "";
-    r.headers["ETag"] = etag;
-    return r;
-  }
+  if (auto unchanged = not_modified(request, etag)) return *unchanged;
   ParameterValues values = s->parameters;
   if (frame) {
     auto clip = AnimationClip::compile(s->animation, access.model(), s->parameters, s->scene.light);

@@ -130,14 +130,17 @@ json mouth_keyframes(const ClipMouth& mouth, const FaceModel& model) {
 
 // A clip as the API answers it: what the file stores, with its frames, visemes and any
 // phoneme symbols that took the table's fallback.
-json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync) {
-  const ClipMouth mouth = lipsync.mouth(clip, fps);
+json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync, const ClipMouth& mouth) {
   json out = speech_clip_to_json(clip);
   out["end"] = clip.end_frame(fps);
   out["phonemes"] = phonemes_json(clip.phonemes, lipsync.table());
   out["visemes"] = visemes_json(mouth, fps);
   out["unknown_symbols"] = mouth.unknown_symbols;
   return out;
+}
+
+json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync) {
+  return clip_json(clip, fps, lipsync, lipsync.mouth(clip, fps));
 }
 
 std::string next_clip_id(const Animation& animation) {
@@ -181,7 +184,7 @@ Response stateless_speech(ApiContext& c, const LipSync& lipsync, const Request& 
   clip.phonemes = (*synthesis)->phonemes;
   animation.speech.push_back(clip);
   const ClipMouth mouth = lipsync.mouth(clip, asked.fps);
-  json out = clip_json(clip, asked.fps, lipsync);
+  json out = clip_json(clip, asked.fps, lipsync, mouth);
   out["fps"] = asked.fps;
   out["keyframes"] = mouth_keyframes(mouth, *c.model);
   out["animation"] = animation_to_json(animation);
@@ -258,13 +261,7 @@ Response session_audio(const SessionAccess& access, const Request& request) {
   const auto s = access.read(request);
   if (!s.ok()) return s.problem;
   const std::string etag = "\"a" + std::to_string(s->revision) + "\"";
-  if (const auto none_match = request.header("if-none-match"); none_match && *none_match == etag) {
-    Response r;
-    r.status = 304;
-    r.content_type = "";
-    r.headers["ETag"] = etag;
-    return r;
-  }
+  if (auto unchanged = not_modified(request, etag)) return *unchanged;
   SoundTrack track;
   track.sample_rate = kSpeechSampleRate;
   const double fps = s->animation.fps;

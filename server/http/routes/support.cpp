@@ -43,6 +43,16 @@ std::string etag_of(int64_t revision) {
   return "\"r" + std::to_string(revision) + "\"";
 }
 
+std::optional<Response> not_modified(const Request& request, const std::string& etag) {
+  const auto none_match = request.header("if-none-match");
+  if (!none_match || *none_match != etag) return std::nullopt;
+  Response r;
+  r.status = 304;
+  r.content_type = "";
+  r.headers["ETag"] = etag;
+  return r;
+}
+
 std::optional<Response> read_body(const Request& request, json& body, bool empty_allowed) {
   if (request.body.empty()) {
     if (empty_allowed) {

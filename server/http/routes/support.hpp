@@ -25,6 +25,8 @@ inline const std::vector<int> kSessionReadErrors = {401, 403, 404};
 inline const std::vector<int> kSessionChangeErrors = {400, 401, 403, 404, 412, 413, 422};
 
 std::string etag_of(int64_t revision);
+// 304 Not Modified with `etag` when If-None-Match names it; nullopt otherwise.
+std::optional<Response> not_modified(const Request& request, const std::string& etag);
 
 // The body as I-JSON: an empty body is {} when allowed; anything else that is not I-JSON is
 // a 400 problem with the pointer and reason.
