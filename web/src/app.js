@@ -4,6 +4,7 @@ import GUI from 'lil-gui';
 import { Api, ApiError, download, openEvents } from './api.js';
 import { CurvePanel, kCurveColors } from './curves.js';
 import { SoundTrack } from './sound.js';
+import { SpeechPanel } from './speech.js';
 import { Timeline } from './timeline.js';
 import { Viewport } from './viewport.js';
 
@@ -76,8 +77,6 @@ const state = {
   meshRevision: 0, // the session revision the view shows
   editAt: null, // when the oldest slider edit not yet sent was made
   appliedEditAt: null, // … and the oldest one the server has but the view does not show yet
-  speech: [], // the session's speech clips (GET /speech), for the timeline
-  speechRevision: -1,
 };
 
 // Measurements the e2e tests read (window.mien.stats): slider edit → redrawn face, in ms, and
@@ -197,33 +196,9 @@ async function refreshState({ keepSliders = false } = {}) {
   state.revision = Math.max(state.revision, s.revision);
   state.clip = null;
   applyState({ keepSliders });
-  await refreshSpeech();
+  await speech.refresh();
   if (!state.live && animated()) await showFrameValues();
   await refreshMesh();
-}
-
-// The clips with their visemes for the timeline (only when the speech changed).
-async function refreshSpeech() {
-  const clips = speechClips();
-  const key = JSON.stringify(clips.map((c) => [c.id, c.start, c.duration]));
-  // The sound follows every revision that changed the track (new clips, a longer animation).
-  const trackKey = `${key}@${lastKey()}`;
-  if (trackKey !== state.trackKey) {
-    state.trackKey = trackKey;
-    sound.load(api, state.revision, clips.length > 0).catch((e) => showError(e, 'Loading the sound'));
-  }
-  if (key === state.speechKey) return;
-  state.speechKey = key;
-  state.speech = clips.length ? (await api.get(api.sessionPath('/speech'))).clips : [];
-  const fps = state.session.animation.fps;
-  timeline.setClips(
-    state.speech.map((c) => ({
-      id: c.id,
-      start: c.start,
-      end: c.end,
-      visemes: c.visemes.map((v) => ({ viseme: v.viseme, frame: v.frame, end: c.start + v.end * fps })),
-    })),
-  );
 }
 
 // ---- the mesh and the server's frame ------------------------------------------------------------
@@ -888,41 +863,22 @@ const exportGif = guarded('Exporting the GIF', async () => {
 });
 
 // ---- speech -------------------------------------------------------------------------------------
-// A clip after the last one, or at the playhead (Shift).
-const speak = guarded('Speaking', async (atPlayhead) => {
-  const text = $('speech-text').value.trim();
-  if (!text) throw new Error('type something to say first');
-  const body = { text, voice: $('speech-voice').value, rate: Number($('speech-rate').value) };
-  if (atPlayhead) body.start = state.frame;
-  $('speak').disabled = true;
-  try {
-    const clip = await mutate('POST', '/speech', body);
-    state.live = false;
-    await refreshState();
-    message(`Added “${text}”: frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}.`, 'info');
-  } finally {
-    $('speak').disabled = false;
-  }
+const speech = new SpeechPanel({
+  api,
+  mutate,
+  refresh: () => refreshState(),
+  showAnimation: () => (state.live = false),
+  frame: () => state.frame,
+  clips: speechClips,
+  fps: () => state.session.animation.fps,
+  lastFrame: () => lastKey(),
+  revision: () => state.revision,
+  timeline,
+  sound,
+  guarded,
+  message,
+  showError,
 });
-
-const deleteSpeech = guarded('Removing the speech', async () => {
-  const clip = state.speech.find((c) => state.frame >= c.start && state.frame <= c.end);
-  if (!clip) throw new Error('put the playhead on a speech clip to remove it');
-  await mutate('DELETE', `/speech/${clip.id}`);
-  await refreshState();
-});
-
-async function loadVoices() {
-  const { voices } = await api.get('/voices');
-  const select = $('speech-voice');
-  for (const v of voices) {
-    const option = document.createElement('option');
-    option.value = v.language;
-    option.textContent = `${v.language} — ${v.name}`;
-    select.append(option);
-  }
-  select.value = voices.some((v) => v.language === 'en-us') ? 'en-us' : voices[0]?.language || '';
-}
 
 // ---- undo / redo --------------------------------------------------------------------------------
 const step = (back) =>
@@ -970,11 +926,7 @@ function wire() {
     stopPlayback();
     goToFrame(0, { scrub: false });
   };
-  $('speak').onclick = (e) => speak(e.shiftKey);
-  $('speech-text').addEventListener('keydown', (e) => {
-    if (e.key === 'Enter') speak(e.shiftKey);
-  });
-  $('delete-speech').onclick = deleteSpeech;
+  speech.wire();
   $('set-key').onclick = setKey;
   $('delete-key').onclick = guarded('Deleting the key frame', () =>
     deleteKey(timeline.selected !== null ? timeline.selected : state.frame),
@@ -1017,7 +969,7 @@ async function main() {
   buildControls();
   buildCurveChoice();
   wire();
-  await loadVoices();
+  await speech.loadVoices();
   await startSession();
   document.body.dataset.ready = 'true'; // for tests and scripts: the editor is up
 }

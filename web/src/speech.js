@@ -1,0 +1,91 @@
+// The speech row and the session's speech clips: Speak and Remove, the voice list, the clips
+// (with their visemes) for the timeline, and keeping the sound track current. The editor hands
+// in what it shares (web/src/app.js): the API, its change and refresh functions, the timeline
+// and the sound.
+
+const $ = (id) => document.getElementById(id);
+
+export class SpeechPanel {
+  // deps: { api, mutate(method, path, body), refresh(), showAnimation(), frame() → the playhead,
+  //         clips() → the session's stored clips, fps(), lastFrame(), revision(),
+  //         timeline, sound, guarded(what, action), message(text, kind), showError(e, what) }
+  constructor(deps) {
+    this.deps = deps;
+    this.clips = []; // GET /speech: each clip with its visemes and frames
+    this.clipsKey = null;
+    this.trackKey = null;
+    this.speak = deps.guarded('Speaking', (atPlayhead) => this.#speak(atPlayhead));
+    this.remove = deps.guarded('Removing the speech', () => this.#remove());
+  }
+
+  wire() {
+    $('speak').onclick = (e) => this.speak(e.shiftKey);
+    $('speech-text').addEventListener('keydown', (e) => {
+      if (e.key === 'Enter') this.speak(e.shiftKey);
+    });
+    $('delete-speech').onclick = this.remove;
+  }
+
+  async loadVoices() {
+    const { voices } = await this.deps.api.get('/voices');
+    const select = $('speech-voice');
+    for (const v of voices) {
+      const option = document.createElement('option');
+      option.value = v.language;
+      option.textContent = `${v.language} — ${v.name}`;
+      select.append(option);
+    }
+    select.value = voices.some((v) => v.language === 'en-us') ? 'en-us' : voices[0]?.language || '';
+  }
+
+  // After every state refresh: the sound when the track changed, the timeline's clips when the
+  // clips did.
+  async refresh() {
+    const { api, sound, timeline } = this.deps;
+    const stored = this.deps.clips();
+    const key = JSON.stringify(stored.map((c) => [c.id, c.start, c.duration]));
+    // The sound follows every revision that changed the track (new clips, a longer animation).
+    const trackKey = `${key}@${this.deps.lastFrame()}`;
+    if (trackKey !== this.trackKey) {
+      this.trackKey = trackKey;
+      sound.load(api, this.deps.revision(), stored.length > 0).catch((e) => this.deps.showError(e, 'Loading the sound'));
+    }
+    if (key === this.clipsKey) return;
+    this.clipsKey = key;
+    this.clips = stored.length ? (await api.get(api.sessionPath('/speech'))).clips : [];
+    const fps = this.deps.fps();
+    timeline.setClips(
+      this.clips.map((c) => ({
+        id: c.id,
+        start: c.start,
+        end: c.end,
+        visemes: c.visemes.map((v) => ({ viseme: v.viseme, frame: v.frame, end: c.start + v.end * fps })),
+      })),
+    );
+  }
+
+  // A clip after the last one, or at the playhead (Shift).
+  async #speak(atPlayhead) {
+    const text = $('speech-text').value.trim();
+    if (!text) throw new Error('type something to say first');
+    const body = { text, voice: $('speech-voice').value, rate: Number($('speech-rate').value) };
+    if (atPlayhead) body.start = this.deps.frame();
+    $('speak').disabled = true;
+    try {
+      const clip = await this.deps.mutate('POST', '/speech', body);
+      this.deps.showAnimation(); // the view follows the animation (and its new clip) from now on
+      await this.deps.refresh();
+      this.deps.message(`Added “${text}”: frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}.`, 'info');
+    } finally {
+      $('speak').disabled = false;
+    }
+  }
+
+  async #remove() {
+    const frame = this.deps.frame();
+    const clip = this.clips.find((c) => frame >= c.start && frame <= c.end);
+    if (!clip) throw new Error('put the playhead on a speech clip to remove it');
+    await this.deps.mutate('DELETE', `/speech/${clip.id}`);
+    await this.deps.refresh();
+  }
+}
