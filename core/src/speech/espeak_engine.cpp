@@ -326,12 +326,18 @@ Result<Synthesis> SpeechEngine::synthesize_in_worker(const SpeechInput& input, b
     return synthesize_in_worker(input, true);
   }
   if (!read_line(from_worker_, line, deadline)) {
+    const bool timed_out = std::chrono::steady_clock::now() >= deadline;
     const int status = stop_worker();
+    // The worker may have died before it read this text (killed between requests, or dying as
+    // the request was written): a fresh one tries once more, so only a text that fails twice
+    // is blamed.
+    if (!retried && !timed_out) return synthesize_in_worker(input, true);
     if (WIFSIGNALED(status) && WTERMSIG(status) != SIGKILL)
       return Error{"/text: espeak-ng crashed on this text (signal " + std::to_string(WTERMSIG(status)) +
                        "); it cannot be spoken",
                    ErrorCode::invalid_input};
-    return Error{"the speech worker took more than a minute on this text; it was stopped"};
+    if (timed_out) return Error{"the speech worker took more than a minute on this text; it was stopped"};
+    return Error{"the speech worker stopped answering twice; it was restarted"};
   }
   try {
     const nlohmann::json answer = nlohmann::json::parse(line);
