@@ -48,6 +48,13 @@ pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)           # PNG in (textu
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate) # PNG out, fast
 pkg_check_modules(ESPEAK REQUIRED IMPORTED_TARGET espeak-ng)    # speech: text to phonemes and audio
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)     # WAV out (and audio in)
+pkg_check_modules(VPX REQUIRED IMPORTED_TARGET vpx)             # video: VP9
+pkg_check_modules(OPUS REQUIRED IMPORTED_TARGET opus)           # video: its sound
+pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate) # video: the sound at 48 kHz
+pkg_check_modules(MATROSKA REQUIRED IMPORTED_TARGET libmatroska libebml) # video: the WebM container
+# video: RGBA to I420 (Debian ships libyuv without a pkg-config file)
+find_path(LIBYUV_INCLUDE_DIR libyuv.h REQUIRED)
+find_library(LIBYUV_LIBRARY yuv REQUIRED)
 find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/io/gif_writer.cpp)
 
 # Where the default face asset lives in the source tree; `mien` falls back to it when

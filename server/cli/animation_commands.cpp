@@ -22,6 +22,7 @@
 #include "mien/lipsync.hpp"
 #include "mien/render.hpp"
 #include "mien/speech.hpp"
+#include "mien/webm_writer.hpp"
 
 namespace mien::cli {
 namespace {
@@ -76,7 +77,33 @@ struct ExportOptions {
   FrameOptions frame;
   std::string file, out;
   double fps = 0.0, from = 0.0, to = -1.0;
+  // WebM only.
+  std::string audio;  // another sound track instead of the animation's speech
+  int crf = kDefaultCrf, bitrate = 0, speed = kDefaultVideoSpeed;
 };
+
+bool is_webm(const std::string& path) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return extension == ".webm";
+}
+
+// The sound a WebM of `animation` gets: --audio's file, else the speech clips' audio, else none.
+Result<std::optional<SoundTrack>> export_sound(const Animation& animation, const ExportOptions& o) {
+  if (!o.audio.empty()) {
+    std::ifstream in(o.audio, std::ios::binary);
+    if (!in) return Error{"--audio: cannot read " + o.audio + ": " + std::strerror(errno)};
+    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto decoded = decode_audio(bytes);
+    if (!decoded.ok())
+      return Error{"--audio: " + o.audio + " is not a sound file we can read: " + decoded.error().message};
+    return std::optional<SoundTrack>(std::move(decoded).value());
+  }
+  if (animation.speech.empty()) return std::optional<SoundTrack>();
+  auto sound = animation_sound(animation);
+  if (!sound.ok()) return sound.error();
+  return std::optional<SoundTrack>(std::move(sound).value());
+}
 
 // "%04d" → 7 becomes "0007"; any other pattern text is kept.
 Result<std::string> frame_file(const std::string& pattern, long index) {
@@ -116,13 +143,16 @@ class Progress {
 int export_animation(const Loaded& loaded, const ExportOptions& o);
 
 int run_export(const ExportOptions& o) {
-  if (o.out.empty()) return fail("export: --out is required (anim.gif or frames/%04d.png)", kExitUsage);
+  if (o.out.empty()) return fail("export: --out is required (anim.webm, anim.gif or frames/%04d.png)", kExitUsage);
   const auto format = image_format_from_path(o.out);
-  const bool gif = format == ImageFormat::gif;
-  if (!format || (!gif && *format != ImageFormat::png && *format != ImageFormat::bmp))
-    return fail("export: --out must be FILE.gif, or a frame pattern ending in .png or .bmp, got '" + o.out + "'",
-                kExitUsage);
-  if (!gif) {
+  const bool gif = format == ImageFormat::gif, webm = is_webm(o.out);
+  if (!webm && (!format || (!gif && *format != ImageFormat::png && *format != ImageFormat::bmp)))
+    return fail(
+        "export: --out must be FILE.webm, FILE.gif, or a frame pattern ending in .png or .bmp, got '" + o.out + "'",
+        kExitUsage);
+  if (!webm && !o.audio.empty())
+    return fail("export: --audio is for video (--out FILE.webm); pictures have no sound", kExitUsage);
+  if (!gif && !webm) {
     auto first = frame_file(o.out, 0);
     if (!first.ok()) return fail("export: " + first.error().message, kExitUsage);
     // An image sequence goes into its own directory: made when missing, as `mkdir -p` would.
@@ -141,13 +171,14 @@ int run_export(const ExportOptions& o) {
 int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
   const Loaded* loaded = &loaded_animation;
   const auto format = image_format_from_path(o.out);
-  const bool gif = format == ImageFormat::gif;
+  const bool gif = format == ImageFormat::gif, webm = is_webm(o.out);
   auto context = context_from(o.frame);
   if (!context.ok()) return fail("export: " + context.error().message, kExitUsage);
   const FaceModel& model = *loaded->model.model;
   auto parameters = base_parameters(o.frame, loaded->model);
   if (!parameters.ok()) return fail("export: " + parameters.error().message, kExitUsage);
-  auto scene = scene_from(o.frame, model, image_format_keeps_alpha(*format), image_format_name(*format));
+  auto scene = webm ? scene_from(o.frame, model, false, "webm")
+                    : scene_from(o.frame, model, image_format_keeps_alpha(*format), image_format_name(*format));
   if (!scene.ok()) return fail("export: " + scene.error().message, kExitUsage);
 
   const Animation& animation = loaded->animation;
@@ -167,14 +198,29 @@ int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
                     " allowed",
                 kExitUsage);
 
+  const VideoOptions video{o.frame.width, o.frame.height, fps, o.crf, o.bitrate, o.speed};
+  if (webm)
+    if (const auto issues = video_option_issues(video); !issues.empty())
+      return fail("export: --" + issues.front().first + ": " + issues.front().second, kExitUsage);
+  std::optional<SoundTrack> sound;
+  if (webm) {
+    auto found = export_sound(animation, o);
+    if (!found.ok()) return fail("export: " + found.error().message, kExitUsage);
+    sound = std::move(found).value();
+    // The video starts at --from: its sound does too.
+    if (sound) sound = sound_from(*sound, from / animation.fps);
+  }
+
   auto clip = AnimationClip::compile(animation, model, *parameters, scene->light);
   if (!clip.ok()) return fail("export: " + clip.error().message);
   auto renderer = Renderer::create(loaded->model.model, *context);
   if (!renderer.ok()) return fail("export: " + renderer.error().message);
 
   Progress progress(count);
-  // Frames go into the GIF as they are rendered: memory stays one frame, whatever the length.
+  // Frames go into the file as they are rendered: memory stays one frame, whatever the length.
   GifWriter writer(o.frame.width, o.frame.height, fps);
+  std::optional<WebmWriter> video_writer;
+  if (webm) video_writer.emplace(video, std::move(sound));
   SampledFrame sampled;
   sampled.parameters.resize(model.parameters.size());
   for (long i = 0; i < count; ++i) {
@@ -183,7 +229,9 @@ int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
     shown.light = sampled.light;
     auto image = (*renderer)->render_parameters(sampled.parameters, shown, o.frame.width, o.frame.height);
     if (!image.ok()) return fail("export: " + image.error().message);
-    if (gif) {
+    if (webm) {
+      if (Status s = video_writer->add(*image); !s.ok()) return fail("export: " + s.error().message);
+    } else if (gif) {
       if (Status s = writer.add(*image); !s.ok()) return fail("export: " + s.error().message);
     } else {
       const std::string file = *frame_file(o.out, i);
@@ -191,8 +239,8 @@ int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
     }
     progress.update(i + 1);
   }
-  if (gif) {
-    auto bytes = writer.finish();
+  if (gif || webm) {
+    auto bytes = webm ? video_writer->finish() : writer.finish();
     if (!bytes.ok()) return fail("export: " + bytes.error().message);
     if (Status s = write_file(o.out, *bytes); !s.ok()) return fail("export: " + s.error().message);
   }
@@ -424,11 +472,15 @@ struct SpeakOptions {
 };
 
 int run_speak(const SpeakOptions& o) {
-  if (o.out.empty()) return fail("speak: --out is required (hello.json, hello.wav or hello.gif)", kExitUsage);
+  if (o.out.empty())
+    return fail("speak: --out is required (hello.json, hello.wav, hello.webm or hello.gif)", kExitUsage);
   const std::string extension = std::filesystem::path(o.out).extension().string();
-  if (extension != ".json" && extension != ".wav" && extension != ".gif")
-    return fail("speak: --out must end in .json (an animation), .wav (the audio) or .gif (frames), got '" + o.out + "'",
-                kExitUsage);
+  if (extension != ".json" && extension != ".wav" && extension != ".gif" && extension != ".webm")
+    return fail(
+        "speak: --out must end in .json (an animation), .wav (the audio), .webm (video with sound) or .gif "
+        "(frames), got '" +
+            o.out + "'",
+        kExitUsage);
   if (!(o.fps >= kMinFps && o.fps <= kMaxFps))
     return fail("speak: --fps: value " + format_number(o.fps) + " is outside its range 1..120", kExitUsage);
   if (!(o.start >= 0 && o.start <= kMaxFrame))
@@ -485,7 +537,7 @@ void use_speech_worker() {
 
 Command add_speak_command(CLI::App& app) {
   auto o = std::make_shared<SpeakOptions>();
-  CLI::App* c = app.add_subcommand("speak", "Make the face say something: an animation, its audio, or frames");
+  CLI::App* c = app.add_subcommand("speak", "Make the face say something: an animation, its audio, a video or frames");
   c->add_option("text", o->text, "What to say (SSML with --ssml)")->required();
   c->add_option("--voice", o->voice, "An espeak-ng voice or language, e.g. en-us, de, fr (`mien voices` lists them)")
       ->capture_default_str();
@@ -494,7 +546,8 @@ Command add_speak_command(CLI::App& app) {
   c->add_flag("--ssml", o->ssml, "The text is SSML");
   c->add_option("--start", o->start, "The frame the speech starts at")->capture_default_str();
   c->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str();
-  c->add_option("--out", o->out, "hello.json (an animation file), hello.wav (the audio) or hello.gif (frames)");
+  c->add_option("--out", o->out,
+                "hello.json (an animation file), hello.wav (the audio), hello.webm (video with sound) or hello.gif");
   add_frame_options(*c, o->frame);
   return [o]() { return run_speak(*o); };
 }
@@ -526,14 +579,31 @@ Command add_sample_command(CLI::App& app) {
   return [o]() { return run_sample(*o); };
 }
 
+void add_video_options(CLI::App& c, ExportOptions& o) {
+  c.add_option("--audio", o.audio, "WebM: the sound track from this file (WAV, FLAC, Ogg, MP3…) instead of the speech")
+      ->group("Video");
+  c.add_option("--crf", o.crf,
+               "WebM: constant quality, " + std::to_string(kMinCrf) + " (best) to " + std::to_string(kMaxCrf))
+      ->capture_default_str()
+      ->group("Video");
+  c.add_option("--bitrate", o.bitrate, "WebM: a target bitrate in kbit/s instead of --crf")->group("Video");
+  c.add_option("--speed", o.speed,
+               "WebM: VP9 realtime speed, " + std::to_string(kMinVideoSpeed) + " (better) to " +
+                   std::to_string(kMaxVideoSpeed) + " (faster)")
+      ->capture_default_str()
+      ->group("Video");
+}
+
 Command add_export_command(CLI::App& app) {
   auto o = std::make_shared<ExportOptions>();
-  CLI::App* c = app.add_subcommand("export", "Render an animation to an animated GIF or an image sequence");
+  CLI::App* c = app.add_subcommand(
+      "export", "Render an animation to a video with sound (WebM), an animated GIF or an image sequence");
   c->add_option("file", o->file, "Animation file (JSON)")->required();
-  c->add_option("--out", o->out, "anim.gif, or a frame pattern such as frames/%04d.png or frames/%04d.bmp");
+  c->add_option("--out", o->out, "anim.webm, anim.gif, or a frame pattern such as frames/%04d.png or frames/%04d.bmp");
   c->add_option("--fps", o->fps, "Output frame rate (default: the animation's)");
   c->add_option("--from", o->from, "First frame (default 0)");
   c->add_option("--to", o->to, "Last frame (default: the last key frame)");
+  add_video_options(*c, *o);
   add_frame_options(*c, o->frame);
   return [o]() { return run_export(*o); };
 }

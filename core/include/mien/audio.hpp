@@ -19,6 +19,9 @@ struct SoundTrack {
 // Adds `samples` into `track` from `at_seconds` on (growing it as needed), saturating.
 void mix_into(SoundTrack& track, std::span<const int16_t> samples, double at_seconds);
 
+// The track from `seconds` on (empty past its end).
+SoundTrack sound_from(const SoundTrack& track, double seconds);
+
 // A RIFF/WAVE file of the track (PCM, 16-bit).
 Result<std::vector<uint8_t>> encode_wav(const SoundTrack& track);
 // Reads any format libsndfile knows, mixed down to mono 16-bit.

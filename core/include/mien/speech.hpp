@@ -6,9 +6,12 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "mien/audio.hpp"
 #include "mien/error.hpp"
 #include "mien/json_reader.hpp"
 
@@ -106,6 +109,16 @@ class SpeechEngine {
 // whole utterance onto the stored duration. The stretch is a fraction of a percent.
 std::vector<int16_t> fit_audio_to_clip(const Synthesis& synthesis, const std::vector<TimedPhoneme>& phonemes,
                                        double duration);
+
+struct Animation;
+
+// Where the audio of a clip's input comes from: the engine by default, a cache in the server.
+using Synthesizer = std::function<Result<std::shared_ptr<const Synthesis>>(const SpeechInput&)>;
+Result<std::shared_ptr<const Synthesis>> synthesize_shared(const SpeechInput& input);
+
+// The animation's sound: each speech clip's audio (fitted to the clip) from its start frame,
+// silence elsewhere, from frame 0 to the animation's last frame (mien/animation.hpp).
+Result<SoundTrack> animation_sound(const Animation& animation, const Synthesizer& synthesize = synthesize_shared);
 
 // Checks the bounds above and that the voice exists; each issue points at its field
 // ("/voice": "unknown voice 'xx' (GET /api/v1/voices lists them)").

@@ -105,4 +105,13 @@ Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes) {
   return track;
 }
 
+SoundTrack sound_from(const SoundTrack& track, double seconds) {
+  SoundTrack out;
+  out.sample_rate = track.sample_rate;
+  const double first = std::round(std::max(0.0, seconds) * track.sample_rate);
+  if (first < double(track.samples.size()))
+    out.samples.assign(track.samples.begin() + std::ptrdiff_t(first), track.samples.end());
+  return out;
+}
+
 }  // namespace mien

@@ -262,17 +262,9 @@ Response session_audio(const SessionAccess& access, const Request& request) {
   if (!s.ok()) return s.problem;
   const std::string etag = "\"a" + std::to_string(s->revision) + "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
-  SoundTrack track;
-  track.sample_rate = kSpeechSampleRate;
-  const double fps = s->animation.fps;
-  for (const SpeechClip& clip : s->animation.speech) {
-    auto synthesis = synthesis_cache().get(clip.input);
-    if (!synthesis.ok()) return synthesis_problem(synthesis.error());
-    mix_into(track, fit_audio_to_clip(**synthesis, clip.phonemes, clip.duration), clip.start_frame / fps);
-  }
-  const size_t length = size_t(std::ceil(s->animation.last_frame() / fps * kSpeechSampleRate));
-  if (track.samples.size() < length) track.samples.resize(length, 0);
-  Response r = wav_response(track);
+  auto track = animation_sound(s->animation, [](const SpeechInput& input) { return synthesis_cache().get(input); });
+  if (!track.ok()) return synthesis_problem(track.error());
+  Response r = wav_response(*track);
   if (r.status == 200) {
     r.headers["ETag"] = etag;
     r.headers["Cache-Control"] = "no-cache";
