@@ -16,6 +16,8 @@ add_executable(mien_unit_tests
   unit/json_reader_test.cpp
   unit/viseme_test.cpp
   unit/lipsync_test.cpp
+  unit/webm_writer_test.cpp
+  unit/media_probe.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_unit_tests PRIVATE mien_core GTest::gtest GTest::gtest_main Threads::Threads)
@@ -46,7 +48,7 @@ target_compile_definitions(mien_allocation_tests PRIVATE MIEN_TEST_SOURCE_DIR="$
 gtest_discover_tests(mien_allocation_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The `mien` command line, run as a real process.
-add_executable(mien_cli_tests cli/cli_test.cpp unit/test_support.cpp)
+add_executable(mien_cli_tests cli/cli_test.cpp unit/test_support.cpp unit/media_probe.cpp)
 target_include_directories(mien_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_cli_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(mien_cli_tests PRIVATE
@@ -62,7 +64,7 @@ add_test(NAME gltf_validator
 set_tests_properties(gltf_validator PROPERTIES LABELS tools)
 
 # The HTTP API: the real `mien serve`, started by the tests on free loopback ports.
-add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp unit/test_support.cpp)
+add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp unit/test_support.cpp unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_api_tests PRIVATE mien_core GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
@@ -96,6 +98,12 @@ set_tests_properties(e2e_editor PROPERTIES
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
 add_test(NAME e2e_speech COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.test.mjs)
 set_tests_properties(e2e_speech PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 900
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
+add_test(NAME e2e_video COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/video.test.mjs)
+set_tests_properties(e2e_video PROPERTIES
   LABELS e2e
   RUN_SERIAL TRUE
   TIMEOUT 900

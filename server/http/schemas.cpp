@@ -390,14 +390,22 @@ json api_schemas(const FaceModel& model) {
   s["SessionExpressionNames"] =
       revised(object({{"expressions", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"expressions"}));
   s["ExportRequest"] =
-      object({{"format", enumeration({"gif", "png-frames"})},
+      object({{"format", enumeration({"webm", "gif", "png-frames"})},
               {"width", integer(kMinImageSize, kMaxImageSize)},
               {"height", integer(kMinImageSize, kMaxImageSize)},
               {"mode", mode_enum()},
               {"from", number(0, kMaxFrame)},
-              {"to", number(0, kMaxFrame)}},
-             {}, "At most " + std::to_string(sessions::kMaxJobFrames) + " frames, one per whole frame");
-  s["ExportRequest"]["examples"] = json::array({{{"format", "gif"}, {"width", 256}, {"height", 256}}});
+              {"to", number(0, kMaxFrame)},
+              {"fps", number(kMinFps, kMaxFps)},
+              {"crf", integer(kMinCrf, kMaxCrf)},
+              {"bitrate", integer(kMinVideoBitrate, kMaxVideoBitrate)},
+              {"speed", integer(kMinVideoSpeed, kMaxVideoSpeed)}},
+             {}, "At most " + std::to_string(sessions::kMaxJobFrames) +
+                     " frames; fps (default the animation's) steps through its frames; crf (default " +
+                     std::to_string(kDefaultCrf) + "), bitrate (kbit/s, instead of crf) and speed (VP9 realtime, default " +
+                     std::to_string(kDefaultVideoSpeed) + ") are for webm");
+  s["ExportRequest"]["examples"] =
+      json::array({{{"format", "webm"}, {"width", 512}, {"height", 512}}, {{"format", "gif"}, {"width", 256}, {"height", 256}}});
   s["Job"] = object({{"id", {{"type", "string"}}},
                      {"session", {{"type", "string"}}},
                      {"state", enumeration({"queued", "running", "done", "failed"})},

@@ -63,7 +63,7 @@ std::string ExportJobs::submit(const std::string& session_id, const std::string&
   job->status.id = random_hex(16);
   job->status.session_id = session_id;
   job->status.token_sha256 = token_sha256;
-  job->status.frames_total = long(std::floor(spec.to - spec.from + 1e-9)) + 1;
+  job->status.frames_total = frame_count(spec);
   job->spec = std::move(spec);
   std::lock_guard lock(mutex_);
   jobs_[job->status.id] = job;
@@ -72,6 +72,11 @@ std::string ExportJobs::submit(const std::string& session_id, const std::string&
   trim();
   wake_.notify_one();
   return job->status.id;
+}
+
+long ExportJobs::frame_count(const ExportSpec& spec) {
+  const double step = spec.fps > 0 ? spec.animation.fps / spec.fps : 1.0;
+  return long(std::floor((spec.to - spec.from) / step + 1e-9)) + 1;
 }
 
 void ExportJobs::trim() {
@@ -128,7 +133,17 @@ void ExportJobs::run(Job& job) {
   const ExportSpec& spec = job.spec;
   auto clip = AnimationClip::compile(spec.animation, *model_, spec.base, spec.scene.light);
   if (!clip.ok()) return fail(clip.error().message);
-  GifWriter gif(spec.width, spec.height, spec.animation.fps);  // frames stream in: memory stays one frame
+  // Frames stream into the file: memory stays one frame.
+  const double fps = spec.fps > 0 ? spec.fps : spec.animation.fps, step = spec.animation.fps / fps;
+  GifWriter gif(spec.width, spec.height, fps);
+  std::optional<WebmWriter> webm;
+  if (spec.format == JobFormat::webm) {
+    VideoOptions video = spec.video;
+    video.width = spec.width;
+    video.height = spec.height;
+    video.fps = fps;
+    webm.emplace(video, spec.sound);
+  }
   TarWriter tar;
   SampledFrame sampled;
   sampled.parameters.resize(model_->parameters.size());
@@ -137,12 +152,14 @@ void ExportJobs::run(Job& job) {
       std::lock_guard lock(mutex_);
       if (stopping_) return fail("the server stopped");
     }
-    clip->sample_into(spec.from + double(i), sampled);
+    clip->sample_into(spec.from + double(i) * step, sampled);
     Scene scene = spec.scene;
     scene.light = sampled.light;
     auto image = render_(sampled.parameters, scene, spec.width, spec.height);
     if (!image.ok()) return fail(image.error().message);
-    if (spec.format == JobFormat::gif) {
+    if (webm) {
+      if (Status s = webm->add(*image); !s.ok()) return fail(s.error().message);
+    } else if (spec.format == JobFormat::gif) {
       if (Status s = gif.add(*image); !s.ok()) return fail(s.error().message);
     } else {
       auto png = encode_image(*image, ImageFormat::png);
@@ -155,18 +172,30 @@ void ExportJobs::run(Job& job) {
     job.status.frames_done = i + 1;
   }
   std::string bytes;
-  if (spec.format == JobFormat::gif) {
-    auto finished = gif.finish();
+  if (spec.format == JobFormat::png_frames) {
+    bytes = tar.finish();
+  } else {
+    auto finished = webm ? webm->finish() : gif.finish();
     if (!finished.ok()) return fail(finished.error().message);
     bytes.assign(finished->begin(), finished->end());
-  } else {
-    bytes = tar.finish();
   }
   std::lock_guard lock(mutex_);
   job.result = std::make_shared<const std::string>(std::move(bytes));
   job.status.result_bytes = job.result->size();
-  job.status.content_type = spec.format == JobFormat::gif ? "image/gif" : "application/x-tar";
-  job.status.filename = spec.format == JobFormat::gif ? "animation.gif" : "frames.tar";
+  switch (spec.format) {
+    case JobFormat::gif:
+      job.status.content_type = "image/gif";
+      job.status.filename = "animation.gif";
+      break;
+    case JobFormat::webm:
+      job.status.content_type = "video/webm";
+      job.status.filename = "animation.webm";
+      break;
+    case JobFormat::png_frames:
+      job.status.content_type = "application/x-tar";
+      job.status.filename = "frames.tar";
+      break;
+  }
   job.status.state = "done";
 }
 

@@ -1,5 +1,5 @@
-// Export jobs: an animation rendered to a GIF or a tar of PNG frames on a worker thread, with
-// progress to poll and a result to download. Results stay in memory; the oldest finished jobs
+// Export jobs: an animation rendered to a WebM video with sound, a GIF or a tar of PNG frames on
+// a worker thread, with progress to poll and a result to download. Results stay in memory; the oldest finished jobs
 // are dropped past kKeptJobs.
 #pragma once
 
@@ -14,20 +14,25 @@
 #include <thread>
 
 #include "mien/animation.hpp"
+#include "mien/audio.hpp"
 #include "mien/face_model.hpp"
 #include "mien/render.hpp"
+#include "mien/webm_writer.hpp"
 
 namespace mien::sessions {
 
 inline constexpr size_t kKeptJobs = 32;
 inline constexpr long kMaxJobFrames = 3000;  // 2 minutes at 25 fps
 
-enum class JobFormat { gif, png_frames };
+enum class JobFormat { gif, png_frames, webm };
 
 struct ExportSpec {
   JobFormat format = JobFormat::gif;
   int width = 256, height = 256;
-  double from = 0, to = 0;  // frames, inclusive, step 1
+  double from = 0, to = 0;  // the animation's frames, inclusive
+  double fps = 0;           // output frames per second; 0: the animation's (one per frame)
+  VideoOptions video;       // webm: quality and speed (its size and fps are set from the above)
+  std::optional<SoundTrack> sound;  // webm: the sound from `from` on; none, no audio track
   Animation animation;
   ParameterValues base;
   Scene scene;
@@ -54,6 +59,8 @@ class ExportJobs {
   ~ExportJobs();  // finishes the running job, drops the queued ones
 
   std::string submit(const std::string& session_id, const std::string& token_sha256, ExportSpec spec);
+  // How many frames a spec renders.
+  static long frame_count(const ExportSpec& spec);
   std::optional<JobStatus> status(const std::string& id) const;
   // The finished file; nullopt unless the job is done.
   std::optional<std::shared_ptr<const std::string>> result(const std::string& id) const;

@@ -373,9 +373,10 @@ describe('the editor', () => {
         if (!bar.hidden) window.progressSeen.push(bar.value);
       }, 20);
     });
+    await page.locator('#export-format').selectOption('gif');
     const [gif] = await Promise.all([
       page.waitForEvent('download', { timeout: 60000 }),
-      page.locator('#export-gif').click(),
+      page.locator('#export').click(),
     ]);
     const bytes = readFileSync(await gif.path());
     assert.equal(bytes.subarray(0, 6).toString('latin1'), 'GIF89a');

@@ -9,7 +9,7 @@ trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$root/script/lib/provided-path" "$dir/bin" >/dev/null
-for program in bash sh env curl node npm git cmake ctest ninja chromium nginx sqlite3 oiiotool; do
+for program in bash sh env curl node npm git cmake ctest ninja chromium nginx sqlite3 oiiotool ffprobe ffmpeg; do
   [ -x "$dir/bin/$program" ] || fail "$program is missing from what bootstrap provides"
 done
 # A program installed by hand outside any package (as on this machine under /usr/local/bin)

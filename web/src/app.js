@@ -837,15 +837,24 @@ const savePicture = guarded('Saving the picture', async () => {
   download(blob, `mien-frame-${state.frame}.${format}`);
 });
 
-const exportGif = guarded('Exporting the GIF', async () => {
-  if (!animated()) throw new Error('set key frames first: the export renders the animation');
-  const button = $('export-gif');
+// What the export menu offers: the video at 512 px (VP9 keeps a face sharp there for little),
+// the GIF at 256 px (its palette frames grow fast with size).
+const exportFormats = {
+  webm: { size: 512, file: 'mien-animation.webm' },
+  gif: { size: 256, file: 'mien-animation.gif' },
+};
+
+const exportAnimation = guarded('Exporting the animation', async () => {
+  if (!animated()) throw new Error('set key frames (or speak) first: the export renders the animation');
+  const format = $('export-format').value;
+  const { size, file } = exportFormats[format];
+  const button = $('export');
   const progress = $('export-progress');
   button.disabled = true;
   progress.hidden = false;
   progress.value = 0;
   try {
-    const job = await api.request('POST', api.sessionPath('/exports'), { body: { format: 'gif', width: 256, height: 256 } });
+    const job = await api.request('POST', api.sessionPath('/exports'), { body: { format, width: size, height: size } });
     for (;;) {
       const status = await api.get(`/jobs/${job.id}`);
       progress.value = status.progress;
@@ -855,7 +864,7 @@ const exportGif = guarded('Exporting the GIF', async () => {
       await new Promise((resolve) => setTimeout(resolve, 250));
     }
     const blob = await api.get(`/jobs/${job.id}/result`, { raw: 'blob' });
-    download(blob, 'mien-animation.gif');
+    download(blob, file);
   } finally {
     button.disabled = false;
     setTimeout(() => (progress.hidden = true), 1500);
@@ -919,7 +928,7 @@ function wire() {
     if (file) loadAnimation(file);
   };
   $('save-picture').onclick = savePicture;
-  $('export-gif').onclick = exportGif;
+  $('export').onclick = exportAnimation;
   $('play').onclick = play;
   $('pause').onclick = () => stopPlayback();
   $('stop').onclick = () => {

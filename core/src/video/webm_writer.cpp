@@ -134,7 +134,9 @@ class WebmMuxer {
     cues_.SetGlobalTimecodeScale(kTimecodeScale);
   }
 
-  ~WebmMuxer() { drop_cluster(); }
+  // An unfinished file still renders its open cluster: that is what hands the cue references
+  // of its key frames back (libmatroska asserts on cues that still hold some).
+  ~WebmMuxer() { close_cluster(); }
 
   // Video blocks: a key frame starts a cluster, so every cluster can be decoded from its start.
   void add_video(const uint8_t* data, size_t size, int64_t time_ns, bool key) {

@@ -1,5 +1,5 @@
-// Export jobs: an animation rendered to a GIF or a tar of PNG frames in the background, with
-// progress to poll and a file to download.
+// Export jobs: an animation rendered to a WebM video with sound, a GIF or a tar of PNG frames in
+// the background, with progress to poll and a file to download.
 #include <cmath>
 
 #include "http/routes/routes.hpp"
@@ -31,8 +31,9 @@ Response post_export(const SessionAccess& access, const Request& request) {
   if (auto bad = read_body(request, body, true)) return *bad;
   InputIssues issues;
   const JsonReader r(body, issues);
-  if (!r.object("{format?, width?, height?, mode?, from?, to?}")) return validation_problem(issues);
-  r.only({"format", "width", "height", "mode", "from", "to"});
+  if (!r.object("{format?, width?, height?, mode?, from?, to?, fps?, crf?, bitrate?, speed?}"))
+    return validation_problem(issues);
+  r.only({"format", "width", "height", "mode", "from", "to", "fps", "crf", "bitrate", "speed"});
   sessions::ExportSpec spec;
   spec.animation = s->animation;
   spec.base = s->parameters;
@@ -44,9 +45,21 @@ Response post_export(const SessionAccess& access, const Request& request) {
       spec.format = sessions::JobFormat::gif;
     else if (format == "png-frames")
       spec.format = sessions::JobFormat::png_frames;
+    else if (format == "webm")
+      spec.format = sessions::JobFormat::webm;
     else if (format)
-      r["format"].issue("must be gif or png-frames");
+      r["format"].issue("must be webm, gif or png-frames");
   }
+  if (const auto fps = r.optional_number("fps", kMinFps, kMaxFps)) spec.fps = *fps;
+  // Video quality: for WebM only, so a GIF request that names them is told, not ignored.
+  for (const char* field : {"crf", "bitrate", "speed"})
+    if (r.has(field) && spec.format != sessions::JobFormat::webm) r[field].issue("is for webm exports only");
+  if (r.has("crf"))
+    if (const auto crf = r["crf"].whole_number(kMinCrf, kMaxCrf)) spec.video.crf = int(*crf);
+  if (r.has("bitrate"))
+    if (const auto kbps = r["bitrate"].whole_number(kMinVideoBitrate, kMaxVideoBitrate)) spec.video.bitrate_kbps = int(*kbps);
+  if (r.has("speed"))
+    if (const auto speed = r["speed"].whole_number(kMinVideoSpeed, kMaxVideoSpeed)) spec.video.speed = int(*speed);
   if (r.has("width"))
     if (const auto w = r["width"].whole_number(kMinImageSize, kMaxImageSize)) spec.width = int(*w);
   if (r.has("height"))
@@ -61,12 +74,17 @@ Response post_export(const SessionAccess& access, const Request& request) {
       r["mode"].issue("must be one of wireframe, flat, smooth, textured");
   }
   if (spec.to < spec.from) issues.push_back({"/to", "must not be before from"});
-  const double frames = std::floor(spec.to - spec.from + 1e-9) + 1;
-  if (issues.empty() && frames > double(sessions::kMaxJobFrames))
-    issues.push_back({"/to", format_number(frames) + " frames is more than the " +
-                                 std::to_string(sessions::kMaxJobFrames) + " an export may have"});
-  if (spec.format == sessions::JobFormat::gif) spec.scene.transparent = false;
+  if (issues.empty())
+    if (const long frames = sessions::ExportJobs::frame_count(spec); frames > sessions::kMaxJobFrames)
+      issues.push_back({"/to", std::to_string(frames) + " frames is more than the " +
+                                   std::to_string(sessions::kMaxJobFrames) + " an export may have"});
+  if (spec.format != sessions::JobFormat::png_frames) spec.scene.transparent = false;  // GIF and VP9 are opaque
   if (!issues.empty()) return validation_problem(issues);
+  if (spec.format == sessions::JobFormat::webm && !spec.animation.speech.empty()) {
+    auto sound = cached_animation_sound(spec.animation);
+    if (!sound.ok()) return synthesis_problem(sound.error());
+    spec.sound = sound_from(*sound, spec.from / spec.animation.fps);
+  }
   ApiContext& c = access.context();
   const std::string id = c.jobs->submit(s->id, s->token_sha256, std::move(spec));
   Response response = Response::json(202, job_json(*c.jobs->status(id)));
@@ -97,7 +115,8 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "POST",
       .path = kSessionPath + "/exports",
-      .summary = "Start an export job {format: gif|png-frames, width, height, mode, from, to}",
+      .summary = "Start an export job {format: webm|gif|png-frames, width, height, mode, from, to, fps; webm: crf, "
+                 "bitrate, speed}",
       .request_schema = "ExportRequest",
       .body_required = false,
       .answers = {{202, "Accepted; Location names the job to poll", "Job"}},
@@ -122,8 +141,9 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "GET",
       .path = kV1 + "/jobs/{job}/result",
-      .summary = "A finished job's file (GIF, or a tar of PNG frames)",
-      .answers = {{200, "The animated GIF", "", "image/gif"},
+      .summary = "A finished job's file (WebM, GIF, or a tar of PNG frames)",
+      .answers = {{200, "The video: VP9, with Opus sound when the animation speaks", "", "video/webm"},
+                  {200, "The animated GIF", "", "image/gif"},
                   {200, "The PNG frames in a tar", "", "application/x-tar"}},
       .errors = {401, 403, 404, 409},
       .access = Access::session_token,

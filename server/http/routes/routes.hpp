@@ -2,6 +2,8 @@
 #pragma once
 
 #include "http/api.hpp"
+#include "mien/animation.hpp"
+#include "mien/audio.hpp"
 
 namespace mien::http::routes {
 
@@ -15,5 +17,10 @@ void add_mesh_routes(RouteList& routes, ApiContext& context);        // deformed
 void add_render_routes(RouteList& routes, ApiContext& context);      // frames, stateless renders
 void add_job_routes(RouteList& routes, ApiContext& context);         // export jobs
 void add_speech_routes(RouteList& routes, ApiContext& context);      // voices, visemes, speech clips, audio
+
+// Shared between route modules (http/routes/speech.cpp): an animation's sound through the
+// server's synthesis cache, for audio.wav and video exports, and the answer when it fails.
+Result<SoundTrack> cached_animation_sound(const Animation& animation);
+Response synthesis_problem(const Error& error);
 
 }  // namespace mien::http::routes

@@ -85,6 +85,8 @@ SynthesisCache& synthesis_cache() {
   return cache;
 }
 
+}  // namespace
+
 Response synthesis_problem(const Error& error) {
   if (error.code == ErrorCode::invalid_input) {
     const size_t colon = error.message.find(": ");
@@ -92,6 +94,8 @@ Response synthesis_problem(const Error& error) {
   }
   return problem(500, status_title(500), "speech synthesis failed: " + error.message);
 }
+
+namespace {
 
 json phonemes_json(const std::vector<TimedPhoneme>& phonemes, const PhonemeVisemeTable& table) {
   json out = json::array();
@@ -262,7 +266,7 @@ Response session_audio(const SessionAccess& access, const Request& request) {
   if (!s.ok()) return s.problem;
   const std::string etag = "\"a" + std::to_string(s->revision) + "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
-  auto track = animation_sound(s->animation, [](const SpeechInput& input) { return synthesis_cache().get(input); });
+  auto track = cached_animation_sound(s->animation);
   if (!track.ok()) return synthesis_problem(track.error());
   Response r = wav_response(*track);
   if (r.status == 200) {
@@ -273,6 +277,10 @@ Response session_audio(const SessionAccess& access, const Request& request) {
 }
 
 }  // namespace
+
+Result<SoundTrack> cached_animation_sound(const Animation& animation) {
+  return animation_sound(animation, [](const SpeechInput& input) { return synthesis_cache().get(input); });
+}
 
 void add_speech_routes(RouteList& routes, ApiContext& c) {
   auto access = std::make_shared<SessionAccess>(c);
