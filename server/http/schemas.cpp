@@ -400,12 +400,13 @@ json api_schemas(const FaceModel& model) {
               {"crf", integer(kMinCrf, kMaxCrf)},
               {"bitrate", integer(kMinVideoBitrate, kMaxVideoBitrate)},
               {"speed", integer(kMinVideoSpeed, kMaxVideoSpeed)}},
-             {}, "At most " + std::to_string(sessions::kMaxJobFrames) +
-                     " frames; fps (default the animation's) steps through its frames; crf (default " +
-                     std::to_string(kDefaultCrf) + "), bitrate (kbit/s, instead of crf) and speed (VP9 realtime, default " +
-                     std::to_string(kDefaultVideoSpeed) + ") are for webm");
-  s["ExportRequest"]["examples"] =
-      json::array({{{"format", "webm"}, {"width", 512}, {"height", 512}}, {{"format", "gif"}, {"width", 256}, {"height", 256}}});
+             {},
+             "At most " + std::to_string(sessions::kMaxJobFrames) +
+                 " frames; fps (default the animation's) steps through its frames; crf (default " +
+                 std::to_string(kDefaultCrf) + "), bitrate (kbit/s, instead of crf) and speed (VP9 realtime, default " +
+                 std::to_string(kDefaultVideoSpeed) + ") are for webm");
+  s["ExportRequest"]["examples"] = json::array(
+      {{{"format", "webm"}, {"width", 512}, {"height", 512}}, {{"format", "gif"}, {"width", 256}, {"height", 256}}});
   s["Job"] = object({{"id", {{"type", "string"}}},
                      {"session", {{"type", "string"}}},
                      {"state", enumeration({"queued", "running", "done", "failed"})},

@@ -29,9 +29,9 @@ enum class JobFormat { gif, png_frames, webm };
 struct ExportSpec {
   JobFormat format = JobFormat::gif;
   int width = 256, height = 256;
-  double from = 0, to = 0;  // the animation's frames, inclusive
-  double fps = 0;           // output frames per second; 0: the animation's (one per frame)
-  VideoOptions video;       // webm: quality and speed (its size and fps are set from the above)
+  double from = 0, to = 0;          // the animation's frames, inclusive
+  double fps = 0;                   // output frames per second; 0: the animation's (one per frame)
+  VideoOptions video;               // webm: quality and speed (its size and fps are set from the above)
   std::optional<SoundTrack> sound;  // webm: the sound from `from` on; none, no audio track
   Animation animation;
   ParameterValues base;

@@ -42,7 +42,8 @@ const ProbedStream* Probe::stream(const std::string& type) const {
 
 Probe probe_media(const std::filesystem::path& file) {
   Probe probe;
-  const auto out = run("ffprobe -v error -count_frames -count_packets -show_streams -show_format -of json " + quoted(file));
+  const auto out =
+      run("ffprobe -v error -count_frames -count_packets -show_streams -show_format -of json " + quoted(file));
   const auto doc = nlohmann::json::parse(out.begin(), out.end(), nullptr, false);
   if (doc.is_discarded() || !doc.contains("streams")) {
     ADD_FAILURE() << "ffprobe gave no JSON for " << file;
@@ -61,6 +62,7 @@ Probe probe_media(const std::filesystem::path& file) {
     p.frames = long(number(s, p.type == "video" ? "nb_read_frames" : "nb_read_packets"));
     p.sample_rate = int(number(s, "sample_rate"));
     p.channels = s.value("channels", 0);
+    p.start_time = number(s, "start_time");
     probe.streams.push_back(p);
   }
   probe.duration = number(doc["format"], "duration");
@@ -73,9 +75,27 @@ std::vector<Image> decode_video(const std::filesystem::path& file, int width, in
   const size_t frame_bytes = size_t(width) * size_t(height) * 4;
   std::vector<Image> frames;
   for (size_t at = 0; at + frame_bytes <= bytes.size(); at += frame_bytes)
-    frames.push_back(Image{width, height, std::vector<uint8_t>(bytes.begin() + long(at), bytes.begin() + long(at + frame_bytes))});
+    frames.push_back(
+        Image{width, height, std::vector<uint8_t>(bytes.begin() + long(at), bytes.begin() + long(at + frame_bytes))});
   EXPECT_EQ(bytes.size() % frame_bytes, 0u) << "a partial frame at the end";
   return frames;
+}
+
+std::vector<double> video_frame_times(const std::filesystem::path& file) {
+  const auto out =
+      run("ffprobe -v error -select_streams v:0 -show_entries frame=best_effort_timestamp_time -of csv=p=0 " +
+          quoted(file));
+  std::vector<double> times;
+  std::string line;
+  for (uint8_t c : out) {
+    if (c != '\n') {
+      line += char(c);
+      continue;
+    }
+    if (!line.empty()) times.push_back(std::atof(line.c_str()));
+    line.clear();
+  }
+  return times;
 }
 
 std::vector<int16_t> decode_sound(const std::filesystem::path& file) {

@@ -16,6 +16,7 @@ struct ProbedStream {
   int width = 0, height = 0;
   long frames = 0;  // counted by decoding (video frames, audio packets)
   int sample_rate = 0, channels = 0;
+  double start_time = 0;  // seconds
 };
 
 struct Probe {
@@ -29,6 +30,8 @@ struct Probe {
 Probe probe_media(const std::filesystem::path& file);
 // Every video frame, decoded by ffmpeg to RGBA at the stream's size.
 std::vector<Image> decode_video(const std::filesystem::path& file, int width, int height);
+// Each video frame's presentation time in seconds, as the demuxer reads it.
+std::vector<double> video_frame_times(const std::filesystem::path& file);
 // The sound, decoded by ffmpeg to 48 kHz mono 16-bit.
 std::vector<int16_t> decode_sound(const std::filesystem::path& file);
 // PSNR over R, G and B in dB (infinity for equal images).

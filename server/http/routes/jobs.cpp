@@ -57,7 +57,8 @@ Response post_export(const SessionAccess& access, const Request& request) {
   if (r.has("crf"))
     if (const auto crf = r["crf"].whole_number(kMinCrf, kMaxCrf)) spec.video.crf = int(*crf);
   if (r.has("bitrate"))
-    if (const auto kbps = r["bitrate"].whole_number(kMinVideoBitrate, kMaxVideoBitrate)) spec.video.bitrate_kbps = int(*kbps);
+    if (const auto kbps = r["bitrate"].whole_number(kMinVideoBitrate, kMaxVideoBitrate))
+      spec.video.bitrate_kbps = int(*kbps);
   if (r.has("speed"))
     if (const auto speed = r["speed"].whole_number(kMinVideoSpeed, kMaxVideoSpeed)) spec.video.speed = int(*speed);
   if (r.has("width"))
