@@ -200,10 +200,14 @@ class WebmMuxer {
     drop_cluster();
   }
 
-  // The blobs own the blocks; the cluster only lists them.
+  // The blobs own the blocks, so the cluster lets go of those before it is deleted (and deletes
+  // the rest of its children, its timestamp among them, itself).
   void drop_cluster() {
     if (!cluster_) return;
-    cluster_->RemoveAll();
+    auto& children = cluster_->GetElementList();
+    std::erase_if(children, [](const EbmlElement* e) {
+      return dynamic_cast<const KaxSimpleBlock*>(e) || dynamic_cast<const KaxBlockGroup*>(e);
+    });
     cluster_.reset();
     blobs_.clear();
     last_video_ = nullptr;
