@@ -11,3 +11,6 @@ target_link_libraries(mien_bench_animation PRIVATE mien_core benchmark::benchmar
 
 add_executable(mien_bench_speech speech_bench.cpp bench_support.cpp)
 target_link_libraries(mien_bench_speech PRIVATE mien_core benchmark::benchmark)
+
+add_executable(mien_bench_video video_bench.cpp bench_support.cpp)
+target_link_libraries(mien_bench_video PRIVATE mien_core benchmark::benchmark)

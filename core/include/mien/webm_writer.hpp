@@ -23,7 +23,8 @@
 namespace mien {
 
 // The defaults were chosen on this project's frames (docs/performance.md, "Video"): CRF 32 at
-// speed 8 keeps a face above 40 dB PSNR at about 200 kbit/s for 512×512 at 25 fps.
+// speed 8 keeps a talking face at 512×512, 25 fps, near 40 dB PSNR in its worst frame for about
+// 200 kbit/s of video (plus 64 of sound), and encodes at several times the render's rate.
 inline constexpr int kMinCrf = 4, kMaxCrf = 63, kDefaultCrf = 32;
 inline constexpr int kMinVideoSpeed = 5, kMaxVideoSpeed = 9, kDefaultVideoSpeed = 8;  // VP9 realtime cpu-used
 inline constexpr int kMinVideoBitrate = 50, kMaxVideoBitrate = 50000;                 // kbit/s
