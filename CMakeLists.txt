@@ -51,7 +51,16 @@ pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)     # WAV out (and a
 pkg_check_modules(VPX REQUIRED IMPORTED_TARGET vpx)             # video: VP9
 pkg_check_modules(OPUS REQUIRED IMPORTED_TARGET opus)           # video: its sound
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate) # video: the sound at 48 kHz
-pkg_check_modules(MATROSKA REQUIRED IMPORTED_TARGET libmatroska libebml) # video: the WebM container
+pkg_check_modules(MATROSKA REQUIRED IMPORTED_TARGET libmatroska libebml)
+# Lip sync from recorded audio. Debian's pocketsphinx.pc names /usr/include/sphinxbase, which
+# multiarch moved, so the headers are found here and the libraries from pkg-config.
+pkg_check_modules(POCKETSPHINX REQUIRED pocketsphinx sphinxbase)
+find_path(POCKETSPHINX_INCLUDE_DIR pocketsphinx.h PATH_SUFFIXES pocketsphinx REQUIRED)
+find_path(SPHINXBASE_INCLUDE_DIR sphinxbase/fsg_model.h REQUIRED)
+add_library(mien_pocketsphinx INTERFACE)
+target_include_directories(mien_pocketsphinx SYSTEM INTERFACE
+  ${POCKETSPHINX_INCLUDE_DIR} ${SPHINXBASE_INCLUDE_DIR} ${SPHINXBASE_INCLUDE_DIR}/sphinxbase)
+target_link_libraries(mien_pocketsphinx INTERFACE ${POCKETSPHINX_LIBRARIES}) # video: the WebM container
 # video: RGBA to I420 (Debian ships libyuv without a pkg-config file)
 find_path(LIBYUV_INCLUDE_DIR libyuv.h REQUIRED)
 find_library(LIBYUV_LIBRARY yuv REQUIRED)

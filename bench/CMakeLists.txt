@@ -14,3 +14,6 @@ target_link_libraries(mien_bench_speech PRIVATE mien_core benchmark::benchmark)
 
 add_executable(mien_bench_video video_bench.cpp bench_support.cpp)
 target_link_libraries(mien_bench_video PRIVATE mien_core benchmark::benchmark)
+
+add_executable(mien_bench_recognition recognition_bench.cpp bench_support.cpp)
+target_link_libraries(mien_bench_recognition PRIVATE mien_core benchmark::benchmark)

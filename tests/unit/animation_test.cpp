@@ -62,7 +62,7 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
       {R"({"format":"mien-animation","version":1,"speed":2})", "/speed: unknown field 'speed'"},
       {R"({"version":1})", "/format: is required (\"mien-animation\")"},
       {R"({"format":"gltf","version":1})", "/format: must be \"mien-animation\""},
-      {R"({"format":"mien-animation","version":3})", "/version: unsupported version 3 (this Mien reads versions 1..2)"},
+      {R"({"format":"mien-animation","version":4})", "/version: unsupported version 4 (this Mien reads versions 1..3)"},
       {head + R"("fps":0})", "/fps: value 0 is outside its range 1..120"},
       {head + R"("fps":"fast"})", "/fps: must be a number in 1..120"},
       {head + R"("interpolation":"spline"})",

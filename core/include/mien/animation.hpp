@@ -37,8 +37,9 @@ inline constexpr size_t kMaxKeyFrames = 10000;
 inline constexpr double kMaxFrame = 1e6;
 inline constexpr size_t kMaxKeyNameLength = 128;  // a key frame's name, in bytes
 inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and similar names
-// Version 2 adds speech clips; version 1 files still load.
-inline constexpr int kAnimationFormatVersion = 2;
+// Version 2 adds speech clips, version 3 clips from recorded audio and timing files (their
+// source, sound and method, and phonemes that carry a viseme); older files still load.
+inline constexpr int kAnimationFormatVersion = 3;
 inline constexpr size_t kMaxPhonemesPerClip = 50000;
 inline constexpr double kMaxClipSeconds = 3600.0;
 

@@ -19,6 +19,9 @@ struct SoundTrack {
 // Adds `samples` into `track` from `at_seconds` on (growing it as needed), saturating.
 void mix_into(SoundTrack& track, std::span<const int16_t> samples, double at_seconds);
 
+// The track at another sample rate, through libsamplerate (sinc, medium quality).
+Result<SoundTrack> resample(const SoundTrack& track, int sample_rate);
+
 // The track from `seconds` on (empty past its end).
 SoundTrack sound_from(const SoundTrack& track, double seconds);
 

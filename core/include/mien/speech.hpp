@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "mien/audio.hpp"
@@ -38,19 +39,30 @@ struct SpeechInput {
   bool operator==(const SpeechInput&) const = default;
 };
 
-// One phoneme as espeak-ng reported it: its IPA name (empty for a pause) and when it sounds,
-// in seconds from the start of the utterance. A phoneme lasts until the next one starts.
+// One phoneme as espeak-ng (or a recogniser, or a timing file) gave it: its IPA name (empty
+// for a pause) and when it sounds, in seconds from the start of the utterance. Sources that
+// give mouth shapes rather than sounds (Rhubarb, viseme timelines) set `viseme` to the Oculus
+// viseme shown, and `symbol` to their own name for it.
 struct TimedPhoneme {
   std::string symbol;
   double start = 0.0;
   double end = 0.0;
+  std::string viseme;
 
   bool operator==(const TimedPhoneme&) const = default;
 };
 
+// Where a clip's timing came from: espeak-ng speaking its text, recorded audio recognised or
+// aligned to a transcript, or another tool's timing file (docs/speech.md).
+enum class ClipSource { text, audio, timings };
+std::string_view clip_source_name(ClipSource source);
+
 struct SpeechClip {
   std::string id;
-  SpeechInput input;
+  ClipSource source = ClipSource::text;
+  SpeechInput input;         // text: what was said; audio, timings: the transcript (may be empty) and its voice
+  std::string audio;         // audio, timings: the sound's SHA-256 in hex ("" for a timing file without sound)
+  std::string method;        // audio: "aligned" or "recognised"; timings: the file's format
   double start_frame = 0.0;  // where the utterance's time 0 sits in the animation
   double duration = 0.0;     // seconds: the end of the audio
   std::vector<TimedPhoneme> phonemes;
@@ -115,10 +127,16 @@ struct Animation;
 // Where the audio of a clip's input comes from: the engine by default, a cache in the server.
 using Synthesizer = std::function<Result<std::shared_ptr<const Synthesis>>(const SpeechInput&)>;
 Result<std::shared_ptr<const Synthesis>> synthesize_shared(const SpeechInput& input);
+// Where a recorded clip's sound comes from (by its SHA-256): the session's store, or the files
+// the command line was given. Without one, recorded clips are silent.
+using RecordedSound = std::function<Result<std::shared_ptr<const SoundTrack>>(const SpeechClip&)>;
 
-// The animation's sound: each speech clip's audio (fitted to the clip) from its start frame,
-// silence elsewhere, from frame 0 to the animation's last frame (mien/animation.hpp).
-Result<SoundTrack> animation_sound(const Animation& animation, const Synthesizer& synthesize = synthesize_shared);
+// The animation's sound: each speech clip's audio (espeak-ng's fitted to the clip, or the
+// recording) from its start frame, silence elsewhere, from frame 0 to the animation's last
+// frame (mien/animation.hpp). The track has the highest sample rate of its clips; the others
+// are resampled to it.
+Result<SoundTrack> animation_sound(const Animation& animation, const Synthesizer& synthesize = synthesize_shared,
+                                   const RecordedSound& recorded = {});
 
 // Checks the bounds above and that the voice exists; each issue points at its field
 // ("/voice": "unknown voice 'xx' (GET /api/v1/voices lists them)").

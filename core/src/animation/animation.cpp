@@ -1,6 +1,7 @@
 #include "mien/animation.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -85,9 +86,34 @@ class AnimationReader {
 
   std::optional<SpeechClip> speech_clip(const JsonReader& value) const {
     if (!value.object("{id, text, voice, rate, pitch, ssml?, start, duration, phonemes}")) return std::nullopt;
-    value.only({"id", "text", "voice", "rate", "pitch", "ssml", "start", "duration", "phonemes", "visemes", "end"});
+    value.only({"id", "source", "audio", "method", "text", "voice", "rate", "pitch", "ssml", "start", "duration",
+                "phonemes", "visemes", "end"});
     SpeechClip clip;
     bool ok = true;
+    if (value.has("source")) {
+      const auto source = value["source"].string(kMaxNameLength);
+      if (source == "text")
+        clip.source = ClipSource::text;
+      else if (source == "audio")
+        clip.source = ClipSource::audio;
+      else if (source == "timings")
+        clip.source = ClipSource::timings;
+      else if (source)
+        value["source"].issue("must be text, audio or timings");
+      if (version_ < 3) value["source"].issue("needs version 3");
+    }
+    if (value.has("audio"))
+      if (const auto sha = value["audio"].string(64)) {
+        const bool hex = sha->size() == 64 && std::all_of(sha->begin(), sha->end(), [](char c) {
+                           return std::isdigit(static_cast<unsigned char>(c)) || (c >= 'a' && c <= 'f');
+                         });
+        if (hex || sha->empty())
+          clip.audio = *sha;
+        else
+          value["audio"].issue("must be the sound's SHA-256 in lowercase hex");
+      }
+    if (value.has("method"))
+      if (const auto method = value["method"].string(kMaxNameLength)) clip.method = *method;
     auto text = [&](const char* name, size_t max, std::string& into) {
       if (const auto v = value.required_string(name, max))
         into = *v;
@@ -120,7 +146,9 @@ class AnimationReader {
       const JsonReader p = phonemes[i];
       if (!p.object("{symbol, start, end}")) continue;
       p.only({"symbol", "start", "end", "viseme"});
-      TimedPhoneme phoneme;
+      std::string viseme;
+      if (p.has("viseme"))
+        if (const auto v = p["viseme"].string(8)) viseme = *v;
       const auto symbol = p.required_string("symbol", 32);
       const auto start = p.required_number("start", 0.0, kMaxClipSeconds);
       const auto end = p.required_number("end", 0.0, kMaxClipSeconds);
@@ -128,7 +156,7 @@ class AnimationReader {
       if (*end < *start) p["end"].issue("is before the phoneme's start " + format_number(*start));
       if (*start < previous) p["start"].issue("is before the previous phoneme's start");
       previous = *start;
-      clip.phonemes.push_back({*symbol, *start, *end});
+      clip.phonemes.push_back({*symbol, *start, *end, viseme});
     }
     return ok ? std::optional<SpeechClip>(std::move(clip)) : std::nullopt;
   }
@@ -147,8 +175,9 @@ class AnimationReader {
                doc.value()["version"].get<int64_t>() > kAnimationFormatVersion) {
       doc["version"].issue("unsupported version " + doc.value()["version"].dump() + " (this Mien reads versions 1.." +
                            std::to_string(kAnimationFormatVersion) + ")");
-    } else if (doc.value()["version"].get<int64_t>() < 2 && doc.has("speech")) {
-      doc["speech"].issue("needs version 2");
+    } else {
+      version_ = int(doc.value()["version"].get<int64_t>());
+      if (version_ < 2 && doc.has("speech")) doc["speech"].issue("needs version 2");
     }
     if (const auto fps = doc.optional_number("fps", kMinFps, kMaxFps)) animation.fps = *fps;
     if (doc.has("interpolation"))
@@ -199,6 +228,7 @@ class AnimationReader {
   }
 
  private:
+  mutable int version_ = kAnimationFormatVersion;  // the document's, once read
   const FaceModel& model_;
 };
 
@@ -249,17 +279,26 @@ const SpeechClip* Animation::find_clip(std::string_view id) const {
 
 json speech_clip_to_json(const SpeechClip& clip) {
   json phonemes = json::array();
-  for (const TimedPhoneme& p : clip.phonemes)
-    phonemes.push_back({{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}});
-  return json{{"id", clip.id},
-              {"text", clip.input.text},
-              {"voice", clip.input.voice},
-              {"rate", clip.input.rate},
-              {"pitch", clip.input.pitch},
-              {"ssml", clip.input.ssml},
-              {"start", clip.start_frame},
-              {"duration", clip.duration},
-              {"phonemes", phonemes}};
+  for (const TimedPhoneme& p : clip.phonemes) {
+    json entry = {{"symbol", p.symbol}, {"start", p.start}, {"end", p.end}};
+    if (!p.viseme.empty()) entry["viseme"] = p.viseme;
+    phonemes.push_back(std::move(entry));
+  }
+  json out{{"id", clip.id},
+           {"text", clip.input.text},
+           {"voice", clip.input.voice},
+           {"rate", clip.input.rate},
+           {"pitch", clip.input.pitch},
+           {"ssml", clip.input.ssml},
+           {"start", clip.start_frame},
+           {"duration", clip.duration},
+           {"phonemes", phonemes}};
+  if (clip.source != ClipSource::text) {
+    out["source"] = clip_source_name(clip.source);
+    out["audio"] = clip.audio;
+    out["method"] = clip.method;
+  }
+  return out;
 }
 
 Result<Animation> animation_from_json(const json& document, const FaceModel& model, InputIssues* issues) {

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstring>
 
+#include <samplerate.h>
 #include <sndfile.h>
 
 #include "mien/audio.hpp"
@@ -103,6 +104,32 @@ Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes) {
     track.samples[i] = int16_t(sum / info.channels);
   }
   return track;
+}
+
+Result<SoundTrack> resample(const SoundTrack& track, int sample_rate) {
+  if (track.sample_rate < 1 || sample_rate < 1) return Error{"resampling: no sample rate"};
+  if (track.sample_rate == sample_rate || track.samples.empty()) {
+    SoundTrack same = track;
+    same.sample_rate = sample_rate;
+    return same;
+  }
+  std::vector<float> in(track.samples.size());
+  src_short_to_float_array(track.samples.data(), in.data(), int(in.size()));
+  const double ratio = double(sample_rate) / track.sample_rate;
+  std::vector<float> out(size_t(std::ceil(double(in.size()) * ratio)) + 16);
+  SRC_DATA data{};
+  data.data_in = in.data();
+  data.input_frames = long(in.size());
+  data.data_out = out.data();
+  data.output_frames = long(out.size());
+  data.src_ratio = ratio;
+  if (const int e = src_simple(&data, SRC_SINC_MEDIUM_QUALITY, 1); e != 0)
+    return Error{std::string("resampling: ") + src_strerror(e)};
+  SoundTrack result;
+  result.sample_rate = sample_rate;
+  result.samples.resize(size_t(data.output_frames_gen));
+  src_float_to_short_array(out.data(), result.samples.data(), int(result.samples.size()));
+  return result;
 }
 
 SoundTrack sound_from(const SoundTrack& track, double seconds) {

@@ -212,6 +212,11 @@ std::vector<VisemeSpan> LipSync::viseme_spans(const std::vector<TimedPhoneme>& p
       push("sil", "", p.start, p.end);
       continue;
     }
+    // A source that gave the shape itself (Rhubarb, a viseme timeline).
+    if (!p.viseme.empty() && visemes_.find(p.viseme)) {
+      push(p.viseme, p.symbol, p.start, p.end);
+      continue;
+    }
     const PhonemeVisemeTable::Mapping m = table_.map(p.symbol);
     if (unknown) unknown->insert(unknown->end(), m.unknown.begin(), m.unknown.end());
     const std::vector<double> shares = part_shares(m.visemes.size());

@@ -1,0 +1,309 @@
+#include "mien/recognizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include <pocketsphinx.h>
+#include <sphinxbase/err.h>
+#include <sphinxbase/fsg_model.h>
+
+#include "mien/face_model.hpp"
+#include "mien/lipsync.hpp"
+#include "mien/phone_sets.hpp"
+
+namespace mien {
+namespace {
+
+constexpr const char* kFreeSearch = "_default";  // the -allphone search ps_init sets up
+constexpr const char* kAlignSearch = "mien_align";
+constexpr double kFrameSeconds = 0.01;     // PocketSphinx's 100 frames a second
+constexpr double kSkipProbability = 1e-4;  // the cost of passing over a transcript phone
+constexpr float kPauseProbability = 0.1f;
+constexpr double kLeastPlaced =
+    0.6;  // of the transcript's phones, for an alignment to count  // of a pause where the transcript allows one
+
+struct Segment {
+  std::string word;
+  int first = 0, last = 0;  // frames, inclusive
+};
+
+bool is_filler(const std::string& word) {
+  return word.empty() || word[0] == '<' || word[0] == '[' || word[0] == '+' || word == "SIL" || word == "(NULL)";
+}
+
+// The utterance's segments, in its own frames. (5prealpha numbers a search's frames on from
+// the utterances before it; the last segment ends at the utterance's last frame.)
+std::vector<Segment> segments(ps_decoder_t* decoder) {
+  std::vector<Segment> out;
+  for (ps_seg_t* seg = ps_seg_iter(decoder); seg; seg = ps_seg_next(seg)) {
+    Segment s;
+    const char* word = ps_seg_word(seg);
+    s.word = word ? word : "";
+    ps_seg_frames(seg, &s.first, &s.last);
+    out.push_back(std::move(s));
+  }
+  if (!out.empty()) {
+    const int offset = std::max(0, out.back().last + 1 - ps_get_n_frames(decoder));
+    for (Segment& s : out) s.first -= offset, s.last -= offset;
+  }
+  return out;
+}
+
+// Adds [start, end) as `symbol`, merging a pause into the pause before it.
+void push(std::vector<TimedPhoneme>& out, const std::string& symbol, double start, double end) {
+  if (end <= start) return;
+  if (!out.empty() && out.back().end < start) out.push_back({"", out.back().end, start});
+  if (!out.empty() && symbol.empty() && out.back().symbol.empty()) {
+    out.back().end = end;
+    return;
+  }
+  out.push_back({symbol, start, end});
+}
+
+// Pauses too short to be a rest of the mouth are parts of the sounds around them: the hold
+// before a plosive is its closure (the lips of a p shut during it), any other is the tail of
+// the sound before it that the search gave to silence.
+constexpr double kShortestRest = 0.12, kLongestClosure = 0.25;
+
+bool is_plosive(const std::string& ipa) {
+  static const char* const kPlosives[] = {"p", "b", "t", "d", "k", "ɡ", "g", "c", "ɟ", "q", "tʃ", "dʒ", "ts", "pf"};
+  for (const char* p : kPlosives)
+    if (ipa.rfind(p, 0) == 0) return true;
+  return false;
+}
+
+void absorb_short_pauses(std::vector<TimedPhoneme>& phonemes) {
+  std::vector<TimedPhoneme> out;
+  for (size_t i = 0; i < phonemes.size(); ++i) {
+    const TimedPhoneme& p = phonemes[i];
+    const bool inner = i > 0 && i + 1 < phonemes.size();
+    const double length = p.end - p.start;
+    if (p.symbol.empty() && inner && !phonemes[i + 1].symbol.empty()) {
+      if (is_plosive(phonemes[i + 1].symbol) && length < kLongestClosure) {
+        phonemes[i + 1].start = p.start;
+        continue;
+      }
+      if (length < kShortestRest && !out.empty() && !out.back().symbol.empty()) {
+        out.back().end = p.end;
+        continue;
+      }
+    }
+    out.push_back(p);
+  }
+  phonemes = std::move(out);
+}
+
+}  // namespace
+
+std::filesystem::path pocketsphinx_model_dir() {
+  if (const char* dir = std::getenv("MIEN_POCKETSPHINX_MODEL"); dir && *dir) return dir;
+  return "/usr/share/pocketsphinx/model/en-us";
+}
+
+PhoneRecognizer& PhoneRecognizer::instance() {
+  static PhoneRecognizer recognizer;
+  return recognizer;
+}
+
+PhoneRecognizer::~PhoneRecognizer() {
+  if (decoder_) ps_free(decoder_);
+}
+
+Status PhoneRecognizer::open() {
+  if (opened_) return open_error_.empty() ? Status() : Status(Error{open_error_});
+  opened_ = true;
+  const auto model = pocketsphinx_model_dir();
+  const auto hmm = model / "en-us", phone_lm = model / "en-us-phone.lm.bin";
+  const auto dictionary = default_data_dir() / "pocketsphinx-phones.dict";
+  for (const auto& needed : {hmm / "mdef", phone_lm, dictionary})
+    if (!std::filesystem::exists(needed)) {
+      open_error_ = "speech recognition needs PocketSphinx's US English model (Debian package pocketsphinx-en-us): " +
+                    needed.string() + " is missing";
+      return Error{open_error_};
+    }
+  err_set_logfp(nullptr);  // PocketSphinx logs every step to stderr otherwise
+  // Measured on espeak-ng's speech (bench/recognition_bench.cpp, docs/performance.md): beams
+  // this wide, or fast speech's path to its last phone is pruned away (the alignment is cheap
+  // at any width); context-independent phones for free recognition, which made it a hundred
+  // times faster than triphones; fillers (silence) only where the grammar puts them.
+  std::vector<std::string> args = {"-hmm",          hmm.string(),
+                                   "-allphone",     phone_lm.string(),
+                                   "-dict",         dictionary.string(),
+                                   "-beam",         "1e-300",
+                                   "-pbeam",        "1e-300",
+                                   "-wbeam",        "1e-280",
+                                   "-lw",           "2.0",
+                                   "-allphone_ci",  "yes",
+                                   "-fsgusefiller", "no"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  cmd_ln_t* config = cmd_ln_parse_r(nullptr, ps_args(), int32(argv.size()), argv.data(), FALSE);
+  if (config) decoder_ = ps_init(config);
+  if (config) cmd_ln_free_r(config);
+  if (!decoder_) {
+    open_error_ = "PocketSphinx could not load its model from " + model.string();
+    return Error{open_error_};
+  }
+  return {};
+}
+
+Status PhoneRecognizer::available() {
+  std::lock_guard lock(mutex_);
+  return open();
+}
+
+Result<std::vector<int16_t>> PhoneRecognizer::prepare(const SoundTrack& audio) const {
+  if (audio.sample_rate < 1) return Error{"the audio has no sample rate", ErrorCode::invalid_input};
+  auto at_16k = resample(audio, kRecognitionSampleRate);
+  if (!at_16k.ok()) return at_16k.error();
+  return std::move(at_16k.value().samples);
+}
+
+Status PhoneRecognizer::decode(const std::vector<int16_t>& samples, const RecognitionProgress& progress) {
+  if (ps_start_utt(decoder_) < 0) return Error{"PocketSphinx could not start an utterance"};
+  if (progress) progress(0.0);
+  // The whole utterance in one call: the features' mean is then the utterance's own (batch
+  // CMN). Fed in pieces, 5prealpha normalises with a running mean that starts from the model's
+  // default and carries over from the utterance before, and a first utterance that sounds
+  // unlike that default does not align at all.
+  const bool processed = ps_process_raw(decoder_, samples.data(), samples.size(), FALSE, TRUE) >= 0;
+  if (ps_end_utt(decoder_) < 0 || !processed) return Error{"PocketSphinx could not process the audio"};
+  if (progress) progress(1.0);
+  return {};
+}
+
+Result<RecognizedSpeech> PhoneRecognizer::recognize(const SoundTrack& audio, const RecognitionProgress& progress) {
+  std::lock_guard lock(mutex_);
+  if (Status s = open(); !s.ok()) return s.error();
+  const auto sets = PhoneSets::shared();
+  if (!sets) return Error{"the phone tables (phone-sets.json) did not load"};
+  auto samples = prepare(audio);
+  if (!samples.ok()) return samples.error();
+  if (ps_set_search(decoder_, kFreeSearch) < 0) return Error{"PocketSphinx has no phone search"};
+  if (Status s = decode(*samples, progress); !s.ok()) return s.error();
+  RecognizedSpeech out;
+  out.method = "recognised";
+  out.seconds = audio.seconds();
+  for (const Segment& s : segments(decoder_)) {
+    const auto ipa = is_filler(s.word) ? std::optional<std::string>("") : sets->arpabet_to_ipa(s.word);
+    push(out.phonemes, ipa.value_or(""), s.first * kFrameSeconds, (s.last + 1) * kFrameSeconds);
+  }
+  if (!out.phonemes.empty() && out.phonemes.back().end < out.seconds)
+    push(out.phonemes, "", out.phonemes.back().end, out.seconds);
+  absorb_short_pauses(out.phonemes);
+  return out;
+}
+
+// One alignment pass over `chain` (each phone with the transcript phoneme it came from). With
+// `skips`, any phone may be passed over at a cost, for speech that leaves sounds out; the
+// phones found are then matched to the chain in order.
+Result<std::optional<RecognizedSpeech>> PhoneRecognizer::align_pass(
+    const std::vector<int16_t>& samples, double seconds, const std::vector<std::pair<std::string, size_t>>& chain,
+    const std::vector<int>& pauses, const std::vector<std::string>& phonemes, bool skips) {
+  logmath_t* logmath = ps_get_logmath(decoder_);
+  fsg_model_t* grammar = fsg_model_init(kAlignSearch, logmath, 1.0f, int32(chain.size() + 1));
+  grammar->start_state = 0;
+  grammar->final_state = int32(chain.size());
+  for (size_t k = 0; k < chain.size(); ++k) {
+    fsg_model_trans_add(grammar, int32(k), int32(k + 1), 0, fsg_model_word_add(grammar, chain[k].first.c_str()));
+    if (skips) fsg_model_null_trans_add(grammar, int32(k), int32(k + 1), logmath_log(logmath, kSkipProbability));
+  }
+  // Silence only where a pause may be: let anywhere, the search pads fast speech with silence
+  // and squeezes its sounds to their shortest.
+  for (const int state : pauses) fsg_model_add_silence(grammar, "<sil>", state, kPauseProbability);
+  const bool set = ps_set_fsg(decoder_, kAlignSearch, grammar) >= 0 && ps_set_search(decoder_, kAlignSearch) >= 0;
+  fsg_model_free(grammar);
+  if (!set) return Error{"PocketSphinx could not take the transcript's grammar"};
+  const Status decoded = decode(samples, {});
+  int32 score = 0;
+  const char* hypothesis = decoded.ok() ? ps_get_hyp(decoder_, &score) : nullptr;
+  const std::vector<Segment> found = hypothesis ? segments(decoder_) : std::vector<Segment>{};
+  ps_set_search(decoder_, kFreeSearch);
+  if (!decoded.ok()) return decoded.error();
+  if (!hypothesis) return std::optional<RecognizedSpeech>();
+  // Which chain position each phone found stands for: in order, passing over skipped ones.
+  std::vector<size_t> position;
+  size_t next = 0;
+  for (const Segment& s : found) {
+    if (is_filler(s.word)) continue;
+    while (next < chain.size() && chain[next].first != s.word) {
+      if (!skips) return std::optional<RecognizedSpeech>();
+      ++next;
+    }
+    if (next == chain.size()) return std::optional<RecognizedSpeech>();
+    position.push_back(next++);
+  }
+  if (!skips && position.size() != chain.size()) return std::optional<RecognizedSpeech>();
+  // Passing over a few sounds is speech; passing over most is another text.
+  if (double(position.size()) < kLeastPlaced * double(chain.size())) return std::optional<RecognizedSpeech>();
+  RecognizedSpeech out;
+  out.method = "aligned";
+  out.seconds = seconds;
+  size_t k = 0;
+  size_t previous_owner = SIZE_MAX;
+  for (const Segment& s : found) {
+    const double start = s.first * kFrameSeconds, end = (s.last + 1) * kFrameSeconds;
+    if (is_filler(s.word)) {
+      push(out.phonemes, "", start, end);
+      previous_owner = SIZE_MAX;
+      continue;
+    }
+    const size_t owner = chain[position[k++]].second;
+    // A phoneme that became several phones is one phoneme again, over all of them.
+    if (owner == previous_owner && !out.phonemes.empty())
+      out.phonemes.back().end = end;
+    else
+      push(out.phonemes, phonemes[owner], start, end);
+    previous_owner = owner;
+  }
+  if (!out.phonemes.empty() && out.phonemes.back().end < seconds)
+    push(out.phonemes, "", out.phonemes.back().end, seconds);
+  absorb_short_pauses(out.phonemes);
+  return std::optional<RecognizedSpeech>(std::move(out));
+}
+
+Result<RecognizedSpeech> PhoneRecognizer::align(const SoundTrack& audio, const std::vector<std::string>& phonemes,
+                                                const RecognitionProgress& progress) {
+  const auto sets = PhoneSets::shared();
+  const auto table = PhonemeVisemeTable::load(default_phoneme_table_path());
+  if (!sets || !table.ok()) return Error{"the phone tables (phone-sets.json, phoneme-visemes.json) did not load"};
+  // The chain: each transcript phoneme as its nearest English phones, remembering whose they are,
+  // and the states where a pause may fall (before the first, after the last, and where the
+  // transcript has one).
+  std::vector<std::pair<std::string, size_t>> chain;
+  std::vector<int> pauses = {0};
+  for (size_t i = 0; i < phonemes.size(); ++i) {
+    if (phonemes[i].empty()) {
+      if (pauses.back() != int(chain.size())) pauses.push_back(int(chain.size()));
+      continue;
+    }
+    for (const std::string& phone : sets->ipa_to_arpabet(phonemes[i], *table)) chain.emplace_back(phone, i);
+  }
+  if (pauses.back() != int(chain.size())) pauses.push_back(int(chain.size()));
+  std::string note = "the transcript has no phonemes to align";
+  if (!chain.empty()) {
+    std::unique_lock lock(mutex_);
+    if (Status s = open(); !s.ok()) return s.error();
+    auto samples = prepare(audio);
+    if (!samples.ok()) return samples.error();
+    if (progress) progress(0.0);
+    // Strictly first; then letting phones be passed over, for speech that drops some.
+    for (const bool skips : {false, true}) {
+      auto pass = align_pass(*samples, audio.seconds(), chain, pauses, phonemes, skips);
+      if (!pass.ok()) return pass.error();
+      if (*pass) {
+        if (progress) progress(1.0);
+        return std::move(**pass);
+      }
+      if (progress) progress(0.4);
+    }
+    note = "the audio did not fit the transcript's " + std::to_string(phonemes.size()) + " phonemes";
+  }
+  auto free = recognize(audio, progress);
+  if (free.ok()) free.value().note = note;
+  return free;
+}
+
+}  // namespace mien
