@@ -1,11 +1,14 @@
 // mien sample, mien export, mien plot: the animation file's in-betweens as numbers, as
 // pictures, and as curves.
 #include <unistd.h>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -20,9 +23,13 @@
 #include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 #include "mien/lipsync.hpp"
+#include "mien/phone_sets.hpp"
+#include "mien/recognizer.hpp"
 #include "mien/render.hpp"
 #include "mien/speech.hpp"
+#include "mien/timing_import.hpp"
 #include "mien/webm_writer.hpp"
+#include "sessions/session_service.hpp"
 
 namespace mien::cli {
 namespace {
@@ -33,6 +40,8 @@ constexpr long kMaxExportFrames = 288000;
 struct Loaded {
   LoadedModel model;
   Animation animation;
+  std::filesystem::path directory;  // where the animation file is: its clips' audio_file are relative to it
+  std::map<std::string, std::shared_ptr<const SoundTrack>> recordings;  // by SHA-256, already decoded
 };
 
 Result<Loaded> load_with_animation(const std::string& file) {
@@ -40,7 +49,44 @@ Result<Loaded> load_with_animation(const std::string& file) {
   if (!loaded.ok()) return loaded.error();
   auto animation = load_animation(file, *loaded->model);
   if (!animation.ok()) return animation.error();
-  return Loaded{std::move(loaded).value(), std::move(animation).value()};
+  return Loaded{std::move(loaded).value(), std::move(animation).value(), std::filesystem::path(file).parent_path(), {}};
+}
+
+Result<std::vector<uint8_t>> read_bytes(const std::filesystem::path& file, size_t max_bytes) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return Error{"cannot read " + file.string() + ": " + std::strerror(errno)};
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() > max_bytes)
+    return Error{file.string() + " is " + std::to_string(bytes.size()) + " bytes, more than the " +
+                 std::to_string(max_bytes) + " allowed"};
+  return bytes;
+}
+
+// A recording as a speech clip may have it: decoded, within the bounds.
+Result<SoundTrack> read_recording(const std::filesystem::path& file) {
+  auto bytes = read_bytes(file, kMaxRecordingBytes);
+  if (!bytes.ok()) return bytes.error();
+  auto sound = decode_audio(*bytes);
+  if (!sound.ok()) return Error{file.string() + " is not a sound file we can read: " + sound.error().message};
+  if (sound->seconds() > kMaxRecordingSeconds)
+    return Error{file.string() + " lasts " + format_number(std::round(sound->seconds())) + " s, more than the " +
+                 format_number(kMaxRecordingSeconds) + " s a clip may"};
+  return std::move(sound).value();
+}
+
+// The recorded clips' sound: decoded already, or from their audio_file.
+RecordedSound recorded_sound(const Loaded& loaded) {
+  return [&loaded](const SpeechClip& clip) -> Result<std::shared_ptr<const SoundTrack>> {
+    if (const auto found = loaded.recordings.find(clip.audio); found != loaded.recordings.end()) return found->second;
+    if (clip.audio_file.empty())
+      return Error{"clip " + clip.id + ": its sound is not here (the clip has no audio_file)"};
+    const std::filesystem::path file = std::filesystem::path(clip.audio_file).is_absolute()
+                                           ? std::filesystem::path(clip.audio_file)
+                                           : loaded.directory / clip.audio_file;
+    auto sound = read_recording(file);
+    if (!sound.ok()) return Error{"clip " + clip.id + ": " + sound.error().message};
+    return std::make_shared<const SoundTrack>(std::move(sound).value());
+  };
 }
 
 // ---- sample ---------------------------------------------------------------------------------
@@ -89,7 +135,8 @@ bool is_webm(const std::string& path) {
 }
 
 // The sound a WebM of `animation` gets: --audio's file, else the speech clips' audio, else none.
-Result<std::optional<SoundTrack>> export_sound(const Animation& animation, const ExportOptions& o) {
+Result<std::optional<SoundTrack>> export_sound(const Loaded& loaded, const ExportOptions& o) {
+  const Animation& animation = loaded.animation;
   if (!o.audio.empty()) {
     std::ifstream in(o.audio, std::ios::binary);
     if (!in) return Error{"--audio: cannot read " + o.audio + ": " + std::strerror(errno)};
@@ -100,7 +147,7 @@ Result<std::optional<SoundTrack>> export_sound(const Animation& animation, const
     return std::optional<SoundTrack>(std::move(decoded).value());
   }
   if (animation.speech.empty()) return std::optional<SoundTrack>();
-  auto sound = animation_sound(animation);
+  auto sound = animation_sound(animation, synthesize_shared, recorded_sound(loaded));
   if (!sound.ok()) return sound.error();
   return std::optional<SoundTrack>(std::move(sound).value());
 }
@@ -204,7 +251,7 @@ int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
       return fail("export: --" + issues.front().first + ": " + issues.front().second, kExitUsage);
   std::optional<SoundTrack> sound;
   if (webm) {
-    auto found = export_sound(animation, o);
+    auto found = export_sound(*loaded, o);
     if (!found.ok()) return fail("export: " + found.error().message, kExitUsage);
     sound = std::move(found).value();
     // The video starts at --from: its sound does too.
@@ -467,11 +514,18 @@ int run_plot(const PlotOptions& o) {
 struct SpeakOptions {
   FrameOptions frame;
   std::string text, voice = kDefaultVoice, out;
+  std::string audio, transcript, cues;  // lip sync from a recording or a timing file
   double rate = kDefaultSpeechRate, pitch = kDefaultSpeechPitch, start = 0.0, fps = kDefaultFps;
   bool ssml = false;
 };
 
+int speak_from_recording(const SpeakOptions& o);
+
 int run_speak(const SpeakOptions& o) {
+  if (!o.audio.empty() || !o.cues.empty()) return speak_from_recording(o);
+  if (!o.transcript.empty()) return fail("speak: --transcript goes with --audio", kExitUsage);
+  if (o.text.empty())
+    return fail("speak: say something: the text, or --audio voice.wav (with --transcript) or --cues FILE", kExitUsage);
   if (o.out.empty())
     return fail("speak: --out is required (hello.json, hello.wav, hello.webm or hello.gif)", kExitUsage);
   const std::string extension = std::filesystem::path(o.out).extension().string();
@@ -524,6 +578,127 @@ int run_speak(const SpeakOptions& o) {
   return export_animation(spoken, e);
 }
 
+// espeak-ng's phonemes of `text` in `voice`, "" at its pauses: what a recording is aligned to.
+Result<std::vector<std::string>> transcript_phonemes(const std::string& text, const std::string& voice) {
+  SpeechInput input;
+  input.text = text;
+  input.voice = voice;
+  auto synthesis = SpeechEngine::instance().synthesize(input);
+  if (!synthesis.ok()) return synthesis.error();
+  std::vector<std::string> out;
+  for (const TimedPhoneme& p : synthesis->phonemes)
+    if (p.symbol.empty() || p.symbol.front() != '(') out.push_back(p.symbol);  // "(en)": a language switch
+  return out;
+}
+
+// A word's phonemes in `voice`, for timing files of words.
+WordPhonemiser word_phonemiser(const std::string& voice) {
+  return [voice](const std::string& word) -> Result<std::vector<TimedPhoneme>> {
+    SpeechInput input;
+    input.text = word;
+    input.voice = voice;
+    auto synthesis = SpeechEngine::instance().synthesize(input);
+    if (!synthesis.ok()) return synthesis.error();
+    return synthesis->phonemes;
+  };
+}
+
+// `speak --audio FILE [--transcript TEXT]` and `speak --cues FILE [--audio FILE]`: a clip from a
+// recording (recognised, or aligned to its transcript) or from another tool's timings.
+int speak_from_recording(const SpeakOptions& o) {
+  if (!o.text.empty())
+    return fail("speak: give the text to say, or --audio/--cues, not both (a recording's words go in --transcript)",
+                kExitUsage);
+  if (!o.transcript.empty() && o.audio.empty()) return fail("speak: --transcript goes with --audio", kExitUsage);
+  if (!o.transcript.empty() && !o.cues.empty())
+    return fail("speak: --transcript is for recognising --audio; a --cues file has its own timing", kExitUsage);
+  if (o.out.empty()) return fail("speak: --out is required (anim.json, anim.wav, anim.webm or anim.gif)", kExitUsage);
+  const std::string extension = std::filesystem::path(o.out).extension().string();
+  if (extension != ".json" && extension != ".wav" && extension != ".gif" && extension != ".webm")
+    return fail("speak: --out must end in .json, .wav, .webm or .gif, got '" + o.out + "'", kExitUsage);
+  if (!(o.fps >= kMinFps && o.fps <= kMaxFps))
+    return fail("speak: --fps: value " + format_number(o.fps) + " is outside its range 1..120", kExitUsage);
+  if (!(o.start >= 0 && o.start <= kMaxFrame)) return fail("speak: --start: must be a frame from 0", kExitUsage);
+  use_speech_worker();
+  if (const InputIssues issues = speech_input_issues(SpeechInput{"-", o.voice}); !issues.empty())
+    return fail("speak: --voice: " + issues.front().message, kExitUsage);
+
+  SpeechClip clip;
+  clip.id = "clip-1";
+  clip.start_frame = o.start;
+  clip.input.voice = o.voice;
+  clip.input.text = o.transcript;
+  std::shared_ptr<const SoundTrack> sound;
+  if (!o.audio.empty()) {
+    auto bytes = read_bytes(o.audio, kMaxRecordingBytes);
+    if (!bytes.ok()) return fail("speak: --audio: " + bytes.error().message, kExitUsage);
+    auto decoded = read_recording(o.audio);
+    if (!decoded.ok()) return fail("speak: --audio: " + decoded.error().message, kExitUsage);
+    sound = std::make_shared<const SoundTrack>(std::move(decoded).value());
+    clip.audio = sessions::sha256_hex(std::string(bytes->begin(), bytes->end()));
+    std::error_code ec;
+    const auto out_dir = std::filesystem::absolute(o.out).parent_path();
+    const auto relative = std::filesystem::relative(std::filesystem::absolute(o.audio), out_dir, ec);
+    clip.audio_file = ec || relative.empty() ? std::filesystem::absolute(o.audio).string() : relative.string();
+  }
+  if (!o.cues.empty()) {
+    auto bytes = read_bytes(o.cues, kMaxTimingFileBytes);
+    if (!bytes.ok()) return fail("speak: --cues: " + bytes.error().message, kExitUsage);
+    const auto sets = PhoneSets::shared();
+    if (!sets) return fail("speak: the phone tables (phone-sets.json) did not load");
+    InputIssues issues;
+    auto timings = import_timings(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), *sets,
+                                  word_phonemiser(o.voice), issues);
+    if (!timings.ok()) {
+      std::string message = "speak: --cues " + o.cues + ": " + timings.error().message;
+      return fail(message, kExitUsage);
+    }
+    clip.source = ClipSource::timings;
+    clip.method = timings->format;
+    clip.phonemes = timings->phonemes;
+    clip.duration = std::max(timings->duration, sound ? sound->seconds() : 0.0);
+    if (clip.input.text.empty()) clip.input.text = timings->text;
+  } else {
+    clip.source = ClipSource::audio;
+    Result<RecognizedSpeech> recognised = Error{""};
+    if (!o.transcript.empty()) {
+      auto phonemes = transcript_phonemes(o.transcript, o.voice);
+      if (!phonemes.ok()) return fail("speak: --transcript: " + phonemes.error().message, kExitUsage);
+      recognised = PhoneRecognizer::instance().align(*sound, *phonemes);
+    } else {
+      recognised = PhoneRecognizer::instance().recognize(*sound);
+    }
+    if (!recognised.ok()) return fail("speak: " + recognised.error().message);
+    if (!recognised->note.empty()) std::fprintf(stderr, "speak: %s: recognised without it\n", recognised->note.c_str());
+    clip.method = recognised->method;
+    clip.phonemes = recognised->phonemes;
+    clip.duration = sound->seconds();
+  }
+
+  auto loaded = load_default_model();
+  if (!loaded.ok()) return fail(loaded.error().message);
+  Loaded spoken{std::move(loaded).value(), Animation{}, std::filesystem::path(o.out).parent_path(), {}};
+  if (sound) spoken.recordings[clip.audio] = sound;
+  spoken.animation.fps = o.fps;
+  spoken.animation.speech.push_back(std::move(clip));
+  if (extension == ".json") {
+    if (Status s = save_animation(spoken.animation, o.out); !s.ok()) return fail("speak: " + s.error().message);
+    return 0;
+  }
+  if (extension == ".wav") {
+    auto track = animation_sound(spoken.animation, synthesize_shared, recorded_sound(spoken));
+    if (!track.ok()) return fail("speak: " + track.error().message);
+    auto wav = encode_wav(*track);
+    if (!wav.ok()) return fail("speak: " + wav.error().message);
+    if (Status s = write_file(o.out, *wav); !s.ok()) return fail("speak: " + s.error().message);
+    return 0;
+  }
+  ExportOptions e;
+  e.frame = o.frame;
+  e.out = o.out;
+  return export_animation(spoken, e);
+}
+
 }  // namespace
 
 // espeak-ng runs in a worker process, so text it crashes on is an error message, not a crash.
@@ -538,7 +713,17 @@ void use_speech_worker() {
 Command add_speak_command(CLI::App& app) {
   auto o = std::make_shared<SpeakOptions>();
   CLI::App* c = app.add_subcommand("speak", "Make the face say something: an animation, its audio, a video or frames");
-  c->add_option("text", o->text, "What to say (SSML with --ssml)")->required();
+  c->add_option("text", o->text, "What to say (SSML with --ssml); or give --audio or --cues");
+  c->add_option("--audio", o->audio,
+                "Lip sync from a recording (WAV, FLAC, Ogg, MP3…): its phones recognised, or aligned to --transcript")
+      ->group("From a recording");
+  c->add_option("--transcript", o->transcript, "What the recording says, in --voice's language")
+      ->group("From a recording");
+  c->add_option(
+       "--cues", o->cues,
+       "A timing file from another tool: Rhubarb TSV/JSON, Azure visemes, viseme or phoneme timelines, word or "
+       "character timestamps (docs/speech.md)")
+      ->group("From a recording");
   c->add_option("--voice", o->voice, "An espeak-ng voice or language, e.g. en-us, de, fr (`mien voices` lists them)")
       ->capture_default_str();
   c->add_option("--rate", o->rate, "Words per minute (80..450)")->capture_default_str();

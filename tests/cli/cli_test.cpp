@@ -431,3 +431,76 @@ TEST_F(Cli, WebmExportRejectsBadInputAndLeavesNoFile) {
 
 }  // namespace
 }  // namespace mien
+
+namespace mien {
+namespace {
+
+// ---- lip sync from recordings and timing files ------------------------------------------------
+
+TEST_F(Cli, SpeakFromARecordingWithAndWithoutItsTranscript) {
+  const std::string text = "Please call Stella and ask her to bring these things with her from the store.";
+  const auto wav = dir / "voice.wav";
+  ASSERT_EQ(mien("speak \"" + text + "\" --out " + wav.string()).exit_code, 0);
+  for (const bool with_transcript : {true, false}) {
+    const auto out = dir / (with_transcript ? "aligned.json" : "free.json");
+    const ProcessResult run =
+        mien("speak --audio " + wav.string() + (with_transcript ? " --transcript \"" + text + "\"" : std::string()) +
+             " --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    auto animation = load_animation(out, *test::default_model());
+    ASSERT_TRUE(animation.ok()) << animation.error().message;
+    ASSERT_EQ(animation->speech.size(), 1u);
+    const SpeechClip& clip = animation->speech[0];
+    EXPECT_EQ(clip.source, ClipSource::audio);
+    EXPECT_EQ(clip.method, with_transcript ? "aligned" : "recognised");
+    EXPECT_EQ(clip.audio.size(), 64u) << "the sound's SHA-256";
+    EXPECT_EQ(clip.audio_file, "voice.wav");
+    EXPECT_GT(clip.phonemes.size(), 20u);
+    EXPECT_NEAR(clip.duration, 3.7, 0.3);
+    // The animation plays the recording: its video has the sound, read from audio_file.
+    const auto webm = dir / (with_transcript ? "aligned.webm" : "free.webm");
+    ASSERT_EQ(mien("export " + out.string() + " --width 64 --height 64 --out " + webm.string()).exit_code, 0);
+    const test::Probe probe = test::probe_media(webm);
+    ASSERT_TRUE(probe.stream("audio"));
+    int peak = 0;
+    for (int16_t v : test::decode_sound(webm)) peak = std::max(peak, std::abs(int(v)));
+    EXPECT_GT(peak, 3000);
+  }
+}
+
+TEST_F(Cli, SpeakFromTimingFilesOfEachFormat) {
+  const auto data = test::source_dir() / "tests/data/timings";
+  for (const char* file : {"rhubarb.tsv", "rhubarb.json", "azure.json", "visemes.json", "phonemes-arpabet.json",
+                           "phonemes-ipa.json", "gentle.json", "words.json", "elevenlabs.json"}) {
+    const auto out = dir / "cues.json";
+    const ProcessResult run = mien("speak --cues " + (data / file).string() + " --out " + out.string());
+    ASSERT_EQ(run.exit_code, 0) << file << ": " << run.output;
+    auto animation = load_animation(out, *test::default_model());
+    ASSERT_TRUE(animation.ok()) << file;
+    EXPECT_EQ(animation->speech[0].source, ClipSource::timings) << file;
+    EXPECT_FALSE(animation->speech[0].method.empty()) << file;
+    EXPECT_GT(animation->speech[0].phonemes.size(), 2u) << file;
+  }
+  struct Case {
+    std::string arguments, message;
+  };
+  const auto out = (dir / "x.json").string();
+  const Case cases[] = {
+      {"speak --cues " + (data / "bad-rhubarb.tsv").string() + " --out " + out, "/line/2: shape 'Q'"},
+      {"speak --cues " + (data / "bad-azure.json").string() + " --out " + out, "/1/visemeId"},
+      {"speak --cues /nonexistent.json --out " + out, "--cues: cannot read /nonexistent.json"},
+      {"speak --audio " + (data / "rhubarb.tsv").string() + " --out " + out, "is not a sound file we can read"},
+      {"speak hello --audio " + (data / "rhubarb.tsv").string() + " --out " + out, "not both"},
+      {"speak --transcript hello --out " + out, "--transcript goes with --audio"},
+      {"speak --out " + out, "say something"},
+  };
+  for (const Case& c : cases) {
+    const ProcessResult run = mien(c.arguments);
+    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
+    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
+}
+
+}  // namespace
+}  // namespace mien

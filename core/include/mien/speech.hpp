@@ -28,6 +28,10 @@ inline constexpr size_t kMaxVoiceNameLength = 64;
 inline constexpr size_t kMaxSpeechClips = 100;  // per animation
 inline constexpr const char* kDefaultVoice = "en-us";
 inline constexpr int kSpeechSampleRate = 22050;  // espeak-ng's output: 16-bit mono
+// A recording a clip is made from (lip sync from audio): its file, and how long it may last.
+// libsndfile's own bounds hold too: 1 to 16 channels (mixed down), 1 000 to 384 000 Hz.
+inline constexpr size_t kMaxRecordingBytes = 64u << 20;
+inline constexpr double kMaxRecordingSeconds = 600.0;
 
 struct SpeechInput {
   std::string text;
@@ -60,9 +64,12 @@ std::string_view clip_source_name(ClipSource source);
 struct SpeechClip {
   std::string id;
   ClipSource source = ClipSource::text;
-  SpeechInput input;         // text: what was said; audio, timings: the transcript (may be empty) and its voice
-  std::string audio;         // audio, timings: the sound's SHA-256 in hex ("" for a timing file without sound)
-  std::string method;        // audio: "aligned" or "recognised"; timings: the file's format
+  SpeechInput input;   // text: what was said; audio, timings: the transcript (may be empty) and its voice
+  std::string audio;   // audio, timings: the sound's SHA-256 in hex ("" for a timing file without sound)
+  std::string method;  // audio: "aligned" or "recognised"; timings: the file's format
+  // Where the command line found the sound, relative to the animation file (the server keeps
+  // sounds by their hash and ignores this).
+  std::string audio_file;
   double start_frame = 0.0;  // where the utterance's time 0 sits in the animation
   double duration = 0.0;     // seconds: the end of the audio
   std::vector<TimedPhoneme> phonemes;

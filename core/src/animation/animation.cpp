@@ -86,8 +86,8 @@ class AnimationReader {
 
   std::optional<SpeechClip> speech_clip(const JsonReader& value) const {
     if (!value.object("{id, text, voice, rate, pitch, ssml?, start, duration, phonemes}")) return std::nullopt;
-    value.only({"id", "source", "audio", "method", "text", "voice", "rate", "pitch", "ssml", "start", "duration",
-                "phonemes", "visemes", "end"});
+    value.only({"id", "source", "audio", "audio_file", "method", "text", "voice", "rate", "pitch", "ssml", "start",
+                "duration", "phonemes", "visemes", "end"});
     SpeechClip clip;
     bool ok = true;
     if (value.has("source")) {
@@ -114,6 +114,8 @@ class AnimationReader {
       }
     if (value.has("method"))
       if (const auto method = value["method"].string(kMaxNameLength)) clip.method = *method;
+    if (value.has("audio_file"))
+      if (const auto file = value["audio_file"].string(4096)) clip.audio_file = *file;
     auto text = [&](const char* name, size_t max, std::string& into) {
       if (const auto v = value.required_string(name, max))
         into = *v;
@@ -297,6 +299,7 @@ json speech_clip_to_json(const SpeechClip& clip) {
     out["source"] = clip_source_name(clip.source);
     out["audio"] = clip.audio;
     out["method"] = clip.method;
+    if (!clip.audio_file.empty()) out["audio_file"] = clip.audio_file;
   }
   return out;
 }
