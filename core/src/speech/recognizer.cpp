@@ -18,7 +18,15 @@ namespace {
 
 constexpr const char* kFreeSearch = "_default";  // the -allphone search ps_init sets up
 constexpr const char* kAlignSearch = "mien_align";
-constexpr double kFrameSeconds = 0.01;     // PocketSphinx's 100 frames a second
+constexpr double kFrameSeconds = 0.01;  // PocketSphinx's 100 frames a second
+// Frame k is the 25.6 ms window from 10·k ms: the boundary between two frames is best placed
+// between their windows' centres, 7.8 ms after the frame's start (+10 ms measured best, +8 ms
+// close to it: bench/recognition_bench.cpp).
+constexpr double kFrameCentre = 0.0128 - kFrameSeconds / 2;
+
+double frame_time(int frame) {
+  return frame <= 0 ? 0.0 : frame * kFrameSeconds + kFrameCentre;
+}
 constexpr double kSkipProbability = 1e-4;  // the cost of passing over a transcript phone
 constexpr float kPauseProbability = 0.1f;
 constexpr double kLeastPlaced =
@@ -188,7 +196,7 @@ Result<RecognizedSpeech> PhoneRecognizer::recognize(const SoundTrack& audio, con
   out.seconds = audio.seconds();
   for (const Segment& s : segments(decoder_)) {
     const auto ipa = is_filler(s.word) ? std::optional<std::string>("") : sets->arpabet_to_ipa(s.word);
-    push(out.phonemes, ipa.value_or(""), s.first * kFrameSeconds, (s.last + 1) * kFrameSeconds);
+    push(out.phonemes, ipa.value_or(""), frame_time(s.first), std::min(out.seconds, frame_time(s.last + 1)));
   }
   if (!out.phonemes.empty() && out.phonemes.back().end < out.seconds)
     push(out.phonemes, "", out.phonemes.back().end, out.seconds);
@@ -244,7 +252,7 @@ Result<std::optional<RecognizedSpeech>> PhoneRecognizer::align_pass(
   size_t k = 0;
   size_t previous_owner = SIZE_MAX;
   for (const Segment& s : found) {
-    const double start = s.first * kFrameSeconds, end = (s.last + 1) * kFrameSeconds;
+    const double start = frame_time(s.first), end = std::min(seconds, frame_time(s.last + 1));
     if (is_filler(s.word)) {
       push(out.phonemes, "", start, end);
       previous_owner = SIZE_MAX;
