@@ -135,14 +135,16 @@ Status PhoneRecognizer::open() {
   // Measured on espeak-ng's speech (bench/recognition_bench.cpp, docs/performance.md): beams
   // this wide, or fast speech's path to its last phone is pruned away (the alignment is cheap
   // at any width); context-independent phones for free recognition, which made it a hundred
-  // times faster than triphones; fillers (silence) only where the grammar puts them.
+  // times faster than triphones; a light phone language model (-lw 0.2, -wip 5: 36% → 42% of
+  // frames right); fillers (silence) only where the grammar puts them.
   std::vector<std::string> args = {"-hmm",          hmm.string(),
                                    "-allphone",     phone_lm.string(),
                                    "-dict",         dictionary.string(),
                                    "-beam",         "1e-300",
                                    "-pbeam",        "1e-300",
                                    "-wbeam",        "1e-280",
-                                   "-lw",           "2.0",
+                                   "-lw",           "0.2",
+                                   "-wip",          "5",
                                    "-allphone_ci",  "yes",
                                    "-fsgusefiller", "no"};
   std::vector<char*> argv;
