@@ -50,8 +50,8 @@ const Talk& talk() {
                              {150, "", {{"yangle", 12}, {"eyebrows", 0.6}}},
                              {299, "", {{"yangle", 0}, {"eyebrows", 0}}}};
     const Scene scene = default_scene(*model);
-    t.clip.emplace(*AnimationClip::compile(t.animation, *model, default_parameters(*model),
-                                           scene.light, LipSync::shared(*model).get()));
+    t.clip.emplace(*AnimationClip::compile(t.animation, *model, default_parameters(*model), scene.light,
+                                           LipSync::shared(*model).get()));
     t.sound = *animation_sound(t.animation);
     return t;
   }();
@@ -96,7 +96,8 @@ const std::vector<Image>& rendered() {
     auto renderer = Renderer::create(model);
     const Scene scene = default_scene(*model);
     std::vector<Image> out;
-    for (int f = 0; f < kFrames; ++f) out.push_back(*(*renderer)->render_parameters(talk().clip->sample(f).parameters, scene, kSize, kSize));
+    for (int f = 0; f < kFrames; ++f)
+      out.push_back(*(*renderer)->render_parameters(talk().clip->sample(f).parameters, scene, kSize, kSize));
     return out;
   }();
   return frames;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <initializer_list>
 #include <optional>
 #include <string>
@@ -44,6 +45,9 @@ Error issues_error(const InputIssues& issues, size_t first = 0);
 // line, column and byte), a member name given twice (at that member's pointer), or nesting
 // deeper than kMaxJsonDepth.
 std::optional<nlohmann::json> parse_json(std::string_view text, InputIssues& issues);
+
+// A JSON file of the project's own data (core/data/): the error names the file and the reason.
+Result<nlohmann::json> read_json_file(const std::filesystem::path& file);
 
 // A view of one value of a parsed document and where it is. Reads check type and range; a
 // failed read records an issue and returns nullopt (or false), so callers read on and every

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <set>
 
 #include "mien/parameters.hpp"
@@ -284,6 +285,16 @@ std::optional<std::string> JsonReader::required_string(std::string_view name, si
     return std::nullopt;
   }
   return (*this)[name].string(max_length);
+}
+
+Result<nlohmann::json> read_json_file(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) return Error{file.string() + ": cannot open the file"};
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    return Error{file.string() + ": " + e.what()};
+  }
 }
 
 }  // namespace mien

@@ -15,16 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-Result<json> read_json_file(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) return Error{file.string() + ": cannot open the file"};
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    return Error{file.string() + ": " + e.what()};
-  }
-}
-
 // Splits UTF-8 text into code points (each as its bytes).
 std::vector<std::string> code_points(std::string_view text) {
   std::vector<std::string> out;

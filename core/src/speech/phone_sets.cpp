@@ -26,16 +26,6 @@ size_t code_point_length(std::string_view text, size_t i) {
   return std::min(n, text.size() - i);
 }
 
-Result<nlohmann::json> read_json_file(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) return Error{file.string() + ": cannot open the file"};
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    return Error{file.string() + ": " + e.what()};
-  }
-}
-
 }  // namespace
 
 Result<PhoneSets> PhoneSets::load(const std::filesystem::path& file) {
