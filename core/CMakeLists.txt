@@ -24,6 +24,7 @@ add_library(mien_core
   src/speech/phone_sets.cpp
   src/speech/recognizer.cpp
   src/speech/timing_import.cpp
+  src/speech/recorded_speech.cpp
   src/audio/wav.cpp
   src/video/webm_writer.cpp
 )

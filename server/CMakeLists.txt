@@ -22,6 +22,7 @@ add_library(mien_server STATIC
   sessions/session_store.cpp
   sessions/session_service.cpp
   sessions/export_jobs.cpp
+  sessions/job_queue.cpp
   render/render_pool.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

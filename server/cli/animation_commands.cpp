@@ -25,6 +25,7 @@
 #include "mien/lipsync.hpp"
 #include "mien/phone_sets.hpp"
 #include "mien/recognizer.hpp"
+#include "mien/recorded_speech.hpp"
 #include "mien/render.hpp"
 #include "mien/speech.hpp"
 #include "mien/timing_import.hpp"
@@ -66,11 +67,8 @@ Result<std::vector<uint8_t>> read_bytes(const std::filesystem::path& file, size_
 Result<SoundTrack> read_recording(const std::filesystem::path& file) {
   auto bytes = read_bytes(file, kMaxRecordingBytes);
   if (!bytes.ok()) return bytes.error();
-  auto sound = decode_audio(*bytes);
-  if (!sound.ok()) return Error{file.string() + " is not a sound file we can read: " + sound.error().message};
-  if (sound->seconds() > kMaxRecordingSeconds)
-    return Error{file.string() + " lasts " + format_number(std::round(sound->seconds())) + " s, more than the " +
-                 format_number(kMaxRecordingSeconds) + " s a clip may"};
+  auto sound = decode_recording(*bytes);
+  if (!sound.ok()) return Error{file.string() + ": " + sound.error().message};
   return std::move(sound).value();
 }
 
@@ -578,31 +576,6 @@ int run_speak(const SpeakOptions& o) {
   return export_animation(spoken, e);
 }
 
-// espeak-ng's phonemes of `text` in `voice`, "" at its pauses: what a recording is aligned to.
-Result<std::vector<std::string>> transcript_phonemes(const std::string& text, const std::string& voice) {
-  SpeechInput input;
-  input.text = text;
-  input.voice = voice;
-  auto synthesis = SpeechEngine::instance().synthesize(input);
-  if (!synthesis.ok()) return synthesis.error();
-  std::vector<std::string> out;
-  for (const TimedPhoneme& p : synthesis->phonemes)
-    if (p.symbol.empty() || p.symbol.front() != '(') out.push_back(p.symbol);  // "(en)": a language switch
-  return out;
-}
-
-// A word's phonemes in `voice`, for timing files of words.
-WordPhonemiser word_phonemiser(const std::string& voice) {
-  return [voice](const std::string& word) -> Result<std::vector<TimedPhoneme>> {
-    SpeechInput input;
-    input.text = word;
-    input.voice = voice;
-    auto synthesis = SpeechEngine::instance().synthesize(input);
-    if (!synthesis.ok()) return synthesis.error();
-    return synthesis->phonemes;
-  };
-}
-
 // `speak --audio FILE [--transcript TEXT]` and `speak --cues FILE [--audio FILE]`: a clip from a
 // recording (recognised, or aligned to its transcript) or from another tool's timings.
 int speak_from_recording(const SpeakOptions& o) {
@@ -644,35 +617,20 @@ int speak_from_recording(const SpeakOptions& o) {
   if (!o.cues.empty()) {
     auto bytes = read_bytes(o.cues, kMaxTimingFileBytes);
     if (!bytes.ok()) return fail("speak: --cues: " + bytes.error().message, kExitUsage);
-    const auto sets = PhoneSets::shared();
-    if (!sets) return fail("speak: the phone tables (phone-sets.json) did not load");
     InputIssues issues;
-    auto timings = import_timings(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), *sets,
-                                  word_phonemiser(o.voice), issues);
-    if (!timings.ok()) {
-      std::string message = "speak: --cues " + o.cues + ": " + timings.error().message;
-      return fail(message, kExitUsage);
-    }
-    clip.source = ClipSource::timings;
-    clip.method = timings->format;
-    clip.phonemes = timings->phonemes;
-    clip.duration = std::max(timings->duration, sound ? sound->seconds() : 0.0);
-    if (clip.input.text.empty()) clip.input.text = timings->text;
+    auto imported = clip_from_timings(std::move(clip),
+                                      std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()),
+                                      sound.get(), word_phonemiser(o.voice), issues);
+    if (!imported.ok()) return fail("speak: --cues " + o.cues + ": " + imported.error().message, kExitUsage);
+    clip = std::move(imported).value();
   } else {
-    clip.source = ClipSource::audio;
-    Result<RecognizedSpeech> recognised = Error{""};
-    if (!o.transcript.empty()) {
-      auto phonemes = transcript_phonemes(o.transcript, o.voice);
-      if (!phonemes.ok()) return fail("speak: --transcript: " + phonemes.error().message, kExitUsage);
-      recognised = PhoneRecognizer::instance().align(*sound, *phonemes);
-    } else {
-      recognised = PhoneRecognizer::instance().recognize(*sound);
-    }
-    if (!recognised.ok()) return fail("speak: " + recognised.error().message);
-    if (!recognised->note.empty()) std::fprintf(stderr, "speak: %s: recognised without it\n", recognised->note.c_str());
-    clip.method = recognised->method;
-    clip.phonemes = recognised->phonemes;
-    clip.duration = sound->seconds();
+    std::string note;
+    auto recognised = clip_from_recording(std::move(clip), *sound, note);
+    if (!recognised.ok())
+      return fail("speak: " + recognised.error().message,
+                  recognised.error().code == ErrorCode::invalid_input ? kExitUsage : kExitFailure);
+    if (!note.empty()) std::fprintf(stderr, "speak: %s: recognised without it\n", note.c_str());
+    clip = std::move(recognised).value();
   }
 
   auto loaded = load_default_model();

@@ -83,11 +83,11 @@ int run_serve(const ServeOptions& o) {
   // Every frame, interactive or exported, is rendered by one of the pool's workers; the export
   // worker waits for room in the queue rather than being turned away.
   server::RenderPool renders(loaded->model, o.render_workers, o.render_workers * kQueuedRendersPerWorker);
-  sessions::ExportJobs jobs(loaded->model,
-                            [&renders](const ParameterValues& values, const Scene& scene, int width, int height) {
-                              return renders.render_when_free(values, scene, width, height);
-                            });
+  sessions::JobQueue jobs;
   context.jobs = &jobs;
+  context.render_frame = [&renders](const ParameterValues& values, const Scene& scene, int width, int height) {
+    return renders.render_when_free(values, scene, width, height);
+  };
   context.api_key = o.api_key;
   context.render = [&renders](const ParameterValues& values, const Scene& scene, int width, int height,
                               ImageFormat format) {

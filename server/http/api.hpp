@@ -23,7 +23,9 @@ struct ApiContext {
   std::shared_ptr<const FaceModel> model;
   const ExpressionLibrary* expressions = nullptr;
   sessions::SessionService* sessions = nullptr;
-  sessions::ExportJobs* jobs = nullptr;
+  sessions::JobQueue* jobs = nullptr;
+  // Renders a frame for an export, waiting for a free render worker rather than being turned away.
+  sessions::RenderFrame render_frame;
   std::string api_key;  // empty: anyone may create sessions
   // Renders and encodes a frame on one of the server's render workers; Error{ErrorCode::busy}
   // when they are all busy and the queue is full.

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include <httplib.h>
 #include <sys/socket.h>
@@ -79,7 +80,9 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   s.set_read_timeout(limits.read_timeout_seconds, 0);
   s.set_write_timeout(limits.write_timeout_seconds, 0);
   s.set_keep_alive_timeout(limits.keep_alive_seconds);
-  s.set_payload_max_length(limits.max_body_bytes);
+  // httplib's one limit is the largest any route takes; each route's own is checked below, from
+  // Content-Length before the body is read, and again on the body read (a chunked one).
+  s.set_payload_max_length(std::max(limits.max_body_bytes, router.largest_body_limit()));
   // Small JSON answers would otherwise wait out Nagle's algorithm against the client's delayed
   // ACK (≈ 40 ms each on Linux): measured with bench/http/run.
   s.set_tcp_nodelay(true);
@@ -121,16 +124,59 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  auto handle = [this](const httplib::Request& in, httplib::Response& out) {
+  // A client that asks before sending its body (Expect: 100-continue, as curl does for large
+  // ones) learns of a body too large before sending it.
+  s.set_expect_100_continue_handler([this](const httplib::Request& in, httplib::Response& out) {
+    const size_t allowed = body_limit(in.method, in.path);
+    if (std::strtoull(in.get_header_value("Content-Length").c_str(), nullptr, 10) <= allowed) return 100;
+    write_back(too_large(allowed), out);
+    return 413;
+  });
+  auto request_of = [](const httplib::Request& in) {
     Request request;
     request.method = in.method;
     request.path = in.path;
     for (const auto& [name, value] : in.headers) request.headers[lower(name)] = value;
     for (const auto& [name, value] : in.params) request.query.emplace(name, value);
-    request.body = in.body;
+    return request;
+  };
+  auto dispatch = [this](Request& request, httplib::Response& out) {
     Response response = impl_->router.dispatch(request);
     in_flight.route = request.route;
     write_back(std::move(response), out);
+  };
+  auto handle = [request_of, dispatch](const httplib::Request& in, httplib::Response& out) {
+    Request request = request_of(in);
+    dispatch(request, out);
+  };
+  // Bodies are read here, each to its route's limit: past it the rest is read and dropped (a
+  // client still sending would otherwise see its connection reset, not the 413).
+  auto handle_body = [this, request_of, dispatch](const httplib::Request& in, httplib::Response& out,
+                                                  const httplib::ContentReader& reader) {
+    Request request = request_of(in);
+    const size_t allowed = body_limit(in.method, in.path);
+    size_t bytes = 0;
+    bool too_much = false;
+    auto take = [&](std::string& into, const char* data, size_t length) {
+      bytes += length;
+      if (bytes > allowed) too_much = true;
+      if (!too_much) into.append(data, length);
+      return true;
+    };
+    const bool read = in.is_multipart_form_data()
+                          ? reader(
+                                [&](const httplib::MultipartFormData& part) {
+                                  if (!too_much)
+                                    request.parts.push_back({part.name, part.filename, part.content_type, {}});
+                                  return true;
+                                },
+                                [&](const char* data, size_t length) {
+                                  return request.parts.empty() || take(request.parts.back().content, data, length);
+                                })
+                          : reader([&](const char* data, size_t length) { return take(request.body, data, length); });
+    if (too_much) return write_back(too_large(allowed), out);
+    if (!read) return write_back(problem(400, status_title(400), "the request body could not be read"), out);
+    dispatch(request, out);
   };
   for (const char* pattern : {"/api/.*", "/metrics"}) {
     s.Get(pattern, handle);
@@ -138,14 +184,18 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     s.Put(pattern, handle);
     s.Patch(pattern, handle);
     s.Delete(pattern, handle);
+    s.Post(pattern, handle_body);
+    s.Put(pattern, handle_body);
+    s.Patch(pattern, handle_body);
+    s.Delete(pattern, handle_body);
   }
   // Errors httplib answers itself (413, 404 of static files, 400 of bad requests) get a
   // problem body like every other error.
-  s.set_error_handler([](const httplib::Request& in, httplib::Response& out) {
+  s.set_error_handler([this](const httplib::Request& in, httplib::Response& out) {
     if (!out.body.empty()) return;
-    const std::string detail = out.status == 413   ? "the request body is larger than the 1 MiB allowed"
-                               : out.status == 404 ? "no such file or route: " + in.path
-                                                   : std::string(status_title(out.status));
+    if (out.status == 413) return write_back(too_large(body_limit(in.method, in.path)), out);
+    const std::string detail =
+        out.status == 404 ? "no such file or route: " + in.path : std::string(status_title(out.status));
     write_back(problem(out.status, status_title(out.status), detail), out);
   });
   s.set_exception_handler([](const httplib::Request&, httplib::Response& out, std::exception_ptr e) {
@@ -180,6 +230,17 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
 }
 
 HttpServer::~HttpServer() = default;
+
+size_t HttpServer::body_limit(const std::string& method, const std::string& path) const {
+  const size_t route = impl_->router.body_limit(method, path);
+  return route ? route : impl_->limits.max_body_bytes;
+}
+
+Response HttpServer::too_large(size_t allowed) {
+  const std::string limit =
+      allowed % (1 << 20) == 0 ? std::to_string(allowed >> 20) + " MiB" : std::to_string(allowed) + " bytes";
+  return problem(413, status_title(413), "the request body is larger than the " + limit + " this route takes");
+}
 
 bool HttpServer::bind(const std::string& host, int port, std::string& error) {
   if (port == 0) {

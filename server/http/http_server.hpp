@@ -12,7 +12,7 @@
 namespace mien::http {
 
 struct ServerLimits {
-  size_t max_body_bytes = 1 << 20;  // 1 MiB: larger bodies get 413
+  size_t max_body_bytes = 1 << 20;  // 1 MiB: larger bodies get 413 (a route may take more: RouteSpec)
   int read_timeout_seconds = 10;
   int write_timeout_seconds = 60;  // a long export download over a slow link
   int keep_alive_seconds = 5;
@@ -39,6 +39,9 @@ class HttpServer {
   size_t connection_threads() const;  // threads serving or ready to serve connections now
 
  private:
+  // The largest body the route takes: its own limit, or ServerLimits::max_body_bytes.
+  size_t body_limit(const std::string& method, const std::string& path) const;
+  static Response too_large(size_t allowed);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -36,17 +36,24 @@ std::vector<std::string> split_path(const std::string& path) {
 }
 }  // namespace
 
-void Router::add(const std::string& method, const std::string& pattern, Handler handler) {
-  routes_.push_back({method, pattern, split_path(pattern), std::move(handler)});
+void Router::add(const std::string& method, const std::string& pattern, Handler handler, size_t max_body_bytes,
+                 bool takes_form) {
+  routes_.push_back({method, pattern, split_path(pattern), std::move(handler), max_body_bytes, takes_form});
 }
 
-Response Router::dispatch(Request& request) const {
-  const std::vector<std::string> segments = split_path(request.path);
-  bool path_matched = false;
-  std::vector<std::string> allowed;
+size_t Router::largest_body_limit() const {
+  size_t largest = 0;
+  for (const Route& r : routes_) largest = std::max(largest, r.max_body_bytes);
+  return largest;
+}
+
+const Router::Route* Router::find(const std::string& method, const std::string& path,
+                                  std::map<std::string, std::string>& parameters,
+                                  std::vector<std::string>& allowed) const {
+  const std::vector<std::string> segments = split_path(path);
   for (const Route& route : routes_) {
     if (route.segments.size() != segments.size()) continue;
-    std::map<std::string, std::string> parameters;
+    parameters.clear();
     bool match = true;
     for (size_t i = 0; i < segments.size() && match; ++i) {
       const std::string& want = route.segments[i];
@@ -56,14 +63,33 @@ Response Router::dispatch(Request& request) const {
         match = want == segments[i];
     }
     if (!match) continue;
-    path_matched = true;
     allowed.push_back(route.method);
-    if (route.method != request.method && !(request.method == "HEAD" && route.method == "GET")) continue;
-    request.path_parameters = std::move(parameters);
-    request.route = route.pattern;
-    return route.handler(request);
+    if (route.method == method || (method == "HEAD" && route.method == "GET")) return &route;
   }
-  if (path_matched) {
+  return nullptr;
+}
+
+size_t Router::body_limit(const std::string& method, const std::string& path) const {
+  std::map<std::string, std::string> parameters;
+  std::vector<std::string> allowed;
+  const Route* route = find(method, path, parameters, allowed);
+  return route ? route->max_body_bytes : 0;
+}
+
+Response Router::dispatch(Request& request) const {
+  std::map<std::string, std::string> parameters;
+  std::vector<std::string> allowed;
+  if (const Route* route = find(request.method, request.path, parameters, allowed)) {
+    request.path_parameters = std::move(parameters);
+    request.route = route->pattern;
+    const auto type = request.header("content-type");
+    const bool has_body = route->method == "POST" || route->method == "PUT" || route->method == "PATCH";
+    if (has_body && !route->takes_form && type && type->rfind("multipart/form-data", 0) == 0)
+      return problem(415, status_title(415),
+                     request.method + " " + route->pattern + " takes a JSON body (Content-Type: application/json)");
+    return route->handler(request);
+  }
+  if (!allowed.empty()) {
     std::string allow;
     for (const auto& m : allowed) allow += (allow.empty() ? "" : ", ") + m;
     Response response = problem(405, "Method Not Allowed",

@@ -10,7 +10,8 @@ namespace mien::http {
 using nlohmann::json;
 
 void install_routes(Router& router, const RouteList& routes) {
-  for (const RouteSpec& route : routes) router.add(route.method, route.path, route.handler);
+  for (const RouteSpec& route : routes)
+    router.add(route.method, route.path, route.handler, route.max_body_bytes, !route.form_schema.empty());
 }
 
 namespace {
@@ -57,6 +58,9 @@ json responses_of(const RouteSpec& route) {
   }
   std::set<int> errors(route.errors.begin(), route.errors.end());
   errors.insert(kLayerErrors.begin(), kLayerErrors.end());
+  // A form sent where JSON goes (Router::dispatch).
+  if (route.form_schema.empty() && (route.method == "POST" || route.method == "PUT" || route.method == "PATCH"))
+    errors.insert(415);
   for (int status : errors) {
     json r = {{"description", status_title(status)},
               {"content", {{"application/problem+json", {{"schema", ref("Problem")}}}}}};
@@ -110,6 +114,10 @@ json openapi_document(const RouteList& routes, const json& schemas) {
     if (!route.request_schema.empty())
       operation["requestBody"] = {{"required", route.body_required},
                                   {"content", {{"application/json", {{"schema", ref(route.request_schema)}}}}}};
+    if (!route.form_schema.empty()) {
+      operation["requestBody"]["required"] = true;
+      operation["requestBody"]["content"]["multipart/form-data"] = {{"schema", ref(route.form_schema)}};
+    }
     switch (route.access) {
       case Access::open:
         operation["security"] = json::array();

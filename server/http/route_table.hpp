@@ -39,6 +39,8 @@ struct RouteSpec {
   std::string summary = {};
   std::string request_schema = {};  // the JSON body's component schema; "" for no body
   bool body_required = true;        // with request_schema: false when an empty body means {}
+  std::string form_schema = {};     // a multipart/form-data body's component schema; "" for none
+  size_t max_body_bytes = 0;        // 0: the server's limit (ServerLimits::max_body_bytes)
   std::vector<Answer> answers = {};
   std::vector<int> errors = {};  // every error status the handler can answer (the HTTP layer's own are added)
   std::vector<QueryParameter> query = {};

@@ -3,6 +3,8 @@
 // ranges from the model, so a client generated from the document knows both.
 #include "http/api.hpp"
 #include "mien/animation.hpp"
+#include "mien/audio.hpp"
+#include "mien/timing_import.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session.hpp"
 
@@ -308,6 +310,31 @@ json api_schemas(const FaceModel& model) {
              {"text"}, "rate in words per minute; start: the frame the speech begins at");
   speech_request["examples"] = json::array({{{"text", "Hello, how are you?"}, {"voice", "en-us"}}});
   s["SpeechRequest"] = speech_request;
+  s["SpeechForm"] = object(
+      {{"audio",
+        {{"type", "string"},
+         {"contentMediaType", "audio/*"},
+         {"description", "The recording: WAV, FLAC, Ogg (Vorbis, Opus), MP3 or any format libsndfile reads; at most " +
+                             std::to_string(kMaxRecordingBytes >> 20) + " MiB and " +
+                             format_number(kMaxRecordingSeconds) + " s, " + std::to_string(kMinAudioChannels) + "–" +
+                             std::to_string(kMaxAudioChannels) + " channels (mixed down), " +
+                             std::to_string(kMinAudioSampleRate) + "–" + std::to_string(kMaxAudioSampleRate) + " Hz"}}},
+       {"transcript",
+        {{"type", "string"},
+         {"maxLength", kMaxSpeechTextBytes},
+         {"description", "What the recording says, in the voice's language: the phones are aligned to it"}}},
+       {"voice",
+        {{"type", "string"},
+         {"maxLength", kMaxVoiceNameLength},
+         {"description", "The transcript's (or a word timing file's) espeak-ng voice; default en-us"}}},
+       {"start", {{"type", "string"}, {"description", "The frame the clip begins at (default: after the last clip)"}}},
+       {"cues",
+        {{"type", "string"},
+         {"maxLength", kMaxTimingFileBytes},
+         {"description",
+          "A timing file instead of recognition: Rhubarb TSV or JSON, Azure visemes, Oculus visemes, "
+          "ARPAbet or IPA phonemes, words or ElevenLabs characters (docs/speech.md)"}}}},
+      {}, "audio, or cues (with audio optionally): the job recognises, aligns or imports, then adds the clip");
   s["StatelessSpeechRequest"] = speech_request;
   s["StatelessSpeechRequest"]["properties"]["fps"] = number(kMinFps, kMaxFps);
   json answered_phoneme = timed_phoneme();
@@ -407,16 +434,24 @@ json api_schemas(const FaceModel& model) {
                  std::to_string(kDefaultVideoSpeed) + ") are for webm");
   s["ExportRequest"]["examples"] = json::array(
       {{{"format", "webm"}, {"width", 512}, {"height", 512}}, {{"format", "gif"}, {"width", 256}, {"height", 256}}});
-  s["Job"] = object({{"id", {{"type", "string"}}},
-                     {"session", {{"type", "string"}}},
-                     {"state", enumeration({"queued", "running", "done", "failed"})},
-                     {"frames_done", whole()},
-                     {"frames_total", whole()},
-                     {"progress", number(0, 1)},
-                     {"error", {{"type", "string"}}},
-                     {"result", {{"type", "string"}, {"description", "Where the file is, once done"}}},
-                     {"bytes", whole()}},
-                    {"id", "session", "state", "frames_done", "frames_total", "progress"});
+  s["Job"] = object(
+      {{"id", {{"type", "string"}}},
+       {"kind", enumeration({"export", "speech"})},
+       {"session", {{"type", "string"}}},
+       {"state", enumeration({"queued", "running", "done", "failed"})},
+       {"frames_done", whole()},
+       {"frames_total", whole()},
+       {"progress", number(0, 1)},
+       {"error", {{"type", "string"}}},
+       {"problems",
+        {{"type", "array"},
+         {"items",
+          object({{"pointer", {{"type", "string"}}}, {"message", {{"type", "string"}}}}, {"pointer", "message"})},
+         {"description", "A failed job's problems, each naming the field (as a 422's)"}}},
+       {"result",
+        {{"type", "string"}, {"description", "Where the result is, once done: the file, or a speech job's clip"}}},
+       {"bytes", whole()}},
+      {"id", "kind", "session", "state", "progress"}, "An export has frames_done and frames_total");
   s["RenderRequest"] = object({{"parameters", ref("Parameters")},
                                {"expression", string(sessions::kMaxExpressionNameLength)},
                                {"blend", blend},

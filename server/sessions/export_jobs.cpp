@@ -46,93 +46,17 @@ class TarWriter {
 
 }  // namespace
 
-ExportJobs::ExportJobs(std::shared_ptr<const FaceModel> model, RenderFrame render)
-    : model_(std::move(model)), render_(std::move(render)), worker_([this] { work(); }) {}
-
-ExportJobs::~ExportJobs() {
-  {
-    std::lock_guard lock(mutex_);
-    stopping_ = true;
-    wake_.notify_all();
-  }
-  worker_.join();
-}
-
-std::string ExportJobs::submit(const std::string& session_id, const std::string& token_sha256, ExportSpec spec) {
-  auto job = std::make_shared<Job>();
-  job->status.id = random_hex(16);
-  job->status.session_id = session_id;
-  job->status.token_sha256 = token_sha256;
-  job->status.frames_total = frame_count(spec);
-  job->spec = std::move(spec);
-  std::lock_guard lock(mutex_);
-  jobs_[job->status.id] = job;
-  order_.push_back(job->status.id);
-  queue_.push_back(job);
-  trim();
-  wake_.notify_one();
-  return job->status.id;
-}
-
-long ExportJobs::frame_count(const ExportSpec& spec) {
+long export_frame_count(const ExportSpec& spec) {
   const double step = spec.fps > 0 ? spec.animation.fps / spec.fps : 1.0;
   return long(std::floor((spec.to - spec.from) / step + 1e-9)) + 1;
 }
 
-void ExportJobs::trim() {
-  while (order_.size() > kKeptJobs) {
-    const auto oldest = jobs_.find(order_.front());
-    if (oldest != jobs_.end() &&
-        (oldest->second->status.state == "queued" || oldest->second->status.state == "running"))
-      break;  // never drop unfinished work
-    if (oldest != jobs_.end()) jobs_.erase(oldest);
-    order_.pop_front();
-  }
-}
+namespace {
 
-std::optional<JobStatus> ExportJobs::status(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  const auto found = jobs_.find(id);
-  if (found == jobs_.end()) return std::nullopt;
-  return found->second->status;
-}
-
-std::optional<std::shared_ptr<const std::string>> ExportJobs::result(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  const auto found = jobs_.find(id);
-  if (found == jobs_.end() || found->second->status.state != "done") return std::nullopt;
-  return found->second->result;
-}
-
-size_t ExportJobs::queued() const {
-  std::lock_guard lock(mutex_);
-  return queue_.size();
-}
-
-void ExportJobs::work() {
-  for (;;) {
-    std::shared_ptr<Job> job;
-    {
-      std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-      if (stopping_) return;
-      job = queue_.front();
-      queue_.pop_front();
-      job->status.state = "running";
-    }
-    run(*job);
-  }
-}
-
-void ExportJobs::run(Job& job) {
-  auto fail = [&](const std::string& message) {
-    std::lock_guard lock(mutex_);
-    job.status.state = "failed";
-    job.status.error = message;
-  };
-  const ExportSpec& spec = job.spec;
-  auto clip = AnimationClip::compile(spec.animation, *model_, spec.base, spec.scene.light);
-  if (!clip.ok()) return fail(clip.error().message);
+Result<JobOutput> run_export(const FaceModel& model, const RenderFrame& render, const ExportSpec& spec,
+                             JobControl& control) {
+  auto clip = AnimationClip::compile(spec.animation, model, spec.base, spec.scene.light);
+  if (!clip.ok()) return clip.error();
   // Frames stream into the file: memory stays one frame.
   const double fps = spec.fps > 0 ? spec.fps : spec.animation.fps, step = spec.animation.fps / fps;
   GifWriter gif(spec.width, spec.height, fps);
@@ -146,57 +70,60 @@ void ExportJobs::run(Job& job) {
   }
   TarWriter tar;
   SampledFrame sampled;
-  sampled.parameters.resize(model_->parameters.size());
-  for (long i = 0; i < job.status.frames_total; ++i) {
-    {
-      std::lock_guard lock(mutex_);
-      if (stopping_) return fail("the server stopped");
-    }
+  sampled.parameters.resize(model.parameters.size());
+  const long frames = export_frame_count(spec);
+  for (long i = 0; i < frames; ++i) {
+    if (control.stopping()) return Error{"the server stopped"};
     clip->sample_into(spec.from + double(i) * step, sampled);
     Scene scene = spec.scene;
     scene.light = sampled.light;
-    auto image = render_(sampled.parameters, scene, spec.width, spec.height);
-    if (!image.ok()) return fail(image.error().message);
+    auto image = render(sampled.parameters, scene, spec.width, spec.height);
+    if (!image.ok()) return image.error();
     if (webm) {
-      if (Status s = webm->add(*image); !s.ok()) return fail(s.error().message);
+      if (Status s = webm->add(*image); !s.ok()) return s.error();
     } else if (spec.format == JobFormat::gif) {
-      if (Status s = gif.add(*image); !s.ok()) return fail(s.error().message);
+      if (Status s = gif.add(*image); !s.ok()) return s.error();
     } else {
       auto png = encode_image(*image, ImageFormat::png);
-      if (!png.ok()) return fail(png.error().message);
+      if (!png.ok()) return png.error();
       char name[32];
       std::snprintf(name, sizeof name, "frame-%05ld.png", i);
-      if (!tar.add(name, *png)) return fail("could not write the tar");
+      if (!tar.add(name, *png)) return Error{"could not write the tar"};
     }
-    std::lock_guard lock(mutex_);
-    job.status.frames_done = i + 1;
+    control.progress(i + 1);
   }
-  std::string bytes;
+  JobOutput out;
   if (spec.format == JobFormat::png_frames) {
-    bytes = tar.finish();
+    out.bytes = tar.finish();
   } else {
     auto finished = webm ? webm->finish() : gif.finish();
-    if (!finished.ok()) return fail(finished.error().message);
-    bytes.assign(finished->begin(), finished->end());
+    if (!finished.ok()) return finished.error();
+    out.bytes.assign(finished->begin(), finished->end());
   }
-  std::lock_guard lock(mutex_);
-  job.result = std::make_shared<const std::string>(std::move(bytes));
-  job.status.result_bytes = job.result->size();
   switch (spec.format) {
     case JobFormat::gif:
-      job.status.content_type = "image/gif";
-      job.status.filename = "animation.gif";
+      out.content_type = "image/gif";
+      out.filename = "animation.gif";
       break;
     case JobFormat::webm:
-      job.status.content_type = "video/webm";
-      job.status.filename = "animation.webm";
+      out.content_type = "video/webm";
+      out.filename = "animation.webm";
       break;
     case JobFormat::png_frames:
-      job.status.content_type = "application/x-tar";
-      job.status.filename = "frames.tar";
+      out.content_type = "application/x-tar";
+      out.filename = "frames.tar";
       break;
   }
-  job.status.state = "done";
+  return out;
+}
+
+}  // namespace
+
+JobTask export_task(std::shared_ptr<const FaceModel> model, RenderFrame render, ExportSpec spec) {
+  return [model = std::move(model), render = std::move(render),
+          spec = std::make_shared<const ExportSpec>(std::move(spec))](JobControl& control) {
+    return run_export(*model, render, *spec, control);
+  };
 }
 
 }  // namespace mien::sessions

@@ -1,5 +1,7 @@
 #include "sessions/session_service.hpp"
 
+#include <algorithm>
+
 #include <chrono>
 
 #include <openssl/evp.h>
@@ -285,6 +287,49 @@ size_t SessionService::count() const {
 }  // namespace mien::sessions
 
 namespace mien::sessions {
+
+namespace {
+
+bool refers_to(const Session& session, const std::string& sha256) {
+  return std::any_of(session.animation.speech.begin(), session.animation.speech.end(),
+                     [&](const SpeechClip& c) { return c.audio == sha256; });
+}
+
+}  // namespace
+
+Status SessionService::store_recording(const std::string& id, const std::string& sha256, const std::string& bytes) {
+  std::lock_guard lock(mutex_);
+  const auto found = sessions_.find(id);
+  if (found == sessions_.end()) return Error{"no such session", ErrorCode::not_found};
+  auto stored = store_->recordings(id);
+  if (!stored.ok()) return stored.error();
+  int64_t total = int64_t(bytes.size());
+  for (const auto& [sha, size] : *stored) {
+    if (sha == sha256) return Status::success();  // the same sound again
+    total += size;
+  }
+  if (total <= int64_t(kMaxSessionRecordingBytes)) return store_->put_recording(id, sha256, bytes);
+  // Over the bound: drop the recordings no clip uses any more, in the session or its history.
+  const History& history = history_[id];
+  for (const auto& [sha, size] : *stored) {
+    const bool used =
+        refers_to(found->second, sha) ||
+        std::any_of(history.undo.begin(), history.undo.end(), [&](const Session& s) { return refers_to(s, sha); }) ||
+        std::any_of(history.redo.begin(), history.redo.end(), [&](const Session& s) { return refers_to(s, sha); });
+    if (used) continue;
+    if (Status s = store_->remove_recording(id, sha); !s.ok()) return s;
+    total -= size;
+  }
+  if (total > int64_t(kMaxSessionRecordingBytes))
+    return Error{"the session's recordings would take " + std::to_string(total >> 20) + " MiB, more than the " +
+                     std::to_string(kMaxSessionRecordingBytes >> 20) + " MiB a session may keep",
+                 ErrorCode::invalid_input};
+  return store_->put_recording(id, sha256, bytes);
+}
+
+Result<std::optional<std::string>> SessionService::recording(const std::string& id, const std::string& sha256) const {
+  return store_->recording(id, sha256);
+}
 
 Result<size_t> SessionService::expire_before(int64_t cutoff) {
   auto ids = store_->expire_before(cutoff);

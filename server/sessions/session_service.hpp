@@ -44,6 +44,8 @@ class Listener {
 // after the TTL), and a bound that a script creating sessions in a loop runs into instead of
 // the machine's memory.
 inline constexpr size_t kMaxSessions = 10000;
+// The sound files one session keeps for its recorded clips (each at most kMaxRecordingBytes).
+inline constexpr size_t kMaxSessionRecordingBytes = 256u << 20;
 
 class SessionService {
  public:
@@ -78,6 +80,12 @@ class SessionService {
   Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
   Result<Session> redo(const std::string& id, std::optional<int64_t> if_match);
   size_t count() const;
+
+  // A recorded clip's sound file, by its SHA-256, kept in the store with the session (and deleted
+  // with it). Past kMaxSessionRecordingBytes the recordings no clip of the session or its history
+  // uses are dropped; if that is not enough, invalid_input.
+  Status store_recording(const std::string& id, const std::string& sha256, const std::string& bytes);
+  Result<std::optional<std::string>> recording(const std::string& id, const std::string& sha256) const;
   // Deletes sessions unchanged since `cutoff` (unix seconds); returns how many.
   Result<size_t> expire_before(int64_t cutoff);
 

@@ -12,6 +12,7 @@ struct Statement {
   ~Statement() { sqlite3_finalize(handle); }
   void text(int i, const std::string& s) { sqlite3_bind_text(handle, i, s.data(), int(s.size()), SQLITE_TRANSIENT); }
   void integer(int i, int64_t v) { sqlite3_bind_int64(handle, i, v); }
+  void blob(int i, const std::string& b) { sqlite3_bind_blob64(handle, i, b.data(), b.size(), SQLITE_STATIC); }
 };
 
 std::string column_text(sqlite3_stmt* s, int i) {
@@ -36,7 +37,10 @@ Result<std::unique_ptr<SessionStore>> SessionStore::open(const std::filesystem::
                           "revision INTEGER NOT NULL, state TEXT NOT NULL, updated_at INTEGER NOT NULL)",
                           // Undo (stack 0) and redo (stack 1): a restart or an upgrade keeps them.
                           "CREATE TABLE IF NOT EXISTS history (session TEXT NOT NULL, stack INTEGER NOT NULL, "
-                          "position INTEGER NOT NULL, state TEXT NOT NULL, PRIMARY KEY (session, stack, position))"})
+                          "position INTEGER NOT NULL, state TEXT NOT NULL, PRIMARY KEY (session, stack, position))",
+                          // The sound files of a session's recorded clips, by SHA-256, as uploaded.
+                          "CREATE TABLE IF NOT EXISTS recordings (session TEXT NOT NULL, sha256 TEXT NOT NULL, "
+                          "bytes BLOB NOT NULL, PRIMARY KEY (session, sha256))"})
     if (Status s = store->exec(sql); !s.ok()) return s.error();
   return store;
 }
@@ -145,12 +149,55 @@ Result<std::vector<StoredHistoryEntry>> SessionStore::load_history() {
 
 Status SessionStore::remove(const std::string& id) {
   std::lock_guard lock(mutex_);
-  // History first: a crash in between leaves a session without history, never the reverse.
-  Statement history(db_, "DELETE FROM history WHERE session = ?1");
-  history.text(1, id);
-  if (Status st = run(db_, history); !st.ok()) return st;
+  // History and recordings first: a crash in between leaves a session without them, never the reverse.
+  for (const char* sql : {"DELETE FROM history WHERE session = ?1", "DELETE FROM recordings WHERE session = ?1"}) {
+    Statement dependent(db_, sql);
+    dependent.text(1, id);
+    if (Status st = run(db_, dependent); !st.ok()) return st;
+  }
   Statement s(db_, "DELETE FROM sessions WHERE id = ?1");
   s.text(1, id);
+  return run(db_, s);
+}
+
+Status SessionStore::put_recording(const std::string& session, const std::string& sha256, const std::string& bytes) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "INSERT OR IGNORE INTO recordings (session, sha256, bytes) VALUES (?1, ?2, ?3)");
+  s.text(1, session);
+  s.text(2, sha256);
+  s.blob(3, bytes);
+  return run(db_, s);
+}
+
+Result<std::optional<std::string>> SessionStore::recording(const std::string& session, const std::string& sha256) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT bytes FROM recordings WHERE session = ?1 AND sha256 = ?2");
+  s.text(1, session);
+  s.text(2, sha256);
+  const int rc = sqlite3_step(s.handle);
+  if (rc == SQLITE_DONE) return std::optional<std::string>();
+  if (rc != SQLITE_ROW) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  const auto* p = static_cast<const char*>(sqlite3_column_blob(s.handle, 0));
+  return std::optional<std::string>(std::string(p ? p : "", size_t(sqlite3_column_bytes(s.handle, 0))));
+}
+
+Result<std::vector<std::pair<std::string, int64_t>>> SessionStore::recordings(const std::string& session) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT sha256, length(bytes) FROM recordings WHERE session = ?1");
+  s.text(1, session);
+  std::vector<std::pair<std::string, int64_t>> out;
+  int rc;
+  while ((rc = sqlite3_step(s.handle)) == SQLITE_ROW)
+    out.emplace_back(column_text(s.handle, 0), sqlite3_column_int64(s.handle, 1));
+  if (rc != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  return out;
+}
+
+Status SessionStore::remove_recording(const std::string& session, const std::string& sha256) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "DELETE FROM recordings WHERE session = ?1 AND sha256 = ?2");
+  s.text(1, session);
+  s.text(2, sha256);
   return run(db_, s);
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,11 @@ class SessionStore {
   Result<std::vector<StoredHistoryEntry>> load_history();
   Status remove(const std::string& id);
   Result<std::vector<StoredSession>> load_all();
+  // A session's recordings (the sound files of its recorded clips) by SHA-256, deleted with it.
+  Status put_recording(const std::string& session, const std::string& sha256, const std::string& bytes);
+  Result<std::optional<std::string>> recording(const std::string& session, const std::string& sha256);
+  Result<std::vector<std::pair<std::string, int64_t>>> recordings(const std::string& session);  // sha256, bytes
+  Status remove_recording(const std::string& session, const std::string& sha256);
   // Deletes sessions last changed before `cutoff` (unix seconds); returns their ids.
   Result<std::vector<std::string>> expire_before(int64_t cutoff);
   std::filesystem::path file() const { return file_; }

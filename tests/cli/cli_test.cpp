@@ -411,7 +411,7 @@ TEST_F(Cli, WebmExportRejectsBadInputAndLeavesNoFile) {
   };
   const Case cases[] = {
       {"export " + file + " --out " + out + " --audio " + (dir / "notes.wav").string(),
-       "is not a sound file we can read"},
+       "not a sound file that can be read"},
       {"export " + file + " --out " + out + " --audio /nonexistent.wav", "--audio: cannot read /nonexistent.wav"},
       {"export " + file + " --out " + out + " --fps 500", "--fps: value 500 is outside its range 1..120"},
       {"export " + file + " --out " + out + " --crf 99", "--crf: must be a whole number from 4 to 63"},
@@ -489,7 +489,7 @@ TEST_F(Cli, SpeakFromTimingFilesOfEachFormat) {
       {"speak --cues " + (data / "bad-rhubarb.tsv").string() + " --out " + out, "/line/2: shape 'Q'"},
       {"speak --cues " + (data / "bad-azure.json").string() + " --out " + out, "/1/visemeId"},
       {"speak --cues /nonexistent.json --out " + out, "--cues: cannot read /nonexistent.json"},
-      {"speak --audio " + (data / "rhubarb.tsv").string() + " --out " + out, "is not a sound file we can read"},
+      {"speak --audio " + (data / "rhubarb.tsv").string() + " --out " + out, "not a sound file that can be read"},
       {"speak hello --audio " + (data / "rhubarb.tsv").string() + " --out " + out, "not both"},
       {"speak --transcript hello --out " + out, "--transcript goes with --audio"},
       {"speak --out " + out, "say something"},

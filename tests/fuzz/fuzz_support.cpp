@@ -36,7 +36,7 @@ struct Service::Parts {
   ExpressionLibrary expressions;
   std::unique_ptr<sessions::SessionService> sessions;
   std::unique_ptr<server::RenderPool> renders;
-  std::unique_ptr<sessions::ExportJobs> jobs;
+  std::unique_ptr<sessions::JobQueue> jobs;
   http::ApiContext context;
   std::unique_ptr<http::HttpServer> http;
   std::thread serving;
@@ -55,10 +55,10 @@ Service& service() {
     p.expressions = *expressions;
     p.sessions = std::make_unique<sessions::SessionService>(shared_model(), std::move(store).value());
     p.renders = std::make_unique<server::RenderPool>(shared_model(), 1, 4);
-    p.jobs = std::make_unique<sessions::ExportJobs>(shared_model(),
-                                                    [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
-                                                      return p.renders->render_when_free(v, scene, w, h);
-                                                    });
+    p.jobs = std::make_unique<sessions::JobQueue>();
+    p.context.render_frame = [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
+      return p.renders->render_when_free(v, scene, w, h);
+    };
     p.context.model = shared_model();
     p.context.expressions = &p.expressions;
     p.context.sessions = p.sessions.get();

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -27,7 +28,15 @@ SoundTrack sound_from(const SoundTrack& track, double seconds);
 
 // A RIFF/WAVE file of the track (PCM, 16-bit).
 Result<std::vector<uint8_t>> encode_wav(const SoundTrack& track);
-// Reads any format libsndfile knows, mixed down to mono 16-bit.
-Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes);
+// What decode_audio reads: libsndfile's formats (WAV, FLAC, Ogg Vorbis and Opus, MP3, AIFF…)
+// with these channel counts (mixed down) and sample rates.
+inline constexpr int kMinAudioChannels = 1, kMaxAudioChannels = 16;
+inline constexpr int kMinAudioSampleRate = 8000, kMaxAudioSampleRate = 192000;
+
+// Reads any format libsndfile knows, mixed down to mono 16-bit. A file that is not sound, is
+// cut short of the length its header declares, holds no samples or lasts longer than
+// `max_seconds` is invalid_input, with libsndfile's reason where it gives one.
+Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes,
+                                double max_seconds = std::numeric_limits<double>::infinity());
 
 }  // namespace mien

@@ -1,11 +1,15 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <optional>
+#include <string>
 
 #include <samplerate.h>
 #include <sndfile.h>
 
 #include "mien/audio.hpp"
+#include "mien/parameters.hpp"
 
 namespace mien {
 namespace {
@@ -54,6 +58,41 @@ SF_VIRTUAL_IO memory_io() {
   return SF_VIRTUAL_IO{file_length, file_seek, file_read, file_write, file_tell};
 }
 
+// Whether the data chunk's size (WAV "data", AIFF "SSND") is more than the file holds: libsndfile
+// reads such a file to where it ends and says so only in its log ("data : 116764 (should be
+// 70040)"). A size of 0 or 0xFFFFFFFF is a stream's writer that never went back to fill it in.
+std::optional<std::string> truncated_chunk(SNDFILE* in) {
+  char log[8192] = {};
+  sf_command(in, SFC_GET_LOG_INFO, log, sizeof log);
+  for (const char* chunk : {"\ndata : ", "\nSSND : "}) {
+    const char* at = std::strstr(log, chunk);
+    if (!at) continue;
+    unsigned long long declared = 0, holds = 0;
+    if (std::sscanf(at + std::strlen(chunk), "%llu (should be %llu)", &declared, &holds) != 2) continue;
+    if (declared > holds && declared != 0 && declared < 0xFFFFFFF0ull)
+      return "the file is truncated: its " + std::string(chunk + 1, 4) + " chunk declares " + std::to_string(declared) +
+             " bytes and " + std::to_string(holds) + " are there";
+  }
+  return std::nullopt;
+}
+
+// Whether an Ogg stream is cut short: its last page must be whole and carry the end-of-stream
+// flag (RFC 3533 §6); libsndfile decodes up to the last whole page without a word.
+bool ogg_truncated(std::span<const uint8_t> bytes) {
+  const uint8_t capture[] = {'O', 'g', 'g', 'S'};
+  for (size_t at = bytes.size() >= 27 ? bytes.size() - 27 : 0;; --at) {
+    if (bytes.size() >= at + 27 && std::memcmp(bytes.data() + at, capture, 4) == 0) {
+      const size_t segments = bytes[at + 26];
+      if (bytes.size() < at + 27 + segments) return true;
+      size_t body = 0;
+      for (size_t i = 0; i < segments; ++i) body += bytes[at + 27 + i];
+      const bool whole = bytes.size() >= at + 27 + segments + body;
+      return !whole || (bytes[at + 5] & 0x04) == 0;
+    }
+    if (at == 0) return true;
+  }
+}
+
 }  // namespace
 
 void mix_into(SoundTrack& track, std::span<const int16_t> samples, double at_seconds) {
@@ -80,29 +119,58 @@ Result<std::vector<uint8_t>> encode_wav(const SoundTrack& track) {
   return std::move(file.bytes);
 }
 
-Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes) {
+Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes, double max_seconds) {
   MemoryFile file;
   file.reading = true;
   file.input = bytes;
   SF_VIRTUAL_IO io = memory_io();
   SF_INFO info{};
   SNDFILE* in = sf_open_virtual(&io, SFM_READ, &info, &file);
-  if (in == nullptr) return Error{std::string("audio: ") + sf_strerror(nullptr), ErrorCode::invalid_input};
-  if (info.channels < 1 || info.channels > 16 || info.samplerate < 1000 || info.samplerate > 384000) {
+  if (in == nullptr)
+    return Error{std::string("audio: not a sound file that can be read: ") + sf_strerror(nullptr),
+                 ErrorCode::invalid_input};
+  const auto fail = [in](std::string message) -> Result<SoundTrack> {
     sf_close(in);
-    return Error{"audio: unsupported channel count or sample rate", ErrorCode::invalid_input};
-  }
-  std::vector<int16_t> interleaved(size_t(info.frames) * size_t(info.channels));
-  const sf_count_t got = sf_readf_short(in, interleaved.data(), info.frames);
-  sf_close(in);
+    return Error{"audio: " + std::move(message), ErrorCode::invalid_input};
+  };
+  if (info.channels < kMinAudioChannels || info.channels > kMaxAudioChannels)
+    return fail(std::to_string(info.channels) + " channels; from " + std::to_string(kMinAudioChannels) + " to " +
+                std::to_string(kMaxAudioChannels) + " are read");
+  if (info.samplerate < kMinAudioSampleRate || info.samplerate > kMaxAudioSampleRate)
+    return fail(std::to_string(info.samplerate) + " Hz; from " + std::to_string(kMinAudioSampleRate) + " to " +
+                std::to_string(kMaxAudioSampleRate) + " Hz are read");
+  // Read in blocks, not by the header's frame count: a stream (Ogg, a cut MP3) may not know its
+  // length, and a header may lie about it.
+  const double max_frames = max_seconds * info.samplerate;
   SoundTrack track;
   track.sample_rate = info.samplerate;
-  track.samples.resize(size_t(std::max<sf_count_t>(0, got)));
-  for (size_t i = 0; i < track.samples.size(); ++i) {
-    int sum = 0;
-    for (int c = 0; c < info.channels; ++c) sum += interleaved[i * size_t(info.channels) + size_t(c)];
-    track.samples[i] = int16_t(sum / info.channels);
+  std::vector<int16_t> block(size_t(4096) * size_t(info.channels));
+  for (;;) {
+    const sf_count_t got = sf_readf_short(in, block.data(), 4096);
+    if (got <= 0) break;
+    if (double(track.samples.size() + size_t(got)) > max_frames)
+      return fail("it lasts more than the " + format_number(max_seconds) + " s allowed");
+    for (sf_count_t i = 0; i < got; ++i) {
+      int sum = 0;
+      for (int c = 0; c < info.channels; ++c) sum += block[size_t(i) * size_t(info.channels) + size_t(c)];
+      track.samples.push_back(int16_t(sum / info.channels));
+    }
   }
+  // A file cut short reads to where it ends without complaint; the header knew its length.
+  if (sf_error(in) != SF_ERR_NO_ERROR) return fail(sf_strerror(in));
+  const bool length_known = info.frames > 0 && info.frames != SF_COUNT_MAX;
+  // An MP3 without a Xing/Info header has its length estimated from its bitrate (within 1% for
+  // constant bitrates): only a larger shortfall means the file is cut.
+  const bool estimated = (info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_MPEG;
+  const double missing = length_known ? double(info.frames) - double(track.samples.size()) : 0.0;
+  if (missing > (estimated ? 0.03 * double(info.frames) : 0.0))
+    return fail("the file is truncated: it ends after " + std::to_string(track.samples.size()) + " of the " +
+                std::to_string(info.frames) + " frames its header declares");
+  if (const auto cut = truncated_chunk(in)) return fail(*cut);
+  if ((info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_OGG && ogg_truncated(bytes))
+    return fail("the file is truncated: its Ogg stream ends without its end-of-stream page");
+  sf_close(in);
+  if (track.samples.empty()) return Error{"audio: the file holds no sound", ErrorCode::invalid_input};
   return track;
 }
 

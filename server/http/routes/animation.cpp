@@ -157,7 +157,20 @@ Response set_animation(const SessionAccess& access, const Request& request, bool
           for (const auto& [key, value] : body.items()) document[key] = value;
         }
         auto animation = animation_from_json(document, access.model(), &issues);
-        if (animation.ok()) s.animation = *animation;
+        if (!animation.ok()) return;
+        // A recorded clip's sound must be in the session already (the form's job puts it there).
+        for (size_t i = 0; i < animation->speech.size(); ++i) {
+          const std::string& sha = animation->speech[i].audio;
+          if (sha.empty() || std::any_of(s.animation.speech.begin(), s.animation.speech.end(),
+                                         [&](const SpeechClip& c) { return c.audio == sha; }))
+            continue;
+          auto stored = access.context().sessions->recording(s.id, sha);
+          if (stored.ok() && *stored) continue;
+          issues.push_back({"/speech/" + std::to_string(i) + "/audio",
+                            "no recording with this SHA-256 is in the session: send the sound with its timing to "
+                            "POST /api/v1/sessions/{id}/speech (multipart/form-data)"});
+        }
+        if (issues.empty()) s.animation = *animation;
       },
       [](const Session& s) { return animation_to_json(s.animation); });
 }

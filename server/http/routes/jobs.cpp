@@ -7,22 +7,37 @@
 #include "mien/animation.hpp"
 
 namespace mien::http::routes {
-namespace {
 
 json job_json(const sessions::JobStatus& j) {
   json out = {{"id", j.id},
+              {"kind", j.kind},
               {"session", j.session_id},
               {"state", j.state},
-              {"frames_done", j.frames_done},
-              {"frames_total", j.frames_total},
-              {"progress", j.frames_total ? double(j.frames_done) / double(j.frames_total) : 0.0}};
+              {"progress", j.total ? double(j.done) / double(j.total) : 0.0}};
+  if (j.kind == "export") {
+    out["frames_done"] = j.done;
+    out["frames_total"] = j.total;
+  }
   if (!j.error.empty()) out["error"] = j.error;
+  if (!j.issues.empty()) {
+    json problems = json::array();
+    for (const auto& [pointer, message] : j.issues) problems.push_back({{"pointer", pointer}, {"message", message}});
+    out["problems"] = problems;
+  }
   if (j.state == "done") {
     out["result"] = kV1 + "/jobs/" + j.id + "/result";
     out["bytes"] = j.result_bytes;
   }
   return out;
 }
+
+Response job_accepted(ApiContext& c, const std::string& id) {
+  Response response = Response::json(202, job_json(*c.jobs->status(id)));
+  response.headers["Location"] = kV1 + "/jobs/" + id;
+  return response;
+}
+
+namespace {
 
 Response post_export(const SessionAccess& access, const Request& request) {
   const auto s = access.read(request);
@@ -76,21 +91,21 @@ Response post_export(const SessionAccess& access, const Request& request) {
   }
   if (spec.to < spec.from) issues.push_back({"/to", "must not be before from"});
   if (issues.empty())
-    if (const long frames = sessions::ExportJobs::frame_count(spec); frames > sessions::kMaxJobFrames)
+    if (const long frames = sessions::export_frame_count(spec); frames > sessions::kMaxJobFrames)
       issues.push_back({"/to", std::to_string(frames) + " frames is more than the " +
                                    std::to_string(sessions::kMaxJobFrames) + " an export may have"});
   if (spec.format != sessions::JobFormat::png_frames) spec.scene.transparent = false;  // GIF and VP9 are opaque
   if (!issues.empty()) return validation_problem(issues);
+  ApiContext& c = access.context();
   if (spec.format == sessions::JobFormat::webm && !spec.animation.speech.empty()) {
-    auto sound = cached_animation_sound(spec.animation);
+    auto sound = cached_animation_sound(c, s->id, spec.animation);
     if (!sound.ok()) return synthesis_problem(sound.error());
     spec.sound = sound_from(*sound, spec.from / spec.animation.fps);
   }
-  ApiContext& c = access.context();
-  const std::string id = c.jobs->submit(s->id, s->token_sha256, std::move(spec));
-  Response response = Response::json(202, job_json(*c.jobs->status(id)));
-  response.headers["Location"] = kV1 + "/jobs/" + id;
-  return response;
+  const long frames = sessions::export_frame_count(spec);
+  const std::string id = c.jobs->submit("export", sessions::JobLane::render, s->id, s->token_sha256, frames,
+                                        sessions::export_task(c.model, c.render_frame, std::move(spec)));
+  return job_accepted(c, id);
 }
 
 // A job is read with the bearer token of the session that started it.

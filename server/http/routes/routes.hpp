@@ -18,9 +18,15 @@ void add_render_routes(RouteList& routes, ApiContext& context);      // frames, 
 void add_job_routes(RouteList& routes, ApiContext& context);         // export jobs
 void add_speech_routes(RouteList& routes, ApiContext& context);      // voices, visemes, speech clips, audio
 
-// Shared between route modules (http/routes/speech.cpp): an animation's sound through the
-// server's synthesis cache, for audio.wav and video exports, and the answer when it fails.
-Result<SoundTrack> cached_animation_sound(const Animation& animation);
+// Shared between route modules (http/routes/speech.cpp): a session animation's sound through the
+// server's synthesis cache and the session's recordings, for audio.wav and video exports, and
+// the answer when it fails.
+Result<SoundTrack> cached_animation_sound(ApiContext& context, const std::string& session_id,
+                                          const Animation& animation);
 Response synthesis_problem(const Error& error);
+
+// (http/routes/jobs.cpp) A job as the API shows it, and the 202 that starts one.
+nlohmann::json job_json(const sessions::JobStatus& job);
+Response job_accepted(ApiContext& context, const std::string& job_id);
 
 }  // namespace mien::http::routes

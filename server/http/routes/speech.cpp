@@ -1,6 +1,9 @@
 // Speech: voices and visemes, text → timed phonemes, visemes and mouth keys (stateless or as a
 // session's speech clips), and the sound track (docs/speech.md).
+#include <charconv>
+#include <cmath>
 #include <list>
+#include <map>
 #include <mutex>
 
 #include "http/routes/routes.hpp"
@@ -9,9 +12,14 @@
 #include "mien/audio.hpp"
 #include "mien/lipsync.hpp"
 #include "mien/model_json.hpp"
+#include "mien/recorded_speech.hpp"
 
 namespace mien::http::routes {
 namespace {
+
+// A speech form: its recording, a timing file and the small parts, with room for the form's own
+// boundaries and headers.
+constexpr size_t kMaxSpeechFormBytes = kMaxRecordingBytes + kMaxTimingFileBytes + (1u << 20);
 
 // What a speech request asks for.
 struct SpeechRequest {
@@ -82,6 +90,53 @@ class SynthesisCache {
 
 SynthesisCache& synthesis_cache() {
   static SynthesisCache cache;
+  return cache;
+}
+
+// Recordings decoded from the store, newest used first, up to kSamples in all: a session's
+// audio.wav and its exports decode each of its recordings once.
+class RecordingCache {
+ public:
+  Result<std::shared_ptr<const SoundTrack>> get(ApiContext& c, const std::string& session, const SpeechClip& clip) {
+    const std::string key = session + "/" + clip.audio;
+    {
+      std::lock_guard lock(lock_);
+      for (auto it = entries_.begin(); it != entries_.end(); ++it)
+        if (it->first == key) {
+          entries_.splice(entries_.begin(), entries_, it);
+          return it->second;
+        }
+    }
+    auto bytes = c.sessions->recording(session, clip.audio);
+    if (!bytes.ok()) return bytes.error();
+    if (!*bytes)
+      return Error{"/speech: clip " + clip.id + "'s recording (" + clip.audio.substr(0, 12) +
+                       "…) is not in this session: send its sound to POST /api/v1/sessions/{id}/speech",
+                   ErrorCode::invalid_input};
+    auto sound = decode_recording({reinterpret_cast<const uint8_t*>((*bytes)->data()), (*bytes)->size()});
+    if (!sound.ok()) return sound.error();
+    auto shared = std::make_shared<const SoundTrack>(std::move(sound).value());
+    std::lock_guard lock(lock_);
+    entries_.emplace_front(key, shared);
+    size_t total = 0;
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      total += it->second->samples.size();
+      if (total > kSamples && it != entries_.begin()) {
+        entries_.erase(it, entries_.end());
+        break;
+      }
+    }
+    return shared;
+  }
+
+ private:
+  static constexpr size_t kSamples = 32u << 20;  // 64 MiB of 16-bit samples
+  std::mutex lock_;
+  std::list<std::pair<std::string, std::shared_ptr<const SoundTrack>>> entries_;
+};
+
+RecordingCache& recording_cache() {
+  static RecordingCache cache;
   return cache;
 }
 
@@ -197,6 +252,27 @@ Response stateless_speech(ApiContext& c, const LipSync& lipsync, const Request& 
 
 // ---- the session's clips ------------------------------------------------------------------------
 
+// Puts `clip` into the session at `start` (else after its last clip), giving it the next free
+// id; a clip that would overlap another or end past the last frame is an issue.
+void place_clip(Session& s, SpeechClip clip, std::optional<double> start, std::string& id, InputIssues& found) {
+  if (s.animation.speech.size() >= kMaxSpeechClips)
+    return found.push_back(
+        {"", "the animation already has the " + std::to_string(kMaxSpeechClips) + " speech clips allowed"});
+  clip.id = id = next_clip_id(s.animation);
+  clip.start_frame = start.value_or(s.animation.end_of_speech());
+  if (clip.end_frame(s.animation.fps) > kMaxFrame)
+    return found.push_back({"/start", "the clip would end past frame " + format_number(kMaxFrame)});
+  std::vector<SpeechClip> clips = s.animation.speech;
+  clips.push_back(std::move(clip));
+  InputIssues overlap;
+  check_speech_clips(clips, s.animation.fps, overlap);
+  for (const InputIssue& i : overlap) found.push_back({"/start", i.message});
+  if (!found.empty()) return;
+  s.animation.speech = std::move(clips);
+  std::sort(s.animation.speech.begin(), s.animation.speech.end(),
+            [](const SpeechClip& a, const SpeechClip& b) { return a.start_frame < b.start_frame; });
+}
+
 Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Request& request) {
   json body;
   if (auto bad = read_body(request, body, false)) return *bad;
@@ -211,29 +287,167 @@ Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Re
   return access.change(
       request,
       [&](Session& s, InputIssues& found) {
-        if (s.animation.speech.size() >= kMaxSpeechClips)
-          return found.push_back(
-              {"", "the animation already has the " + std::to_string(kMaxSpeechClips) + " speech clips allowed"});
         SpeechClip clip;
-        clip.id = id = next_clip_id(s.animation);
         clip.input = asked.input;
-        clip.start_frame = asked.start.value_or(s.animation.end_of_speech());
         clip.duration = (*synthesis)->duration;
         clip.phonemes = (*synthesis)->phonemes;
-        if (clip.end_frame(s.animation.fps) > kMaxFrame)
-          return found.push_back({"/start", "the clip would end past frame " + format_number(kMaxFrame)});
-        std::vector<SpeechClip> clips = s.animation.speech;
-        clips.push_back(clip);
-        InputIssues overlap;
-        check_speech_clips(clips, s.animation.fps, overlap);
-        for (const InputIssue& i : overlap) found.push_back({"/start", i.message});
-        if (!found.empty()) return;
-        s.animation.speech = std::move(clips);
-        std::sort(s.animation.speech.begin(), s.animation.speech.end(),
-                  [](const SpeechClip& a, const SpeechClip& b) { return a.start_frame < b.start_frame; });
-        creation.location = base + id;
+        place_clip(s, std::move(clip), asked.start, id, found);
+        if (found.empty()) creation.location = base + id;
       },
       [&](const Session& s) { return clip_json(*s.animation.find_clip(id), s.animation.fps, lipsync); }, &creation);
+}
+
+// ---- a recording or a timing file (multipart/form-data) -----------------------------------------
+
+// What a speech form holds, checked: the job needs only to recognise (or phonemise) and place.
+struct SpeechForm {
+  std::shared_ptr<const SoundTrack> sound;  // the decoded recording, if there is one
+  std::shared_ptr<const std::string> audio_bytes;
+  std::string sha256;
+  std::string transcript, voice = kDefaultVoice, cues;
+  std::optional<double> start;
+};
+
+const char* const kSpeechFormParts = "audio, transcript, voice, start, cues";
+
+SpeechForm read_speech_form(const Request& request, InputIssues& issues) {
+  SpeechForm form;
+  std::map<std::string, const FormPart*> parts;
+  for (const FormPart& part : request.parts) {
+    const std::string pointer = "/" + part.name.substr(0, 64);
+    if (part.name != "audio" && part.name != "transcript" && part.name != "voice" && part.name != "start" &&
+        part.name != "cues")
+      issues.push_back({pointer, std::string("is not a part this form takes (") + kSpeechFormParts + ")"});
+    else if (!parts.emplace(part.name, &part).second)
+      issues.push_back({pointer, "is given more than once"});
+  }
+  const auto text_part = [&](const char* name, size_t max_bytes) -> std::optional<std::string> {
+    const auto found = parts.find(name);
+    if (found == parts.end()) return std::nullopt;
+    const std::string& content = found->second->content;
+    if (content.size() > max_bytes) {
+      issues.push_back({std::string("/") + name, "is " + std::to_string(content.size()) + " bytes, more than the " +
+                                                     std::to_string(max_bytes) + " allowed"});
+      return std::nullopt;
+    }
+    return content;
+  };
+  if (!parts.count("audio") && !parts.count("cues"))
+    issues.push_back({"/audio", "is required: a recording (WAV, FLAC, Ogg, MP3), or a timing file in 'cues'"});
+  if (parts.count("transcript") && parts.count("cues"))
+    issues.push_back({"/transcript", "is for recognising 'audio'; a 'cues' file has its own timing"});
+  if (parts.count("transcript") && !parts.count("audio"))
+    issues.push_back({"/transcript", "goes with 'audio': the words the recording says"});
+  if (const auto transcript = text_part("transcript", kMaxSpeechTextBytes)) form.transcript = *transcript;
+  if (const auto voice = text_part("voice", kMaxVoiceNameLength)) form.voice = *voice;
+  if (const auto start = text_part("start", 64)) {
+    double value = 0;
+    const auto r = std::from_chars(start->data(), start->data() + start->size(), value);
+    if (r.ec != std::errc() || r.ptr != start->data() + start->size() || !std::isfinite(value))
+      issues.push_back({"/start", "'" + *start + "' is not a number (a frame)"});
+    else if (value < 0 || value > kMaxFrame)
+      issues.push_back(
+          {"/start", "value " + format_number(value) + " is outside its range 0.." + format_number(kMaxFrame)});
+    else
+      form.start = value;
+  }
+  // The voice (and the transcript's bounds), as a text clip's.
+  for (const InputIssue& i :
+       speech_input_issues(SpeechInput{form.transcript.empty() ? "-" : form.transcript, form.voice}))
+    issues.push_back({i.pointer == "/text" ? "/transcript" : i.pointer, i.message});
+  if (const auto audio = parts.find("audio"); audio != parts.end()) {
+    const std::string& bytes = audio->second->content;
+    auto sound = decode_recording({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()});
+    if (!sound.ok()) {
+      issues.push_back({"/audio", sound.error().message});
+    } else {
+      form.sound = std::make_shared<const SoundTrack>(std::move(sound).value());
+      form.audio_bytes = std::make_shared<const std::string>(bytes);
+      form.sha256 = sessions::sha256_hex(bytes);
+    }
+  }
+  if (const auto cues = text_part("cues", kMaxTimingFileBytes)) {
+    form.cues = *cues;
+    // Its shape now, for a 422 with pointers; espeak-ng's words in the job.
+    InputIssues found;
+    SpeechClip probe;
+    (void)clip_from_timings(probe, form.cues, nullptr, shape_only_phonemiser(), found);
+    for (const InputIssue& i : found) issues.push_back({"/cues" + i.pointer, i.message});
+  }
+  return form;
+}
+
+// Recognises (or imports) the form's clip on the speech lane, then stores the recording and
+// places the clip in the session.
+sessions::JobTask speech_task(ApiContext& c, std::shared_ptr<const LipSync> lipsync, std::string session_id,
+                              std::shared_ptr<const SpeechForm> form) {
+  return [&c, lipsync, session_id, form](sessions::JobControl& control) -> Result<sessions::JobOutput> {
+    SpeechClip clip;
+    clip.input.voice = form->voice;
+    clip.input.text = form->transcript;
+    clip.audio = form->sha256;
+    Result<SpeechClip> made = Error{""};
+    if (!form->cues.empty()) {
+      InputIssues issues;
+      made = clip_from_timings(clip, form->cues, form->sound.get(), word_phonemiser(form->voice), issues);
+      if (!made.ok()) {
+        std::vector<std::pair<std::string, std::string>> problems;
+        for (const InputIssue& i : issues) problems.emplace_back("/cues" + i.pointer, i.message);
+        control.fail_with(std::move(problems));
+        return Error{"cues: " + made.error().message};
+      }
+    } else {
+      std::string note;
+      made = clip_from_recording(clip, *form->sound, note,
+                                 [&control](double done) { control.progress(long(done * 900)); });
+      if (!made.ok()) return made.error();
+    }
+    control.progress(950);
+    if (form->audio_bytes)
+      if (Status s = c.sessions->store_recording(session_id, form->sha256, *form->audio_bytes); !s.ok())
+        return s.error();
+    std::string id;
+    InputIssues issues;
+    auto placed = c.sessions->mutate(
+        session_id, std::nullopt,
+        [&](Session& s) {
+          place_clip(s, *made, form->start, id, issues);
+          return issues.empty();
+        },
+        "speech");
+    if (!placed.ok()) {
+      std::vector<std::pair<std::string, std::string>> problems;
+      for (const InputIssue& i : issues) problems.emplace_back(i.pointer, i.message);
+      control.fail_with(std::move(problems));
+      return Error{issues.empty() ? placed.error().message : issues.front().message};
+    }
+    json out = clip_json(*placed->animation.find_clip(id), placed->animation.fps, *lipsync);
+    out["revision"] = placed->revision;
+    out["location"] = kV1 + "/sessions/" + session_id + "/speech/" + id;
+    return sessions::JobOutput{out.dump(), "application/json", id + ".json"};
+  };
+}
+
+Response post_speech_form(const SessionAccess& access, std::shared_ptr<const LipSync> lipsync, const Request& request) {
+  const auto s = access.read(request);
+  if (!s.ok()) return s.problem;
+  // If-Match is checked now: the job adds its clip to whatever the session is when it ends.
+  if (const auto revision = access.if_match(request); revision && *revision != s->revision) {
+    Response r = problem(412, status_title(412),
+                         "If-Match names no current ETag of this session: it is at " + etag_of(s->revision));
+    r.headers["ETag"] = etag_of(s->revision);
+    return r;
+  }
+  InputIssues issues;
+  auto form = std::make_shared<SpeechForm>(read_speech_form(request, issues));
+  if (!issues.empty()) return validation_problem(issues);
+  if (form->sound && form->cues.empty())
+    if (Status ready = PhoneRecognizer::instance().available(); !ready.ok())
+      return problem(503, status_title(503), "speech recognition is not available here: " + ready.error().message);
+  ApiContext& c = access.context();
+  const std::string id = c.jobs->submit("speech", sessions::JobLane::speech, s->id, s->token_sha256, 1000,
+                                        speech_task(c, std::move(lipsync), s->id, std::move(form)));
+  return job_accepted(c, id);
 }
 
 Response delete_clip(const SessionAccess& access, const Request& request) {
@@ -266,7 +480,7 @@ Response session_audio(const SessionAccess& access, const Request& request) {
   if (!s.ok()) return s.problem;
   const std::string etag = "\"a" + std::to_string(s->revision) + "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
-  auto track = cached_animation_sound(s->animation);
+  auto track = cached_animation_sound(access.context(), s->id, s->animation);
   if (!track.ok()) return synthesis_problem(track.error());
   Response r = wav_response(*track);
   if (r.status == 200) {
@@ -278,8 +492,10 @@ Response session_audio(const SessionAccess& access, const Request& request) {
 
 }  // namespace
 
-Result<SoundTrack> cached_animation_sound(const Animation& animation) {
-  return animation_sound(animation, [](const SpeechInput& input) { return synthesis_cache().get(input); });
+Result<SoundTrack> cached_animation_sound(ApiContext& c, const std::string& session_id, const Animation& animation) {
+  return animation_sound(
+      animation, [](const SpeechInput& input) { return synthesis_cache().get(input); },
+      [&](const SpeechClip& clip) { return recording_cache().get(c, session_id, clip); });
 }
 
 void add_speech_routes(RouteList& routes, ApiContext& c) {
@@ -350,13 +566,22 @@ void add_speech_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "POST",
       .path = kSessionPath + "/speech",
-      .summary = "Say something: a speech clip layered over the animation's mouth",
+      .summary = "Say something (JSON: text to speech, a clip now), or lip-sync a recording or a timing file "
+                 "(multipart/form-data: a job whose result is the clip)",
       .request_schema = "SpeechRequest",
-      .answers = {{201, "The clip; Location names it", "SpeechClip"}},
-      .errors = {400, 401, 403, 404, 412, 413, 422, 500},
+      .form_schema = "SpeechForm",
+      .max_body_bytes = kMaxSpeechFormBytes,
+      .answers = {{201, "The clip; Location names it", "SpeechClip"},
+                  {202, "The form's job: poll it; its result is the clip", "Job"}},
+      .errors = {400, 401, 403, 404, 412, 413, 422, 500, 503},
       .access = Access::session_token,
       .conditional = true,
-      .handler = [access, lipsync](const Request& r) { return post_clip(*access, *lipsync, r); },
+      .handler =
+          [access, lipsync](const Request& r) {
+            const std::string type = r.header("content-type").value_or("");
+            if (type.rfind("multipart/form-data", 0) == 0) return post_speech_form(*access, lipsync, r);
+            return post_clip(*access, *lipsync, r);
+          },
   });
   routes.push_back({
       .method = "GET",
