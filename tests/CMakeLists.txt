@@ -66,7 +66,8 @@ add_test(NAME gltf_validator
 set_tests_properties(gltf_validator PROPERTIES LABELS tools)
 
 # The HTTP API: the real `mien serve`, started by the tests on free loopback ports.
-add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/video_api_test.cpp unit/test_support.cpp
+add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsync_api_test.cpp api/video_api_test.cpp
+  unit/test_support.cpp
   unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_api_tests PRIVATE mien_core GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)

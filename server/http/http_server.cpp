@@ -174,8 +174,15 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
                                   return request.parts.empty() || take(request.parts.back().content, data, length);
                                 })
                           : reader([&](const char* data, size_t length) { return take(request.body, data, length); });
-    if (too_much) return write_back(too_large(allowed), out);
-    if (!read) return write_back(problem(400, status_title(400), "the request body could not be read"), out);
+    // (httplib stops at its own limit, the largest of any route's, with 413 set.)
+    if (too_much || (!read && out.status == 413)) return write_back(too_large(allowed), out);
+    if (!read)
+      return write_back(problem(400, status_title(400),
+                                in.is_multipart_form_data()
+                                    ? "the multipart/form-data body could not be read: its boundary, or a part's "
+                                      "headers, are not as RFC 7578 has them (or it has no parts)"
+                                    : "the request body could not be read"),
+                        out);
     dispatch(request, out);
   };
   for (const char* pattern : {"/api/.*", "/metrics"}) {

@@ -115,7 +115,11 @@ json keyframe(const FaceModel& model) {
 json timed_phoneme() {
   return object({{"symbol", {{"type", "string"}, {"maxLength", 32}, {"description", "IPA; empty for a pause"}}},
                  {"start", number(0, kMaxClipSeconds)},
-                 {"end", number(0, kMaxClipSeconds)}},
+                 {"end", number(0, kMaxClipSeconds)},
+                 {"viseme",
+                  {{"type", "string"},
+                   {"maxLength", 32},
+                   {"description", "The viseme it shows, when a timing file named the shape"}}}},
                 {"symbol", "start", "end"}, "Seconds from the start of the utterance");
 }
 
@@ -130,9 +134,19 @@ json stored_speech_clip() {
        {"ssml", {{"type", "boolean"}}},
        {"start", number(0, kMaxFrame)},
        {"duration", number(0, kMaxClipSeconds)},
-       {"phonemes", {{"type", "array"}, {"items", timed_phoneme()}, {"maxItems", kMaxPhonemesPerClip}}}},
+       {"phonemes", {{"type", "array"}, {"items", timed_phoneme()}, {"maxItems", kMaxPhonemesPerClip}}},
+       {"source", enumeration({"text", "audio", "timings"})},
+       {"audio",
+        {{"type", "string"},
+         {"description", "audio, timings: the recording's SHA-256 in hex (\"\" for a timing file without sound)"}}},
+       {"method",
+        {{"type", "string"},
+         {"description", "audio: aligned (to the transcript) or recognised; timings: the file's format"}}},
+       {"audio_file",
+        {{"type", "string"}, {"description", "The command line's: the recording's file, beside the animation file"}}}},
       {"id", "text", "voice", "start", "duration", "phonemes"},
-      "An utterance: its inputs (to rebuild the audio) and espeak-ng's timed phonemes (to rebuild the mouth)");
+      "An utterance: its inputs (to rebuild the audio, or the recording's hash) and its timed phonemes (to rebuild "
+      "the mouth)");
 }
 
 // The animation file (docs/animation.md). Answers always hold every field.
@@ -353,6 +367,7 @@ json api_schemas(const FaceModel& model) {
   clip["properties"]["unknown_symbols"] = {{"type", "array"}, {"items", {{"type", "string"}}}};
   for (const char* r : {"end", "visemes", "unknown_symbols", "rate", "pitch", "ssml"}) clip["required"].push_back(r);
   s["SpeechClip"] = revised(clip);
+  s["SpeechClip"]["properties"]["location"] = {{"type", "string"}, {"description", "A speech job's: the clip's URL"}};
   s["SpeechClips"] = revised(object({{"clips", {{"type", "array"}, {"items", clip}}}}, {"clips"}));
   s["SpeechClipIds"] = revised(object({{"clips", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"clips"}));
   json result = clip;

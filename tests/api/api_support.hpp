@@ -164,6 +164,18 @@ inline Created create(Client& c, const std::string& body = "") {
   return {j["id"], j["token"]};
 }
 
+// Polls a job until it is done or failed (at most a minute), noting its progress as it goes.
+inline json wait_for_job(Client& c, const Created& s, const std::string& job, std::vector<double>* progress = nullptr) {
+  json status;
+  for (int i = 0; i < 1200; ++i) {
+    status = body_of(c.Get("/api/v1/jobs/" + job, s.auth()));
+    if (progress) progress->push_back(status.value("progress", 0.0));
+    if (status["state"] == "done" || status["state"] == "failed") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return status;
+}
+
 class Api : public ::testing::Test {
  protected:
   std::filesystem::path dir = test::temporary_directory("api");

@@ -13,17 +13,6 @@
 namespace mien {
 namespace {
 
-json wait_for_job(Client& c, const Created& s, const std::string& job, std::vector<double>* progress = nullptr) {
-  json status;
-  for (int i = 0; i < 1200; ++i) {
-    status = body_of(c.Get("/api/v1/jobs/" + job, s.auth()));
-    if (progress) progress->push_back(status.value("progress", 0.0));
-    if (status["state"] == "done" || status["state"] == "failed") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return status;
-}
-
 std::filesystem::path save(const std::filesystem::path& file, const std::string& body) {
   std::ofstream(file, std::ios::binary) << body;
   return file;

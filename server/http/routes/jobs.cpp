@@ -143,7 +143,7 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "GET",
       .path = kV1 + "/jobs/{job}",
-      .summary = "A job's state and progress",
+      .summary = "A job's state and progress (an export's, or a speech form's)",
       .answers = {{200, "The job", "Job"}},
       .errors = {401, 403, 404},
       .access = Access::session_token,
@@ -157,8 +157,9 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "GET",
       .path = kV1 + "/jobs/{job}/result",
-      .summary = "A finished job's file (WebM, GIF, or a tar of PNG frames)",
-      .answers = {{200, "The video: VP9, with Opus sound when the animation speaks", "", "video/webm"},
+      .summary = "A finished job's result: an export's file (WebM, GIF, or a tar of PNG frames), a speech job's clip",
+      .answers = {{200, "A speech job's clip, as the session now holds it", "SpeechClip"},
+                  {200, "The video: VP9, with Opus sound when the animation speaks", "", "video/webm"},
                   {200, "The animated GIF", "", "image/gif"},
                   {200, "The PNG frames in a tar", "", "application/x-tar"}},
       .errors = {401, 403, 404, 409},
@@ -174,7 +175,8 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
             Response response;
             response.content_type = status.content_type;
             response.body = **bytes;
-            response.headers["Content-Disposition"] = "attachment; filename=\"" + status.filename + "\"";
+            if (status.kind == "export")
+              response.headers["Content-Disposition"] = "attachment; filename=\"" + status.filename + "\"";
             return response;
           },
   });
