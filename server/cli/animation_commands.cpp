@@ -68,7 +68,11 @@ Result<SoundTrack> read_recording(const std::filesystem::path& file) {
   auto bytes = read_bytes(file, kMaxRecordingBytes);
   if (!bytes.ok()) return bytes.error();
   auto sound = decode_recording(*bytes);
-  if (!sound.ok()) return Error{file.string() + ": " + sound.error().message};
+  if (!sound.ok()) {
+    std::string reason = sound.error().message;  // "audio: …": the option names it already
+    if (reason.rfind("audio: ", 0) == 0) reason.erase(0, 7);
+    return Error{file.string() + ": " + reason};
+  }
   return std::move(sound).value();
 }
 

@@ -2,6 +2,9 @@
 // visemes, and playback plays the sound with the frames (Web Audio in Debian's Chromium).
 //   node --test tests/e2e/speech.test.mjs
 import assert from 'node:assert/strict';
+import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 import {
   canvasThumb,
@@ -150,6 +153,57 @@ describe('speech in the editor', () => {
     });
     await page.locator('#stop').click();
     await shot(page, 'speech-played');
+    await finish(t);
+  });
+
+  test('Audio… lip-syncs a recording (aligned to the Say text), a timing file, and refuses what is not sound', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const dir = mkdtempSync(join(tmpdir(), 'mien-audio-'));
+    const sentence = 'Please call Stella and ask her to bring these things.';
+    const wav = await fetch(`${server.base}/api/v1/speech.wav`, { method: 'POST', body: JSON.stringify({ text: sentence }) });
+    assert.equal(wav.status, 200);
+    const recording = join(dir, 'stella.wav');
+    writeFileSync(recording, Buffer.from(await wav.arrayBuffer()));
+    const pick = async (...files) => {
+      const chooser = page.waitForEvent('filechooser');
+      await page.locator('#speech-audio').click();
+      await (await chooser).setFiles(files);
+    };
+    // A recording with its transcript in Say: aligned, and on the timeline.
+    await page.locator('#speech-text').fill(sentence);
+    await pick(recording);
+    const [clip] = await until(async () => {
+      const clips = await clipsOf(page);
+      return clips.length === 1 && clips;
+    }, { what: 'the recorded clip', ms: 30000 });
+    assert.equal(clip.source, 'audio');
+    assert.equal(clip.method, 'aligned');
+    assert.equal(clip.text, sentence);
+    assert.ok(clip.visemes.some((v) => v.viseme === 'PP'), 'the p of please');
+    await until(async () => (await page.locator('#messages').textContent()).includes('aligned to its transcript'));
+    await shot(page, 'speech-audio');
+    // A Rhubarb timing file, after it.
+    const cues = join(dir, 'cues.tsv');
+    writeFileSync(cues, '0.00\tX\n0.05\tD\n0.40\tC\n0.70\tB\n1.10\tX\n');
+    await pick(cues);
+    const clips = await until(async () => {
+      const all = await clipsOf(page);
+      return all.length === 2 && all;
+    }, { what: 'the timing clip', ms: 20000 });
+    assert.equal(clips[1].method, 'rhubarb-tsv');
+    assert.ok(clips[1].start >= clip.end - 1e-6, 'after the recorded clip');
+    // Not sound: the decoder's reason, in words, and nothing added.
+    const notSound = join(dir, 'notes.wav');
+    writeFileSync(notSound, 'these are my notes, not a recording');
+    await pick(notSound);
+    await until(async () => (await page.locator('#messages').textContent()).includes('not a sound file'));
+    assert.equal((await clipsOf(page)).length, 2);
+    await until(async () => await page.locator('#speech-progress').isHidden(), { what: 'the progress bar to go' });
+    await shot(page, 'speech-audio-row');
+    rmSync(dir, { recursive: true, force: true });
+    // The browser logs the 422 it was given on purpose.
+    page.problems = page.problems.filter((p) => !/status of 422/.test(p));
     await finish(t);
   });
 });

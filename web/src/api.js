@@ -37,7 +37,9 @@ export class Api {
       h.Authorization = `Bearer ${this.session.token}`;
     }
     let payload;
-    if (body !== undefined) {
+    if (body instanceof FormData) {
+      payload = body; // multipart/form-data: the browser writes the boundary into Content-Type
+    } else if (body !== undefined) {
       payload = typeof body === 'string' ? body : JSON.stringify(body);
       h['Content-Type'] = 'application/json';
     } else if (method !== 'GET') {

@@ -1,9 +1,15 @@
-// The speech row and the session's speech clips: Speak and Remove, the voice list, the clips
-// (with their visemes) for the timeline, and keeping the sound track current. The editor hands
-// in what it shares (web/src/app.js): the API, its change and refresh functions, the timeline
-// and the sound.
+// The speech row and the session's speech clips: Speak, Audio… (a recording or a timing file)
+// and Remove, the voice list, the clips (with their visemes) for the timeline, and keeping the
+// sound track current. The editor hands in what it shares (web/src/app.js): the API, its change
+// and refresh functions, the timeline and the sound.
+
+import { describeProblem } from './api.js';
 
 const $ = (id) => document.getElementById(id);
+
+// A picked file is a timing file by its name (Rhubarb's TSV, the JSON formats); anything else is
+// sound, for the server's decoder to judge.
+const isTimingFile = (file) => /\.(tsv|txt|json)$/i.test(file.name) || file.type === 'application/json';
 
 export class SpeechPanel {
   // deps: { api, mutate(method, path, body), refresh(), showAnimation(), frame() → the playhead,
@@ -16,6 +22,7 @@ export class SpeechPanel {
     this.trackKey = null;
     this.speak = deps.guarded('Speaking', (atPlayhead) => this.#speak(atPlayhead));
     this.remove = deps.guarded('Removing the speech', () => this.#remove());
+    this.lipSync = deps.guarded('Lip-syncing the recording', (files, atPlayhead) => this.#lipSync(files, atPlayhead));
   }
 
   wire() {
@@ -24,6 +31,16 @@ export class SpeechPanel {
       if (e.key === 'Enter') this.speak(e.shiftKey);
     });
     $('delete-speech').onclick = this.remove;
+    let atPlayhead = false;
+    $('speech-audio').onclick = (e) => {
+      atPlayhead = e.shiftKey;
+      $('speech-audio-file').click();
+    };
+    $('speech-audio-file').onchange = (e) => {
+      const files = [...e.target.files];
+      e.target.value = ''; // the same file again is a new pick
+      if (files.length) this.lipSync(files, atPlayhead);
+    };
   }
 
   async loadVoices() {
@@ -78,6 +95,50 @@ export class SpeechPanel {
       this.deps.message(`Added “${text}”: frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}.`, 'info');
     } finally {
       $('speak').disabled = false;
+    }
+  }
+
+  // A recording (aligned to the Say text when there is one, else recognised) or a timing file,
+  // with or without its sound: the server's speech job, polled for its progress.
+  async #lipSync(files, atPlayhead) {
+    const timings = files.filter(isTimingFile);
+    const sounds = files.filter((f) => !isTimingFile(f));
+    if (timings.length > 1 || sounds.length > 1 || files.length > 2)
+      throw new Error('pick one recording, one timing file, or one of each');
+    const form = new FormData();
+    if (sounds.length) form.append('audio', sounds[0], sounds[0].name);
+    if (timings.length) form.append('cues', timings[0], timings[0].name);
+    const transcript = $('speech-text').value.trim();
+    if (transcript && !timings.length) form.append('transcript', transcript);
+    form.append('voice', $('speech-voice').value);
+    if (atPlayhead) form.append('start', String(this.deps.frame()));
+    const { api } = this.deps;
+    const button = $('speech-audio');
+    const progress = $('speech-progress');
+    button.disabled = true;
+    progress.hidden = false;
+    progress.value = 0;
+    try {
+      const job = await api.request('POST', api.sessionPath('/speech'), { body: form });
+      let status = job;
+      while (status.state !== 'done') {
+        if (status.state === 'failed')
+          throw new Error(
+            status.problems?.length ? describeProblem({ errors: status.problems }) : status.error || 'the job failed',
+          );
+        await new Promise((resolve) => setTimeout(resolve, 200));
+        status = await api.get(`/jobs/${job.id}`);
+        progress.value = status.progress;
+      }
+      const clip = await api.get(`/jobs/${job.id}/result`);
+      this.deps.showAnimation();
+      await this.deps.refresh();
+      const how = { aligned: 'aligned to its transcript', recognised: 'recognised' }[clip.method] || clip.method;
+      const name = (sounds[0] || timings[0]).name;
+      this.deps.message(`Added ${name} (${how}): frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}.`, 'info');
+    } finally {
+      button.disabled = false;
+      setTimeout(() => (progress.hidden = true), 1000);
     }
   }
 

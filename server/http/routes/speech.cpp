@@ -359,7 +359,9 @@ SpeechForm read_speech_form(const Request& request, InputIssues& issues) {
     const std::string& bytes = audio->second->content;
     auto sound = decode_recording({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()});
     if (!sound.ok()) {
-      issues.push_back({"/audio", sound.error().message});
+      std::string reason = sound.error().message;  // "audio: …": the pointer says it already
+      if (reason.rfind("audio: ", 0) == 0) reason.erase(0, 7);
+      issues.push_back({"/audio", reason});
     } else {
       form.sound = std::make_shared<const SoundTrack>(std::move(sound).value());
       form.audio_bytes = std::make_shared<const std::string>(bytes);
