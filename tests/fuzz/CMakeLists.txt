@@ -2,7 +2,8 @@
 # ordinary builds each is linked with replay_main.cpp and replays its committed corpus
 # (corpus/<harness>/) as a test; with MIEN_FUZZ (script/fuzz, clang) each is a libFuzzer
 # program under ASan and UBSan.
-set(MIEN_FUZZ_HARNESSES animation_json session_json gltf_model texture_image query_string http_request speech_text)
+set(MIEN_FUZZ_HARNESSES animation_json session_json gltf_model texture_image query_string http_request speech_text
+  audio_file timing_file)
 
 add_library(mien_fuzz_support STATIC fuzz_support.cpp)
 target_include_directories(mien_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
