@@ -311,14 +311,14 @@ Status SessionService::store_recording(const std::string& id, const std::string&
   if (total <= int64_t(kMaxSessionRecordingBytes)) return store_->put_recording(id, sha256, bytes);
   // Over the bound: drop the recordings no clip uses any more, in the session or its history.
   const History& history = history_[id];
-  for (const auto& [sha, size] : *stored) {
-    const bool used =
-        refers_to(found->second, sha) ||
-        std::any_of(history.undo.begin(), history.undo.end(), [&](const Session& s) { return refers_to(s, sha); }) ||
-        std::any_of(history.redo.begin(), history.redo.end(), [&](const Session& s) { return refers_to(s, sha); });
+  for (const auto& entry : *stored) {
+    const std::string& sha = entry.first;  // (a lambda may not capture a structured binding in C++20)
+    const auto uses = [&sha](const Session& s) { return refers_to(s, sha); };
+    const bool used = uses(found->second) || std::any_of(history.undo.begin(), history.undo.end(), uses) ||
+                      std::any_of(history.redo.begin(), history.redo.end(), uses);
     if (used) continue;
     if (Status s = store_->remove_recording(id, sha); !s.ok()) return s;
-    total -= size;
+    total -= entry.second;
   }
   if (total > int64_t(kMaxSessionRecordingBytes))
     return Error{"the session's recordings would take " + std::to_string(total >> 20) + " MiB, more than the " +
