@@ -19,10 +19,12 @@ namespace {
 constexpr const char* kFreeSearch = "_default";  // the -allphone search ps_init sets up
 constexpr const char* kAlignSearch = "mien_align";
 constexpr double kFrameSeconds = 0.01;  // PocketSphinx's 100 frames a second
-// Frame k is the 25.6 ms window from 10·k ms: the boundary between two frames is best placed
-// between their windows' centres, 7.8 ms after the frame's start (+10 ms measured best, +8 ms
-// close to it: bench/recognition_bench.cpp).
-constexpr double kFrameCentre = 0.0128 - kFrameSeconds / 2;
+// Frame k is the 25.6 ms window from 10·k ms, and a phone's first frame is the first whose
+// window (with the ±2 frames its delta features look at) takes in the new sound: the decoder
+// starts phones early. Boundaries measured best 16 ms after the first frame's start, 3 ms past
+// its window's centre (bench/recognition_bench.cpp on a 1 ms grid: 7.8 ms → 70.4% of frames,
+// 15.8 ms → 71.7%, 19.8 ms → 71.1%).
+constexpr double kFrameCentre = 0.0128 + 0.003;
 
 double frame_time(int frame) {
   return frame <= 0 ? 0.0 : frame * kFrameSeconds + kFrameCentre;
