@@ -19,6 +19,7 @@ add_executable(mien_unit_tests
   unit/webm_writer_test.cpp
   unit/timing_import_test.cpp
   unit/recognizer_test.cpp
+  unit/recording_test.cpp
   unit/media_probe.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
