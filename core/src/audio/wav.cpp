@@ -64,7 +64,7 @@ SF_VIRTUAL_IO memory_io() {
 std::optional<std::string> truncated_chunk(SNDFILE* in) {
   char log[8192] = {};
   sf_command(in, SFC_GET_LOG_INFO, log, sizeof log);
-  for (const char* chunk : {"\ndata : ", "\nSSND : "}) {
+  for (const char* chunk : {"\ndata : ", " SSND : "}) {  // (AIFF's chunks are indented under FORM)
     const char* at = std::strstr(log, chunk);
     if (!at) continue;
     unsigned long long declared = 0, holds = 0;
