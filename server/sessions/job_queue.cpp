@@ -96,6 +96,14 @@ size_t JobQueue::queued() const {
   return n;
 }
 
+size_t JobQueue::pending(JobLane lane) const {
+  std::lock_guard lock(mutex_);
+  size_t n = 0;
+  for (const auto& [id, job] : jobs_)
+    n += job->lane == lane && (job->status.state == "queued" || job->status.state == "running");
+  return n;
+}
+
 void JobQueue::work(JobLane lane) {
   auto& queue = queues_[size_t(lane)];
   for (;;) {

@@ -66,6 +66,7 @@ class JobQueue {
   // The finished result; nullopt unless the job is done.
   std::optional<std::shared_ptr<const std::string>> result(const std::string& id) const;
   size_t queued() const;
+  size_t pending(JobLane lane) const;  // queued or running
 
  private:
   struct Job;

@@ -262,6 +262,37 @@ TEST_F(Api, BadFormsAre4xxWithTheirPointersAndLeaveTheSessionAsItWas) {
             409);
 }
 
+TEST_F(Api, SpeechJobsWaitAFewAtATimeAndThenAre503WithRetryAfter) {
+  // Ninety seconds of sound each, recognised freely: seconds of work apiece, against a fraction
+  // of a second to send (at 8 kHz, 1.4 MB).
+  SoundTrack sound;
+  sound.sample_rate = 8000;
+  sound.samples.resize(90 * 8000);
+  for (size_t i = 0; i < sound.samples.size(); ++i)
+    sound.samples[i] = int16_t(3000 * std::sin(double(i) * 0.1) * (i / 2000 % 2));
+  const auto wav = encode_wav(sound);
+  ASSERT_TRUE(wav.ok());
+  const std::string bytes(wav->begin(), wav->end());
+  const Created s = create(c);
+  std::vector<std::string> accepted;
+  int refused = 0;
+  for (int i = 0; i < 6; ++i) {
+    auto r = c.Post(speech_path(s), s.auth(), httplib::MultipartFormDataItems{part("audio", bytes, "long.wav")});
+    ASSERT_TRUE(r);
+    if (r->status == 202) {
+      accepted.push_back(body_of(r)["id"]);
+    } else {
+      EXPECT_EQ(r->status, 503) << r->body;
+      EXPECT_EQ(r->get_header_value("Retry-After"), "5");
+      ++refused;
+    }
+  }
+  EXPECT_EQ(accepted.size(), 4u) << "four wait or run at once";
+  EXPECT_EQ(refused, 2);
+  ASSERT_FALSE(accepted.empty());
+  EXPECT_EQ(wait_for_job(c, s, accepted.front())["state"], "done");
+}
+
 TEST_F(Api, AnAnimationFileWithARecordedClipNeedsItsRecordingInTheSession) {
   const Created s = create(c);
   const json done = run_form(c, s, {part("audio", recording(c, "Hello there."), "hello.wav")});

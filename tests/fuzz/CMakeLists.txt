@@ -9,6 +9,10 @@ add_library(mien_fuzz_support STATIC fuzz_support.cpp)
 target_include_directories(mien_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_fuzz_support PUBLIC mien_server PkgConfig::HTTPLIB)
 
+# Every replay, for script/test's sanitizer build to build by one name.
+if(NOT MIEN_FUZZ)
+  add_custom_target(mien_fuzz_replays)
+endif()
 foreach(harness ${MIEN_FUZZ_HARNESSES})
   if(MIEN_FUZZ)
     add_executable(mien_fuzz_${harness} fuzz_${harness}.cpp)
@@ -17,6 +21,7 @@ foreach(harness ${MIEN_FUZZ_HARNESSES})
   else()
     add_executable(mien_fuzz_${harness}_replay fuzz_${harness}.cpp replay_main.cpp)
     target_link_libraries(mien_fuzz_${harness}_replay PRIVATE mien_fuzz_support)
+    add_dependencies(mien_fuzz_replays mien_fuzz_${harness}_replay)
     add_test(NAME fuzz_corpus_${harness}
       COMMAND mien_fuzz_${harness}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${harness})
     set_tests_properties(fuzz_corpus_${harness} PROPERTIES LABELS fuzz TIMEOUT 600)

@@ -7,6 +7,7 @@
 // silence allowed between any two, so the search can only place them, not choose them.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <mutex>
@@ -43,7 +44,8 @@ class PhoneRecognizer {
   ~PhoneRecognizer();
 
   // Ok when PocketSphinx's model is installed ($MIEN_POCKETSPHINX_MODEL, else Debian's
-  // pocketsphinx-en-us); the error says what is missing.
+  // pocketsphinx-en-us); the error says what is missing. Once it has loaded, this does not wait
+  // for a recognition in progress.
   Status available();
   Result<RecognizedSpeech> recognize(const SoundTrack& audio, const RecognitionProgress& progress = {});
   // `phonemes` are IPA symbols in order, "" where a pause may fall (espeak-ng's pauses of the
@@ -66,6 +68,7 @@ class PhoneRecognizer {
   ps_decoder_s* decoder_ = nullptr;
   std::string open_error_;
   bool opened_ = false;
+  std::atomic<bool> ready_ = false;  // the decoder loaded
 };
 
 std::filesystem::path pocketsphinx_model_dir();

@@ -162,8 +162,12 @@ Status PhoneRecognizer::open() {
 }
 
 Status PhoneRecognizer::available() {
+  // Once loaded, the answer is known without waiting for a recognition that holds the decoder.
+  if (ready_.load()) return {};
   std::lock_guard lock(mutex_);
-  return open();
+  Status s = open();
+  if (s.ok()) ready_ = true;
+  return s;
 }
 
 Result<std::vector<int16_t>> PhoneRecognizer::prepare(const SoundTrack& audio) const {

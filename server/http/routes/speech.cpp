@@ -20,6 +20,8 @@ namespace {
 // A speech form: its recording, a timing file and the small parts, with room for the form's own
 // boundaries and headers.
 constexpr size_t kMaxSpeechFormBytes = kMaxRecordingBytes + kMaxTimingFileBytes + (1u << 20);
+// Speech jobs waiting or running at once, across sessions; more are 503 with Retry-After.
+constexpr size_t kMaxPendingSpeechJobs = 4;
 
 // What a speech request asks for.
 struct SpeechRequest {
@@ -440,13 +442,21 @@ Response post_speech_form(const SessionAccess& access, std::shared_ptr<const Lip
     r.headers["ETag"] = etag_of(s->revision);
     return r;
   }
+  // Each waiting job holds its recording (up to 64 MiB, and its samples decoded): a few at a time.
+  ApiContext& c = access.context();
+  if (c.jobs->pending(sessions::JobLane::speech) >= kMaxPendingSpeechJobs) {
+    Response r =
+        problem(503, status_title(503),
+                std::to_string(kMaxPendingSpeechJobs) + " speech jobs are waiting or running; try again shortly");
+    r.headers["Retry-After"] = "5";
+    return r;
+  }
   InputIssues issues;
   auto form = std::make_shared<SpeechForm>(read_speech_form(request, issues));
   if (!issues.empty()) return validation_problem(issues);
   if (form->sound && form->cues.empty())
     if (Status ready = PhoneRecognizer::instance().available(); !ready.ok())
       return problem(503, status_title(503), "speech recognition is not available here: " + ready.error().message);
-  ApiContext& c = access.context();
   const std::string id = c.jobs->submit("speech", sessions::JobLane::speech, s->id, s->token_sha256, 1000,
                                         speech_task(c, std::move(lipsync), s->id, std::move(form)));
   return job_accepted(c, id);
