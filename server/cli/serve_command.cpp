@@ -35,6 +35,7 @@ struct ServeOptions {
   std::string api_key;
   std::string cors_origin;
   double session_ttl_days = 30;
+  int recording_mib = int(sessions::kMaxSessionRecordingBytes >> 20);  // per session
 };
 
 // How many renders may wait for a worker before requests get 503 (per worker). With the
@@ -62,6 +63,10 @@ int run_serve(const ServeOptions& o) {
     return fail(
         "serve: --session-ttl: value " + format_number(o.session_ttl_days) + " is outside its range (0, 36500] days",
         kExitUsage);
+  if (o.recording_mib < 1 || o.recording_mib > 65536)
+    return fail(
+        "serve: --recording-storage: value " + std::to_string(o.recording_mib) + " is outside its range 1..65536 MiB",
+        kExitUsage);
   if (o.threads < 1 || o.threads > 256)
     return fail("serve: --threads: value " + std::to_string(o.threads) + " is outside its range 1..256", kExitUsage);
   if (o.max_connections < o.threads || o.max_connections > 16384)
@@ -74,6 +79,7 @@ int run_serve(const ServeOptions& o) {
   if (!store.ok()) return fail("serve: " + store.error().message);
   sessions::SessionService service(loaded->model, std::move(store).value());
   if (Status s = service.load(); !s.ok()) return fail("serve: " + s.error().message);
+  service.set_recording_limit(size_t(o.recording_mib) << 20);
 
   http::Router router;
   http::ApiContext context;
@@ -189,6 +195,10 @@ Command add_serve_command(CLI::App& app) {
       ->envname("MIEN_CORS_ORIGIN");
   c->add_option("--session-ttl", o->session_ttl_days, "Days an idle session is kept")
       ->envname("MIEN_SESSION_TTL")
+      ->capture_default_str();
+  c->add_option("--recording-storage", o->recording_mib,
+                "MiB of recordings (the sound of recorded speech clips) one session may keep")
+      ->envname("MIEN_RECORDING_STORAGE")
       ->capture_default_str();
   return [o]() { return run_serve(*o); };
 }

@@ -308,7 +308,7 @@ Status SessionService::store_recording(const std::string& id, const std::string&
     if (sha == sha256) return Status::success();  // the same sound again
     total += size;
   }
-  if (total <= int64_t(kMaxSessionRecordingBytes)) return store_->put_recording(id, sha256, bytes);
+  if (total <= int64_t(recording_limit_)) return store_->put_recording(id, sha256, bytes);
   // Over the bound: drop the recordings no clip uses any more, in the session or its history.
   const History& history = history_[id];
   for (const auto& entry : *stored) {
@@ -320,9 +320,9 @@ Status SessionService::store_recording(const std::string& id, const std::string&
     if (Status s = store_->remove_recording(id, sha); !s.ok()) return s;
     total -= entry.second;
   }
-  if (total > int64_t(kMaxSessionRecordingBytes))
-    return Error{"the session's recordings would take " + std::to_string(total >> 20) + " MiB, more than the " +
-                     std::to_string(kMaxSessionRecordingBytes >> 20) + " MiB a session may keep",
+  if (total > int64_t(recording_limit_))
+    return Error{"the session's recordings would take " + std::to_string(total) + " bytes, more than the " +
+                     std::to_string(recording_limit_ >> 20) + " MiB a session may keep",
                  ErrorCode::invalid_input};
   return store_->put_recording(id, sha256, bytes);
 }

@@ -82,9 +82,10 @@ class SessionService {
   size_t count() const;
 
   // A recorded clip's sound file, by its SHA-256, kept in the store with the session (and deleted
-  // with it). Past kMaxSessionRecordingBytes the recordings no clip of the session or its history
-  // uses are dropped; if that is not enough, invalid_input.
+  // with it). Past the recording limit (default kMaxSessionRecordingBytes) the recordings no clip of the session or its
+  // history uses are dropped; if that is not enough, invalid_input.
   Status store_recording(const std::string& id, const std::string& sha256, const std::string& bytes);
+  void set_recording_limit(size_t bytes) { recording_limit_ = bytes; }  // (`serve --recording-storage`)
   Result<std::optional<std::string>> recording(const std::string& id, const std::string& sha256) const;
   // Deletes sessions unchanged since `cutoff` (unix seconds); returns how many.
   Result<size_t> expire_before(int64_t cutoff);
@@ -105,6 +106,7 @@ class SessionService {
   std::unique_ptr<SessionStore> store_;
   mutable std::mutex mutex_;
   std::map<std::string, Session> sessions_;
+  size_t recording_limit_ = kMaxSessionRecordingBytes;
 };
 
 }  // namespace mien::sessions

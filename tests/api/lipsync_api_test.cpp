@@ -293,6 +293,39 @@ TEST_F(Api, SpeechJobsWaitAFewAtATimeAndThenAre503WithRetryAfter) {
   EXPECT_EQ(wait_for_job(c, s, accepted.front())["state"], "done");
 }
 
+TEST(ApiRecordings, ASessionKeepsRecordingsUpToItsLimitDroppingOnlyThoseNoClipUses) {
+  const auto dir = test::temporary_directory("api-recordings");
+  Server server(dir / "data", {"--recording-storage", "1"});
+  Client c = server.client();
+  // 0.7 MB each: one fits in the 1 MiB, two do not.
+  auto tone = [](double hz) {
+    SoundTrack t;
+    t.samples.resize(16 * 22050);
+    for (size_t i = 0; i < t.samples.size(); ++i)
+      t.samples[i] = int16_t(4000 * std::sin(double(i) * hz / 22050 * 6.283));
+    const auto wav = encode_wav(t);
+    return std::string(wav->begin(), wav->end());
+  };
+  const std::string a = tone(200), b = tone(300);
+  const Created s = create(c);
+  const json first = run_form(c, s, {part("cues", "0.00\tB\n2.00\tX\n"), part("audio", a, "a.wav")});
+  ASSERT_EQ(first["state"], "done") << first.dump();
+  // The second does not fit while the first is in use: the job fails and adds nothing.
+  const json second = run_form(c, s, {part("cues", "0.00\tB\n2.00\tX\n"), part("audio", b, "b.wav")});
+  EXPECT_EQ(second["state"], "failed");
+  EXPECT_NE(second.value("error", "").find("1 MiB a session may keep"), std::string::npos) << second.dump();
+  EXPECT_EQ(body_of(c.Get(speech_path(s), s.auth()))["clips"].size(), 1u);
+
+  // In another session, a recording whose clip could not be placed (it overlaps) is stored but
+  // unused: the next one takes its room.
+  const Created other = create(c);
+  ASSERT_EQ(run_form(c, other, {part("cues", "0.00\tB\n4.00\tX\n"), part("start", "0")})["state"], "done");
+  const json orphan = run_form(c, other, {part("cues", "0.00\tB\n1.00\tX\n"), part("audio", a), part("start", "10")});
+  EXPECT_EQ(orphan["state"], "failed") << "it overlaps the first clip";
+  const json taken = run_form(c, other, {part("cues", "0.00\tB\n1.00\tX\n"), part("audio", b), part("start", "200")});
+  EXPECT_EQ(taken["state"], "done") << taken.dump();
+}
+
 TEST_F(Api, AnAnimationFileWithARecordedClipNeedsItsRecordingInTheSession) {
   const Created s = create(c);
   const json done = run_form(c, s, {part("audio", recording(c, "Hello there."), "hello.wav")});
