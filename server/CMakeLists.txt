@@ -17,6 +17,7 @@ add_library(mien_server STATIC
   http/routes/render.cpp
   http/routes/jobs.cpp
   http/routes/speech.cpp
+  http/routes/speech_form.cpp
   http/metrics.cpp
   sessions/session.cpp
   sessions/session_store.cpp

@@ -1,0 +1,182 @@
+// Clips from a recording or another tool's timing file: POST /sessions/{id}/speech as
+// multipart/form-data, checked at once, then recognised (or imported) by a speech job that
+// stores the recording with the session and places the clip (docs/speech.md, "API").
+#include <charconv>
+#include <cmath>
+#include <map>
+
+#include "http/routes/routes.hpp"
+#include "http/routes/speech_support.hpp"
+#include "http/routes/support.hpp"
+#include "mien/recorded_speech.hpp"
+
+namespace mien::http::routes {
+namespace {
+
+// Speech jobs waiting or running at once, across sessions; more are 503 with Retry-After.
+constexpr size_t kMaxPendingSpeechJobs = 4;
+
+// What a speech form holds, checked: the job needs only to recognise (or phonemise) and place.
+struct SpeechForm {
+  std::shared_ptr<const SoundTrack> sound;  // the decoded recording, if there is one
+  std::shared_ptr<const std::string> audio_bytes;
+  std::string sha256;
+  std::string transcript, voice = kDefaultVoice, cues;
+  std::optional<double> start;
+};
+
+const char* const kSpeechFormParts = "audio, transcript, voice, start, cues";
+
+SpeechForm read_speech_form(const Request& request, InputIssues& issues) {
+  SpeechForm form;
+  std::map<std::string, const FormPart*> parts;
+  for (const FormPart& part : request.parts) {
+    const std::string pointer = "/" + part.name.substr(0, 64);
+    if (part.name != "audio" && part.name != "transcript" && part.name != "voice" && part.name != "start" &&
+        part.name != "cues")
+      issues.push_back({pointer, std::string("is not a part this form takes (") + kSpeechFormParts + ")"});
+    else if (!parts.emplace(part.name, &part).second)
+      issues.push_back({pointer, "is given more than once"});
+  }
+  const auto text_part = [&](const char* name, size_t max_bytes) -> std::optional<std::string> {
+    const auto found = parts.find(name);
+    if (found == parts.end()) return std::nullopt;
+    const std::string& content = found->second->content;
+    if (content.size() > max_bytes) {
+      issues.push_back({std::string("/") + name, "is " + std::to_string(content.size()) + " bytes, more than the " +
+                                                     std::to_string(max_bytes) + " allowed"});
+      return std::nullopt;
+    }
+    return content;
+  };
+  if (!parts.count("audio") && !parts.count("cues"))
+    issues.push_back({"/audio", "is required: a recording (WAV, FLAC, Ogg, MP3), or a timing file in 'cues'"});
+  if (parts.count("transcript") && parts.count("cues"))
+    issues.push_back({"/transcript", "is for recognising 'audio'; a 'cues' file has its own timing"});
+  if (parts.count("transcript") && !parts.count("audio"))
+    issues.push_back({"/transcript", "goes with 'audio': the words the recording says"});
+  if (const auto transcript = text_part("transcript", kMaxSpeechTextBytes)) form.transcript = *transcript;
+  if (const auto voice = text_part("voice", kMaxVoiceNameLength)) form.voice = *voice;
+  if (const auto start = text_part("start", 64)) {
+    double value = 0;
+    const auto r = std::from_chars(start->data(), start->data() + start->size(), value);
+    if (r.ec != std::errc() || r.ptr != start->data() + start->size() || !std::isfinite(value))
+      issues.push_back({"/start", "'" + *start + "' is not a number (a frame)"});
+    else if (value < 0 || value > kMaxFrame)
+      issues.push_back(
+          {"/start", "value " + format_number(value) + " is outside its range 0.." + format_number(kMaxFrame)});
+    else
+      form.start = value;
+  }
+  // The voice (and the transcript's bounds), as a text clip's.
+  for (const InputIssue& i :
+       speech_input_issues(SpeechInput{form.transcript.empty() ? "-" : form.transcript, form.voice}))
+    issues.push_back({i.pointer == "/text" ? "/transcript" : i.pointer, i.message});
+  if (const auto audio = parts.find("audio"); audio != parts.end()) {
+    const std::string& bytes = audio->second->content;
+    auto sound = decode_recording({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()});
+    if (!sound.ok()) {
+      std::string reason = sound.error().message;  // "audio: …": the pointer says it already
+      if (reason.rfind("audio: ", 0) == 0) reason.erase(0, 7);
+      issues.push_back({"/audio", reason});
+    } else {
+      form.sound = std::make_shared<const SoundTrack>(std::move(sound).value());
+      form.audio_bytes = std::make_shared<const std::string>(bytes);
+      form.sha256 = sessions::sha256_hex(bytes);
+    }
+  }
+  if (const auto cues = text_part("cues", kMaxTimingFileBytes)) {
+    form.cues = *cues;
+    // Its shape now, for a 422 with pointers; espeak-ng's words in the job.
+    InputIssues found;
+    SpeechClip probe;
+    (void)clip_from_timings(probe, form.cues, nullptr, shape_only_phonemiser(), found);
+    for (const InputIssue& i : found) issues.push_back({"/cues" + i.pointer, i.message});
+  }
+  return form;
+}
+
+// Recognises (or imports) the form's clip on the speech lane, then stores the recording and
+// places the clip in the session.
+sessions::JobTask speech_task(ApiContext& c, std::shared_ptr<const LipSync> lipsync, std::string session_id,
+                              std::shared_ptr<const SpeechForm> form) {
+  return [&c, lipsync, session_id, form](sessions::JobControl& control) -> Result<sessions::JobOutput> {
+    SpeechClip clip;
+    clip.input.voice = form->voice;
+    clip.input.text = form->transcript;
+    clip.audio = form->sha256;
+    Result<SpeechClip> made = Error{""};
+    if (!form->cues.empty()) {
+      InputIssues issues;
+      made = clip_from_timings(clip, form->cues, form->sound.get(), word_phonemiser(form->voice), issues);
+      if (!made.ok()) {
+        std::vector<std::pair<std::string, std::string>> problems;
+        for (const InputIssue& i : issues) problems.emplace_back("/cues" + i.pointer, i.message);
+        control.fail_with(std::move(problems));
+        return Error{"cues: " + made.error().message};
+      }
+    } else {
+      std::string note;
+      made = clip_from_recording(clip, *form->sound, note,
+                                 [&control](double done) { control.progress(long(done * 900)); });
+      if (!made.ok()) return made.error();
+    }
+    control.progress(950);
+    if (form->audio_bytes)
+      if (Status s = c.sessions->store_recording(session_id, form->sha256, *form->audio_bytes); !s.ok())
+        return s.error();
+    std::string id;
+    InputIssues issues;
+    auto placed = c.sessions->mutate(
+        session_id, std::nullopt,
+        [&](Session& s) {
+          place_clip(s, *made, form->start, id, issues);
+          return issues.empty();
+        },
+        "speech");
+    if (!placed.ok()) {
+      std::vector<std::pair<std::string, std::string>> problems;
+      for (const InputIssue& i : issues) problems.emplace_back(i.pointer, i.message);
+      control.fail_with(std::move(problems));
+      return Error{issues.empty() ? placed.error().message : issues.front().message};
+    }
+    json out = clip_json(*placed->animation.find_clip(id), placed->animation.fps, *lipsync);
+    out["revision"] = placed->revision;
+    out["location"] = kV1 + "/sessions/" + session_id + "/speech/" + id;
+    return sessions::JobOutput{out.dump(), "application/json", id + ".json"};
+  };
+}
+
+}  // namespace
+
+Response post_speech_form(const SessionAccess& access, std::shared_ptr<const LipSync> lipsync, const Request& request) {
+  const auto s = access.read(request);
+  if (!s.ok()) return s.problem;
+  // If-Match is checked now: the job adds its clip to whatever the session is when it ends.
+  if (const auto revision = access.if_match(request); revision && *revision != s->revision) {
+    Response r = problem(412, status_title(412),
+                         "If-Match names no current ETag of this session: it is at " + etag_of(s->revision));
+    r.headers["ETag"] = etag_of(s->revision);
+    return r;
+  }
+  // Each waiting job holds its recording (up to 64 MiB, and its samples decoded): a few at a time.
+  ApiContext& c = access.context();
+  if (c.jobs->pending(sessions::JobLane::speech) >= kMaxPendingSpeechJobs) {
+    Response r =
+        problem(503, status_title(503),
+                std::to_string(kMaxPendingSpeechJobs) + " speech jobs are waiting or running; try again shortly");
+    r.headers["Retry-After"] = "5";
+    return r;
+  }
+  InputIssues issues;
+  auto form = std::make_shared<SpeechForm>(read_speech_form(request, issues));
+  if (!issues.empty()) return validation_problem(issues);
+  if (form->sound && form->cues.empty())
+    if (Status ready = PhoneRecognizer::instance().available(); !ready.ok())
+      return problem(503, status_title(503), "speech recognition is not available here: " + ready.error().message);
+  const std::string id = c.jobs->submit("speech", sessions::JobLane::speech, s->id, s->token_sha256, 1000,
+                                        speech_task(c, std::move(lipsync), s->id, std::move(form)));
+  return job_accepted(c, id);
+}
+
+}  // namespace mien::http::routes

@@ -1,0 +1,32 @@
+// What the speech routes share (speech.cpp: text and the session's clips; speech_form.cpp:
+// recordings and timing files).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "http/routes/support.hpp"
+#include "mien/lipsync.hpp"
+#include "mien/speech.hpp"
+#include "mien/timing_import.hpp"
+
+namespace mien::http::routes {
+
+// A speech form: its recording, a timing file and the small parts, with room for the form's own
+// boundaries and headers.
+inline constexpr size_t kMaxSpeechFormBytes = kMaxRecordingBytes + kMaxTimingFileBytes + (1u << 20);
+
+// A clip as the API answers it: what the file stores, with its frames, visemes and any phoneme
+// symbols that took the table's fallback.
+json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync);
+
+// Puts `clip` into the session at `start` (else after its last clip), giving it the next free
+// id (into `id`); a clip that would overlap another or end past the last frame is an issue.
+void place_clip(sessions::Session& s, SpeechClip clip, std::optional<double> start, std::string& id,
+                InputIssues& found);
+
+// POST /sessions/{id}/speech with a multipart/form-data body: 202 and a speech job.
+Response post_speech_form(const SessionAccess& access, std::shared_ptr<const LipSync> lipsync, const Request& request);
+
+}  // namespace mien::http::routes
