@@ -72,6 +72,21 @@ export class Api {
   get(path, options) {
     return this.request('GET', path, options);
   }
+
+  // Polls a job (an export, a speech form's) until it is done, calling onStatus with each state;
+  // a failed job throws its problems in words.
+  async waitForJob(id, onStatus = () => {}) {
+    for (;;) {
+      const status = await this.get(`/jobs/${id}`);
+      onStatus(status);
+      if (status.state === 'done') return status;
+      if (status.state === 'failed')
+        throw new Error(
+          status.problems?.length ? describeProblem({ errors: status.problems }) : status.error || 'the job failed',
+        );
+      await new Promise((resolve) => setTimeout(resolve, 250));
+    }
+  }
 }
 
 // Server-sent events over fetch (EventSource cannot send the Authorization header). Reconnects

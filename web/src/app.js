@@ -855,14 +855,10 @@ const exportAnimation = guarded('Exporting the animation', async () => {
   progress.value = 0;
   try {
     const job = await api.request('POST', api.sessionPath('/exports'), { body: { format, width: size, height: size } });
-    for (;;) {
-      const status = await api.get(`/jobs/${job.id}`);
+    await api.waitForJob(job.id, (status) => {
       progress.value = status.progress;
       progress.title = `${status.frames_done} of ${status.frames_total} frames`;
-      if (status.state === 'done') break;
-      if (status.state === 'failed') throw new Error(status.error || 'the export failed');
-      await new Promise((resolve) => setTimeout(resolve, 250));
-    }
+    });
     const blob = await api.get(`/jobs/${job.id}/result`, { raw: 'blob' });
     download(blob, file);
   } finally {

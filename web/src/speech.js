@@ -3,8 +3,6 @@
 // sound track current. The editor hands in what it shares (web/src/app.js): the API, its change
 // and refresh functions, the timeline and the sound.
 
-import { describeProblem } from './api.js';
-
 const $ = (id) => document.getElementById(id);
 
 // A picked file is a timing file by its name (Rhubarb's TSV, the JSON formats); anything else is
@@ -120,16 +118,7 @@ export class SpeechPanel {
     progress.value = 0;
     try {
       const job = await api.request('POST', api.sessionPath('/speech'), { body: form });
-      let status = job;
-      while (status.state !== 'done') {
-        if (status.state === 'failed')
-          throw new Error(
-            status.problems?.length ? describeProblem({ errors: status.problems }) : status.error || 'the job failed',
-          );
-        await new Promise((resolve) => setTimeout(resolve, 200));
-        status = await api.get(`/jobs/${job.id}`);
-        progress.value = status.progress;
-      }
+      await api.waitForJob(job.id, (status) => (progress.value = status.progress));
       const clip = await api.get(`/jobs/${job.id}/result`);
       this.deps.showAnimation();
       await this.deps.refresh();
