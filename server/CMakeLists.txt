@@ -36,6 +36,7 @@ add_executable(mien
   cli/render_command.cpp
   cli/frame_options.cpp
   cli/animation_commands.cpp
+  cli/speak_command.cpp
   cli/serve_command.cpp
   cli/backup_command.cpp
 )

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <string>
 
-#include <csignal>
+#include "cli/animation_support.hpp"
 #include "cli/commands.hpp"
 #include "cli/frame_options.hpp"
 #include "mien/animation.hpp"
@@ -23,14 +23,10 @@
 #include "mien/gif_writer.hpp"
 #include "mien/image.hpp"
 #include "mien/lipsync.hpp"
-#include "mien/phone_sets.hpp"
-#include "mien/recognizer.hpp"
 #include "mien/recorded_speech.hpp"
 #include "mien/render.hpp"
 #include "mien/speech.hpp"
-#include "mien/timing_import.hpp"
 #include "mien/webm_writer.hpp"
-#include "sessions/session_service.hpp"
 
 namespace mien::cli {
 namespace {
@@ -38,12 +34,7 @@ namespace {
 // An export renders at most this many frames (a 40-minute clip at 120 fps).
 constexpr long kMaxExportFrames = 288000;
 
-struct Loaded {
-  LoadedModel model;
-  Animation animation;
-  std::filesystem::path directory;  // where the animation file is: its clips' audio_file are relative to it
-  std::map<std::string, std::shared_ptr<const SoundTrack>> recordings;  // by SHA-256, already decoded
-};
+}  // namespace
 
 Result<Loaded> load_with_animation(const std::string& file) {
   auto loaded = load_default_model();
@@ -91,6 +82,8 @@ RecordedSound recorded_sound(const Loaded& loaded) {
   };
 }
 
+namespace {
+
 // ---- sample ---------------------------------------------------------------------------------
 
 struct SampleOptions {
@@ -120,15 +113,6 @@ int run_sample(const SampleOptions& o) {
 }
 
 // ---- export ---------------------------------------------------------------------------------
-
-struct ExportOptions {
-  FrameOptions frame;
-  std::string file, out;
-  double fps = 0.0, from = 0.0, to = -1.0;
-  // WebM only.
-  std::string audio;  // another sound track instead of the animation's speech
-  int crf = kDefaultCrf, bitrate = 0, speed = kDefaultVideoSpeed;
-};
 
 bool is_webm(const std::string& path) {
   std::string extension = std::filesystem::path(path).extension().string();
@@ -189,8 +173,6 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-int export_animation(const Loaded& loaded, const ExportOptions& o);
-
 int run_export(const ExportOptions& o) {
   if (o.out.empty()) return fail("export: --out is required (anim.webm, anim.gif or frames/%04d.png)", kExitUsage);
   const auto format = image_format_from_path(o.out);
@@ -217,6 +199,8 @@ int run_export(const ExportOptions& o) {
 }
 
 // Renders `loaded.animation` as the options ask (the output's format already checked).
+}  // namespace
+
 int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
   const Loaded* loaded = &loaded_animation;
   const auto format = image_format_from_path(o.out);
@@ -295,6 +279,8 @@ int export_animation(const Loaded& loaded_animation, const ExportOptions& o) {
   }
   return 0;
 }
+
+namespace {
 
 // ---- plot -----------------------------------------------------------------------------------
 
@@ -511,212 +497,7 @@ int run_plot(const PlotOptions& o) {
   return 0;
 }
 
-// ---- speak ------------------------------------------------------------------------------------
-
-struct SpeakOptions {
-  FrameOptions frame;
-  std::string text, voice = kDefaultVoice, out;
-  std::string audio, transcript, cues;  // lip sync from a recording or a timing file
-  double rate = kDefaultSpeechRate, pitch = kDefaultSpeechPitch, start = 0.0, fps = kDefaultFps;
-  bool ssml = false;
-};
-
-int speak_from_recording(const SpeakOptions& o);
-
-int run_speak(const SpeakOptions& o) {
-  if (!o.audio.empty() || !o.cues.empty()) return speak_from_recording(o);
-  if (!o.transcript.empty()) return fail("speak: --transcript goes with --audio", kExitUsage);
-  if (o.text.empty())
-    return fail("speak: say something: the text, or --audio voice.wav (with --transcript) or --cues FILE", kExitUsage);
-  if (o.out.empty())
-    return fail("speak: --out is required (hello.json, hello.wav, hello.webm or hello.gif)", kExitUsage);
-  const std::string extension = std::filesystem::path(o.out).extension().string();
-  if (extension != ".json" && extension != ".wav" && extension != ".gif" && extension != ".webm")
-    return fail(
-        "speak: --out must end in .json (an animation), .wav (the audio), .webm (video with sound) or .gif "
-        "(frames), got '" +
-            o.out + "'",
-        kExitUsage);
-  if (!(o.fps >= kMinFps && o.fps <= kMaxFps))
-    return fail("speak: --fps: value " + format_number(o.fps) + " is outside its range 1..120", kExitUsage);
-  if (!(o.start >= 0 && o.start <= kMaxFrame))
-    return fail(
-        "speak: --start: value " + format_number(o.start) + " is outside its range 0.." + format_number(kMaxFrame),
-        kExitUsage);
-  SpeechInput input{o.text, o.voice, o.rate, o.pitch, o.ssml};
-  use_speech_worker();
-  if (const InputIssues issues = speech_input_issues(input); !issues.empty()) {
-    const std::string option = issues.front().pointer == "/text" ? "the text" : "--" + issues.front().pointer.substr(1);
-    return fail("speak: " + option + ": " + issues.front().message, kExitUsage);
-  }
-  auto synthesis = SpeechEngine::instance().synthesize(input);
-  if (!synthesis.ok()) return fail("speak: " + synthesis.error().message);
-  if (extension == ".wav") {
-    SoundTrack track;
-    mix_into(track, synthesis->samples, o.start / o.fps);
-    auto wav = encode_wav(track);
-    if (!wav.ok()) return fail("speak: " + wav.error().message);
-    if (Status s = write_file(o.out, *wav); !s.ok()) return fail("speak: " + s.error().message);
-    return 0;
-  }
-  auto loaded = load_default_model();
-  if (!loaded.ok()) return fail(loaded.error().message);
-  Loaded spoken{std::move(loaded).value(), Animation{}};
-  spoken.animation.fps = o.fps;
-  SpeechClip clip;
-  clip.id = "clip-1";
-  clip.input = input;
-  clip.start_frame = o.start;
-  clip.duration = synthesis->duration;
-  clip.phonemes = synthesis->phonemes;
-  spoken.animation.speech.push_back(std::move(clip));
-  if (extension == ".json") {
-    if (Status s = save_animation(spoken.animation, o.out); !s.ok()) return fail("speak: " + s.error().message);
-    return 0;
-  }
-  ExportOptions e;
-  e.frame = o.frame;
-  e.out = o.out;
-  return export_animation(spoken, e);
-}
-
-// `speak --audio FILE [--transcript TEXT]` and `speak --cues FILE [--audio FILE]`: a clip from a
-// recording (recognised, or aligned to its transcript) or from another tool's timings.
-int speak_from_recording(const SpeakOptions& o) {
-  if (!o.text.empty())
-    return fail("speak: give the text to say, or --audio/--cues, not both (a recording's words go in --transcript)",
-                kExitUsage);
-  if (!o.transcript.empty() && o.audio.empty()) return fail("speak: --transcript goes with --audio", kExitUsage);
-  if (!o.transcript.empty() && !o.cues.empty())
-    return fail("speak: --transcript is for recognising --audio; a --cues file has its own timing", kExitUsage);
-  if (o.out.empty()) return fail("speak: --out is required (anim.json, anim.wav, anim.webm or anim.gif)", kExitUsage);
-  const std::string extension = std::filesystem::path(o.out).extension().string();
-  if (extension != ".json" && extension != ".wav" && extension != ".gif" && extension != ".webm")
-    return fail("speak: --out must end in .json, .wav, .webm or .gif, got '" + o.out + "'", kExitUsage);
-  if (!(o.fps >= kMinFps && o.fps <= kMaxFps))
-    return fail("speak: --fps: value " + format_number(o.fps) + " is outside its range 1..120", kExitUsage);
-  if (!(o.start >= 0 && o.start <= kMaxFrame)) return fail("speak: --start: must be a frame from 0", kExitUsage);
-  use_speech_worker();
-  if (const InputIssues issues = speech_input_issues(SpeechInput{"-", o.voice}); !issues.empty())
-    return fail("speak: --voice: " + issues.front().message, kExitUsage);
-
-  SpeechClip clip;
-  clip.id = "clip-1";
-  clip.start_frame = o.start;
-  clip.input.voice = o.voice;
-  clip.input.text = o.transcript;
-  std::shared_ptr<const SoundTrack> sound;
-  if (!o.audio.empty()) {
-    auto bytes = read_bytes(o.audio, kMaxRecordingBytes);
-    if (!bytes.ok()) return fail("speak: --audio: " + bytes.error().message, kExitUsage);
-    auto decoded = read_recording(o.audio);
-    if (!decoded.ok()) return fail("speak: --audio: " + decoded.error().message, kExitUsage);
-    sound = std::make_shared<const SoundTrack>(std::move(decoded).value());
-    clip.audio = sessions::sha256_hex(std::string(bytes->begin(), bytes->end()));
-    std::error_code ec;
-    const auto out_dir = std::filesystem::absolute(o.out).parent_path();
-    const auto relative = std::filesystem::relative(std::filesystem::absolute(o.audio), out_dir, ec);
-    clip.audio_file = ec || relative.empty() ? std::filesystem::absolute(o.audio).string() : relative.string();
-  }
-  if (!o.cues.empty()) {
-    auto bytes = read_bytes(o.cues, kMaxTimingFileBytes);
-    if (!bytes.ok()) return fail("speak: --cues: " + bytes.error().message, kExitUsage);
-    InputIssues issues;
-    auto imported = clip_from_timings(std::move(clip),
-                                      std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()),
-                                      sound.get(), word_phonemiser(o.voice), issues);
-    if (!imported.ok()) return fail("speak: --cues " + o.cues + ": " + imported.error().message, kExitUsage);
-    clip = std::move(imported).value();
-  } else {
-    std::string note;
-    auto recognised = clip_from_recording(std::move(clip), *sound, note);
-    if (!recognised.ok())
-      return fail("speak: " + recognised.error().message,
-                  recognised.error().code == ErrorCode::invalid_input ? kExitUsage : kExitFailure);
-    if (!note.empty()) std::fprintf(stderr, "speak: %s: recognised without it\n", note.c_str());
-    clip = std::move(recognised).value();
-  }
-
-  auto loaded = load_default_model();
-  if (!loaded.ok()) return fail(loaded.error().message);
-  Loaded spoken{std::move(loaded).value(), Animation{}, std::filesystem::path(o.out).parent_path(), {}};
-  if (sound) spoken.recordings[clip.audio] = sound;
-  spoken.animation.fps = o.fps;
-  spoken.animation.speech.push_back(std::move(clip));
-  if (extension == ".json") {
-    if (Status s = save_animation(spoken.animation, o.out); !s.ok()) return fail("speak: " + s.error().message);
-    return 0;
-  }
-  if (extension == ".wav") {
-    auto track = animation_sound(spoken.animation, synthesize_shared, recorded_sound(spoken));
-    if (!track.ok()) return fail("speak: " + track.error().message);
-    auto wav = encode_wav(*track);
-    if (!wav.ok()) return fail("speak: " + wav.error().message);
-    if (Status s = write_file(o.out, *wav); !s.ok()) return fail("speak: " + s.error().message);
-    return 0;
-  }
-  ExportOptions e;
-  e.frame = o.frame;
-  e.out = o.out;
-  return export_animation(spoken, e);
-}
-
 }  // namespace
-
-// espeak-ng runs in a worker process, so text it crashes on is an error message, not a crash.
-void use_speech_worker() {
-  std::error_code ec;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return;
-  std::signal(SIGPIPE, SIG_IGN);  // a worker that died must be an error, not our death
-  SpeechEngine::instance().use_worker(self.string());
-}
-
-Command add_speak_command(CLI::App& app) {
-  auto o = std::make_shared<SpeakOptions>();
-  CLI::App* c = app.add_subcommand("speak", "Make the face say something: an animation, its audio, a video or frames");
-  c->add_option("text", o->text, "What to say (SSML with --ssml); or give --audio or --cues");
-  c->add_option("--audio", o->audio,
-                "Lip sync from a recording (WAV, FLAC, Ogg, MP3…): its phones recognised, or aligned to --transcript")
-      ->group("From a recording");
-  c->add_option("--transcript", o->transcript, "What the recording says, in --voice's language")
-      ->group("From a recording");
-  c->add_option(
-       "--cues", o->cues,
-       "A timing file from another tool: Rhubarb TSV/JSON, Azure visemes, viseme or phoneme timelines, word or "
-       "character timestamps (docs/speech.md)")
-      ->group("From a recording");
-  c->add_option("--voice", o->voice, "An espeak-ng voice or language, e.g. en-us, de, fr (`mien voices` lists them)")
-      ->capture_default_str();
-  c->add_option("--rate", o->rate, "Words per minute (80..450)")->capture_default_str();
-  c->add_option("--pitch", o->pitch, "Pitch (0..100)")->capture_default_str();
-  c->add_flag("--ssml", o->ssml, "The text is SSML");
-  c->add_option("--start", o->start, "The frame the speech starts at")->capture_default_str();
-  c->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str();
-  c->add_option("--out", o->out,
-                "hello.json (an animation file), hello.wav (the audio), hello.webm (video with sound) or hello.gif");
-  add_frame_options(*c, o->frame);
-  return [o]() { return run_speak(*o); };
-}
-
-// The process `mien serve` and `mien speak` run libespeak-ng in (mien/speech.hpp): requests on
-// stdin, answers on stdout. Not for people; hidden from --help.
-Command add_speech_worker_command(CLI::App& app) {
-  CLI::App* c = app.add_subcommand("speech-worker", "");
-  c->group("");
-  return []() { return SpeechEngine::serve_worker(0, 1); };
-}
-
-Command add_voices_command(CLI::App& app) {
-  CLI::App* c = app.add_subcommand("voices", "List espeak-ng's voices: language, gender, name");
-  return []() {
-    if (Status s = SpeechEngine::instance().available(); !s.ok()) return fail("voices: " + s.error().message);
-    for (const Voice& v : SpeechEngine::instance().voices())
-      std::printf("%-12s %-8s %s\n", v.language.c_str(), v.gender.c_str(), v.name.c_str());
-    return 0;
-  };
-  (void)c;
-}
 
 Command add_sample_command(CLI::App& app) {
   auto o = std::make_shared<SampleOptions>();
