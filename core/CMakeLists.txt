@@ -16,6 +16,7 @@ add_library(mien_core
   src/io/json_reader.cpp
   src/io/file_io.cpp
   src/io/gltf_face_reader.cpp
+  src/io/glb_writer.cpp
   src/io/png_codec.cpp
   src/io/oiio_loader.cpp
   src/speech/espeak_engine.cpp

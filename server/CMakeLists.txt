@@ -18,6 +18,7 @@ add_library(mien_server STATIC
   http/routes/jobs.cpp
   http/routes/speech.cpp
   http/routes/speech_form.cpp
+  http/routes/interchange.cpp
   http/metrics.cpp
   sessions/session.cpp
   sessions/session_store.cpp

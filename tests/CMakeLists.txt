@@ -21,9 +21,10 @@ add_executable(mien_unit_tests
   unit/recognizer_test.cpp
   unit/recording_test.cpp
   unit/media_probe.cpp
+  unit/gltf_export_test.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mien_unit_tests PRIVATE mien_core GTest::gtest GTest::gtest_main Threads::Threads)
+target_link_libraries(mien_unit_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main Threads::Threads)
 target_compile_definitions(mien_unit_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MIEN_TEST_BUILD_FACE_ASSET="$<TARGET_FILE:build_face_asset>")
@@ -65,13 +66,18 @@ find_program(NODE_EXECUTABLE node REQUIRED)
 add_test(NAME gltf_validator
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/validate-gltf.mjs ${CMAKE_SOURCE_DIR}/core/data/face.gltf)
 set_tests_properties(gltf_validator PROPERTIES LABELS tools)
+# …and on what `mien export --out FILE.glb` writes: every curve kind, a range, a still face, speech.
+add_test(NAME gltf_validator_exports
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/validate_exports.sh $<TARGET_FILE:mien> ${NODE_EXECUTABLE})
+set_tests_properties(gltf_validator_exports PROPERTIES LABELS tools)
 
 # The HTTP API: the real `mien serve`, started by the tests on free loopback ports.
 add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsync_api_test.cpp api/video_api_test.cpp
+  api/interchange_api_test.cpp
   unit/test_support.cpp
   unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mien_api_tests PRIVATE mien_core GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(mien_api_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MIEN_TEST_CLI="$<TARGET_FILE:mien>")
@@ -103,6 +109,12 @@ set_tests_properties(e2e_editor PROPERTIES
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
 add_test(NAME e2e_speech COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.test.mjs)
 set_tests_properties(e2e_speech PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 900
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
+add_test(NAME e2e_interchange COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/interchange.test.mjs)
+set_tests_properties(e2e_interchange PROPERTIES
   LABELS e2e
   RUN_SERIAL TRUE
   TIMEOUT 900

@@ -21,6 +21,7 @@
 #include "mien/audio.hpp"
 #include "mien/file_io.hpp"
 #include "mien/gif_writer.hpp"
+#include "mien/gltf_export.hpp"
 #include "mien/image.hpp"
 #include "mien/lipsync.hpp"
 #include "mien/recorded_speech.hpp"
@@ -114,10 +115,33 @@ int run_sample(const SampleOptions& o) {
 
 // ---- export ---------------------------------------------------------------------------------
 
-bool is_webm(const std::string& path) {
+bool has_extension(const std::string& path, std::string_view wanted) {
   std::string extension = std::filesystem::path(path).extension().string();
   for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return extension == ".webm";
+  return extension == wanted;
+}
+
+bool is_webm(const std::string& path) {
+  return has_extension(path, ".webm");
+}
+
+// The animation as a binary glTF: the head, its rig and the channels (mien/gltf_export.hpp).
+int export_gltf(const Loaded& loaded, const ExportOptions& o) {
+  auto parameters = base_parameters(o.frame, loaded.model);
+  if (!parameters.ok()) return fail("export: " + parameters.error().message, kExitUsage);
+  const double to = o.to < 0 ? loaded.animation.last_frame() : o.to;
+  if (!std::isfinite(o.from) || !std::isfinite(to) || o.from < 0 || to < o.from)
+    return fail("export: --from and --to must be frames with 0 ≤ from ≤ to, got " + format_number(o.from) + " and " +
+                    format_number(to),
+                kExitUsage);
+  auto file = export_glb(*loaded.model.model, loaded.animation, *parameters, GlbOptions{o.from, to});
+  if (!file.ok()) return fail("export: " + file.error().message);
+  if (Status s = write_file(o.out, file->bytes); !s.ok()) return fail("export: " + s.error().message);
+  // What each channel became, so nobody has to open the file to learn what is exact.
+  for (const GlbChannel& c : file->channels)
+    std::fprintf(stderr, "export: %s %s: %s, %zu keys (%s)\n", c.node.c_str(), c.path.c_str(), c.interpolation.c_str(),
+                 c.keys, c.reason.c_str());
+  return 0;
 }
 
 // The sound a WebM of `animation` gets: --audio's file, else the speech clips' audio, else none.
@@ -174,12 +198,23 @@ class Progress {
 };
 
 int run_export(const ExportOptions& o) {
-  if (o.out.empty()) return fail("export: --out is required (anim.webm, anim.gif or frames/%04d.png)", kExitUsage);
+  if (o.out.empty())
+    return fail("export: --out is required (anim.webm, anim.gif, face.glb or frames/%04d.png)", kExitUsage);
+  if (has_extension(o.out, ".glb")) {
+    // glTF keys are in seconds at the animation's own rate, and a glb carries no sound.
+    if (o.fps > 0)
+      return fail("export: --fps is for pictures and video; a glb keeps the animation's times", kExitUsage);
+    if (!o.audio.empty()) return fail("export: --audio is for video (--out FILE.webm); a glb has no sound", kExitUsage);
+    auto loaded = load_with_animation(o.file);
+    if (!loaded.ok()) return fail("export: " + loaded.error().message, kExitUsage);
+    return export_gltf(*loaded, o);
+  }
   const auto format = image_format_from_path(o.out);
   const bool gif = format == ImageFormat::gif, webm = is_webm(o.out);
   if (!webm && (!format || (!gif && *format != ImageFormat::png && *format != ImageFormat::bmp)))
     return fail(
-        "export: --out must be FILE.webm, FILE.gif, or a frame pattern ending in .png or .bmp, got '" + o.out + "'",
+        "export: --out must be FILE.webm, FILE.gif, FILE.glb, or a frame pattern ending in .png or .bmp, got '" +
+            o.out + "'",
         kExitUsage);
   if (!webm && !o.audio.empty())
     return fail("export: --audio is for video (--out FILE.webm); pictures have no sound", kExitUsage);
@@ -524,10 +559,12 @@ void add_video_options(CLI::App& c, ExportOptions& o) {
 
 Command add_export_command(CLI::App& app) {
   auto o = std::make_shared<ExportOptions>();
-  CLI::App* c = app.add_subcommand(
-      "export", "Render an animation to a video with sound (WebM), an animated GIF or an image sequence");
+  CLI::App* c = app.add_subcommand("export",
+                                   "Render an animation to a video with sound (WebM), an animated GIF or an image "
+                                   "sequence, or write it as glTF (.glb)");
   c->add_option("file", o->file, "Animation file (JSON)")->required();
-  c->add_option("--out", o->out, "anim.webm, anim.gif, or a frame pattern such as frames/%04d.png or frames/%04d.bmp");
+  c->add_option("--out", o->out,
+                "anim.webm, anim.gif, face.glb, or a frame pattern such as frames/%04d.png or frames/%04d.bmp");
   c->add_option("--fps", o->fps, "Output frame rate (default: the animation's)");
   c->add_option("--from", o->from, "First frame (default 0)");
   c->add_option("--to", o->to, "Last frame (default: the last key frame)");

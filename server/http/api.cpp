@@ -16,6 +16,7 @@ RouteList api_routes(ApiContext& context) {
   routes::add_mesh_routes(routes, context);
   routes::add_render_routes(routes, context);
   routes::add_job_routes(routes, context);
+  routes::add_interchange_routes(routes, context);
   return routes;
 }
 

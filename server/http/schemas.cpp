@@ -4,6 +4,7 @@
 #include "http/api.hpp"
 #include "mien/animation.hpp"
 #include "mien/audio.hpp"
+#include "mien/gltf_export.hpp"
 #include "mien/timing_import.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session.hpp"
@@ -432,7 +433,7 @@ json api_schemas(const FaceModel& model) {
   s["SessionExpressionNames"] =
       revised(object({{"expressions", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"expressions"}));
   s["ExportRequest"] =
-      object({{"format", enumeration({"webm", "gif", "png-frames"})},
+      object({{"format", enumeration({"webm", "gif", "png-frames", "glb"})},
               {"width", integer(kMinImageSize, kMaxImageSize)},
               {"height", integer(kMinImageSize, kMaxImageSize)},
               {"mode", mode_enum()},
@@ -446,9 +447,13 @@ json api_schemas(const FaceModel& model) {
              "At most " + std::to_string(sessions::kMaxJobFrames) +
                  " frames; fps (default the animation's) steps through its frames; crf (default " +
                  std::to_string(kDefaultCrf) + "), bitrate (kbit/s, instead of crf) and speed (VP9 realtime, default " +
-                 std::to_string(kDefaultVideoSpeed) + ") are for webm");
-  s["ExportRequest"]["examples"] = json::array(
-      {{{"format", "webm"}, {"width", 512}, {"height", 512}}, {{"format", "gif"}, {"width", 256}, {"height", 256}}});
+                 std::to_string(kDefaultVideoSpeed) +
+                 ") are for webm. A glb is not rendered: width, height, mode and fps are "
+                 "refused, and its range may hold " +
+                 std::to_string(kMaxGlbSamples) + " frames");
+  s["ExportRequest"]["examples"] = json::array({{{"format", "webm"}, {"width", 512}, {"height", 512}},
+                                                {{"format", "gif"}, {"width", 256}, {"height", 256}},
+                                                {{"format", "glb"}}});
   s["Job"] = object(
       {{"id", {{"type", "string"}}},
        {"kind", enumeration({"export", "speech"})},

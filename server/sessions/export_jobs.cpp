@@ -4,6 +4,7 @@
 #include <archive_entry.h>
 
 #include "mien/gif_writer.hpp"
+#include "mien/gltf_export.hpp"
 #include "mien/image.hpp"
 #include "sessions/session_service.hpp"
 
@@ -47,6 +48,7 @@ class TarWriter {
 }  // namespace
 
 long export_frame_count(const ExportSpec& spec) {
+  if (spec.format == JobFormat::glb) return 1;
   const double step = spec.fps > 0 ? spec.animation.fps / spec.fps : 1.0;
   return long(std::floor((spec.to - spec.from) / step + 1e-9)) + 1;
 }
@@ -55,6 +57,14 @@ namespace {
 
 Result<JobOutput> run_export(const FaceModel& model, const RenderFrame& render, const ExportSpec& spec,
                              JobControl& control) {
+  if (spec.format == JobFormat::glb) {
+    auto file = export_glb(model, spec.animation, spec.base, GlbOptions{spec.from, spec.to});
+    if (!file.ok()) return file.error();
+    control.progress(1);
+    return JobOutput{.bytes = std::string(file->bytes.begin(), file->bytes.end()),
+                     .content_type = "model/gltf-binary",
+                     .filename = "animation.glb"};
+  }
   auto clip = AnimationClip::compile(spec.animation, model, spec.base, spec.scene.light);
   if (!clip.ok()) return clip.error();
   // Frames stream into the file: memory stays one frame.
@@ -113,6 +123,8 @@ Result<JobOutput> run_export(const FaceModel& model, const RenderFrame& render, 
       out.content_type = "application/x-tar";
       out.filename = "frames.tar";
       break;
+    case JobFormat::glb:
+      break;  // returned above
   }
   return out;
 }

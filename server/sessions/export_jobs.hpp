@@ -1,5 +1,5 @@
 // Export jobs: an animation rendered to a WebM video with sound, a GIF or a tar of PNG frames on
-// the job queue's render lane, its frames streaming into the file.
+// the job queue's render lane, its frames streaming into the file; or written as glTF.
 #pragma once
 
 #include <functional>
@@ -17,7 +17,7 @@ namespace mien::sessions {
 
 inline constexpr long kMaxJobFrames = 3000;  // 2 minutes at 25 fps
 
-enum class JobFormat { gif, png_frames, webm };
+enum class JobFormat { gif, png_frames, webm, glb };  // glb: nothing rendered (mien/gltf_export.hpp)
 
 struct ExportSpec {
   JobFormat format = JobFormat::gif;
@@ -35,7 +35,7 @@ struct ExportSpec {
 // interactive ones on the same renderers.
 using RenderFrame = std::function<Result<Image>(const ParameterValues&, const Scene&, int width, int height)>;
 
-// How many frames a spec renders.
+// How many frames a spec renders (a glb: one step, since nothing is rendered).
 long export_frame_count(const ExportSpec& spec);
 
 // The export as a job's task (JobQueue, JobLane::render): one progress step per frame.

@@ -219,7 +219,9 @@ TEST_F(Cli, AnimationCommandsRejectBadInput) {
       {"sample /nonexistent.json --frame 1", "cannot read /nonexistent.json"},
       {"plot " + file + " --parameter nose --out " + (dir / "x.svg").string(), "unknown parameter 'nose'"},
       {"export " + file + " --out " + (dir / "x.mp4").string(),
-       "--out must be FILE.webm, FILE.gif, or a frame pattern"},
+       "--out must be FILE.webm, FILE.gif, FILE.glb, or a frame pattern"},
+      {"export " + file + " --out " + (dir / "x.glb").string() + " --fps 50", "a glb keeps the animation's times"},
+      {"export " + file + " --out " + (dir / "x.glb").string() + " --from 8 --to 2", "0 ≤ from ≤ to"},
       {"export " + file + " --out " + (dir / "frames.png").string(), "exactly one %d-style field"},
       {"export " + file + " --out " + (dir / "x.gif").string() + " --from 8 --to 2", "0 ≤ from ≤ to"},
       {"export " + file + " --out " + (dir / "x.gif").string() + " --fps 999", "--fps: value 999 is outside its range"},
@@ -231,6 +233,18 @@ TEST_F(Cli, AnimationCommandsRejectBadInput) {
     EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "x.gif"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
+}
+
+TEST_F(Cli, ExportWritesAGlbAndSaysHowEachChannelWent) {
+  const auto file = write_animation(dir).string();
+  const ProcessResult run = mien("export " + file + " --out " + (dir / "face.glb").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  std::ifstream in(dir / "face.glb", std::ios::binary);
+  const std::string glb((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(glb.substr(0, 4), "glTF");
+  EXPECT_NE(run.output.find("export: face weights:"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("export: jaw rotation:"), std::string::npos) << run.output;
 }
 
 TEST_F(Cli, AnUnwritableOutputIsAFailure) {

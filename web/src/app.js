@@ -838,15 +838,18 @@ const savePicture = guarded('Saving the picture', async () => {
 });
 
 // What the export menu offers: the video at 512 px (VP9 keeps a face sharp there for little),
-// the GIF at 256 px (its palette frames grow fast with size).
+// the GIF at 256 px (its palette frames grow fast with size), and glTF for engines (not rendered:
+// no size).
 const exportFormats = {
   webm: { size: 512, file: 'mien-animation.webm' },
   gif: { size: 256, file: 'mien-animation.gif' },
+  glb: { file: 'mien-animation.glb' },
 };
 
 const exportAnimation = guarded('Exporting the animation', async () => {
-  if (!animated()) throw new Error('set key frames (or speak) first: the export renders the animation');
   const format = $('export-format').value;
+  // A glb of a still face is the head in its pose; the pictures need something that moves.
+  if (format !== 'glb' && !animated()) throw new Error('set key frames (or speak) first: the export renders the animation');
   const { size, file } = exportFormats[format];
   const button = $('export');
   const progress = $('export-progress');
@@ -854,10 +857,11 @@ const exportAnimation = guarded('Exporting the animation', async () => {
   progress.hidden = false;
   progress.value = 0;
   try {
-    const job = await api.request('POST', api.sessionPath('/exports'), { body: { format, width: size, height: size } });
+    const body = size ? { format, width: size, height: size } : { format };
+    const job = await api.request('POST', api.sessionPath('/exports'), { body });
     await api.waitForJob(job.id, (status) => {
       progress.value = status.progress;
-      progress.title = `${status.frames_done} of ${status.frames_total} frames`;
+      progress.title = size ? `${status.frames_done} of ${status.frames_total} frames` : 'writing the glTF';
     });
     const blob = await api.get(`/jobs/${job.id}/result`, { raw: 'blob' });
     download(blob, file);

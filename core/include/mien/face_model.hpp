@@ -78,6 +78,7 @@ struct Material {
   // Skin-toned surfaces follow the scene's diffuse colour (scaled by base_color / skin colour).
   bool skin_tinted = false;
   float specular_scale = 1.0f;
+  float roughness = 1.0f;  // glTF pbrMetallicRoughness.roughnessFactor, kept for exports
   // glTF doubleSided: drawn from both sides. Otherwise back faces are culled (the mesh is wound
   // counter-clockwise seen from outside).
   bool double_sided = false;

@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace mien {
@@ -38,6 +39,21 @@ std::vector<double> pchip_slopes(std::span<const Key> keys);
 // The cubic Hermite between (f0, p0) and (f1, p1) with slopes m0, m1, at `frame`.
 double hermite_at(const Key& a, const Key& b, double m0, double m1, double frame);
 
+// One stretch of a curve as a cubic Hermite: its ends' values and slopes (value per frame).
+// Every kind but step is one cubic between keys, so a piece is exact there; a step piece, and
+// the flat stretches before the first key and after the last, are constants. Exporters use it
+// to write a curve's exact tangents at any frame (glTF CUBICSPLINE).
+struct HermitePiece {
+  double frame0 = 0.0, frame1 = 0.0;  // frame0 < frame1, or equal (a constant)
+  double value0 = 0.0, value1 = 0.0;
+  double slope0 = 0.0, slope1 = 0.0;
+
+  double value(double frame) const;
+  double slope(double frame) const;
+  // The least and greatest value over [a, b] (within the piece), from the cubic's turning points.
+  std::pair<double, double> range(double a, double b) const;
+};
+
 struct TrackCurve {
   std::span<const Key> keys;  // strictly increasing frames, at least one
   Interpolation interpolation = Interpolation::cardinal_hold;
@@ -50,6 +66,9 @@ struct TrackCurve {
   double sample(double frame) const;
   // The tangent at every key for cardinal, cardinal-hold and monotone (empty for the others).
   std::vector<double> tangents() const;
+  // The piece of the curve that holds just after `frame` (or, with `before`, just before it):
+  // at a key, the segment that starts (ends) there.
+  HermitePiece piece_at(double frame, bool before = false) const;
 };
 
 }  // namespace mien

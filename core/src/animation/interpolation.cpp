@@ -141,6 +141,97 @@ double TrackCurve::sample(double frame) const {
   return a.value;
 }
 
+double HermitePiece::value(double frame) const {
+  if (!(frame1 > frame0)) return value0;
+  const double h = frame1 - frame0;
+  return hermite(value0, value1, slope0, slope1, h, std::clamp((frame - frame0) / h, 0.0, 1.0));
+}
+
+double HermitePiece::slope(double frame) const {
+  if (!(frame1 > frame0)) return 0.0;
+  const double h = frame1 - frame0, t = std::clamp((frame - frame0) / h, 0.0, 1.0);
+  // d/dframe of hermite(): the basis functions' derivatives over h.
+  const double t2 = t * t;
+  return ((6 * t2 - 6 * t) * value0 + (-6 * t2 + 6 * t) * value1) / h + (3 * t2 - 4 * t + 1) * slope0 +
+         (3 * t2 - 2 * t) * slope1;
+}
+
+std::pair<double, double> HermitePiece::range(double a, double b) const {
+  double lo = std::min(value(a), value(b)), hi = std::max(value(a), value(b));
+  if (!(frame1 > frame0)) return {lo, hi};
+  // The slope is a quadratic in t: A t² + B t + C, with the coefficients of slope() times h.
+  const double h = frame1 - frame0;
+  const double A = 6 * value0 - 6 * value1 + 3 * h * slope0 + 3 * h * slope1;
+  const double B = -6 * value0 + 6 * value1 - 4 * h * slope0 - 2 * h * slope1;
+  const double C = h * slope0;
+  auto consider = [&](double t) {
+    const double f = frame0 + t * h;
+    if (t > 0.0 && t < 1.0 && f > a && f < b) {
+      const double v = value(f);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  };
+  if (std::abs(A) < 1e-15) {
+    if (std::abs(B) > 1e-15) consider(-C / B);
+  } else if (const double d = B * B - 4 * A * C; d >= 0) {
+    consider((-B + std::sqrt(d)) / (2 * A));
+    consider((-B - std::sqrt(d)) / (2 * A));
+  }
+  return {lo, hi};
+}
+
+HermitePiece TrackCurve::piece_at(double frame, bool before) const {
+  const size_t n = keys.size();
+  auto constant = [](double f0, double f1, double v) { return HermitePiece{f0, f1, v, v, 0.0, 0.0}; };
+  if (n == 0) return constant(frame, frame, 0.0);
+  if (n == 1) return constant(frame, frame, keys[0].value);
+  if (frame < keys.front().frame || (before && frame == keys.front().frame))
+    return constant(frame, frame, keys.front().value);
+  if (frame > keys.back().frame || (!before && frame == keys.back().frame))
+    return constant(frame, frame, keys.back().value);
+  size_t i = segment_of(keys, frame);
+  if (before && i > 0 && frame == keys[i].frame) --i;
+  const Key& a = keys[i];
+  const Key& b = keys[i + 1];
+  const double h = b.frame - a.frame;
+  auto slopes = [&](double m0, double m1) { return HermitePiece{a.frame, b.frame, a.value, b.value, m0, m1}; };
+  switch (interpolation) {
+    case Interpolation::step:
+      return constant(a.frame, b.frame, a.value);
+    case Interpolation::linear: {
+      const double m = (b.value - a.value) / h;
+      return slopes(m, m);
+    }
+    case Interpolation::bspline: {
+      // The segment's cubic from its B-spline control points: ends (p₋ + 4p₀ + p₊)/6 and
+      // slopes (p₊ − p₋)/2 per unit of the segment's parameter, over h per frame.
+      auto p = [&](long k) {
+        if (k < 0) return 2 * keys[0].value - keys[1].value;
+        if (k >= long(n)) return 2 * keys[n - 1].value - keys[n - 2].value;
+        return keys[size_t(k)].value;
+      };
+      const long k = long(i);
+      return HermitePiece{a.frame,
+                          b.frame,
+                          (p(k - 1) + 4 * p(k) + p(k + 1)) / 6,
+                          (p(k) + 4 * p(k + 1) + p(k + 2)) / 6,
+                          (p(k + 1) - p(k - 1)) / (2 * h),
+                          (p(k + 2) - p(k)) / (2 * h)};
+    }
+    case Interpolation::cardinal_hold:
+      if (held(keys, i, hold_tolerance)) return constant(a.frame, b.frame, a.value);
+      [[fallthrough]];
+    case Interpolation::cardinal:
+    case Interpolation::monotone: {
+      const std::vector<double> computed = key_tangents.empty() ? tangents() : std::vector<double>{};
+      const std::span<const double> m = key_tangents.empty() ? std::span<const double>(computed) : key_tangents;
+      return slopes(m[i], m[i + 1]);
+    }
+  }
+  return constant(a.frame, b.frame, a.value);
+}
+
 std::optional<Interpolation> parse_interpolation(std::string_view name) {
   for (Interpolation i : {Interpolation::step, Interpolation::linear, Interpolation::bspline, Interpolation::cardinal,
                           Interpolation::cardinal_hold, Interpolation::monotone})

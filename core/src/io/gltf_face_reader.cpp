@@ -277,6 +277,7 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
       surface.name = material.name;
       surface.material.name = material.name;
       surface.material.double_sided = material.doubleSided;
+      surface.material.roughness = float(material.pbrMetallicRoughness.roughnessFactor);
       const auto& factor = material.pbrMetallicRoughness.baseColorFactor;
       surface.material.base_color = glm::vec3(float(factor.at(0)), float(factor.at(1)), float(factor.at(2)));
       const int texture = material.pbrMetallicRoughness.baseColorTexture.index;

@@ -1,10 +1,11 @@
-// Export jobs: an animation rendered to a WebM video with sound, a GIF or a tar of PNG frames in
-// the background, with progress to poll and a file to download.
+// Export jobs: an animation rendered to a WebM video with sound, a GIF or a tar of PNG frames, or
+// written as glTF, in the background, with progress to poll and a file to download.
 #include <cmath>
 
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
 #include "mien/animation.hpp"
+#include "mien/gltf_export.hpp"
 
 namespace mien::http::routes {
 
@@ -62,9 +63,15 @@ Response post_export(const SessionAccess& access, const Request& request) {
       spec.format = sessions::JobFormat::png_frames;
     else if (format == "webm")
       spec.format = sessions::JobFormat::webm;
+    else if (format == "glb")
+      spec.format = sessions::JobFormat::glb;
     else if (format)
-      r["format"].issue("must be webm, gif or png-frames");
+      r["format"].issue("must be webm, gif, png-frames or glb");
   }
+  // A glb is not rendered: a request that sets how pictures look is told so, not ignored.
+  if (spec.format == sessions::JobFormat::glb)
+    for (const char* field : {"width", "height", "mode", "fps"})
+      if (r.has(field)) r[field].issue("is for rendered exports; a glb keeps the animation's own times");
   if (const auto fps = r.optional_number("fps", kMinFps, kMaxFps)) spec.fps = *fps;
   // Video quality: for WebM only, so a GIF request that names them is told, not ignored.
   for (const char* field : {"crf", "bitrate", "speed"})
@@ -90,6 +97,9 @@ Response post_export(const SessionAccess& access, const Request& request) {
       r["mode"].issue("must be one of wireframe, flat, smooth, textured");
   }
   if (spec.to < spec.from) issues.push_back({"/to", "must not be before from"});
+  if (issues.empty() && spec.format == sessions::JobFormat::glb && spec.to - spec.from + 1 > double(kMaxGlbSamples))
+    issues.push_back(
+        {"/to", "the range holds more than the " + std::to_string(kMaxGlbSamples) + " frames a glb may have"});
   if (issues.empty())
     if (const long frames = sessions::export_frame_count(spec); frames > sessions::kMaxJobFrames)
       issues.push_back({"/to", std::to_string(frames) + " frames is more than the " +
@@ -131,7 +141,7 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "POST",
       .path = kSessionPath + "/exports",
-      .summary = "Start an export job {format: webm|gif|png-frames, width, height, mode, from, to, fps; webm: crf, "
+      .summary = "Start an export job {format: webm|gif|png-frames|glb, width, height, mode, from, to, fps; webm: crf, "
                  "bitrate, speed}",
       .request_schema = "ExportRequest",
       .body_required = false,
@@ -157,11 +167,13 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "GET",
       .path = kV1 + "/jobs/{job}/result",
-      .summary = "A finished job's result: an export's file (WebM, GIF, or a tar of PNG frames), a speech job's clip",
+      .summary =
+          "A finished job's result: an export's file (WebM, GIF, glb, or a tar of PNG frames), a speech job's clip",
       .answers = {{200, "A speech job's clip, as the session now holds it", "SpeechClip"},
                   {200, "The video: VP9, with Opus sound when the animation speaks", "", "video/webm"},
                   {200, "The animated GIF", "", "image/gif"},
-                  {200, "The PNG frames in a tar", "", "application/x-tar"}},
+                  {200, "The PNG frames in a tar", "", "application/x-tar"},
+                  {200, "The binary glTF (format glb)", "", "model/gltf-binary"}},
       .errors = {401, 403, 404, 409},
       .access = Access::session_token,
       .handler =

@@ -1,0 +1,169 @@
+// glTF out, checked by others' code: the session's export.glb passes the Khronos glTF-Validator
+// with no errors and no warnings, and three.js (the editor's pinned GLTFLoader, AnimationMixer
+// and its CPU skinning) plays it in Chromium to the vertex positions Mien's /mesh gives at the
+// same frames. The editor's export menu downloads the same kind of file.
+//   node --test tests/e2e/interchange.test.mjs
+import assert from 'node:assert/strict';
+import { readFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { after, before, describe, test } from 'node:test';
+import { launchBrowser, openEditor, sessionOf, shot, startServer } from './support.mjs';
+
+const require = createRequire(import.meta.url);
+const validator = require('gltf-validator');
+
+let server;
+let browser;
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+// Every kind of curve, mappings that bend (lipwidth and smile cross 0, eyelid's in-between
+// shapes), rotations from one parameter (jaw, eyes) and from several (head); speech over it all
+// the second time.
+const animation = JSON.parse(readFileSync(new URL('../data/gltf/every-kind.json', import.meta.url), 'utf8'));
+// Integer frames and frames between them (exact channels must hold there too).
+const frames = [0, 3.5, 7, 12, 16.25, 20, 25, 28.6, 33, 40];
+
+async function call(session, method, path, body) {
+  const r = await fetch(`${server.base}/api/v1/sessions/${session.id}${path}`, {
+    method,
+    headers: { Authorization: `Bearer ${session.token}`, ...(body ? { 'Content-Type': 'application/json' } : {}) },
+    body: body ? JSON.stringify(body) : undefined,
+  });
+  if (!r.ok) throw new Error(`${method} ${path}: ${r.status} ${await r.text()}`);
+  return r;
+}
+
+async function validate(bytes) {
+  const report = await validator.validateBytes(new Uint8Array(bytes), { uri: 'export.glb', maxIssues: 100 });
+  const listed = report.issues.messages.map((m) => `${m.code} ${m.pointer ?? ''}: ${m.message}`).join('\n');
+  assert.equal(report.issues.numErrors, 0, `validator errors:\n${listed}`);
+  assert.equal(report.issues.numWarnings, 0, `validator warnings:\n${listed}`);
+  return report;
+}
+
+// three.js plays the glb at each frame's time; every primitive's vertices, skinned and morphed on
+// the CPU (SkinnedMesh.getVertexPosition), in the file's order: the model's vertex order.
+async function threePositions(page, bytes, times) {
+  return page.evaluate(
+    async ({ data, times }) => {
+      const THREE = await import('three');
+      const { GLTFLoader } = await import('three/addons/loaders/GLTFLoader.js');
+      const buffer = Uint8Array.from(atob(data), (c) => c.charCodeAt(0)).buffer;
+      const gltf = await new GLTFLoader().parseAsync(buffer, '');
+      const meshes = [];
+      gltf.scene.traverse((o) => o.isSkinnedMesh && meshes.push(o));
+      const mixer = new THREE.AnimationMixer(gltf.scene);
+      if (gltf.animations.length) {
+        // Once and held at its end, so the last frame is the last pose (not the first again).
+        const action = mixer.clipAction(gltf.animations[0]);
+        action.setLoop(THREE.LoopOnce);
+        action.clampWhenFinished = true;
+        action.play();
+      }
+      const out = [];
+      const v = new THREE.Vector3();
+      for (const t of times) {
+        mixer.setTime(t);
+        gltf.scene.updateMatrixWorld(true);
+        const positions = [];
+        for (const mesh of meshes) {
+          const count = mesh.geometry.attributes.position.count;
+          for (let i = 0; i < count; i++) {
+            mesh.getVertexPosition(i, v);
+            v.applyMatrix4(mesh.matrixWorld);
+            positions.push(v.x, v.y, v.z);
+          }
+        }
+        out.push(positions);
+      }
+      return {
+        positions: out,
+        primitives: meshes.length,
+        morphs: meshes[0].morphTargetInfluences.length,
+        names: Object.keys(meshes[0].morphTargetDictionary),
+        duration: gltf.animations[0]?.duration ?? 0,
+        tracks:
+          gltf.animations[0]?.tracks.map((t) => {
+            const kind = t.createInterpolant.isInterpolantFactoryMethodGLTFCubicSpline
+              ? 'CUBICSPLINE'
+              : { 2300: 'STEP', 2301: 'LINEAR' }[t.getInterpolation()];
+            return `${t.name} ${kind}`;
+          }) ?? [],
+      };
+    },
+    { data: Buffer.from(bytes).toString('base64'), times },
+  );
+}
+
+async function meshAt(session, frame) {
+  const r = await call(session, 'GET', `/mesh?frame=${frame}&format=json`);
+  return (await r.json()).positions;
+}
+
+function worstError(a, b) {
+  let worst = 0;
+  for (let i = 0; i < a.length; i += 3)
+    worst = Math.max(worst, Math.hypot(a[i] - b[i], a[i + 1] - b[i + 1], a[i + 2] - b[i + 2]));
+  return worst;
+}
+
+describe('glTF export', () => {
+  test('three.js plays export.glb to the vertices of /mesh at 10 frames, and the validator is silent', async () => {
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const page = await openEditor(context, server.base);
+    const session = await sessionOf(page);
+    const model = await (await fetch(`${server.base}/api/v1/model`)).json();
+    const height = model.bounds.max[1] - model.bounds.min[1];
+
+    for (const withSpeech of [false, true]) {
+      const anim = structuredClone(animation);
+      await call(session, 'PUT', '/animation', anim);
+      if (withSpeech) await call(session, 'POST', '/speech', { text: 'Hello there.', start: 5 });
+      const glb = Buffer.from(await (await call(session, 'GET', '/export.glb')).arrayBuffer());
+      await validate(glb);
+      const fps = anim.fps;
+      const three = await threePositions(page, glb, frames.map((f) => f / fps));
+      assert.equal(three.morphs, model.morph_targets.length, 'a morph target per morph of the rig');
+      assert.deepEqual(three.names, model.morph_targets.map((t) => t.name), 'named by mesh.extras.targetNames');
+      if (!withSpeech) {
+        // Each kind as docs/interchange.md says: weights exact as CUBICSPLINE, the jaw's linear
+        // keys exact as LINEAR, the head sampled, the eyes' steps as STEP.
+        const tracks = three.tracks.join(', ');
+        assert.ok(three.tracks.some((t) => /morphTargetInfluences CUBICSPLINE$/.test(t)), tracks);
+        assert.ok(three.tracks.includes('jaw.quaternion LINEAR'), tracks);
+        assert.ok(three.tracks.includes('eye_r.quaternion STEP'), tracks);
+        assert.ok(Math.abs(three.duration - 40 / fps) < 1e-6, `duration ${three.duration}`);
+      }
+      for (let k = 0; k < frames.length; k++) {
+        const mien = await meshAt(session, frames[k]);
+        assert.equal(three.positions[k].length, mien.length, 'the same vertices');
+        const error = worstError(three.positions[k], mien) / height;
+        assert.ok(error < 0.005, `frame ${frames[k]}${withSpeech ? ' (speech)' : ''}: off by ${(error * 100).toFixed(3)}% of the head's height`);
+      }
+    }
+    assert.deepEqual(page.problems, []);
+    await context.close();
+  });
+
+  test('the export menu downloads a glb of the pose and of the animation', async () => {
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+    const page = await openEditor(context, server.base);
+    await page.locator('#export-format').selectOption('glb');
+    const [download] = await Promise.all([page.waitForEvent('download', { timeout: 30000 }), page.locator('#export').click()]);
+    assert.equal(download.suggestedFilename(), 'mien-animation.glb');
+    const bytes = readFileSync(await download.path());
+    assert.equal(bytes.subarray(0, 4).toString('latin1'), 'glTF');
+    await validate(bytes);
+    await shot(page, 'export-glb');
+    assert.deepEqual(page.problems, []);
+    await context.close();
+  });
+});
