@@ -17,6 +17,7 @@ add_library(mien_core
   src/io/file_io.cpp
   src/io/gltf_face_reader.cpp
   src/io/glb_writer.cpp
+  src/io/arkit_mapping.cpp
   src/io/png_codec.cpp
   src/io/oiio_loader.cpp
   src/speech/espeak_engine.cpp

@@ -22,6 +22,7 @@ add_executable(mien_unit_tests
   unit/recording_test.cpp
   unit/media_probe.cpp
   unit/gltf_export_test.cpp
+  unit/arkit_test.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_unit_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main Threads::Threads)

@@ -3,6 +3,7 @@
 // ranges from the model, so a client generated from the document knows both.
 #include "http/api.hpp"
 #include "mien/animation.hpp"
+#include "mien/arkit.hpp"
 #include "mien/audio.hpp"
 #include "mien/gltf_export.hpp"
 #include "mien/timing_import.hpp"
@@ -472,6 +473,31 @@ json api_schemas(const FaceModel& model) {
         {{"type", "string"}, {"description", "Where the result is, once done: the file, or a speech job's clip"}}},
        {"bytes", whole()}},
       {"id", "kind", "session", "state", "progress"}, "An export has frames_done and frames_total");
+  {
+    json names = json::array(), pose = json::array();
+    for (std::string_view n : kArkitShapes) names.push_back(n);
+    for (std::string_view n : kLiveLinkPoseColumns) pose.push_back(n);
+    const json unit_weights = {
+        {"type", "array"}, {"items", number(0, 1)}, {"minItems", kArkitShapeCount}, {"maxItems", kArkitShapeCount}};
+    const json angles = {{"type", "array"},
+                         {"items", {{"type", "number"}}},
+                         {"minItems", kLiveLinkPoseCount},
+                         {"maxItems", kLiveLinkPoseCount}};
+    s["ArkitFrames"] = object(
+        {{"fps", number(kMinFps, kMaxFps)},
+         {"names", {{"type", "array"}, {"items", {{"type", "string"}}}, {"const", names}}},
+         {"pose_names", {{"type", "array"}, {"items", {{"type", "string"}}}, {"const", pose}}},
+         {"frames",
+          {{"type", "array"},
+           {"items", object({{"frame", number(0, kMaxFrame)},
+                             {"time", {{"type", "number"}, {"minimum", 0}}},
+                             {"weights", unit_weights},
+                             {"pose", angles}},
+                            {"frame", "time", "weights", "pose"})}}}},
+        {"fps", "names", "pose_names", "frames"},
+        "ARKit's 52 blendshape weights per frame (in `names` order) and the head and eye angles in radians (in "
+        "`pose_names` order), from the parameters through the ARKit mapping (docs/interchange.md); time 0 is `from`");
+  }
   s["RenderRequest"] = object({{"parameters", ref("Parameters")},
                                {"expression", string(sessions::kMaxExpressionNameLength)},
                                {"blend", blend},

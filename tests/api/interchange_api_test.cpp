@@ -102,3 +102,76 @@ TEST_F(Api, BadGlbRangesAndRenderFieldsAre422WithTheirPointers) {
 
 }  // namespace
 }  // namespace mien
+
+namespace mien {
+namespace {
+
+std::vector<std::string> split(const std::string& line, char by) {
+  std::vector<std::string> out(1);
+  for (char ch : line) {
+    if (ch == by)
+      out.emplace_back();
+    else if (ch != '\r')
+      out.back() += ch;
+  }
+  return out;
+}
+
+TEST_F(Api, ArkitWeightsComeAsJsonAndAsLiveLinkFaceCsv) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  ASSERT_EQ(c.Put(base + "/animation", s.auth(), every_kind(), "application/json")->status, 200);
+
+  const json frames = body_of(c.Get(base + "/arkit?from=10&to=14", s.auth()));
+  ASSERT_EQ(frames["names"].size(), 52u);
+  EXPECT_EQ(frames["names"][17], "jawOpen");
+  EXPECT_EQ(frames["pose_names"][0], "HeadYaw");
+  ASSERT_EQ(frames["frames"].size(), 5u);
+  const json& key = frames["frames"][2];  // frame 12: jawangle 20 of 25 (linear), xangle 10, gazewidth 0.5
+  EXPECT_EQ(key["frame"], 12.0);
+  EXPECT_NEAR(key["time"].get<double>(), 2 / 25.0, 1e-12);
+  EXPECT_NEAR(key["weights"][17].get<double>(), 0.8, 1e-9);
+  EXPECT_NEAR(key["pose"][1].get<double>(), -10 * M_PI / 180, 1e-9);  // HeadPitch: + looks down
+  EXPECT_NEAR(key["weights"][3].get<double>(), 0.5, 1e-9);            // eyeLookOutLeft
+  EXPECT_NEAR(key["weights"][9].get<double>(), 0.5, 1e-9);            // eyeLookInRight
+  for (const json& f : frames["frames"])
+    for (const json& w : f["weights"]) EXPECT_TRUE(w.get<double>() >= 0 && w.get<double>() <= 1);
+
+  // The same numbers in Live Link Face's layout, by the Accept header or ?format=csv.
+  auto csv = c.Get(base + "/arkit?from=10&to=14", {{"Authorization", "Bearer " + s.token}, {"Accept", "text/csv"}});
+  ASSERT_EQ(csv->status, 200);
+  EXPECT_EQ(csv->get_header_value("Content-Type"), "text/csv; charset=utf-8");
+  EXPECT_EQ(c.Get(base + "/arkit?from=10&to=14&format=csv", s.auth())->body, csv->body);
+  std::vector<std::string> lines = split(csv->body, '\n');
+  if (lines.back().empty()) lines.pop_back();
+  ASSERT_EQ(lines.size(), 6u);
+  const std::vector<std::string> header = split(lines[0], ',');
+  ASSERT_EQ(header.size(), 63u);
+  EXPECT_EQ(header[0], "Timecode");
+  EXPECT_EQ(header[1], "BlendShapeCount");
+  EXPECT_EQ(header[2], "EyeBlinkLeft");
+  EXPECT_EQ(header[19], "JawOpen");
+  EXPECT_EQ(header[54], "HeadYaw");
+  EXPECT_EQ(header[62], "RightEyeRoll");
+  for (size_t row = 1; row < lines.size(); ++row) {
+    const std::vector<std::string> cells = split(lines[row], ',');
+    ASSERT_EQ(cells.size(), 63u) << lines[row];
+    EXPECT_EQ(cells[1], "61");
+    for (size_t k = 0; k < 52; ++k)
+      EXPECT_NEAR(std::stod(cells[2 + k]), frames["frames"][row - 1]["weights"][k].get<double>(), 1e-5);
+    for (size_t k = 0; k < 9; ++k)
+      EXPECT_NEAR(std::stod(cells[54 + k]), frames["frames"][row - 1]["pose"][k].get<double>(), 1e-5);
+  }
+  EXPECT_EQ(split(lines[1], ',')[0], "00:00:00:00.000");
+  EXPECT_EQ(split(lines[3], ',')[0], "00:00:00:02.080");  // frame 12: 0.08 s after frame 10
+
+  auto backwards = c.Get(base + "/arkit?from=9&to=2", s.auth());
+  EXPECT_EQ(backwards->status, 422);
+  auto dense = c.Get(base + "/arkit?to=100000&step=0.01", s.auth());
+  EXPECT_EQ(dense->status, 422);
+  EXPECT_NE(dense->body.find("/step"), std::string::npos);
+  EXPECT_EQ(c.Get(base + "/arkit?format=xml", s.auth())->status, 422);
+}
+
+}  // namespace
+}  // namespace mien
