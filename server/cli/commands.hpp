@@ -15,6 +15,7 @@ Command add_render_command(CLI::App& app);
 Command add_sample_command(CLI::App& app);
 Command add_export_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
+Command add_import_command(CLI::App& app);
 Command add_speak_command(CLI::App& app);
 Command add_voices_command(CLI::App& app);
 Command add_speech_worker_command(CLI::App& app);

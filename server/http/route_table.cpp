@@ -114,6 +114,8 @@ json openapi_document(const RouteList& routes, const json& schemas) {
     if (!route.request_schema.empty())
       operation["requestBody"] = {{"required", route.body_required},
                                   {"content", {{"application/json", {{"schema", ref(route.request_schema)}}}}}};
+    for (const std::string& type : route.text_bodies)
+      operation["requestBody"]["content"][type] = {{"schema", {{"type", "string"}}}};
     if (!route.form_schema.empty()) {
       operation["requestBody"]["required"] = true;
       operation["requestBody"]["content"]["multipart/form-data"] = {{"schema", ref(route.form_schema)}};

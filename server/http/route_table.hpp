@@ -37,10 +37,11 @@ struct RouteSpec {
   std::string method = {};
   std::string path = {};  // "/api/v1/sessions/{id}/parameters": {name} matches one segment
   std::string summary = {};
-  std::string request_schema = {};  // the JSON body's component schema; "" for no body
-  bool body_required = true;        // with request_schema: false when an empty body means {}
-  std::string form_schema = {};     // a multipart/form-data body's component schema; "" for none
-  size_t max_body_bytes = 0;        // 0: the server's limit (ServerLimits::max_body_bytes)
+  std::string request_schema = {};            // the JSON body's component schema; "" for no body
+  bool body_required = true;                  // with request_schema: false when an empty body means {}
+  std::string form_schema = {};               // a multipart/form-data body's component schema; "" for none
+  std::vector<std::string> text_bodies = {};  // other media types the body may be (as a string), e.g. text/csv
+  size_t max_body_bytes = 0;                  // 0: the server's limit (ServerLimits::max_body_bytes)
   std::vector<Answer> answers = {};
   std::vector<int> errors = {};  // every error status the handler can answer (the HTTP layer's own are added)
   std::vector<QueryParameter> query = {};

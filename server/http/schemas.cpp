@@ -382,6 +382,17 @@ json api_schemas(const FaceModel& model) {
   s["ScenePatch"] = scene(false);
   s["Animation"] = animation(model, false);
   s["AnimationRevised"] = revised(animation(model, true));
+  s["AnimationRevised"]["properties"]["fit"] = object(
+      {{"frames", whole()},
+       {"fps", number(kMinFps, kMaxFps)},
+       {"rms", {{"type", "number"}, {"minimum", 0}}},
+       {"worst", {{"type", "number"}, {"minimum", 0}}},
+       {"worst_shape", {{"type", "string"}}},
+       {"worst_time", {{"type", "number"}, {"minimum", 0}}},
+       {"ignored_columns", {{"type", "array"}, {"items", {{"type", "string"}}}}}},
+      {"frames", "fps", "rms", "worst"},
+      "A Live Link Face take's fit: key frames made, its frame rate, the RMS and the worst difference of the ARKit "
+      "weights the key frames give from the take's (0..1), where the worst was, and columns that were not read");
   s["AnimationPatch"] = object({{"fps", number(kMinFps, kMaxFps)},
                                 {"interpolation", interpolation_enum()},
                                 {"tension", number(0, 1)},

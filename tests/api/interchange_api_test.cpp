@@ -163,7 +163,28 @@ TEST_F(Api, ArkitWeightsComeAsJsonAndAsLiveLinkFaceCsv) {
       EXPECT_NEAR(std::stod(cells[54 + k]), frames["frames"][row - 1]["pose"][k].get<double>(), 1e-5);
   }
   EXPECT_EQ(split(lines[1], ',')[0], "00:00:00:00.000");
-  EXPECT_EQ(split(lines[3], ',')[0], "00:00:00:02.080");  // frame 12: 0.08 s after frame 10
+  EXPECT_EQ(split(lines[3], ',')[0], "00:00:00:02.000");  // frame 12: two frames after frame 10
+
+  // The CSV back into another session as a take: key frames whose weights are the same.
+  const Created other = create(c);
+  const std::string other_base = "/api/v1/sessions/" + other.id;
+  auto all = c.Get(base + "/arkit?format=csv", s.auth());
+  auto imported = c.Put(other_base + "/animation", other.auth(), all->body, "text/csv");
+  ASSERT_EQ(imported->status, 200) << imported->body;
+  const json reply = body_of(imported);
+  EXPECT_EQ(reply["fit"]["frames"], 41);
+  EXPECT_EQ(reply["fit"]["fps"], 25.0);
+  EXPECT_LT(reply["fit"]["worst"].get<double>(), 1e-5);
+  EXPECT_EQ(reply["keyframes"].size(), 41u);
+  const json again = body_of(c.Get(other_base + "/arkit?from=10&to=14", other.auth()));
+  for (size_t f = 0; f < 5; ++f)
+    for (size_t k = 0; k < 52; ++k)
+      EXPECT_NEAR(again["frames"][f]["weights"][k].get<double>(), frames["frames"][f]["weights"][k].get<double>(),
+                  1e-5);
+  auto bad_take = c.Put(other_base + "/animation", other.auth(), "Timecode,JawOpen\n0,0.5\n1,lots\n", "text/csv");
+  EXPECT_EQ(bad_take->status, 422);
+  EXPECT_NE(bad_take->body.find("/line/3/JawOpen"), std::string::npos) << bad_take->body;
+  EXPECT_EQ(body_of(c.Get(other_base + "/animation", other.auth()))["keyframes"].size(), 41u) << "unchanged";
 
   auto backwards = c.Get(base + "/arkit?from=9&to=2", s.auth());
   EXPECT_EQ(backwards->status, 422);

@@ -236,6 +236,23 @@ TEST_F(Cli, AnimationCommandsRejectBadInput) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
 }
 
+TEST_F(Cli, ImportTurnsALiveLinkFaceTakeIntoKeyFrames) {
+  const auto take = dir / "take.csv";
+  std::ofstream(take) << "Timecode,BlendShapeCount,JawOpen,MouthSmileLeft,MouthSmileRight\n"
+                         "00:00:00:00.000,61,0,0,0\n00:00:00:01.000,61,0.4,0.5,0.5\n00:00:00:02.000,61,0.8,1,1\n";
+  const ProcessResult run = mien("import " + take.string() + " --fps 30 --out " + (dir / "take.json").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("3 key frames at 30 fps"), std::string::npos) << run.output;
+  const ProcessResult sampled = mien("sample " + (dir / "take.json").string() + " --frame 2");
+  EXPECT_NE(sampled.output.find("\"jawangle\": 20.0"), std::string::npos) << sampled.output;
+  EXPECT_NE(sampled.output.find("\"smile\": 1.0"), std::string::npos) << sampled.output;
+  std::ofstream(dir / "bad.csv") << "Timecode,JawOpen\n0,0.5\n1,lots\n";
+  const ProcessResult bad = mien("import " + (dir / "bad.csv").string() + " --out " + (dir / "bad.json").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("/line/3/JawOpen: 'lots' is not a number"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));
+}
+
 TEST_F(Cli, ExportWritesAGlbAndSaysHowEachChannelWent) {
   const auto file = write_animation(dir).string();
   const ProcessResult run = mien("export " + file + " --out " + (dir / "face.glb").string());

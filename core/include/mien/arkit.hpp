@@ -15,8 +15,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mien/animation.hpp"
 #include "mien/error.hpp"
 #include "mien/face_model.hpp"
+#include "mien/json_reader.hpp"
 
 namespace mien {
 
@@ -48,6 +50,8 @@ class ArkitMapping {
     double weight_at(double value) const;
   };
   const std::vector<Driver>& drivers_of(size_t shape) const { return shapes_[shape]; }
+  // The joint of Live Link's Head (0), LeftEye (1) and RightEye (2) angles, or -1.
+  int pose_joint(size_t slot) const { return pose_joints_[slot]; }
   nlohmann::json to_json() const;
 
  private:
@@ -57,8 +61,44 @@ class ArkitMapping {
   nlohmann::json table_;
 };
 
-// Live Link Face's timecode for a time: HH:MM:SS:FF.mmm, FF the frame within its second at
-// `fps` and mmm the milliseconds of the second.
+// Live Link Face's timecode for a time: HH:MM:SS:FF.fff, FF the frame within its second at
+// `fps` and .fff the thousandths of a frame after it (0 on whole frames).
 std::string live_link_timecode(double seconds, double fps);
+
+// A Live Link Face take: per row, its time from the first row and the shapes and angles it has.
+struct LiveLinkTake {
+  double fps = 0.0;
+  std::vector<double> seconds;
+  std::vector<std::array<double, kArkitShapeCount>> weights;  // kArkitShapes order; absent: 0
+  std::vector<std::array<double, kLiveLinkPoseCount>> pose;   // absent: 0
+  std::array<bool, kArkitShapeCount> has_shape{};
+  std::array<bool, kLiveLinkPoseCount> has_pose{};
+  std::vector<std::string> ignored_columns;  // names that are none of the above
+};
+
+// The most rows a take may have: an animation's key frames (kMaxKeyFrames).
+inline constexpr size_t kMaxTakeRows = 10000;
+
+// Reads a Live Link Face CSV: columns by name, ignoring case (`BlendShapeCount` or
+// `BlendshapeCount`, any order, missing shapes allowed if one is there); the timecode as
+// HH:MM:SS:FF[.fff] or as seconds. The frame rate is `fps` when given, else read from the
+// timecodes (the standard rate above the largest FF). Every problem goes to `issues`, pointing at
+// /line/N or /column/NAME.
+Result<LiveLinkTake> parse_live_link_csv(std::string_view text, InputIssues& issues, double fps = 0.0);
+
+// How well the parameters reproduce the take's weights.
+struct TakeFit {
+  size_t frames = 0;
+  double rms = 0.0;    // over every frame and every shape the take has
+  double worst = 0.0;  // the largest difference of one shape in one frame
+  std::string worst_shape;
+  double worst_time = 0.0;
+};
+
+// Key frames at the take's rate, one per row, whose parameters are fitted to the row's weights by
+// bounded least squares through the mapping (each parameter within its range), and the head and
+// eyes turned by the angle columns when the take has them. Linear in-betweens: a take is dense.
+Result<Animation> animation_from_take(const FaceModel& model, const ArkitMapping& mapping, const LiveLinkTake& take,
+                                      const ParameterValues& base, TakeFit& fit);
 
 }  // namespace mien

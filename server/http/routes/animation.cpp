@@ -5,12 +5,15 @@
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
 #include "mien/animation.hpp"
+#include "mien/arkit.hpp"
 
 namespace mien::http::routes {
 namespace {
 
 // Curve samples one response may hold.
 constexpr size_t kMaxCurveSamples = 100000;
+// A whole animation file or a Live Link Face take: 10 000 rows of 63 numbers run to about 5 MiB.
+constexpr size_t kMaxAnimationBodyBytes = size_t(8) << 20;
 
 json keyframes_reply(const Session& s) {
   return {{"keyframes", animation_to_json(s.animation)["keyframes"]}};
@@ -141,7 +144,50 @@ Response put_keyframe(const SessionAccess& access, const Request& request) {
 }
 
 // The animation file, whole (PUT) or merged field by field (PATCH), read as a file is.
+// A Live Link Face take (PUT …/animation as text/csv): key frames fitted to its ARKit weights,
+// replacing the animation (mien/arkit.hpp); the fit's error comes back with it.
+Response import_take(const SessionAccess& access, const Request& request) {
+  const FaceModel& model = access.model();
+  const auto mapping = ArkitMapping::shared(model);
+  if (!mapping) return problem(500, status_title(500), "the model has no ARKit mapping");
+  InputIssues issues;
+  const double fps = query_number(request, "fps", kMinFps, kMaxFps, issues).value_or(0);
+  if (!issues.empty()) return validation_problem(issues);
+  auto take = parse_live_link_csv(request.body, issues, fps);
+  if (!take.ok()) return validation_problem(issues);
+  TakeFit fit;
+  return access.change(
+      request,
+      [&](Session& s, InputIssues& change_issues) {
+        auto animation = animation_from_take(model, *mapping, *take, s.parameters, fit);
+        if (!animation.ok()) {
+          change_issues.push_back({"", animation.error().message});
+          return;
+        }
+        s.animation = std::move(*animation);
+      },
+      [&](const Session& s) {
+        json reply = animation_to_json(s.animation);
+        json ignored = json::array();
+        for (const std::string& c : take->ignored_columns) ignored.push_back(c);
+        reply["fit"] = {{"frames", fit.frames},
+                        {"fps", take->fps},
+                        {"rms", fit.rms},
+                        {"worst", fit.worst},
+                        {"worst_shape", fit.worst_shape},
+                        {"worst_time", fit.worst_time},
+                        {"ignored_columns", ignored}};
+        return reply;
+      });
+}
+
+bool is_csv(const Request& request) {
+  const std::string type = request.header("content-type").value_or("");
+  return type.rfind("text/csv", 0) == 0;
+}
+
 Response set_animation(const SessionAccess& access, const Request& request, bool merge) {
+  if (!merge && is_csv(request)) return import_take(access, request);
   json body;
   if (auto bad = read_body(request, body, false)) return *bad;
   return access.change(
@@ -306,10 +352,20 @@ void add_animation_routes(RouteList& routes, ApiContext& c) {
     routes.push_back({
         .method = merge ? "PATCH" : "PUT",
         .path = kSessionPath + "/animation",
-        .summary = merge ? "Change fps, interpolation, tension or tracks" : "Load an animation file",
+        .summary = merge ? "Change fps, interpolation, tension or tracks"
+                         : "Load an animation file; or, as text/csv, a Live Link Face take: key frames fitted to its "
+                           "ARKit weights (?fps= overrides the take's rate)",
         .request_schema = merge ? "AnimationPatch" : "Animation",
-        .answers = {{200, "The animation after the change", "AnimationRevised"}},
+        .text_bodies = merge ? std::vector<std::string>{} : std::vector<std::string>{"text/csv"},
+        .max_body_bytes = merge ? 0 : kMaxAnimationBodyBytes,
+        .answers = {{200,
+                     merge ? "The animation after the change"
+                           : "The animation after the change (with `fit` for a take)",
+                     "AnimationRevised"}},
         .errors = kSessionChangeErrors,
+        .query = merge ? std::vector<QueryParameter>{}
+                       : std::vector<QueryParameter>{{"fps", number_schema(kMinFps, kMaxFps),
+                                                      "a take's frame rate (default: read from its timecodes)"}},
         .access = Access::session_token,
         .conditional = true,
         .handler = [access, merge](const Request& r) { return set_animation(*access, r, merge); },
