@@ -15,6 +15,7 @@ add_library(mien_core
   src/io/model_json.cpp
   src/io/json_reader.cpp
   src/io/file_io.cpp
+  src/io/gltf_accessors.cpp
   src/io/gltf_face_reader.cpp
   src/io/glb_writer.cpp
   src/io/arkit_mapping.cpp

@@ -11,127 +11,19 @@
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
+#include "io/gltf_accessors.hpp"
 #include "io/gltf_value.hpp"
 #include "mien/face_model.hpp"
 
 namespace mien {
 namespace {
 
-// Elements one accessor may hold: 16 times the default head's largest, far past any face, and
-// a bound on what a file can make the reader allocate before it checks the buffers.
-constexpr size_t kMaxAccessorElements = size_t(1) << 24;
-
+using io::read_floats;
+using io::read_indices;
 using nlohmann::json;
 
 Error load_error(const std::filesystem::path& file, const std::string& what) {
   return Error{"face asset " + file.string() + ": " + what};
-}
-
-// Reads accessor `index` as `components` floats per element, converting integer types and
-// applying sparse substitution (glTF §3.6.2.3). Morph targets written sparse have no bufferView.
-Result<std::vector<float>> read_floats(const tinygltf::Model& gltf, int index, int components) {
-  if (index < 0 || index >= int(gltf.accessors.size())) return Error{"accessor index out of range"};
-  const tinygltf::Accessor& accessor = gltf.accessors.at(size_t(index));
-  if (tinygltf::GetNumComponentsInType(uint32_t(accessor.type)) != components)
-    return Error{"accessor " + std::to_string(index) + " has the wrong element type"};
-  if (accessor.count > kMaxAccessorElements)
-    return Error{"accessor " + std::to_string(index) + " has more than " + std::to_string(kMaxAccessorElements) +
-                 " elements"};
-  std::vector<float> out(accessor.count * size_t(components), 0.0f);
-
-  auto read_element = [&](const unsigned char* src, float* dst, int component_type, bool normalized) {
-    for (int c = 0; c < components; ++c) {
-      switch (component_type) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT:
-          std::memcpy(&dst[c], src + 4 * c, 4);
-          break;
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-          dst[c] = float(src[c]) / (normalized ? 255.0f : 1.0f);
-          break;
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-          uint16_t v;
-          std::memcpy(&v, src + 2 * c, 2);
-          dst[c] = float(v) / (normalized ? 65535.0f : 1.0f);
-          break;
-        }
-        default:
-          dst[c] = 0.0f;
-      }
-    }
-  };
-  const int component_size = tinygltf::GetComponentSizeInBytes(uint32_t(accessor.componentType));
-  if (component_size <= 0) return Error{"accessor " + std::to_string(index) + " has a bad component type"};
-
-  if (accessor.bufferView >= 0) {
-    const tinygltf::BufferView& view = gltf.bufferViews.at(size_t(accessor.bufferView));
-    const tinygltf::Buffer& buffer = gltf.buffers.at(size_t(view.buffer));
-    const size_t stride = view.byteStride ? view.byteStride : size_t(component_size * components);
-    const size_t begin = view.byteOffset + accessor.byteOffset;
-    if (accessor.count > 0 &&
-        begin + stride * (accessor.count - 1) + size_t(component_size * components) > buffer.data.size())
-      return Error{"accessor " + std::to_string(index) + " reads past its buffer"};
-    for (size_t i = 0; i < accessor.count; ++i)
-      read_element(buffer.data.data() + begin + i * stride, &out[i * size_t(components)], accessor.componentType,
-                   accessor.normalized);
-  }
-  if (accessor.sparse.isSparse) {
-    const auto& sparse = accessor.sparse;
-    const tinygltf::BufferView& index_view = gltf.bufferViews.at(size_t(sparse.indices.bufferView));
-    const tinygltf::BufferView& value_view = gltf.bufferViews.at(size_t(sparse.values.bufferView));
-    const auto& index_data = gltf.buffers.at(size_t(index_view.buffer)).data;
-    const auto& value_data = gltf.buffers.at(size_t(value_view.buffer)).data;
-    const int index_size = tinygltf::GetComponentSizeInBytes(uint32_t(sparse.indices.componentType));
-    if ((index_size != 1 && index_size != 2 && index_size != 4) || sparse.count < 0)
-      return Error{"sparse accessor " + std::to_string(index) + " has a bad index type or count"};
-    const size_t index_begin = index_view.byteOffset + size_t(sparse.indices.byteOffset);
-    const size_t value_begin = value_view.byteOffset + size_t(sparse.values.byteOffset);
-    const size_t element_size = size_t(component_size * components);
-    if (index_begin + size_t(sparse.count) * size_t(index_size) > index_data.size() ||
-        value_begin + size_t(sparse.count) * element_size > value_data.size())
-      return Error{"sparse accessor " + std::to_string(index) + " reads past its buffer"};
-    for (int i = 0; i < sparse.count; ++i) {
-      uint32_t target = 0;
-      const unsigned char* src = index_data.data() + index_begin + size_t(i) * size_t(index_size);
-      if (index_size == 1)
-        target = *src;
-      else if (index_size == 2) {
-        uint16_t v;
-        std::memcpy(&v, src, 2);
-        target = v;
-      } else
-        std::memcpy(&target, src, 4);
-      if (target >= accessor.count)
-        return Error{"sparse accessor " + std::to_string(index) + " has an index out of range"};
-      read_element(value_data.data() + value_begin + size_t(i) * element_size, &out[target * size_t(components)],
-                   accessor.componentType, accessor.normalized);
-    }
-  }
-  return out;
-}
-
-Result<std::vector<uint32_t>> read_indices(const tinygltf::Model& gltf, int index) {
-  if (index < 0 || index >= int(gltf.accessors.size())) return Error{"index accessor out of range"};
-  const tinygltf::Accessor& accessor = gltf.accessors.at(size_t(index));
-  const tinygltf::BufferView& view = gltf.bufferViews.at(size_t(accessor.bufferView));
-  const auto& data = gltf.buffers.at(size_t(view.buffer)).data;
-  const int size = tinygltf::GetComponentSizeInBytes(uint32_t(accessor.componentType));
-  if (size != 1 && size != 2 && size != 4) return Error{"index accessor has a bad component type"};
-  if (accessor.count > kMaxAccessorElements) return Error{"index accessor has too many elements"};
-  const size_t begin = view.byteOffset + accessor.byteOffset;
-  if (begin + accessor.count * size_t(size) > data.size()) return Error{"index accessor reads past its buffer"};
-  std::vector<uint32_t> out(accessor.count);
-  for (size_t i = 0; i < accessor.count; ++i) {
-    const unsigned char* src = data.data() + begin + i * size_t(size);
-    if (size == 1)
-      out[i] = *src;
-    else if (size == 2) {
-      uint16_t v;
-      std::memcpy(&v, src, 2);
-      out[i] = v;
-    } else
-      std::memcpy(&out[i], src, 4);
-  }
-  return out;
 }
 
 glm::vec3 vec3_from(const std::vector<double>& v, glm::vec3 fallback) {
@@ -224,6 +116,7 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
 
   auto model = std::make_shared<FaceModel>();
   model->name = gltf.meshes.at(0).name;
+  const io::GltfSource source{gltf, {}, {}, {}};
   const std::filesystem::path base_dir = gltf_file.parent_path();
 
   // Joints: node translations accumulate to model-space pivots (the asset uses translations only).
@@ -301,11 +194,11 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
       const auto found = primitive.attributes.find(name);
       return found == primitive.attributes.end() ? -1 : found->second;
     };
-    auto positions = read_floats(gltf, attribute("POSITION"), 3);
-    auto uvs = read_floats(gltf, attribute("TEXCOORD_0"), 2);
-    auto joints = read_floats(gltf, attribute("JOINTS_0"), 4);
-    auto weights = read_floats(gltf, attribute("WEIGHTS_0"), 4);
-    auto indices = read_indices(gltf, primitive.indices);
+    auto positions = read_floats(source, attribute("POSITION"), 3);
+    auto uvs = read_floats(source, attribute("TEXCOORD_0"), 2);
+    auto joints = read_floats(source, attribute("JOINTS_0"), 4);
+    auto weights = read_floats(source, attribute("WEIGHTS_0"), 4);
+    auto indices = read_indices(source, primitive.indices);
     for (const auto* part : {&positions, &uvs, &joints, &weights})
       if (!part->ok()) return load_error(gltf_file, surface.name + ": " + part->error().message);
     if (!indices.ok()) return load_error(gltf_file, surface.name + ": " + indices.error().message);
@@ -331,7 +224,7 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
     // surfaces and UV splits (an application-specific attribute, glTF §3.7.2.1).
     const int weld_accessor = attribute("_WELD");
     if (weld_accessor >= 0) {
-      auto weld = read_floats(gltf, weld_accessor, 1);
+      auto weld = read_floats(source, weld_accessor, 1);
       if (!weld.ok() || weld->size() != count) return load_error(gltf_file, surface.name + ": bad _WELD attribute");
       model->normal_group.resize(surface.first_vertex);  // filled below via point numbers
       static_assert(sizeof(float) == 4);
@@ -351,7 +244,7 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
     for (size_t t = 0; t < target_count; ++t) {
       const auto found = primitive.targets[t].find("POSITION");
       if (found == primitive.targets[t].end()) continue;
-      auto deltas = read_floats(gltf, found->second, 3);
+      auto deltas = read_floats(source, found->second, 3);
       if (!deltas.ok() || deltas->size() != count * 3)
         return load_error(gltf_file, surface.name + ": bad morph target " + target_names[t] +
                                          (deltas.ok() ? std::string(": wrong count") : ": " + deltas.error().message));
