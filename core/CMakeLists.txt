@@ -19,6 +19,7 @@ add_library(mien_core
   src/io/gltf_face_reader.cpp
   src/io/glb_writer.cpp
   src/io/arkit_mapping.cpp
+  src/io/avatar_reader.cpp
   src/io/png_codec.cpp
   src/io/oiio_loader.cpp
   src/speech/espeak_engine.cpp

@@ -23,13 +23,15 @@ add_executable(mien_unit_tests
   unit/media_probe.cpp
   unit/gltf_export_test.cpp
   unit/arkit_test.cpp
+  unit/avatar_test.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_unit_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main Threads::Threads)
 target_compile_definitions(mien_unit_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  MIEN_TEST_BUILD_FACE_ASSET="$<TARGET_FILE:build_face_asset>")
-add_dependencies(mien_unit_tests build_face_asset)
+  MIEN_TEST_BUILD_FACE_ASSET="$<TARGET_FILE:build_face_asset>"
+  MIEN_TEST_MAKE_AVATAR="$<TARGET_FILE:make_test_avatar>")
+add_dependencies(mien_unit_tests build_face_asset make_test_avatar)
 gtest_discover_tests(mien_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The deformation tests again, against the plain loops that CPUs without AVX-512 run (this
@@ -58,8 +60,9 @@ target_include_directories(mien_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_cli_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(mien_cli_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  MIEN_TEST_CLI="$<TARGET_FILE:mien>")
-add_dependencies(mien_cli_tests mien)
+  MIEN_TEST_CLI="$<TARGET_FILE:mien>"
+  MIEN_TEST_MAKE_AVATAR="$<TARGET_FILE:make_test_avatar>")
+add_dependencies(mien_cli_tests mien make_test_avatar)
 gtest_discover_tests(mien_cli_tests PROPERTIES LABELS cli DISCOVERY_TIMEOUT 60)
 
 # The Khronos glTF-Validator (npm gltf-validator, installed by script/bootstrap) on the asset.

@@ -21,3 +21,8 @@ add_custom_target(viseme-sheet
   COMMAND contact_sheet --visemes ${CMAKE_SOURCE_DIR}/docs/visemes.png
   DEPENDS contact_sheet
   COMMENT "Rendering docs/visemes.png")
+
+# Test avatars for "your own avatar in" (docs/interchange.md): the default head rebuilt as a
+# Ready Player Me-style glb with ARKit-named targets, plain, quantised and with WebP textures.
+add_executable(make_test_avatar test_avatar/make_test_avatar.cpp)
+target_link_libraries(make_test_avatar PRIVATE mien_core TinyGLTF::TinyGLTF)

@@ -38,8 +38,8 @@ constexpr long kMaxExportFrames = 288000;
 
 }  // namespace
 
-Result<Loaded> load_with_animation(const std::string& file) {
-  auto loaded = load_default_model();
+Result<Loaded> load_with_animation(const std::string& file, const std::string& avatar) {
+  auto loaded = load_model(avatar);
   if (!loaded.ok()) return loaded.error();
   auto animation = load_animation(file, *loaded->model);
   if (!animation.ok()) return animation.error();
@@ -206,7 +206,7 @@ int run_export(const ExportOptions& o) {
     if (o.fps > 0)
       return fail("export: --fps is for pictures and video; a glb keeps the animation's times", kExitUsage);
     if (!o.audio.empty()) return fail("export: --audio is for video (--out FILE.webm); a glb has no sound", kExitUsage);
-    auto loaded = load_with_animation(o.file);
+    auto loaded = load_with_animation(o.file, o.frame.model);
     if (!loaded.ok()) return fail("export: " + loaded.error().message, kExitUsage);
     return export_gltf(*loaded, o);
   }
@@ -229,7 +229,7 @@ int run_export(const ExportOptions& o) {
         !std::filesystem::create_directories(directory, ec))
       return fail("export: cannot create the directory " + directory.string() + ": " + ec.message());
   }
-  auto loaded = load_with_animation(o.file);
+  auto loaded = load_with_animation(o.file, o.frame.model);
   if (!loaded.ok()) return fail("export: " + loaded.error().message, kExitUsage);
   return export_animation(*loaded, o);
 }

@@ -24,7 +24,8 @@ struct Loaded {
   std::map<std::string, std::shared_ptr<const SoundTrack>> recordings;  // by SHA-256, already decoded
 };
 
-Result<Loaded> load_with_animation(const std::string& file);
+// `avatar`: a .glb instead of the default head (--model).
+Result<Loaded> load_with_animation(const std::string& file, const std::string& avatar = "");
 // A file's bytes, refused past `max_bytes`.
 Result<std::vector<uint8_t>> read_bytes(const std::filesystem::path& file, size_t max_bytes);
 // A recording as a speech clip may have it: decoded, within the bounds.

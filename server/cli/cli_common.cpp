@@ -1,5 +1,14 @@
 #include "cli/cli_common.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "mien/avatar.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -10,6 +19,45 @@ namespace mien::cli {
 Result<LoadedModel> load_default_model() {
   auto model = FaceModel::load(default_face_path());
   if (!model.ok()) return model.error();
+  auto expressions = ExpressionLibrary::load(default_expressions_path(), **model);
+  if (!expressions.ok()) return expressions.error();
+  return LoadedModel{std::move(model).value(), std::move(expressions).value()};
+}
+
+namespace {
+
+// The directory an avatar's textures are written to, removed at exit.
+class TextureDirectory {
+ public:
+  TextureDirectory() : path_(std::filesystem::temp_directory_path() / ("mien-avatar-" + std::to_string(::getpid()))) {}
+  ~TextureDirectory() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace
+
+Result<LoadedModel> load_model(const std::string& avatar) {
+  auto reference = load_default_model();
+  if (!reference.ok() || avatar.empty()) return reference;
+  std::ifstream in(avatar, std::ios::binary);
+  if (!in) return Error{"--model: cannot read " + avatar + ": " + std::strerror(errno), ErrorCode::invalid_input};
+  AvatarLimits limits;
+  std::vector<uint8_t> bytes;
+  char block[1 << 16];
+  while (in.read(block, sizeof block) || in.gcount() > 0) {
+    bytes.insert(bytes.end(), block, block + in.gcount());
+    if (bytes.size() > limits.max_bytes) break;
+  }
+  static TextureDirectory textures;
+  auto model = load_avatar(bytes, *reference->model, std::filesystem::path(avatar).stem().string(),
+                           textures.path() / std::to_string(std::hash<std::string>{}(avatar)), limits);
+  if (!model.ok()) return Error{"--model: " + avatar + ": " + model.error().message, ErrorCode::invalid_input};
   auto expressions = ExpressionLibrary::load(default_expressions_path(), **model);
   if (!expressions.ok()) return expressions.error();
   return LoadedModel{std::move(model).value(), std::move(expressions).value()};

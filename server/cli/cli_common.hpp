@@ -24,6 +24,9 @@ struct LoadedModel {
   ExpressionLibrary expressions;
 };
 Result<LoadedModel> load_default_model();
+// The default head, or with `avatar` (a .glb) that avatar with its rig derived from its names
+// (mien/avatar.hpp); its textures go to a directory removed when the process ends.
+Result<LoadedModel> load_model(const std::string& avatar);
 
 // "jawangle=12,smile=0.5" → pairs; `what` names the option in messages.
 Result<NamedValues> parse_assignments(std::string_view text, std::string_view what);

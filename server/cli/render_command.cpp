@@ -26,8 +26,10 @@ int run_render(const RenderOptions& o) {
   if (Status s = validate_image_size(o.frame.width, o.frame.height); !s.ok())
     return fail("render: --" + s.error().message, kExitUsage);
 
-  auto loaded = load_default_model();
-  if (!loaded.ok()) return fail(loaded.error().message);
+  auto loaded = load_model(o.frame.model);
+  if (!loaded.ok())
+    return fail("render: " + loaded.error().message,
+                loaded.error().code == ErrorCode::invalid_input ? kExitUsage : kExitFailure);
   const FaceModel& model = *loaded->model;
   auto parameters = base_parameters(o.frame, *loaded);
   if (!parameters.ok()) return fail("render: " + parameters.error().message, kExitUsage);

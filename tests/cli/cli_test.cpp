@@ -5,6 +5,8 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "mien/animation.hpp"
@@ -251,6 +253,22 @@ TEST_F(Cli, ImportTurnsALiveLinkFaceTakeIntoKeyFrames) {
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("/line/3/JawOpen: 'lots' is not a number"), std::string::npos) << bad.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));
+}
+
+TEST_F(Cli, RenderTakesAnAvatarWithModel) {
+  const std::string command = std::string(MIEN_TEST_MAKE_AVATAR) + " " + dir.string();
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const ProcessResult run =
+      mien("render --model " + (dir / "avatar.glb").string() +
+           " --expression happy --mode textured --width 64 --height 64 --out " + (dir / "avatar.png").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "avatar.png"));
+  std::ofstream(dir / "junk.glb") << "glTF but not really";
+  const ProcessResult bad =
+      mien("render --model " + (dir / "junk.glb").string() + " --out " + (dir / "x.png").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--model: "), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }
 
 TEST_F(Cli, ExportWritesAGlbAndSaysHowEachChannelWent) {

@@ -286,13 +286,23 @@ struct Camera {
 };
 
 // The box the head can reach: rest bounds under every combination of the extremes of the
-// parameters that turn the root joint. One fixed camera then frames every pose, and an
-// animation never jumps.
+// parameters that turn the outermost turning joint (the head; an avatar's still root above it
+// does not count). One fixed camera then frames every pose, and an animation never jumps.
 Bounds reachable_bounds(const FaceModel& model) {
+  std::vector<bool> driven(model.joints.size(), false);
+  for (const Parameter& p : model.parameters)
+    for (const RotationDriver& r : p.rotations)
+      if (r.joint >= 0) driven[size_t(r.joint)] = true;
+  auto outermost = [&](int joint) {
+    for (int up = model.joints[size_t(joint)].parent; up >= 0; up = model.joints[size_t(up)].parent)
+      if (driven[size_t(up)]) return false;
+    return true;
+  };
   std::vector<size_t> turning;
   for (size_t p = 0; p < model.parameters.size(); ++p)
     for (const RotationDriver& r : model.parameters[p].rotations)
-      if (r.joint >= 0 && model.joints[size_t(r.joint)].parent < 0) turning.push_back(p);
+      if (r.joint >= 0 && outermost(r.joint) && std::find(turning.begin(), turning.end(), p) == turning.end())
+        turning.push_back(p);
   Bounds bounds;
   size_t combinations = 1;
   for (size_t i = 0; i < turning.size() && i < 6; ++i) combinations *= 3;

@@ -1,0 +1,236 @@
+// Your own avatar in (mien/avatar.hpp): the test avatars tools/test_avatar makes (the default
+// head rebuilt as a Ready Player Me-style glb: four meshes, ARKit-named targets, a skeleton with
+// Hips … Head, LeftEye, RightEye, no jaw bone), plain, quantised and with WebP textures. Loaded,
+// their rig derived from the names, they move as the default head does in each pose whose shape
+// they carry, and bad files get reasons.
+#include <gtest/gtest.h>
+#include <tiny_gltf.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+
+#include "mien/avatar.hpp"
+#include "mien/deform.hpp"
+#include "mien/gltf_export.hpp"
+#include "mien/parameters.hpp"
+#include "mien/render.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+const FaceModel& reference() {
+  return *test::default_model();
+}
+
+const std::filesystem::path& avatars() {
+  static const std::filesystem::path dir = [] {
+    auto d = test::temporary_directory("avatars");
+    const std::string command = std::string(MIEN_TEST_MAKE_AVATAR) + " " + d.string();
+    EXPECT_EQ(std::system(command.c_str()), 0) << command;
+    return d;
+  }();
+  return dir;
+}
+
+std::vector<uint8_t> bytes_of(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::shared_ptr<const FaceModel> avatar(const std::string& file) {
+  auto loaded = load_avatar(bytes_of(avatars() / file), reference(), file, avatars() / (file + ".textures"));
+  EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
+  return loaded.ok() ? *loaded : nullptr;
+}
+
+// The avatar's vertex of each default vertex: surfaces matched by material, vertices in order.
+std::vector<uint32_t> correspondence(const FaceModel& a) {
+  std::vector<uint32_t> out(reference().vertex_count());
+  for (const Surface& s : reference().surfaces) {
+    const auto found = std::find_if(a.surfaces.begin(), a.surfaces.end(),
+                                    [&](const Surface& t) { return t.material.name == s.material.name; });
+    EXPECT_NE(found, a.surfaces.end()) << s.name;
+    if (found == a.surfaces.end()) continue;
+    EXPECT_EQ(found->vertex_count, s.vertex_count) << s.name;
+    for (uint32_t i = 0; i < s.vertex_count; ++i) out[s.first_vertex + i] = found->first_vertex + i;
+  }
+  return out;
+}
+
+double worst_difference(const FaceModel& a, const NamedValues& pose) {
+  const auto map = correspondence(a);
+  auto want = deform(reference(), test::with(reference(), pose));
+  ParameterValues values = default_parameters(a);
+  for (const auto& [name, value] : pose) values[size_t(a.find_parameter(name))] = value;
+  auto got = deform(a, values);
+  double worst = 0;
+  for (size_t v = 0; v < map.size(); ++v)
+    worst = std::max(worst, double(glm::length(got->positions[map[v]] - want->positions[v])));
+  return worst;
+}
+
+TEST(Avatar, TheRigComesFromTheNamesOfItsShapesAndBones) {
+  const auto a = avatar("avatar.glb");
+  ASSERT_NE(a, nullptr);
+  EXPECT_EQ(a->vertex_count(), reference().vertex_count());
+  EXPECT_EQ(a->triangle_count(), reference().triangle_count());
+  for (const char* joint : {"root", "head", "eye_l", "eye_r"}) EXPECT_GE(a->find_joint(joint), 0) << joint;
+  EXPECT_LT(a->find_joint("jaw"), 0);
+  EXPECT_EQ(a->parameters.size(), reference().parameters.size());
+  auto targets_of = [&](const char* parameter) {
+    std::set<std::string> names;
+    for (const MorphDriver& d : a->parameters[size_t(a->find_parameter(parameter))].morphs)
+      names.insert(a->targets[size_t(d.target)].name);
+    return names;
+  };
+  EXPECT_EQ(targets_of("jawangle"), std::set<std::string>{"jawOpen"});
+  EXPECT_EQ(targets_of("smile"),
+            (std::set<std::string>{"mouthSmileLeft", "mouthSmileRight", "mouthFrownLeft", "mouthFrownRight"}));
+  EXPECT_EQ(targets_of("eyelid"), (std::set<std::string>{"eyeBlinkLeft", "eyeBlinkRight"}));
+  const Parameter& yangle = a->parameters[size_t(a->find_parameter("yangle"))];
+  ASSERT_EQ(yangle.rotations.size(), 1u);
+  EXPECT_EQ(a->joints[size_t(yangle.rotations[0].joint)].name, "head");
+  EXPECT_EQ(a->parameters[size_t(a->find_parameter("gazewidth"))].rotations.size(), 2u);  // both eye bones
+  // jawOpen spans two meshes (head and teeth): one target.
+  const auto jaw =
+      std::find_if(a->targets.begin(), a->targets.end(), [](const MorphTarget& t) { return t.name == "jawOpen"; });
+  ASSERT_NE(jaw, a->targets.end());
+  std::set<std::string> surfaces;
+  for (uint32_t v : jaw->vertices)
+    for (const Surface& s : a->surfaces)
+      if (v >= s.first_vertex && v < s.first_vertex + s.vertex_count) surfaces.insert(s.material.name);
+  EXPECT_TRUE(surfaces.count("lower_teeth") && surfaces.count("skin")) << surfaces.size();
+}
+
+TEST(Avatar, ItMovesAsTheDefaultHeadInEachPoseItsShapesHold) {
+  const auto a = avatar("avatar.glb");
+  ASSERT_NE(a, nullptr);
+  EXPECT_LT(worst_difference(*a, {}), 1e-4);
+  // Each of these poses is one baked shape (or a bone) at full weight: the same vertices.
+  for (const NamedValues& pose : std::vector<NamedValues>{{{"jawangle", 25}},
+                                                          {{"smile", 1}},
+                                                          {{"smile", -1}},
+                                                          {{"lipwidth", -1}},
+                                                          {{"eyelid", 0}},
+                                                          {{"browinner", 1}},
+                                                          {{"yangle", 30}, {"xangle", -12}, {"zangle", 8}},
+                                                          {{"gazewidth", 0.6}, {"gazeheight", -0.5}}})
+    EXPECT_LT(worst_difference(*a, pose), 2e-3) << pose.front().first;
+}
+
+TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {
+  const auto plain = avatar("avatar.glb");
+  const auto quantised = avatar("avatar-quantized.glb");
+  const auto webp = avatar("avatar-webp.glb");
+  ASSERT_TRUE(plain && quantised && webp);
+  const auto map = correspondence(*quantised);
+  (void)map;
+  // Positions as normalised shorts over the head's extent: within a ten-thousandth of it.
+  const float extent = glm::length(plain->bounds_max - plain->bounds_min);
+  for (size_t v = 0; v < plain->vertex_count(); ++v)
+    ASSERT_LT(glm::length(quantised->rest_positions[v] - plain->rest_positions[v]), 1e-4f * extent) << v;
+  EXPECT_LT(worst_difference(*quantised, {{"jawangle", 25}}), 1e-3 * extent);
+  // WebP textures are written out as they came and render.
+  bool webp_texture = false;
+  for (const Surface& s : webp->surfaces) webp_texture = webp_texture || s.material.texture.extension() == ".webp";
+  EXPECT_TRUE(webp_texture);
+  auto renderer = Renderer::create(webp, ContextKind::osmesa);
+  ASSERT_TRUE(renderer.ok()) << renderer.error().message;
+  Scene scene;
+  scene.mode = RenderMode::textured;
+  auto image = (*renderer)->render_parameters(default_parameters(*webp), scene, 64, 64);
+  ASSERT_TRUE(image.ok()) << image.error().message;
+}
+
+TEST(Avatar, AnAvatarExportsAsGlbAgain) {
+  const auto a = avatar("avatar.glb");
+  ASSERT_NE(a, nullptr);
+  Animation animation;
+  animation.keyframes = {{0, "", {{"jawangle", 0}}, {}}, {10, "", {{"jawangle", 20}}, {}}};
+  auto file = export_glb(*a, animation, default_parameters(*a));
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  EXPECT_EQ(std::string(file->bytes.begin(), file->bytes.begin() + 4), "glTF");
+}
+
+Error load_error_of(std::vector<uint8_t> bytes) {
+  auto loaded = load_avatar(bytes, reference(), "bad", test::temporary_directory("bad-avatar"));
+  EXPECT_FALSE(loaded.ok());
+  return loaded.ok() ? Error{""} : loaded.error();
+}
+
+TEST(Avatar, BadFilesGetTheirReason) {
+  EXPECT_NE(load_error_of({1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}).message.find("not a binary glTF"),
+            std::string::npos);
+  std::vector<uint8_t> glb = bytes_of(avatars() / "avatar.glb");
+  glb.resize(glb.size() / 2);
+  const Error cut = load_error_of(glb);
+  EXPECT_EQ(cut.code, ErrorCode::invalid_input);
+  EXPECT_FALSE(cut.message.empty());
+  AvatarLimits small;
+  small.max_bytes = 1000;
+  auto too_big =
+      load_avatar(bytes_of(avatars() / "avatar.glb"), reference(), "big", test::temporary_directory("big"), small);
+  ASSERT_FALSE(too_big.ok());
+  EXPECT_NE(too_big.error().message.find("more than the 1000"), std::string::npos);
+
+  // A mesh whose names mean nothing to the rig: what was looked for, and what was found.
+  tinygltf::Model gltf;
+  gltf.asset.version = "2.0";
+  const float positions[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const float delta[9] = {0, 0, 1, 0, 0, 1, 0, 0, 1};
+  tinygltf::Buffer buffer;
+  buffer.data.resize(72);
+  std::memcpy(buffer.data.data(), positions, 36);
+  std::memcpy(buffer.data.data() + 36, delta, 36);
+  gltf.buffers.push_back(buffer);
+  for (int i = 0; i < 2; ++i) {
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = size_t(36 * i);
+    view.byteLength = 36;
+    gltf.bufferViews.push_back(view);
+    tinygltf::Accessor accessor;
+    accessor.bufferView = i;
+    accessor.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+    accessor.type = TINYGLTF_TYPE_VEC3;
+    accessor.count = 3;
+    accessor.minValues = {0, 0, 0};
+    accessor.maxValues = {1, 1, 1};
+    gltf.accessors.push_back(accessor);
+  }
+  tinygltf::Primitive primitive;
+  primitive.attributes["POSITION"] = 0;
+  primitive.targets.push_back({{"POSITION", 1}});
+  tinygltf::Mesh mesh;
+  mesh.primitives.push_back(primitive);
+  mesh.extras = tinygltf::Value(tinygltf::Value::Object{
+      {"targetNames", tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(std::string("Key 1"))})}});
+  gltf.meshes.push_back(mesh);
+  tinygltf::Node node;
+  node.name = "Cube";
+  node.mesh = 0;
+  gltf.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes = {0};
+  gltf.scenes.push_back(scene);
+  std::ostringstream out;
+  tinygltf::TinyGLTF writer;
+  ASSERT_TRUE(writer.WriteGltfSceneToStream(&gltf, out, false, true));
+  const std::string text = out.str();
+  const Error unknown = load_error_of({text.begin(), text.end()});
+  EXPECT_NE(unknown.message.find("looked for ARKit's 52 blendshape names"), std::string::npos) << unknown.message;
+  EXPECT_NE(unknown.message.find("Key 1"), std::string::npos) << unknown.message;
+  EXPECT_EQ(unknown.code, ErrorCode::invalid_input);
+
+  gltf.extensionsRequired = {"EXT_meshopt_compression"};
+  gltf.extensionsUsed = {"EXT_meshopt_compression"};
+  std::ostringstream compressed;
+  ASSERT_TRUE(writer.WriteGltfSceneToStream(&gltf, compressed, false, true));
+  const std::string c = compressed.str();
+  EXPECT_NE(load_error_of({c.begin(), c.end()}).message.find("EXT_meshopt_compression"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mien
