@@ -64,6 +64,8 @@ target_link_libraries(mien_pocketsphinx INTERFACE ${POCKETSPHINX_LIBRARIES}) # v
 # video: RGBA to I420 (Debian ships libyuv without a pkg-config file)
 find_path(LIBYUV_INCLUDE_DIR libyuv.h REQUIRED)
 find_library(LIBYUV_LIBRARY yuv REQUIRED)
+find_package(meshoptimizer CONFIG REQUIRED)  # avatars in: EXT_meshopt_compression
+find_package(draco CONFIG REQUIRED)          # avatars in: KHR_draco_mesh_compression
 find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/io/gif_writer.cpp)
 
 # Where the default face asset lives in the source tree; `mien` falls back to it when

@@ -39,7 +39,7 @@ target_include_directories(mien_core
 target_compile_definitions(mien_core PRIVATE MIEN_SOURCE_DATA_DIR="${MIEN_SOURCE_DATA_DIR}")
 target_link_libraries(mien_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE TinyGLTF::TinyGLTF PkgConfig::ESPEAK PkgConfig::SNDFILE PkgConfig::VPX PkgConfig::OPUS PkgConfig::SAMPLERATE PkgConfig::MATROSKA mien_pocketsphinx ${LIBYUV_LIBRARY} PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF PkgConfig::OSMESA PkgConfig::EGL
+  PRIVATE TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco PkgConfig::ESPEAK PkgConfig::SNDFILE PkgConfig::VPX PkgConfig::OPUS PkgConfig::SAMPLERATE PkgConfig::MATROSKA mien_pocketsphinx ${LIBYUV_LIBRARY} PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF PkgConfig::OSMESA PkgConfig::EGL
           Threads::Threads ${CMAKE_DL_LIBS})
 
 # The formats that need OpenImageIO, as a plugin loaded on first use (src/io/oiio_codecs.hpp):

@@ -23,6 +23,7 @@ add_custom_target(viseme-sheet
   COMMENT "Rendering docs/visemes.png")
 
 # Test avatars for "your own avatar in" (docs/interchange.md): the default head rebuilt as a
-# Ready Player Me-style glb with ARKit-named targets, plain, quantised and with WebP textures.
+# Ready Player Me-style glb with ARKit-named targets, plain, quantised, with WebP textures, and
+# compressed with meshoptimizer and with Draco.
 add_executable(make_test_avatar test_avatar/make_test_avatar.cpp)
-target_link_libraries(make_test_avatar PRIVATE mien_core TinyGLTF::TinyGLTF)
+target_link_libraries(make_test_avatar PRIVATE mien_core TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco)

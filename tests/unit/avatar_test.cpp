@@ -1,6 +1,7 @@
 // Your own avatar in (mien/avatar.hpp): the test avatars tools/test_avatar makes (the default
 // head rebuilt as a Ready Player Me-style glb: four meshes, ARKit-named targets, a skeleton with
-// Hips … Head, LeftEye, RightEye, no jaw bone), plain, quantised and with WebP textures. Loaded,
+// Hips … Head, LeftEye, RightEye, no jaw bone), plain, quantised, with WebP textures, and
+// compressed by meshoptimizer and by Draco. Loaded,
 // their rig derived from the names, they move as the default head does in each pose whose shape
 // they carry, and bad files get reasons.
 #include <gtest/gtest.h>
@@ -125,8 +126,6 @@ TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {
   const auto quantised = avatar("avatar-quantized.glb");
   const auto webp = avatar("avatar-webp.glb");
   ASSERT_TRUE(plain && quantised && webp);
-  const auto map = correspondence(*quantised);
-  (void)map;
   // Positions as normalised shorts over the head's extent: within a ten-thousandth of it.
   const float extent = glm::length(plain->bounds_max - plain->bounds_min);
   for (size_t v = 0; v < plain->vertex_count(); ++v)
@@ -142,6 +141,35 @@ TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {
   scene.mode = RenderMode::textured;
   auto image = (*renderer)->render_parameters(default_parameters(*webp), scene, 64, 64);
   ASSERT_TRUE(image.ok()) << image.error().message;
+}
+
+// The compressions glTF-Transform and other pipelines apply, decoded by their libraries.
+TEST(Avatar, MeshoptAndDracoAvatarsLoadTheSame) {
+  const auto plain = avatar("avatar.glb");
+  const auto meshopt = avatar("avatar-meshopt.glb");
+  const auto draco = avatar("avatar-draco.glb");
+  ASSERT_TRUE(plain && meshopt && draco);
+  const float extent = glm::length(plain->bounds_max - plain->bounds_min);
+  ASSERT_EQ(meshopt->vertex_count(), plain->vertex_count());
+  ASSERT_EQ(draco->vertex_count(), plain->vertex_count());
+  EXPECT_EQ(meshopt->rest_positions, plain->rest_positions);  // meshopt is lossless
+  // meshopt's index codec may rotate a triangle's corners (keeping its winding); Draco's
+  // sequential method keeps them all.
+  auto rotated = [](std::vector<uint32_t> indices) {
+    for (size_t t = 0; t + 2 < indices.size(); t += 3)
+      while (indices[t] > indices[t + 1] || indices[t] > indices[t + 2])
+        std::rotate(indices.begin() + long(t), indices.begin() + long(t) + 1, indices.begin() + long(t) + 3);
+    return indices;
+  };
+  EXPECT_EQ(rotated(meshopt->indices), rotated(plain->indices));
+  EXPECT_EQ(draco->indices, plain->indices);
+  for (size_t v = 0; v < plain->vertex_count(); ++v)
+    ASSERT_LT(glm::length(draco->rest_positions[v] - plain->rest_positions[v]), 1e-4f * extent) << v;  // 16-bit
+  EXPECT_EQ(draco->joint_indices, plain->joint_indices);
+  for (const auto& a : {meshopt, draco}) {
+    EXPECT_LT(worst_difference(*a, {{"jawangle", 25}}), 1e-3 * extent);
+    EXPECT_LT(worst_difference(*a, {{"yangle", 30}}), 1e-3 * extent);
+  }
 }
 
 TEST(Avatar, AnAvatarExportsAsGlbAgain) {
@@ -224,12 +252,13 @@ TEST(Avatar, BadFilesGetTheirReason) {
   EXPECT_NE(unknown.message.find("Key 1"), std::string::npos) << unknown.message;
   EXPECT_EQ(unknown.code, ErrorCode::invalid_input);
 
-  gltf.extensionsRequired = {"EXT_meshopt_compression"};
-  gltf.extensionsUsed = {"EXT_meshopt_compression"};
+  gltf.extensionsRequired = {"KHR_gaussian_splatting"};
+  gltf.extensionsUsed = {"KHR_gaussian_splatting"};
   std::ostringstream compressed;
   ASSERT_TRUE(writer.WriteGltfSceneToStream(&gltf, compressed, false, true));
   const std::string c = compressed.str();
-  EXPECT_NE(load_error_of({c.begin(), c.end()}).message.find("EXT_meshopt_compression"), std::string::npos);
+  EXPECT_NE(load_error_of({c.begin(), c.end()}).message.find("requires the extension KHR_gaussian_splatting"),
+            std::string::npos);
 }
 
 }  // namespace
