@@ -26,4 +26,4 @@ add_custom_target(viseme-sheet
 # Ready Player Me-style glb with ARKit-named targets, plain, quantised, with WebP textures, and
 # compressed with meshoptimizer and with Draco.
 add_executable(make_test_avatar test_avatar/make_test_avatar.cpp)
-target_link_libraries(make_test_avatar PRIVATE mien_core TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco)
+target_link_libraries(make_test_avatar PRIVATE mien_core mien_core_internal TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco)

@@ -172,6 +172,37 @@ TEST(Avatar, MeshoptAndDracoAvatarsLoadTheSame) {
   }
 }
 
+// A VRM 1.0 avatar names its shapes its own way: the expressions and the humanoid table say
+// what they are.
+TEST(Avatar, VrmExpressionsAndHumanoidBonesDriveAVrm) {
+  static const std::filesystem::path dir = [] {
+    auto d = test::temporary_directory("tiny-avatars");
+    EXPECT_EQ(std::system((std::string(MIEN_TEST_MAKE_AVATAR) + " --tiny " + d.string()).c_str()), 0);
+    return d;
+  }();
+  auto vrm = load_avatar(bytes_of(dir / "tiny-vrm.glb"), reference(), "vrm", dir / "textures");
+  ASSERT_TRUE(vrm.ok()) << vrm.error().message;
+  const FaceModel& m = **vrm;
+  EXPECT_GE(m.find_joint("head"), 0);
+  EXPECT_GE(m.find_joint("eye_l"), 0);
+  auto moved = [&](const NamedValues& pose, size_t vertex) {
+    auto rest = deform(m, default_parameters(m));
+    ParameterValues values = default_parameters(m);
+    for (const auto& [name, value] : pose) values[size_t(m.find_parameter(name))] = value;
+    auto posed = deform(m, values);
+    return posed->positions[vertex] - rest->positions[vertex];
+  };
+  EXPECT_NEAR(moved({{"jawangle", 25}}, 0).y, -0.5f, 1e-6f);  // vrm:aa, bound to Fcl_MTH_A
+  EXPECT_NEAR(moved({{"eyelid", 0}}, 3).y, -0.3f, 1e-6f);     // vrm:blink, bound to Fcl_EYE_Close
+  EXPECT_GT(glm::length(moved({{"yangle", 30}}, 0)), 0.1f);   // the humanoid head turns
+  // The compressed tetrahedra load as the plain one.
+  for (const char* file : {"tiny.glb", "tiny-meshopt.glb", "tiny-draco.glb"}) {
+    auto loaded = load_avatar(bytes_of(dir / file), reference(), file, dir / "textures");
+    ASSERT_TRUE(loaded.ok()) << file << ": " << loaded.error().message;
+    EXPECT_EQ((*loaded)->vertex_count(), 4u) << file;
+  }
+}
+
 TEST(Avatar, AnAvatarExportsAsGlbAgain) {
   const auto a = avatar("avatar.glb");
   ASSERT_NE(a, nullptr);
