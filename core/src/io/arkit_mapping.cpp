@@ -486,6 +486,9 @@ Result<Animation> animation_from_take(const FaceModel& model, const ArkitMapping
     }
     KeyFrame key;
     key.frame = std::round(take.seconds[row] * take.fps * 1000.0) / 1000.0;
+    if (key.frame > kMaxFrame)  // a time of day that jumps by hours (found by fuzzing)
+      return Error{"the take's row at " + format_number(take.seconds[row]) + " s is past frame " +
+                   format_number(kMaxFrame) + ", the last an animation may have"};
     if (!animation.keyframes.empty() && key.frame <= animation.keyframes.back().frame) continue;
     for (size_t p = 0; p < n; ++p)
       if (!from_angles[p].empty() || std::find(solved.begin(), solved.end(), p) != solved.end())

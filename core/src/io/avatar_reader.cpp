@@ -183,9 +183,11 @@ Status decode_meshopt(const tinygltf::Model& gltf, std::map<int, std::vector<uns
       return Error{"meshopt view " + std::to_string(v) + ": bad range, stride or count"};
     std::vector<unsigned char> out(count * stride);
     int status = -1;
-    if (mode == "ATTRIBUTES")
+    // meshoptimizer asserts its preconditions rather than failing: check them first (found by
+    // fuzzing).
+    if (mode == "ATTRIBUTES" && stride % 4 == 0)
       status = meshopt_decodeVertexBuffer(out.data(), count, stride, data.data() + offset, length);
-    else if (mode == "TRIANGLES" && (stride == 2 || stride == 4))
+    else if (mode == "TRIANGLES" && (stride == 2 || stride == 4) && count % 3 == 0)
       status = meshopt_decodeIndexBuffer(out.data(), count, stride, data.data() + offset, length);
     else if (mode == "INDICES" && (stride == 2 || stride == 4))
       status = meshopt_decodeIndexSequence(out.data(), count, stride, data.data() + offset, length);
@@ -352,6 +354,8 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
             v["humanoid"]["humanBones"].contains(keys[r]))
           bone[size_t(r)] = v["humanoid"]["humanBones"][keys[r]].value("node", -1);
     }
+    for (int& b : bone)
+      if (b >= int(node_count)) b = -1;  // a humanoid table naming a node the file lacks (found by fuzzing)
     for (size_t n = 0; n < node_count; ++n) {
       const std::string key = bone_key(gltf.nodes[n].name);
       for (int r = 0; r < kRoleCount; ++r)
@@ -546,10 +550,13 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
           if (!joints.empty()) {
             float total = 0;
             for (int k = 0; k < 4; ++k) {
-              const float w = weights[4 * i + size_t(k)];
+              const float w = weights[4 * i + size_t(k)], joint = joints[4 * i + size_t(k)];
+              if (!std::isfinite(w)) return avatar_error(mesh.name + ": a joint weight is not a number");
               if (!(w > 0)) continue;
-              const size_t j = size_t(joints[4 * i + size_t(k)]);
-              if (j >= skin_matrix.size()) return avatar_error(mesh.name + ": a joint index is out of range");
+              // Checked as a float: a negative or NaN index converted first is undefined (fuzzing).
+              if (!(joint >= 0 && joint < float(skin_matrix.size())))
+                return avatar_error(mesh.name + ": a joint index is out of range");
+              const size_t j = size_t(joint);
               m += w * skin_matrix[j];
               follow[skin_joint[j]] += w;
               total += w;
@@ -566,7 +573,11 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
             follow[node_joint] = 1.0f;
           }
           linear[i] = glm::mat3(m);
-          model->rest_positions.push_back(glm::vec3(m * p0));
+          const glm::vec3 at(m * p0);
+          if (!std::isfinite(at.x) || !std::isfinite(at.y) || !std::isfinite(at.z) || std::abs(at.x) > 1e7f ||
+              std::abs(at.y) > 1e7f || std::abs(at.z) > 1e7f)
+            return avatar_error(mesh.name + ": a vertex lies at infinity or is not a number");
+          model->rest_positions.push_back(at);
           model->uvs.emplace_back(uvs[2 * i], uvs[2 * i + 1]);
           glm::u8vec4 index(0);
           glm::vec4 weight(0.0f);
@@ -607,6 +618,8 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
               const glm::vec3 d =
                   float(scale) * (linear[i] * glm::vec3((*deltas)[3 * i], (*deltas)[3 * i + 1], (*deltas)[3 * i + 2]));
               if (d == glm::vec3(0.0f)) continue;
+              if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z) || glm::length(d) > 1e7f)
+                return avatar_error(mesh.name + ": a morph target moves a vertex to infinity");
               const uint32_t v = surface.first_vertex + uint32_t(i);
               if (!mt.vertices.empty() && mt.vertices.back() == v) {
                 mt.deltas.back() += d;
