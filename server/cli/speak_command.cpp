@@ -66,8 +66,10 @@ int run_speak(const SpeakOptions& o) {
     if (Status s = write_file(o.out, *wav); !s.ok()) return fail("speak: " + s.error().message);
     return 0;
   }
-  auto loaded = load_default_model();
-  if (!loaded.ok()) return fail(loaded.error().message);
+  auto loaded = load_model(o.frame.model);
+  if (!loaded.ok())
+    return fail("speak: " + loaded.error().message,
+                loaded.error().code == ErrorCode::invalid_input ? kExitUsage : kExitFailure);
   Loaded spoken{std::move(loaded).value(), Animation{}};
   spoken.animation.fps = o.fps;
   SpeechClip clip;
@@ -144,8 +146,10 @@ int speak_from_recording(const SpeakOptions& o) {
     clip = std::move(recognised).value();
   }
 
-  auto loaded = load_default_model();
-  if (!loaded.ok()) return fail(loaded.error().message);
+  auto loaded = load_model(o.frame.model);
+  if (!loaded.ok())
+    return fail("speak: " + loaded.error().message,
+                loaded.error().code == ErrorCode::invalid_input ? kExitUsage : kExitFailure);
   Loaded spoken{std::move(loaded).value(), Animation{}, std::filesystem::path(o.out).parent_path(), {}};
   if (sound) spoken.recordings[clip.audio] = sound;
   spoken.animation.fps = o.fps;

@@ -255,7 +255,7 @@ TEST_F(Cli, ImportTurnsALiveLinkFaceTakeIntoKeyFrames) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));
 }
 
-TEST_F(Cli, RenderTakesAnAvatarWithModel) {
+TEST_F(Cli, RenderAndSpeakTakeAnAvatarWithModel) {
   const std::string command = std::string(MIEN_TEST_MAKE_AVATAR) + " " + dir.string();
   ASSERT_EQ(std::system(command.c_str()), 0);
   const ProcessResult run =
@@ -263,6 +263,11 @@ TEST_F(Cli, RenderTakesAnAvatarWithModel) {
            " --expression happy --mode textured --width 64 --height 64 --out " + (dir / "avatar.png").string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "avatar.png"));
+  // The avatar speaks, and its speech exports as a GIF.
+  const ProcessResult spoken = mien("speak \"Hello there.\" --model " + (dir / "avatar.glb").string() +
+                                    " --width 32 --height 32 --out " + (dir / "hello.gif").string());
+  ASSERT_EQ(spoken.exit_code, 0) << spoken.output;
+  EXPECT_GT(std::filesystem::file_size(dir / "hello.gif"), 1000u);
   std::ofstream(dir / "junk.glb") << "glTF but not really";
   const ProcessResult bad =
       mien("render --model " + (dir / "junk.glb").string() + " --out " + (dir / "x.png").string());
