@@ -20,6 +20,7 @@ add_library(mien_core
   src/io/glb_writer.cpp
   src/io/arkit_mapping.cpp
   src/io/avatar_reader.cpp
+  src/io/gltf_compression.cpp
   src/io/png_codec.cpp
   src/io/oiio_loader.cpp
   src/speech/espeak_engine.cpp

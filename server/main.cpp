@@ -13,9 +13,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "mien 0.1.0");
   std::map<CLI::App*, mien::cli::Command> commands;
   for (auto add : {mien::cli::add_info_command, mien::cli::add_render_command, mien::cli::add_sample_command,
-                   mien::cli::add_export_command, mien::cli::add_import_command, mien::cli::add_plot_command, mien::cli::add_speak_command,
-                   mien::cli::add_voices_command, mien::cli::add_speech_worker_command, mien::cli::add_serve_command,
-                   mien::cli::add_backup_command}) {
+                   mien::cli::add_export_command, mien::cli::add_import_command, mien::cli::add_plot_command,
+                   mien::cli::add_speak_command, mien::cli::add_voices_command, mien::cli::add_speech_worker_command,
+                   mien::cli::add_serve_command, mien::cli::add_backup_command}) {
     mien::cli::Command run = add(app);
     commands[app.get_subcommands({}).back()] = std::move(run);
   }

@@ -7,16 +7,16 @@
 
 namespace mien::http::routes {
 
-void add_service_routes(RouteList& routes, ApiContext& context);     // health, openapi.json, metrics
-void add_model_routes(RouteList& routes, ApiContext& context);       // the model, its mesh and textures, presets
-void add_session_routes(RouteList& routes, ApiContext& context);     // create, read, delete, undo, redo, events
-void add_parameter_routes(RouteList& routes, ApiContext& context);   // parameters, expressions applied, scene
-void add_animation_routes(RouteList& routes, ApiContext& context);   // key frames, the animation file, curves
-void add_expression_routes(RouteList& routes, ApiContext& context);  // the session's own expressions
-void add_mesh_routes(RouteList& routes, ApiContext& context);        // deformed meshes and clips
-void add_render_routes(RouteList& routes, ApiContext& context);      // frames, stateless renders
-void add_job_routes(RouteList& routes, ApiContext& context);         // export jobs
-void add_speech_routes(RouteList& routes, ApiContext& context);      // voices, visemes, speech clips, audio
+void add_service_routes(RouteList& routes, ApiContext& context);      // health, openapi.json, metrics
+void add_model_routes(RouteList& routes, ApiContext& context);        // the model, its mesh and textures, presets
+void add_session_routes(RouteList& routes, ApiContext& context);      // create, read, delete, undo, redo, events
+void add_parameter_routes(RouteList& routes, ApiContext& context);    // parameters, expressions applied, scene
+void add_animation_routes(RouteList& routes, ApiContext& context);    // key frames, the animation file, curves
+void add_expression_routes(RouteList& routes, ApiContext& context);   // the session's own expressions
+void add_mesh_routes(RouteList& routes, ApiContext& context);         // deformed meshes and clips
+void add_render_routes(RouteList& routes, ApiContext& context);       // frames, stateless renders
+void add_job_routes(RouteList& routes, ApiContext& context);          // export jobs
+void add_speech_routes(RouteList& routes, ApiContext& context);       // voices, visemes, speech clips, audio
 void add_interchange_routes(RouteList& routes, ApiContext& context);  // glTF out
 
 // Shared between route modules (http/routes/speech.cpp): a session animation's sound through the
