@@ -5,6 +5,7 @@ add_library(mien_core
   src/model/deform_plan.cpp
   src/model/expressions.cpp
   src/model/scene.cpp
+  src/model/rig_table.cpp
   src/animation/interpolation.cpp
   src/animation/animation.cpp
   src/render/gl_context.cpp

@@ -8,7 +8,7 @@ add_library(mien_server STATIC
   http/schemas.cpp
   http/routes/support.cpp
   http/routes/service.cpp
-  http/routes/model.cpp
+  http/routes/models.cpp
   http/routes/sessions.cpp
   http/routes/parameters.cpp
   http/routes/animation.cpp
@@ -26,6 +26,7 @@ add_library(mien_server STATIC
   sessions/export_jobs.cpp
   sessions/job_queue.cpp
   render/render_pool.cpp
+  models/model_library.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)

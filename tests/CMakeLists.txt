@@ -78,14 +78,16 @@ set_tests_properties(gltf_validator_exports PROPERTIES LABELS tools)
 # The HTTP API: the real `mien serve`, started by the tests on free loopback ports.
 add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsync_api_test.cpp api/video_api_test.cpp
   api/interchange_api_test.cpp
+  api/models_api_test.cpp
   unit/test_support.cpp
   unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_api_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  MIEN_TEST_CLI="$<TARGET_FILE:mien>")
-add_dependencies(mien_api_tests mien)
+  MIEN_TEST_CLI="$<TARGET_FILE:mien>"
+  MIEN_TEST_MAKE_AVATAR="$<TARGET_FILE:make_test_avatar>")
+add_dependencies(mien_api_tests mien make_test_avatar)
 # Every response they receive is logged and then checked against the OpenAPI document
 # (api/validate_responses.mjs, with ajv): the log is emptied first, checked after them all.
 set(MIEN_API_RESPONSE_LOG ${CMAKE_CURRENT_BINARY_DIR}/api-responses)
@@ -105,30 +107,14 @@ set_tests_properties(api_responses_match_the_openapi_document PROPERTIES
 # The browser editor end to end: Debian's Chromium driven by playwright-core (tests/package.json)
 # against a real `mien serve`; screenshots in test-artifacts/e2e/. Alone, so that a busy machine
 # does not slow the browser into its timeouts.
-add_test(NAME e2e_editor COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/editor.test.mjs)
-set_tests_properties(e2e_editor PROPERTIES
-  LABELS e2e
-  RUN_SERIAL TRUE
-  TIMEOUT 900
-  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
-add_test(NAME e2e_speech COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.test.mjs)
-set_tests_properties(e2e_speech PROPERTIES
-  LABELS e2e
-  RUN_SERIAL TRUE
-  TIMEOUT 900
-  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
-add_test(NAME e2e_interchange COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/interchange.test.mjs)
-set_tests_properties(e2e_interchange PROPERTIES
-  LABELS e2e
-  RUN_SERIAL TRUE
-  TIMEOUT 900
-  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
-add_test(NAME e2e_video COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/video.test.mjs)
-set_tests_properties(e2e_video PROPERTIES
-  LABELS e2e
-  RUN_SERIAL TRUE
-  TIMEOUT 900
-  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
+foreach(suite editor speech interchange video avatar)
+  add_test(NAME e2e_${suite} COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/${suite}.test.mjs)
+  set_tests_properties(e2e_${suite} PROPERTIES
+    LABELS e2e
+    RUN_SERIAL TRUE
+    TIMEOUT 900
+    ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>;MIEN_TEST_MAKE_AVATAR=$<TARGET_FILE:make_test_avatar>;MIEN_E2E_ARTIFACTS=${CMAKE_SOURCE_DIR}/test-artifacts/e2e")
+endforeach()
 
 # The Dockerfile's stages as scripts (no Docker engine here): build-stage into a scratch prefix,
 # runtime-stage --check, and the installed tree serving on its own.

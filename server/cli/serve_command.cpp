@@ -36,6 +36,7 @@ struct ServeOptions {
   std::string cors_origin;
   double session_ttl_days = 30;
   int recording_mib = int(sessions::kMaxSessionRecordingBytes >> 20);  // per session
+  int model_mib = int(AvatarLimits{}.max_bytes >> 20);                 // per uploaded model
 };
 
 // How many renders may wait for a worker before requests get 503 (per worker). With the
@@ -67,6 +68,9 @@ int run_serve(const ServeOptions& o) {
     return fail(
         "serve: --recording-storage: value " + std::to_string(o.recording_mib) + " is outside its range 1..65536 MiB",
         kExitUsage);
+  if (o.model_mib < 1 || o.model_mib > 1024)
+    return fail("serve: --model-size-limit: value " + std::to_string(o.model_mib) + " is outside its range 1..1024 MiB",
+                kExitUsage);
   if (o.threads < 1 || o.threads > 256)
     return fail("serve: --threads: value " + std::to_string(o.threads) + " is outside its range 1..256", kExitUsage);
   if (o.max_connections < o.threads || o.max_connections > 16384)
@@ -75,29 +79,39 @@ int run_serve(const ServeOptions& o) {
                 kExitUsage);
   auto loaded = load_default_model();
   if (!loaded.ok()) return fail(loaded.error().message);
-  auto store = sessions::SessionStore::open(o.data);
-  if (!store.ok()) return fail("serve: " + store.error().message);
-  sessions::SessionService service(loaded->model, std::move(store).value());
+  auto opened = sessions::SessionStore::open(o.data);
+  if (!opened.ok()) return fail("serve: " + opened.error().message);
+  std::shared_ptr<sessions::SessionStore> store = std::move(opened).value();
+  sessions::SessionService service(loaded->model, store);
   if (Status s = service.load(); !s.ok()) return fail("serve: " + s.error().message);
   service.set_recording_limit(size_t(o.recording_mib) << 20);
+  // Uploaded avatars: stored in the database, their textures in a cache folder rebuilt here.
+  AvatarLimits model_limits;
+  model_limits.max_bytes = size_t(o.model_mib) << 20;
+  models::ModelLibrary models(loaded->model, store, std::filesystem::path(o.data) / "model-textures", model_limits);
+  auto model_problems = models.load();
+  if (!model_problems.ok()) return fail("serve: " + model_problems.error().message);
+  for (const std::string& problem : *model_problems) std::fprintf(stderr, "mien serve: %s\n", problem.c_str());
 
   http::Router router;
   http::ApiContext context;
   context.model = loaded->model;
   context.expressions = &loaded->expressions;
   context.sessions = &service;
+  context.models = &models;
   // Every frame, interactive or exported, is rendered by one of the pool's workers; the export
   // worker waits for room in the queue rather than being turned away.
-  server::RenderPool renders(loaded->model, o.render_workers, o.render_workers * kQueuedRendersPerWorker);
+  server::RenderPool renders(o.render_workers, o.render_workers * kQueuedRendersPerWorker);
   sessions::JobQueue jobs;
   context.jobs = &jobs;
-  context.render_frame = [&renders](const ParameterValues& values, const Scene& scene, int width, int height) {
-    return renders.render_when_free(values, scene, width, height);
+  context.render_frame = [&renders](std::shared_ptr<const FaceModel> model, const ParameterValues& values,
+                                    const Scene& scene, int width, int height) {
+    return renders.render_when_free(std::move(model), values, scene, width, height);
   };
   context.api_key = o.api_key;
-  context.render = [&renders](const ParameterValues& values, const Scene& scene, int width, int height,
-                              ImageFormat format) {
-    return renders.render_encoded(values, scene, width, height, format);
+  context.render = [&renders](std::shared_ptr<const FaceModel> model, const ParameterValues& values, const Scene& scene,
+                              int width, int height, ImageFormat format) {
+    return renders.render_encoded(std::move(model), values, scene, width, height, format);
   };
   http::Metrics metrics;
   const http::HttpServer* listening = nullptr;  // set once the server exists
@@ -199,6 +213,9 @@ Command add_serve_command(CLI::App& app) {
   c->add_option("--recording-storage", o->recording_mib,
                 "MiB of recordings (the sound of recorded speech clips) one session may keep")
       ->envname("MIEN_RECORDING_STORAGE")
+      ->capture_default_str();
+  c->add_option("--model-size-limit", o->model_mib, "MiB an uploaded model (.glb) may have")
+      ->envname("MIEN_MODEL_SIZE_LIMIT")
       ->capture_default_str();
   return [o]() { return run_serve(*o); };
 }

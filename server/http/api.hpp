@@ -14,22 +14,26 @@
 #include "mien/face_model.hpp"
 #include "mien/image.hpp"
 #include "mien/render.hpp"
+#include "models/model_library.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::http {
 
 struct ApiContext {
-  std::shared_ptr<const FaceModel> model;
+  std::shared_ptr<const FaceModel> model;  // the built-in head, whose parameters every model has
   const ExpressionLibrary* expressions = nullptr;
   sessions::SessionService* sessions = nullptr;
+  models::ModelLibrary* models = nullptr;  // the built-in head and uploaded avatars
   sessions::JobQueue* jobs = nullptr;
   // Renders a frame for an export, waiting for a free render worker rather than being turned away.
   sessions::RenderFrame render_frame;
   std::string api_key;  // empty: anyone may create sessions
   // Renders and encodes a frame on one of the server's render workers; Error{ErrorCode::busy}
   // when they are all busy and the queue is full.
-  std::function<Result<std::vector<uint8_t>>(const ParameterValues&, const Scene&, int, int, ImageFormat)> render;
+  std::function<Result<std::vector<uint8_t>>(std::shared_ptr<const FaceModel>, const ParameterValues&, const Scene&,
+                                             int, int, ImageFormat)>
+      render;
   nlohmann::json openapi;                // this API's own document, served at /api/v1/openapi.json
   std::function<std::string()> metrics;  // Prometheus text
 };

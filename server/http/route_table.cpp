@@ -114,8 +114,12 @@ json openapi_document(const RouteList& routes, const json& schemas) {
     if (!route.request_schema.empty())
       operation["requestBody"] = {{"required", route.body_required},
                                   {"content", {{"application/json", {{"schema", ref(route.request_schema)}}}}}};
-    for (const std::string& type : route.text_bodies)
-      operation["requestBody"]["content"][type] = {{"schema", {{"type", "string"}}}};
+    for (const std::string& type : route.other_bodies) {
+      operation["requestBody"]["required"] = true;
+      operation["requestBody"]["content"][type] = {{"schema", type.rfind("text/", 0) == 0
+                                                                  ? json{{"type", "string"}}
+                                                                  : json{{"type", "string"}, {"format", "binary"}}}};
+    }
     if (!route.form_schema.empty()) {
       operation["requestBody"]["required"] = true;
       operation["requestBody"]["content"]["multipart/form-data"] = {{"schema", ref(route.form_schema)}};
@@ -129,6 +133,7 @@ json openapi_document(const RouteList& routes, const json& schemas) {
         operation["security"] = json::array({{{"apiKey", json::array()}}, json::object()});
         break;
       case Access::session_token:
+      case Access::model_token:
         operation["security"] = json::array({{{"bearer", json::array()}}});
         break;
     }

@@ -31,17 +31,19 @@ enum class Access {
   open,           // anyone
   api_key,        // the server's API key, when it has one
   session_token,  // the session's bearer token (routes under /sessions/{id} and /jobs/{job})
+  model_token,    // an uploaded model's bearer token (its changes)
 };
 
 struct RouteSpec {
   std::string method = {};
   std::string path = {};  // "/api/v1/sessions/{id}/parameters": {name} matches one segment
   std::string summary = {};
-  std::string request_schema = {};            // the JSON body's component schema; "" for no body
-  bool body_required = true;                  // with request_schema: false when an empty body means {}
-  std::string form_schema = {};               // a multipart/form-data body's component schema; "" for none
-  std::vector<std::string> text_bodies = {};  // other media types the body may be (as a string), e.g. text/csv
-  size_t max_body_bytes = 0;                  // 0: the server's limit (ServerLimits::max_body_bytes)
+  std::string request_schema = {};  // the JSON body's component schema; "" for no body
+  bool body_required = true;        // with request_schema: false when an empty body means {}
+  std::string form_schema = {};     // a multipart/form-data body's component schema; "" for none
+  // Media types the body may be besides JSON: text/* ones as a string (text/csv), others as bytes.
+  std::vector<std::string> other_bodies = {};
+  size_t max_body_bytes = 0;  // 0: the server's limit (ServerLimits::max_body_bytes)
   std::vector<Answer> answers = {};
   std::vector<int> errors = {};  // every error status the handler can answer (the HTTP layer's own are added)
   std::vector<QueryParameter> query = {};

@@ -6,6 +6,7 @@
 #include "mien/arkit.hpp"
 #include "mien/audio.hpp"
 #include "mien/gltf_export.hpp"
+#include "mien/rig_table.hpp"
 #include "mien/timing_import.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session.hpp"
@@ -205,15 +206,17 @@ json session_state(const FaceModel& model, bool with_token) {
   json expressions = {{"type", "object"},
                       {"maxProperties", sessions::kMaxSessionExpressions},
                       {"additionalProperties", object({{"parameters", parameters(model, true)}}, {"parameters"})}};
-  json properties = {{"id", {{"type", "string"}}},
-                     {"parameters", parameters(model, true)},
-                     {"scene", scene(true)},
-                     {"animation", animation(model, true)},
-                     {"expressions", expressions},
-                     {"created_at", {{"type", "integer"}, {"description", "Unix seconds"}}},
-                     {"updated_at", {{"type", "integer"}, {"description", "Unix seconds"}}}};
-  std::vector<std::string> required = {"id",          "parameters", "scene",     "animation",
-                                       "expressions", "created_at", "updated_at"};
+  json properties = {
+      {"id", {{"type", "string"}}},
+      {"model", {{"type", "string"}, {"description", "The model it animates (\"default\": the built-in head)"}}},
+      {"parameters", parameters(model, true)},
+      {"scene", scene(true)},
+      {"animation", animation(model, true)},
+      {"expressions", expressions},
+      {"created_at", {{"type", "integer"}, {"description", "Unix seconds"}}},
+      {"updated_at", {{"type", "integer"}, {"description", "Unix seconds"}}}};
+  std::vector<std::string> required = {"id",        "model",       "parameters", "scene",
+                                       "animation", "expressions", "created_at", "updated_at"};
   if (with_token) {
     properties["token"] = {{"type", "string"}, {"description", "The session's bearer token; shown only once"}};
     required.push_back("token");
@@ -253,6 +256,56 @@ json model_schema() {
                  {"joints", {{"type", "array"}, {"items", joint}}},
                  {"bounds", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"})}},
                 {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds"});
+}
+
+// An uploaded model or the built-in head, as GET /models lists it.
+json model_summary_properties() {
+  return {{"id", {{"type", "string"}, {"description", "\"default\" for the built-in head"}}},
+          {"name", {{"type", "string"}}},
+          {"builtin", {{"type", "boolean"}}},
+          {"created_at", {{"type", "integer"}, {"description", "Unix seconds (0 for the built-in head)"}}},
+          {"file_bytes", {{"type", "integer"}, {"minimum", 0}, {"description", "The .glb as uploaded"}}},
+          {"vertices", whole()},
+          {"triangles", whole()},
+          {"morph_targets", whole()},
+          {"joints", whole()},
+          {"driven_parameters",
+           {{"type", "array"}, {"items", {{"type", "string"}}}, {"description", "Parameters that move something"}}},
+          {"mapping_edited", {{"type", "boolean"}, {"description", "Its rig was set by PUT …/mapping"}}},
+          {"sessions", {{"type", "integer"}, {"minimum", 0}, {"description", "Sessions that animate it"}}}};
+}
+const std::vector<std::string> kModelSummaryRequired = {
+    "id",        "name",          "builtin", "created_at",        "file_bytes",     "vertices",
+    "triangles", "morph_targets", "joints",  "driven_parameters", "mapping_edited", "sessions"};
+
+json rig_mapping(const FaceModel& model) {
+  const json keys = {
+      {"type", "array"},
+      {"minItems", 1},
+      {"maxItems", kMaxKeysPerDriver},
+      {"items",
+       {{"type", "array"},
+        {"prefixItems", json::array({{{"type", "number"}}, number(-kMaxDriverWeight, kMaxDriverWeight)})},
+        {"minItems", 2},
+        {"maxItems", 2}}},
+      {"description", "[parameter value, weight] pairs, values increasing"}};
+  const json morph = object({{"target", string(kMaxRigNameLength)}, {"keys", keys}}, {"target", "keys"});
+  const json bone = object({{"joint", string(kMaxRigNameLength)},
+                            {"axis", vec3(-1e6, 1e6)},
+                            {"degrees_per_unit", number(-kMaxDegreesPerUnit, kMaxDegreesPerUnit)}},
+                           {"joint", "axis", "degrees_per_unit"});
+  json drivers = object({{"morphs", {{"type", "array"}, {"items", morph}, {"maxItems", kMaxDriversPerParameter}}},
+                         {"bones", {{"type", "array"}, {"items", bone}, {"maxItems", kMaxDriversPerParameter}}}});
+  json names = json::array();
+  for (const Parameter& p : model.parameters) names.push_back(p.name);
+  json parameters = {{"type", "object"},
+                     {"propertyNames", {{"enum", names}}},
+                     {"additionalProperties", drivers},
+                     {"description", "Each parameter's drivers; one left out drives nothing"}};
+  const json list = {{"type", "array"}, {"items", {{"type", "string"}}}};
+  return object({{"parameters", parameters}, {"morph_targets", list}, {"joints", list}}, {"parameters"},
+                "The rig: what each parameter drives (morph_targets and joints list what the model has; PUT ignores "
+                "them)");
 }
 
 json model_mesh() {
@@ -296,6 +349,24 @@ json api_schemas(const FaceModel& model) {
   s["Health"] = object({{"status", {{"const", "ok"}}}, {"sessions", whole()}, {"version", {{"type", "string"}}}},
                        {"status", "sessions", "version"});
   s["Model"] = model_schema();
+  s["ModelSummary"] = object(model_summary_properties(), kModelSummaryRequired);
+  s["ModelList"] = object({{"models", {{"type", "array"}, {"items", ref("ModelSummary")}}}}, {"models"});
+  {
+    json created = model_summary_properties();
+    created["token"] = {{"type", "string"}, {"description", "The model's bearer token; shown only once"}};
+    std::vector<std::string> required = kModelSummaryRequired;
+    required.push_back("token");
+    s["ModelCreated"] = object(created, required);
+    json detail = model_schema();
+    const json summary = model_summary_properties();
+    for (const auto& [key, value] : summary.items())
+      if (!detail["properties"].contains(key)) detail["properties"][key] = value;
+    for (const char* key :
+         {"id", "builtin", "created_at", "file_bytes", "driven_parameters", "mapping_edited", "sessions"})
+      detail["required"].push_back(key);
+    s["ModelDetail"] = detail;
+  }
+  s["RigMapping"] = rig_mapping(model);
   s["ModelMesh"] = model_mesh();
   s["ExpressionPresets"] = object({{"expressions",
                                     {{"type", "array"},
@@ -397,9 +468,12 @@ json api_schemas(const FaceModel& model) {
                                 {"interpolation", interpolation_enum()},
                                 {"tension", number(0, 1)},
                                 {"tracks", animation(model, false)["properties"]["tracks"]}});
-  s["SessionCreate"] =
-      object({{"parameters", ref("Parameters")}, {"scene", ref("ScenePatch")}, {"animation", ref("Animation")}}, {},
-             "Where the session starts; each part defaults (neutral face, default scene, no keys)");
+  s["SessionCreate"] = object(
+      {{"model", {{"type", "string"}, {"description", "A model's id (GET /models); default: the built-in head"}}},
+       {"parameters", ref("Parameters")},
+       {"scene", ref("ScenePatch")},
+       {"animation", ref("Animation")}},
+      {}, "Where the session starts; each part defaults (built-in head, neutral face, default scene, no keys)");
   s["SessionState"] = session_state(model, false);
   s["SessionCreated"] = session_state(model, true);
   s["ParametersChanged"] = revised(object({{"parameters", parameters(model, true)}}, {"parameters"}));
@@ -509,16 +583,18 @@ json api_schemas(const FaceModel& model) {
         "ARKit's 52 blendshape weights per frame (in `names` order) and the head and eye angles in radians (in "
         "`pose_names` order), from the parameters through the ARKit mapping (docs/interchange.md); time 0 is `from`");
   }
-  s["RenderRequest"] = object({{"parameters", ref("Parameters")},
-                               {"expression", string(sessions::kMaxExpressionNameLength)},
-                               {"blend", blend},
-                               {"animation", ref("Animation")},
-                               {"frame", number(0, kMaxFrame)},
-                               {"scene", ref("ScenePatch")},
-                               {"width", integer(kMinImageSize, kMaxImageSize)},
-                               {"height", integer(kMinImageSize, kMaxImageSize)},
-                               {"format", enumeration({"png", "bmp", "jpg", "jpeg", "webp"})}},
-                              {}, "Everything a frame needs; parameters apply over the expression or blend");
+  s["RenderRequest"] =
+      object({{"model", {{"type", "string"}, {"description", "A model's id (default: the built-in head)"}}},
+              {"parameters", ref("Parameters")},
+              {"expression", string(sessions::kMaxExpressionNameLength)},
+              {"blend", blend},
+              {"animation", ref("Animation")},
+              {"frame", number(0, kMaxFrame)},
+              {"scene", ref("ScenePatch")},
+              {"width", integer(kMinImageSize, kMaxImageSize)},
+              {"height", integer(kMinImageSize, kMaxImageSize)},
+              {"format", enumeration({"png", "bmp", "jpg", "jpeg", "webp"})}},
+             {}, "Everything a frame needs; parameters apply over the expression or blend");
   s["RenderRequest"]["examples"] = json::array({{{"expression", "happy"}, {"width", 256}, {"height", 256}}});
   return s;
 }

@@ -1,11 +1,13 @@
 #include "render/render_pool.hpp"
 
+#include <algorithm>
 #include <future>
 #include <optional>
 
 namespace mien::server {
 
 struct RenderPool::Job {
+  std::shared_ptr<const FaceModel> model;
   ParameterValues parameters;
   Scene scene;
   int width = 0, height = 0;
@@ -21,8 +23,7 @@ struct RenderPool::Job {
   }
 };
 
-RenderPool::RenderPool(std::shared_ptr<const FaceModel> model, int workers, int capacity, ContextKind context)
-    : model_(std::move(model)), context_(context), capacity_(capacity) {
+RenderPool::RenderPool(int workers, int capacity, ContextKind context) : context_(context), capacity_(capacity) {
   workers_.reserve(size_t(workers));
   for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { work(); });
 }
@@ -38,9 +39,11 @@ RenderPool::~RenderPool() {
   for (const auto& job : queue_) job->fail(Error{"the server stopped", ErrorCode::busy});
 }
 
-std::shared_ptr<RenderPool::Job> RenderPool::make_job(const ParameterValues& parameters, const Scene& scene, int width,
+std::shared_ptr<RenderPool::Job> RenderPool::make_job(std::shared_ptr<const FaceModel> model,
+                                                      const ParameterValues& parameters, const Scene& scene, int width,
                                                       int height) {
   auto job = std::make_shared<Job>();
+  job->model = std::move(model);
   job->parameters = parameters;
   job->scene = scene;
   job->width = width;
@@ -66,24 +69,26 @@ Status RenderPool::enqueue(const std::shared_ptr<Job>& job, bool wait) {
   return Status::success();
 }
 
-Result<Image> RenderPool::render(const ParameterValues& parameters, const Scene& scene, int width, int height) {
-  auto job = make_job(parameters, scene, width, height);
+Result<Image> RenderPool::render(std::shared_ptr<const FaceModel> model, const ParameterValues& parameters,
+                                 const Scene& scene, int width, int height) {
+  auto job = make_job(std::move(model), parameters, scene, width, height);
   auto result = job->result.get_future();
   if (Status s = enqueue(job, false); !s.ok()) return s.error();
   return result.get();
 }
 
-Result<Image> RenderPool::render_when_free(const ParameterValues& parameters, const Scene& scene, int width,
-                                           int height) {
-  auto job = make_job(parameters, scene, width, height);
+Result<Image> RenderPool::render_when_free(std::shared_ptr<const FaceModel> model, const ParameterValues& parameters,
+                                           const Scene& scene, int width, int height) {
+  auto job = make_job(std::move(model), parameters, scene, width, height);
   auto result = job->result.get_future();
   if (Status s = enqueue(job, true); !s.ok()) return s.error();
   return result.get();
 }
 
-Result<std::vector<uint8_t>> RenderPool::render_encoded(const ParameterValues& parameters, const Scene& scene,
+Result<std::vector<uint8_t>> RenderPool::render_encoded(std::shared_ptr<const FaceModel> model,
+                                                        const ParameterValues& parameters, const Scene& scene,
                                                         int width, int height, ImageFormat format) {
-  auto job = make_job(parameters, scene, width, height);
+  auto job = make_job(std::move(model), parameters, scene, width, height);
   job->encode = format;
   auto result = job->encoded.get_future();
   if (Status s = enqueue(job, false); !s.ok()) return s.error();
@@ -92,7 +97,8 @@ Result<std::vector<uint8_t>> RenderPool::render_encoded(const ParameterValues& p
 
 void RenderPool::work() {
   // Made on this thread and used only here: a GL context is current on one thread at a time.
-  std::unique_ptr<Renderer> renderer;
+  // The most recently used model's renderer is first.
+  std::vector<std::unique_ptr<Renderer>> renderers;
   for (;;) {
     std::shared_ptr<Job> job;
     {
@@ -104,18 +110,26 @@ void RenderPool::work() {
       ++rendering_;
     }
     room_.notify_one();
-    if (!renderer) {
-      auto created = Renderer::create(model_, context_);
+    auto same_model = [&](const std::unique_ptr<Renderer>& r) { return &r->model() == job->model.get(); };
+    if (auto found = std::find_if(renderers.begin(), renderers.end(), same_model); found != renderers.end()) {
+      std::rotate(renderers.begin(), found, found + 1);
+    } else {
+      auto created = Renderer::create(job->model, context_);
       if (created.ok()) {
-        renderer = std::move(created).value();
+        int made = 1;
+        if (renderers.size() >= kRenderersPerWorker) {
+          renderers.pop_back();  // the least recently used: its GL context goes with it
+          made = 0;
+        }
+        renderers.insert(renderers.begin(), std::move(created).value());
         std::lock_guard lock(mutex_);
-        ++renderers_;
+        renderers_ += made;
       } else {
         job->fail(created.error());
       }
     }
-    if (renderer) {
-      auto image = renderer->render_parameters(job->parameters, job->scene, job->width, job->height);
+    if (!renderers.empty() && same_model(renderers.front())) {
+      auto image = renderers.front()->render_parameters(job->parameters, job->scene, job->width, job->height);
       if (!job->encode)
         job->result.set_value(std::move(image));
       else if (!image.ok())

@@ -55,8 +55,9 @@ long export_frame_count(const ExportSpec& spec) {
 
 namespace {
 
-Result<JobOutput> run_export(const FaceModel& model, const RenderFrame& render, const ExportSpec& spec,
-                             JobControl& control) {
+Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_model, const RenderFrame& render,
+                             const ExportSpec& spec, JobControl& control) {
+  const FaceModel& model = *shared_model;
   if (spec.format == JobFormat::glb) {
     auto file = export_glb(model, spec.animation, spec.base, GlbOptions{spec.from, spec.to});
     if (!file.ok()) return file.error();
@@ -87,7 +88,7 @@ Result<JobOutput> run_export(const FaceModel& model, const RenderFrame& render, 
     clip->sample_into(spec.from + double(i) * step, sampled);
     Scene scene = spec.scene;
     scene.light = sampled.light;
-    auto image = render(sampled.parameters, scene, spec.width, spec.height);
+    auto image = render(shared_model, sampled.parameters, scene, spec.width, spec.height);
     if (!image.ok()) return image.error();
     if (webm) {
       if (Status s = webm->add(*image); !s.ok()) return s.error();
@@ -134,7 +135,7 @@ Result<JobOutput> run_export(const FaceModel& model, const RenderFrame& render, 
 JobTask export_task(std::shared_ptr<const FaceModel> model, RenderFrame render, ExportSpec spec) {
   return [model = std::move(model), render = std::move(render),
           spec = std::make_shared<const ExportSpec>(std::move(spec))](JobControl& control) {
-    return run_export(*model, render, *spec, control);
+    return run_export(model, render, *spec, control);
   };
 }
 

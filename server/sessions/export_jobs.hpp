@@ -33,7 +33,8 @@ struct ExportSpec {
 
 // Renders one frame; the server passes its render pool's, so export frames take turns with
 // interactive ones on the same renderers.
-using RenderFrame = std::function<Result<Image>(const ParameterValues&, const Scene&, int width, int height)>;
+using RenderFrame = std::function<Result<Image>(std::shared_ptr<const FaceModel>, const ParameterValues&, const Scene&,
+                                                int width, int height)>;
 
 // How many frames a spec renders (a glb: one step, since nothing is rendered).
 long export_frame_count(const ExportSpec& spec);

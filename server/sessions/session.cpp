@@ -96,6 +96,7 @@ json state_to_json(const Session& session, const FaceModel& model) {
   for (const auto& [name, values] : session.expressions)
     expressions[name] = {{"parameters", parameters_to_json(model, values)}};
   return json{{"revision", session.revision},
+              {"model", session.model.empty() ? "default" : session.model},
               {"parameters", parameters_to_json(model, session.parameters)},
               {"scene", scene_to_json(session.scene)},
               {"animation", animation_to_json(session.animation)},
@@ -115,6 +116,8 @@ Result<Session> state_from_json(const json& state, const FaceModel& model) {
   if (stored.has("revision")) session.revision = stored["revision"].whole_number(1, kMaxStoredNumber).value_or(1);
   if (stored.has("created_at")) session.created_at = stored["created_at"].whole_number(0, kMaxStoredNumber).value_or(0);
   if (stored.has("updated_at")) session.updated_at = stored["updated_at"].whole_number(0, kMaxStoredNumber).value_or(0);
+  if (stored.has("model"))
+    if (auto model_id = stored["model"].string(kMaxNameLength)) session.model = *model_id == "default" ? "" : *model_id;
   if (stored.has("parameters"))
     session.parameters = patch_parameters(model, default_parameters(model), stored["parameters"]);
   else

@@ -19,6 +19,7 @@ struct Session {
   std::string id;
   std::string token_sha256;  // the bearer token is never stored, only its hash
   int64_t revision = 1;
+  std::string model;  // the face it animates (models/model_library.hpp); "" is the built-in head
   ParameterValues parameters;
   Scene scene;
   Animation animation;

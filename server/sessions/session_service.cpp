@@ -1,7 +1,6 @@
 #include "sessions/session_service.hpp"
 
 #include <algorithm>
-
 #include <chrono>
 
 #include <openssl/evp.h>
@@ -58,7 +57,7 @@ std::string sha256_hex(const std::string& text) {
   return out;
 }
 
-SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store)
+SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<SessionStore> store)
     : model_(std::move(model)), store_(std::move(store)) {}
 
 namespace {
@@ -282,6 +281,12 @@ Result<Session> SessionService::redo(const std::string& id, std::optional<int64_
 size_t SessionService::count() const {
   std::lock_guard lock(mutex_);
   return sessions_.size();
+}
+
+size_t SessionService::count_on_model(const std::string& model) const {
+  std::lock_guard lock(mutex_);
+  return size_t(std::count_if(sessions_.begin(), sessions_.end(),
+                              [&](const auto& entry) { return entry.second.model == model; }));
 }
 
 }  // namespace mien::sessions

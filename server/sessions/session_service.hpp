@@ -49,7 +49,7 @@ inline constexpr size_t kMaxSessionRecordingBytes = 256u << 20;
 
 class SessionService {
  public:
-  SessionService(std::shared_ptr<const FaceModel> model, std::unique_ptr<SessionStore> store);
+  SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<SessionStore> store);
   Status load();  // reads every stored session (at start-up)
 
   // Creates and stores a session; returns it and its bearer token (shown once).
@@ -80,6 +80,7 @@ class SessionService {
   Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
   Result<Session> redo(const std::string& id, std::optional<int64_t> if_match);
   size_t count() const;
+  size_t count_on_model(const std::string& model) const;  // sessions that animate this model
 
   // A recorded clip's sound file, by its SHA-256, kept in the store with the session (and deleted
   // with it). Past the recording limit (default kMaxSessionRecordingBytes) the recordings no clip of the session or its
@@ -103,7 +104,7 @@ class SessionService {
   Status persist(const Session& session);
   StoredSession stored(const Session& session) const;
   std::shared_ptr<const FaceModel> model_;
-  std::unique_ptr<SessionStore> store_;
+  std::shared_ptr<SessionStore> store_;
   mutable std::mutex mutex_;
   std::map<std::string, Session> sessions_;
   size_t recording_limit_ = kMaxSessionRecordingBytes;

@@ -40,7 +40,10 @@ Result<std::unique_ptr<SessionStore>> SessionStore::open(const std::filesystem::
                           "position INTEGER NOT NULL, state TEXT NOT NULL, PRIMARY KEY (session, stack, position))",
                           // The sound files of a session's recorded clips, by SHA-256, as uploaded.
                           "CREATE TABLE IF NOT EXISTS recordings (session TEXT NOT NULL, sha256 TEXT NOT NULL, "
-                          "bytes BLOB NOT NULL, PRIMARY KEY (session, sha256))"})
+                          "bytes BLOB NOT NULL, PRIMARY KEY (session, sha256))",
+                          // Uploaded models (avatars): the file as uploaded and the rig's edited mapping.
+                          "CREATE TABLE IF NOT EXISTS models (id TEXT PRIMARY KEY, token_sha256 TEXT NOT NULL, "
+                          "name TEXT NOT NULL, created_at INTEGER NOT NULL, glb BLOB NOT NULL, mapping TEXT NOT NULL)"})
     if (Status s = store->exec(sql); !s.ok()) return s.error();
   return store;
 }
@@ -198,6 +201,50 @@ Status SessionStore::remove_recording(const std::string& session, const std::str
   Statement s(db_, "DELETE FROM recordings WHERE session = ?1 AND sha256 = ?2");
   s.text(1, session);
   s.text(2, sha256);
+  return run(db_, s);
+}
+
+Status SessionStore::put_model(const StoredModel& model) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_,
+              "INSERT OR REPLACE INTO models (id, token_sha256, name, created_at, glb, mapping) "
+              "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  s.text(1, model.id);
+  s.text(2, model.token_sha256);
+  s.text(3, model.name);
+  s.integer(4, model.created_at);
+  s.blob(5, model.glb);
+  s.text(6, model.mapping);
+  return run(db_, s);
+}
+
+Status SessionStore::set_model_mapping(const std::string& id, const std::string& mapping) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "UPDATE models SET mapping = ?2 WHERE id = ?1");
+  s.text(1, id);
+  s.text(2, mapping);
+  return run(db_, s);
+}
+
+Result<std::vector<StoredModel>> SessionStore::load_models() {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT id, token_sha256, name, created_at, glb, mapping FROM models ORDER BY created_at, id");
+  std::vector<StoredModel> out;
+  int rc;
+  while ((rc = sqlite3_step(s.handle)) == SQLITE_ROW) {
+    const auto* glb = static_cast<const char*>(sqlite3_column_blob(s.handle, 4));
+    out.push_back({column_text(s.handle, 0), column_text(s.handle, 1), column_text(s.handle, 2),
+                   sqlite3_column_int64(s.handle, 3),
+                   std::string(glb ? glb : "", size_t(sqlite3_column_bytes(s.handle, 4))), column_text(s.handle, 5)});
+  }
+  if (rc != SQLITE_DONE) return Error{std::string("storage: ") + sqlite3_errmsg(db_)};
+  return out;
+}
+
+Status SessionStore::remove_model(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "DELETE FROM models WHERE id = ?1");
+  s.text(1, id);
   return run(db_, s);
 }
 

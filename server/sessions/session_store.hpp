@@ -23,6 +23,16 @@ struct StoredSession {
   int64_t updated_at = 0;
 };
 
+// An uploaded model (an avatar): its file as uploaded and, when edited, its rig's mapping.
+struct StoredModel {
+  std::string id;
+  std::string token_sha256;
+  std::string name;
+  int64_t created_at = 0;
+  std::string glb;      // the binary glTF, as uploaded
+  std::string mapping;  // JSON (GET /models/{id}/mapping); empty: the rig derived from the file
+};
+
 // Copies the database in DIR to `out` with SQLite's online backup API: a consistent snapshot,
 // taken while a server keeps writing (WAL readers do not block it). Checks the copy's integrity
 // and writes it atomically (a .partial file renamed at the end). Returns the sessions copied.
@@ -62,6 +72,11 @@ class SessionStore {
   Status remove_recording(const std::string& session, const std::string& sha256);
   // Deletes sessions last changed before `cutoff` (unix seconds); returns their ids.
   Result<std::vector<std::string>> expire_before(int64_t cutoff);
+  // Uploaded models, kept like sessions: committed on return, loaded at start-up.
+  Status put_model(const StoredModel& model);  // insert or replace
+  Status set_model_mapping(const std::string& id, const std::string& mapping);
+  Result<std::vector<StoredModel>> load_models();
+  Status remove_model(const std::string& id);
   std::filesystem::path file() const { return file_; }
 
  private:

@@ -35,6 +35,7 @@ struct Service::Parts {
   std::filesystem::path data;
   ExpressionLibrary expressions;
   std::unique_ptr<sessions::SessionService> sessions;
+  std::unique_ptr<models::ModelLibrary> models;
   std::unique_ptr<server::RenderPool> renders;
   std::unique_ptr<sessions::JobQueue> jobs;
   http::ApiContext context;
@@ -53,18 +54,21 @@ Service& service() {
     auto expressions = ExpressionLibrary::load(default_expressions_path(), model());
     if (!store.ok() || !expressions.ok()) std::abort();
     p.expressions = *expressions;
-    p.sessions = std::make_unique<sessions::SessionService>(shared_model(), std::move(store).value());
-    p.renders = std::make_unique<server::RenderPool>(shared_model(), 1, 4);
+    std::shared_ptr<sessions::SessionStore> shared_store = std::move(store).value();
+    p.sessions = std::make_unique<sessions::SessionService>(shared_model(), shared_store);
+    p.models = std::make_unique<models::ModelLibrary>(shared_model(), shared_store, p.data / "model-textures");
+    p.renders = std::make_unique<server::RenderPool>(1, 4);
     p.jobs = std::make_unique<sessions::JobQueue>();
-    p.context.render_frame = [&p](const ParameterValues& v, const Scene& scene, int w, int h) {
-      return p.renders->render_when_free(v, scene, w, h);
-    };
+    p.context.render_frame = [&p](std::shared_ptr<const FaceModel> m, const ParameterValues& v, const Scene& scene,
+                                  int w, int h) { return p.renders->render_when_free(std::move(m), v, scene, w, h); };
     p.context.model = shared_model();
     p.context.expressions = &p.expressions;
     p.context.sessions = p.sessions.get();
+    p.context.models = p.models.get();
     p.context.jobs = p.jobs.get();
-    p.context.render = [&p](const ParameterValues& v, const Scene& scene, int w, int h, ImageFormat format) {
-      return p.renders->render_encoded(v, scene, w, h, format);
+    p.context.render = [&p](std::shared_ptr<const FaceModel> m, const ParameterValues& v, const Scene& scene, int w,
+                            int h, ImageFormat format) {
+      return p.renders->render_encoded(std::move(m), v, scene, w, h, format);
     };
     p.context.metrics = [] { return std::string(); };
     const http::RouteList routes = http::api_routes(p.context);

@@ -17,7 +17,8 @@
 //   Draco's encoder, sequential so the morph targets keep their vertex order, under
 //   KHR_draco_mesh_compression)
 //   make_test_avatar --tiny OUT_DIR   →   tetrahedra: tiny.glb, tiny-vrm.glb (VRM 1.0 names only),
-//   tiny-meshopt.glb, tiny-draco.glb (the fuzzer's seeds)
+//   tiny-meshopt.glb, tiny-draco.glb (the fuzzer's seeds), and nameless.glb (names the rig does
+//   not know: what an upload that cannot be rigged looks like)
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
 #include <meshoptimizer.h>
@@ -579,10 +580,12 @@ void draco_variant(const fs::path& plain, const fs::path& file) {
   write_glb(glb, file);
 }
 
-// A tetrahedron avatar: a few hundred bytes, for the fuzzer's corpus and the VRM path. With `vrm`
-// its shapes are named nothing the rig knows, and VRM 1.0's expressions and humanoid bones name
-// them instead.
-void write_tiny(const fs::path& file, bool vrm) {
+// A tetrahedron avatar: a few hundred bytes, for the fuzzer's corpus and the VRM path. With VRM
+// names its shapes are named nothing the rig knows, and VRM 1.0's expressions and humanoid bones
+// name them instead; with none, nothing names them.
+enum class TinyNames { arkit, vrm, none };
+void write_tiny(const fs::path& file, TinyNames names_of) {
+  const bool vrm = names_of == TinyNames::vrm, nameless = names_of == TinyNames::none;
   Writer w;
   tinygltf::Model& gltf = w.gltf;
   gltf.asset.version = "2.0";
@@ -609,8 +612,12 @@ void write_tiny(const fs::path& file, bool vrm) {
   tinygltf::Mesh mesh;
   mesh.name = "Face";
   mesh.primitives.push_back(primitive);
-  tinygltf::Value::Array names{tinygltf::Value(std::string(vrm ? "Fcl_MTH_A" : "jawOpen")),
-                               tinygltf::Value(std::string(vrm ? "Fcl_EYE_Close" : "eyeBlinkLeft"))};
+  tinygltf::Value::Array names{tinygltf::Value(std::string(nameless ? "Key 1"
+                                                           : vrm    ? "Fcl_MTH_A"
+                                                                    : "jawOpen")),
+                               tinygltf::Value(std::string(nameless ? "Key 2"
+                                                           : vrm    ? "Fcl_EYE_Close"
+                                                                    : "eyeBlinkLeft"))};
   mesh.extras = tinygltf::Value(tinygltf::Value::Object{{"targetNames", tinygltf::Value(names)}});
   gltf.meshes.push_back(mesh);
   const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -1, 0, 1,
@@ -624,11 +631,11 @@ void write_tiny(const fs::path& file, bool vrm) {
   face.mesh = 0;
   face.skin = 0;
   tinygltf::Node head;
-  head.name = vrm ? "J_Bip_C_Head" : "Head";
+  head.name = nameless ? "Bone" : vrm ? "J_Bip_C_Head" : "Head";
   head.translation = {0, 1, 0};
   head.children = {2};
   tinygltf::Node eye;
-  eye.name = vrm ? "J_Adj_L_FaceEye" : "LeftEye";
+  eye.name = nameless ? "Bone.001" : vrm ? "J_Adj_L_FaceEye" : "LeftEye";
   eye.translation = {0, 1, 0};
   gltf.nodes = {face, head, eye};
   tinygltf::Scene scene;
@@ -660,16 +667,18 @@ void write_tiny(const fs::path& file, bool vrm) {
 
 int main(int argc, char** argv) {
   const bool tiny = argc == 3 && std::string(argv[1]) == "--tiny";
-  if (argc != 2 && !tiny) {
-    std::fprintf(stderr, "usage: make_test_avatar [--tiny] OUT_DIR\n");
-    return 2;
+  const bool help = argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h");
+  if ((argc != 2 && !tiny) || help || (argc == 2 && argv[1][0] == '-')) {
+    std::fprintf(help ? stdout : stderr, "usage: make_test_avatar [--tiny] OUT_DIR\n");
+    return help ? 0 : 2;
   }
   try {
     if (tiny) {
       const fs::path out = argv[2];
       fs::create_directories(out);
-      write_tiny(out / "tiny.glb", false);
-      write_tiny(out / "tiny-vrm.glb", true);
+      write_tiny(out / "tiny.glb", TinyNames::arkit);
+      write_tiny(out / "tiny-vrm.glb", TinyNames::vrm);
+      write_tiny(out / "nameless.glb", TinyNames::none);
       meshopt_variant(out / "tiny.glb", out / "tiny-meshopt.glb");
       draco_variant(out / "tiny.glb", out / "tiny-draco.glb");
       return 0;

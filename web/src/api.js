@@ -39,6 +39,8 @@ export class Api {
     let payload;
     if (body instanceof FormData) {
       payload = body; // multipart/form-data: the browser writes the boundary into Content-Type
+    } else if (body instanceof Blob || body instanceof ArrayBuffer) {
+      payload = body; // a file as it is: the caller names its Content-Type
     } else if (body !== undefined) {
       payload = typeof body === 'string' ? body : JSON.stringify(body);
       h['Content-Type'] = 'application/json';

@@ -3,6 +3,7 @@
 import GUI from 'lil-gui';
 import { Api, ApiError, download, openEvents } from './api.js';
 import { CurvePanel, kCurveColors } from './curves.js';
+import { ModelPicker } from './models.js';
 import { SoundTrack } from './sound.js';
 import { SpeechPanel } from './speech.js';
 import { Timeline } from './timeline.js';
@@ -61,7 +62,8 @@ window.addEventListener('unhandledrejection', (e) => {
 
 // ---- state ------------------------------------------------------------------------------------
 const state = {
-  model: null,
+  model: null, // GET /model: the parameters, which every model shares
+  modelId: null, // the model the view shows (the session's)
   presets: [],
   session: null, // the whole session state from the server
   revision: 0,
@@ -125,7 +127,18 @@ async function mutate(method, path, body, { gesture } = {}) {
 }
 
 // ---- sessions ---------------------------------------------------------------------------------
-async function startSession({ fresh = false } = {}) {
+const models = new ModelPicker($('model'), api);
+
+// Shows model `id`'s rest mesh and textures in the view (once per model).
+async function showModel(id) {
+  if (state.modelId === id) return;
+  const [detail, mesh] = await Promise.all([api.get(`/models/${id}`), api.get(`/models/${id}/mesh`)]);
+  viewport.setModel(mesh, detail.bounds);
+  state.modelId = id;
+}
+
+// Resumes this browser's session, or starts one (on `model`, or the built-in head).
+async function startSession({ fresh = false, model } = {}) {
   stopPlayback();
   if (state.events) state.events.close();
   let saved = null;
@@ -146,7 +159,7 @@ async function startSession({ fresh = false } = {}) {
     }
   }
   if (!api.session) {
-    const created = await api.request('POST', '/sessions');
+    const created = await api.request('POST', '/sessions', model ? { body: { model } } : {});
     api.session = { id: created.id, token: created.token };
     localStorage.setItem(kStorageKey, JSON.stringify(api.session));
     state.session = created;
@@ -159,8 +172,17 @@ async function startSession({ fresh = false } = {}) {
   $('session-label').textContent = `session ${api.session.id.slice(0, 8)}`;
   $('session-label').title = `Session ${api.session.id}: this browser resumes it when the page is reopened`;
   state.events = openEvents(api, onEvent);
+  await showModel(state.session.model);
+  await models.refresh(state.session.model);
   applyState();
   await refreshMesh();
+}
+
+// An avatar from a file: uploaded, then a new session animates it.
+async function uploadModel(file) {
+  const created = await models.upload(file);
+  message(`Uploaded “${created.name}”: it drives ${created.driven_parameters.length} parameters.`, 'info');
+  await startSession({ fresh: true, model: created.id });
 }
 
 function onEvent(event) {
@@ -908,7 +930,15 @@ const redo = step(false);
 
 // ---- wiring -------------------------------------------------------------------------------------
 function wire() {
-  $('new-session').onclick = guarded('Starting a session', () => startSession({ fresh: true }));
+  $('new-session').onclick = guarded('Starting a session', () =>
+    startSession({ fresh: true, model: state.session ? state.session.model : undefined }),
+  );
+  $('model').onchange = guarded('Changing the model', () => startSession({ fresh: true, model: $('model').value }));
+  $('upload-model').onchange = (e) => {
+    const file = e.target.files[0];
+    e.target.value = '';
+    if (file) guarded('Uploading the avatar', uploadModel)(file);
+  };
   $('undo').onclick = undo;
   $('redo').onclick = redo;
   $('mode').onchange = guarded('Changing the mode', async () => {
@@ -967,14 +997,9 @@ function wire() {
 }
 
 async function main() {
-  const [model, presets, mesh] = await Promise.all([
-    api.get('/model'),
-    api.get('/expressions'),
-    api.get('/model/mesh'),
-  ]);
+  const [model, presets] = await Promise.all([api.get('/model'), api.get('/expressions')]);
   state.model = model;
   state.presets = presets.expressions;
-  viewport.setModel(mesh, model.bounds);
   buildControls();
   buildCurveChoice();
   wire();

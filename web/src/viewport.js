@@ -51,6 +51,15 @@ export class Viewport {
 
   // mesh: GET /api/v1/model/mesh; bounds: GET /api/v1/model's bounds.
   setModel(mesh, bounds) {
+    if (this.mesh) {
+      // Another model (a session on an uploaded avatar): the last one's buffers and textures go.
+      this.scene.remove(this.mesh);
+      this.mesh.geometry.dispose();
+      for (const material of this.materials) {
+        if (material.userData.texture) material.userData.texture.dispose();
+        material.dispose();
+      }
+    }
     const geometry = new THREE.BufferGeometry();
     this.vertexCount = mesh.vertices;
     geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(mesh.positions), 3));

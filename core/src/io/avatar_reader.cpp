@@ -21,6 +21,7 @@
 #include "io/gltf_value.hpp"
 #include "mien/arkit.hpp"
 #include "mien/avatar.hpp"
+#include "mien/image.hpp"
 
 namespace mien {
 namespace {
@@ -354,8 +355,7 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
                 if (!out) return Error{"avatar: cannot write its texture to " + file.string()};
                 texture_files[image] = file.string();
               }
-              surface.material.texture = texture_files[image];
-              surface.material.base_color = glm::vec3(1.0f);
+              surface.material.texture = texture_files[image];  // base_color: the factor, for now
             }
           }
         }
@@ -470,6 +470,37 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
       for (uint32_t v = 0; v < model->rest_positions.size(); ++v) {
         const glm::vec3 p = model->rest_positions[v];
         model->normal_group[v] = first.emplace(std::tuple{p.x, p.y, p.z}, v).first->second;
+      }
+    }
+
+    // Untextured modes draw a surface in one colour: its texture's, averaged over the texels its
+    // vertices sit on (the rest of an atlas does not count), times the material's factor.
+    {
+      std::map<std::filesystem::path, Image> decoded;
+      for (Surface& surface : model->surfaces) {
+        if (surface.material.texture.empty() || surface.vertex_count == 0) continue;
+        auto found = decoded.find(surface.material.texture);
+        if (found == decoded.end()) {
+          auto read = read_image(surface.material.texture);
+          if (!read.ok()) return avatar_error("the texture of " + surface.name + ": " + read.error().message);
+          if (read->width <= 0 || read->height <= 0)
+            return avatar_error("the texture of " + surface.name + " is empty");
+          if (size_t(read->width) * size_t(read->height) > limits.max_texture_pixels)
+            return avatar_error("the texture of " + surface.name + " has " + std::to_string(read->width) + " × " +
+                                std::to_string(read->height) + " pixels, more than the " +
+                                std::to_string(limits.max_texture_pixels) + " allowed");
+          found = decoded.emplace(surface.material.texture, std::move(read).value()).first;
+        }
+        const Image& texture = found->second;
+        glm::dvec3 sum(0.0);
+        for (uint32_t v = surface.first_vertex; v < surface.first_vertex + surface.vertex_count; ++v) {
+          const glm::vec2 uv = model->uvs[v] - glm::floor(model->uvs[v]);  // glTF's default wrap: repeat
+          const int x = std::clamp(int(uv.x * float(texture.width)), 0, texture.width - 1);
+          const int y = std::clamp(int(uv.y * float(texture.height)), 0, texture.height - 1);
+          const uint8_t* texel = texture.pixel(x, y);
+          sum += glm::dvec3(texel[0], texel[1], texel[2]) / 255.0;
+        }
+        surface.material.base_color *= glm::vec3(sum / double(surface.vertex_count));
       }
     }
 

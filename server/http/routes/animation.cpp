@@ -356,7 +356,7 @@ void add_animation_routes(RouteList& routes, ApiContext& c) {
                          : "Load an animation file; or, as text/csv, a Live Link Face take: key frames fitted to its "
                            "ARKit weights (?fps= overrides the take's rate)",
         .request_schema = merge ? "AnimationPatch" : "Animation",
-        .text_bodies = merge ? std::vector<std::string>{} : std::vector<std::string>{"text/csv"},
+        .other_bodies = merge ? std::vector<std::string>{} : std::vector<std::string>{"text/csv"},
         .max_body_bytes = merge ? 0 : kMaxAnimationBodyBytes,
         .answers = {{200,
                      merge ? "The animation after the change"

@@ -23,7 +23,7 @@ Response session_glb(const SessionAccess& access, const Request& request) {
     issues.push_back(
         {"/to", "the range holds more than the " + std::to_string(kMaxGlbSamples) + " frames an export may have"});
   if (!issues.empty()) return validation_problem(issues);
-  auto file = export_glb(access.model(), s->animation, s->parameters, GlbOptions{from, to});
+  auto file = export_glb(*access.face(*s), s->animation, s->parameters, GlbOptions{from, to});
   if (!file.ok()) return problem(500, status_title(500), file.error().message);
   Response r;
   r.content_type = "model/gltf-binary";
@@ -46,6 +46,7 @@ std::string csv_number(double v) {
 Response session_arkit(const SessionAccess& access, const Request& request) {
   const auto s = access.read(request);
   if (!s.ok()) return s.problem;
+  // The built-in head's: ARKit's weights follow the parameters, whichever face they move.
   const FaceModel& model = access.model();
   const auto mapping = ArkitMapping::shared(model);
   if (!mapping) return problem(500, status_title(500), "the model has no ARKit mapping");

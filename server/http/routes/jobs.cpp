@@ -114,7 +114,7 @@ Response post_export(const SessionAccess& access, const Request& request) {
   }
   const long frames = sessions::export_frame_count(spec);
   const std::string id = c.jobs->submit("export", sessions::JobLane::render, s->id, s->token_sha256, frames,
-                                        sessions::export_task(c.model, c.render_frame, std::move(spec)));
+                                        sessions::export_task(access.face(*s), c.render_frame, std::move(spec)));
   return job_accepted(c, id);
 }
 
@@ -122,13 +122,9 @@ Response post_export(const SessionAccess& access, const Request& request) {
 std::optional<Response> authorise_job(ApiContext& c, const Request& request, sessions::JobStatus& status) {
   const auto found = c.jobs->status(request.path_parameters.at("job"));
   if (!found) return not_found("no job " + request.path_parameters.at("job"));
-  const auto header = request.header("authorization");
-  if (!header || header->rfind("Bearer ", 0) != 0) {
-    Response r = problem(401, status_title(401), "a job needs its session's 'Authorization: Bearer <token>'");
-    r.headers["WWW-Authenticate"] = "Bearer";
-    return r;
-  }
-  if (sessions::sha256_hex(header->substr(7)) != found->token_sha256)
+  const auto token = bearer_token(request);
+  if (!token) return bearer_needed("a job needs its session's 'Authorization: Bearer <token>'");
+  if (sessions::sha256_hex(*token) != found->token_sha256)
     return problem(403, status_title(403), "the token does not open this job");
   status = *found;
   return std::nullopt;

@@ -31,7 +31,6 @@ class MeshRoutes {
 
   // Positions and normals at frames `from`, `from + step`, … ≤ `to` (clip), or at one frame.
   Response mesh(const Request& request, bool clip) {
-    const FaceModel& model = access_.model();
     InputIssues issues;
     // ?after=R waits (up to kLongPoll) for a revision newer than R: an editor sends a change and
     // asks for the mesh it makes at the same time, one round trip instead of two.
@@ -49,6 +48,8 @@ class MeshRoutes {
       s = access_.read(request);
     }
     if (!s.ok()) return s.problem;
+    const auto face = access_.face(*s);
+    const FaceModel& model = *face;
     const auto frame = query_number(request, "frame", 0, kMaxFrame, issues);
     const double from = query_number(request, "from", 0, kMaxFrame, issues).value_or(0);
     const double to = query_number(request, "to", 0, kMaxFrame, issues).value_or(s->animation.last_frame());
@@ -67,8 +68,9 @@ class MeshRoutes {
     if (!clip) {
       char frame_bits[32];
       std::snprintf(frame_bits, sizeof frame_bits, "%a", frame.value_or(0));
-      cache_key = s->id + '|' + std::to_string(s->revision) + '|' + (animated ? frame_bits : "-") + '|' + format;
-      if (auto cached = cache_.find(cache_key)) return respond(*cached, format, *s, 1);
+      cache_key = s->id + '|' + std::to_string(s->revision) + '|' + (animated ? frame_bits : "-") + '|' + format + '|' +
+                  access_.context().models->rig_tag(s->model);
+      if (auto cached = cache_.find(cache_key)) return respond(*cached, format, *s, model, 1);
     }
     auto compiled = AnimationClip::compile(s->animation, model, s->parameters, s->scene.light);
     if (!compiled.ok()) return problem(500, status_title(500), compiled.error().message);
@@ -101,17 +103,18 @@ class MeshRoutes {
                  .dump();
     }
     if (!clip) cache_.insert(cache_key, std::make_shared<const std::string>(body));
-    return respond(std::move(body), format, *s, frames);
+    return respond(std::move(body), format, *s, model, frames);
   }
 
  private:
-  Response respond(std::string body, const std::string& format, const Session& s, size_t frames) const {
+  Response respond(std::string body, const std::string& format, const Session& s, const FaceModel& model,
+                   size_t frames) const {
     Response r;
     r.body = std::move(body);
     r.headers["ETag"] = etag_of(s.revision);
     if (format == "f32") {
       r.content_type = "application/octet-stream";
-      r.headers["X-Mien-Vertex-Count"] = std::to_string(access_.model().vertex_count());
+      r.headers["X-Mien-Vertex-Count"] = std::to_string(model.vertex_count());
       r.headers["X-Mien-Frame-Count"] = std::to_string(frames);
     }
     return r;

@@ -12,9 +12,9 @@ namespace {
 
 const char* const kModes = "must be one of wireframe, flat, smooth, textured";
 
-Response image_response(ApiContext& c, const ParameterValues& values, const Scene& scene, int width, int height,
-                        ImageFormat format) {
-  auto bytes = c.render(values, scene, width, height, format);
+Response image_response(ApiContext& c, std::shared_ptr<const FaceModel> model, const ParameterValues& values,
+                        const Scene& scene, int width, int height, ImageFormat format) {
+  auto bytes = c.render(std::move(model), values, scene, width, height, format);
   if (!bytes.ok()) {
     if (bytes.error().code == ErrorCode::busy) {
       Response busy = problem(503, status_title(503), "every renderer is busy and the render queue is full");
@@ -64,21 +64,24 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
         {"/background", std::string(image_format_name(format)) + " has no alpha channel; use png or webp"});
   if (!issues.empty()) return validation_problem(issues);
 
-  // The same revision and query make the same image.
+  // The same revision, query and rig make the same image (a model's mapping may change).
+  const auto face = access.face(*s);
   std::string query;
   for (const auto& [k, v] : request.query) query += k + "=" + v + "&";
   const std::string etag =
-      "\"r" + std::to_string(s->revision) + "-" + sessions::sha256_hex(request.path + "?" + query).substr(0, 16) + "\"";
+      "\"r" + std::to_string(s->revision) + "-" +
+      sessions::sha256_hex(request.path + "?" + query + access.context().models->rig_tag(s->model)).substr(0, 16) +
+      "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
   ParameterValues values = s->parameters;
   if (frame) {
-    auto clip = AnimationClip::compile(s->animation, access.model(), s->parameters, s->scene.light);
+    auto clip = AnimationClip::compile(s->animation, *face, s->parameters, s->scene.light);
     if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
     const SampledFrame sampled = clip->sample(*frame);
     values = sampled.parameters;
     scene.light = sampled.light;
   }
-  Response r = image_response(access.context(), values, scene, int(width), int(height), format);
+  Response r = image_response(access.context(), face, values, scene, int(width), int(height), format);
   if (r.status == 200) {
     r.headers["ETag"] = etag;
     r.headers["Cache-Control"] = "no-cache";
@@ -93,9 +96,16 @@ Response stateless_render(ApiContext& c, const Request& request) {
   const FaceModel& model = *c.model;
   InputIssues issues;
   const JsonReader r(body, issues);
-  if (!r.object("{parameters?, expression? | blend?, animation?, frame?, scene?, width?, height?, format?}"))
+  if (!r.object("{model?, parameters?, expression? | blend?, animation?, frame?, scene?, width?, height?, format?}"))
     return validation_problem(issues);
-  r.only({"parameters", "expression", "blend", "animation", "frame", "scene", "width", "height", "format"});
+  r.only({"model", "parameters", "expression", "blend", "animation", "frame", "scene", "width", "height", "format"});
+  std::shared_ptr<const FaceModel> face = c.model;
+  if (const auto id = r.optional_string("model", kMaxNameLength)) {
+    if (const auto entry = c.models->get(*id))
+      face = entry->model;
+    else
+      r["model"].issue("no model '" + *id + "' (GET /api/v1/models lists them)");
+  }
   if (r.has("expression") && r.has("blend")) r["blend"].issue("give expression or blend, not both");
   ParameterValues values = c.expressions->neutral().values;
   if (r.has("expression")) {
@@ -148,13 +158,13 @@ Response stateless_render(ApiContext& c, const Request& request) {
   }
   if (!issues.empty()) return validation_problem(issues);
   if (animation) {
-    auto clip = AnimationClip::compile(*animation, model, values, scene.light);
+    auto clip = AnimationClip::compile(*animation, *face, values, scene.light);
     if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
     const SampledFrame sampled = clip->sample(frame);
     values = sampled.parameters;
     scene.light = sampled.light;
   }
-  return image_response(c, values, scene, width, height, format);
+  return image_response(c, face, values, scene, width, height, format);
 }
 
 }  // namespace

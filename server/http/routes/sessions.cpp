@@ -12,15 +12,7 @@ namespace {
 constexpr auto kHeartbeat = std::chrono::seconds(3);
 
 Response create_session(ApiContext& c, const Request& request) {
-  if (!c.api_key.empty()) {
-    const auto key = request.header("x-api-key");
-    const auto auth = request.header("authorization");
-    if (!(key && *key == c.api_key) && !(auth && *auth == "Bearer " + c.api_key)) {
-      Response r = problem(401, status_title(401), "creating sessions needs the server's API key (X-API-Key)");
-      r.headers["WWW-Authenticate"] = "Bearer";
-      return r;
-    }
-  }
+  if (auto denied = check_api_key(c, request, "creating sessions")) return *denied;
   if (c.sessions->count() >= sessions::kMaxSessions) {
     Response r = problem(503, status_title(503),
                          "the server holds the " + std::to_string(sessions::kMaxSessions) +
@@ -35,8 +27,14 @@ Response create_session(ApiContext& c, const Request& request) {
   Session initial;
   initial.parameters = c.expressions->neutral().values;
   initial.scene = default_scene(*c.model);
-  if (reader.object("{parameters?, scene?, animation?}")) {
-    reader.only({"parameters", "scene", "animation"});
+  if (reader.object("{model?, parameters?, scene?, animation?}")) {
+    reader.only({"model", "parameters", "scene", "animation"});
+    if (const auto model = reader.optional_string("model", kMaxNameLength)) {
+      if (!c.models->get(*model))
+        reader["model"].issue("no model '" + *model + "' (GET /api/v1/models lists them)");
+      else if (*model != models::kDefaultModelId)
+        initial.model = *model;
+    }
     if (reader.has("parameters"))
       initial.parameters = sessions::patch_parameters(*c.model, initial.parameters, reader["parameters"]);
     if (reader.has("scene")) initial.scene = sessions::patch_scene(initial.scene, reader["scene"]);
@@ -120,7 +118,7 @@ void add_session_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "POST",
       .path = kV1 + "/sessions",
-      .summary = "Create a session (optional parameters, scene, animation)",
+      .summary = "Create a session (optional model, parameters, scene, animation)",
       .request_schema = "SessionCreate",
       .body_required = false,
       .answers = {{201, "The new session, with its bearer token (shown only here)", "SessionCreated"}},

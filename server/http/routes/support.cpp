@@ -99,21 +99,34 @@ std::optional<std::string> query_choice(const Request& request, const std::strin
   return std::nullopt;
 }
 
+std::optional<std::string> bearer_token(const Request& request) {
+  const auto header = request.header("authorization");
+  if (!header || header->rfind("Bearer ", 0) != 0) return std::nullopt;
+  return header->substr(7);
+}
+
+Response bearer_needed(const std::string& detail) {
+  Response r = problem(401, status_title(401), detail);
+  r.headers["WWW-Authenticate"] = "Bearer";
+  return r;
+}
+
+std::optional<Response> check_api_key(const ApiContext& context, const Request& request, const std::string& doing) {
+  if (context.api_key.empty()) return std::nullopt;
+  const auto key = request.header("x-api-key");
+  if ((key && *key == context.api_key) || bearer_token(request) == context.api_key) return std::nullopt;
+  return bearer_needed(doing + " needs the server's API key (X-API-Key)");
+}
+
 std::optional<Response> SessionAccess::authorise(const Request& request) const {
   const std::string& id = request.path_parameters.at("id");
-  std::optional<std::string> bearer;
-  if (const auto header = request.header("authorization"); header && header->rfind("Bearer ", 0) == 0)
-    bearer = header->substr(7);
-  switch (context_.sessions->check(id, bearer)) {
+  switch (context_.sessions->check(id, bearer_token(request))) {
     case sessions::Access::granted:
       return std::nullopt;
     case sessions::Access::no_session:
       return not_found("no session " + id);
-    case sessions::Access::missing_token: {
-      Response r = problem(401, status_title(401), "this session needs 'Authorization: Bearer <token>'");
-      r.headers["WWW-Authenticate"] = "Bearer";
-      return r;
-    }
+    case sessions::Access::missing_token:
+      return bearer_needed("this session needs 'Authorization: Bearer <token>'");
     case sessions::Access::wrong_token:
       break;
   }

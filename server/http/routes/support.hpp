@@ -39,6 +39,14 @@ std::optional<double> query_number(const Request& request, const std::string& na
 std::optional<std::string> query_choice(const Request& request, const std::string& name,
                                         std::initializer_list<std::string_view> allowed, InputIssues& issues);
 
+// The token of an `Authorization: Bearer <token>` header (nullopt without one).
+std::optional<std::string> bearer_token(const Request& request);
+// 401 asking for a bearer token: `detail` says whose.
+Response bearer_needed(const std::string& detail);
+// Nullopt when the server has no API key or the request carries it (X-API-Key or as its bearer
+// token); otherwise the 401 that says `doing` needs it.
+std::optional<Response> check_api_key(const ApiContext& context, const Request& request, const std::string& doing);
+
 // A session read, or the problem response that stopped it.
 struct SessionRead {
   std::optional<Session> session;
@@ -59,7 +67,10 @@ class SessionAccess {
  public:
   explicit SessionAccess(ApiContext& context) : context_(context) {}
 
+  // The built-in head: the parameters (names, ranges) every model shares.
   const FaceModel& model() const { return *context_.model; }
+  // The face the session animates: its geometry, textures and rig.
+  std::shared_ptr<const FaceModel> face(const Session& session) const { return context_.models->face(session.model); }
   ApiContext& context() const { return context_; }
 
   // The bearer token's verdict for the path's session: nullopt when the request may proceed.

@@ -1,0 +1,180 @@
+#include "models/model_library.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "mien/rig_table.hpp"
+#include "sessions/session_service.hpp"
+
+namespace mien::models {
+namespace {
+
+int64_t now_seconds() {
+  return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::span<const uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
+}
+
+}  // namespace
+
+ModelLibrary::ModelLibrary(std::shared_ptr<const FaceModel> reference, std::shared_ptr<sessions::SessionStore> store,
+                           std::filesystem::path texture_cache, AvatarLimits limits)
+    : reference_(std::move(reference)),
+      store_(std::move(store)),
+      texture_cache_(std::move(texture_cache)),
+      limits_(limits) {}
+
+Result<ModelEntry> ModelLibrary::read(const sessions::StoredModel& stored) {
+  const std::filesystem::path textures = texture_cache_ / stored.id;
+  std::error_code ec;
+  std::filesystem::remove_all(textures, ec);
+  std::filesystem::create_directories(textures, ec);
+  if (ec) return Error{"cannot create " + textures.string() + ": " + ec.message()};
+  auto loaded = load_avatar(bytes_of(stored.glb), *reference_, stored.name, textures, limits_);
+  if (!loaded.ok()) {
+    std::filesystem::remove_all(textures, ec);
+    return Error{loaded.error().message, ErrorCode::invalid_input};
+  }
+  ModelEntry entry{.id = stored.id,
+                   .name = stored.name,
+                   .created_at = stored.created_at,
+                   .file_bytes = stored.glb.size(),
+                   .rig_tag = sessions::random_hex(8),
+                   .model = *loaded,
+                   .derived = *loaded};
+  if (!stored.mapping.empty()) {
+    InputIssues issues;
+    auto table = parse_json(stored.mapping, issues);
+    auto rigged = table ? model_with_rig(*entry.derived, JsonReader(*table, issues)) : nullptr;
+    if (!rigged) return Error{"its stored mapping: " + issues_error(issues).message};
+    entry.model = rigged;
+    entry.mapping_edited = true;
+  }
+  return entry;
+}
+
+Result<std::vector<std::string>> ModelLibrary::load() {
+  std::vector<std::string> problems;
+  if (!store_) return problems;
+  // The cache is derived from the database: start it afresh so that no deleted model's files linger.
+  std::error_code ec;
+  std::filesystem::remove_all(texture_cache_, ec);
+  auto stored = store_->load_models();
+  if (!stored.ok()) return stored.error();
+  std::lock_guard lock(mutex_);
+  for (const sessions::StoredModel& row : *stored) {
+    auto entry = read(row);
+    if (!entry.ok()) {
+      problems.push_back("model " + row.id + " (" + row.name + ") no longer loads: " + entry.error().message);
+      continue;
+    }
+    models_[row.id] = {std::move(entry).value(), row.token_sha256};
+  }
+  return problems;
+}
+
+Result<Upload> ModelLibrary::add(const std::string& glb, const std::string& name) {
+  {
+    std::lock_guard lock(mutex_);
+    if (models_.size() >= kMaxModels)
+      return Error{"the server keeps " + std::to_string(kMaxModels) + " uploaded models at most; delete some first",
+                   ErrorCode::busy};
+  }
+  sessions::StoredModel row;
+  row.id = sessions::random_hex(16);
+  const std::string token = sessions::random_token(32);
+  row.token_sha256 = sessions::sha256_hex(token);
+  row.name = name;
+  row.created_at = now_seconds();
+  row.glb = glb;
+  // Read before it is stored: what the database holds always loads.
+  auto entry = read(row);
+  if (!entry.ok()) return entry.error();
+  if (store_)
+    if (Status s = store_->put_model(row); !s.ok()) return s.error();
+  std::lock_guard lock(mutex_);
+  models_[row.id] = {*entry, row.token_sha256};
+  return Upload{std::move(entry).value(), token};
+}
+
+std::optional<ModelEntry> ModelLibrary::get(const std::string& id) const {
+  if (id == kDefaultModelId || id.empty())
+    return ModelEntry{.id = kDefaultModelId,
+                      .name = reference_->name,
+                      .builtin = true,
+                      .rig_tag = "",
+                      .model = reference_,
+                      .derived = reference_};
+  std::lock_guard lock(mutex_);
+  const auto found = models_.find(id);
+  if (found == models_.end()) return std::nullopt;
+  return found->second.entry;
+}
+
+std::shared_ptr<const FaceModel> ModelLibrary::face(const std::string& id) const {
+  auto entry = get(id);
+  return entry ? entry->model : reference_;
+}
+
+std::string ModelLibrary::rig_tag(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto found = models_.find(id);
+  return found == models_.end() ? std::string() : found->second.entry.rig_tag;
+}
+
+std::vector<ModelEntry> ModelLibrary::list() const {
+  std::vector<ModelEntry> out{*get(kDefaultModelId)};
+  std::lock_guard lock(mutex_);
+  for (const auto& [id, stored] : models_) out.push_back(stored.entry);
+  std::stable_sort(out.begin() + 1, out.end(),
+                   [](const ModelEntry& a, const ModelEntry& b) { return a.created_at < b.created_at; });
+  return out;
+}
+
+ModelAccess ModelLibrary::check(const std::string& id, const std::optional<std::string>& bearer) const {
+  if (id == kDefaultModelId) return ModelAccess::builtin;
+  std::lock_guard lock(mutex_);
+  const auto found = models_.find(id);
+  if (found == models_.end()) return ModelAccess::no_model;
+  if (!bearer) return ModelAccess::missing_token;
+  return sessions::sha256_hex(*bearer) == found->second.token_sha256 ? ModelAccess::granted : ModelAccess::wrong_token;
+}
+
+Status ModelLibrary::remove(const std::string& id) {
+  if (store_)
+    if (Status s = store_->remove_model(id); !s.ok()) return s;
+  std::lock_guard lock(mutex_);
+  models_.erase(id);
+  std::error_code ec;
+  std::filesystem::remove_all(texture_cache_ / id, ec);
+  return Status::success();
+}
+
+Result<ModelEntry> ModelLibrary::set_mapping(const std::string& id, const nlohmann::json* table, InputIssues& issues) {
+  std::shared_ptr<const FaceModel> derived;
+  {
+    std::lock_guard lock(mutex_);
+    const auto found = models_.find(id);
+    if (found == models_.end()) return Error{"no model " + id, ErrorCode::not_found};
+    derived = found->second.entry.derived;
+  }
+  std::shared_ptr<const FaceModel> rigged = derived;
+  if (table) {
+    rigged = model_with_rig(*derived, JsonReader(*table, issues));
+    if (!rigged) return Error{"the mapping has problems", ErrorCode::invalid_input};
+  }
+  if (store_)
+    if (Status s = store_->set_model_mapping(id, table ? rig_table(*rigged).dump() : std::string()); !s.ok())
+      return s.error();
+  std::lock_guard lock(mutex_);
+  const auto found = models_.find(id);
+  if (found == models_.end()) return Error{"no model " + id, ErrorCode::not_found};
+  found->second.entry.model = rigged;
+  found->second.entry.mapping_edited = table != nullptr;
+  found->second.entry.rig_tag = sessions::random_hex(8);
+  return found->second.entry;
+}
+
+}  // namespace mien::models

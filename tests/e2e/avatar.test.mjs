@@ -1,0 +1,153 @@
+// Your own avatar in the editor: a .glb uploaded from the toolbar becomes a new session's face,
+// the view draws it, it speaks, and the export menu gives it back as GIF, as WebM with its voice
+// (read by ffprobe) and as glb (validated, and played by three.js to the avatar's /mesh). A file
+// the rig cannot use gets the server's reason and leaves the session as it was. The avatars come
+// from tools/test_avatar (make_test_avatar: the default head rebuilt as a Ready Player Me file).
+//   node --test tests/e2e/avatar.test.mjs
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join } from 'node:path';
+import { after, before, describe, test } from 'node:test';
+import { threePositions, validate, worstError } from './gltf_check.mjs';
+import {
+  canvasThumb,
+  launchBrowser,
+  openEditor,
+  root,
+  serverGet,
+  sessionOf,
+  shot,
+  startServer,
+  thumbDifference,
+  until,
+  viewCanvas,
+} from './support.mjs';
+
+let server;
+let browser;
+let avatars;
+
+before(async () => {
+  const maker =
+    process.env.MIEN_TEST_MAKE_AVATAR ||
+    join(dirname(process.env.MIEN_BIN || join(root, 'build/bin/mien')), 'make_test_avatar');
+  avatars = mkdtempSync(join(tmpdir(), 'mien-e2e-avatars-'));
+  execFileSync(maker, [avatars]);
+  execFileSync(maker, ['--tiny', avatars]);
+  server = await startServer();
+  browser = await launchBrowser();
+});
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+  if (avatars) rmSync(avatars, { recursive: true, force: true });
+});
+
+const probe = (file) =>
+  JSON.parse(execFileSync('ffprobe', ['-v', 'error', '-show_streams', '-of', 'json', file], { encoding: 'utf8' }));
+
+async function exportAs(page, format) {
+  await page.locator('#export-format').selectOption(format);
+  const [download] = await Promise.all([
+    page.waitForEvent('download', { timeout: 120000 }),
+    page.locator('#export').click(),
+  ]);
+  return { name: download.suggestedFilename(), path: await download.path() };
+}
+
+describe('your own avatar', () => {
+  test('an uploaded avatar is drawn, speaks, and exports as GIF, WebM and glb', async () => {
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+    const page = await openEditor(context, server.base);
+    const before = await sessionOf(page);
+    await page.waitForTimeout(500);
+    const headThumb = await canvasThumb(page, viewCanvas);
+
+    // Upload from the toolbar: a new session on the avatar, which the model menu names.
+    await page.locator('#upload-model').setInputFiles(join(avatars, 'avatar-draco.glb'));
+    const session = await until(
+      async () => {
+        const s = await sessionOf(page);
+        return s.id !== before.id && s;
+      },
+      { what: 'the new session', ms: 30000 },
+    );
+    const state = await serverGet(server.base, session, '');
+    const { models } = await (await fetch(`${server.base}/api/v1/models`)).json();
+    const avatar = models.find((m) => m.id === state.model);
+    assert.ok(avatar && !avatar.builtin, `the session animates the upload (${state.model})`);
+    assert.equal(avatar.name, 'avatar-draco', 'named by its file');
+    await until(async () => (await page.locator('#model').inputValue()) === avatar.id, { what: 'the model menu' });
+    assert.match(await page.locator('#model option:checked').textContent(), /avatar-draco/);
+
+    // The view draws the avatar: its own textures, another face than the built-in head's.
+    await page.locator('#mode').selectOption('textured');
+    await page.waitForTimeout(1500);
+    const avatarThumb = await canvasThumb(page, viewCanvas);
+    assert.ok(thumbDifference(headThumb, avatarThumb) > 20, 'the view changed to the avatar');
+    await shot(page, 'avatar-uploaded');
+
+    // It speaks: the clip's mouth moves the avatar's mesh.
+    await page.locator('#speech-text').fill('Hello, I am your own avatar.');
+    await page.locator('#speak').click();
+    const clips = await until(
+      async () => {
+        const found = (await serverGet(server.base, session, '/speech')).clips;
+        return found.length > 0 && found;
+      },
+      { what: 'the clip', ms: 30000 },
+    );
+    const fps = (await serverGet(server.base, session, '/animation')).fps;
+    const talking = Math.round(clips[0].start + (clips[0].duration * fps) / 2);
+    const rest = await serverGet(server.base, session, '/mesh?frame=0&format=json');
+    const mouth = await serverGet(server.base, session, `/mesh?frame=${talking}&format=json`);
+    assert.equal(mouth.vertices, avatar.vertices, "the session's mesh is the avatar's");
+    assert.ok(worstError(rest.positions, mouth.positions) > 0, 'speech moves the avatar');
+
+    // Export: GIF, WebM with its voice, glb of the avatar.
+    const gif = await exportAs(page, 'gif');
+    assert.equal(gif.name, 'mien-animation.gif');
+    assert.equal(readFileSync(gif.path).subarray(0, 6).toString('latin1'), 'GIF89a');
+
+    const webm = await exportAs(page, 'webm');
+    const streams = probe(webm.path).streams;
+    assert.deepEqual(streams.map((s) => s.codec_name).sort(), ['opus', 'vp9'], 'video with its voice');
+
+    const glb = readFileSync((await exportAs(page, 'glb')).path);
+    await validate(glb);
+    const detail = await (await fetch(`${server.base}/api/v1/models/${avatar.id}`)).json();
+    const size = detail.bounds.max[1] - detail.bounds.min[1];
+    const frames = [0, talking, Math.round(talking / 2)];
+    const three = await threePositions(page, glb, frames.map((f) => f / fps));
+    for (let k = 0; k < frames.length; k++) {
+      const mien = (await serverGet(server.base, session, `/mesh?frame=${frames[k]}&format=json`)).positions;
+      assert.equal(three.positions[k].length, mien.length, "the glb holds the avatar's vertices");
+      const error = worstError(three.positions[k], mien) / size;
+      assert.ok(error < 0.005, `frame ${frames[k]}: three.js is off by ${(error * 100).toFixed(3)}% of its height`);
+    }
+    await shot(page, 'avatar-exported');
+    assert.deepEqual(page.problems, []);
+    await context.close();
+  });
+
+  test('a file the rig cannot use gets the reason, and the session stays', async () => {
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const page = await openEditor(context, server.base);
+    const before = await sessionOf(page);
+    await page.locator('#upload-model').setInputFiles(join(avatars, 'nameless.glb'));
+    const text = await until(async () => (await page.locator('.message.error').count()) > 0 && page.locator('.message.error').first().textContent(), {
+      what: 'the error message',
+      ms: 20000,
+    });
+    assert.match(text, /Uploading the avatar/);
+    assert.match(text, /looked for ARKit's 52 blendshape names/);
+    assert.match(text, /Key 1/, 'what the file has');
+    assert.equal((await sessionOf(page)).id, before.id, 'the session stays');
+    await shot(page, 'avatar-refused');
+    // The failed upload is the one problem the page saw: the 422 it asked for.
+    assert.ok(page.problems.every((p) => /422/.test(p)), page.problems.join('\n'));
+    await context.close();
+  });
+});
