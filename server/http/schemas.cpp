@@ -6,6 +6,7 @@
 #include "mien/arkit.hpp"
 #include "mien/audio.hpp"
 #include "mien/gltf_export.hpp"
+#include "mien/lipsync.hpp"
 #include "mien/rig_table.hpp"
 #include "mien/timing_import.hpp"
 #include "sessions/export_jobs.hpp"
@@ -298,6 +299,7 @@ json rig_mapping(const FaceModel& model) {
                          {"bones", {{"type", "array"}, {"items", bone}, {"maxItems", kMaxDriversPerParameter}}}});
   json names = json::array();
   for (const Parameter& p : model.parameters) names.push_back(p.name);
+  for (const VisemeShape& v : kVisemeShapes) names.push_back(v.shape);  // an avatar's own (mien/lipsync.hpp)
   json parameters = {{"type", "object"},
                      {"propertyNames", {{"enum", names}}},
                      {"additionalProperties", drivers},

@@ -189,6 +189,8 @@ TEST_F(Api, AModelsMappingIsReadEditedAndReset) {
   ASSERT_GE(smile.size(), 2u);
   EXPECT_EQ(smile[0]["target"], "mouthSmileLeft");
   EXPECT_EQ(derived["parameters"]["xangle"]["bones"][0]["joint"], "head");
+  // Its own viseme shapes, which speech moves (docs/interchange.md), are parameters of the table.
+  EXPECT_EQ(derived["parameters"]["viseme_aa"]["morphs"][0]["target"], "viseme_aa");
   const std::string smiling = f32_mesh(c, s);
 
   // What GET gives, PUT takes back unchanged.

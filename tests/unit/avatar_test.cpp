@@ -11,11 +11,14 @@
 #include <fstream>
 #include <iterator>
 
+#include "mien/animation.hpp"
 #include "mien/avatar.hpp"
 #include "mien/deform.hpp"
 #include "mien/gltf_export.hpp"
+#include "mien/lipsync.hpp"
 #include "mien/parameters.hpp"
 #include "mien/render.hpp"
+#include "mien/speech.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
@@ -79,7 +82,12 @@ TEST(Avatar, TheRigComesFromTheNamesOfItsShapesAndBones) {
   EXPECT_EQ(a->triangle_count(), reference().triangle_count());
   for (const char* joint : {"root", "head", "eye_l", "eye_r"}) EXPECT_GE(a->find_joint(joint), 0) << joint;
   EXPECT_LT(a->find_joint("jaw"), 0);
-  EXPECT_EQ(a->parameters.size(), reference().parameters.size());
+  // The default head's parameters, then one per viseme shape (Ready Player Me's viseme_*).
+  ASSERT_EQ(a->parameters.size(), reference().parameters.size() + kVisemeShapes.size());
+  for (size_t p = 0; p < reference().parameters.size(); ++p)
+    EXPECT_EQ(a->parameters[p].name, reference().parameters[p].name);
+  for (size_t v = 0; v < kVisemeShapes.size(); ++v)
+    EXPECT_EQ(a->parameters[reference().parameters.size() + v].name, kVisemeShapes[v].shape);
   auto targets_of = [&](const char* parameter) {
     std::set<std::string> names;
     for (const MorphDriver& d : a->parameters[size_t(a->find_parameter(parameter))].morphs)
@@ -90,6 +98,8 @@ TEST(Avatar, TheRigComesFromTheNamesOfItsShapesAndBones) {
   EXPECT_EQ(targets_of("smile"),
             (std::set<std::string>{"mouthSmileLeft", "mouthSmileRight", "mouthFrownLeft", "mouthFrownRight"}));
   EXPECT_EQ(targets_of("eyelid"), (std::set<std::string>{"eyeBlinkLeft", "eyeBlinkRight"}));
+  EXPECT_EQ(targets_of("viseme_aa"), std::set<std::string>{"viseme_aa"});
+  EXPECT_TRUE(targets_of("viseme_sil").empty());  // the rest: a shape that moves nothing
   const Parameter& yangle = a->parameters[size_t(a->find_parameter("yangle"))];
   ASSERT_EQ(yangle.rotations.size(), 1u);
   EXPECT_EQ(a->joints[size_t(yangle.rotations[0].joint)].name, "head");
@@ -119,6 +129,92 @@ TEST(Avatar, ItMovesAsTheDefaultHeadInEachPoseItsShapesHold) {
                                                           {{"yangle", 30}, {"xangle", -12}, {"zangle", 8}},
                                                           {{"gazewidth", 0.6}, {"gazeheight", -0.5}}})
     EXPECT_LT(worst_difference(*a, pose), 2e-3) << pose.front().first;
+}
+
+TEST(Avatar, ItSpeaksThroughItsOwnVisemeShapes) {
+  const auto a = avatar("avatar.glb");
+  ASSERT_NE(a, nullptr);
+  auto lipsync = LipSync::shared(*a);
+  ASSERT_NE(lipsync, nullptr);
+  SpeechInput input;
+  input.text = "Peter picked a pepper, and how are you?";
+  auto said = SpeechEngine::instance().synthesize(input);
+  ASSERT_TRUE(said.ok()) << said.error().message;
+  SpeechClip clip;
+  clip.id = "c";
+  clip.input = input;
+  clip.start_frame = 5;
+  clip.duration = said->duration;
+  clip.phonemes = said->phonemes;
+  const ClipMouth mouth = lipsync->mouth(clip, 25);
+
+  // Speech moves the 15 shapes' weights, not the mouth parameters (whose ARKit shapes would
+  // move the mouth a second time); at every key the weights are a blend: in 0..1, summing to 1.
+  const size_t first_shape = reference().parameters.size();
+  ASSERT_EQ(mouth.tracks.size(), kVisemeShapes.size());
+  for (size_t t = 0; t < mouth.tracks.size(); ++t) EXPECT_EQ(mouth.tracks[t].parameter, first_shape + t);
+  const size_t keys = mouth.tracks.front().keys.size();
+  ASSERT_GT(keys, 10u);
+  for (size_t k = 0; k < keys; ++k) {
+    double sum = 0;
+    for (const MouthTrack& t : mouth.tracks) {
+      EXPECT_GE(t.keys[k].value, 0.0);
+      EXPECT_LE(t.keys[k].value, 1.0);
+      sum += t.keys[k].value;
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-9) << "key " << k;
+  }
+
+  // Where the lips close for a P, the PP shape holds alone: the default head's PP mouth exactly.
+  const auto pp_track = mouth.tracks[size_t(
+      std::find_if(kVisemeShapes.begin(), kVisemeShapes.end(), [](const VisemeShape& v) { return v.viseme == "PP"; }) -
+      kVisemeShapes.begin())];
+  const auto closed =
+      std::find_if(pp_track.keys.begin(), pp_track.keys.end(), [](const Key& k) { return k.value == 1.0; });
+  ASSERT_NE(closed, pp_track.keys.end()) << "no key holds PP alone";
+  Animation animation;
+  animation.speech.push_back(clip);
+  auto compiled = AnimationClip::compile(animation, *a, default_parameters(*a), Light{});
+  ASSERT_TRUE(compiled.ok()) << compiled.error().message;
+  const SampledFrame at_p = compiled->sample(closed->frame);
+  EXPECT_EQ(at_p.parameters[size_t(a->find_parameter("jawangle"))], 0.0);
+  EXPECT_EQ(at_p.parameters[size_t(a->find_parameter("lippress"))], 0.0);
+  const Expression* pp = lipsync->visemes().find("PP");
+  ASSERT_NE(pp, nullptr);
+  NamedValues pp_pose;
+  for (size_t p = 0; p < reference().parameters.size(); ++p)
+    if (pp->values[p] != reference().parameters[p].default_value)
+      pp_pose.emplace_back(reference().parameters[p].name, pp->values[p]);
+  const auto map = correspondence(*a);
+  auto want = deform(reference(), test::with(reference(), pp_pose));
+  auto got = deform(*a, at_p.parameters);
+  double worst = 0;
+  for (size_t v = 0; v < map.size(); ++v)
+    worst = std::max(worst, double(glm::length(got->positions[map[v]] - want->positions[v])));
+  EXPECT_LT(worst, 2e-3) << "cm";
+
+  // Over the whole clip the avatar's mouth stays near the default head's, which speaks through
+  // its parameters (a blend of shapes against a blend of poses; the jaw turns on the head).
+  auto head_clip = AnimationClip::compile(animation, reference(), default_parameters(reference()), Light{});
+  ASSERT_TRUE(head_clip.ok());
+  auto rest = deform(reference(), default_parameters(reference()));
+  double apart = 0, moved = 0;  // summed over every vertex of every frame
+  for (double f = clip.start_frame; f <= clip.end_frame(25); f += 1) {
+    auto avatar_mesh = deform(*a, compiled->sample(f).parameters);
+    auto head_mesh = deform(reference(), head_clip->sample(f).parameters);
+    for (size_t v = 0; v < map.size(); ++v) {
+      apart += double(glm::length(avatar_mesh->positions[map[v]] - head_mesh->positions[v]));
+      moved += double(glm::length(head_mesh->positions[v] - rest->positions[v]));
+    }
+  }
+  // A silent avatar would be 1; measured 0.32 (the shapes blend linearly; the head's jaw dips
+  // between vowels and its lips close ahead of a P).
+  std::printf("avatar vs default head while speaking: %.3f of the head's motion\n", apart / moved);
+  EXPECT_LT(apart / moved, 0.5);
+
+  // And a face without them speaks through its parameters, as the default head does.
+  const auto plain = LipSync::shared(reference());
+  EXPECT_EQ(plain->mouth(clip, 25).tracks.front().parameter, size_t(reference().find_parameter("jawangle")));
 }
 
 TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {

@@ -2,8 +2,9 @@
 // rebuilt the way a Ready Player Me avatar is made, not the way Mien's asset is.
 //
 // - Meshes Wolf3D_Head (skin, lips, brows, hair, ears, …), Wolf3D_Teeth (teeth, tongue), EyeLeft
-//   and EyeRight, each with the morph targets that move it, named by ARKit (mouthSmileLeft, …) in
-//   its own mesh.extras.targetNames: so targets of one name span meshes, and lists differ.
+//   and EyeRight, each with the morph targets that move it, named by ARKit (mouthSmileLeft, …) and
+//   the 15 Oculus visemes (viseme_sil … viseme_U), in its own mesh.extras.targetNames: so targets
+//   of one name span meshes, and lists differ.
 // - A skeleton Hips > Spine > Neck > Head > LeftEye, RightEye with inverse bind matrices; no jaw
 //   bone: the jaw's opening is baked into jawOpen, as ARKit avatars have it.
 // - Left and right shapes split the head's symmetric ones with a smooth ramp across the middle,
@@ -39,8 +40,10 @@
 #include "io/gltf_value.hpp"
 #include "mien/arkit.hpp"
 #include "mien/deform.hpp"
+#include "mien/expressions.hpp"
 #include "mien/face_model.hpp"
 #include "mien/image.hpp"
+#include "mien/lipsync.hpp"
 #include "mien/parameters.hpp"
 
 namespace {
@@ -83,6 +86,18 @@ std::vector<Shape> bake_shapes(const FaceModel& model, const ArkitMapping& mappi
     }
     // ARKit's eye shapes move one eye each: keep the ones the eye bones do not do.
     if (shape.name.rfind("eyeLook", 0) == 0) continue;
+    shapes.push_back(std::move(shape));
+  }
+  // And, as Ready Player Me avatars carry beside ARKit's, a shape per viseme (viseme_aa, …): the
+  // default head's mouth in that viseme (core/data/visemes.json) less the rest.
+  auto visemes = ExpressionLibrary::load_visemes(default_data_dir() / "visemes.json", model);
+  if (!visemes.ok()) throw std::runtime_error(visemes.error().message);
+  for (const VisemeShape& v : kVisemeShapes) {
+    const Expression* viseme = visemes->find(std::string(v.viseme));
+    if (!viseme) throw std::runtime_error("visemes.json has no viseme " + std::string(v.viseme));
+    auto posed = deform(model, viseme->values);
+    Shape shape{std::string(v.shape), std::vector<glm::vec3>(model.vertex_count())};
+    for (size_t i = 0; i < model.vertex_count(); ++i) shape.delta[i] = posed->positions[i] - rest->positions[i];
     shapes.push_back(std::move(shape));
   }
   return shapes;

@@ -4,6 +4,7 @@
 //   keys → the speech layer over an animation's own keys (SpeechLayer, used by AnimationClip)
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -88,6 +89,9 @@ class LipSync {
  private:
   const FaceModel* model_ = nullptr;
   ExpressionLibrary visemes_;
+  // What speech blends, per viseme: its parameter values; on a face with its own viseme shapes,
+  // each viseme's shape parameter at 1 and the others at 0 instead.
+  std::vector<ParameterValues> targets_;
   PhonemeVisemeTable table_;
   std::vector<size_t> layered_;       // the parameters speech moves
   std::vector<LayerMode> modes_;      // per layered parameter
@@ -96,6 +100,29 @@ class LipSync {
   double spread_ = 0.04;
   double own_factor_ = 4.0;
 };
+
+// The 15 visemes of the Oculus/Meta set (core/data/visemes.json) and the shapes Ready Player Me
+// and TalkingHead avatars carry for them, viseme_sil … viseme_U. A face with a parameter of each
+// shape's name (an avatar's, mien/avatar.hpp) speaks through those shapes.
+struct VisemeShape {
+  std::string_view viseme;  // as visemes.json names it
+  std::string_view shape;   // the morph target's (and its parameter's) name
+};
+inline constexpr std::array<VisemeShape, 15> kVisemeShapes = {{{"sil", "viseme_sil"},
+                                                               {"PP", "viseme_PP"},
+                                                               {"FF", "viseme_FF"},
+                                                               {"TH", "viseme_TH"},
+                                                               {"DD", "viseme_DD"},
+                                                               {"kk", "viseme_kk"},
+                                                               {"CH", "viseme_CH"},
+                                                               {"SS", "viseme_SS"},
+                                                               {"nn", "viseme_nn"},
+                                                               {"RR", "viseme_RR"},
+                                                               {"aa", "viseme_aa"},
+                                                               {"E", "viseme_E"},
+                                                               {"ih", "viseme_I"},
+                                                               {"oh", "viseme_O"},
+                                                               {"ou", "viseme_U"}}};
 
 // Seconds a clip's layer takes to fade in before its start and out after its end.
 inline constexpr double kSpeechFadeSeconds = 0.1;

@@ -16,6 +16,9 @@ using ParameterValues = std::vector<double>;
 using NamedValues = std::vector<std::pair<std::string, double>>;
 
 ParameterValues default_parameters(const FaceModel& model);
+// `values` (of the built-in head's parameters, as sessions hold them) for `model`: an avatar's
+// parameters after the built-in head's (its own viseme shapes, moved by speech) at their defaults.
+ParameterValues fit_parameters(const FaceModel& model, ParameterValues values);
 
 // "parameter 'jawangle': value 40 is outside its range 0..25" and friends.
 Status validate_parameter(const Parameter& parameter, double value);

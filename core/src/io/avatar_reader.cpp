@@ -22,6 +22,7 @@
 #include "mien/arkit.hpp"
 #include "mien/avatar.hpp"
 #include "mien/image.hpp"
+#include "mien/lipsync.hpp"
 
 namespace mien {
 namespace {
@@ -577,6 +578,26 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
         model->parameters[p].rotations.push_back(copy);
         if (std::find(bones_used.begin(), bones_used.end(), role) == bones_used.end()) bones_used.push_back(role);
       }
+    // Speech through the avatar's own viseme shapes (mien/lipsync.hpp) when it has one for every
+    // sound: a parameter per shape after the reference's, which speech alone moves.
+    {
+      size_t sounds = 0;
+      for (const VisemeShape& v : kVisemeShapes)
+        if (v.viseme != "sil" && target_of(std::string(v.shape)) >= 0) ++sounds;
+      if (sounds == kVisemeShapes.size() - 1)
+        for (const VisemeShape& v : kVisemeShapes) {
+          Parameter p;
+          p.name = v.shape;
+          p.label = "Viseme " + std::string(v.viseme);
+          p.group = "viseme";
+          p.description = "speech: the weight of the avatar's own " + p.name + " shape";
+          if (const int target = target_of(p.name); target >= 0) {
+            p.morphs.push_back({target, {{0, 0}, {1, 1}}});
+            used.insert(p.name);
+          }
+          model->parameters.push_back(std::move(p));
+        }
+    }
     if (used.empty() && bones_used.empty()) {
       std::string targets, bones;
       for (size_t t = 0; t < model->targets.size() && t < 12; ++t) targets += (t ? ", " : "") + model->targets[t].name;

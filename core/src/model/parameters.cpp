@@ -21,6 +21,12 @@ ParameterValues default_parameters(const FaceModel& model) {
   return values;
 }
 
+ParameterValues fit_parameters(const FaceModel& model, ParameterValues values) {
+  for (size_t p = values.size(); p < model.parameters.size(); ++p) values.push_back(model.parameters[p].default_value);
+  values.resize(model.parameters.size());
+  return values;
+}
+
 Status validate_parameter(const Parameter& parameter, double value) {
   if (std::isfinite(value) && value >= parameter.min && value <= parameter.max) return Status::success();
   const std::string range = format_number(parameter.min) + ".." + format_number(parameter.max);

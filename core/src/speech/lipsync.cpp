@@ -162,6 +162,30 @@ Result<std::shared_ptr<const LipSync>> LipSync::load(const FaceModel& model, con
       if (v.values[p] != rest[p] &&
           std::find(lipsync->layered_.begin(), lipsync->layered_.end(), p) == lipsync->layered_.end())
         return Error{where + ": viseme " + v.name + " moves " + model.parameters[p].name + ", which 'layer' lacks"};
+  for (const Expression& v : lipsync->visemes_.expressions()) lipsync->targets_.push_back(v.values);
+
+  // A face with its own viseme shapes (an avatar's viseme_aa, …, as parameters: mien/avatar.hpp)
+  // speaks through them: the same co-articulation blends the shapes' weights (normalised
+  // dominance), and the mouth parameters are left to the key frames, so that the shapes the
+  // mouth parameters drive (ARKit's jawOpen, …) do not move the mouth a second time.
+  std::vector<size_t> shapes;
+  for (const Expression& v : lipsync->visemes_.expressions())
+    for (const VisemeShape& vs : kVisemeShapes)
+      if (vs.viseme == v.name)
+        if (const int p = model.find_parameter(vs.shape); p >= 0) shapes.push_back(size_t(p));
+  if (shapes.size() == lipsync->targets_.size()) {
+    for (size_t i = 0; i < shapes.size(); ++i)
+      for (size_t j = 0; j < shapes.size(); ++j) lipsync->targets_[i][shapes[j]] = i == j ? 1.0 : 0.0;
+    for (Dominance& d : lipsync->dominance_) {
+      // One weighting for every shape, so that the weights sum to 1: a viseme that owns an
+      // articulator (or closes the lips) weighs as it does for the parameters it owns.
+      bool owns = d.closure;
+      for (size_t p : lipsync->layered_) owns = owns || d.owns[p];
+      for (size_t p : shapes) d.owns[p] = owns;
+    }
+    lipsync->layered_ = shapes;
+    lipsync->modes_.assign(shapes.size(), LayerMode::override_value);
+  }
   return std::shared_ptr<const LipSync>(std::move(lipsync));
 }
 
@@ -257,7 +281,7 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
       const double distance = std::max(0.0, std::abs(t - info[j].centre) - info[j].half);
       if (distance > 12.0 * spread_) continue;
       const Dominance& d = dominance_[info[j].viseme];
-      const ParameterValues& v = visemes_.expressions()[info[j].viseme].values;
+      const ParameterValues& v = targets_[info[j].viseme];
       const double falloff = std::exp(-distance / spread_);
       for (size_t p : layered_) {
         const double w = d.alpha * (d.owns[p] ? own_factor_ : 1.0) * falloff;
@@ -265,7 +289,7 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
         weight[p] += w;
       }
     }
-    const ParameterValues& rest = visemes_.neutral().values;
+    const ParameterValues& rest = targets_.front();
     for (size_t p : layered_) value[p] = weight[p] > 0 ? value[p] / weight[p] : rest[p];
     return value;
   };
@@ -279,12 +303,12 @@ ClipMouth LipSync::mouth(const SpeechClip& clip, double fps) const {
     bool vowel = false;
   };
   std::vector<PendingKey> keys;
-  const ParameterValues& rest = visemes_.neutral().values;
+  const ParameterValues& rest = targets_.front();
   keys.push_back({0.0, rest, clip_end});
   for (size_t j = 0; j < out.visemes.size(); ++j) {
     const VisemeSpan& s = out.visemes[j];
     const Dominance& d = dominance_[info[j].viseme];
-    const ParameterValues& target = visemes_.expressions()[info[j].viseme].values;
+    const ParameterValues& target = targets_[info[j].viseme];
     const double length = s.end - s.start;
     if (s.viseme == "sil") {
       if (length > 2.0 * frame) {

@@ -23,7 +23,8 @@ Response session_glb(const SessionAccess& access, const Request& request) {
     issues.push_back(
         {"/to", "the range holds more than the " + std::to_string(kMaxGlbSamples) + " frames an export may have"});
   if (!issues.empty()) return validation_problem(issues);
-  auto file = export_glb(*access.face(*s), s->animation, s->parameters, GlbOptions{from, to});
+  const auto face = access.face(*s);
+  auto file = export_glb(*face, s->animation, fit_parameters(*face, s->parameters), GlbOptions{from, to});
   if (!file.ok()) return problem(500, status_title(500), file.error().message);
   Response r;
   r.content_type = "model/gltf-binary";

@@ -52,7 +52,7 @@ Response post_export(const SessionAccess& access, const Request& request) {
   r.only({"format", "width", "height", "mode", "from", "to", "fps", "crf", "bitrate", "speed"});
   sessions::ExportSpec spec;
   spec.animation = s->animation;
-  spec.base = s->parameters;
+  spec.base = fit_parameters(*access.face(*s), s->parameters);
   spec.scene = s->scene;
   spec.to = s->animation.last_frame();
   if (r.has("format")) {

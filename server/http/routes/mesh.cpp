@@ -72,7 +72,8 @@ class MeshRoutes {
                   access_.context().models->rig_tag(s->model);
       if (auto cached = cache_.find(cache_key)) return respond(*cached, format, *s, model, 1);
     }
-    auto compiled = AnimationClip::compile(s->animation, model, s->parameters, s->scene.light);
+    const ParameterValues base = fit_parameters(model, s->parameters);
+    auto compiled = AnimationClip::compile(s->animation, model, base, s->scene.light);
     if (!compiled.ok()) return problem(500, status_title(500), compiled.error().message);
     std::vector<float> out;
     out.reserve(frames * model.vertex_count() * 6);
@@ -81,7 +82,7 @@ class MeshRoutes {
     SampledFrame sampled;
     sampled.parameters.resize(model.parameters.size());
     for (size_t f = 0; f < frames; ++f) {
-      const ParameterValues* values = &s->parameters;
+      const ParameterValues* values = &base;
       if (animated) {
         compiled->sample_into(clip ? from + double(f) * step : *frame, sampled);
         values = &sampled.parameters;

@@ -73,9 +73,9 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
       sessions::sha256_hex(request.path + "?" + query + access.context().models->rig_tag(s->model)).substr(0, 16) +
       "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
-  ParameterValues values = s->parameters;
+  ParameterValues values = fit_parameters(*face, s->parameters);
   if (frame) {
-    auto clip = AnimationClip::compile(s->animation, *face, s->parameters, s->scene.light);
+    auto clip = AnimationClip::compile(s->animation, *face, values, s->scene.light);
     if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
     const SampledFrame sampled = clip->sample(*frame);
     values = sampled.parameters;
@@ -157,6 +157,7 @@ Response stateless_render(ApiContext& c, const Request& request) {
     if (parsed.ok()) animation = *parsed;
   }
   if (!issues.empty()) return validation_problem(issues);
+  values = fit_parameters(*face, std::move(values));
   if (animation) {
     auto clip = AnimationClip::compile(*animation, *face, values, scene.light);
     if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
