@@ -248,15 +248,18 @@ json model_schema() {
   json joint =
       object({{"name", {{"type", "string"}}}, {"parent", nullable({{"type", "string"}})}, {"pivot", vec3(-1e6, 1e6)}},
              {"name", "parent", "pivot"});
-  return object({{"name", {{"type", "string"}}},
-                 {"vertices", whole()},
-                 {"triangles", whole()},
-                 {"parameters", {{"type", "array"}, {"items", parameter}}},
-                 {"surfaces", {{"type", "array"}, {"items", surface}}},
-                 {"morph_targets", {{"type", "array"}, {"items", target}}},
-                 {"joints", {{"type", "array"}, {"items", joint}}},
-                 {"bounds", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"})}},
-                {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds"});
+  return object(
+      {{"name", {{"type", "string"}}},
+       {"vertices", whole()},
+       {"triangles", whole()},
+       {"parameters", {{"type", "array"}, {"items", parameter}}},
+       {"surfaces", {{"type", "array"}, {"items", surface}}},
+       {"morph_targets", {{"type", "array"}, {"items", target}}},
+       {"joints", {{"type", "array"}, {"items", joint}}},
+       {"bounds", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"})},
+       {"framing", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"},
+                          "The rest bounds of what a camera frames: the head, not a full-body avatar's body")}},
+      {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds", "framing"});
 }
 
 // An uploaded model or the built-in head, as GET /models lists it.

@@ -217,6 +217,24 @@ TEST(Avatar, ItSpeaksThroughItsOwnVisemeShapes) {
   EXPECT_EQ(plain->mouth(clip, 25).tracks.front().parameter, size_t(reference().find_parameter("jawangle")));
 }
 
+TEST(Avatar, AFullBodyAvatarIsFramedByItsHead) {
+  const auto head = avatar("avatar.glb"), body = avatar("avatar-body.glb");
+  ASSERT_NE(head, nullptr);
+  ASSERT_NE(body, nullptr);
+  // The torso follows the still root: it is drawn, but the camera frames what the head carries.
+  EXPECT_GT(body->bounds_max.y - body->bounds_min.y, 1.5f * (head->bounds_max.y - head->bounds_min.y));
+  EXPECT_EQ(body->framed_vertices.size(), head->framed_vertices.size());
+  EXPECT_LT(glm::length(body->framing_min - head->framing_min) + glm::length(body->framing_max - head->framing_max),
+            1e-4f);
+  auto head_renderer = Renderer::create(head), body_renderer = Renderer::create(body);
+  ASSERT_TRUE(head_renderer.ok() && body_renderer.ok());
+  const glm::mat4 a = (*head_renderer)->view_projection(256, 256), b = (*body_renderer)->view_projection(256, 256);
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) EXPECT_NEAR(a[c][r], b[c][r], 1e-4) << c << "," << r;
+  // The default head is all head: it frames every vertex, as before.
+  EXPECT_EQ(reference().framed_vertices.size(), reference().vertex_count());
+}
+
 TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {
   const auto plain = avatar("avatar.glb");
   const auto quantised = avatar("avatar-quantized.glb");

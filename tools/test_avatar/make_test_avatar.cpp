@@ -17,6 +17,7 @@
 //   EXT_meshopt_compression with a fallback buffer) and avatar-draco.glb (every primitive through
 //   Draco's encoder, sequential so the morph targets keep their vertex order, under
 //   KHR_draco_mesh_compression)
+//   avatar-body.glb is avatar.glb with a torso below the head (full-body avatars' framing).
 //   make_test_avatar --tiny OUT_DIR   →   tetrahedra: tiny.glb, tiny-vrm.glb (VRM 1.0 names only),
 //   tiny-meshopt.glb, tiny-draco.glb (the fuzzer's seeds), and nameless.glb (names the rig does
 //   not know: what an upload that cannot be rigged looks like)
@@ -106,6 +107,7 @@ std::vector<Shape> bake_shapes(const FaceModel& model, const ArkitMapping& mappi
 struct Options {
   bool quantized = false;
   bool webp = false;
+  bool body = false;  // and a torso below the head, as full-body avatars have
 };
 
 class Writer {
@@ -387,6 +389,49 @@ void write_avatar(const FaceModel& model, const std::vector<Shape>& shapes, cons
   }
   tinygltf::Scene scene;
   scene.nodes = {0};
+  if (o.body) {
+    // A box from the collarbones to the hips, a child of Spine (no skin: it follows its node).
+    const glm::vec3 lo = glm::vec3(-18, -48, -12), hi = glm::vec3(18, -12, 8);  // about the head's pivot
+    std::vector<float> corners;
+    std::vector<uint32_t> indices;
+    const int faces[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+    for (const auto& face : faces) {
+      const uint32_t first = uint32_t(corners.size() / 3);
+      for (int c : face) {
+        const glm::vec3 p = head - spine + glm::vec3(c & 4 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 1 ? hi.z : lo.z);
+        corners.insert(corners.end(), {p.x, p.y, p.z});
+      }
+      indices.insert(indices.end(), {first, first + 1, first + 2, first, first + 2, first + 3});
+    }
+    glm::vec3 mn(INFINITY), mx(-INFINITY);
+    for (size_t i = 0; i < corners.size(); i += 3) {
+      mn = glm::min(mn, glm::vec3(corners[i], corners[i + 1], corners[i + 2]));
+      mx = glm::max(mx, glm::vec3(corners[i], corners[i + 1], corners[i + 2]));
+    }
+    tinygltf::Primitive primitive;
+    primitive.attributes["POSITION"] =
+        w.accessor(corners, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, corners.size() / 3, false,
+                   {mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z}, TINYGLTF_TARGET_ARRAY_BUFFER);
+    primitive.indices = w.accessor(indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size(),
+                                   false, {}, {}, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    primitive.mode = TINYGLTF_MODE_TRIANGLES;
+    tinygltf::Material shirt;
+    shirt.name = "Wolf3D_Outfit_Top";
+    shirt.pbrMetallicRoughness.baseColorFactor = {0.2, 0.3, 0.6, 1.0};
+    shirt.pbrMetallicRoughness.metallicFactor = 0.0;
+    shirt.doubleSided = true;  // its winding does not matter then
+    gltf.materials.push_back(shirt);
+    primitive.material = int(gltf.materials.size() - 1);
+    tinygltf::Mesh torso;
+    torso.name = "Wolf3D_Outfit_Top";
+    torso.primitives.push_back(primitive);
+    gltf.meshes.push_back(torso);
+    tinygltf::Node node;
+    node.name = "Wolf3D_Outfit_Top";
+    node.mesh = int(gltf.meshes.size() - 1);
+    gltf.nodes.push_back(node);
+    gltf.nodes[1].children.push_back(int(gltf.nodes.size() - 1));  // under Spine
+  }
   for (auto& [mesh_name, mesh] : meshes) {
     tinygltf::Value::Array names;
     for (const std::string& t : mesh_targets[mesh_name]) names.emplace_back(t);
@@ -708,6 +753,7 @@ int main(int argc, char** argv) {
     write_avatar(**model, shapes, {}, out / "avatar.glb");
     write_avatar(**model, shapes, {.quantized = true}, out / "avatar-quantized.glb");
     write_avatar(**model, shapes, {.webp = true}, out / "avatar-webp.glb");
+    write_avatar(**model, shapes, {.body = true}, out / "avatar-body.glb");
     meshopt_variant(out / "avatar.glb", out / "avatar-meshopt.glb");
     draco_variant(out / "avatar.glb", out / "avatar-draco.glb");
   } catch (const std::exception& e) {

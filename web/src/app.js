@@ -133,7 +133,7 @@ const models = new ModelPicker($('model'), api);
 async function showModel(id) {
   if (state.modelId === id) return;
   const [detail, mesh] = await Promise.all([api.get(`/models/${id}`), api.get(`/models/${id}/mesh`)]);
-  viewport.setModel(mesh, detail.bounds);
+  viewport.setModel(mesh, detail.framing); // the head, not a full-body avatar's body
   state.modelId = id;
 }
 

@@ -49,7 +49,7 @@ export class Viewport {
     new ResizeObserver(() => this.resize()).observe(container);
   }
 
-  // mesh: GET /api/v1/model/mesh; bounds: GET /api/v1/model's bounds.
+  // mesh: GET /api/v1/models/{id}/mesh; bounds: GET /api/v1/models/{id}'s framing.
   setModel(mesh, bounds) {
     if (this.mesh) {
       // Another model (a session on an uploaded avatar): the last one's buffers and textures go.

@@ -115,6 +115,12 @@ struct FaceModel {
   DeformPlan plan;
   glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};
+  // What a camera frames: the vertices that the outermost turning joint (the head) and the joints
+  // below it carry with at least half their weight, or every vertex when none does. A full-body
+  // avatar's body, which follows a still root, is left out, so the head fills the picture.
+  std::vector<uint32_t> framed_vertices;
+  glm::vec3 framing_min{0.0f};  // their rest bounds
+  glm::vec3 framing_max{0.0f};
 
   static Result<std::shared_ptr<const FaceModel>> load(const std::filesystem::path& gltf_file);
   // The same from the file's text; `gltf_file` names it in errors and its folder holds the

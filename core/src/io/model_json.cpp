@@ -41,7 +41,10 @@ json describe_model(const FaceModel& model) {
               {"joints", joints},
               {"bounds",
                {{"min", {model.bounds_min.x, model.bounds_min.y, model.bounds_min.z}},
-                {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}}};
+                {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}},
+              {"framing",
+               {{"min", {model.framing_min.x, model.framing_min.y, model.framing_min.z}},
+                {"max", {model.framing_max.x, model.framing_max.y, model.framing_max.z}}}}};
 }
 
 json describe_expressions(const FaceModel& model, const ExpressionLibrary& library) {

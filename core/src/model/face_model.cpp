@@ -57,6 +57,30 @@ void FaceModel::finalize() {
     bounds_min = glm::min(bounds_min, p);
     bounds_max = glm::max(bounds_max, p);
   }
+
+  // The head's family: every joint a parameter turns, and the joints below them.
+  std::vector<bool> turned(joints.size(), false), family(joints.size(), false);
+  for (const Parameter& p : parameters)
+    for (const RotationDriver& r : p.rotations)
+      if (r.joint >= 0 && size_t(r.joint) < joints.size()) turned[size_t(r.joint)] = true;
+  for (size_t j = 0; j < joints.size(); ++j)  // parents come first
+    family[j] = turned[j] || (joints[j].parent >= 0 && family[size_t(joints[j].parent)]);
+  framed_vertices.clear();
+  const bool skinned = joint_weights.size() == rest_positions.size() && joint_indices.size() == rest_positions.size();
+  for (uint32_t v = 0; v < rest_positions.size() && skinned; ++v) {
+    float carried = 0.0f;
+    for (int i = 0; i < kInfluencesPerVertex; ++i)
+      if (joint_indices[v][i] < joints.size() && family[joint_indices[v][i]]) carried += joint_weights[v][i];
+    if (carried >= 0.5f) framed_vertices.push_back(v);
+  }
+  if (framed_vertices.empty())
+    for (uint32_t v = 0; v < rest_positions.size(); ++v) framed_vertices.push_back(v);
+  framing_min = glm::vec3(INFINITY);
+  framing_max = glm::vec3(-INFINITY);
+  for (uint32_t v : framed_vertices) {
+    framing_min = glm::min(framing_min, rest_positions[v]);
+    framing_max = glm::max(framing_max, rest_positions[v]);
+  }
 }
 
 std::filesystem::path default_data_dir() {

@@ -285,9 +285,10 @@ struct Camera {
   glm::vec3 position;
 };
 
-// The box the head can reach: rest bounds under every combination of the extremes of the
-// parameters that turn the outermost turning joint (the head; an avatar's still root above it
-// does not count). One fixed camera then frames every pose, and an animation never jumps.
+// The box the head can reach: the framed vertices' bounds (FaceModel::framed_vertices: not a
+// full-body avatar's body) under every combination of the extremes of the parameters that turn
+// the outermost turning joint (the head; an avatar's still root above it does not count). One fixed camera then frames
+// every pose, and an animation never jumps.
 Bounds reachable_bounds(const FaceModel& model) {
   std::vector<bool> driven(model.joints.size(), false);
   for (const Parameter& p : model.parameters)
@@ -315,9 +316,9 @@ Bounds reachable_bounds(const FaceModel& model) {
     }
     auto mesh = deform(model, values);
     if (!mesh.ok()) continue;
-    for (const glm::vec3& v : mesh->positions) {
-      bounds.min = glm::min(bounds.min, v);
-      bounds.max = glm::max(bounds.max, v);
+    for (uint32_t v : model.framed_vertices) {
+      bounds.min = glm::min(bounds.min, mesh->positions[v]);
+      bounds.max = glm::max(bounds.max, mesh->positions[v]);
     }
   }
   return bounds;
