@@ -123,11 +123,13 @@ json model_detail(ApiContext& c, const ModelEntry& e) {
 }
 
 // The path's model, or a 404.
-std::optional<ModelEntry> path_model(ApiContext& c, const Request& request, Response& problem_out) {
-  const std::string& id = request.path_parameters.at("id");
-  auto entry = c.models->get(id);
-  if (!entry) problem_out = not_found("no model " + id + " (GET /api/v1/models lists them)");
-  return entry;
+// A read of the path's model: `answer(model, request)`, or a 404.
+Handler model_read(ApiContext& c, std::function<Response(const ModelEntry&, const Request&)> answer) {
+  return [&c, answer = std::move(answer)](const Request& request) {
+    const std::string& id = request.path_parameters.at("id");
+    const auto entry = c.models->get(id);
+    return entry ? answer(*entry, request) : not_found("no model " + id + " (GET /api/v1/models lists them)");
+  };
 }
 
 // A change to an uploaded model needs the bearer token its upload answered with.
@@ -281,11 +283,7 @@ void add_model_routes(RouteList& routes, ApiContext& c) {
       .answers = {{200, "The model", "ModelDetail"}},
       .errors = {404},
       .handler =
-          [&c](const Request& r) {
-            Response missing;
-            const auto e = path_model(c, r, missing);
-            return e ? Response::json(200, model_detail(c, *e)) : missing;
-          },
+          model_read(c, [&c](const ModelEntry& e, const Request&) { return Response::json(200, model_detail(c, e)); }),
   });
   routes.push_back({
       .method = "DELETE",
@@ -303,12 +301,7 @@ void add_model_routes(RouteList& routes, ApiContext& c) {
       .answers = mesh_answers,
       .errors = {404, 422},
       .query = mesh_query,
-      .handler =
-          [&c](const Request& r) {
-            Response missing;
-            const auto e = path_model(c, r, missing);
-            return e ? model_mesh(*e, r) : missing;
-          },
+      .handler = model_read(c, model_mesh),
   });
   routes.push_back({
       .method = "GET",
@@ -318,12 +311,7 @@ void add_model_routes(RouteList& routes, ApiContext& c) {
                   {200, "The JPEG file", "", "image/jpeg"},
                   {200, "The WebP file", "", "image/webp"}},
       .errors = {404},
-      .handler =
-          [&c](const Request& r) {
-            Response missing;
-            const auto e = path_model(c, r, missing);
-            return e ? model_texture(*e, r) : missing;
-          },
+      .handler = model_read(c, model_texture),
   });
   routes.push_back({
       .method = "GET",
@@ -332,11 +320,7 @@ void add_model_routes(RouteList& routes, ApiContext& c) {
       .answers = {{200, "The mapping (PUT takes it back)", "RigMapping"}},
       .errors = {404},
       .handler =
-          [&c](const Request& r) {
-            Response missing;
-            const auto e = path_model(c, r, missing);
-            return e ? Response::json(200, rig_table(*e->model)) : missing;
-          },
+          model_read(c, [](const ModelEntry& e, const Request&) { return Response::json(200, rig_table(*e.model)); }),
   });
   routes.push_back({
       .method = "PUT",
