@@ -25,5 +25,6 @@ add_custom_target(viseme-sheet
 # Test avatars for "your own avatar in" (docs/interchange.md): the default head rebuilt as a
 # Ready Player Me-style glb with ARKit-named targets, plain, quantised, with WebP textures, and
 # compressed with meshoptimizer and with Draco.
-add_executable(make_test_avatar test_avatar/make_test_avatar.cpp)
+add_executable(make_test_avatar test_avatar/make_test_avatar.cpp test_avatar/compressed_variants.cpp test_avatar/tiny_avatars.cpp)
+target_include_directories(make_test_avatar PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(make_test_avatar PRIVATE mien_core mien_core_internal TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco)
