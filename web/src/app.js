@@ -1,8 +1,10 @@
 // The editor: wires the server's session to the controls, the WebGL view, the timeline and the
 // curve panel. Every value shown comes from the server; the browser does no face math.
 import GUI from 'lil-gui';
-import { Api, ApiError, download, openEvents } from './api.js';
+import { Api, ApiError, openEvents } from './api.js';
 import { CurvePanel, kCurveColors } from './curves.js';
+import { fileActions } from './files.js';
+import { guarded, message, showError } from './messages.js';
 import { ModelPicker } from './models.js';
 import { SoundTrack } from './sound.js';
 import { SpeechPanel } from './speech.js';
@@ -20,45 +22,6 @@ const kClipChunk = 300; // frames per /clip request while prefetching for playba
 
 const $ = (id) => document.getElementById(id);
 const api = new Api();
-
-// ---- messages ---------------------------------------------------------------------------------
-function message(text, kind = 'error', seconds = kind === 'error' ? 12 : 4) {
-  const box = document.createElement('div');
-  box.className = `message ${kind}`;
-  const lines = String(text).split('\n');
-  if (lines.length > 1) {
-    const list = document.createElement('ul');
-    for (const line of lines) list.append(Object.assign(document.createElement('li'), { textContent: line }));
-    box.append(list);
-  } else {
-    box.append(document.createTextNode(text));
-  }
-  const close = Object.assign(document.createElement('button'), { className: 'close', textContent: '×' });
-  close.setAttribute('aria-label', 'Dismiss');
-  close.onclick = () => box.remove();
-  box.append(close);
-  $('messages').append(box);
-  if (seconds) setTimeout(() => box.remove(), seconds * 1000);
-  return box;
-}
-function showError(e, what) {
-  const text = e instanceof ApiError ? e.message : String(e && e.message ? e.message : e);
-  message(what ? `${what}: ${text}` : text, 'error');
-}
-// Runs an action from a button or key; its failure is shown, never lost.
-function guarded(what, action) {
-  return async (...args) => {
-    try {
-      await action(...args);
-    } catch (e) {
-      if (e.name !== 'AbortError') showError(e, what);
-    }
-  };
-}
-window.addEventListener('unhandledrejection', (e) => {
-  e.preventDefault();
-  showError(e.reason);
-});
 
 // ---- state ------------------------------------------------------------------------------------
 const state = {
@@ -826,71 +789,12 @@ function stopPlayback() {
 }
 
 // ---- files --------------------------------------------------------------------------------------
-const saveAnimation = guarded('Saving the animation', async () => {
-  const text = await api.get(api.sessionPath('/animation'), { raw: 'text' });
-  const animation = JSON.parse(text);
-  delete animation.revision;
-  download(new Blob([JSON.stringify(animation, null, 2) + '\n'], { type: 'application/json' }), 'animation.json');
-});
-
-const loadAnimation = guarded('Loading the animation', async (file) => {
-  const text = await file.text();
-  try {
-    JSON.parse(text);
-  } catch (e) {
-    throw new Error(`${file.name} is not JSON (${e.message})`);
-  }
-  try {
-    await mutate('PUT', '/animation', text);
-  } catch (e) {
-    if (e instanceof ApiError && e.status === 422) throw new ApiError(422, e.problem, `${file.name} was not loaded:\n${e.message}`);
-    throw e;
-  }
-  state.frame = 0;
-  state.live = false;
-  await refreshState();
-  message(`Loaded ${file.name}.`, 'info');
-});
-
-const savePicture = guarded('Saving the picture', async () => {
-  const format = $('picture-format').value;
-  const frame = state.live || !animated() ? '' : `&frame=${state.frame}`;
-  const blob = await api.get(api.sessionPath(`/frame.${format}?width=640&height=640${frame}`), { raw: 'blob' });
-  download(blob, `mien-frame-${state.frame}.${format}`);
-});
-
-// What the export menu offers: the video at 512 px (VP9 keeps a face sharp there for little),
-// the GIF at 256 px (its palette frames grow fast with size), and glTF for engines (not rendered:
-// no size).
-const exportFormats = {
-  webm: { size: 512, file: 'mien-animation.webm' },
-  gif: { size: 256, file: 'mien-animation.gif' },
-  glb: { file: 'mien-animation.glb' },
-};
-
-const exportAnimation = guarded('Exporting the animation', async () => {
-  const format = $('export-format').value;
-  // A glb of a still face is the head in its pose; the pictures need something that moves.
-  if (format !== 'glb' && !animated()) throw new Error('set key frames (or speak) first: the export renders the animation');
-  const { size, file } = exportFormats[format];
-  const button = $('export');
-  const progress = $('export-progress');
-  button.disabled = true;
-  progress.hidden = false;
-  progress.value = 0;
-  try {
-    const body = size ? { format, width: size, height: size } : { format };
-    const job = await api.request('POST', api.sessionPath('/exports'), { body });
-    await api.waitForJob(job.id, (status) => {
-      progress.value = status.progress;
-      progress.title = size ? `${status.frames_done} of ${status.frames_total} frames` : 'writing the glTF';
-    });
-    const blob = await api.get(`/jobs/${job.id}/result`, { raw: 'blob' });
-    download(blob, file);
-  } finally {
-    button.disabled = false;
-    setTimeout(() => (progress.hidden = true), 1500);
-  }
+const { saveAnimation, loadAnimation, savePicture, exportAnimation } = fileActions({
+  api,
+  state,
+  mutate,
+  refreshState,
+  animated,
 });
 
 // ---- speech -------------------------------------------------------------------------------------
