@@ -21,7 +21,11 @@ add_library(mien_server STATIC
   http/routes/interchange.cpp
   http/metrics.cpp
   sessions/session.cpp
-  sessions/session_store.cpp
+  storage/database.cpp
+  storage/sqlite_database.cpp
+  storage/postgres_database.cpp
+  storage/migrations.cpp
+  storage/store.cpp
   sessions/session_service.cpp
   sessions/export_jobs.cpp
   sessions/job_queue.cpp
@@ -29,7 +33,7 @@ add_library(mien_server STATIC
   models/model_library.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)
+target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::LIBPQ PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)
 
 add_executable(mien
   main.cpp
@@ -41,6 +45,7 @@ add_executable(mien
   cli/speak_command.cpp
   cli/serve_command.cpp
   cli/backup_command.cpp
+  cli/migrate_command.cpp
 )
 target_include_directories(mien PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien PRIVATE mien_server CLI11::CLI11)

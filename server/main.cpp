@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   for (auto add : {mien::cli::add_info_command, mien::cli::add_render_command, mien::cli::add_sample_command,
                    mien::cli::add_export_command, mien::cli::add_import_command, mien::cli::add_plot_command,
                    mien::cli::add_speak_command, mien::cli::add_voices_command, mien::cli::add_speech_worker_command,
-                   mien::cli::add_serve_command, mien::cli::add_backup_command}) {
+                   mien::cli::add_serve_command, mien::cli::add_backup_command, mien::cli::add_migrate_command}) {
     mien::cli::Command run = add(app);
     commands[app.get_subcommands({}).back()] = std::move(run);
   }

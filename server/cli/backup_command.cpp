@@ -1,11 +1,12 @@
-// `mien backup`: an online copy of the session database, safe while `mien serve` runs.
+// `mien backup`: an online copy of the SQLite database, safe while `mien serve` runs. (A
+// PostgreSQL database is backed up with its own pg_dump: docs/operations.md.)
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
-#include "sessions/session_store.hpp"
+#include "storage/store.hpp"
 
 namespace mien::cli {
 
@@ -26,7 +27,7 @@ Command add_backup_command(CLI::App& app) {
     if (std::filesystem::is_directory(out)) return fail("backup: --out: " + o->out + " is a directory", kExitUsage);
     if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
       return fail("backup: --out: the directory " + out.parent_path().string() + " does not exist", kExitUsage);
-    const auto copied = sessions::backup_database(o->data, out);
+    const auto copied = storage::backup_sqlite(std::filesystem::path(o->data) / "mien.sqlite3", out);
     if (!copied.ok()) return fail("backup: " + copied.error().message);
     std::fprintf(stderr, "mien backup: %lld sessions copied to %s\n", static_cast<long long>(*copied), o->out.c_str());
     return 0;

@@ -23,5 +23,6 @@ Command add_speech_worker_command(CLI::App& app);
 void use_speech_worker();
 Command add_serve_command(CLI::App& app);
 Command add_backup_command(CLI::App& app);
+Command add_migrate_command(CLI::App& app);
 
 }  // namespace mien::cli

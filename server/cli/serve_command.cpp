@@ -9,6 +9,8 @@
 #include <mutex>
 #include <thread>
 
+#include <unistd.h>
+
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
 #include "http/api.hpp"
@@ -16,6 +18,7 @@
 #include "http/metrics.hpp"
 #include "render/render_pool.hpp"
 #include "sessions/session_service.hpp"
+#include "storage/store.hpp"
 
 namespace mien::cli {
 namespace {
@@ -24,6 +27,10 @@ struct ServeOptions {
   std::string host = "127.0.0.1";
   int port = 8080;
   std::string data = "./var";
+  std::string database;  // a postgresql:// URL, or an SQLite file; default DATA/mien.sqlite3
+  std::string replica;   // this replica's name; default the host name and process id
+  int database_pool = 8;
+  double job_lease_seconds = 30;
   std::string web;
   // One per open connection: an editor tab holds one for its event stream and a few kept-alive
   // ones (Chromium opens up to six per host), so a handful would starve with two tabs.
@@ -48,6 +55,11 @@ constexpr int kQueuedRendersPerWorker = 16;
 constexpr auto kExpiryInterval = std::chrono::minutes(10);
 
 std::atomic<bool> stop_requested = false;
+
+std::string host_name() {
+  char name[256] = {};
+  return ::gethostname(name, sizeof name - 1) == 0 && name[0] ? name : "mien";
+}
 
 extern "C" void on_signal(int) {
   stop_requested = true;
@@ -77,13 +89,23 @@ int run_serve(const ServeOptions& o) {
     return fail("serve: --max-connections: value " + std::to_string(o.max_connections) + " is outside its range " +
                     std::to_string(o.threads) + "..16384 (at least --threads)",
                 kExitUsage);
+  if (o.database_pool < 1 || o.database_pool > 256)
+    return fail("serve: --database-pool: value " + std::to_string(o.database_pool) + " is outside its range 1..256",
+                kExitUsage);
+  if (!(o.job_lease_seconds >= 1) || o.job_lease_seconds > 3600)
+    return fail("serve: --job-lease: value " + format_number(o.job_lease_seconds) + " is outside its range 1..3600 s",
+                kExitUsage);
   auto loaded = load_default_model();
   if (!loaded.ok()) return fail(loaded.error().message);
-  auto opened = sessions::SessionStore::open(o.data);
+  const std::string database =
+      o.database.empty() ? (std::filesystem::path(o.data) / "mien.sqlite3").string() : o.database;
+  auto opened = storage::Store::open(database, o.database_pool);
   if (!opened.ok()) return fail("serve: " + opened.error().message);
-  std::shared_ptr<sessions::SessionStore> store = std::move(opened).value();
-  sessions::SessionService service(loaded->model, store);
+  std::shared_ptr<storage::Store> store = std::move(opened).value();
+  const std::string replica = !o.replica.empty() ? o.replica : host_name() + "-" + std::to_string(::getpid());
+  sessions::SessionService service(loaded->model, store, replica);
   if (Status s = service.load(); !s.ok()) return fail("serve: " + s.error().message);
+  service.hear_other_replicas();
   service.set_recording_limit(size_t(o.recording_mib) << 20);
   // Uploaded avatars: stored in the database, their textures in a cache folder rebuilt here.
   AvatarLimits model_limits;
@@ -102,8 +124,11 @@ int run_serve(const ServeOptions& o) {
   // Every frame, interactive or exported, is rendered by one of the pool's workers; the export
   // worker waits for room in the queue rather than being turned away.
   server::RenderPool renders(o.render_workers, o.render_workers * kQueuedRendersPerWorker);
-  sessions::JobQueue jobs;
+  sessions::JobQueue jobs(store, {.replica = replica,
+                                  .lease = std::chrono::milliseconds(int64_t(o.job_lease_seconds * 1000)),
+                                  .poll = std::chrono::milliseconds(500)});
   context.jobs = &jobs;
+  context.replica = replica;
   context.render_frame = [&renders](std::shared_ptr<const FaceModel> model, const ParameterValues& values,
                                     const Scene& scene, int width, int height) {
     return renders.render_when_free(std::move(model), values, scene, width, height);
@@ -116,7 +141,8 @@ int run_serve(const ServeOptions& o) {
   http::Metrics metrics;
   const http::HttpServer* listening = nullptr;  // set once the server exists
   context.metrics = [&] {
-    return metrics.text({{"mien_sessions", double(service.count())},
+    const auto sessions_held = service.count();
+    return metrics.text({{"mien_sessions", sessions_held.ok() ? double(*sessions_held) : 0.0},
                          {"mien_render_queue_depth", double(renders.depth())},
                          {"mien_renderers", double(renders.renderers())},
                          {"mien_http_threads", listening ? double(listening->connection_threads()) : 0.0}});
@@ -124,6 +150,7 @@ int run_serve(const ServeOptions& o) {
   const http::RouteList routes = http::api_routes(context);
   http::install_routes(router, routes);
   context.openapi = http::openapi_document(routes, http::api_schemas(*loaded->model));
+  jobs.start();  // (its runners are the routes')
 
   // Idle sessions expire after the TTL: once before serving, then every kExpiryInterval.
   auto expire = [&] {
@@ -176,8 +203,8 @@ int run_serve(const ServeOptions& o) {
     service.close_listeners();
     server.stop();
   });
-  std::fprintf(stderr, "mien serve: listening on http://%s:%d (data in %s)\n", o.host.c_str(), server.port(),
-               o.data.c_str());
+  std::fprintf(stderr, "mien serve: listening on http://%s:%d (database %s, replica %s)\n", o.host.c_str(),
+               server.port(), store->describe().c_str(), replica.c_str());
   std::fflush(stderr);
   server.run();
   stop_requested = true;
@@ -194,7 +221,21 @@ Command add_serve_command(CLI::App& app) {
   CLI::App* c = app.add_subcommand("serve", "Serve the HTTP API (/api/v1) and the editor (/)");
   c->add_option("--host", o->host, "Address to listen on")->envname("MIEN_HOST")->capture_default_str();
   c->add_option("--port", o->port, "Port (0: any free port)")->envname("MIEN_PORT")->capture_default_str();
-  c->add_option("--data", o->data, "Directory for the session database")->envname("MIEN_DATA")->capture_default_str();
+  c->add_option("--data", o->data, "Directory for the SQLite database and caches")
+      ->envname("MIEN_DATA")
+      ->capture_default_str();
+  c->add_option("--database", o->database,
+                "A postgresql:// URL (several replicas share it), or an SQLite file (default DATA/mien.sqlite3)")
+      ->envname("MIEN_DATABASE");
+  c->add_option("--database-pool", o->database_pool, "PostgreSQL connections this server opens at most")
+      ->envname("MIEN_DATABASE_POOL")
+      ->capture_default_str();
+  c->add_option("--replica", o->replica, "This server's name among replicas (default: host name and process id)")
+      ->envname("MIEN_REPLICA");
+  c->add_option("--job-lease", o->job_lease_seconds,
+                "Seconds a job stays with a replica that stops renewing it, before another takes it up")
+      ->envname("MIEN_JOB_LEASE")
+      ->capture_default_str();
   c->add_option("--web", o->web, "Directory of the editor's static files")->envname("MIEN_WEB");
   c->add_option("--threads", o->threads, "HTTP threads kept ready")->envname("MIEN_THREADS")->capture_default_str();
   c->add_option("--max-connections", o->max_connections,

@@ -29,6 +29,7 @@ struct ApiContext {
   // Renders a frame for an export, waiting for a free render worker rather than being turned away.
   sessions::RenderFrame render_frame;
   std::string api_key;  // empty: anyone may create sessions
+  std::string replica;  // this server's name among the replicas sharing its database
   // Renders and encodes a frame on one of the server's render workers; Error{ErrorCode::busy}
   // when they are all busy and the queue is full.
   std::function<Result<std::vector<uint8_t>>(std::shared_ptr<const FaceModel>, const ParameterValues&, const Scene&,

@@ -369,8 +369,14 @@ json api_schemas(const FaceModel& model) {
          {"items",
           object({{"pointer", {{"type", "string"}}}, {"message", {{"type", "string"}}}}, {"pointer", "message"})}}}},
       {"type", "title", "status", "detail"}, "RFC 9457 problem details");
-  s["Health"] = object({{"status", {{"const", "ok"}}}, {"sessions", whole()}, {"version", {{"type", "string"}}}},
-                       {"status", "sessions", "version"});
+  s["Health"] =
+      object({{"status", {{"const", "ok"}}},
+              {"sessions", whole()},
+              {"replica",
+               {{"type", "string"},
+                {"description", "This server's name among the replicas that share its database (--replica)"}}},
+              {"version", {{"type", "string"}}}},
+             {"status", "sessions", "replica", "version"});
   s["Model"] = model_schema();
   s["ModelSummary"] = object(model_summary_properties(), kModelSummaryRequired);
   s["ModelList"] = object({{"models", {{"type", "array"}, {"items", ref("ModelSummary")}}}}, {"models"});

@@ -19,14 +19,14 @@ std::span<const uint8_t> bytes_of(const std::string& s) {
 
 }  // namespace
 
-ModelLibrary::ModelLibrary(std::shared_ptr<const FaceModel> reference, std::shared_ptr<sessions::SessionStore> store,
+ModelLibrary::ModelLibrary(std::shared_ptr<const FaceModel> reference, std::shared_ptr<storage::Store> store,
                            std::filesystem::path texture_cache, AvatarLimits limits)
     : reference_(std::move(reference)),
       store_(std::move(store)),
       texture_cache_(std::move(texture_cache)),
       limits_(limits) {}
 
-Result<ModelEntry> ModelLibrary::read(const sessions::StoredModel& stored) {
+Result<ModelEntry> ModelLibrary::read(const storage::ModelRow& stored) const {
   const std::filesystem::path textures = texture_cache_ / stored.id;
   std::error_code ec;
   std::filesystem::remove_all(textures, ec);
@@ -41,7 +41,8 @@ Result<ModelEntry> ModelLibrary::read(const sessions::StoredModel& stored) {
                    .name = stored.name,
                    .created_at = stored.created_at,
                    .file_bytes = stored.glb.size(),
-                   .rig_tag = sessions::random_hex(8),
+                   // The same on every replica, and new with each mapping.
+                   .rig_tag = stored.id.substr(0, 8) + "." + std::to_string(stored.revision),
                    .model = *loaded,
                    .derived = *loaded};
   if (!stored.mapping.empty()) {
@@ -61,28 +62,71 @@ Result<std::vector<std::string>> ModelLibrary::load() {
   // The cache is derived from the database: start it afresh so that no deleted model's files linger.
   std::error_code ec;
   std::filesystem::remove_all(texture_cache_, ec);
-  auto stored = store_->load_models();
+  auto stored = store_->model_revisions();
   if (!stored.ok()) return stored.error();
-  std::lock_guard lock(mutex_);
-  for (const sessions::StoredModel& row : *stored) {
-    auto entry = read(row);
+  for (const auto& [id, revision] : *stored) {
+    auto row = store_->model(id);
+    if (!row.ok()) return row.error();
+    if (!*row) continue;  // deleted meanwhile, through another replica
+    auto entry = read(**row);
     if (!entry.ok()) {
-      problems.push_back("model " + row.id + " (" + row.name + ") no longer loads: " + entry.error().message);
+      problems.push_back("model " + id + " (" + (*row)->name + ") no longer loads: " + entry.error().message);
       continue;
     }
-    models_[row.id] = {std::move(entry).value(), row.token_sha256};
+    std::lock_guard lock(mutex_);
+    models_[id] = {std::move(entry).value(), (*row)->token_sha256, (*row)->revision};
   }
   return problems;
 }
 
-Result<Upload> ModelLibrary::add(const std::string& glb, const std::string& name) {
+void ModelLibrary::sync(const std::string& id) const {
+  if (!store_ || !store_->shared() || id.empty() || id == kDefaultModelId) return;
+  auto revision = store_->model_revision(id);
+  if (!revision.ok()) return;  // the database is away: the cached copy is the best there is
   {
     std::lock_guard lock(mutex_);
-    if (models_.size() >= kMaxModels)
+    const auto found = models_.find(id);
+    if (!*revision) {
+      if (found != models_.end()) {
+        models_.erase(found);
+        std::error_code ec;
+        std::filesystem::remove_all(texture_cache_ / id, ec);
+      }
+      return;
+    }
+    if (found != models_.end() && found->second.revision == **revision) return;
+  }
+  auto row = store_->model(id);
+  if (!row.ok() || !*row) return;
+  auto entry = read(**row);
+  if (!entry.ok()) return;
+  std::lock_guard lock(mutex_);
+  models_[id] = {std::move(entry).value(), (*row)->token_sha256, (*row)->revision};
+}
+
+void ModelLibrary::sync_all() const {
+  if (!store_ || !store_->shared()) return;
+  auto stored = store_->model_revisions();
+  if (!stored.ok()) return;
+  std::vector<std::string> known;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, model] : models_) known.push_back(id);
+  }
+  for (const auto& [id, revision] : *stored) sync(id);
+  for (const std::string& id : known)
+    if (std::none_of(stored->begin(), stored->end(), [&](const auto& row) { return row.first == id; })) sync(id);
+}
+
+Result<Upload> ModelLibrary::add(const std::string& glb, const std::string& name) {
+  {
+    auto stored = store_ && store_->shared() ? store_->count_models() : Result<int64_t>(0);
+    std::lock_guard lock(mutex_);
+    if (std::max(models_.size(), size_t(stored.ok() ? *stored : 0)) >= kMaxModels)
       return Error{"the server keeps " + std::to_string(kMaxModels) + " uploaded models at most; delete some first",
                    ErrorCode::busy};
   }
-  sessions::StoredModel row;
+  storage::ModelRow row;
   row.id = sessions::random_hex(16);
   const std::string token = sessions::random_token(32);
   row.token_sha256 = sessions::sha256_hex(token);
@@ -93,9 +137,9 @@ Result<Upload> ModelLibrary::add(const std::string& glb, const std::string& name
   auto entry = read(row);
   if (!entry.ok()) return entry.error();
   if (store_)
-    if (Status s = store_->put_model(row); !s.ok()) return s.error();
+    if (Status s = store_->insert_model(row); !s.ok()) return s.error();
   std::lock_guard lock(mutex_);
-  models_[row.id] = {*entry, row.token_sha256};
+  models_[row.id] = {*entry, row.token_sha256, row.revision};
   return Upload{std::move(entry).value(), token};
 }
 
@@ -107,6 +151,7 @@ std::optional<ModelEntry> ModelLibrary::get(const std::string& id) const {
                       .rig_tag = "",
                       .model = reference_,
                       .derived = reference_};
+  sync(id);
   std::lock_guard lock(mutex_);
   const auto found = models_.find(id);
   if (found == models_.end()) return std::nullopt;
@@ -119,6 +164,7 @@ std::shared_ptr<const FaceModel> ModelLibrary::face(const std::string& id) const
 }
 
 std::string ModelLibrary::rig_tag(const std::string& id) const {
+  sync(id);
   std::lock_guard lock(mutex_);
   const auto found = models_.find(id);
   return found == models_.end() ? std::string() : found->second.entry.rig_tag;
@@ -126,6 +172,7 @@ std::string ModelLibrary::rig_tag(const std::string& id) const {
 
 std::vector<ModelEntry> ModelLibrary::list() const {
   std::vector<ModelEntry> out{*get(kDefaultModelId)};
+  sync_all();
   std::lock_guard lock(mutex_);
   for (const auto& [id, stored] : models_) out.push_back(stored.entry);
   std::stable_sort(out.begin() + 1, out.end(),
@@ -135,6 +182,7 @@ std::vector<ModelEntry> ModelLibrary::list() const {
 
 ModelAccess ModelLibrary::check(const std::string& id, const std::optional<std::string>& bearer) const {
   if (id == kDefaultModelId) return ModelAccess::builtin;
+  sync(id);
   std::lock_guard lock(mutex_);
   const auto found = models_.find(id);
   if (found == models_.end()) return ModelAccess::no_model;
@@ -154,6 +202,7 @@ Status ModelLibrary::remove(const std::string& id) {
 
 Result<ModelEntry> ModelLibrary::set_mapping(const std::string& id, const nlohmann::json* table, InputIssues& issues) {
   std::shared_ptr<const FaceModel> derived;
+  sync(id);
   {
     std::lock_guard lock(mutex_);
     const auto found = models_.find(id);
@@ -165,15 +214,20 @@ Result<ModelEntry> ModelLibrary::set_mapping(const std::string& id, const nlohma
     rigged = model_with_rig(*derived, JsonReader(*table, issues));
     if (!rigged) return Error{"the mapping has problems", ErrorCode::invalid_input};
   }
-  if (store_)
-    if (Status s = store_->set_model_mapping(id, table ? rig_table(*rigged).dump() : std::string()); !s.ok())
-      return s.error();
   std::lock_guard lock(mutex_);
   const auto found = models_.find(id);
   if (found == models_.end()) return Error{"no model " + id, ErrorCode::not_found};
+  int64_t revision = found->second.revision + 1;
+  if (store_) {
+    auto stored = store_->set_model_mapping(id, table ? rig_table(*rigged).dump() : std::string());
+    if (!stored.ok()) return stored.error();
+    if (!*stored) return Error{"no model " + id, ErrorCode::not_found};
+    revision = **stored;
+  }
+  found->second.revision = revision;
   found->second.entry.model = rigged;
   found->second.entry.mapping_edited = table != nullptr;
-  found->second.entry.rig_tag = sessions::random_hex(8);
+  found->second.entry.rig_tag = id.substr(0, 8) + "." + std::to_string(revision);
   return found->second.entry;
 }
 

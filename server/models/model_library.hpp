@@ -1,7 +1,10 @@
 // The faces a server animates: the built-in head ("default") and the avatars people upload.
-// An upload is read once to check it (mien/avatar.hpp), stored as it came in the session
-// database with its rig's mapping when edited, and read again at start-up; the textures it
-// embeds are written to a cache folder under the data directory, rebuilt on every start.
+// An upload is read once to check it (mien/avatar.hpp), stored as it came in the database with
+// its rig's mapping when edited, and read again at start-up; the textures it embeds are written
+// to a cache folder under the data directory, rebuilt on every start. With several replicas on
+// PostgreSQL, a model's revision in the database is checked before its cached copy is used, so
+// an upload, a mapping edit or a deletion through one replica is what the next request to any
+// other sees.
 #pragma once
 
 #include <filesystem>
@@ -18,7 +21,7 @@
 #include "mien/error.hpp"
 #include "mien/face_model.hpp"
 #include "mien/json_reader.hpp"
-#include "sessions/session_store.hpp"
+#include "storage/store.hpp"
 
 namespace mien::models {
 
@@ -51,7 +54,7 @@ class ModelLibrary {
  public:
   // `reference` is the built-in head: its parameters are every model's. Textures go under
   // `texture_cache`. `store` may be null (a library that keeps nothing, for tests).
-  ModelLibrary(std::shared_ptr<const FaceModel> reference, std::shared_ptr<sessions::SessionStore> store,
+  ModelLibrary(std::shared_ptr<const FaceModel> reference, std::shared_ptr<storage::Store> store,
                std::filesystem::path texture_cache, AvatarLimits limits = {});
 
   // Reads every stored model. One that no longer loads (a newer file from a downgraded server)
@@ -79,15 +82,19 @@ class ModelLibrary {
   struct Stored {
     ModelEntry entry;
     std::string token_sha256;
+    int64_t revision = 1;
   };
-  Result<ModelEntry> read(const sessions::StoredModel& stored);
+  Result<ModelEntry> read(const storage::ModelRow& stored) const;
+  // Brings the cached copy of `id` up to the database's (shared databases only).
+  void sync(const std::string& id) const;
+  void sync_all() const;
 
   std::shared_ptr<const FaceModel> reference_;
-  std::shared_ptr<sessions::SessionStore> store_;
+  std::shared_ptr<storage::Store> store_;
   std::filesystem::path texture_cache_;
   AvatarLimits limits_;
   mutable std::mutex mutex_;
-  std::map<std::string, Stored> models_;
+  mutable std::map<std::string, Stored> models_;
 };
 
 }  // namespace mien::models

@@ -55,6 +55,68 @@ long export_frame_count(const ExportSpec& spec) {
 
 namespace {
 
+const char* format_name(JobFormat f) {
+  switch (f) {
+    case JobFormat::gif:
+      return "gif";
+    case JobFormat::png_frames:
+      return "png-frames";
+    case JobFormat::webm:
+      return "webm";
+    case JobFormat::glb:
+      return "glb";
+  }
+  return "gif";
+}
+
+}  // namespace
+
+std::string export_spec_to_json(const ExportSpec& spec, const FaceModel& reference) {
+  Session frozen;  // the session's state when the export was asked for
+  frozen.model = spec.model;
+  frozen.parameters = spec.base;
+  frozen.scene = spec.scene;
+  frozen.animation = spec.animation;
+  const nlohmann::json out = {
+      {"format", format_name(spec.format)},
+      {"width", spec.width},
+      {"height", spec.height},
+      {"from", spec.from},
+      {"to", spec.to},
+      {"fps", spec.fps},
+      {"video", {{"crf", spec.video.crf}, {"bitrate_kbps", spec.video.bitrate_kbps}, {"speed", spec.video.speed}}},
+      {"state", state_to_json(frozen, reference)}};
+  return out.dump();
+}
+
+Result<ExportSpec> export_spec_from_json(const std::string& text, const FaceModel& reference) {
+  const auto j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_object() || !j.contains("state")) return Error{"the job's spec is not an export's"};
+  ExportSpec spec;
+  try {
+    const std::string format = j.at("format").get<std::string>();
+    for (JobFormat f : {JobFormat::gif, JobFormat::png_frames, JobFormat::webm, JobFormat::glb})
+      if (format == format_name(f)) spec.format = f;
+    spec.width = j.at("width").get<int>();
+    spec.height = j.at("height").get<int>();
+    spec.from = j.at("from").get<double>();
+    spec.to = j.at("to").get<double>();
+    spec.fps = j.at("fps").get<double>();
+    spec.video.crf = j.at("video").at("crf").get<int>();
+    spec.video.bitrate_kbps = j.at("video").at("bitrate_kbps").get<int>();
+    spec.video.speed = j.at("video").at("speed").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    return Error{std::string("the job's spec: ") + e.what()};
+  }
+  auto frozen = state_from_json(j["state"], reference);
+  if (!frozen.ok()) return Error{"the job's spec: " + frozen.error().message};
+  spec.model = frozen->model;
+  spec.base = frozen->parameters;
+  spec.scene = frozen->scene;
+  spec.animation = frozen->animation;
+  return spec;
+}
+
 Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_model, const RenderFrame& render,
                              const ExportSpec& spec, JobControl& control) {
   const FaceModel& model = *shared_model;
@@ -128,15 +190,6 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
       break;  // returned above
   }
   return out;
-}
-
-}  // namespace
-
-JobTask export_task(std::shared_ptr<const FaceModel> model, RenderFrame render, ExportSpec spec) {
-  return [model = std::move(model), render = std::move(render),
-          spec = std::make_shared<const ExportSpec>(std::move(spec))](JobControl& control) {
-    return run_export(model, render, *spec, control);
-  };
 }
 
 }  // namespace mien::sessions

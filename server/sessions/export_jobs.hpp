@@ -29,6 +29,7 @@ struct ExportSpec {
   Animation animation;
   ParameterValues base;
   Scene scene;
+  std::string model;  // the session's ("" for the built-in head)
 };
 
 // Renders one frame; the server passes its render pool's, so export frames take turns with
@@ -39,7 +40,13 @@ using RenderFrame = std::function<Result<Image>(std::shared_ptr<const FaceModel>
 // How many frames a spec renders (a glb: one step, since nothing is rendered).
 long export_frame_count(const ExportSpec& spec);
 
-// The export as a job's task (JobQueue, JobLane::render): one progress step per frame.
-JobTask export_task(std::shared_ptr<const FaceModel> model, RenderFrame render, ExportSpec spec);
+// The spec as a job stores it (JSON), and back; the sound is not stored: the runner makes it
+// again from the animation. `reference` is the built-in head, whose parameters every model has.
+std::string export_spec_to_json(const ExportSpec& spec, const FaceModel& reference);
+Result<ExportSpec> export_spec_from_json(const std::string& text, const FaceModel& reference);
+
+// Runs the export (JobLane::render): one progress step per frame.
+Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& model, const RenderFrame& render,
+                             const ExportSpec& spec, JobControl& control);
 
 }  // namespace mien::sessions

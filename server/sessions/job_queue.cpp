@@ -1,146 +1,181 @@
 #include "sessions/job_queue.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include "sessions/session_service.hpp"
 
 namespace mien::sessions {
 
-struct JobQueue::Job {
-  JobStatus status;
-  JobLane lane = JobLane::render;
-  JobTask task;
-  std::shared_ptr<const std::string> result;
-};
-
 class JobQueue::Control : public JobControl {
  public:
-  Control(JobQueue& queue, Job& job) : queue_(queue), job_(job) {}
-  void progress(long done) override {
-    std::lock_guard lock(queue_.mutex_);
-    job_.status.done = std::min(done, job_.status.total);
-  }
-  bool stopping() const override {
-    std::lock_guard lock(queue_.mutex_);
-    return queue_.stopping_;
-  }
+  Control(JobQueue& queue, std::string id) : queue_(queue), id_(std::move(id)) {}
+  void progress(long done) override { done_ = done; }
+  bool stopping() const override { return queue_.stopping_flag_ || lost_; }
   void fail_with(std::vector<std::pair<std::string, std::string>> issues) override {
-    std::lock_guard lock(queue_.mutex_);
-    job_.status.issues = std::move(issues);
+    std::lock_guard lock(mutex_);
+    issues_ = std::move(issues);
   }
+  std::string issues_json() const {
+    std::lock_guard lock(mutex_);
+    if (issues_.empty()) return "";
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& [pointer, message] : issues_) out.push_back({{"pointer", pointer}, {"message", message}});
+    return out.dump();
+  }
+  const std::string& id() const { return id_; }
+  long done() const { return done_; }
+  void lose() { lost_ = true; }
+  bool lost() const { return lost_; }
 
  private:
   JobQueue& queue_;
-  Job& job_;
+  std::string id_;
+  std::atomic<long> done_ = 0;
+  std::atomic<bool> lost_ = false;
+  mutable std::mutex mutex_;
+  std::vector<std::pair<std::string, std::string>> issues_;
 };
 
-JobQueue::JobQueue() {
+JobQueue::JobQueue(std::shared_ptr<storage::Store> store, JobQueueOptions options)
+    : store_(std::move(store)), options_(std::move(options)) {
+  if (options_.replica.empty()) options_.replica = random_hex(8);
+}
+
+void JobQueue::handle(const std::string& kind, JobRunner runner) {
+  runners_[kind] = std::move(runner);
+}
+
+void JobQueue::start() {
   for (size_t lane = 0; lane < kJobLanes; ++lane) workers_.emplace_back([this, lane] { work(JobLane(lane)); });
+  workers_.emplace_back([this] { renew_leases(); });
 }
 
 JobQueue::~JobQueue() {
   {
     std::lock_guard lock(mutex_);
     stopping_ = true;
+    stopping_flag_ = true;
     wake_.notify_all();
   }
   for (std::thread& worker : workers_) worker.join();
 }
 
-std::string JobQueue::submit(const std::string& kind, JobLane lane, const std::string& session_id,
-                             const std::string& token_sha256, long total_steps, JobTask task) {
-  auto job = std::make_shared<Job>();
-  job->status.id = random_hex(16);
-  job->status.kind = kind;
-  job->status.session_id = session_id;
-  job->status.token_sha256 = token_sha256;
-  job->status.total = total_steps;
-  job->lane = lane;
-  job->task = std::move(task);
-  std::lock_guard lock(mutex_);
-  jobs_[job->status.id] = job;
-  order_.push_back(job->status.id);
-  queues_[size_t(lane)].push_back(job);
-  trim();
+Result<std::string> JobQueue::submit(const std::string& kind, JobLane lane, const std::string& session_id,
+                                     const std::string& token_sha256, long total_steps, const std::string& spec,
+                                     const std::string& input) {
+  storage::JobRow row;
+  row.id = random_hex(16);
+  row.kind = kind;
+  row.lane = int(lane);
+  row.session = session_id;
+  row.token_sha256 = token_sha256;
+  row.total = total_steps;
+  row.spec = spec;
+  row.input = input;
+  if (Status s = store_->insert_job(row); !s.ok()) return s.error();
   wake_.notify_all();
-  return job->status.id;
-}
-
-void JobQueue::trim() {
-  while (order_.size() > kKeptJobs) {
-    const auto oldest = jobs_.find(order_.front());
-    if (oldest != jobs_.end() &&
-        (oldest->second->status.state == "queued" || oldest->second->status.state == "running"))
-      break;  // never drop unfinished work
-    if (oldest != jobs_.end()) jobs_.erase(oldest);
-    order_.pop_front();
-  }
+  return row.id;
 }
 
 std::optional<JobStatus> JobQueue::status(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  const auto found = jobs_.find(id);
-  if (found == jobs_.end()) return std::nullopt;
-  return found->second->status;
+  auto row = store_->job(id);
+  if (!row.ok() || !*row) return std::nullopt;
+  const storage::JobRow& j = **row;
+  JobStatus s{.id = j.id,
+              .kind = j.kind,
+              .session_id = j.session,
+              .token_sha256 = j.token_sha256,
+              .state = j.state,
+              .done = long(j.done),
+              .total = long(j.total),
+              .error = j.error,
+              .content_type = j.content_type,
+              .filename = j.filename,
+              .result_bytes = size_t(j.result_bytes)};
+  {
+    // A job running here reports its progress now, not at its last lease renewal.
+    std::lock_guard lock(mutex_);
+    if (const auto here = running_.find(id); here != running_.end() && s.state == "running")
+      s.done = std::min(here->second->done(), s.total);
+  }
+  const auto issues = nlohmann::json::parse(j.issues, nullptr, false);
+  if (issues.is_array())
+    for (const auto& i : issues) s.issues.emplace_back(i.value("pointer", ""), i.value("message", ""));
+  return s;
 }
 
 std::optional<std::shared_ptr<const std::string>> JobQueue::result(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  const auto found = jobs_.find(id);
-  if (found == jobs_.end() || found->second->status.state != "done") return std::nullopt;
-  return found->second->result;
-}
-
-size_t JobQueue::queued() const {
-  std::lock_guard lock(mutex_);
-  size_t n = 0;
-  for (const auto& q : queues_) n += q.size();
-  return n;
+  auto bytes = store_->job_result(id);
+  if (!bytes.ok() || !*bytes) return std::nullopt;
+  return std::make_shared<const std::string>(std::move(bytes.value()).value());
 }
 
 size_t JobQueue::pending(JobLane lane) const {
-  std::lock_guard lock(mutex_);
-  size_t n = 0;
-  for (const auto& [id, job] : jobs_)
-    n += job->lane == lane && (job->status.state == "queued" || job->status.state == "running");
-  return n;
+  auto n = store_->pending_jobs(int(lane));
+  return n.ok() ? size_t(*n) : 0;
 }
 
 void JobQueue::work(JobLane lane) {
-  auto& queue = queues_[size_t(lane)];
   for (;;) {
-    std::shared_ptr<Job> job;
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stopping_ || !queue.empty(); });
       if (stopping_) return;
-      job = queue.front();
-      queue.pop_front();
-      job->status.state = "running";
     }
-    run(*job);
+    auto claimed = store_->claim_job(int(lane), options_.replica, options_.lease.count(), kMaxJobAttempts);
+    if (claimed.ok() && *claimed) {
+      run(std::move(claimed.value()).value());
+      continue;
+    }
+    // Nothing waiting (or the database is away): wait for a job submitted here, or look again
+    // for one another replica queued or left behind.
+    std::unique_lock lock(mutex_);
+    wake_.wait_for(lock, options_.poll, [&] { return stopping_; });
   }
 }
 
-void JobQueue::run(Job& job) {
-  Control control(*this, job);
-  Result<JobOutput> output = Error{"the job did not run"};
-  try {
-    output = job.task(control);
-  } catch (const std::exception& e) {  // a job must not take its worker down with it
-    output = Error{std::string("unexpected error: ") + e.what()};
+void JobQueue::renew_leases() {
+  const auto every = std::min(options_.lease / 3, std::chrono::milliseconds(500));
+  std::unique_lock lock(mutex_);
+  while (!wake_.wait_for(lock, every, [&] { return stopping_; })) {
+    std::vector<Control*> running;
+    for (const auto& [id, control] : running_) running.push_back(control);
+    lock.unlock();
+    for (Control* control : running) {
+      auto kept = store_->renew_job(control->id(), options_.replica, control->done(), options_.lease.count());
+      if (kept.ok() && !*kept) control->lose();  // its lease ran out and another replica has it
+    }
+    lock.lock();
   }
-  std::lock_guard lock(mutex_);
-  job.task = nullptr;  // what it captured (an export's animation, a recording) is no longer needed
-  if (!output.ok()) {
-    job.status.state = "failed";
-    job.status.error = output.error().message;
+}
+
+void JobQueue::run(storage::JobRow job) {
+  Control control(*this, job.id);
+  {
+    std::lock_guard lock(mutex_);
+    running_[job.id] = &control;
+  }
+  Result<JobOutput> output = Error{"no runner for jobs of kind '" + job.kind + "'"};
+  if (const auto runner = runners_.find(job.kind); runner != runners_.end()) {
+    try {
+      output = runner->second(JobRequest{job.id, job.session, std::move(job.spec), std::move(job.input)}, control);
+    } catch (const std::exception& e) {  // a job must not take its worker down with it
+      output = Error{std::string("unexpected error: ") + e.what()};
+    }
+  }
+  {
+    std::lock_guard lock(mutex_);
+    running_.erase(job.id);
+  }
+  if (control.lost()) return;  // another replica runs it now
+  if (!output.ok() && stopping_flag_) {
+    (void)store_->release_job(job.id, options_.replica);  // stopped part way: for the next server to run
     return;
   }
-  job.result = std::make_shared<const std::string>(std::move(output->bytes));
-  job.status.result_bytes = job.result->size();
-  job.status.content_type = std::move(output->content_type);
-  job.status.filename = std::move(output->filename);
-  job.status.done = job.status.total;
-  job.status.state = "done";
+  if (output.ok())
+    (void)store_->finish_job(job.id, options_.replica, output->bytes, output->content_type, output->filename);
+  else
+    (void)store_->fail_job(job.id, options_.replica, output.error().message, control.issues_json());
+  (void)store_->trim_jobs(kKeptJobs);
 }
 
 }  // namespace mien::sessions

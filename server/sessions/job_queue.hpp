@@ -1,10 +1,14 @@
 // Background jobs: exports (an animation rendered to a video, a GIF or PNG frames) and speech
-// from a recording, each run on a worker thread with progress to poll and a result to fetch.
-// Results stay in memory; the oldest finished jobs are dropped past kKeptJobs.
+// from a recording. A job is a row in the database (storage/store.hpp) with what running it
+// needs (its spec as JSON, and any input bytes), so any replica can run it: each replica's
+// workers take waiting jobs with a lease they renew while they work (PostgreSQL: FOR UPDATE
+// SKIP LOCKED), and a job whose replica dies is taken up by another once its lease runs out.
+// Results are stored with the job; the oldest finished jobs are dropped past kKeptJobs.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
-#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -15,10 +19,13 @@
 #include <vector>
 
 #include "mien/error.hpp"
+#include "storage/store.hpp"
 
 namespace mien::sessions {
 
-inline constexpr size_t kKeptJobs = 32;
+inline constexpr size_t kKeptJobs = 64;
+// A job is given up after its replica stopped (died, or lost the database) this many times.
+inline constexpr int kMaxJobAttempts = 3;
 
 // Each lane has its own worker, so a recording's recognition does not wait behind a long export.
 enum class JobLane { render, speech };
@@ -48,39 +55,58 @@ class JobControl {
  public:
   virtual ~JobControl() = default;
   virtual void progress(long done) = 0;  // of the total given at submission
-  virtual bool stopping() const = 0;
+  virtual bool stopping() const = 0;     // the server is stopping, or another replica took the job
   // Issues of a failure (with the pointer each names), kept in the job's status.
   virtual void fail_with(std::vector<std::pair<std::string, std::string>> issues) = 0;
 };
 
-using JobTask = std::function<Result<JobOutput>(JobControl&)>;
+// A job as its runner gets it: what was stored when it was submitted.
+struct JobRequest {
+  std::string id, session_id;
+  std::string spec;   // JSON
+  std::string input;  // bytes (a recording), or empty
+};
+using JobRunner = std::function<Result<JobOutput>(const JobRequest&, JobControl&)>;
+
+struct JobQueueOptions {
+  std::string replica;                     // this server's name in the jobs' owner column
+  std::chrono::milliseconds lease{30000};  // renewed every lease/3 (at most every 0.5 s) while running
+  std::chrono::milliseconds poll{500};     // how often idle workers look for other replicas' jobs
+};
 
 class JobQueue {
  public:
-  JobQueue();
-  ~JobQueue();  // finishes the running jobs, drops the queued ones
+  JobQueue(std::shared_ptr<storage::Store> store, JobQueueOptions options);
+  // Stops the workers; a running job goes back to the queue for another replica (or this one's
+  // next start) to run.
+  ~JobQueue();
 
-  std::string submit(const std::string& kind, JobLane lane, const std::string& session_id,
-                     const std::string& token_sha256, long total_steps, JobTask task);
+  // The runner of each kind of job, given before start().
+  void handle(const std::string& kind, JobRunner runner);
+  void start();
+
+  Result<std::string> submit(const std::string& kind, JobLane lane, const std::string& session_id,
+                             const std::string& token_sha256, long total_steps, const std::string& spec,
+                             const std::string& input = "");
   std::optional<JobStatus> status(const std::string& id) const;
   // The finished result; nullopt unless the job is done.
   std::optional<std::shared_ptr<const std::string>> result(const std::string& id) const;
-  size_t queued() const;
-  size_t pending(JobLane lane) const;  // queued or running
+  size_t pending(JobLane lane) const;  // queued or running, on any replica
 
  private:
-  struct Job;
   class Control;
   void work(JobLane lane);
-  void run(Job& job);
-  void trim();  // with mutex_ held
+  void run(storage::JobRow job);
+  void renew_leases();
 
+  std::shared_ptr<storage::Store> store_;
+  JobQueueOptions options_;
+  std::map<std::string, JobRunner> runners_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
-  std::map<std::string, std::shared_ptr<Job>> jobs_;
-  std::deque<std::string> order_;  // submission order, for trimming
-  std::deque<std::shared_ptr<Job>> queues_[kJobLanes];
+  std::map<std::string, Control*> running_;  // this replica's, for renewing their leases
   bool stopping_ = false;
+  std::atomic<bool> stopping_flag_ = false;
   std::vector<std::thread> workers_;
 };
 

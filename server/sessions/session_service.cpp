@@ -57,8 +57,11 @@ std::string sha256_hex(const std::string& text) {
   return out;
 }
 
-SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<SessionStore> store)
-    : model_(std::move(model)), store_(std::move(store)) {}
+SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<storage::Store> store,
+                               std::string replica)
+    : model_(std::move(model)), store_(std::move(store)), replica_(std::move(replica)) {
+  if (replica_.empty()) replica_ = random_hex(8);
+}
 
 namespace {
 
@@ -75,42 +78,87 @@ Result<Session> parse_stored_state(const std::string& text, const FaceModel& mod
   return session;
 }
 
+Result<Session> session_of_row(const storage::SessionRow& row, const FaceModel& model) {
+  auto session = parse_stored_state(row.state, model, "session " + row.id + ": the stored state");
+  if (!session.ok()) return session.error();
+  session.value().id = row.id;
+  session.value().token_sha256 = row.token_sha256;
+  session.value().revision = row.revision;
+  session.value().updated_at = row.updated_at;
+  return session;
+}
+
+std::string change_event(int64_t revision, const std::string& what) {
+  const nlohmann::json data = {{"revision", revision}, {"changed", what}};
+  return "event: change\nid: " + std::to_string(revision) + "\ndata: " + data.dump() + "\n\n";
+}
+const std::string kDeletedEvent = "event: deleted\ndata: {}\n\n";
+// The channel replicas tell each other of their changes on.
+const std::string kChannel = "mien_sessions";
+
 }  // namespace
 
 Status SessionService::load() {
-  auto stored = store_->load_all();
-  if (!stored.ok()) return stored.error();
-  std::lock_guard lock(mutex_);
-  for (const StoredSession& row : *stored) {
-    auto session = parse_stored_state(row.state, *model_, "session " + row.id + ": the stored state");
+  auto rows = store_->sessions();
+  if (!rows.ok()) return rows.error();
+  std::map<std::string, Cached> loaded;
+  for (const storage::SessionRow& row : *rows) {
+    auto session = session_of_row(row, *model_);
     if (!session.ok()) return session.error();
-    session.value().id = row.id;
-    session.value().token_sha256 = row.token_sha256;
-    session.value().revision = row.revision;
-    sessions_[row.id] = std::move(session).value();
+    loaded[row.id] = {std::move(session).value(), row.gesture};
   }
-  auto history = store_->load_history();
-  if (!history.ok()) return history.error();
-  for (const StoredHistoryEntry& entry : *history) {
-    const auto owner = sessions_.find(entry.session);
-    if (owner == sessions_.end()) continue;  // left by a crash between the two deletes
-    auto step = parse_stored_state(entry.state, *model_, "session " + entry.session + ": a stored undo step");
-    if (!step.ok()) return step.error();
-    step.value().id = owner->second.id;
-    step.value().token_sha256 = owner->second.token_sha256;
-    std::deque<Session>& stack = entry.stack == 0 ? history_[entry.session].undo : history_[entry.session].redo;
-    stack.push_back(std::move(step).value());
-    if (stack.size() > kHistorySteps) stack.pop_front();
-  }
+  // (Undo steps are read when they are used.)
+  std::lock_guard lock(mutex_);
+  cache_ = std::move(loaded);
   return Status::success();
 }
 
-StoredSession SessionService::stored(const Session& s) const {
-  return {s.id, s.token_sha256, s.revision, state_to_json(s, *model_).dump(), s.updated_at};
+storage::SessionRow SessionService::stored(const Session& s, const std::string& gesture) const {
+  return {s.id, s.token_sha256, s.revision, state_to_json(s, *model_).dump(), s.updated_at, s.model, gesture};
 }
 
-Status SessionService::persist(const Session& s) {
-  return store_->put(stored(s));
+Result<std::optional<SessionService::Cached>> SessionService::fresh(const std::string& id) const {
+  int64_t cached_revision = -1;
+  {
+    std::lock_guard lock(mutex_);
+    const auto found = cache_.find(id);
+    if (!store_->shared()) {
+      if (found == cache_.end()) return std::optional<Cached>();
+      return std::optional<Cached>(found->second);
+    }
+    if (found != cache_.end()) cached_revision = found->second.session.revision;
+  }
+  auto revision = store_->session_revision(id);
+  if (!revision.ok()) return revision.error();
+  if (!*revision) {
+    std::lock_guard lock(mutex_);
+    cache_.erase(id);
+    return std::optional<Cached>();
+  }
+  if (**revision == cached_revision) {
+    std::lock_guard lock(mutex_);
+    const auto found = cache_.find(id);
+    if (found != cache_.end() && found->second.session.revision == cached_revision)
+      return std::optional<Cached>(found->second);
+  }
+  // Changed through another replica (or not read here yet): read it again.
+  auto row = store_->session(id);
+  if (!row.ok()) return row.error();
+  std::lock_guard lock(mutex_);
+  if (!*row) {
+    cache_.erase(id);
+    return std::optional<Cached>();
+  }
+  auto session = session_of_row(**row, *model_);
+  if (!session.ok()) return session.error();
+  if (cache_.size() >= kMaxSessions) cache_.erase(cache_.begin());  // a bound, not a policy: it is only a cache
+  Cached entry{std::move(session).value(), (*row)->gesture};
+  cache_[id] = entry;
+  return std::optional<Cached>(std::move(entry));
+}
+
+std::mutex& SessionService::writer_lock(const std::string& id) {
+  return writers_[std::hash<std::string>{}(id) % writers_.size()];
 }
 
 Result<std::pair<Session, std::string>> SessionService::create(Session initial) {
@@ -119,43 +167,42 @@ Result<std::pair<Session, std::string>> SessionService::create(Session initial) 
   initial.token_sha256 = sha256_hex(token);
   initial.revision = 1;
   initial.created_at = initial.updated_at = now_seconds();
+  if (Status s = store_->insert_session(stored(initial, "")); !s.ok()) return s.error();
   std::lock_guard lock(mutex_);
-  if (Status s = persist(initial); !s.ok()) return s.error();
-  sessions_[initial.id] = initial;
+  cache_[initial.id] = {initial, ""};
   return std::pair{initial, token};
 }
 
 std::optional<Session> SessionService::get(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  const auto found = sessions_.find(id);
-  return found == sessions_.end() ? std::nullopt : std::optional<Session>(found->second);
+  auto found = fresh(id);
+  if (!found.ok() || !*found) return std::nullopt;
+  return (*found)->session;
 }
 
 Access SessionService::check(const std::string& id, const std::optional<std::string>& bearer) const {
-  std::lock_guard lock(mutex_);
-  const auto found = sessions_.find(id);
-  if (found == sessions_.end()) return Access::no_session;
+  auto found = fresh(id);
+  if (!found.ok()) return Access::unavailable;
+  if (!*found) return Access::no_session;
   if (!bearer || bearer->empty()) return Access::missing_token;
   // Comparing hashes: equal-length strings, and the secret never meets the stored value.
   const std::string hash = sha256_hex(*bearer);
+  const std::string& stored_hash = (*found)->session.token_sha256;
   unsigned char difference = 0;
-  for (size_t i = 0; i < hash.size() && i < found->second.token_sha256.size(); ++i)
-    difference |= static_cast<unsigned char>(hash[i] ^ found->second.token_sha256[i]);
-  return difference == 0 && hash.size() == found->second.token_sha256.size() ? Access::granted : Access::wrong_token;
+  for (size_t i = 0; i < hash.size() && i < stored_hash.size(); ++i)
+    difference |= static_cast<unsigned char>(hash[i] ^ stored_hash[i]);
+  return difference == 0 && hash.size() == stored_hash.size() ? Access::granted : Access::wrong_token;
 }
 
 Status SessionService::remove(const std::string& id) {
-  std::lock_guard lock(mutex_);
-  if (Status s = store_->remove(id); !s.ok()) return s;
-  sessions_.erase(id);
-  history_.erase(id);
-  auto [begin, end] = listeners_.equal_range(id);
-  for (auto it = begin; it != end; ++it)
-    if (auto l = it->second.lock()) {
-      l->push("event: deleted\ndata: {}\n\n");
-      l->close();
-    }
-  listeners_.erase(id);
+  std::lock_guard writer(writer_lock(id));
+  if (Status s = store_->remove_session(id); !s.ok()) return s;
+  {
+    std::lock_guard lock(mutex_);
+    cache_.erase(id);
+  }
+  deliver(id, kDeletedEvent, true);
+  if (store_->shared())
+    (void)store_->database().notify(kChannel, nlohmann::json{{"o", replica_}, {"s", id}, {"d", 1}}.dump());
   return Status::success();
 }
 
@@ -201,74 +248,121 @@ void SessionService::close_listeners() {
   listeners_.clear();
 }
 
-// Called with mutex_ held.
-void SessionService::publish(const std::string& id, const Session& session, const std::string& what) {
-  const nlohmann::json data = {{"revision", session.revision}, {"changed", what}};
-  const std::string event =
-      "event: change\nid: " + std::to_string(session.revision) + "\ndata: " + data.dump() + "\n\n";
+void SessionService::deliver(const std::string& id, const std::string& event, bool close) {
+  std::lock_guard lock(mutex_);
   auto [begin, end] = listeners_.equal_range(id);
   for (auto it = begin; it != end;) {
     if (auto l = it->second.lock()) {
       l->push(event);
+      if (close) l->close();
       ++it;
     } else {
       it = listeners_.erase(it);
     }
   }
+  if (close) listeners_.erase(id);
+}
+
+void SessionService::publish(const std::string& id, const Session& session, const std::string& what) {
+  deliver(id, change_event(session.revision, what), false);
+  // The other replicas' listeners: NOTIFY is delivered to them when it commits, in order.
+  if (store_->shared())
+    (void)store_->database().notify(
+        kChannel, nlohmann::json{{"o", replica_}, {"s", id}, {"r", session.revision}, {"c", what}}.dump());
+}
+
+void SessionService::hear_other_replicas() {
+  if (!store_->shared()) return;
+  store_->database().listen(kChannel, [this](const std::string& notice) { heard(notice); });
+}
+
+void SessionService::heard(const std::string& notice) {
+  const auto n = nlohmann::json::parse(notice, nullptr, false);
+  if (!n.is_object() || n.value("o", "") == replica_ || !n.contains("s") || !n["s"].is_string()) return;
+  const std::string id = n["s"].get<std::string>();
+  if (n.contains("d")) {
+    {
+      std::lock_guard lock(mutex_);
+      cache_.erase(id);
+    }
+    deliver(id, kDeletedEvent, true);
+    return;
+  }
+  if (!n.contains("r") || !n["r"].is_number_integer()) return;
+  deliver(id, change_event(n["r"].get<int64_t>(), n.value("c", "state")), false);
 }
 
 Result<Session> SessionService::mutate(const std::string& id, std::optional<int64_t> if_match,
                                        const std::function<bool(Session&)>& change, const std::string& what,
                                        const std::string& gesture) {
-  std::lock_guard lock(mutex_);
-  const auto found = sessions_.find(id);
-  if (found == sessions_.end()) return Error{"no session " + id, ErrorCode::not_found};
-  if (if_match && *if_match != found->second.revision)
-    return Error{"the session is at revision " + std::to_string(found->second.revision), ErrorCode::stale_revision};
-  Session copy = found->second;
-  if (!change(copy)) return Error{"the change is invalid", ErrorCode::invalid_input};
-  ++copy.revision;
-  copy.updated_at = now_seconds();
-  History& h = history_[id];
-  const bool same_gesture = !gesture.empty() && gesture == h.gesture && !h.undo.empty() && h.redo.empty();
-  // The change and its undo step are committed together.
-  std::vector<HistoryEdit> edits;
-  if (!same_gesture) edits.push_back({HistoryEdit::Op::push, 0, state_to_json(found->second, *model_).dump()});
-  if (!h.redo.empty()) edits.push_back({HistoryEdit::Op::clear, 1, {}});
-  if (Status s = store_->commit(stored(copy), edits, kHistorySteps); !s.ok()) return s.error();
-  if (!same_gesture) h.undo.push_back(found->second);
-  if (h.undo.size() > kHistorySteps) h.undo.pop_front();
-  h.redo.clear();
-  h.gesture = gesture;
-  found->second = copy;
-  publish(id, copy, what);
-  return copy;
+  std::lock_guard writer(writer_lock(id));
+  // Another replica may commit between our read and our write; then the write finds the row
+  // moved on, and the change is made again on what that replica wrote (or, with If-Match, refused).
+  for (int attempt = 0;; ++attempt) {
+    auto found = fresh(id);
+    if (!found.ok()) return found.error();
+    if (!*found) return Error{"no session " + id, ErrorCode::not_found};
+    const Session& current = (*found)->session;
+    if (if_match && *if_match != current.revision)
+      return Error{"the session is at revision " + std::to_string(current.revision), ErrorCode::stale_revision};
+    Session copy = current;
+    if (!change(copy)) return Error{"the change is invalid", ErrorCode::invalid_input};
+    ++copy.revision;
+    copy.updated_at = now_seconds();
+    // A run of changes with one gesture name (a drag) is one undo step: the state before its first.
+    const bool same_gesture = !gesture.empty() && gesture == (*found)->gesture;
+    std::vector<storage::HistoryEdit> edits;
+    if (!same_gesture) edits.push_back({storage::HistoryEdit::Op::push, 0, state_to_json(current, *model_).dump()});
+    edits.push_back({storage::HistoryEdit::Op::clear, 1, {}});
+    auto won = store_->commit_session(stored(copy, gesture), current.revision, edits, kHistorySteps);
+    if (!won.ok()) return won.error();
+    if (*won) {
+      {
+        std::lock_guard lock(mutex_);
+        cache_[id] = {copy, gesture};
+      }
+      publish(id, copy, what);
+      return copy;
+    }
+    if (if_match || attempt >= 20)
+      return Error{"the session was changed by another server meanwhile", ErrorCode::stale_revision};
+  }
 }
 
 Result<Session> SessionService::step(const std::string& id, std::optional<int64_t> if_match, bool back) {
-  std::lock_guard lock(mutex_);
-  const auto found = sessions_.find(id);
-  if (found == sessions_.end()) return Error{"no session " + id, ErrorCode::not_found};
-  if (if_match && *if_match != found->second.revision)
-    return Error{"the session is at revision " + std::to_string(found->second.revision), ErrorCode::stale_revision};
-  History& h = history_[id];
-  std::deque<Session>& from = back ? h.undo : h.redo;
-  std::deque<Session>& to = back ? h.redo : h.undo;
-  if (from.empty())
-    return Error{back ? "there is nothing to undo" : "there is nothing to redo", ErrorCode::nothing_to_do};
-  Session restored = from.back();
-  restored.revision = found->second.revision + 1;  // revisions only grow, so ETags stay unique
-  restored.updated_at = now_seconds();
-  const std::vector<HistoryEdit> edits = {
-      {HistoryEdit::Op::pop, back ? 0 : 1, {}},
-      {HistoryEdit::Op::push, back ? 1 : 0, state_to_json(found->second, *model_).dump()}};
-  if (Status s = store_->commit(stored(restored), edits, kHistorySteps); !s.ok()) return s.error();
-  from.pop_back();
-  to.push_back(found->second);
-  h.gesture.clear();
-  found->second = restored;
-  publish(id, restored, back ? "undo" : "redo");
-  return restored;
+  std::lock_guard writer(writer_lock(id));
+  for (int attempt = 0;; ++attempt) {
+    auto found = fresh(id);
+    if (!found.ok()) return found.error();
+    if (!*found) return Error{"no session " + id, ErrorCode::not_found};
+    const Session& current = (*found)->session;
+    if (if_match && *if_match != current.revision)
+      return Error{"the session is at revision " + std::to_string(current.revision), ErrorCode::stale_revision};
+    auto top = store_->history_top(id, back ? 0 : 1);
+    if (!top.ok()) return top.error();
+    if (!*top) return Error{back ? "there is nothing to undo" : "there is nothing to redo", ErrorCode::nothing_to_do};
+    auto restored = parse_stored_state(**top, *model_, "session " + id + ": a stored undo step");
+    if (!restored.ok()) return restored.error();
+    restored.value().id = current.id;
+    restored.value().token_sha256 = current.token_sha256;
+    restored.value().revision = current.revision + 1;  // revisions only grow, so ETags stay unique
+    restored.value().updated_at = now_seconds();
+    const std::vector<storage::HistoryEdit> edits = {
+        {storage::HistoryEdit::Op::pop, back ? 0 : 1, {}},
+        {storage::HistoryEdit::Op::push, back ? 1 : 0, state_to_json(current, *model_).dump()}};
+    auto won = store_->commit_session(stored(*restored, ""), current.revision, edits, kHistorySteps);
+    if (!won.ok()) return won.error();
+    if (*won) {
+      {
+        std::lock_guard lock(mutex_);
+        cache_[id] = {*restored, ""};
+      }
+      publish(id, *restored, back ? "undo" : "redo");
+      return *restored;
+    }
+    if (if_match || attempt >= 20)
+      return Error{"the session was changed by another server meanwhile", ErrorCode::stale_revision};
+  }
 }
 
 Result<Session> SessionService::undo(const std::string& id, std::optional<int64_t> if_match) {
@@ -278,15 +372,19 @@ Result<Session> SessionService::redo(const std::string& id, std::optional<int64_
   return step(id, if_match, false);
 }
 
-size_t SessionService::count() const {
-  std::lock_guard lock(mutex_);
-  return sessions_.size();
+Result<size_t> SessionService::count() const {
+  if (!store_->shared()) {
+    std::lock_guard lock(mutex_);
+    return cache_.size();
+  }
+  auto n = store_->count_sessions();
+  if (!n.ok()) return n.error();
+  return size_t(*n);
 }
 
 size_t SessionService::count_on_model(const std::string& model) const {
-  std::lock_guard lock(mutex_);
-  return size_t(std::count_if(sessions_.begin(), sessions_.end(),
-                              [&](const auto& entry) { return entry.second.model == model; }));
+  auto n = store_->count_sessions_on_model(model);
+  return n.ok() ? size_t(*n) : 0;
 }
 
 }  // namespace mien::sessions
@@ -303,9 +401,10 @@ bool refers_to(const Session& session, const std::string& sha256) {
 }  // namespace
 
 Status SessionService::store_recording(const std::string& id, const std::string& sha256, const std::string& bytes) {
-  std::lock_guard lock(mutex_);
-  const auto found = sessions_.find(id);
-  if (found == sessions_.end()) return Error{"no such session", ErrorCode::not_found};
+  std::lock_guard writer(writer_lock(id));
+  auto found = fresh(id);
+  if (!found.ok()) return found.error();
+  if (!*found) return Error{"no such session", ErrorCode::not_found};
   auto stored = store_->recordings(id);
   if (!stored.ok()) return stored.error();
   int64_t total = int64_t(bytes.size());
@@ -315,13 +414,16 @@ Status SessionService::store_recording(const std::string& id, const std::string&
   }
   if (total <= int64_t(recording_limit_)) return store_->put_recording(id, sha256, bytes);
   // Over the bound: drop the recordings no clip uses any more, in the session or its history.
-  const History& history = history_[id];
+  auto history_texts = store_->history_states(id);
+  if (!history_texts.ok()) return history_texts.error();
+  std::vector<Session> history;
+  for (const std::string& text : *history_texts)
+    if (auto step = parse_stored_state(text, *model_, "an undo step"); step.ok())
+      history.push_back(std::move(step).value());
   for (const auto& entry : *stored) {
     const std::string& sha = entry.first;  // (a lambda may not capture a structured binding in C++20)
     const auto uses = [&sha](const Session& s) { return refers_to(s, sha); };
-    const bool used = uses(found->second) || std::any_of(history.undo.begin(), history.undo.end(), uses) ||
-                      std::any_of(history.redo.begin(), history.redo.end(), uses);
-    if (used) continue;
+    if (uses((*found)->session) || std::any_of(history.begin(), history.end(), uses)) continue;
     if (Status s = store_->remove_recording(id, sha); !s.ok()) return s;
     total -= entry.second;
   }
@@ -337,12 +439,14 @@ Result<std::optional<std::string>> SessionService::recording(const std::string& 
 }
 
 Result<size_t> SessionService::expire_before(int64_t cutoff) {
-  auto ids = store_->expire_before(cutoff);
+  auto ids = store_->expire_sessions_before(cutoff);
   if (!ids.ok()) return ids.error();
-  std::lock_guard lock(mutex_);
   for (const auto& id : *ids) {
-    sessions_.erase(id);
-    history_.erase(id);
+    {
+      std::lock_guard lock(mutex_);
+      cache_.erase(id);
+    }
+    deliver(id, kDeletedEvent, true);
   }
   return ids->size();
 }

@@ -1,7 +1,12 @@
-// Sessions in memory, backed by the SQLite store: every mutation is committed before it is
-// acknowledged. Thread-safe; each call holds the lock only for its own session's change.
+// Sessions, stored in the database (storage/store.hpp) and cached here: every change is committed
+// before it is acknowledged. With several replicas on one PostgreSQL database, a cached session
+// is checked against the database's revision before each use, a change is written only over the
+// revision it was made from (so two replicas never both win a race), and change notices reach the
+// event streams of every replica (LISTEN/NOTIFY). Thread-safe; changes to one session are made
+// one at a time, changes to different sessions in parallel.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -14,7 +19,7 @@
 
 #include "mien/face_model.hpp"
 #include "sessions/session.hpp"
-#include "sessions/session_store.hpp"
+#include "storage/store.hpp"
 
 namespace mien::sessions {
 
@@ -22,7 +27,7 @@ std::string random_hex(size_t bytes);    // ids: 16 bytes = 128 bits
 std::string random_token(size_t bytes);  // tokens: base64url of 32 random bytes
 std::string sha256_hex(const std::string& text);
 
-enum class Access { granted, missing_token, wrong_token, no_session };
+enum class Access { granted, missing_token, wrong_token, no_session, unavailable };  // unavailable: the database
 
 // Change notices for server-sent events: one queue per listener.
 class Listener {
@@ -49,8 +54,13 @@ inline constexpr size_t kMaxSessionRecordingBytes = 256u << 20;
 
 class SessionService {
  public:
-  SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<SessionStore> store);
-  Status load();  // reads every stored session (at start-up)
+  // `replica` names this server among those sharing the database (its notices carry it).
+  SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<storage::Store> store,
+                 std::string replica = "");
+  Status load();  // reads every stored session into the cache, checking that each one reads (at start-up)
+  // Hears the changes other replicas make (PostgreSQL notices) and passes them to this one's
+  // event streams. Nothing to hear on SQLite, which one server has to itself.
+  void hear_other_replicas();
 
   // Creates and stores a session; returns it and its bearer token (shown once).
   Result<std::pair<Session, std::string>> create(Session initial);
@@ -79,7 +89,7 @@ class SessionService {
   static constexpr size_t kHistorySteps = 200;
   Result<Session> undo(const std::string& id, std::optional<int64_t> if_match);
   Result<Session> redo(const std::string& id, std::optional<int64_t> if_match);
-  size_t count() const;
+  Result<size_t> count() const;                           // in the database (an error: it cannot be reached)
   size_t count_on_model(const std::string& model) const;  // sessions that animate this model
 
   // A recorded clip's sound file, by its SHA-256, kept in the store with the session (and deleted
@@ -92,21 +102,28 @@ class SessionService {
   Result<size_t> expire_before(int64_t cutoff);
 
  private:
-  struct History {
-    std::deque<Session> undo, redo;
-    std::string gesture;  // of the newest undo step, while it may still grow
+  // A session as last read or written, with the gesture its newest undo step may grow by.
+  struct Cached {
+    Session session;
+    std::string gesture;
   };
+  // The session as the database has it now: the cached copy when its revision is current (on
+  // SQLite the cache is the truth: this process is its only writer).
+  Result<std::optional<Cached>> fresh(const std::string& id) const;
   Result<Session> step(const std::string& id, std::optional<int64_t> if_match, bool back);
-  std::map<std::string, History> history_;
   void publish(const std::string& id, const Session& session, const std::string& what);
+  void deliver(const std::string& id, const std::string& event, bool close);
+  void heard(const std::string& notice);
+  std::mutex& writer_lock(const std::string& id);
+  storage::SessionRow stored(const Session& session, const std::string& gesture) const;
   std::multimap<std::string, std::weak_ptr<Listener>> listeners_;
   bool closing_ = false;
-  Status persist(const Session& session);
-  StoredSession stored(const Session& session) const;
   std::shared_ptr<const FaceModel> model_;
-  std::shared_ptr<SessionStore> store_;
-  mutable std::mutex mutex_;
-  std::map<std::string, Session> sessions_;
+  std::shared_ptr<storage::Store> store_;
+  std::string replica_;
+  mutable std::mutex mutex_;  // the cache and the listeners
+  mutable std::map<std::string, Cached> cache_;
+  std::array<std::mutex, 64> writers_;  // one change at a time per session, by a hash of its id
   size_t recording_limit_ = kMaxSessionRecordingBytes;
 };
 

@@ -11,7 +11,7 @@
 #include "render/render_pool.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session_service.hpp"
-#include "sessions/session_store.hpp"
+#include "storage/store.hpp"
 
 namespace mien::fuzz {
 
@@ -50,15 +50,15 @@ Service& service() {
     Service::Parts& p = *s->parts;
     p.data = std::filesystem::temp_directory_path() / ("mien-fuzz-" + std::to_string(::getpid()));
     std::filesystem::create_directories(p.data);
-    auto store = sessions::SessionStore::open(p.data.string());
+    auto store = storage::Store::open((p.data / "mien.sqlite3").string());
     auto expressions = ExpressionLibrary::load(default_expressions_path(), model());
     if (!store.ok() || !expressions.ok()) std::abort();
     p.expressions = *expressions;
-    std::shared_ptr<sessions::SessionStore> shared_store = std::move(store).value();
+    std::shared_ptr<storage::Store> shared_store = std::move(store).value();
     p.sessions = std::make_unique<sessions::SessionService>(shared_model(), shared_store);
     p.models = std::make_unique<models::ModelLibrary>(shared_model(), shared_store, p.data / "model-textures");
     p.renders = std::make_unique<server::RenderPool>(1, 4);
-    p.jobs = std::make_unique<sessions::JobQueue>();
+    p.jobs = std::make_unique<sessions::JobQueue>(shared_store, sessions::JobQueueOptions{});
     p.context.render_frame = [&p](std::shared_ptr<const FaceModel> m, const ParameterValues& v, const Scene& scene,
                                   int w, int h) { return p.renders->render_when_free(std::move(m), v, scene, w, h); };
     p.context.model = shared_model();
@@ -73,6 +73,7 @@ Service& service() {
     p.context.metrics = [] { return std::string(); };
     const http::RouteList routes = http::api_routes(p.context);
     http::install_routes(s->router, routes);
+    p.jobs->start();
     p.context.openapi = http::openapi_document(routes, http::api_schemas(model()));
     sessions::Session initial;
     initial.parameters = p.expressions.neutral().values;

@@ -32,9 +32,12 @@ json job_json(const sessions::JobStatus& j) {
   return out;
 }
 
-Response job_accepted(ApiContext& c, const std::string& id) {
-  Response response = Response::json(202, job_json(*c.jobs->status(id)));
-  response.headers["Location"] = kV1 + "/jobs/" + id;
+Response job_accepted(ApiContext& c, const Result<std::string>& id) {
+  if (!id.ok()) return problem(503, status_title(503), "the job could not be queued: " + id.error().message);
+  const auto status = c.jobs->status(*id);
+  if (!status) return problem(503, status_title(503), "the job was queued but cannot be read back");
+  Response response = Response::json(202, job_json(*status));
+  response.headers["Location"] = kV1 + "/jobs/" + *id;
   return response;
 }
 
@@ -107,15 +110,30 @@ Response post_export(const SessionAccess& access, const Request& request) {
   if (spec.format != sessions::JobFormat::png_frames) spec.scene.transparent = false;  // GIF and VP9 are opaque
   if (!issues.empty()) return validation_problem(issues);
   ApiContext& c = access.context();
-  if (spec.format == sessions::JobFormat::webm && !spec.animation.speech.empty()) {
-    auto sound = cached_animation_sound(c, s->id, spec.animation);
-    if (!sound.ok()) return synthesis_problem(sound.error());
-    spec.sound = sound_from(*sound, spec.from / spec.animation.fps);
-  }
+  // The sound is made now too, so that a voice that cannot speak is this request's 4xx, not a
+  // failed job; the runner makes it again (from the synthesis cache, or on another replica).
+  if (spec.format == sessions::JobFormat::webm && !spec.animation.speech.empty())
+    if (auto sound = cached_animation_sound(c, s->id, spec.animation); !sound.ok())
+      return synthesis_problem(sound.error());
+  spec.model = s->model;
   const long frames = sessions::export_frame_count(spec);
-  const std::string id = c.jobs->submit("export", sessions::JobLane::render, s->id, s->token_sha256, frames,
-                                        sessions::export_task(access.face(*s), c.render_frame, std::move(spec)));
-  return job_accepted(c, id);
+  return job_accepted(c, c.jobs->submit("export", sessions::JobLane::render, s->id, s->token_sha256, frames,
+                                        sessions::export_spec_to_json(spec, *c.model)));
+}
+
+// Runs an export job from its stored spec, on whichever replica took it.
+Result<sessions::JobOutput> run_export_job(ApiContext& c, const sessions::JobRequest& job,
+                                           sessions::JobControl& control) {
+  auto spec = sessions::export_spec_from_json(job.spec, *c.model);
+  if (!spec.ok()) return spec.error();
+  if (spec->format == sessions::JobFormat::webm && !spec->animation.speech.empty()) {
+    auto sound = cached_animation_sound(c, job.session_id, spec->animation);
+    if (!sound.ok()) return sound.error();
+    spec.value().sound = sound_from(*sound, spec->from / spec->animation.fps);
+  }
+  const auto face = c.models->face(spec->model);
+  spec.value().base = fit_parameters(*face, spec->base);  // (stored as the built-in head's)
+  return sessions::run_export(face, c.render_frame, *spec, control);
 }
 
 // A job is read with the bearer token of the session that started it.
@@ -134,6 +152,9 @@ std::optional<Response> authorise_job(ApiContext& c, const Request& request, ses
 
 void add_job_routes(RouteList& routes, ApiContext& c) {
   auto access = std::make_shared<SessionAccess>(c);
+  c.jobs->handle("export", [&c](const sessions::JobRequest& job, sessions::JobControl& control) {
+    return run_export_job(c, job, control);
+  });
   routes.push_back({
       .method = "POST",
       .path = kSessionPath + "/exports",

@@ -28,6 +28,6 @@ Response synthesis_problem(const Error& error);
 
 // (http/routes/jobs.cpp) A job as the API shows it, and the 202 that starts one.
 nlohmann::json job_json(const sessions::JobStatus& job);
-Response job_accepted(ApiContext& context, const std::string& job_id);
+Response job_accepted(ApiContext& context, const Result<std::string>& job_id);  // 503 if it was not queued
 
 }  // namespace mien::http::routes

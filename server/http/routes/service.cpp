@@ -8,11 +8,22 @@ void add_service_routes(RouteList& routes, ApiContext& c) {
   routes.push_back({
       .method = "GET",
       .path = kV1 + "/health",
-      .summary = "Liveness and a session count",
+      .summary = "Health: the server is up and reaches its database; a session count",
       .answers = {{200, "The server is up", "Health"}},
+      .errors = {503},
       .handler =
           [&c](const Request&) {
-            return Response::json(200, {{"status", "ok"}, {"sessions", c.sessions->count()}, {"version", "0.1.0"}});
+            // A replica that cannot reach the database answers nothing else usefully: a load
+            // balancer's or Kubernetes' readiness probe takes it out of rotation.
+            const auto sessions = c.sessions->count();
+            if (!sessions.ok()) {
+              Response r =
+                  problem(503, status_title(503), "the database cannot be reached: " + sessions.error().message);
+              r.headers["Retry-After"] = "2";
+              return r;
+            }
+            return Response::json(
+                200, {{"status", "ok"}, {"sessions", *sessions}, {"replica", c.replica}, {"version", "0.1.0"}});
           },
   });
   routes.push_back({

@@ -1,4 +1,5 @@
 // Sessions as a whole: create, read, delete, undo and redo, and the stream of their changes.
+#include <charconv>
 #include <chrono>
 
 #include "http/routes/routes.hpp"
@@ -13,7 +14,11 @@ constexpr auto kHeartbeat = std::chrono::seconds(3);
 
 Response create_session(ApiContext& c, const Request& request) {
   if (auto denied = check_api_key(c, request, "creating sessions")) return *denied;
-  if (c.sessions->count() >= sessions::kMaxSessions) {
+  if (const auto held = c.sessions->count(); !held.ok()) {
+    Response r = problem(503, status_title(503), "the database cannot be reached; try again shortly");
+    r.headers["Retry-After"] = "2";
+    return r;
+  } else if (*held >= sessions::kMaxSessions) {
     Response r = problem(503, status_title(503),
                          "the server holds the " + std::to_string(sessions::kMaxSessions) +
                              " sessions it allows; delete some or wait for idle ones to expire");
@@ -90,9 +95,22 @@ Response events(const SessionAccess& access, const Request& request) {
   r.content_type = "text/event-stream";
   r.headers["Cache-Control"] = "no-cache";
   r.headers["X-Accel-Buffering"] = "no";  // nginx: pass events through at once
-  const json hello = {{"revision", s->revision}, {"changed", "connected"}};
-  r.stream = [listener, hello](const std::function<bool(const std::string&)>& write) {
-    if (!write("retry: 2000\nevent: hello\ndata: " + hello.dump() + "\n\n")) return;
+  const json hello = {{"revision", s->revision}, {"changed", "connected"}, {"replica", access.context().replica}};
+  // A client coming back (EventSource sends the last id it saw) hears at once that it missed
+  // changes: after a replica it was on died, say, and it reconnected to another.
+  std::string catch_up;
+  if (const auto last = request.header("last-event-id")) {
+    int64_t seen = 0;
+    const auto parsed = std::from_chars(last->data(), last->data() + last->size(), seen);
+    if (parsed.ec == std::errc() && seen < s->revision)
+      catch_up = "event: change\nid: " + std::to_string(s->revision) +
+                 "\ndata: " + json{{"revision", s->revision}, {"changed", "missed"}}.dump() + "\n\n";
+  }
+  r.stream = [listener, hello, catch_up](const std::function<bool(const std::string&)>& write) {
+    if (!write("retry: 2000\nevent: hello\nid: " + std::to_string(hello["revision"].get<int64_t>()) +
+               "\ndata: " + hello.dump() + "\n\n"))
+      return;
+    if (!catch_up.empty() && !write(catch_up)) return;
     auto last = std::chrono::steady_clock::now();
     while (!listener->closed()) {
       const std::string event = listener->next(std::chrono::milliseconds(250));

@@ -349,6 +349,9 @@ void add_speech_routes(RouteList& routes, ApiContext& c) {
   auto access = std::make_shared<SessionAccess>(c);
   const std::shared_ptr<const LipSync> lipsync = LipSync::shared(*c.model);
   if (!lipsync) return;  // a face without the speech rig has no speech routes
+  c.jobs->handle("speech", [&c, lipsync](const sessions::JobRequest& job, sessions::JobControl& control) {
+    return run_speech_job(c, *lipsync, job, control);
+  });
   routes.push_back({
       .method = "GET",
       .path = kV1 + "/voices",
@@ -426,7 +429,7 @@ void add_speech_routes(RouteList& routes, ApiContext& c) {
       .handler =
           [access, lipsync](const Request& r) {
             const std::string type = r.header("content-type").value_or("");
-            if (type.rfind("multipart/form-data", 0) == 0) return post_speech_form(*access, lipsync, r);
+            if (type.rfind("multipart/form-data", 0) == 0) return post_speech_form(*access, r);
             return post_clip(*access, *lipsync, r);
           },
   });

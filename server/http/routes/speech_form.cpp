@@ -96,11 +96,42 @@ SpeechForm read_speech_form(const Request& request, InputIssues& issues) {
   return form;
 }
 
+// What a speech job stores to run: the form's fields as JSON; the recording goes as its input.
+std::string speech_spec(const SpeechForm& form) {
+  json spec = {{"voice", form.voice}, {"transcript", form.transcript}, {"sha256", form.sha256}, {"cues", form.cues}};
+  if (form.start) spec["start"] = *form.start;
+  return spec.dump();
+}
+
+Result<SpeechForm> speech_form_of(const sessions::JobRequest& job) {
+  const auto spec = json::parse(job.spec, nullptr, false);
+  if (!spec.is_object()) return Error{"the job's spec is not a speech form's"};
+  SpeechForm form;
+  form.voice = spec.value("voice", std::string(kDefaultVoice));
+  form.transcript = spec.value("transcript", "");
+  form.sha256 = spec.value("sha256", "");
+  form.cues = spec.value("cues", "");
+  if (spec.contains("start") && spec["start"].is_number()) form.start = spec["start"].get<double>();
+  if (!job.input.empty()) {
+    auto sound = decode_recording({reinterpret_cast<const uint8_t*>(job.input.data()), job.input.size()});
+    if (!sound.ok()) return sound.error();
+    form.sound = std::make_shared<const SoundTrack>(std::move(sound).value());
+    form.audio_bytes = std::make_shared<const std::string>(job.input);
+  }
+  return form;
+}
+
+}  // namespace
+
 // Recognises (or imports) the form's clip on the speech lane, then stores the recording and
 // places the clip in the session.
-sessions::JobTask speech_task(ApiContext& c, std::shared_ptr<const LipSync> lipsync, std::string session_id,
-                              std::shared_ptr<const SpeechForm> form) {
-  return [&c, lipsync, session_id, form](sessions::JobControl& control) -> Result<sessions::JobOutput> {
+Result<sessions::JobOutput> run_speech_job(ApiContext& c, const LipSync& lipsync, const sessions::JobRequest& job,
+                                           sessions::JobControl& control) {
+  auto read = speech_form_of(job);
+  if (!read.ok()) return read.error();
+  const SpeechForm* form = &read.value();
+  const std::string& session_id = job.session_id;
+  {
     SpeechClip clip;
     clip.input.voice = form->voice;
     clip.input.text = form->transcript;
@@ -140,16 +171,14 @@ sessions::JobTask speech_task(ApiContext& c, std::shared_ptr<const LipSync> lips
       control.fail_with(std::move(problems));
       return Error{issues.empty() ? placed.error().message : issues.front().message};
     }
-    json out = clip_json(*placed->animation.find_clip(id), placed->animation.fps, *lipsync);
+    json out = clip_json(*placed->animation.find_clip(id), placed->animation.fps, lipsync);
     out["revision"] = placed->revision;
     out["location"] = kV1 + "/sessions/" + session_id + "/speech/" + id;
     return sessions::JobOutput{out.dump(), "application/json", id + ".json"};
-  };
+  }
 }
 
-}  // namespace
-
-Response post_speech_form(const SessionAccess& access, std::shared_ptr<const LipSync> lipsync, const Request& request) {
+Response post_speech_form(const SessionAccess& access, const Request& request) {
   const auto s = access.read(request);
   if (!s.ok()) return s.problem;
   // If-Match is checked now: the job adds its clip to whatever the session is when it ends.
@@ -174,9 +203,8 @@ Response post_speech_form(const SessionAccess& access, std::shared_ptr<const Lip
   if (form->sound && form->cues.empty())
     if (Status ready = PhoneRecognizer::instance().available(); !ready.ok())
       return problem(503, status_title(503), "speech recognition is not available here: " + ready.error().message);
-  const std::string id = c.jobs->submit("speech", sessions::JobLane::speech, s->id, s->token_sha256, 1000,
-                                        speech_task(c, std::move(lipsync), s->id, std::move(form)));
-  return job_accepted(c, id);
+  return job_accepted(c, c.jobs->submit("speech", sessions::JobLane::speech, s->id, s->token_sha256, 1000,
+                                        speech_spec(*form), form->audio_bytes ? *form->audio_bytes : std::string()));
 }
 
 }  // namespace mien::http::routes

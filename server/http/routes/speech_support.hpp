@@ -27,6 +27,9 @@ void place_clip(sessions::Session& s, SpeechClip clip, std::optional<double> sta
                 InputIssues& found);
 
 // POST /sessions/{id}/speech with a multipart/form-data body: 202 and a speech job.
-Response post_speech_form(const SessionAccess& access, std::shared_ptr<const LipSync> lipsync, const Request& request);
+Response post_speech_form(const SessionAccess& access, const Request& request);
+// Runs a speech job from what it stored, on whichever replica took it.
+Result<sessions::JobOutput> run_speech_job(ApiContext& c, const LipSync& lipsync, const sessions::JobRequest& job,
+                                           sessions::JobControl& control);
 
 }  // namespace mien::http::routes

@@ -129,6 +129,11 @@ std::optional<Response> SessionAccess::authorise(const Request& request) const {
       return bearer_needed("this session needs 'Authorization: Bearer <token>'");
     case sessions::Access::wrong_token:
       break;
+    case sessions::Access::unavailable: {
+      Response r = problem(503, status_title(503), "the database cannot be reached; try again shortly");
+      r.headers["Retry-After"] = "2";
+      return r;
+    }
   }
   return problem(403, status_title(403), "the token does not open this session");
 }
