@@ -85,7 +85,7 @@ add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsy
   unit/test_support.cpp
   unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mien_api_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(mien_api_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB PkgConfig::LIBPQ Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MIEN_TEST_CLI="$<TARGET_FILE:mien>"
@@ -100,6 +100,18 @@ set_tests_properties(api_response_log_reset PROPERTIES LABELS api FIXTURES_SETUP
 gtest_discover_tests(mien_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS api
   ENVIRONMENT "MIEN_API_RESPONSE_LOG=${MIEN_API_RESPONSE_LOG}"
   FIXTURES_REQUIRED api_response_log FIXTURES_SETUP api_responses)
+# The same suite on PostgreSQL: a scratch server (script/lib/scratch-postgres, as an unprivileged
+# user, in a directory of /tmp) for the run, each test's servers on a database of their own.
+set(MIEN_POSTGRES_URL_FILE ${CMAKE_CURRENT_BINARY_DIR}/postgres.url)
+add_test(NAME postgres_start COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postgres_fixture.sh start ${MIEN_POSTGRES_URL_FILE})
+set_tests_properties(postgres_start PROPERTIES LABELS postgresql FIXTURES_SETUP postgres FIXTURES_REQUIRED api_response_log)
+add_test(NAME postgres_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postgres_fixture.sh stop ${MIEN_POSTGRES_URL_FILE})
+set_tests_properties(postgres_stop PROPERTIES LABELS postgresql FIXTURES_CLEANUP postgres)
+# (gtest_discover_tests passes no lists in PROPERTIES: one variable and one fixture each; the
+# responses go to the log beside the URL file, and the postgres fixture needs the log's.)
+gtest_discover_tests(mien_api_tests TEST_PREFIX "postgresql." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS postgresql
+  ENVIRONMENT "MIEN_TEST_POSTGRES_FILE=${MIEN_POSTGRES_URL_FILE}"
+  FIXTURES_REQUIRED postgres FIXTURES_SETUP api_responses)
 add_test(NAME api_responses_match_the_openapi_document
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/validate_responses.mjs ${MIEN_API_RESPONSE_LOG})
 set_tests_properties(api_responses_match_the_openapi_document PROPERTIES
@@ -127,6 +139,10 @@ set_tests_properties(deploy_stages PROPERTIES LABELS deploy TIMEOUT 600)
 # docker/nginx in front of a real `mien serve`, with Debian's nginx on loopback.
 add_test(NAME deploy_nginx COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:mien>)
 set_tests_properties(deploy_nginx PROPERTIES LABELS deploy TIMEOUT 300)
+# Three replicas on a scratch PostgreSQL behind nginx, one killed with -9 while 8 clients edit.
+add_test(NAME deploy_replicas COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/deploy/replicas.test.mjs)
+set_tests_properties(deploy_replicas PROPERTIES LABELS deploy TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
 add_test(NAME deploy_compose COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/compose_check.mjs)
 set_tests_properties(deploy_compose PROPERTIES LABELS deploy)
 

@@ -73,6 +73,10 @@ Result<std::string> JobQueue::submit(const std::string& kind, JobLane lane, cons
   row.spec = spec;
   row.input = input;
   if (Status s = store_->insert_job(row); !s.ok()) return s.error();
+  {
+    std::lock_guard lock(mutex_);
+    ++submissions_;
+  }
   wake_.notify_all();
   return row.id;
 }
@@ -117,9 +121,11 @@ size_t JobQueue::pending(JobLane lane) const {
 
 void JobQueue::work(JobLane lane) {
   for (;;) {
+    uint64_t submitted = 0;
     {
       std::unique_lock lock(mutex_);
       if (stopping_) return;
+      submitted = submissions_;
     }
     auto claimed = store_->claim_job(int(lane), options_.replica, options_.lease.count(), kMaxJobAttempts);
     if (claimed.ok() && *claimed) {
@@ -129,7 +135,7 @@ void JobQueue::work(JobLane lane) {
     // Nothing waiting (or the database is away): wait for a job submitted here, or look again
     // for one another replica queued or left behind.
     std::unique_lock lock(mutex_);
-    wake_.wait_for(lock, options_.poll, [&] { return stopping_; });
+    wake_.wait_for(lock, options_.poll, [&] { return stopping_ || submissions_ != submitted; });
   }
 }
 

@@ -106,6 +106,7 @@ class JobQueue {
   std::condition_variable wake_;
   std::map<std::string, Control*> running_;  // this replica's, for renewing their leases
   bool stopping_ = false;
+  uint64_t submissions_ = 0;  // jobs submitted here: wakes this replica's workers at once
   std::atomic<bool> stopping_flag_ = false;
   std::vector<std::thread> workers_;
 };

@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <libpq-fe.h>
 #include <nlohmann/json.hpp>
 
 #include "unit/test_support.hpp"
@@ -74,8 +75,12 @@ class Client : public httplib::Client {
 
  private:
   static httplib::Result logged(const char* method, const std::string& path, httplib::Result result) {
-    const char* dir = std::getenv("MIEN_API_RESPONSE_LOG");
-    if (!dir || !result) return result;
+    if (!result) return result;
+    // On PostgreSQL the log is the one beside the URL file (tests/CMakeLists.txt).
+    std::string dir = std::getenv("MIEN_API_RESPONSE_LOG") ? std::getenv("MIEN_API_RESPONSE_LOG") : "";
+    if (dir.empty() && std::getenv("MIEN_TEST_POSTGRES_FILE"))
+      dir = (std::filesystem::path(std::getenv("MIEN_TEST_POSTGRES_FILE")).parent_path() / "api-responses").string();
+    if (dir.empty()) return result;
     const std::string type = result->get_header_value("Content-Type");
     json record = {{"method", method},
                    {"path", path.substr(0, path.find('?'))},
@@ -85,17 +90,61 @@ class Client : public httplib::Client {
       record["body"] = json::parse(result->body, nullptr, false);
     static std::mutex mutex;
     std::lock_guard lock(mutex);
-    std::ofstream(std::string(dir) + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)
+    std::ofstream(dir + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)
         << record.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
     return result;
   }
 };
 
-// One `mien serve` process: started on port 0, its port read from its start-up line.
+// The PostgreSQL server the suite runs against, when it does: MIEN_TEST_POSTGRES is the URL of
+// a scratch server's database (script/lib/scratch-postgres), or MIEN_TEST_POSTGRES_FILE names
+// the file it is in (CTest's postgres fixture writes it); "" on SQLite.
+inline std::string test_postgres() {
+  if (const char* url = std::getenv("MIEN_TEST_POSTGRES")) return url;
+  const char* file = std::getenv("MIEN_TEST_POSTGRES_FILE");
+  if (!file) return "";
+  std::string url;
+  std::ifstream(file) >> url;
+  if (url.empty()) ADD_FAILURE() << "no PostgreSQL URL in " << file << " (did the postgres fixture start?)";
+  return url;
+}
+#define SKIP_ON_POSTGRES(why) \
+  if (!test_postgres().empty()) GTEST_SKIP() << "SQLite only: " << (why)
+
+// A database of the scratch PostgreSQL server for one data directory: a server restarted on the
+// same directory gets the same database (a marker file in the directory says it has one), a new
+// directory a new, empty one.
+inline std::string postgres_database_for(const std::filesystem::path& data) {
+  const std::string base = test_postgres();
+  char name[32];
+  std::snprintf(name, sizeof name, "t%016zx", std::hash<std::string>{}(std::filesystem::absolute(data).string()));
+  const std::filesystem::path marker = data / ".test-postgres-database";
+  if (!std::filesystem::exists(marker)) {
+    PGconn* c = PQconnectdb(base.c_str());
+    if (PQstatus(c) != CONNECTION_OK) {
+      ADD_FAILURE() << "cannot reach the test PostgreSQL at " << base << ": " << PQerrorMessage(c);
+    } else {
+      PQclear(PQexec(c, "SET client_min_messages = warning"));  // (no notice that it did not exist)
+      PQclear(PQexec(c, (std::string("DROP DATABASE IF EXISTS ") + name + " WITH (FORCE)").c_str()));
+      PGresult* made = PQexec(c, (std::string("CREATE DATABASE ") + name).c_str());
+      if (PQresultStatus(made) != PGRES_COMMAND_OK) ADD_FAILURE() << "CREATE DATABASE: " << PQerrorMessage(c);
+      PQclear(made);
+    }
+    PQfinish(c);
+    std::filesystem::create_directories(data);
+    std::ofstream(marker) << name << "\n";
+  }
+  return base.substr(0, base.rfind('/') + 1) + name;
+}
+
+// One `mien serve` process: started on port 0, its port read from its start-up line. On
+// PostgreSQL (MIEN_TEST_POSTGRES) its database is the data directory's own.
 class Server {
  public:
   explicit Server(const std::filesystem::path& data, std::vector<std::string> extra = {}) : data_(data) {
     log_ = data.string() + ".log";
+    if (!test_postgres().empty() && std::find(extra.begin(), extra.end(), "--database") == extra.end())
+      extra.insert(extra.end(), {"--database", postgres_database_for(data)});
     pid_ = ::fork();
     if (pid_ == 0) {
       const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);

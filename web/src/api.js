@@ -92,16 +92,19 @@ export class Api {
 }
 
 // Server-sent events over fetch (EventSource cannot send the Authorization header). Reconnects
-// after a drop until close() is called.
+// after a drop until close() is called, sending the last event id as EventSource does, so a
+// server (another replica, when the one it was on died) answers at once with what was missed.
 export function openEvents(api, onEvent) {
   const controller = new AbortController();
   let closed = false;
+  let lastId = null;
   const run = async () => {
     while (!closed) {
       try {
         const response = await api.request('GET', api.sessionPath('/events'), {
           raw: 'response',
           signal: controller.signal,
+          headers: lastId === null ? {} : { 'Last-Event-ID': lastId },
         });
         const reader = response.body.pipeThrough(new TextDecoderStream()).getReader();
         let buffer = '';
@@ -117,6 +120,7 @@ export function openEvents(api, onEvent) {
             for (const line of block.split('\n')) {
               if (line.startsWith('event:')) event.type = line.slice(6).trim();
               else if (line.startsWith('data:')) event.data += line.slice(5).trim();
+              else if (line.startsWith('id:')) lastId = line.slice(3).trim();
             }
             if (event.data || event.type !== 'message') onEvent(event);
           }

@@ -160,7 +160,9 @@ function onEvent(event) {
     message('This session was deleted on the server. Use “New session” to start another.', 'error', 0);
     return;
   }
-  if (event.type !== 'change') return;
+  // 'hello' opens each stream with the revision now: after a reconnect (to another replica, when
+  // the one it was on went away) it is how changes made meanwhile are caught up.
+  if (event.type !== 'change' && event.type !== 'hello') return;
   let data = {};
   try {
     data = JSON.parse(event.data);
