@@ -82,6 +82,7 @@ add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsy
   api/interchange_api_test.cpp
   api/models_api_test.cpp
   api/idle_api_test.cpp
+  api/storage_api_test.cpp
   unit/test_support.cpp
   unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -143,6 +144,8 @@ set_tests_properties(deploy_nginx PROPERTIES LABELS deploy TIMEOUT 300)
 add_test(NAME deploy_replicas COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/deploy/replicas.test.mjs)
 set_tests_properties(deploy_replicas PROPERTIES LABELS deploy TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
+add_test(NAME deploy_kubernetes COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/k8s_check.mjs)
+set_tests_properties(deploy_kubernetes PROPERTIES LABELS deploy ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
 add_test(NAME deploy_compose COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/compose_check.mjs)
 set_tests_properties(deploy_compose PROPERTIES LABELS deploy)
 

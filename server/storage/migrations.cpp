@@ -43,7 +43,9 @@ const std::vector<Migration>& migrations() {
            // The gesture of the newest undo step while it may still grow (a slider's drag), so that
            // a drag whose requests reach different replicas is still one step.
            {"ALTER TABLE sessions ADD COLUMN gesture TEXT NOT NULL DEFAULT ''"},
-           {"UPDATE sessions SET model = coalesce(nullif(json_extract(state, '$.model'), 'default'), '')",
+           // (A state that is not JSON is left for the server to report, by its session, as it loads.)
+           {"UPDATE sessions SET model = coalesce(nullif(json_extract(state, '$.model'), 'default'), '') "
+            "WHERE json_valid(state)",
             "UPDATE sessions SET model = coalesce(nullif(state::json->>'model', 'default'), '')"},
            {"CREATE INDEX sessions_by_age ON sessions (updated_at)"},
            {"ALTER TABLE models ADD COLUMN revision {int} NOT NULL DEFAULT 1"},

@@ -47,4 +47,35 @@ for (const volume of nginx.volumes) {
   assert.ok(existsSync(resolve(docker, source)), `${source} exists`);
 }
 assert.match(readFileSync(join(docker, 'nginx/upstream.conf'), 'utf8'), /server mien:8080;/);
+
+// The scale profile: PostgreSQL, three replicas on it, nginx in front of the three.
+const replicas = Object.keys(compose.services).filter((name) => /^mien-\d+$/.test(name));
+assert.equal(replicas.length, 3, 'three replicas');
+const postgres = compose.services.postgres;
+assert.deepEqual(postgres.profiles, ['scale']);
+assert.match(postgres.image, /^postgres:15/);
+assert.ok(postgres.healthcheck.test.includes('pg_isready'));
+assert.ok(postgres.volumes.some((v) => v.startsWith('mien-postgres:')) && 'mien-postgres' in compose.volumes);
+const upstreamScale = readFileSync(join(docker, 'nginx/upstream-scale.conf'), 'utf8');
+const names = new Set();
+for (const name of replicas) {
+  const r = compose.services[name];
+  assert.deepEqual(r.profiles, ['scale'], name);
+  assert.equal(r.image, mien.image, `${name}: the image the mien service builds`);
+  assert.equal(r.depends_on.postgres.condition, 'service_healthy');
+  const url = new URL(r.environment.MIEN_DATABASE);
+  assert.equal(url.protocol, 'postgresql:');
+  assert.equal(url.hostname, 'postgres', `${name} reaches the postgres service`);
+  assert.equal(url.pathname, `/${postgres.environment.POSTGRES_DB}`);
+  assert.equal(url.username, postgres.environment.POSTGRES_USER);
+  assert.ok(r.healthcheck.test.join(' ').includes('/api/v1/health'));
+  assert.match(upstreamScale, new RegExp(`server ${name}:8080`), `upstream-scale.conf names ${name}`);
+  names.add(r.environment.MIEN_REPLICA);
+}
+assert.equal(names.size, 3, 'each replica has its own name');
+const front = compose.services['nginx-scale'];
+assert.deepEqual(front.profiles, ['scale']);
+for (const name of replicas) assert.equal(front.depends_on[name].condition, 'service_healthy');
+assert.ok(front.volumes.some((v) => v.startsWith('./nginx/upstream-scale.conf:')));
+for (const volume of front.volumes) assert.ok(existsSync(resolve(docker, volume.split(':')[0])), volume);
 console.log('compose.yaml: ok');
