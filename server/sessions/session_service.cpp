@@ -117,6 +117,13 @@ storage::SessionRow SessionService::stored(const Session& s, const std::string& 
   return {s.id, s.token_sha256, s.revision, state_to_json(s, *model_).dump(), s.updated_at, s.model, gesture};
 }
 
+std::optional<SessionService::Cached> SessionService::cached(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto found = cache_.find(id);
+  if (found == cache_.end()) return std::nullopt;
+  return found->second;
+}
+
 Result<std::optional<SessionService::Cached>> SessionService::fresh(const std::string& id) const {
   int64_t cached_revision = -1;
   {
@@ -180,7 +187,10 @@ std::optional<Session> SessionService::get(const std::string& id) const {
 }
 
 Access SessionService::check(const std::string& id, const std::optional<std::string>& bearer) const {
-  auto found = fresh(id);
+  // A session's token never changes: a cached copy answers this. (One deleted through another
+  // replica meanwhile is found gone by the read or the write that follows: they check.)
+  Result<std::optional<Cached>> found = cached(id);
+  if (!*found) found = fresh(id);
   if (!found.ok()) return Access::unavailable;
   if (!*found) return Access::no_session;
   if (!bearer || bearer->empty()) return Access::missing_token;
@@ -263,12 +273,14 @@ void SessionService::deliver(const std::string& id, const std::string& event, bo
   if (close) listeners_.erase(id);
 }
 
+// The notice that tells the other replicas of a change; it is committed with the change.
+std::pair<std::string, std::string> SessionService::notice(const Session& session, const std::string& what) const {
+  if (!store_->shared()) return {};
+  return {kChannel, nlohmann::json{{"o", replica_}, {"s", session.id}, {"r", session.revision}, {"c", what}}.dump()};
+}
+
 void SessionService::publish(const std::string& id, const Session& session, const std::string& what) {
   deliver(id, change_event(session.revision, what), false);
-  // The other replicas' listeners: NOTIFY is delivered to them when it commits, in order.
-  if (store_->shared())
-    (void)store_->database().notify(
-        kChannel, nlohmann::json{{"o", replica_}, {"s", id}, {"r", session.revision}, {"c", what}}.dump());
 }
 
 void SessionService::hear_other_replicas() {
@@ -299,7 +311,10 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
   // Another replica may commit between our read and our write; then the write finds the row
   // moved on, and the change is made again on what that replica wrote (or, with If-Match, refused).
   for (int attempt = 0;; ++attempt) {
-    auto found = fresh(id);
+    // First from the cache: a write names the revision it replaces, so a stale copy costs a
+    // failed write and a second try, not a wrong answer; an up-to-date one saves a read.
+    Result<std::optional<Cached>> found = attempt == 0 ? cached(id) : std::optional<Cached>();
+    if (!*found || (if_match && *if_match != (**found).session.revision)) found = fresh(id);
     if (!found.ok()) return found.error();
     if (!*found) return Error{"no session " + id, ErrorCode::not_found};
     const Session& current = (*found)->session;
@@ -314,7 +329,8 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
     std::vector<storage::HistoryEdit> edits;
     if (!same_gesture) edits.push_back({storage::HistoryEdit::Op::push, 0, state_to_json(current, *model_).dump()});
     edits.push_back({storage::HistoryEdit::Op::clear, 1, {}});
-    auto won = store_->commit_session(stored(copy, gesture), current.revision, edits, kHistorySteps);
+    auto won =
+        store_->commit_session(stored(copy, gesture), current.revision, edits, kHistorySteps, notice(copy, what));
     if (!won.ok()) return won.error();
     if (*won) {
       {
@@ -324,7 +340,9 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
       publish(id, copy, what);
       return copy;
     }
-    if (if_match || attempt >= 20)
+    // Lost to another replica: with If-Match that is the client's 412 only if the copy was
+    // current (a stale cached copy is read again and tried once more).
+    if ((if_match && attempt > 0) || attempt >= 20)
       return Error{"the session was changed by another server meanwhile", ErrorCode::stale_revision};
   }
 }
@@ -350,7 +368,8 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
     const std::vector<storage::HistoryEdit> edits = {
         {storage::HistoryEdit::Op::pop, back ? 0 : 1, {}},
         {storage::HistoryEdit::Op::push, back ? 1 : 0, state_to_json(current, *model_).dump()}};
-    auto won = store_->commit_session(stored(*restored, ""), current.revision, edits, kHistorySteps);
+    auto won = store_->commit_session(stored(*restored, ""), current.revision, edits, kHistorySteps,
+                                      notice(*restored, back ? "undo" : "redo"));
     if (!won.ok()) return won.error();
     if (*won) {
       {

@@ -110,8 +110,10 @@ class SessionService {
   // The session as the database has it now: the cached copy when its revision is current (on
   // SQLite the cache is the truth: this process is its only writer).
   Result<std::optional<Cached>> fresh(const std::string& id) const;
+  std::optional<Cached> cached(const std::string& id) const;  // as last seen here, unchecked
   Result<Session> step(const std::string& id, std::optional<int64_t> if_match, bool back);
-  void publish(const std::string& id, const Session& session, const std::string& what);
+  void publish(const std::string& id, const Session& session, const std::string& what);  // to this one's listeners
+  std::pair<std::string, std::string> notice(const Session& session, const std::string& what) const;
   void deliver(const std::string& id, const std::string& event, bool close);
   void heard(const std::string& notice);
   std::mutex& writer_lock(const std::string& id);

@@ -113,7 +113,7 @@ Result<std::optional<int64_t>> Store::session_revision(const std::string& id) {
 }
 
 Result<bool> Store::commit_session(const SessionRow& s, int64_t expected, const std::vector<HistoryEdit>& edits,
-                                   size_t keep) {
+                                   size_t keep, const std::pair<std::string, std::string>& notice) {
   auto c = db_->connect();
   if (!c.ok()) return c.error();
   bool won = false;
@@ -129,6 +129,8 @@ Result<bool> Store::commit_session(const SessionRow& s, int64_t expected, const 
     for (const HistoryEdit& edit : edits)
       if (Status e = apply_history(**c, s.id, edit); !e.ok()) return e;
     won = true;
+    if (!notice.first.empty() && db_->dialect() == Dialect::postgresql)
+      if (Status n = done((*c)->query("SELECT pg_notify($1, $2)", {notice.first, notice.second})); !n.ok()) return n;
     return done(
         (*c)->query("DELETE FROM history WHERE session = $1 AND stack = 0 AND position <= "
                     "(SELECT max(position) FROM history WHERE session = $1 AND stack = 0) - $2",

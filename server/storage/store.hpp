@@ -81,8 +81,10 @@ class Store {
   // Replaces the row at revision `expected` with `row` and applies the history edits, in one
   // transaction; then trims the undo stack to its `keep` newest steps. False, with nothing
   // written, when the stored row is no longer at `expected` (another writer won).
+  // `notice`, when given, goes to the other processes on the database (Database::notify) as
+  // part of the same transaction: they hear of the change exactly when it is committed.
   Result<bool> commit_session(const SessionRow& row, int64_t expected, const std::vector<HistoryEdit>& edits,
-                              size_t keep);
+                              size_t keep, const std::pair<std::string, std::string>& notice = {});
   Result<std::optional<std::string>> history_top(const std::string& id, int stack);
   Result<std::vector<std::string>> history_states(const std::string& id);  // both stacks
   Result<std::vector<SessionRow>> sessions();
