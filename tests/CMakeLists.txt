@@ -105,14 +105,21 @@ gtest_discover_tests(mien_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS api
 # user, in a directory of /tmp) for the run, each test's servers on a database of their own.
 set(MIEN_POSTGRES_URL_FILE ${CMAKE_CURRENT_BINARY_DIR}/postgres.url)
 add_test(NAME postgres_start COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postgres_fixture.sh start ${MIEN_POSTGRES_URL_FILE})
-set_tests_properties(postgres_start PROPERTIES LABELS postgresql FIXTURES_SETUP postgres FIXTURES_REQUIRED api_response_log)
+set_tests_properties(postgres_start PROPERTIES LABELS postgresql FIXTURES_SETUP postgres)
 add_test(NAME postgres_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/postgres_fixture.sh stop ${MIEN_POSTGRES_URL_FILE})
 set_tests_properties(postgres_stop PROPERTIES LABELS postgresql FIXTURES_CLEANUP postgres)
 # (gtest_discover_tests passes no lists in PROPERTIES: one variable and one fixture each; the
-# responses go to the log beside the URL file, and the postgres fixture needs the log's.)
+# responses go to their own log beside the URL file, which the postgres fixture empties, so
+# that `ctest -L api` and the sanitizer run need none of this.)
 gtest_discover_tests(mien_api_tests TEST_PREFIX "postgresql." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS postgresql
   ENVIRONMENT "MIEN_TEST_POSTGRES_FILE=${MIEN_POSTGRES_URL_FILE}"
-  FIXTURES_REQUIRED postgres FIXTURES_SETUP api_responses)
+  FIXTURES_REQUIRED postgres FIXTURES_SETUP api_responses_postgresql)
+add_test(NAME api_responses_on_postgresql_match_the_openapi_document
+  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/validate_responses.mjs ${CMAKE_CURRENT_BINARY_DIR}/api-responses-postgresql)
+set_tests_properties(api_responses_on_postgresql_match_the_openapi_document PROPERTIES
+  LABELS postgresql
+  FIXTURES_REQUIRED "postgres;api_responses_postgresql"
+  ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
 add_test(NAME api_responses_match_the_openapi_document
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/api/validate_responses.mjs ${MIEN_API_RESPONSE_LOG})
 set_tests_properties(api_responses_match_the_openapi_document PROPERTIES

@@ -76,10 +76,11 @@ class Client : public httplib::Client {
  private:
   static httplib::Result logged(const char* method, const std::string& path, httplib::Result result) {
     if (!result) return result;
-    // On PostgreSQL the log is the one beside the URL file (tests/CMakeLists.txt).
+    // On PostgreSQL the log is its own, beside the URL file (tests/CMakeLists.txt).
     std::string dir = std::getenv("MIEN_API_RESPONSE_LOG") ? std::getenv("MIEN_API_RESPONSE_LOG") : "";
     if (dir.empty() && std::getenv("MIEN_TEST_POSTGRES_FILE"))
-      dir = (std::filesystem::path(std::getenv("MIEN_TEST_POSTGRES_FILE")).parent_path() / "api-responses").string();
+      dir = (std::filesystem::path(std::getenv("MIEN_TEST_POSTGRES_FILE")).parent_path() / "api-responses-postgresql")
+                .string();
     if (dir.empty()) return result;
     const std::string type = result->get_header_value("Content-Type");
     json record = {{"method", method},
