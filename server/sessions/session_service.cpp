@@ -284,8 +284,13 @@ void SessionService::publish(const std::string& id, const Session& session, cons
 }
 
 void SessionService::hear_other_replicas() {
-  if (!store_->shared()) return;
+  if (!store_->shared() || hearing_) return;
+  hearing_ = true;
   store_->database().listen(kChannel, [this](const std::string& notice) { heard(notice); });
+}
+
+SessionService::~SessionService() {
+  if (hearing_) store_->database().stop_listening();
 }
 
 void SessionService::heard(const std::string& notice) {

@@ -57,7 +57,8 @@ class SessionService {
   // `replica` names this server among those sharing the database (its notices carry it).
   SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<storage::Store> store,
                  std::string replica = "");
-  Status load();  // reads every stored session into the cache, checking that each one reads (at start-up)
+  ~SessionService();  // stops hearing other replicas first: their notices would reach a service gone
+  Status load();      // reads every stored session into the cache, checking that each one reads (at start-up)
   // Hears the changes other replicas make (PostgreSQL notices) and passes them to this one's
   // event streams. Nothing to hear on SQLite, which one server has to itself.
   void hear_other_replicas();
@@ -123,6 +124,7 @@ class SessionService {
   std::shared_ptr<const FaceModel> model_;
   std::shared_ptr<storage::Store> store_;
   std::string replica_;
+  bool hearing_ = false;
   mutable std::mutex mutex_;  // the cache and the listeners
   mutable std::map<std::string, Cached> cache_;
   std::array<std::mutex, 64> writers_;  // one change at a time per session, by a hash of its id

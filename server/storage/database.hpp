@@ -104,6 +104,8 @@ class Database {
   // the database closes. Returns at once; reconnects after a lost connection (then calls
   // `heard` with "" so that caches drop what they may have missed).
   virtual void listen(const std::string& channel, std::function<void(const std::string&)> heard) = 0;
+  // Stops every listener and waits for their threads: after it, no `heard` is called.
+  virtual void stop_listening() = 0;
 };
 
 // Opens `where`: a postgresql:// or postgres:// URL (libpq's connection URI), or else the path

@@ -149,10 +149,7 @@ Result<std::unique_ptr<PgConnection>> connect_to(const std::string& url) {
 class PgDatabase final : public Database {
  public:
   PgDatabase(std::string url, int pool) : url_(std::move(url)), pool_(pool) {}
-  ~PgDatabase() override {
-    stopping_ = true;
-    for (std::thread& t : listeners_) t.join();
-  }
+  ~PgDatabase() override { stop_listening(); }
   Dialect dialect() const override { return Dialect::postgresql; }
   std::string describe() const override { return redacted(url_); }
   bool shared() const override { return true; }
@@ -200,6 +197,13 @@ class PgDatabase final : public Database {
 
   void listen(const std::string& channel, std::function<void(const std::string&)> heard) override {
     listeners_.emplace_back([this, channel, heard = std::move(heard)] { listen_loop(channel, heard); });
+  }
+
+  void stop_listening() override {
+    stopping_ = true;
+    for (std::thread& t : listeners_)
+      if (t.joinable()) t.join();
+    listeners_.clear();
   }
 
  private:

@@ -117,6 +117,7 @@ class SqliteDatabase final : public Database {
   }
   Status notify(const std::string&, const std::string&) override { return Status::success(); }
   void listen(const std::string&, std::function<void(const std::string&)>) override {}
+  void stop_listening() override {}
 
  private:
   std::filesystem::path file_;
