@@ -98,7 +98,10 @@ set(MIEN_API_RESPONSE_LOG ${CMAKE_CURRENT_BINARY_DIR}/api-responses)
 add_test(NAME api_response_log_reset
   COMMAND sh -c "rm -rf '${MIEN_API_RESPONSE_LOG}' && mkdir -p '${MIEN_API_RESPONSE_LOG}'")
 set_tests_properties(api_response_log_reset PROPERTIES LABELS api FIXTURES_SETUP api_response_log)
-gtest_discover_tests(mien_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS api
+# Each backend's own tests are left out of the other's run: two replicas need PostgreSQL; the
+# SQLite file's backup and hand-written old schema need SQLite.
+set(MIEN_SQLITE_ONLY_TESTS "Api.AnOnlineBackupRestoresTheStateItWasTakenAt:Storage.AnOlderDatabaseIsUpgradedAndANewerOneRefused")
+gtest_discover_tests(mien_api_tests TEST_FILTER "-Replicas.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS api
   ENVIRONMENT "MIEN_API_RESPONSE_LOG=${MIEN_API_RESPONSE_LOG}"
   FIXTURES_REQUIRED api_response_log FIXTURES_SETUP api_responses)
 # The same suite on PostgreSQL: a scratch server (script/lib/scratch-postgres, as an unprivileged
@@ -111,7 +114,8 @@ set_tests_properties(postgres_stop PROPERTIES LABELS postgresql FIXTURES_CLEANUP
 # (gtest_discover_tests passes no lists in PROPERTIES: one variable and one fixture each; the
 # responses go to their own log beside the URL file, which the postgres fixture empties, so
 # that `ctest -L api` and the sanitizer run need none of this.)
-gtest_discover_tests(mien_api_tests TEST_PREFIX "postgresql." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS postgresql
+gtest_discover_tests(mien_api_tests TEST_PREFIX "postgresql." TEST_FILTER "-${MIEN_SQLITE_ONLY_TESTS}"
+  DISCOVERY_TIMEOUT 60 PROPERTIES LABELS postgresql
   ENVIRONMENT "MIEN_TEST_POSTGRES_FILE=${MIEN_POSTGRES_URL_FILE}"
   FIXTURES_REQUIRED postgres FIXTURES_SETUP api_responses_postgresql)
 add_test(NAME api_responses_on_postgresql_match_the_openapi_document

@@ -109,8 +109,6 @@ inline std::string test_postgres() {
   if (url.empty()) ADD_FAILURE() << "no PostgreSQL URL in " << file << " (did the postgres fixture start?)";
   return url;
 }
-#define SKIP_ON_POSTGRES(why) \
-  if (!test_postgres().empty()) GTEST_SKIP() << "SQLite only: " << (why)
 
 // A database of the scratch PostgreSQL server for one data directory: a server restarted on the
 // same directory gets the same database (a marker file in the directory says it has one), a new

@@ -243,7 +243,6 @@ TEST_F(Api, EveryDocumentedOperationExists) {
 // `mien backup` while the server writes; the copy, put in place of the database, is the
 // state at the moment of the backup.
 TEST_F(Api, AnOnlineBackupRestoresTheStateItWasTakenAt) {
-  SKIP_ON_POSTGRES("mien backup copies the SQLite file; PostgreSQL is backed up with pg_dump (docs/operations.md)");
   const Created s = create(c);
   const std::string path = "/api/v1/sessions/" + s.id + "/parameters";
   ASSERT_EQ(c.Patch(path, s.auth(), R"({"smile": 0.6})", "application/json")->status, 200);

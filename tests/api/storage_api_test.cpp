@@ -33,16 +33,6 @@ std::pair<int, std::string> mien_command(const std::string& args, const std::fil
   return {WEXITSTATUS(status), text.str()};
 }
 
-json wait_for_job(Client& c, const std::string& id, const httplib::Headers& auth) {
-  json status;
-  for (int i = 0; i < 400; ++i) {
-    status = body_of(c.Get("/api/v1/jobs/" + id, auth));
-    if (status["state"] == "done" || status["state"] == "failed") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return status;
-}
-
 class Storage : public ::testing::Test {
  protected:
   std::filesystem::path dir = test::temporary_directory("storage");
@@ -66,7 +56,7 @@ TEST_F(Storage, MigrateCopiesEverythingIntoAnEmptyDatabase) {
   auto job = c.Post(path + "/exports", s.auth(), R"({"format": "gif", "width": 48, "height": 48})", "application/json");
   ASSERT_EQ(job->status, 202);
   const std::string job_id = body_of(job)["id"];
-  ASSERT_EQ(wait_for_job(c, job_id, s.auth())["state"], "done");
+  ASSERT_EQ(wait_for_job(c, s, job_id)["state"], "done");
   const std::string gif = c.Get("/api/v1/jobs/" + job_id + "/result", s.auth())->body;
   const json before = body_of(c.Get(path, s.auth()));
   old_server->stop(SIGTERM);
@@ -101,7 +91,6 @@ TEST_F(Storage, MigrateCopiesEverythingIntoAnEmptyDatabase) {
 }
 
 TEST_F(Storage, AnOlderDatabaseIsUpgradedAndANewerOneRefused) {
-  SKIP_ON_POSTGRES("writes an SQLite file of the first schema by hand");
   // The schema before migrations had a version table (schema version 1), with a session in it.
   const std::filesystem::path file = dir / "data" / "mien.sqlite3";
   std::filesystem::create_directories(file.parent_path());
@@ -145,7 +134,7 @@ TEST_F(Storage, AnOlderDatabaseIsUpgradedAndANewerOneRefused) {
 class Replicas : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (test_postgres().empty()) GTEST_SKIP() << "PostgreSQL only: SQLite is one server's";
+    ASSERT_FALSE(test_postgres().empty()) << "PostgreSQL only (tests/CMakeLists.txt leaves it out on SQLite)";
     const std::string database = postgres_database_for(dir / "shared");
     a = std::make_unique<Server>(dir / "a", std::vector<std::string>{"--database", database, "--replica", "a"});
     b = std::make_unique<Server>(dir / "b", std::vector<std::string>{"--database", database, "--replica", "b"});
@@ -243,7 +232,7 @@ TEST_F(Replicas, EventsModelsAndJobsCrossOver) {
       ca.Post(path + "/exports", s.auth(), R"({"format": "gif", "width": 48, "height": 48})", "application/json");
   ASSERT_EQ(job->status, 202);
   const std::string job_id = body_of(job)["id"];
-  EXPECT_EQ(wait_for_job(cb, job_id, s.auth())["state"], "done");
+  EXPECT_EQ(wait_for_job(cb, s, job_id)["state"], "done");
   EXPECT_EQ(cb.Get("/api/v1/jobs/" + job_id + "/result", s.auth())->body.substr(0, 6), "GIF89a");
 }
 
