@@ -18,6 +18,14 @@ std::vector<Row>& rows_of(Result<Rows>& r) {
   return r.value().rows;
 }
 
+// The first row of a result, made into a T by `of`; nullopt when there is none.
+template <class T, class Of>
+Result<std::optional<T>> first_row(Result<Rows> r, Of of) {
+  if (!r.ok()) return r.error();
+  if (r->rows.empty()) return std::optional<T>();
+  return std::optional<T>(of(rows_of(r)[0]));
+}
+
 Status done(const Result<Rows>& r) {
   return r.ok() ? Status::success() : Status(r.error());
 }
@@ -99,17 +107,14 @@ Status Store::insert_session(const SessionRow& s) {
 }
 
 Result<std::optional<SessionRow>> Store::session(const std::string& id) {
-  auto r = run(*db_, std::string("SELECT ") + kSessionColumns + " FROM sessions WHERE id = $1", {id});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<SessionRow>();
-  return std::optional<SessionRow>(session_of(rows_of(r)[0]));
+  return first_row<SessionRow>(
+      run(*db_, std::string("SELECT ") + kSessionColumns + " FROM sessions WHERE id = $1", {id}),
+      [](Row& row) { return session_of(row); });
 }
 
 Result<std::optional<int64_t>> Store::session_revision(const std::string& id) {
-  auto r = run(*db_, "SELECT revision FROM sessions WHERE id = $1", {id});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<int64_t>();
-  return std::optional<int64_t>(r->rows[0].integer(0));
+  return first_row<int64_t>(run(*db_, "SELECT revision FROM sessions WHERE id = $1", {id}),
+                            [](Row& row) { return row.integer(0); });
 }
 
 Result<bool> Store::commit_session(const SessionRow& s, int64_t expected, const std::vector<HistoryEdit>& edits,
@@ -144,11 +149,10 @@ Result<bool> Store::commit_session(const SessionRow& s, int64_t expected, const 
 }
 
 Result<std::optional<std::string>> Store::history_top(const std::string& id, int stack) {
-  auto r = run(*db_, "SELECT state FROM history WHERE session = $1 AND stack = $2 ORDER BY position DESC LIMIT 1",
-               {id, stack});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<std::string>();
-  return std::optional<std::string>(r->rows[0].text(0));
+  return first_row<std::string>(
+      run(*db_, "SELECT state FROM history WHERE session = $1 AND stack = $2 ORDER BY position DESC LIMIT 1",
+          {id, stack}),
+      [](Row& row) { return row.text(0); });
 }
 
 Result<std::vector<std::string>> Store::history_states(const std::string& id) {
@@ -210,10 +214,9 @@ Status Store::put_recording(const std::string& session, const std::string& sha25
 }
 
 Result<std::optional<std::string>> Store::recording(const std::string& session, const std::string& sha256) {
-  auto r = run(*db_, "SELECT bytes FROM recordings WHERE session = $1 AND sha256 = $2", {session, sha256});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<std::string>();
-  return std::optional<std::string>(rows_of(r)[0].take(0));
+  return first_row<std::string>(
+      run(*db_, "SELECT bytes FROM recordings WHERE session = $1 AND sha256 = $2", {session, sha256}),
+      [](Row& row) { return row.take(0); });
 }
 
 Result<std::vector<std::pair<std::string, int64_t>>> Store::recordings(const std::string& session) {
@@ -238,18 +241,14 @@ Status Store::insert_model(const ModelRow& m) {
 }
 
 Result<std::optional<ModelRow>> Store::model(const std::string& id) {
-  auto r =
-      run(*db_, "SELECT id, token_sha256, name, created_at, glb, mapping, revision FROM models WHERE id = $1", {id});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<ModelRow>();
-  return std::optional<ModelRow>(model_of(rows_of(r)[0]));
+  return first_row<ModelRow>(
+      run(*db_, "SELECT id, token_sha256, name, created_at, glb, mapping, revision FROM models WHERE id = $1", {id}),
+      [](Row& row) { return model_of(row); });
 }
 
 Result<std::optional<int64_t>> Store::model_revision(const std::string& id) {
-  auto r = run(*db_, "SELECT revision FROM models WHERE id = $1", {id});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<int64_t>();
-  return std::optional<int64_t>(r->rows[0].integer(0));
+  return first_row<int64_t>(run(*db_, "SELECT revision FROM models WHERE id = $1", {id}),
+                            [](Row& row) { return row.integer(0); });
 }
 
 Result<std::vector<std::pair<std::string, int64_t>>> Store::model_revisions() {
@@ -267,11 +266,10 @@ Result<int64_t> Store::count_models() {
 }
 
 Result<std::optional<int64_t>> Store::set_model_mapping(const std::string& id, const std::string& mapping) {
-  auto r = run(*db_, "UPDATE models SET mapping = $2, revision = revision + 1 WHERE id = $1 RETURNING revision",
-               {id, mapping});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<int64_t>();
-  return std::optional<int64_t>(r->rows[0].integer(0));
+  return first_row<int64_t>(
+      run(*db_, "UPDATE models SET mapping = $2, revision = revision + 1 WHERE id = $1 RETURNING revision",
+          {id, mapping}),
+      [](Row& row) { return row.integer(0); });
 }
 
 Status Store::remove_model(const std::string& id) {
@@ -289,17 +287,13 @@ Status Store::insert_job(const JobRow& j) {
 }
 
 Result<std::optional<JobRow>> Store::job(const std::string& id) {
-  auto r = run(*db_, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = $1", {id});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<JobRow>();
-  return std::optional<JobRow>(job_of(rows_of(r)[0]));
+  return first_row<JobRow>(run(*db_, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = $1", {id}),
+                           [](Row& row) { return job_of(row); });
 }
 
 Result<std::optional<std::string>> Store::job_result(const std::string& id) {
-  auto r = run(*db_, "SELECT result FROM jobs WHERE id = $1 AND state = 'done'", {id});
-  if (!r.ok()) return r.error();
-  if (r->rows.empty()) return std::optional<std::string>();
-  return std::optional<std::string>(rows_of(r)[0].take(0));
+  return first_row<std::string>(run(*db_, "SELECT result FROM jobs WHERE id = $1 AND state = 'done'", {id}),
+                                [](Row& row) { return row.take(0); });
 }
 
 Result<std::optional<JobRow>> Store::claim_job(int lane, const std::string& owner, int64_t lease_ms, int max_attempts) {
