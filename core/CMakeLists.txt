@@ -23,6 +23,7 @@ add_library(mien_core
   src/io/arkit_mapping.cpp
   src/io/avatar_reader.cpp
   src/io/gltf_compression.cpp
+  src/io/gltf_resources.cpp
   src/io/png_codec.cpp
   src/io/oiio_loader.cpp
   src/speech/espeak_engine.cpp

@@ -55,8 +55,11 @@ Result<LoadedModel> load_model(const std::string& avatar) {
     if (bytes.size() > limits.max_bytes) break;
   }
   static TextureDirectory textures;
+  // A model on disk may use files beside it (a .gltf's buffers and images), and only those.
+  std::error_code ec;
+  const auto folder = std::filesystem::absolute(avatar, ec).parent_path();
   auto model = load_avatar(bytes, *reference->model, std::filesystem::path(avatar).stem().string(),
-                           textures.path() / std::to_string(std::hash<std::string>{}(avatar)), limits);
+                           textures.path() / std::to_string(std::hash<std::string>{}(avatar)), limits, folder);
   if (!model.ok()) return Error{"--model: " + avatar + ": " + model.error().message, ErrorCode::invalid_input};
   auto expressions = ExpressionLibrary::load(default_expressions_path(), **model);
   if (!expressions.ok()) return expressions.error();

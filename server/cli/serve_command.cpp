@@ -16,6 +16,7 @@
 #include "http/api.hpp"
 #include "http/http_server.hpp"
 #include "http/metrics.hpp"
+#include "http/problem.hpp"
 #include "render/render_pool.hpp"
 #include "sessions/session_service.hpp"
 #include "storage/store.hpp"
@@ -175,6 +176,15 @@ int run_serve(const ServeOptions& o) {
                                     : std::filesystem::is_directory(data_dir / "web")
                                         ? data_dir / "web"
                                         : data_dir.parent_path().parent_path() / "web";
+  {
+    std::error_code ec;
+    const auto executable = std::filesystem::read_symlink("/proc/self/exe", ec);
+    const auto working = std::filesystem::current_path(ec);
+    std::vector<std::filesystem::path> hidden = {o.data, web, data_dir, std::filesystem::temp_directory_path(ec)};
+    if (!executable.empty()) hidden.insert(hidden.end(), {executable.parent_path(), executable.parent_path().parent_path()});
+    if (!working.empty()) hidden.push_back(working);
+    http::hide_server_paths(hidden);
+  }
   http::HttpServer server(
       router,
       http::ServerLimits{.threads = o.threads, .max_connections = o.max_connections, .cors_origin = o.cors_origin}, web,

@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <cstring>
+#include <filesystem>
 #include <sstream>
 
 #include "http/http_types.hpp"
@@ -106,11 +108,45 @@ std::vector<std::pair<std::string, std::string>> Router::routes() const {
   return out;
 }
 
+namespace {
+
+// Set once before the server answers anything (hide_server_paths), read by every problem after.
+std::vector<std::string>& hidden_paths() {
+  static std::vector<std::string> paths;
+  return paths;
+}
+
+std::string without_server_paths(std::string text) {
+  for (const std::string& path : hidden_paths())
+    for (size_t at = text.find(path); at != std::string::npos; at = text.find(path, at + std::strlen(kHiddenPath)))
+      text.replace(at, path.size(), kHiddenPath);
+  return text;
+}
+
+}  // namespace
+
+void hide_server_paths(const std::vector<std::filesystem::path>& paths) {
+  std::vector<std::string> out;
+  for (const auto& p : paths) {
+    std::error_code ec;
+    for (const auto& form : {std::filesystem::absolute(p, ec), std::filesystem::weakly_canonical(p, ec)}) {
+      std::string text = form.string();
+      while (text.size() > 1 && text.back() == '/') text.pop_back();
+      if (text.size() > 1 && std::find(out.begin(), out.end(), text) == out.end()) out.push_back(text);
+    }
+  }
+  // Longest first, so a folder inside another is replaced whole.
+  std::sort(out.begin(), out.end(), [](const std::string& a, const std::string& b) { return a.size() > b.size(); });
+  hidden_paths() = std::move(out);
+}
+
 Response problem(int status, const std::string& title, const std::string& detail, const InputIssues& errors) {
-  nlohmann::json body = {{"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", detail}};
+  nlohmann::json body = {
+      {"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", without_server_paths(detail)}};
   if (!errors.empty()) {
     body["errors"] = nlohmann::json::array();
-    for (const InputIssue& e : errors) body["errors"].push_back({{"pointer", e.pointer}, {"message", e.message}});
+    for (const InputIssue& e : errors)
+      body["errors"].push_back({{"pointer", e.pointer}, {"message", without_server_paths(e.message)}});
   }
   Response response = Response::json(status, body);
   response.content_type = "application/problem+json";

@@ -1,5 +1,7 @@
 #include "models/model_library.hpp"
 
+#include <cstdio>
+
 #include <algorithm>
 #include <chrono>
 
@@ -31,11 +33,17 @@ Result<ModelEntry> ModelLibrary::read(const storage::ModelRow& stored) const {
   std::error_code ec;
   std::filesystem::remove_all(textures, ec);
   std::filesystem::create_directories(textures, ec);
-  if (ec) return Error{"cannot create " + textures.string() + ": " + ec.message()};
+  if (ec) {
+    // The operator sees where; a client is never told the server's paths.
+    std::fprintf(stderr, "mien serve: cannot create %s: %s\n", textures.string().c_str(), ec.message().c_str());
+    return Error{"the server could not make room for the model's textures (" + ec.message() + ")"};
+  }
   auto loaded = load_avatar(bytes_of(stored.glb), *reference_, stored.name, textures, limits_);
   if (!loaded.ok()) {
     std::filesystem::remove_all(textures, ec);
-    return Error{loaded.error().message, ErrorCode::invalid_input};
+    Error e = loaded.error();
+    e.code = ErrorCode::invalid_input;
+    return e;
   }
   ModelEntry entry{.id = stored.id,
                    .name = stored.name,

@@ -34,8 +34,10 @@ struct Model {
   httplib::Headers auth() const { return {{"Authorization", "Bearer " + token}}; }
 };
 
+// `file`: a name in avatars(), or the bytes of a glb themselves.
 Model upload(Client& c, const std::string& file, const std::string& name = "avatar") {
-  auto r = c.Post("/api/v1/models?name=" + name, file_bytes(file), "model/gltf-binary");
+  const bool bytes = file.rfind("glTF", 0) == 0;
+  auto r = c.Post("/api/v1/models?name=" + name, bytes ? file : file_bytes(file), "model/gltf-binary");
   EXPECT_TRUE(r);
   if (!r) return {};
   EXPECT_EQ(r->status, 201) << r->body;
@@ -282,6 +284,75 @@ TEST_F(Api, BadUploadsGetTheReaderReason) {
   // Every compression and the VRM path upload.
   for (const char* file : {"avatar-quantized.glb", "avatar-webp.glb", "avatar-draco.glb", "tiny-vrm.glb"})
     EXPECT_FALSE(upload(c, file).id.empty()) << file;
+}
+
+std::string base64(const std::string& bytes) {
+  static const char* const kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t v = uint32_t(uint8_t(bytes[i])) << 16;
+    if (i + 1 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 1])) << 8;
+    if (i + 2 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 2]));
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[v & 63] : '=';
+  }
+  return out;
+}
+
+// Issue #29: an image URI naming a file on the server's disk was read and then served to anyone.
+TEST_F(Api, AnUploadNeverReadsTheServersFiles) {
+  const std::string tiny = file_bytes("tiny.glb");
+  // A real picture on the server's disk, and the ways a URI can reach it.
+  const auto picture = std::filesystem::absolute(test::data_dir() / "eye.png");
+  std::string climb;
+  for (int i = 0; i < 16; ++i) climb += "../";
+  const std::string relative = picture.relative_path().string();
+  std::string encoded;
+  for (int i = 0; i < 16; ++i) encoded += "%2e%2e/";
+  const std::vector<std::string> uris = {
+      picture.string(),                   // absolute
+      climb + relative,                   // .. out of anywhere
+      encoded + relative,                 // the same, percent-encoded
+      "file://" + picture.string(),       // a file: URI
+      "http://127.0.0.1:1/picture.png",   // a network URI (nothing listens there)
+      "picture.png",                      // "beside" an upload means nothing
+      "/etc/passwd",                      // a file that is there but is no image
+      "/no/such/file/anywhere.png",       // one that is not there
+  };
+  std::vector<std::string> details;
+  for (const std::string& uri : uris) {
+    auto r = c.Post("/api/v1/models", test::glb_with_image_uri(tiny, uri), "model/gltf-binary");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 422) << uri << ": " << r->body;
+    const json body = body_of(r);
+    ASSERT_FALSE(body["errors"].empty()) << r->body;
+    EXPECT_EQ(body["errors"][0]["pointer"], "/images/0/uri") << uri;
+    // Never the server's paths: not its data, not its checkout.
+    EXPECT_EQ(r->body.find(dir.string()), std::string::npos) << r->body;
+    EXPECT_EQ(r->body.find(test::source_dir().string()), std::string::npos) << r->body;
+    details.push_back(body["detail"]);
+  }
+  // The answer is the same whatever the URI names, there or not.
+  for (const std::string& d : details) EXPECT_EQ(d, details.front());
+  // A buffer is held to the same rule.
+  const std::string outside_buffer = test::edited_glb(tiny, [](json& d) {
+    d["buffers"].push_back({{"uri", "/etc/passwd"}, {"byteLength", 16}});
+  });
+  auto buffer = c.Post("/api/v1/models", outside_buffer, "model/gltf-binary");
+  ASSERT_EQ(buffer->status, 422) << buffer->body;
+  EXPECT_EQ(body_of(buffer)["errors"][0]["pointer"], "/buffers/1/uri");
+  EXPECT_EQ(body_of(c.Get("/api/v1/models"))["models"].size(), 1u);  // nothing was kept
+
+  // An image inside the file (a data: URI) is read, and served as it was sent.
+  std::ifstream in(picture, std::ios::binary);
+  const std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const Model inside = upload(c, test::glb_with_image_uri(tiny, "data:image/png;base64," + base64(png)));
+  ASSERT_FALSE(inside.id.empty());
+  auto served = c.Get("/api/v1/models/" + inside.id + "/textures/texture-0.png");
+  ASSERT_EQ(served->status, 200);
+  EXPECT_EQ(served->body, png);
 }
 
 TEST(ApiModels, AnUploadPastTheServersSizeLimitIs413) {

@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -281,6 +282,72 @@ TEST_F(Cli, RenderAndSpeakTakeAnAvatarWithModel) {
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--model: "), std::string::npos) << bad.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+}
+
+// A .gltf reads its own files beside it, and only those (issue #29).
+TEST_F(Cli, AModelReadsOnlyTheFilesBesideIt) {
+  const std::string command = std::string(MIEN_TEST_MAKE_AVATAR) + " --tiny " + dir.string();
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  std::ifstream in(dir / "tiny.glb", std::ios::binary);
+  const std::string glb((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // tiny.glb as a .gltf with its buffer in tiny.bin and its picture in picture.png, in a folder.
+  const auto folder = dir / "model";
+  std::filesystem::create_directories(folder);
+  uint32_t json_length = 0, bin_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  std::memcpy(&bin_length, glb.data() + 20 + json_length, 4);
+  std::ofstream(folder / "tiny.bin", std::ios::binary) << glb.substr(28 + json_length, bin_length);
+  std::filesystem::copy_file(test::data_dir() / "eye.png", folder / "picture.png");
+  std::filesystem::copy_file(test::data_dir() / "eye.png", dir / "outside.png");
+  std::filesystem::create_symlink(dir / "outside.png", folder / "link.png");
+  auto write_gltf = [&](const std::string& name, const std::string& image_uri) {
+    const std::string with_image = test::glb_with_image_uri(glb, image_uri);
+    uint32_t length = 0;
+    std::memcpy(&length, with_image.data() + 12, 4);
+    nlohmann::json document = nlohmann::json::parse(with_image.substr(20, length));
+    document["buffers"][0]["uri"] = "tiny.bin";
+    std::ofstream(folder / name) << document.dump();
+    return (folder / name).string();
+  };
+  auto render = [&](const std::string& model) {
+    return mien("render --model " + model + " --mode textured --width 32 --height 32 --out " +
+                (dir / "out.png").string());
+  };
+  const ProcessResult beside = render(write_gltf("beside.gltf", "picture.png"));
+  ASSERT_EQ(beside.exit_code, 0) << beside.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out.png"));
+  // From another working directory too: "beside" is the model's folder, not the caller's.
+  const ProcessResult elsewhere =
+      mien("render --model " + write_gltf("sub.gltf", "./picture.png") + " --width 32 --height 32 --out " +
+           (dir / "out2.png").string());
+  EXPECT_EQ(elsewhere.exit_code, 0) << elsewhere.output;
+
+  std::string climb;
+  for (int i = 0; i < 16; ++i) climb += "../";
+  const auto outside = std::filesystem::absolute(dir / "outside.png");
+  const std::vector<std::string> refused_uris = {outside.string(),
+                                                 "../outside.png",
+                                                 climb + outside.relative_path().string(),
+                                                 "%2e%2e/outside.png",
+                                                 "file://" + outside.string(),
+                                                 "http://127.0.0.1:1/x.png",
+                                                 "link.png",
+                                                 "missing.png"};
+  for (const std::string& uri : refused_uris) {
+    std::filesystem::remove(dir / "refused.png");
+    const ProcessResult refused = mien("render --model " + write_gltf("refused.gltf", uri) +
+                                       " --width 32 --height 32 --out " + (dir / "refused.png").string());
+    EXPECT_EQ(refused.exit_code, 2) << uri << ": " << refused.output;
+    EXPECT_NE(refused.output.find("/images/0/uri"), std::string::npos) << uri << ": " << refused.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "refused.png")) << uri;
+  }
+  // A buffer outside is refused the same way.
+  nlohmann::json document = nlohmann::json::parse(std::ifstream(folder / "beside.gltf"));
+  document["buffers"][0]["uri"] = (dir / "model" / ".." / "model" / "tiny.bin").string();
+  std::ofstream(folder / "buffer.gltf") << document.dump();
+  const ProcessResult buffer = render((folder / "buffer.gltf").string());
+  EXPECT_EQ(buffer.exit_code, 2) << buffer.output;
+  EXPECT_NE(buffer.output.find("/buffers/0/uri"), std::string::npos) << buffer.output;
 }
 
 TEST_F(Cli, ExportWritesAGlbAndSaysHowEachChannelWent) {

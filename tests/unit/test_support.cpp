@@ -1,7 +1,9 @@
 #include "unit/test_support.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 
 #include <unistd.h>
@@ -134,6 +136,43 @@ std::filesystem::path temporary_directory(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+std::string edited_glb(const std::string& glb, const std::function<void(nlohmann::json&)>& edit) {
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    if (at + 4 <= glb.size()) std::memcpy(&v, glb.data() + at, 4);
+    return v;
+  };
+  const uint32_t json_length = u32(12);
+  if (glb.size() < 20 || 20 + size_t(json_length) > glb.size()) throw std::runtime_error("not a glb");
+  nlohmann::json document = nlohmann::json::parse(glb.substr(20, json_length));
+  edit(document);
+  std::string text = document.dump();
+  while (text.size() % 4) text += ' ';
+  const std::string rest = glb.substr(20 + json_length);  // the BIN chunk, header and all
+  auto put = [](std::string& out, uint32_t v) { out.append(reinterpret_cast<const char*>(&v), 4); };
+  std::string out = "glTF";
+  put(out, 2);
+  put(out, uint32_t(12 + 8 + text.size() + rest.size()));
+  put(out, uint32_t(text.size()));
+  put(out, 0x4E4F534A);
+  out += text;
+  out += rest;
+  return out;
+}
+
+std::string glb_with_image_uri(const std::string& glb, const std::string& uri) {
+  return edited_glb(glb, [&](nlohmann::json& d) {
+    d["images"] = nlohmann::json::array({{{"uri", uri}}});
+    d["textures"] = nlohmann::json::array({{{"source", 0}}});
+    if (!d.contains("materials") || d["materials"].empty()) {
+      d["materials"] = nlohmann::json::array({nlohmann::json::object()});
+      for (auto& mesh : d["meshes"])
+        for (auto& primitive : mesh["primitives"]) primitive["material"] = 0;
+    }
+    d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  });
 }
 
 }  // namespace mien::test

@@ -2,11 +2,13 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include <glm/vec3.hpp>
+#include <nlohmann/json.hpp>
 
 #include "mien/expressions.hpp"
 #include "mien/face_model.hpp"
@@ -34,5 +36,11 @@ int surface_crossings(const FaceModel& model, const std::vector<glm::vec3>& posi
 
 // A fresh empty directory under the system's temporary directory.
 std::filesystem::path temporary_directory(const std::string& name);
+
+// A binary glTF with its JSON chunk changed by `edit` (the binary chunk as it was), for files a
+// hostile client could send.
+std::string edited_glb(const std::string& glb, const std::function<void(nlohmann::json&)>& edit);
+// `glb`'s first material given a base-colour texture from `images[0]` with this `uri`.
+std::string glb_with_image_uri(const std::string& glb, const std::string& uri);
 
 }  // namespace mien::test

@@ -31,8 +31,15 @@ struct AvatarLimits {
 // ranges and bone drivers). Embedded textures are written to `texture_dir` (the renderer and the
 // model routes read them there). A broken file gets the loader's reason; a file with no name the
 // rig knows gets an error that says what was looked for and what was found.
+//
+// Images and buffers come only from inside the bytes (buffer views, `data:` URIs) unless
+// `resource_folder` is given (a file read from disk): then also from files in that folder, and
+// only there (no scheme, absolute path, `..` or symbolic link out of it), and the bytes may be a
+// JSON glTF (.gltf). Any other URI is an invalid_input error whose issue points at it
+// (`/images/0/uri`), worded the same whether or not what it names exists.
 Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> glb, const FaceModel& reference,
                                                      const std::string& name, const std::filesystem::path& texture_dir,
-                                                     const AvatarLimits& limits = {});
+                                                     const AvatarLimits& limits = {},
+                                                     const std::filesystem::path& resource_folder = {});
 
 }  // namespace mien

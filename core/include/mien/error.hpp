@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 #include <variant>
+#include <vector>
 
 namespace mien {
 
@@ -20,9 +21,20 @@ enum class ErrorCode {
   busy,            // no capacity now; the same request may succeed later
 };
 
+// One thing wrong with the caller's input: where (an RFC 6901 pointer into the document it
+// sent, "" for the whole of it) and why.
+struct InputIssue {
+  std::string pointer;
+  std::string message;
+
+  bool operator==(const InputIssue&) const = default;
+};
+using InputIssues = std::vector<InputIssue>;
+
 struct Error {
   std::string message;
   ErrorCode code = ErrorCode::failed;
+  InputIssues issues = {};  // for invalid_input: each bad field, when the input is a document
 };
 
 template <class T>

@@ -26,13 +26,6 @@ inline constexpr size_t kMaxJsonDepth = 64;
 
 // One problem with an input document: where (an RFC 6901 pointer, "" for the whole document)
 // and what, in words a person can act on.
-struct InputIssue {
-  std::string pointer;
-  std::string message;
-
-  bool operator==(const InputIssue&) const = default;
-};
-using InputIssues = std::vector<InputIssue>;
 
 // RFC 6901: "~" → "~0", "/" → "~1".
 std::string json_pointer_token(std::string_view key);

@@ -18,6 +18,7 @@
 
 #include "io/gltf_accessors.hpp"
 #include "io/gltf_compression.hpp"
+#include "io/gltf_resources.hpp"
 #include "io/gltf_value.hpp"
 #include "mien/arkit.hpp"
 #include "mien/avatar.hpp"
@@ -110,15 +111,28 @@ struct Loaded {
 
 Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> glb, const FaceModel& reference,
                                                      const std::string& name, const std::filesystem::path& texture_dir,
-                                                     const AvatarLimits& limits) {
+                                                     const AvatarLimits& limits,
+                                                     const std::filesystem::path& resource_folder) {
   if (glb.size() > limits.max_bytes)
     return avatar_error("the file has " + std::to_string(glb.size()) + " bytes, more than the " +
                         std::to_string(limits.max_bytes) + " an avatar may have");
-  if (glb.size() < 12 || std::string_view(reinterpret_cast<const char*>(glb.data()), 4) != "glTF")
-    return avatar_error("not a binary glTF (.glb): it does not start with 'glTF'");
+  const std::string_view file(reinterpret_cast<const char*>(glb.data()), glb.size());
+  const bool binary = glb.size() >= 12 && file.substr(0, 4) == "glTF";
+  // JSON glTF names its buffers as files, so it is read only where it has a folder (on disk).
+  const bool text = !binary && !resource_folder.empty() && file.find_first_not_of(" \t\r\n") != file.npos &&
+                    file[file.find_first_not_of(" \t\r\n")] == '{';
+  if (!binary && !text) return avatar_error("not a binary glTF (.glb): it does not start with 'glTF'");
+  // Images and buffers come from inside the file; from disk, also from files beside it.
+  const io::ResourceFolder resources{resource_folder};
+  if (Status s = io::check_resource_uris(io::gltf_document_text(file), resources); !s.ok()) {
+    Error e = s.error();
+    e.message = "avatar: " + e.message;
+    return e;
+  }
   Loaded in;
   {
     tinygltf::TinyGLTF loader;
+    loader.SetFsCallbacks(io::confined_file_access(resources));
     // Images stay encoded: their bytes are written out as they are.
     loader.SetImageLoader(
         [](tinygltf::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes,
@@ -128,10 +142,17 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
         },
         nullptr);
     std::string error, warning;
-    auto readable = io::readable_by_tinygltf(glb);
-    if (!readable.ok()) return avatar_error(readable.error().message);
-    if (!loader.LoadBinaryFromMemory(&in.gltf, &error, &warning, readable->data(), unsigned(readable->size())))
-      return avatar_error(error.empty() ? "tinygltf could not read it" : error);
+    bool loaded = false;
+    if (binary) {
+      auto readable = io::readable_by_tinygltf(glb);
+      if (!readable.ok()) return avatar_error(readable.error().message);
+      loaded = loader.LoadBinaryFromMemory(&in.gltf, &error, &warning, readable->data(), unsigned(readable->size()),
+                                           resource_folder.string());
+    } else {
+      loaded = loader.LoadASCIIFromString(&in.gltf, &error, &warning, file.data(), unsigned(file.size()),
+                                          resource_folder.string());
+    }
+    if (!loaded) return avatar_error(error.empty() ? "tinygltf could not read it" : error);
   }
   const tinygltf::Model& gltf = in.gltf;
   static const std::set<std::string> kUnderstood = {"KHR_mesh_quantization",
@@ -243,6 +264,7 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
       return target_index[key] = int(model->targets.size() - 1);
     };
     std::map<int, std::string> texture_files;  // by image
+    std::map<std::filesystem::path, int> image_of_file;
     size_t triangles = 0;
 
     std::vector<int> mesh_nodes;
@@ -360,8 +382,10 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
                     texture_dir / ("texture-" + std::to_string(image) + extension_of(mime));
                 std::ofstream out(file, std::ios::binary);
                 out.write(reinterpret_cast<const char*>(img.image.data()), std::streamsize(img.image.size()));
-                if (!out) return Error{"avatar: cannot write its texture to " + file.string()};
+                // The server's paths stay out of what a client is told.
+                if (!out) return Error{"avatar: its texture could not be kept (the server's disk refused it)"};
                 texture_files[image] = file.string();
+                image_of_file[file] = image;
               }
               surface.material.texture = texture_files[image];  // base_color: the factor, for now
             }
@@ -489,7 +513,10 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
         if (surface.material.texture.empty() || surface.vertex_count == 0) continue;
         auto found = decoded.find(surface.material.texture);
         if (found == decoded.end()) {
-          auto read = read_image(surface.material.texture);
+          // Decoded from the file's own bytes (the copy on disk is for the renderer).
+          const auto image = image_of_file.find(surface.material.texture);
+          if (image == image_of_file.end()) return avatar_error("the texture of " + surface.name + " is missing");
+          auto read = decode_image(gltf.images.at(size_t(image->second)).image);
           if (!read.ok()) return avatar_error("the texture of " + surface.name + ": " + read.error().message);
           if (read->width <= 0 || read->height <= 0)
             return avatar_error("the texture of " + surface.name + " is empty");

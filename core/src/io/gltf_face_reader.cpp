@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/gltf_accessors.hpp"
+#include "io/gltf_resources.hpp"
 #include "io/gltf_value.hpp"
 #include "mien/face_model.hpp"
 
@@ -93,6 +94,9 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::parse(std::string_view gltf_
   loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
                            void*) { return true; },
                         nullptr);
+  // The asset's buffers come from its own folder and nowhere else.
+  const io::ResourceFolder folder{gltf_file.parent_path().empty() ? std::filesystem::path(".") : gltf_file.parent_path()};
+  loader.SetFsCallbacks(io::confined_file_access(folder));
   tinygltf::Model gltf;
   std::string error_text, warning_text;
   if (!loader.LoadASCIIFromString(&gltf, &error_text, &warning_text, gltf_text.data(),

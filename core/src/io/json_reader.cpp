@@ -30,7 +30,7 @@ Error issues_error(const InputIssues& issues, size_t first) {
   const InputIssue& i = issues[first];
   std::string message = (i.pointer.empty() ? "/" : i.pointer) + ": " + i.message;
   if (issues.size() - first > 1) message += " (and " + std::to_string(issues.size() - first - 1) + " more)";
-  return Error{message, ErrorCode::invalid_input};
+  return Error{message, ErrorCode::invalid_input, InputIssues(issues.begin() + std::ptrdiff_t(first), issues.end())};
 }
 
 namespace {

@@ -169,7 +169,7 @@ Response upload_model(ApiContext& c, const Request& request) {
     if (added.error().code == ErrorCode::busy) return problem(507, status_title(507), added.error().message);
     if (added.error().code == ErrorCode::invalid_input)
       return problem(422, status_title(422), "the file is not an avatar Mien can read: " + added.error().message,
-                     {{"", added.error().message}});
+                     added.error().issues.empty() ? InputIssues{{"", added.error().message}} : added.error().issues);
     return problem(500, status_title(500), added.error().message);
   }
   json reply = model_summary(c, added->entry);
