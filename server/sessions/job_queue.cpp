@@ -82,6 +82,14 @@ Result<std::string> JobQueue::submit(const std::string& kind, JobLane lane, cons
 }
 
 std::optional<JobStatus> JobQueue::status(const std::string& id) const {
+  // A job running here reports its progress now, not at its last lease renewal. Its progress is
+  // read before its row: a job that ends in between is then either done in the row, or running
+  // there with this progress, never with its older, stored one (progress went back otherwise).
+  std::optional<long> live;
+  {
+    std::lock_guard lock(mutex_);
+    if (const auto here = running_.find(id); here != running_.end()) live = here->second->done();
+  }
   auto row = store_->job(id);
   if (!row.ok() || !*row) return std::nullopt;
   const storage::JobRow& j = **row;
@@ -96,12 +104,7 @@ std::optional<JobStatus> JobQueue::status(const std::string& id) const {
               .content_type = j.content_type,
               .filename = j.filename,
               .result_bytes = size_t(j.result_bytes)};
-  {
-    // A job running here reports its progress now, not at its last lease renewal.
-    std::lock_guard lock(mutex_);
-    if (const auto here = running_.find(id); here != running_.end() && s.state == "running")
-      s.done = std::min(here->second->done(), s.total);
-  }
+  if (live && s.state == "running") s.done = std::min(std::max(*live, s.done), s.total);
   const auto issues = nlohmann::json::parse(j.issues, nullptr, false);
   if (issues.is_array())
     for (const auto& i : issues) s.issues.emplace_back(i.value("pointer", ""), i.value("message", ""));

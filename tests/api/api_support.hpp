@@ -136,6 +136,29 @@ inline std::string postgres_database_for(const std::filesystem::path& data) {
   return base.substr(0, base.rfind('/') + 1) + name;
 }
 
+// Runs `sql` on the database of the servers on `data` (SQLite's file, or its PostgreSQL
+// database), for tests that put it in a state only a crash leaves. `$1`, if the statement has
+// it, is `bytes`.
+inline void run_sql(const std::filesystem::path& data, std::string sql, const std::string& bytes = "") {
+  if (test_postgres().empty()) {
+    const auto file = data.parent_path() / "run_sql.bytes";
+    std::ofstream(file, std::ios::binary) << bytes;
+    if (const auto at = sql.find("$1"); at != std::string::npos) sql.replace(at, 2, "readfile('" + file.string() + "')");
+    const std::string command = "sqlite3 " + (data / "mien.sqlite3").string() + " \"" + sql + "\"";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    return;
+  }
+  PGconn* c = PQconnectdb(postgres_database_for(data).c_str());
+  const char* values[] = {bytes.data()};
+  const int lengths[] = {int(bytes.size())}, formats[] = {1};
+  PGresult* done = sql.find("$1") == std::string::npos
+                       ? PQexec(c, sql.c_str())
+                       : PQexecParams(c, sql.c_str(), 1, nullptr, values, lengths, formats, 0);
+  EXPECT_EQ(PQresultStatus(done), PGRES_COMMAND_OK) << PQerrorMessage(c);
+  PQclear(done);
+  PQfinish(c);
+}
+
 // One `mien serve` process: started on port 0, its port read from its start-up line. On
 // PostgreSQL (MIEN_TEST_POSTGRES) its database is the data directory's own.
 class Server {

@@ -1,9 +1,11 @@
 // Lip sync from a recording or a timing file over HTTP: the multipart form on
 // POST /sessions/{id}/speech, its job, the clip it adds, the recording kept with the session (and
 // across a restart) as its sound track, and the 4xx each bad form gets with the session unchanged.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <random>
 #include <set>
 
 #include "api/api_support.hpp"
@@ -119,6 +121,101 @@ TEST_F(Api, ARecordingWithItsTranscriptIsAlignedByAJobAndBecomesTheSessionsSound
   server = std::make_unique<Server>(dir / "data");
   reconnect();
   check_track(*client_);
+}
+
+// `wav` as a microphone records it: 0.3 s of a low noise floor before and after.
+std::string with_quiet(const std::string& wav, unsigned seed = 1) {
+  auto sound = decode_audio(bytes_of(wav));
+  EXPECT_TRUE(sound.ok());
+  if (!sound.ok()) return wav;
+  std::mt19937 random(seed);
+  std::normal_distribution<double> noise(0.0, 60.0);
+  const size_t pad = size_t(0.3 * sound->sample_rate);
+  SoundTrack out;
+  out.sample_rate = sound->sample_rate;
+  out.samples.resize(sound->samples.size() + 2 * pad);
+  for (size_t i = 0; i < out.samples.size(); ++i) {
+    double v = noise(random);
+    if (i >= pad && i - pad < sound->samples.size()) v += sound->samples[i - pad];
+    out.samples[i] = int16_t(std::clamp(v, -32768.0, 32767.0));
+  }
+  auto encoded = encode_wav(out);
+  EXPECT_TRUE(encoded.ok());
+  return encoded.ok() ? std::string(encoded->begin(), encoded->end()) : wav;
+}
+
+// A clip's phonemes and visemes: what recognition decided (its id and place aside).
+json recognised_part(const json& clip) {
+  json visemes = clip["visemes"];
+  for (json& v : visemes) v.erase("frame");  // where the clip is placed
+  return {{"method", clip["method"]}, {"phonemes", clip["phonemes"]}, {"visemes", visemes}};
+}
+
+// Issue #29: only a process's first recognition was placed right; every later one came early.
+TEST_F(Api, TheSameRecordingGivesTheSameClipEveryTime) {
+  const std::string bob = with_quiet(recording(c, "Bob bought a big map of Paris, and we went home."));
+  auto other = c.Post("/api/v1/speech.wav", json{{"text", "Thank you very much."}, {"voice", "en"}}.dump(),
+                      "application/json");
+  ASSERT_EQ(other->status, 200);
+  const std::string thanks = with_quiet(other->body, 2);
+  const Created s = create(c);
+  std::vector<json> aligned, free;
+  for (int round = 0; round < 3; ++round) {
+    const json with = run_form(c, s, {part("audio", bob, "bob.wav", "audio/wav"),
+                                      part("transcript", "Bob bought a big map of Paris, and we went home.")});
+    ASSERT_EQ(with["state"], "done") << with.dump();
+    aligned.push_back(recognised_part(body_of(c.Get(with["result"].get<std::string>(), s.auth()))));
+    // Others in between: another voice, free recognition, a recording that fails.
+    EXPECT_EQ(run_form(c, s, {part("audio", thanks, "thanks.wav", "audio/wav"), part("transcript", "Thank you very much.")})["state"],
+              "done");
+    const json without = run_form(c, s, {part("audio", bob, "bob.wav", "audio/wav")});
+    ASSERT_EQ(without["state"], "done") << without.dump();
+    free.push_back(recognised_part(body_of(c.Get(without["result"].get<std::string>(), s.auth()))));
+    const httplib::MultipartFormDataItems broken = {part("audio", "RIFF, but no sound", "bad.wav", "audio/wav")};
+    EXPECT_EQ(c.Post(speech_path(s), s.auth(), broken)->status, 422);
+  }
+  EXPECT_EQ(aligned[0]["method"], "aligned");
+  for (int round = 1; round < 3; ++round) {
+    EXPECT_EQ(aligned[size_t(round)], aligned[0]) << "aligned, round " << round + 1;
+    EXPECT_EQ(free[size_t(round)], free[0]) << "recognised, round " << round + 1;
+  }
+  // The first b where it was said: its closure starts as the 0.3 s of quiet ends (every later
+  // recognition placed it at 0.1 s, the quiet cut away).
+  const json& first_b = *std::find_if(aligned[0]["phonemes"].begin(), aligned[0]["phonemes"].end(),
+                                      [](const json& p) { return p["symbol"] == "b"; });
+  EXPECT_NEAR(first_b["start"].get<double>(), 0.3, 0.04) << first_b.dump();
+}
+
+// Issue #29: a speech job run again after its replica died (having placed its clip, before it
+// recorded that it had) placed the clip a second time.
+TEST_F(Api, ASpeechJobRunAgainAfterItsReplicaDiedPlacesItsClipOnce) {
+  const std::string wav = recording(c);
+  const Created s = create(c);
+  const httplib::MultipartFormDataItems form = {part("audio", wav, "voice.wav", "audio/wav"), part("transcript", kSentence)};
+  auto posted = c.Post(speech_path(s), s.auth(), form);
+  ASSERT_EQ(posted->status, 202);
+  const std::string job = body_of(posted)["id"];
+  const json done = wait_for_job(c, s, job);
+  ASSERT_EQ(done["state"], "done") << done.dump();
+  const json before = body_of(c.Get(speech_path(s), s.auth()))["clips"];
+  ASSERT_EQ(before.size(), 1u);
+  // The replica dies with the job as it was just before it recorded its result: running, its
+  // recording still with it, no result.
+  server->stop(SIGKILL);
+  run_sql(dir / "data",
+          "UPDATE jobs SET state = 'running', owner = 'a replica that died', lease_until = 0, done = 0, input = $1, "
+          "result = NULL, result_bytes = 0, content_type = '', filename = '' WHERE id = '" + job + "'",
+          wav);
+  server = std::make_unique<Server>(dir / "data");
+  reconnect();
+  Client& again = *client_;
+  const json redone = wait_for_job(again, s, job);
+  ASSERT_EQ(redone["state"], "done") << redone.dump();
+  // (Done again means run again: its result was taken away above.)
+  const json after = body_of(again.Get(speech_path(s), s.auth()))["clips"];
+  ASSERT_EQ(after.size(), 1u) << after.dump();
+  EXPECT_EQ(after[0]["id"], before[0]["id"]);
+  EXPECT_EQ(body_of(again.Get(redone["result"].get<std::string>(), s.auth()))["id"], before[0]["id"]);
 }
 
 TEST_F(Api, ARecordingWithoutATranscriptIsRecognisedAndUndoTakesTheClipAway) {

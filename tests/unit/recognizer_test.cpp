@@ -2,6 +2,9 @@
 // are the truth: aligned to a transcript, recognised freely, and the fallbacks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <random>
+
 #include "mien/lipsync.hpp"
 #include "mien/recognizer.hpp"
 #include "unit/test_support.hpp"
@@ -28,6 +31,39 @@ Spoken speak(const std::string& text, const std::string& voice = "en-us") {
   for (const TimedPhoneme& p : s.synthesis.phonemes)
     if (p.symbol.empty() || p.symbol.front() != '(') s.transcript.push_back(p.symbol);
   return s;
+}
+
+// `s` as a microphone hears it: `quiet` seconds of a low noise floor before and after, and the
+// speech at `gain` of its level over the same noise. The truth moves by `quiet`.
+Spoken as_recorded(Spoken s, double quiet = 0.3, double gain = 1.0, unsigned seed = 1) {
+  std::mt19937 random(seed);
+  std::normal_distribution<double> noise(0.0, 60.0);  // about -55 dBFS
+  const size_t pad = size_t(quiet * s.audio.sample_rate);
+  std::vector<int16_t> samples(pad * 2 + s.audio.samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) {
+    double v = noise(random);
+    if (i >= pad && i - pad < s.audio.samples.size()) v += gain * s.audio.samples[i - pad];
+    samples[i] = int16_t(std::clamp(v, -32768.0, 32767.0));
+  }
+  s.audio.samples = std::move(samples);
+  for (TimedPhoneme& p : s.synthesis.phonemes) p.start += quiet, p.end += quiet;
+  return s;
+}
+
+double first_start(const std::vector<TimedPhoneme>& phonemes, const std::string& symbol) {
+  for (const TimedPhoneme& p : phonemes)
+    if (p.symbol == symbol) return p.start;
+  return -1.0;
+}
+
+void expect_same_phonemes(const RecognizedSpeech& a, const RecognizedSpeech& b, const std::string& what) {
+  EXPECT_EQ(a.method, b.method) << what;
+  ASSERT_EQ(a.phonemes.size(), b.phonemes.size()) << what;
+  for (size_t i = 0; i < a.phonemes.size(); ++i) {
+    EXPECT_EQ(a.phonemes[i].symbol, b.phonemes[i].symbol) << what << ", phoneme " << i;
+    EXPECT_EQ(a.phonemes[i].start, b.phonemes[i].start) << what << ", phoneme " << i;
+    EXPECT_EQ(a.phonemes[i].end, b.phonemes[i].end) << what << ", phoneme " << i;
+  }
 }
 
 // The share of 10 ms frames whose viseme is the truth's.
@@ -115,6 +151,69 @@ TEST(PhoneRecognizer, ATranscriptThatDoesNotFitFallsBackToRecognition) {
   auto quiet = PhoneRecognizer::instance().recognize(silent);
   ASSERT_TRUE(quiet.ok()) << quiet.error().message;
   for (const TimedPhoneme& p : quiet->phonemes) EXPECT_TRUE(p.symbol.empty()) << "a sound in silence: " << p.symbol;
+}
+
+// Issue #29: a process's first recording was placed right and every later one early, by as
+// much as the voice-activity filter had learnt to cut from its quiet start.
+TEST(PhoneRecognizer, TheSameRecordingGivesTheSamePhonesWhateverCameBeforeIt) {
+  PhoneRecognizer recognizer;
+  const Spoken a = as_recorded(speak("Bob bought a big map of Paris, and we went home."));
+  auto first = recognizer.align(a.audio, a.transcript);
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  ASSERT_EQ(first->method, "aligned") << first->note;
+  auto first_free = recognizer.recognize(a.audio);
+  ASSERT_TRUE(first_free.ok());
+  // Placed where it was said, after the quiet.
+  const double truth_b = first_start(a.synthesis.phonemes, "b");
+  ASSERT_GT(truth_b, 0.3);
+  EXPECT_NEAR(first_start(first->phonemes, "b"), truth_b, 0.05);
+
+  // Other work in between: another voice at another level, free recognition, silence, a failure,
+  // a transcript that does not fit.
+  const Spoken b = as_recorded(speak("Thank you very much for your help with the move.", "en"), 0.5, 0.3, 2);
+  ASSERT_TRUE(recognizer.align(b.audio, b.transcript).ok());
+  ASSERT_TRUE(recognizer.recognize(b.audio).ok());
+  SoundTrack silent;
+  silent.samples.assign(3 * kSpeechSampleRate, 0);
+  ASSERT_TRUE(recognizer.recognize(silent).ok());
+  SoundTrack broken;
+  broken.sample_rate = 0;
+  EXPECT_FALSE(recognizer.recognize(broken).ok());
+  ASSERT_TRUE(recognizer.align(a.audio, b.transcript).ok());
+
+  auto again = recognizer.align(a.audio, a.transcript);
+  ASSERT_TRUE(again.ok());
+  expect_same_phonemes(*first, *again, "aligned again");
+  auto again_free = recognizer.recognize(a.audio);
+  ASSERT_TRUE(again_free.ok());
+  expect_same_phonemes(*first_free, *again_free, "recognised again");
+  // And a recogniser that never heard anything else finds the same.
+  PhoneRecognizer fresh;
+  auto from_fresh = fresh.align(a.audio, a.transcript);
+  ASSERT_TRUE(from_fresh.ok());
+  expect_same_phonemes(*first, *from_fresh, "a fresh recogniser");
+}
+
+// Issue #29: progress went 0, 0.4, 1 whatever the length of the recording.
+TEST(PhoneRecognizer, ProgressMovesWithTheWork) {
+  const Spoken s = as_recorded(speak("Please call Stella and ask her to bring these things with her from the store."));
+  for (const bool aligned : {true, false}) {
+    std::vector<double> told;
+    auto record = [&](double done) { told.push_back(done); };
+    auto r = aligned ? PhoneRecognizer::instance().align(s.audio, s.transcript, record)
+                     : PhoneRecognizer::instance().recognize(s.audio, record);
+    ASSERT_TRUE(r.ok());
+    ASSERT_FALSE(told.empty());
+    EXPECT_EQ(told.front(), 0.0);
+    EXPECT_EQ(told.back(), 1.0);
+    size_t between = 0;
+    for (size_t i = 0; i < told.size(); ++i) {
+      if (i > 0) EXPECT_GE(told[i], told[i - 1]) << "progress went back at " << i;
+      between += told[i] > 0.0 && told[i] < 1.0;
+    }
+    // About every quarter second of the 5 s of audio.
+    EXPECT_GE(between, 10u) << (aligned ? "aligned" : "recognised");
+  }
 }
 
 }  // namespace

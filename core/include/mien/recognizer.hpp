@@ -36,11 +36,19 @@ struct RecognizedSpeech {
 // Called with the fraction done, from the thread that recognises.
 using RecognitionProgress = std::function<void(double)>;
 
+// A recognition is a function of its input alone: each recording is decoded as a stream of its
+// own, so what a recogniser did before (other recordings, languages, failures) never changes
+// what it finds in the next one.
 class PhoneRecognizer {
  public:
   // One decoder for the process, loaded on first use; calls take turns (PocketSphinx decoders
   // are not thread-safe, and one recognition already keeps a core busy).
   static PhoneRecognizer& instance();
+  // A recogniser of its own (tests and benchmarks compare it with the shared one); it loads its
+  // model on first use, as the shared one does.
+  PhoneRecognizer() = default;
+  PhoneRecognizer(const PhoneRecognizer&) = delete;
+  PhoneRecognizer& operator=(const PhoneRecognizer&) = delete;
   ~PhoneRecognizer();
 
   // Ok when PocketSphinx's model is installed ($MIEN_POCKETSPHINX_MODEL, else Debian's
@@ -55,14 +63,14 @@ class PhoneRecognizer {
                                  const RecognitionProgress& progress = {});
 
  private:
-  PhoneRecognizer() = default;
   Status open();  // with mutex_ held
   Result<std::vector<int16_t>> prepare(const SoundTrack& audio) const;
   Status decode(const std::vector<int16_t>& samples, const RecognitionProgress& progress);
   Result<std::optional<RecognizedSpeech>> align_pass(const std::vector<int16_t>& samples, double seconds,
                                                      const std::vector<std::pair<std::string, size_t>>& chain,
                                                      const std::vector<int>& pauses,
-                                                     const std::vector<std::string>& phonemes, bool skips);
+                                                     const std::vector<std::string>& phonemes, bool skips,
+                                                     const RecognitionProgress& progress);
 
   std::mutex mutex_;
   ps_decoder_s* decoder_ = nullptr;

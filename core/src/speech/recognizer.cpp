@@ -6,7 +6,10 @@
 #include <cstdlib>
 
 #include <pocketsphinx.h>
+#include <sphinxbase/cmn.h>
 #include <sphinxbase/err.h>
+#include <sphinxbase/fe.h>
+#include <sphinxbase/feat.h>
 #include <sphinxbase/fsg_model.h>
 
 #include "mien/face_model.hpp"
@@ -19,6 +22,11 @@ namespace {
 constexpr const char* kFreeSearch = "_default";  // the -allphone search ps_init sets up
 constexpr const char* kAlignSearch = "mien_align";
 constexpr double kFrameSeconds = 0.01;  // PocketSphinx's 100 frames a second
+// The search is fed a tenth of a second at a time, so progress can follow it. Pieces this small
+// stay inside PocketSphinx's feature buffer, and their phones are those of the recording fed
+// whole (bench/recognition_bench.cpp, 200 recognitions: the same scores to the tenth of a
+// point); pieces of 25 frames or more overflow it and come out two frames early.
+constexpr int32 kSearchPieceFrames = 10;
 // Frame k is the 25.6 ms window from 10·k ms, and a phone's first frame is the first whose
 // window (with the ±2 frames its delta features look at) takes in the new sound: the decoder
 // starts phones early. Boundaries measured best 16 ms after the first frame's start, 3 ms past
@@ -43,20 +51,17 @@ bool is_filler(const std::string& word) {
   return word.empty() || word[0] == '<' || word[0] == '[' || word[0] == '+' || word == "SIL" || word == "(NULL)";
 }
 
-// The utterance's segments, in its own frames. (5prealpha numbers a search's frames on from
-// the utterances before it; the last segment ends at the utterance's last frame.)
+// The utterance's segments, in its own frames (each utterance is a stream of its own, so its
+// frames count from 0).
 std::vector<Segment> segments(ps_decoder_t* decoder) {
   std::vector<Segment> out;
-  for (ps_seg_t* seg = ps_seg_iter(decoder); seg; seg = ps_seg_next(seg)) {
+  ps_seg_t* seg = ps_seg_iter(decoder);
+  for (; seg; seg = ps_seg_next(seg)) {
     Segment s;
     const char* word = ps_seg_word(seg);
     s.word = word ? word : "";
     ps_seg_frames(seg, &s.first, &s.last);
     out.push_back(std::move(s));
-  }
-  if (!out.empty()) {
-    const int offset = std::max(0, out.back().last + 1 - ps_get_n_frames(decoder));
-    for (Segment& s : out) s.first -= offset, s.last -= offset;
   }
   return out;
 }
@@ -105,6 +110,22 @@ void absorb_short_pauses(std::vector<TimedPhoneme>& phonemes) {
   phonemes = std::move(out);
 }
 
+// A recording whose loudest sample is below -60 dBFS holds no speech. Its features are all one
+// floor, and normalised by their own mean they look like any sound at all, so it is not searched.
+constexpr int kLoudestSilence = 33;
+bool is_silent(const std::vector<int16_t>& samples) {
+  for (const int16_t v : samples)
+    if (std::abs(int(v)) > kLoudestSilence) return false;
+  return true;
+}
+
+// Progress from `from` to `to` of the whole, for one of several steps.
+constexpr double kStrictShare = 0.8, kSkipShare = 0.1;
+RecognitionProgress part_of(const RecognitionProgress& whole, double from, double to) {
+  if (!whole) return {};
+  return [whole, from, to](double done) { whole(from + (to - from) * done); };
+}
+
 }  // namespace
 
 std::filesystem::path pocketsphinx_model_dir() {
@@ -148,7 +169,11 @@ Status PhoneRecognizer::open() {
                                    "-lw",           "0.2",
                                    "-wip",          "5",
                                    "-allphone_ci",  "yes",
-                                   "-fsgusefiller", "no"};
+                                   "-fsgusefiller", "no",
+                                   // Every frame is kept: the voice-activity filter drops the
+                                   // frames it takes for silence, and the times of the phones
+                                   // after them move early by as much.
+                                   "-remove_silence", "no"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   cmd_ln_t* config = cmd_ln_parse_r(nullptr, ps_args(), int32(argv.size()), argv.data(), FALSE);
@@ -178,14 +203,45 @@ Result<std::vector<int16_t>> PhoneRecognizer::prepare(const SoundTrack& audio) c
 }
 
 Status PhoneRecognizer::decode(const std::vector<int16_t>& samples, const RecognitionProgress& progress) {
-  if (ps_start_utt(decoder_) < 0) return Error{"PocketSphinx could not start an utterance"};
+  // Each recording is a stream of its own: a stream carries its noise estimate, and its frame
+  // count, from one utterance into the next, so a recording's phones would depend on the ones
+  // recognised before it (issue #29: every recording after a process's first came out early).
+  if (ps_start_stream(decoder_) < 0) return Error{"PocketSphinx could not start a stream"};
   if (progress) progress(0.0);
-  // The whole utterance in one call: the features' mean is then the utterance's own (batch
-  // CMN). Fed in pieces, 5prealpha normalises with a running mean that starts from the model's
-  // default and carries over from the utterance before, and a first utterance that sounds
-  // unlike that default does not align at all.
-  const bool processed = ps_process_raw(decoder_, samples.data(), samples.size(), FALSE, TRUE) >= 0;
-  if (ps_end_utt(decoder_) < 0 || !processed) return Error{"PocketSphinx could not process the audio"};
+  // The features of the whole recording first, normalised by its own mean: what PocketSphinx's
+  // batch CMN does with an utterance given whole (fed in pieces, 5prealpha normalises with a
+  // running mean that starts from the model's default and carries over from the utterance
+  // before, and a first utterance that sounds unlike that default does not align at all). Then
+  // the search, a piece at a time (kSearchPieceFrames), so that progress can follow it.
+  fe_t* fe = ps_get_fe(decoder_);
+  feat_t* feat = ps_get_feat(decoder_);
+  const int32 dimensions = fe_get_output_size(fe);
+  size_t remaining = samples.size();
+  int32 frames = 0;
+  if (fe_process_frames(fe, nullptr, &remaining, nullptr, &frames, nullptr) < 0)
+    return Error{"PocketSphinx could not measure the audio"};
+  std::vector<mfcc_t> storage(size_t(frames + 1) * size_t(dimensions));
+  std::vector<mfcc_t*> cepstra(size_t(frames + 1));
+  for (size_t f = 0; f < cepstra.size(); ++f) cepstra[f] = storage.data() + f * size_t(dimensions);
+  const int16* raw = samples.data();
+  remaining = samples.size();
+  int32 made = frames, tail = 0;
+  if (fe_start_utt(fe) < 0 || fe_process_frames(fe, &raw, &remaining, cepstra.data(), &made, nullptr) < 0 ||
+      fe_end_utt(fe, cepstra[size_t(made)], &tail) < 0)
+    return Error{"PocketSphinx could not process the audio"};
+  made += tail;
+  if (feat->cmn != CMN_NONE && made > 0) cmn(feat->cmn_struct, cepstra.data(), feat->varnorm, made);
+  const cmn_type_t normalised_by = feat->cmn;
+  feat->cmn = CMN_NONE;  // already done, over the whole recording
+  bool processed = ps_start_utt(decoder_) >= 0;
+  for (int32 at = 0; processed && at < made; at += kSearchPieceFrames) {
+    const int32 piece = std::min(kSearchPieceFrames, made - at);
+    processed = ps_process_cep(decoder_, cepstra.data() + at, piece, FALSE, FALSE) >= 0;
+    if (progress) progress(double(at + piece) / double(made));
+  }
+  const bool ended = ps_end_utt(decoder_) >= 0;
+  feat->cmn = normalised_by;
+  if (!ended || !processed) return Error{"PocketSphinx could not process the audio"};
   if (progress) progress(1.0);
   return {};
 }
@@ -197,11 +253,16 @@ Result<RecognizedSpeech> PhoneRecognizer::recognize(const SoundTrack& audio, con
   if (!sets) return Error{"the phone tables (phone-sets.json) did not load"};
   auto samples = prepare(audio);
   if (!samples.ok()) return samples.error();
-  if (ps_set_search(decoder_, kFreeSearch) < 0) return Error{"PocketSphinx has no phone search"};
-  if (Status s = decode(*samples, progress); !s.ok()) return s.error();
   RecognizedSpeech out;
   out.method = "recognised";
   out.seconds = audio.seconds();
+  if (is_silent(*samples)) {
+    if (progress) progress(1.0);
+    if (out.seconds > 0) out.phonemes.push_back({"", 0.0, out.seconds});
+    return out;
+  }
+  if (ps_set_search(decoder_, kFreeSearch) < 0) return Error{"PocketSphinx has no phone search"};
+  if (Status s = decode(*samples, progress); !s.ok()) return s.error();
   for (const Segment& s : segments(decoder_)) {
     const auto ipa = is_filler(s.word) ? std::optional<std::string>("") : sets->arpabet_to_ipa(s.word);
     push(out.phonemes, ipa.value_or(""), frame_time(s.first), std::min(out.seconds, frame_time(s.last + 1)));
@@ -217,7 +278,8 @@ Result<RecognizedSpeech> PhoneRecognizer::recognize(const SoundTrack& audio, con
 // phones found are then matched to the chain in order.
 Result<std::optional<RecognizedSpeech>> PhoneRecognizer::align_pass(
     const std::vector<int16_t>& samples, double seconds, const std::vector<std::pair<std::string, size_t>>& chain,
-    const std::vector<int>& pauses, const std::vector<std::string>& phonemes, bool skips) {
+    const std::vector<int>& pauses, const std::vector<std::string>& phonemes, bool skips,
+    const RecognitionProgress& progress) {
   logmath_t* logmath = ps_get_logmath(decoder_);
   fsg_model_t* grammar = fsg_model_init(kAlignSearch, logmath, 1.0f, int32(chain.size() + 1));
   grammar->start_state = 0;
@@ -232,7 +294,7 @@ Result<std::optional<RecognizedSpeech>> PhoneRecognizer::align_pass(
   const bool set = ps_set_fsg(decoder_, kAlignSearch, grammar) >= 0 && ps_set_search(decoder_, kAlignSearch) >= 0;
   fsg_model_free(grammar);
   if (!set) return Error{"PocketSphinx could not take the transcript's grammar"};
-  const Status decoded = decode(samples, {});
+  const Status decoded = decode(samples, progress);
   int32 score = 0;
   const char* hypothesis = decoded.ok() ? ps_get_hyp(decoder_, &score) : nullptr;
   const std::vector<Segment> found = hypothesis ? segments(decoder_) : std::vector<Segment>{};
@@ -304,20 +366,28 @@ Result<RecognizedSpeech> PhoneRecognizer::align(const SoundTrack& audio, const s
     if (Status s = open(); !s.ok()) return s.error();
     auto samples = prepare(audio);
     if (!samples.ok()) return samples.error();
-    if (progress) progress(0.0);
-    // Strictly first; then letting phones be passed over, for speech that drops some.
+    if (is_silent(*samples)) {
+      lock.unlock();
+      auto quiet = recognize(audio, progress);
+      if (quiet.ok()) quiet.value().note = "the audio is silent";
+      return quiet;
+    }
+    // Strictly first; then letting phones be passed over, for speech that drops some. Most
+    // alignments take the first pass, so it has most of the progress; the rest is for the
+    // second and for recognising freely when neither fits.
     for (const bool skips : {false, true}) {
-      auto pass = align_pass(*samples, audio.seconds(), chain, pauses, phonemes, skips);
+      const double from = skips ? kStrictShare : 0.0, to = skips ? kStrictShare + kSkipShare : kStrictShare;
+      auto pass = align_pass(*samples, audio.seconds(), chain, pauses, phonemes, skips,
+                             part_of(progress, from, to));
       if (!pass.ok()) return pass.error();
       if (*pass) {
         if (progress) progress(1.0);
         return std::move(**pass);
       }
-      if (progress) progress(0.4);
     }
     note = "the audio did not fit the transcript's " + std::to_string(phonemes.size()) + " phonemes";
   }
-  auto free = recognize(audio, progress);
+  auto free = recognize(audio, chain.empty() ? progress : part_of(progress, kStrictShare + kSkipShare, 1.0));
   if (free.ok()) free.value().note = note;
   return free;
 }
