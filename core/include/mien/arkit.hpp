@@ -35,7 +35,8 @@ class ArkitMapping {
   // The table for `model` from its JSON (parameters checked against the model).
   static Result<ArkitMapping> parse(const nlohmann::json& table, const FaceModel& model);
   static Result<ArkitMapping> load(const std::filesystem::path& file, const FaceModel& model);
-  // The default data's table for `model`, loaded on first use (null when it does not fit).
+  // The default data's table for `model`, loaded on first use and kept with the model (freed
+  // with it: FaceModel::derived); null when it does not fit.
   static std::shared_ptr<const ArkitMapping> shared(const FaceModel& model);
 
   // The 52 weights in kArkitShapes order, each the sum of its drivers, clamped to 0..1.

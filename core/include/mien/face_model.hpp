@@ -5,9 +5,13 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
+#include <typeindex>
 #include <utility>
 #include <vector>
 
@@ -94,6 +98,36 @@ struct Surface {
   uint32_t index_count = 0;
 };
 
+// What the layers above the model derive from it once (the speech rig, the ARKit mapping) and
+// keep with it, so it is freed with the model and never taken for another model's: caches keyed
+// by a model's address grew by one entry per model and could hand a new model, made where a freed
+// one was, the old one's data. A copy of a model starts with none.
+class DerivedData {
+ public:
+  DerivedData() = default;
+  DerivedData(const DerivedData&) {}
+  DerivedData& operator=(const DerivedData&) { return *this; }
+
+  // The T kept, else make()'s (a null result is kept too: it failed once and would again).
+  // make() runs without the lock, so it may ask for other derived data of the same model.
+  template <class T>
+  std::shared_ptr<const T> get(const std::function<std::shared_ptr<const T>()>& make) const {
+    {
+      std::lock_guard lock(mutex_);
+      if (const auto found = items_.find(typeid(T)); found != items_.end())
+        return std::static_pointer_cast<const T>(found->second);
+    }
+    std::shared_ptr<const T> made = make();
+    std::lock_guard lock(mutex_);
+    const auto [at, added] = items_.emplace(typeid(T), made);
+    return std::static_pointer_cast<const T>(at->second);  // the first made, if two raced
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::map<std::type_index, std::shared_ptr<const void>> items_;
+};
+
 struct FaceModel {
   std::string name;
   std::vector<glm::vec3> rest_positions;
@@ -122,6 +156,7 @@ struct FaceModel {
   std::vector<uint32_t> framed_vertices;
   glm::vec3 framing_min{0.0f};  // their rest bounds
   glm::vec3 framing_max{0.0f};
+  DerivedData derived;
 
   static Result<std::shared_ptr<const FaceModel>> load(const std::filesystem::path& gltf_file);
   // The same from the file's text; `gltf_file` names it in errors and its folder holds the

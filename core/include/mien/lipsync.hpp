@@ -68,8 +68,8 @@ struct ClipMouth {
 class LipSync {
  public:
   static Result<std::shared_ptr<const LipSync>> load(const FaceModel& model, const std::filesystem::path& data_dir);
-  // The default data's rig for `model`, loaded on first use (null when the model lacks the
-  // speech parameters).
+  // The default data's rig for `model`, loaded on first use and kept with the model (freed with
+  // it: FaceModel::derived); null when the model lacks the speech parameters.
   static std::shared_ptr<const LipSync> shared(const FaceModel& model);
 
   const ExpressionLibrary& visemes() const { return visemes_; }

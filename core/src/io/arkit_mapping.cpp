@@ -132,12 +132,10 @@ Result<ArkitMapping> ArkitMapping::load(const std::filesystem::path& file, const
 }
 
 std::shared_ptr<const ArkitMapping> ArkitMapping::shared(const FaceModel& model) {
-  static std::mutex lock;
-  static std::map<const FaceModel*, std::shared_ptr<const ArkitMapping>> loaded;
-  std::lock_guard guard(lock);
-  if (const auto found = loaded.find(&model); found != loaded.end()) return found->second;
-  auto result = load(default_data_dir() / "arkit-mapping.json", model);
-  return loaded[&model] = result.ok() ? std::make_shared<const ArkitMapping>(std::move(result).value()) : nullptr;
+  return model.derived.get<ArkitMapping>([&]() -> std::shared_ptr<const ArkitMapping> {
+    auto result = load(default_data_dir() / "arkit-mapping.json", model);
+    return result.ok() ? std::make_shared<const ArkitMapping>(std::move(result).value()) : nullptr;
+  });
 }
 
 void ArkitMapping::weights(std::span<const double> parameters, std::span<double> out) const {

@@ -190,17 +190,10 @@ Result<std::shared_ptr<const LipSync>> LipSync::load(const FaceModel& model, con
 }
 
 std::shared_ptr<const LipSync> LipSync::shared(const FaceModel& model) {
-  static std::mutex lock;
-  static std::map<const FaceModel*, std::shared_ptr<const LipSync>> loaded;
-  std::lock_guard guard(lock);
-  auto found = loaded.find(&model);
-  if (found != loaded.end() && found->second && found->second->model_ == &model &&
-      found->second->visemes_.neutral().values.size() == model.parameters.size())
-    return found->second;
-  auto result = load(model, default_data_dir());
-  std::shared_ptr<const LipSync> rig = result.ok() ? *result : nullptr;
-  loaded[&model] = rig;
-  return rig;
+  return model.derived.get<LipSync>([&]() -> std::shared_ptr<const LipSync> {
+    auto result = load(model, default_data_dir());
+    return result.ok() ? *result : nullptr;
+  });
 }
 
 std::vector<VisemeSpan> LipSync::viseme_spans(const std::vector<TimedPhoneme>& phonemes,
