@@ -256,7 +256,8 @@ void place_clip(Session& s, SpeechClip clip, std::optional<double> start, std::s
   if (s.animation.speech.size() >= kMaxSpeechClips)
     return found.push_back(
         {"", "the animation already has the " + std::to_string(kMaxSpeechClips) + " speech clips allowed"});
-  clip.id = id = next_clip_id(s.animation);
+  if (id.empty()) id = next_clip_id(s.animation);
+  clip.id = id;
   clip.start_frame = start.value_or(s.animation.end_of_speech());
   if (clip.end_frame(s.animation.fps) > kMaxFrame)
     return found.push_back({"/start", "the clip would end past frame " + format_number(kMaxFrame)});

@@ -121,6 +121,10 @@ Result<SpeechForm> speech_form_of(const sessions::JobRequest& job) {
   return form;
 }
 
+std::string speech_job_clip_id(const std::string& job_id) {
+  return "clip-" + job_id.substr(0, 8);
+}
+
 }  // namespace
 
 // Recognises (or imports) the form's clip on the speech lane, then stores the recording and
@@ -147,6 +151,7 @@ Result<sessions::JobOutput> run_speech_job(ApiContext& c, const LipSync& lipsync
         return Error{"cues: " + made.error().message};
       }
     } else {
+      if (!form->sound) return Error{"the job has neither a recording nor cues to read"};
       std::string note;
       made = clip_from_recording(clip, *form->sound, note,
                                  [&control](double done) { control.progress(long(done * 900)); });
@@ -156,15 +161,22 @@ Result<sessions::JobOutput> run_speech_job(ApiContext& c, const LipSync& lipsync
     if (form->audio_bytes)
       if (Status s = c.sessions->store_recording(session_id, form->sha256, *form->audio_bytes); !s.ok())
         return s.error();
-    std::string id;
+    // The clip's id follows from the job, so a job run again after its replica died (having
+    // placed the clip, before recording that it had) finds its clip there and places none.
+    std::string id = speech_job_clip_id(job.id);
     InputIssues issues;
+    bool placed_before = false;
     auto placed = c.sessions->mutate(
         session_id, std::nullopt,
         [&](Session& s) {
+          if (s.animation.find_clip(id)) return !(placed_before = true);
           place_clip(s, *made, form->start, id, issues);
           return issues.empty();
         },
         "speech");
+    if (placed_before) {
+      if (auto now = c.sessions->get(session_id)) placed = std::move(*now);
+    }
     if (!placed.ok()) {
       std::vector<std::pair<std::string, std::string>> problems;
       for (const InputIssue& i : issues) problems.emplace_back(i.pointer, i.message);

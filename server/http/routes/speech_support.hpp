@@ -21,8 +21,9 @@ inline constexpr size_t kMaxSpeechFormBytes = kMaxRecordingBytes + kMaxTimingFil
 // symbols that took the table's fallback.
 json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync);
 
-// Puts `clip` into the session at `start` (else after its last clip), giving it the next free
-// id (into `id`); a clip that would overlap another or end past the last frame is an issue.
+// Puts `clip` into the session at `start` (else after its last clip), with the id `id` names,
+// or, when `id` is empty, the next free one (into `id`); a clip that would overlap another or
+// end past the last frame is an issue.
 void place_clip(sessions::Session& s, SpeechClip clip, std::optional<double> start, std::string& id,
                 InputIssues& found);
 
