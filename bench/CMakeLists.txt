@@ -16,4 +16,4 @@ add_executable(mien_bench_video video_bench.cpp bench_support.cpp)
 target_link_libraries(mien_bench_video PRIVATE mien_core benchmark::benchmark)
 
 add_executable(mien_bench_recognition recognition_bench.cpp bench_support.cpp)
-target_link_libraries(mien_bench_recognition PRIVATE mien_core benchmark::benchmark)
+target_link_libraries(mien_bench_recognition PRIVATE mien_core)
