@@ -1,5 +1,7 @@
 #include "render/render_pool.hpp"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <future>
 #include <optional>
@@ -119,6 +121,9 @@ void RenderPool::work() {
         int made = 1;
         if (renderers.size() >= kRenderersPerWorker) {
           renderers.pop_back();  // the least recently used: its GL context goes with it
+          // A context's memory goes back to the system, not only to the heap: a server that
+          // cycles through many models otherwise keeps the most it ever had (bench/http/memory.mjs).
+          ::malloc_trim(0);
           made = 0;
         }
         renderers.insert(renderers.begin(), std::move(created).value());
