@@ -139,7 +139,11 @@ PhoneRecognizer& PhoneRecognizer::instance() {
 }
 
 PhoneRecognizer::~PhoneRecognizer() {
-  if (decoder_) ps_free(decoder_);
+  if (!decoder_) return;
+  // 5prealpha's phone-loop search frees its last segment list only when it makes the next one,
+  // never when it is freed: an empty utterance leaves it none to lose.
+  if (ps_set_search(decoder_, kFreeSearch) >= 0 && ps_start_utt(decoder_) >= 0) ps_end_utt(decoder_);
+  ps_free(decoder_);
 }
 
 Status PhoneRecognizer::open() {
