@@ -83,12 +83,13 @@ MouthClass class_of_arpabet(std::string phone) {
   for (char ch : phone)
     if (std::isalpha(static_cast<unsigned char>(ch))) p += char(std::tolower(static_cast<unsigned char>(ch)));
   static const std::map<std::string, MouthClass> kClasses = {
-      {"", kRest},      {"pau", kRest},  {"sil", kRest},   {"h#", kRest},   {"p", kClosed},  {"b", kClosed},
-      {"m", kClosed},   {"em", kClosed}, {"f", kLipOnTeeth}, {"v", kLipOnTeeth}, {"th", kTongueTeeth},
-      {"dh", kTongueTeeth}, {"aa", kOpen}, {"ae", kOpen}, {"ah", kOpen},   {"aw", kOpen},   {"ay", kOpen},
-      {"ax", kOpen},    {"eh", kSpread}, {"ey", kSpread},  {"ih", kSpread}, {"iy", kSpread}, {"y", kSpread},
-      {"ix", kSpread},  {"ao", kRound},  {"ow", kRound},   {"oy", kRound},  {"uh", kRound},  {"uw", kRound},
-      {"w", kRound},    {"er", kRound},  {"axr", kRound}};
+      {"", kRest},          {"pau", kRest},       {"sil", kRest},  {"h#", kRest},      {"p", kClosed},
+      {"b", kClosed},       {"m", kClosed},       {"em", kClosed}, {"f", kLipOnTeeth}, {"v", kLipOnTeeth},
+      {"th", kTongueTeeth}, {"dh", kTongueTeeth}, {"aa", kOpen},   {"ae", kOpen},      {"ah", kOpen},
+      {"aw", kOpen},        {"ay", kOpen},        {"ax", kOpen},   {"eh", kSpread},    {"ey", kSpread},
+      {"ih", kSpread},      {"iy", kSpread},      {"y", kSpread},  {"ix", kSpread},    {"ao", kRound},
+      {"ow", kRound},       {"oy", kRound},       {"uh", kRound},  {"uw", kRound},     {"w", kRound},
+      {"er", kRound},       {"axr", kRound}};
   const auto found = kClasses.find(p);
   return found == kClasses.end() ? kOther : found->second;
 }
@@ -100,16 +101,17 @@ struct ForeignPhone {
 };
 const std::map<std::string, ForeignPhone>& foreign_phones() {
   static const std::map<std::string, ForeignPhone> table = {
-      {"#", {"", kRest}},        {"pau", {"", kRest}},      {"_", {"", kRest}},         {"a", {"a", kOpen}},
-      {"{", {"æ", kOpen}},       {"@", {"æ", kOpen}},       {"7", {"ø", kRound}},       {"e", {"e", kSpread}},     {"E", {"ɛ", kSpread}},      {"i", {"i", kSpread}},
-      {"j", {"j", kSpread}},     {"o", {"o", kRound}},      {"O", {"ɔ", kRound}},       {"u", {"u", kRound}},
-      {"y", {"y", kRound}},      {"2", {"ø", kRound}},      {"w", {"w", kRound}},       {"p", {"p", kClosed}},
-      {"b", {"b", kClosed}},     {"m", {"m", kClosed}},     {"f", {"f", kLipOnTeeth}},  {"v", {"v", kLipOnTeeth}},
-      {"t", {"t", kOther}},      {"d", {"d", kOther}},      {"k", {"k", kOther}},       {"g", {"ɡ", kOther}},
-      {"s", {"s", kOther}},      {"z", {"z", kOther}},      {"S", {"ʃ", kOther}},       {"Z", {"ʒ", kOther}},
-      {"tS", {"tʃ", kOther}},    {"dZ", {"dʒ", kOther}},    {"ts", {"ts", kOther}},     {"dz", {"dz", kOther}},
-      {"n", {"n", kOther}},      {"N", {"ŋ", kOther}},      {"J", {"ɲ", kOther}},       {"l", {"l", kOther}},
-      {"L", {"ʎ", kOther}},      {"r", {"r", kOther}},      {"h", {"h", kOther}},
+      {"#", {"", kRest}},        {"pau", {"", kRest}},      {"_", {"", kRest}},     {"a", {"a", kOpen}},
+      {"{", {"æ", kOpen}},       {"@", {"æ", kOpen}},       {"7", {"ø", kRound}},   {"e", {"e", kSpread}},
+      {"E", {"ɛ", kSpread}},     {"i", {"i", kSpread}},     {"j", {"j", kSpread}},  {"o", {"o", kRound}},
+      {"O", {"ɔ", kRound}},      {"u", {"u", kRound}},      {"y", {"y", kRound}},   {"2", {"ø", kRound}},
+      {"w", {"w", kRound}},      {"p", {"p", kClosed}},     {"b", {"b", kClosed}},  {"m", {"m", kClosed}},
+      {"f", {"f", kLipOnTeeth}}, {"v", {"v", kLipOnTeeth}}, {"t", {"t", kOther}},   {"d", {"d", kOther}},
+      {"k", {"k", kOther}},      {"g", {"ɡ", kOther}},      {"s", {"s", kOther}},   {"z", {"z", kOther}},
+      {"S", {"ʃ", kOther}},      {"Z", {"ʒ", kOther}},      {"tS", {"tʃ", kOther}}, {"dZ", {"dʒ", kOther}},
+      {"ts", {"ts", kOther}},    {"dz", {"dz", kOther}},    {"n", {"n", kOther}},   {"N", {"ŋ", kOther}},
+      {"J", {"ɲ", kOther}},      {"l", {"l", kOther}},      {"L", {"ʎ", kOther}},   {"r", {"r", kOther}},
+      {"h", {"h", kOther}},
   };
   return table;
 }
@@ -117,13 +119,13 @@ const std::map<std::string, ForeignPhone>& foreign_phones() {
 // ---- the clips -----------------------------------------------------------------------------
 
 struct Truth {
-  std::vector<TimedPhoneme> phonemes;  // IPA, "" for pauses
+  std::vector<TimedPhoneme> phonemes;                  // IPA, "" for pauses
   std::vector<std::pair<double, MouthClass>> classes;  // each segment's end and class
 };
 
 struct Clip {
-  std::string voice;                    // the row it is counted in
-  std::string language;                 // espeak-ng's voice for the transcript
+  std::string voice;     // the row it is counted in
+  std::string language;  // espeak-ng's voice for the transcript
   std::string text;
   SoundTrack audio;                     // as recorded: quiet, noise, a level
   Truth truth;                          // on the recorded audio's clock
@@ -192,8 +194,8 @@ std::vector<Clip> espeak_clips(bool quick) {
           if (!p.symbol.empty() && p.symbol.front() == '(') continue;
           c.truth.phonemes.push_back(p);
           const auto arpabet = p.symbol.empty() ? std::vector<std::string>{} : sets->ipa_to_arpabet(p.symbol, *table);
-          c.truth.classes.push_back({p.end, arpabet.empty() ? (p.symbol.empty() ? kRest : kOther)
-                                                            : class_of_arpabet(arpabet.front())});
+          c.truth.classes.push_back(
+              {p.end, arpabet.empty() ? (p.symbol.empty() ? kRest : kOther) : class_of_arpabet(arpabet.front())});
         }
         SoundTrack speech;
         speech.sample_rate = kSpeechSampleRate;
@@ -254,8 +256,8 @@ std::vector<FestivalVoice> festival_voices(std::vector<std::string>& missing) {
   if (have("/usr/share/festival/voices/english/ked_diphone/group/kedlpc16k.group", "festvox-kdlpc16k")) {
     // Three speeds (the voice's own stretch is 1.1) and a higher pitch.
     for (const double stretch : {0.85, 1.1, 1.35})
-      out.push_back({"Festival kdlpc16k", "en-us",
-                     ked + "(Parameter.set 'Duration_Stretch " + std::to_string(stretch) + ")"});
+      out.push_back(
+          {"Festival kdlpc16k", "en-us", ked + "(Parameter.set 'Duration_Stretch " + std::to_string(stretch) + ")"});
     out.push_back({"Festival kdlpc16k", "en-us",
                    ked + "(set! int_lr_params '((target_f0_mean 150) (target_f0_std 25) (model_f0_mean 170) "
                          "(model_f0_std 34)))"});
@@ -266,7 +268,8 @@ std::vector<FestivalVoice> festival_voices(std::vector<std::string>& missing) {
                              scheme_string((eight / "group" / "kedlpc8k.group").string()) + ")(load " +
                              scheme_string((eight / "festvox" / "ked_diphone.scm").string()) + ")" + ked;
     for (const double stretch : {0.85, 1.1, 1.35})
-      out.push_back({"Festival kdlpc8k", "en-us", load + "(Parameter.set 'Duration_Stretch " + std::to_string(stretch) + ")"});
+      out.push_back(
+          {"Festival kdlpc8k", "en-us", load + "(Parameter.set 'Duration_Stretch " + std::to_string(stretch) + ")"});
     out.push_back({"Festival kdlpc8k", "en-us",
                    load + "(set! int_lr_params '((target_f0_mean 150) (target_f0_std 25) (model_f0_mean 170) "
                           "(model_f0_std 34)))"});
@@ -400,7 +403,8 @@ std::vector<std::pair<double, MouthClass>> classes_found(const std::vector<Timed
   return out;
 }
 
-const char* const kClassNames[kClassCount] = {"rest", "closed", "lip-teeth", "tongue-teeth", "open", "spread", "round", "other"};
+const char* const kClassNames[kClassCount] = {"rest", "closed", "lip-teeth", "tongue-teeth",
+                                              "open", "spread", "round",     "other"};
 
 struct Score {
   long viseme_agree = 0, viseme_total = 0, class_agree = 0, class_total = 0, fell_back = 0, clips = 0;
@@ -497,17 +501,20 @@ int main(int argc, char** argv) {
     differing += !same(*found, *found_fresh);
   }
 
-  std::printf("\n%zu clips, %.0f s of audio, %zu recognitions through one long-lived recogniser in shuffled order; "
-              "%ld of them differ from a fresh recogniser's\n\n",
-              clips.size(), [&] {
-                double s = 0;
-                for (const Clip& c : clips) s += c.audio.seconds();
-                return s;
-              }(),
-              jobs.size(), differing);
-  std::printf("| voice | clips | with a transcript: 8 classes / 40 ms | visemes / 10 ms | fell back | speed | "
-              "without: 8 classes / 40 ms | visemes / 10 ms | speed | fresh recogniser: with / without, 8 classes |\n"
-              "|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n%zu clips, %.0f s of audio, %zu recognitions through one long-lived recogniser in shuffled order; "
+      "%ld of them differ from a fresh recogniser's\n\n",
+      clips.size(),
+      [&] {
+        double s = 0;
+        for (const Clip& c : clips) s += c.audio.seconds();
+        return s;
+      }(),
+      jobs.size(), differing);
+  std::printf(
+      "| voice | clips | with a transcript: 8 classes / 40 ms | visemes / 10 ms | fell back | speed | "
+      "without: 8 classes / 40 ms | visemes / 10 ms | speed | fresh recogniser: with / without, 8 classes |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n");
   Score all_festival[2], all_espeak[2];
   for (const std::string& voice : order) {
     const Score& a = long_lived[{voice, true}];
@@ -528,9 +535,10 @@ int main(int argc, char** argv) {
       std::printf("| %s | %ld | %.1f%% | %.1f%% | %ld | %.1f× | | | | %.1f%% / |\n", voice.c_str(), a.clips,
                   a.classes(), a.visemes(), a.fell_back, a.speed(), fa.classes());
   }
-  std::printf("| **Festival English, all** | %ld | **%.1f%%** | %.1f%% | %ld | %.1f× | **%.1f%%** | %.1f%% | %.1f× | |\n",
-              all_festival[0].clips, all_festival[0].classes(), all_festival[0].visemes(), all_festival[0].fell_back,
-              all_festival[0].speed(), all_festival[1].classes(), all_festival[1].visemes(), all_festival[1].speed());
+  std::printf(
+      "| **Festival English, all** | %ld | **%.1f%%** | %.1f%% | %ld | %.1f× | **%.1f%%** | %.1f%% | %.1f× | |\n",
+      all_festival[0].clips, all_festival[0].classes(), all_festival[0].visemes(), all_festival[0].fell_back,
+      all_festival[0].speed(), all_festival[1].classes(), all_festival[1].visemes(), all_festival[1].speed());
   std::printf("| **espeak-ng, all** | %ld | **%.1f%%** | %.1f%% | %ld | %.1f× | **%.1f%%** | %.1f%% | %.1f× | |\n",
               all_espeak[0].clips, all_espeak[0].classes(), all_espeak[0].visemes(), all_espeak[0].fell_back,
               all_espeak[0].speed(), all_espeak[1].classes(), all_espeak[1].visemes(), all_espeak[1].speed());

@@ -8,7 +8,8 @@ namespace mien::cli {
 
 void add_frame_options(CLI::App& c, FrameOptions& o) {
   c.add_option("--model", o.model,
-               "Your own avatar (.glb, or .gltf with its files beside it) instead of the default head: ARKit, Oculus viseme or VRM names drive it");
+               "Your own avatar (.glb, or .gltf with its files beside it) instead of the default head: ARKit, Oculus "
+               "viseme or VRM names drive it");
   c.add_option("--expression", o.expression, "Start from a preset: neutral, fear, sad, tired, surprise, angry, happy");
   c.add_option("--blend", o.blend, "Blend presets, e.g. fear=0.5,sad=0.5 (weights 0..1)");
   c.add_option("--viseme", o.viseme,

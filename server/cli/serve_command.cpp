@@ -181,7 +181,8 @@ int run_serve(const ServeOptions& o) {
     const auto executable = std::filesystem::read_symlink("/proc/self/exe", ec);
     const auto working = std::filesystem::current_path(ec);
     std::vector<std::filesystem::path> hidden = {o.data, web, data_dir, std::filesystem::temp_directory_path(ec)};
-    if (!executable.empty()) hidden.insert(hidden.end(), {executable.parent_path(), executable.parent_path().parent_path()});
+    if (!executable.empty())
+      hidden.insert(hidden.end(), {executable.parent_path(), executable.parent_path().parent_path()});
     if (!working.empty()) hidden.push_back(working);
     http::hide_server_paths(hidden);
   }

@@ -119,8 +119,8 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
   const std::string_view file(reinterpret_cast<const char*>(glb.data()), glb.size());
   const bool binary = glb.size() >= 12 && file.substr(0, 4) == "glTF";
   // JSON glTF names its buffers as files, so it is read only where it has a folder (on disk).
-  const bool text = !binary && !resource_folder.empty() && file.find_first_not_of(" \t\r\n") != file.npos &&
-                    file[file.find_first_not_of(" \t\r\n")] == '{';
+  const size_t first_char = file.find_first_not_of(" \t\r\n");
+  const bool text = !binary && !resource_folder.empty() && first_char != file.npos && file[first_char] == '{';
   if (!binary && !text) return avatar_error("not a binary glTF (.glb): it does not start with 'glTF'");
   // Images and buffers come from inside the file; from disk, also from files beside it.
   const io::ResourceFolder resources{resource_folder};

@@ -95,7 +95,8 @@ Result<std::shared_ptr<const FaceModel>> FaceModel::parse(std::string_view gltf_
                            void*) { return true; },
                         nullptr);
   // The asset's buffers come from its own folder and nowhere else.
-  const io::ResourceFolder folder{gltf_file.parent_path().empty() ? std::filesystem::path(".") : gltf_file.parent_path()};
+  const io::ResourceFolder folder{gltf_file.parent_path().empty() ? std::filesystem::path(".")
+                                                                  : gltf_file.parent_path()};
   loader.SetFsCallbacks(io::confined_file_access(folder));
   tinygltf::Model gltf;
   std::string error_text, warning_text;

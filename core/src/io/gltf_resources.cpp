@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mien/json_reader.hpp"
+
 namespace mien::io {
 namespace {
 
@@ -141,9 +143,7 @@ Status check_resource_uris(std::string_view document_text, const ResourceFolder&
     }
   }
   if (issues.empty()) return {};
-  std::string message = issues.front().pointer + ": " + issues.front().message;
-  if (issues.size() > 1) message += " (and " + std::to_string(issues.size() - 1) + " more)";
-  return Error{message, ErrorCode::invalid_input, std::move(issues)};
+  return issues_error(issues);
 }
 
 tinygltf::FsCallbacks confined_file_access(const ResourceFolder& where) {

@@ -164,16 +164,9 @@ Status PhoneRecognizer::open() {
   // at any width); context-independent phones for free recognition, which made it a hundred
   // times faster than triphones; a light phone language model (-lw 0.2, -wip 5: 36% → 42% of
   // frames right); fillers (silence) only where the grammar puts them.
-  std::vector<std::string> args = {"-hmm",          hmm.string(),
-                                   "-allphone",     phone_lm.string(),
-                                   "-dict",         dictionary.string(),
-                                   "-beam",         "1e-300",
-                                   "-pbeam",        "1e-300",
-                                   "-wbeam",        "1e-280",
-                                   "-lw",           "0.2",
-                                   "-wip",          "5",
-                                   "-allphone_ci",  "yes",
-                                   "-fsgusefiller", "no",
+  std::vector<std::string> args = {"-hmm", hmm.string(), "-allphone", phone_lm.string(), "-dict", dictionary.string(),
+                                   "-beam", "1e-300", "-pbeam", "1e-300", "-wbeam", "1e-280", "-lw", "0.2", "-wip", "5",
+                                   "-allphone_ci", "yes", "-fsgusefiller", "no",
                                    // Every frame is kept: the voice-activity filter drops the
                                    // frames it takes for silence, and the times of the phones
                                    // after them move early by as much.
@@ -381,8 +374,7 @@ Result<RecognizedSpeech> PhoneRecognizer::align(const SoundTrack& audio, const s
     // second and for recognising freely when neither fits.
     for (const bool skips : {false, true}) {
       const double from = skips ? kStrictShare : 0.0, to = skips ? kStrictShare + kSkipShare : kStrictShare;
-      auto pass = align_pass(*samples, audio.seconds(), chain, pauses, phonemes, skips,
-                             part_of(progress, from, to));
+      auto pass = align_pass(*samples, audio.seconds(), chain, pauses, phonemes, skips, part_of(progress, from, to));
       if (!pass.ok()) return pass.error();
       if (*pass) {
         if (progress) progress(1.0);
