@@ -26,6 +26,7 @@ if(MIEN_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+include(cmake/BuildSpeed.cmake)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -67,7 +68,7 @@ find_path(LIBYUV_INCLUDE_DIR libyuv.h REQUIRED)
 find_library(LIBYUV_LIBRARY yuv REQUIRED)
 find_package(meshoptimizer CONFIG REQUIRED)  # avatars in: EXT_meshopt_compression
 find_package(draco CONFIG REQUIRED)          # avatars in: KHR_draco_mesh_compression
-find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/io/gif_writer.cpp)
+find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/media/gif_writer.cpp)
 
 # Where the default face asset lives in the source tree; `mien` falls back to it when
 # MIEN_DATA_DIR is unset and no installed copy sits next to the binary.

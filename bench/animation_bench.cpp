@@ -7,10 +7,10 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_support.hpp"
-#include "mien/animation.hpp"
-#include "mien/gif_writer.hpp"
-#include "mien/image.hpp"
-#include "mien/render.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/media/gif_writer.hpp"
+#include "mien/media/image.hpp"
+#include "mien/render/render.hpp"
 
 namespace {
 

@@ -3,9 +3,9 @@
 
 #include <memory>
 
-#include "mien/animation.hpp"
-#include "mien/face_model.hpp"
-#include "mien/parameters.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/model/face_model.hpp"
+#include "mien/model/parameters.hpp"
 
 namespace mien::bench {
 

@@ -7,7 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_support.hpp"
-#include "mien/deform.hpp"
+#include "mien/model/deform.hpp"
 
 namespace {
 

@@ -38,12 +38,12 @@
 #include <vector>
 
 #include "bench_support.hpp"
-#include "mien/audio.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/phone_sets.hpp"
-#include "mien/recognizer.hpp"
-#include "mien/recorded_speech.hpp"
-#include "mien/speech.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/speech/phone_sets.hpp"
+#include "mien/speech/recognizer.hpp"
+#include "mien/speech/recorded_speech.hpp"
+#include "mien/speech/speech.hpp"
 
 namespace {
 

@@ -12,8 +12,8 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_support.hpp"
-#include "mien/deform.hpp"
-#include "mien/render.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/render/render.hpp"
 #include "render/gl_context.hpp"
 
 namespace {

@@ -6,9 +6,9 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_support.hpp"
-#include "mien/animation.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/speech.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/speech/speech.hpp"
 
 namespace {
 

@@ -9,12 +9,13 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_support.hpp"
-#include "mien/animation.hpp"
-#include "mien/file_io.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/render.hpp"
-#include "mien/speech.hpp"
-#include "mien/webm_writer.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/animation_sound.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/base/file_io.hpp"
+#include "mien/media/webm_writer.hpp"
+#include "mien/render/render.hpp"
+#include "mien/speech/speech.hpp"
 
 namespace {
 

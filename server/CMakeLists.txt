@@ -1,6 +1,7 @@
 # The `mien` executable. Its server parts live in a library so the API tests can link them.
 add_library(mien_server STATIC
   http/http_types.cpp
+  http/problem.cpp
   http/http_server.cpp
   http/connection_threads.cpp
   http/api.cpp
@@ -31,9 +32,14 @@ add_library(mien_server STATIC
   sessions/job_queue.cpp
   render/render_pool.cpp
   models/model_library.cpp
+  security/secrets.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::LIBPQ PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)
+mien_precompile(mien_server ${MIEN_COMMON_HEADERS})
+mien_unity(mien_server 8)
+mien_use_late_library(mien_server PkgConfig::LIBPQ)
+target_include_directories(mien_server PRIVATE ${CMAKE_SOURCE_DIR}/core/src)  # base/shared_library.hpp
+target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)
 
 add_executable(mien
   main.cpp
@@ -41,13 +47,19 @@ add_executable(mien
   cli/info_command.cpp
   cli/render_command.cpp
   cli/frame_options.cpp
-  cli/animation_commands.cpp
+  cli/animation_support.cpp
+  cli/sample_command.cpp
+  cli/export_command.cpp
+  cli/plot_command.cpp
+  cli/import_command.cpp
   cli/speak_command.cpp
   cli/serve_command.cpp
   cli/backup_command.cpp
   cli/migrate_command.cpp
 )
 target_include_directories(mien PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+mien_precompile(mien ${MIEN_COMMON_HEADERS} <CLI/CLI.hpp>)
+mien_unity(mien 8)
 target_link_libraries(mien PRIVATE mien_server CLI11::CLI11)
 
 # `cmake --install build --component runtime`: the binary, the head asset and the editor

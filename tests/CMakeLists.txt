@@ -28,6 +28,8 @@ add_executable(mien_unit_tests
   unit/avatar_test.cpp
 )
 target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+mien_precompile(mien_unit_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h>)
+mien_unity(mien_unit_tests 6)
 target_link_libraries(mien_unit_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main Threads::Threads)
 target_compile_definitions(mien_unit_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -50,6 +52,11 @@ target_compile_definitions(mien_portable_deform_tests PRIVATE MIEN_TEST_SOURCE_D
 set_source_files_properties(${CMAKE_SOURCE_DIR}/core/src/model/deform.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-fno-math-errno")
 gtest_discover_tests(mien_portable_deform_tests TEST_PREFIX "portable_loops." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# The server's own rules that need no server running: how an Error becomes a problem answer.
+add_executable(mien_server_unit_tests unit/problem_test.cpp)
+target_link_libraries(mien_server_unit_tests PRIVATE mien_server GTest::gtest GTest::gtest_main)
+gtest_discover_tests(mien_server_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 add_executable(mien_allocation_tests unit/allocation_test.cpp unit/test_support.cpp)
 target_include_directories(mien_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mien_allocation_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
@@ -59,6 +66,7 @@ gtest_discover_tests(mien_allocation_tests PROPERTIES LABELS unit DISCOVERY_TIME
 # The `mien` command line, run as a real process.
 add_executable(mien_cli_tests cli/cli_test.cpp unit/test_support.cpp unit/media_probe.cpp)
 target_include_directories(mien_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+mien_precompile(mien_cli_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h>)
 target_link_libraries(mien_cli_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(mien_cli_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -78,7 +86,13 @@ add_test(NAME gltf_validator_exports
 set_tests_properties(gltf_validator_exports PROPERTIES LABELS tools)
 
 # The HTTP API: the real `mien serve`, started by the tests on free loopback ports.
-add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsync_api_test.cpp api/video_api_test.cpp
+add_executable(mien_api_tests
+  api/service_api_test.cpp
+  api/sessions_api_test.cpp
+  api/parameters_api_test.cpp
+  api/animation_api_test.cpp
+  api/render_api_test.cpp
+  api/speech_api_test.cpp api/lipsync_api_test.cpp api/video_api_test.cpp
   api/interchange_api_test.cpp
   api/models_api_test.cpp
   api/idle_api_test.cpp
@@ -86,6 +100,8 @@ add_executable(mien_api_tests api/api_test.cpp api/speech_api_test.cpp api/lipsy
   unit/test_support.cpp
   unit/media_probe.cpp)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+mien_precompile(mien_api_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h> <httplib.h>)
+mien_unity(mien_api_tests 6)
 target_link_libraries(mien_api_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB PkgConfig::LIBPQ Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -169,6 +185,10 @@ set_tests_properties(docs_commands PROPERTIES
 
 # What the suite may call: only programs that script/bootstrap's packages bring (script/test
 # runs every test with PATH limited to them).
+# Core's layers include only the layers below them (docs/architecture.md).
+add_test(NAME core_layers COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers.mjs ${CMAKE_SOURCE_DIR})
+set_tests_properties(core_layers PROPERTIES LABELS tools)
+
 add_test(NAME provided_path COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/provided_path_test.sh)
 set_tests_properties(provided_path PROPERTIES LABELS tools)
 

@@ -22,12 +22,12 @@
 
 #include <glm/trigonometric.hpp>
 
-#include "mien/deform.hpp"
-#include "mien/expressions.hpp"
-#include "mien/file_io.hpp"
-#include "mien/gif_writer.hpp"
-#include "mien/image.hpp"
-#include "mien/render.hpp"
+#include "mien/base/file_io.hpp"
+#include "mien/media/gif_writer.hpp"
+#include "mien/media/image.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/expressions.hpp"
+#include "mien/render/render.hpp"
 
 namespace {
 

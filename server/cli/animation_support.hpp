@@ -1,6 +1,5 @@
-// What the animation commands share (animation_commands.cpp: sample, export, plot;
-// speak_command.cpp: speak, voices): an animation file with its model and recordings, reading
-// recordings, and exporting.
+// What the animation commands share (sample, export, plot and import, speak and voices): an
+// animation file with its model and recordings, reading recordings, and exporting.
 #pragma once
 
 #include <filesystem>
@@ -10,10 +9,10 @@
 #include <vector>
 
 #include "cli/frame_options.hpp"
-#include "mien/animation.hpp"
-#include "mien/audio.hpp"
-#include "mien/speech.hpp"
-#include "mien/webm_writer.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/media/webm_writer.hpp"
+#include "mien/speech/speech.hpp"
 
 namespace mien::cli {
 

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "mien/avatar.hpp"
+#include "mien/io/avatar.hpp"
 
 #include <algorithm>
 #include <charconv>

@@ -8,10 +8,10 @@
 
 #include <glm/vec3.hpp>
 
-#include "mien/error.hpp"
-#include "mien/expressions.hpp"
-#include "mien/face_model.hpp"
-#include "mien/parameters.hpp"
+#include "mien/base/error.hpp"
+#include "mien/model/expressions.hpp"
+#include "mien/model/face_model.hpp"
+#include "mien/model/parameters.hpp"
 
 namespace mien::cli {
 
@@ -25,7 +25,7 @@ struct LoadedModel {
 };
 Result<LoadedModel> load_default_model();
 // The default head, or with `avatar` (a .glb) that avatar with its rig derived from its names
-// (mien/avatar.hpp); its textures go to a directory removed when the process ends.
+// (mien/io/avatar.hpp); its textures go to a directory removed when the process ends.
 Result<LoadedModel> load_model(const std::string& avatar);
 
 // "jawangle=12,smile=0.5" → pairs; `what` names the option in messages.

@@ -19,7 +19,7 @@ Command add_import_command(CLI::App& app);
 Command add_speak_command(CLI::App& app);
 Command add_voices_command(CLI::App& app);
 Command add_speech_worker_command(CLI::App& app);
-// Makes this process run libespeak-ng in a `mien speech-worker` child (mien/speech.hpp).
+// Makes this process run libespeak-ng in a `mien speech-worker` child (mien/speech/speech.hpp).
 void use_speech_worker();
 Command add_serve_command(CLI::App& app);
 Command add_backup_command(CLI::App& app);

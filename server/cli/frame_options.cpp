@@ -2,7 +2,7 @@
 
 #include <cstdlib>
 
-#include "mien/lipsync.hpp"
+#include "mien/animation/lipsync.hpp"
 
 namespace mien::cli {
 

@@ -8,8 +8,8 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/cli_common.hpp"
-#include "mien/animation.hpp"
-#include "mien/render.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/render/render.hpp"
 
 namespace mien::cli {
 

@@ -2,7 +2,7 @@
 
 #include "cli/cli_common.hpp"
 #include "cli/commands.hpp"
-#include "mien/model_json.hpp"
+#include "mien/io/model_json.hpp"
 
 namespace mien::cli {
 

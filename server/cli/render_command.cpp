@@ -4,8 +4,8 @@
 
 #include "cli/commands.hpp"
 #include "cli/frame_options.hpp"
-#include "mien/image.hpp"
-#include "mien/render.hpp"
+#include "mien/media/image.hpp"
+#include "mien/render/render.hpp"
 
 namespace mien::cli {
 namespace {

@@ -125,6 +125,12 @@ int run_serve(const ServeOptions& o) {
   // Every frame, interactive or exported, is rendered by one of the pool's workers; the export
   // worker waits for room in the queue rather than being turned away.
   server::RenderPool renders(o.render_workers, o.render_workers * kQueuedRendersPerWorker);
+  // Each worker draws the default head once before the server answers anything: /health says
+  // ready only when the first frame a client asks for is as quick as any (bench/startup).
+  if (Status warm = renders.warm_up(loaded->model, loaded->expressions.neutral().values, default_scene(*loaded->model),
+                                    kDefaultImageSize, kDefaultImageSize);
+      !warm.ok())
+    return fail("serve: the render workers cannot draw: " + warm.error().message);
   sessions::JobQueue jobs(store, {.replica = replica,
                                   .lease = std::chrono::milliseconds(int64_t(o.job_lease_seconds * 1000)),
                                   .poll = std::chrono::milliseconds(500)});

@@ -8,11 +8,13 @@
 
 #include "cli/animation_support.hpp"
 #include "cli/commands.hpp"
-#include "mien/audio.hpp"
-#include "mien/file_io.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/recorded_speech.hpp"
-#include "mien/speech.hpp"
+#include "mien/animation/animation_sound.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/base/file_io.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/speech/recorded_speech.hpp"
+#include "mien/speech/speech.hpp"
+#include "security/secrets.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::cli {
@@ -121,7 +123,7 @@ int speak_from_recording(const SpeakOptions& o) {
     auto decoded = read_recording(o.audio);
     if (!decoded.ok()) return fail("speak: --audio: " + decoded.error().message, kExitUsage);
     sound = std::make_shared<const SoundTrack>(std::move(decoded).value());
-    clip.audio = sessions::sha256_hex(std::string(bytes->begin(), bytes->end()));
+    clip.audio = secrets::sha256_hex(std::string(bytes->begin(), bytes->end()));
     std::error_code ec;
     const auto out_dir = std::filesystem::absolute(o.out).parent_path();
     const auto relative = std::filesystem::relative(std::filesystem::absolute(o.audio), out_dir, ec);
@@ -210,7 +212,7 @@ Command add_speak_command(CLI::App& app) {
   return [o]() { return run_speak(*o); };
 }
 
-// The process `mien serve` and `mien speak` run libespeak-ng in (mien/speech.hpp): requests on
+// The process `mien serve` and `mien speak` run libespeak-ng in (mien/speech/speech.hpp): requests on
 // stdin, answers on stdout. Not for people; hidden from --help.
 Command add_speech_worker_command(CLI::App& app) {
   CLI::App* c = app.add_subcommand("speech-worker", "");

@@ -10,10 +10,10 @@
 #include <nlohmann/json.hpp>
 
 #include "http/route_table.hpp"
-#include "mien/expressions.hpp"
-#include "mien/face_model.hpp"
-#include "mien/image.hpp"
-#include "mien/render.hpp"
+#include "mien/media/image.hpp"
+#include "mien/model/expressions.hpp"
+#include "mien/model/face_model.hpp"
+#include "mien/render/render.hpp"
 #include "models/model_library.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session_service.hpp"

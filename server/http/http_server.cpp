@@ -101,11 +101,12 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     size_t header_bytes = 0;
     for (const auto& [name, value] : in.headers) header_bytes += name.size() + value.size() + 4;
     if (in.headers.size() > limits.max_headers || header_bytes > limits.max_header_bytes) {
-      write_back(problem(431, "Request Header Fields Too Large",
-                         "the request has " + std::to_string(in.headers.size()) + " headers of " +
-                             std::to_string(header_bytes) + " bytes; at most " + std::to_string(limits.max_headers) +
-                             " and " + std::to_string(limits.max_header_bytes) + " bytes are allowed"),
-                 out);
+      write_back(
+          problem(Error{"the request has " + std::to_string(in.headers.size()) + " headers of " +
+                            std::to_string(header_bytes) + " bytes; at most " + std::to_string(limits.max_headers) +
+                            " and " + std::to_string(limits.max_header_bytes) + " bytes are allowed",
+                        ErrorCode::headers_too_large}),
+          out);
       out.set_header("Connection", "close");  // the body, if any, is not read
       return httplib::Server::HandlerResponse::Handled;
     }
@@ -177,11 +178,11 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     // (httplib stops at its own limit, the largest of any route's, with 413 set.)
     if (too_much || (!read && out.status == 413)) return write_back(too_large(allowed), out);
     if (!read)
-      return write_back(problem(400, status_title(400),
-                                in.is_multipart_form_data()
-                                    ? "the multipart/form-data body could not be read: its boundary, or a part's "
-                                      "headers, are not as RFC 7578 has them (or it has no parts)"
-                                    : "the request body could not be read"),
+      return write_back(problem(Error{in.is_multipart_form_data()
+                                          ? "the multipart/form-data body could not be read: its boundary, or a "
+                                            "part's headers, are not as RFC 7578 has them (or it has no parts)"
+                                          : "the request body could not be read",
+                                      ErrorCode::malformed_input}),
                         out);
     dispatch(request, out);
   };
@@ -203,7 +204,7 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     if (out.status == 413) return write_back(too_large(body_limit(in.method, in.path)), out);
     const std::string detail =
         out.status == 404 ? "no such file or route: " + in.path : std::string(status_title(out.status));
-    write_back(problem(out.status, status_title(out.status), detail), out);
+    write_back(transport_problem(out.status, detail), out);
   });
   s.set_exception_handler([](const httplib::Request&, httplib::Response& out, std::exception_ptr e) {
     std::string what = "unexpected error";
@@ -214,7 +215,7 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
     } catch (...) {
     }
     std::fprintf(stderr, "mien serve: internal error: %s\n", what.c_str());
-    write_back(problem(500, "Internal Server Error", "the server failed to handle this request"), out);
+    write_back(problem(Error{"the server failed to handle this request"}), out);
   });
   s.set_logger([this](const httplib::Request& in, const httplib::Response& out) {
     // A connection that closed or timed out before a whole request line arrived: nothing to
@@ -246,7 +247,7 @@ size_t HttpServer::body_limit(const std::string& method, const std::string& path
 Response HttpServer::too_large(size_t allowed) {
   const std::string limit =
       allowed % (1 << 20) == 0 ? std::to_string(allowed >> 20) + " MiB" : std::to_string(allowed) + " bytes";
-  return problem(413, status_title(413), "the request body is larger than the " + limit + " this route takes");
+  return problem(Error{"the request body is larger than the " + limit + " this route takes", ErrorCode::too_large});
 }
 
 bool HttpServer::bind(const std::string& host, int port, std::string& error) {

@@ -1,5 +1,5 @@
 // The server's own request and response types. Handlers are plain functions of these; httplib
-// stays inside http_server.cpp (DESIGN.md §4, as llama.cpp's server does it).
+// stays inside http_server.cpp (docs/architecture.md, style; as llama.cpp's server does it).
 #pragma once
 
 #include <functional>

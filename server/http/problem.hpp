@@ -1,5 +1,8 @@
-// RFC 9457 problem details (application/problem+json). Problems about the request's content
-// carry an `errors` list of {pointer, message}, one per bad field.
+// RFC 9457 problem details (application/problem+json): the one way an Error becomes an HTTP
+// answer. Its code picks the status and title (the table in problem.cpp is the only place that
+// maps codes to statuses), its issues become the `errors` list of {pointer, message}, and the
+// headers a status needs come with it: ETag of the current revision with 412, Retry-After with
+// 503, WWW-Authenticate with 401.
 #pragma once
 
 #include <filesystem>
@@ -7,22 +10,24 @@
 #include <vector>
 
 #include "http/http_types.hpp"
-#include "mien/json_reader.hpp"
+#include "mien/base/error.hpp"
 
 namespace mien::http {
 
-Response problem(int status, const std::string& title, const std::string& detail, const InputIssues& errors = {});
+Response problem(const Error& error);
+// A revision's strong ETag ("r12"): what a session's answers and a 412 carry.
+std::string etag_of(int64_t revision);
+// The status an ErrorCode answers with.
+int status_of(ErrorCode code);
+// For statuses the HTTP library chose itself (its own 400, 404 of a static file, 413): the
+// same body, for a status no Error made.
+Response transport_problem(int status, const std::string& detail);
 
 // A problem never tells a client where the server keeps its files: these folders (and anything
 // in them) read as kHiddenPath in every problem's detail and messages. Called once, before the
 // server answers (mien serve: its data, editor, asset and temporary folders, the executable's).
 inline constexpr const char* kHiddenPath = "(the server's files)";
 void hide_server_paths(const std::vector<std::filesystem::path>& paths);
-// 422: the body is JSON but its content is wrong (ranges, names, shapes).
-Response validation_problem(const InputIssues& errors);
-// 400: the body is not I-JSON (malformed, a member name twice, nested too deep).
-Response malformed_body_problem(const InputIssues& errors);
-Response not_found(const std::string& detail);
 // The standard reason phrase of a status ("Precondition Failed").
 const char* status_title(int status);
 

@@ -9,6 +9,10 @@ namespace mien::http {
 
 using nlohmann::json;
 
+json schema_ref(const std::string& name) {
+  return {{"$ref", "#/components/schemas/" + name}};
+}
+
 void install_routes(Router& router, const RouteList& routes) {
   for (const RouteSpec& route : routes)
     router.add(route.method, route.path, route.handler, route.max_body_bytes, !route.form_schema.empty());
@@ -19,10 +23,6 @@ namespace {
 // Statuses the HTTP layer itself may answer on any route, before or around its handler: a
 // request httplib cannot parse, a URI or headers past their limits, an unexpected failure.
 const std::vector<int> kLayerErrors = {400, 414, 431, 500};
-
-json ref(const std::string& schema) {
-  return {{"$ref", "#/components/schemas/" + schema}};
-}
 
 // operationId: the method and path as an identifier, e.g. patch_api_v1_sessions_id_parameters.
 std::string operation_id(const RouteSpec& route) {
@@ -36,7 +36,7 @@ std::string operation_id(const RouteSpec& route) {
 }
 
 json answer_schema(const Answer& a) {
-  if (!a.schema.empty()) return ref(a.schema);
+  if (!a.schema.empty()) return schema_ref(a.schema);
   if (a.content_type == "application/json") return json::object();  // any JSON (this document)
   if (a.content_type.rfind("text/", 0) == 0) return {{"type", "string"}};
   return {{"type", "string"}, {"contentMediaType", a.content_type}};
@@ -63,7 +63,7 @@ json responses_of(const RouteSpec& route) {
     errors.insert(415);
   for (int status : errors) {
     json r = {{"description", status_title(status)},
-              {"content", {{"application/problem+json", {{"schema", ref("Problem")}}}}}};
+              {"content", {{"application/problem+json", {{"schema", schema_ref("Problem")}}}}}};
     if (status == 401) r["headers"]["WWW-Authenticate"] = {{"description", "Bearer"}, {"schema", {{"type", "string"}}}};
     if (status == 412)
       r["headers"]["ETag"] = {{"description", "The session's current revision"}, {"schema", {{"type", "string"}}}};
@@ -113,7 +113,7 @@ json openapi_document(const RouteList& routes, const json& schemas) {
     if (json parameters = parameters_of(route); !parameters.empty()) operation["parameters"] = parameters;
     if (!route.request_schema.empty())
       operation["requestBody"] = {{"required", route.body_required},
-                                  {"content", {{"application/json", {{"schema", ref(route.request_schema)}}}}}};
+                                  {"content", {{"application/json", {{"schema", schema_ref(route.request_schema)}}}}}};
     for (const std::string& type : route.other_bodies) {
       operation["requestBody"]["required"] = true;
       operation["requestBody"]["content"][type] = {{"schema", type.rfind("text/", 0) == 0
@@ -122,7 +122,7 @@ json openapi_document(const RouteList& routes, const json& schemas) {
     }
     if (!route.form_schema.empty()) {
       operation["requestBody"]["required"] = true;
-      operation["requestBody"]["content"]["multipart/form-data"] = {{"schema", ref(route.form_schema)}};
+      operation["requestBody"]["content"]["multipart/form-data"] = {{"schema", schema_ref(route.form_schema)}};
     }
     switch (route.access) {
       case Access::open:

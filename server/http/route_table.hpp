@@ -54,6 +54,9 @@ struct RouteSpec {
 
 using RouteList = std::vector<RouteSpec>;
 
+// {"$ref": "#/components/schemas/<name>"}: a component schema by name.
+nlohmann::json schema_ref(const std::string& name);
+
 // Registers every route's handler with the router, in order.
 void install_routes(Router& router, const RouteList& routes);
 

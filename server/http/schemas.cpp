@@ -2,13 +2,13 @@
 // Bounds come from the same named constants the readers check, and parameter names and
 // ranges from the model, so a client generated from the document knows both.
 #include "http/api.hpp"
-#include "mien/animation.hpp"
-#include "mien/arkit.hpp"
-#include "mien/audio.hpp"
-#include "mien/gltf_export.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/rig_table.hpp"
-#include "mien/timing_import.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/io/arkit.hpp"
+#include "mien/io/gltf_export.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/model/rig_table.hpp"
+#include "mien/speech/timing_import.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session.hpp"
 
@@ -17,9 +17,6 @@ namespace {
 
 using nlohmann::json;
 
-json ref(const std::string& name) {
-  return {{"$ref", "#/components/schemas/" + name}};
-}
 json number(double min, double max) {
   return {{"type", "number"}, {"minimum", min}, {"maximum", max}};
 }
@@ -320,7 +317,7 @@ json rig_mapping(const FaceModel& model) {
                          {"bones", {{"type", "array"}, {"items", bone}, {"maxItems", kMaxDriversPerParameter}}}});
   json names = json::array();
   for (const Parameter& p : model.parameters) names.push_back(p.name);
-  for (const VisemeShape& v : kVisemeShapes) names.push_back(v.shape);  // an avatar's own (mien/lipsync.hpp)
+  for (const VisemeShape& v : kVisemeShapes) names.push_back(v.shape);  // an avatar's own (mien/animation/lipsync.hpp)
   json parameters = {{"type", "object"},
                      {"propertyNames", {{"enum", names}}},
                      {"additionalProperties", drivers},
@@ -379,7 +376,7 @@ json api_schemas(const FaceModel& model) {
              {"status", "sessions", "replica", "version"});
   s["Model"] = model_schema();
   s["ModelSummary"] = object(model_summary_properties(), kModelSummaryRequired);
-  s["ModelList"] = object({{"models", {{"type", "array"}, {"items", ref("ModelSummary")}}}}, {"models"});
+  s["ModelList"] = object({{"models", {{"type", "array"}, {"items", schema_ref("ModelSummary")}}}}, {"models"});
   {
     json created = model_summary_properties();
     created["token"] = {{"type", "string"}, {"description", "The model's bearer token; shown only once"}};
@@ -500,9 +497,9 @@ json api_schemas(const FaceModel& model) {
                                 {"idle", idle_settings(false)}});
   s["SessionCreate"] = object(
       {{"model", {{"type", "string"}, {"description", "A model's id (GET /models); default: the built-in head"}}},
-       {"parameters", ref("Parameters")},
-       {"scene", ref("ScenePatch")},
-       {"animation", ref("Animation")}},
+       {"parameters", schema_ref("Parameters")},
+       {"scene", schema_ref("ScenePatch")},
+       {"animation", schema_ref("Animation")}},
       {}, "Where the session starts; each part defaults (built-in head, neutral face, default scene, no keys)");
   s["SessionState"] = session_state(model, false);
   s["SessionCreated"] = session_state(model, true);
@@ -541,7 +538,7 @@ json api_schemas(const FaceModel& model) {
       object({{"vertices", whole()}, {"revision", integer(1, 9e15)}, {"positions", numbers()}, {"normals", numbers()}},
              {"vertices", "revision", "positions", "normals"});
   s["SessionExpressionInput"] =
-      object({{"parameters", ref("Parameters")}}, {},
+      object({{"parameters", schema_ref("Parameters")}}, {},
              "The expression's parameters (unnamed ones neutral); without them, the current ones");
   s["SessionExpression"] =
       revised(object({{"name", string(sessions::kMaxExpressionNameLength)}, {"parameters", parameters(model, true)}},
@@ -615,12 +612,12 @@ json api_schemas(const FaceModel& model) {
   }
   s["RenderRequest"] =
       object({{"model", {{"type", "string"}, {"description", "A model's id (default: the built-in head)"}}},
-              {"parameters", ref("Parameters")},
+              {"parameters", schema_ref("Parameters")},
               {"expression", string(sessions::kMaxExpressionNameLength)},
               {"blend", blend},
-              {"animation", ref("Animation")},
+              {"animation", schema_ref("Animation")},
               {"frame", number(0, kMaxFrame)},
-              {"scene", ref("ScenePatch")},
+              {"scene", schema_ref("ScenePatch")},
               {"width", integer(kMinImageSize, kMaxImageSize)},
               {"height", integer(kMinImageSize, kMaxImageSize)},
               {"format", enumeration({"png", "bmp", "jpg", "jpeg", "webp"})}},

@@ -1,11 +1,12 @@
 #include "models/model_library.hpp"
+#include "security/secrets.hpp"
 
 #include <cstdio>
 
 #include <algorithm>
 #include <chrono>
 
-#include "mien/rig_table.hpp"
+#include "mien/model/rig_table.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::models {
@@ -43,6 +44,8 @@ Result<ModelEntry> ModelLibrary::read(const storage::ModelRow& stored) const {
     std::filesystem::remove_all(textures, ec);
     Error e = loaded.error();
     e.code = ErrorCode::invalid_input;
+    if (e.issues.empty()) e.issues = {{"", e.message}};
+    e.message = "the file is not an avatar Mien can read: " + e.message;
     return e;
   }
   ModelEntry entry{.id = stored.id,
@@ -132,12 +135,12 @@ Result<Upload> ModelLibrary::add(const std::string& glb, const std::string& name
     std::lock_guard lock(mutex_);
     if (std::max(models_.size(), size_t(stored.ok() ? *stored : 0)) >= kMaxModels)
       return Error{"the server keeps " + std::to_string(kMaxModels) + " uploaded models at most; delete some first",
-                   ErrorCode::busy};
+                   ErrorCode::insufficient_storage};
   }
   storage::ModelRow row;
-  row.id = sessions::random_hex(16);
-  const std::string token = sessions::random_token(32);
-  row.token_sha256 = sessions::sha256_hex(token);
+  row.id = secrets::random_hex(16);
+  const std::string token = secrets::random_token(32);
+  row.token_sha256 = secrets::sha256_hex(token);
   row.name = name;
   row.created_at = now_seconds();
   row.glb = glb;
@@ -195,7 +198,7 @@ ModelAccess ModelLibrary::check(const std::string& id, const std::optional<std::
   const auto found = models_.find(id);
   if (found == models_.end()) return ModelAccess::no_model;
   if (!bearer) return ModelAccess::missing_token;
-  return sessions::sha256_hex(*bearer) == found->second.token_sha256 ? ModelAccess::granted : ModelAccess::wrong_token;
+  return secrets::sha256_hex(*bearer) == found->second.token_sha256 ? ModelAccess::granted : ModelAccess::wrong_token;
 }
 
 Status ModelLibrary::remove(const std::string& id) {

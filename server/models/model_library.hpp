@@ -1,5 +1,5 @@
 // The faces a server animates: the built-in head ("default") and the avatars people upload.
-// An upload is read once to check it (mien/avatar.hpp), stored as it came in the database with
+// An upload is read once to check it (mien/io/avatar.hpp), stored as it came in the database with
 // its rig's mapping when edited, and read again at start-up; the textures it embeds are written
 // to a cache folder under the data directory, rebuilt on every start. With several replicas on
 // PostgreSQL, a model's revision in the database is checked before its cached copy is used, so
@@ -17,10 +17,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mien/avatar.hpp"
-#include "mien/error.hpp"
-#include "mien/face_model.hpp"
-#include "mien/json_reader.hpp"
+#include "mien/base/error.hpp"
+#include "mien/base/json_reader.hpp"
+#include "mien/io/avatar.hpp"
+#include "mien/model/face_model.hpp"
 #include "storage/store.hpp"
 
 namespace mien::models {
@@ -72,7 +72,7 @@ class ModelLibrary {
   ModelAccess check(const std::string& id, const std::optional<std::string>& bearer) const;
   Status remove(const std::string& id);
 
-  // Replaces the rig with `table` (mien/rig_table.hpp); its problems are issues and change
+  // Replaces the rig with `table` (mien/model/rig_table.hpp); its problems are issues and change
   // nothing. A null table goes back to the rig derived from the file.
   Result<ModelEntry> set_mapping(const std::string& id, const nlohmann::json* table, InputIssues& issues);
 

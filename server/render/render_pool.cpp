@@ -16,6 +16,9 @@ struct RenderPool::Job {
   std::optional<ImageFormat> encode;  // set: the worker also encodes, into `encoded`
   std::promise<Result<Image>> result;
   std::promise<Result<std::vector<uint8_t>>> encoded;
+  // warm_up's jobs: a worker that drew one waits here until every worker has taken one, so
+  // that each takes exactly one.
+  std::shared_ptr<std::latch> all_taken;
 
   void fail(const Error& error) {
     if (encode)
@@ -38,7 +41,8 @@ RenderPool::~RenderPool() {
   job_ready_.notify_all();
   room_.notify_all();
   for (std::thread& worker : workers_) worker.join();
-  for (const auto& job : queue_) job->fail(Error{"the server stopped", ErrorCode::busy});
+  for (const auto& job : queue_)
+    job->fail(Error{.message = "the server stopped", .code = ErrorCode::busy, .retry_after_seconds = 1});
 }
 
 std::shared_ptr<RenderPool::Job> RenderPool::make_job(std::shared_ptr<const FaceModel> model,
@@ -62,9 +66,11 @@ Status RenderPool::enqueue(const std::shared_ptr<Job>& job, bool wait) {
     if (wait) {
       room_.wait(lock, has_room);
     } else if (!has_room()) {
-      return Error{"every renderer is busy and the render queue is full", ErrorCode::busy};
+      return Error{.message = "every renderer is busy and the render queue is full",
+                   .code = ErrorCode::busy,
+                   .retry_after_seconds = 1};
     }
-    if (stopping_) return Error{"the server stopped", ErrorCode::busy};
+    if (stopping_) return Error{.message = "the server stopped", .code = ErrorCode::busy, .retry_after_seconds = 1};
     queue_.push_back(job);
   }
   job_ready_.notify_one();
@@ -142,9 +148,27 @@ void RenderPool::work() {
       else
         job->encoded.set_value(encode_image(*image, *job->encode));
     }
-    std::lock_guard lock(mutex_);
-    --rendering_;
+    {
+      std::lock_guard lock(mutex_);
+      --rendering_;
+    }
+    if (job->all_taken) job->all_taken->arrive_and_wait();
   }
+}
+
+Status RenderPool::warm_up(std::shared_ptr<const FaceModel> model, const ParameterValues& parameters,
+                           const Scene& scene, int width, int height) {
+  const auto all_taken = std::make_shared<std::latch>(std::ptrdiff_t(workers_.size()));
+  std::vector<std::future<Result<Image>>> drawn;
+  for (size_t i = 0; i < workers_.size(); ++i) {
+    auto job = make_job(model, parameters, scene, width, height);
+    job->all_taken = all_taken;
+    drawn.push_back(job->result.get_future());
+    if (Status s = enqueue(job, true); !s.ok()) return s;
+  }
+  for (auto& frame : drawn)
+    if (auto image = frame.get(); !image.ok()) return image.error();
+  return Status::success();
 }
 
 int RenderPool::renderers() const {

@@ -7,16 +7,17 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <latch>
 #include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
 
-#include "mien/error.hpp"
-#include "mien/face_model.hpp"
-#include "mien/image.hpp"
-#include "mien/parameters.hpp"
-#include "mien/render.hpp"
+#include "mien/base/error.hpp"
+#include "mien/media/image.hpp"
+#include "mien/model/face_model.hpp"
+#include "mien/model/parameters.hpp"
+#include "mien/render/render.hpp"
 
 namespace mien::server {
 
@@ -42,6 +43,12 @@ class RenderPool {
   // like an export job's frames, rather than a request someone is waiting on).
   Result<Image> render_when_free(std::shared_ptr<const FaceModel> model, const ParameterValues& parameters,
                                  const Scene& scene, int width, int height);
+
+  // Has every worker make `model`'s renderer and draw one frame of it (its GL context made, its
+  // shaders compiled by LLVM, its textures uploaded), and waits for all of them: `mien serve`
+  // does this before it answers, so that the first frame a client asks for is not the slow one.
+  Status warm_up(std::shared_ptr<const FaceModel> model, const ParameterValues& parameters, const Scene& scene,
+                 int width, int height);
 
   int renderers() const;  // how many renderers exist (at most kRenderersPerWorker per worker)
   int depth() const;      // jobs waiting or being rendered

@@ -3,9 +3,10 @@
 #include <archive.h>
 #include <archive_entry.h>
 
-#include "mien/gif_writer.hpp"
-#include "mien/gltf_export.hpp"
-#include "mien/image.hpp"
+#include "mien/animation/frame_export.hpp"
+#include "mien/io/gltf_export.hpp"
+#include "mien/media/gif_writer.hpp"
+#include "mien/media/image.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::sessions {
@@ -47,10 +48,19 @@ class TarWriter {
 
 }  // namespace
 
+namespace {
+// The output frames step through the animation's at the ratio of the two frame rates.
+double export_fps(const ExportSpec& spec) {
+  return spec.fps > 0 ? spec.fps : spec.animation.fps;
+}
+FrameRange export_range(const ExportSpec& spec) {
+  return {spec.from, spec.to, spec.animation.fps / export_fps(spec)};
+}
+}  // namespace
+
 long export_frame_count(const ExportSpec& spec) {
   if (spec.format == JobFormat::glb) return 1;
-  const double step = spec.fps > 0 ? spec.animation.fps / spec.fps : 1.0;
-  return long(std::floor((spec.to - spec.from) / step + 1e-9)) + 1;
+  return long(export_range(spec).count());
 }
 
 namespace {
@@ -128,10 +138,7 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
                      .content_type = "model/gltf-binary",
                      .filename = "animation.glb"};
   }
-  auto clip = AnimationClip::compile(spec.animation, model, spec.base, spec.scene.light);
-  if (!clip.ok()) return clip.error();
-  // Frames stream into the file: memory stays one frame.
-  const double fps = spec.fps > 0 ? spec.fps : spec.animation.fps, step = spec.animation.fps / fps;
+  const double fps = export_fps(spec);
   GifWriter gif(spec.width, spec.height, fps);
   std::optional<WebmWriter> webm;
   if (spec.format == JobFormat::webm) {
@@ -142,29 +149,28 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
     webm.emplace(video, spec.sound);
   }
   TarWriter tar;
-  SampledFrame sampled;
-  sampled.parameters.resize(model.parameters.size());
-  const long frames = export_frame_count(spec);
-  for (long i = 0; i < frames; ++i) {
-    if (control.stopping()) return Error{"the server stopped"};
-    clip->sample_into(spec.from + double(i) * step, sampled);
-    Scene scene = spec.scene;
-    scene.light = sampled.light;
-    auto image = render(shared_model, sampled.parameters, scene, spec.width, spec.height);
-    if (!image.ok()) return image.error();
-    if (webm) {
-      if (Status s = webm->add(*image); !s.ok()) return s.error();
-    } else if (spec.format == JobFormat::gif) {
-      if (Status s = gif.add(*image); !s.ok()) return s.error();
-    } else {
-      auto png = encode_image(*image, ImageFormat::png);
-      if (!png.ok()) return png.error();
-      char name[32];
-      std::snprintf(name, sizeof name, "frame-%05ld.png", i);
-      if (!tar.add(name, *png)) return Error{"could not write the tar"};
-    }
-    control.progress(i + 1);
-  }
+  Status made = render_animation_frames(
+      spec.animation, model, spec.base, spec.scene, export_range(spec),
+      [&](const ParameterValues& parameters, const Scene& scene) {
+        return render(shared_model, parameters, scene, spec.width, spec.height);
+      },
+      [&](size_t i, const Image& image) -> Status {
+        if (webm) {
+          if (Status s = webm->add(image); !s.ok()) return s;
+        } else if (spec.format == JobFormat::gif) {
+          if (Status s = gif.add(image); !s.ok()) return s;
+        } else {
+          auto png = encode_image(image, ImageFormat::png);
+          if (!png.ok()) return png.error();
+          char name[32];
+          std::snprintf(name, sizeof name, "frame-%05zu.png", i);
+          if (!tar.add(name, *png)) return Error{"could not write the tar"};
+        }
+        control.progress(long(i) + 1);
+        return Status::success();
+      },
+      [&] { return control.stopping(); });
+  if (!made.ok()) return made.error();
   JobOutput out;
   if (spec.format == JobFormat::png_frames) {
     out.bytes = tar.finish();

@@ -6,18 +6,18 @@
 #include <memory>
 #include <optional>
 
-#include "mien/animation.hpp"
-#include "mien/audio.hpp"
-#include "mien/face_model.hpp"
-#include "mien/render.hpp"
-#include "mien/webm_writer.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/media/webm_writer.hpp"
+#include "mien/model/face_model.hpp"
+#include "mien/render/render.hpp"
 #include "sessions/job_queue.hpp"
 
 namespace mien::sessions {
 
 inline constexpr long kMaxJobFrames = 3000;  // 2 minutes at 25 fps
 
-enum class JobFormat { gif, png_frames, webm, glb };  // glb: nothing rendered (mien/gltf_export.hpp)
+enum class JobFormat { gif, png_frames, webm, glb };  // glb: nothing rendered (mien/io/gltf_export.hpp)
 
 struct ExportSpec {
   JobFormat format = JobFormat::gif;

@@ -1,4 +1,5 @@
 #include "sessions/job_queue.hpp"
+#include "security/secrets.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -38,7 +39,7 @@ class JobQueue::Control : public JobControl {
 
 JobQueue::JobQueue(std::shared_ptr<storage::Store> store, JobQueueOptions options)
     : store_(std::move(store)), options_(std::move(options)) {
-  if (options_.replica.empty()) options_.replica = random_hex(8);
+  if (options_.replica.empty()) options_.replica = secrets::random_hex(8);
 }
 
 void JobQueue::handle(const std::string& kind, JobRunner runner) {
@@ -64,7 +65,7 @@ Result<std::string> JobQueue::submit(const std::string& kind, JobLane lane, cons
                                      const std::string& token_sha256, long total_steps, const std::string& spec,
                                      const std::string& input) {
   storage::JobRow row;
-  row.id = random_hex(16);
+  row.id = secrets::random_hex(16);
   row.kind = kind;
   row.lane = int(lane);
   row.session = session_id;

@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "mien/error.hpp"
+#include "mien/base/error.hpp"
 #include "storage/store.hpp"
 
 namespace mien::sessions {

@@ -7,11 +7,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mien/animation.hpp"
-#include "mien/expressions.hpp"
-#include "mien/json_reader.hpp"
-#include "mien/parameters.hpp"
-#include "mien/render.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/base/json_reader.hpp"
+#include "mien/model/expressions.hpp"
+#include "mien/model/parameters.hpp"
+#include "mien/render/render.hpp"
 
 namespace mien::sessions {
 
@@ -35,7 +35,7 @@ Result<Session> state_from_json(const nlohmann::json& state, const FaceModel& mo
 nlohmann::json parameters_to_json(const FaceModel& model, const ParameterValues& values);
 nlohmann::json scene_to_json(const Scene& scene);
 
-// Bounds on what a session holds, besides the animation's own (mien/animation.hpp).
+// Bounds on what a session holds, besides the animation's own (mien/animation/animation.hpp).
 inline constexpr size_t kMaxSessionExpressions = 100;  // the session's own expressions
 inline constexpr size_t kMaxExpressionNameLength = 64;
 

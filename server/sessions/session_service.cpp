@@ -1,10 +1,9 @@
 #include "sessions/session_service.hpp"
 
+#include "security/secrets.hpp"
+
 #include <algorithm>
 #include <chrono>
-
-#include <openssl/evp.h>
-#include <openssl/rand.h>
 
 namespace mien::sessions {
 namespace {
@@ -13,54 +12,17 @@ int64_t now_seconds() {
 }
 }  // namespace
 
-std::string random_hex(size_t bytes) {
-  std::vector<unsigned char> raw(bytes);
-  if (RAND_bytes(raw.data(), int(raw.size())) != 1) throw std::runtime_error("no random bytes");
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (unsigned char b : raw) {
-    out += digits[b >> 4];
-    out += digits[b & 15];
-  }
-  return out;
-}
-
-std::string random_token(size_t bytes) {
-  std::vector<unsigned char> raw(bytes);
-  if (RAND_bytes(raw.data(), int(raw.size())) != 1) throw std::runtime_error("no random bytes");
-  static const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
-  std::string out;
-  uint32_t buffer = 0;
-  int bits = 0;
-  for (unsigned char b : raw) {
-    buffer = (buffer << 8) | b;
-    bits += 8;
-    while (bits >= 6) {
-      out += alphabet[(buffer >> (bits - 6)) & 63];
-      bits -= 6;
-    }
-  }
-  if (bits > 0) out += alphabet[(buffer << (6 - bits)) & 63];
-  return out;
-}
-
-std::string sha256_hex(const std::string& text) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha256(), nullptr);
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < length; ++i) {
-    out += digits[digest[i] >> 4];
-    out += digits[digest[i] & 15];
-  }
-  return out;
+Error stale_revision_error(int64_t current) {
+  return Error{
+      .message = "If-Match names no current ETag of this session: it is at revision " + std::to_string(current),
+      .code = ErrorCode::stale_revision,
+      .current_revision = current};
 }
 
 SessionService::SessionService(std::shared_ptr<const FaceModel> model, std::shared_ptr<storage::Store> store,
                                std::string replica)
     : model_(std::move(model)), store_(std::move(store)), replica_(std::move(replica)) {
-  if (replica_.empty()) replica_ = random_hex(8);
+  if (replica_.empty()) replica_ = secrets::random_hex(8);
 }
 
 namespace {
@@ -169,9 +131,9 @@ std::mutex& SessionService::writer_lock(const std::string& id) {
 }
 
 Result<std::pair<Session, std::string>> SessionService::create(Session initial) {
-  const std::string token = random_token(32);
-  initial.id = random_hex(16);
-  initial.token_sha256 = sha256_hex(token);
+  const std::string token = secrets::random_token(32);
+  initial.id = secrets::random_hex(16);
+  initial.token_sha256 = secrets::sha256_hex(token);
   initial.revision = 1;
   initial.created_at = initial.updated_at = now_seconds();
   if (Status s = store_->insert_session(stored(initial, "")); !s.ok()) return s.error();
@@ -195,7 +157,7 @@ Access SessionService::check(const std::string& id, const std::optional<std::str
   if (!*found) return Access::no_session;
   if (!bearer || bearer->empty()) return Access::missing_token;
   // Comparing hashes: equal-length strings, and the secret never meets the stored value.
-  const std::string hash = sha256_hex(*bearer);
+  const std::string hash = secrets::sha256_hex(*bearer);
   const std::string& stored_hash = (*found)->session.token_sha256;
   unsigned char difference = 0;
   for (size_t i = 0; i < hash.size() && i < stored_hash.size(); ++i)
@@ -323,8 +285,7 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
     if (!found.ok()) return found.error();
     if (!*found) return Error{"no session " + id, ErrorCode::not_found};
     const Session& current = (*found)->session;
-    if (if_match && *if_match != current.revision)
-      return Error{"the session is at revision " + std::to_string(current.revision), ErrorCode::stale_revision};
+    if (if_match && *if_match != current.revision) return stale_revision_error(current.revision);
     Session copy = current;
     if (!change(copy)) return Error{"the change is invalid", ErrorCode::invalid_input};
     ++copy.revision;
@@ -347,8 +308,7 @@ Result<Session> SessionService::mutate(const std::string& id, std::optional<int6
     }
     // Lost to another replica: with If-Match that is the client's 412 only if the copy was
     // current (a stale cached copy is read again and tried once more).
-    if ((if_match && attempt > 0) || attempt >= 20)
-      return Error{"the session was changed by another server meanwhile", ErrorCode::stale_revision};
+    if ((if_match && attempt > 0) || attempt >= 20) return lost_race_error(id);
   }
 }
 
@@ -359,8 +319,7 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
     if (!found.ok()) return found.error();
     if (!*found) return Error{"no session " + id, ErrorCode::not_found};
     const Session& current = (*found)->session;
-    if (if_match && *if_match != current.revision)
-      return Error{"the session is at revision " + std::to_string(current.revision), ErrorCode::stale_revision};
+    if (if_match && *if_match != current.revision) return stale_revision_error(current.revision);
     auto top = store_->history_top(id, back ? 0 : 1);
     if (!top.ok()) return top.error();
     if (!*top) return Error{back ? "there is nothing to undo" : "there is nothing to redo", ErrorCode::nothing_to_do};
@@ -384,9 +343,14 @@ Result<Session> SessionService::step(const std::string& id, std::optional<int64_
       publish(id, *restored, back ? "undo" : "redo");
       return *restored;
     }
-    if (if_match || attempt >= 20)
-      return Error{"the session was changed by another server meanwhile", ErrorCode::stale_revision};
+    if (if_match || attempt >= 20) return lost_race_error(id);
   }
+}
+
+Error SessionService::lost_race_error(const std::string& id) const {
+  Error error{"the session was changed by another server meanwhile", ErrorCode::stale_revision};
+  if (auto now = fresh(id); now.ok() && *now) error.current_revision = (**now).session.revision;
+  return error;
 }
 
 Result<Session> SessionService::undo(const std::string& id, std::optional<int64_t> if_match) {

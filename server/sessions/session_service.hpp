@@ -17,15 +17,14 @@
 #include <optional>
 #include <string>
 
-#include "mien/face_model.hpp"
+#include "mien/model/face_model.hpp"
 #include "sessions/session.hpp"
 #include "storage/store.hpp"
 
 namespace mien::sessions {
 
-std::string random_hex(size_t bytes);    // ids: 16 bytes = 128 bits
-std::string random_token(size_t bytes);  // tokens: base64url of 32 random bytes
-std::string sha256_hex(const std::string& text);
+// A change that named a revision the session is no longer at (HTTP: 412 with its ETag).
+Error stale_revision_error(int64_t current);
 
 enum class Access { granted, missing_token, wrong_token, no_session, unavailable };  // unavailable: the database
 
@@ -113,6 +112,8 @@ class SessionService {
   Result<std::optional<Cached>> fresh(const std::string& id) const;
   std::optional<Cached> cached(const std::string& id) const;  // as last seen here, unchecked
   Result<Session> step(const std::string& id, std::optional<int64_t> if_match, bool back);
+  // A change that lost to another replica's for good: stale, at the revision that replica wrote.
+  Error lost_race_error(const std::string& id) const;
   void publish(const std::string& id, const Session& session, const std::string& what);  // to this one's listeners
   std::pair<std::string, std::string> notice(const Session& session, const std::string& what) const;
   void deliver(const std::string& id, const std::string& event, bool close);

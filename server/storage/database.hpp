@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "mien/error.hpp"
+#include "mien/base/error.hpp"
 
 namespace mien::storage {
 

@@ -13,17 +13,52 @@
 
 #include <libpq-fe.h>
 
+#include "base/shared_library.hpp"
 #include "storage/database.hpp"
 #include "storage/drivers.hpp"
 
 namespace mien::storage {
 namespace {
 
+// libpq is opened when a server first connects to PostgreSQL (base/shared_library.hpp): with
+// Kerberos, LDAP and GnuTLS it was a sixth of every start of `mien` while it was linked.
+#define MIEN_LIBPQ_FUNCTIONS(X) \
+  X(PQclear)                    \
+  X(PQcmdTuples)                \
+  X(PQconnectdb)                \
+  X(PQconsumeInput)             \
+  X(PQerrorMessage)             \
+  X(PQexec)                     \
+  X(PQexecParams)               \
+  X(PQfinish)                   \
+  X(PQfreemem)                  \
+  X(PQftype)                    \
+  X(PQgetisnull)                \
+  X(PQgetlength)                \
+  X(PQgetvalue)                 \
+  X(PQnfields)                  \
+  X(PQnotifies)                 \
+  X(PQntuples)                  \
+  X(PQreset)                    \
+  X(PQresultErrorMessage)       \
+  X(PQresultStatus)             \
+  X(PQsocket)                   \
+  X(PQstatus)
+MIEN_LIBRARY_TABLE(LibpqApi, MIEN_LIBPQ_FUNCTIONS);
+
+const Result<const LibpqApi*>& libpq() {
+  return base::load_library<LibpqApi>("libpq.so.5", "PostgreSQL");
+}
+// (Only once open_postgresql found the library.)
+const LibpqApi& pq() {
+  return **libpq();
+}
+
 // Type OIDs (pg_type.dat) of the parameters we send and the whole numbers we read.
 constexpr Oid kInt8 = 20, kInt4 = 23, kInt2 = 21, kText = 25, kBytea = 17, kBool = 16;
 
 std::string connection_error(PGconn* c) {
-  std::string m = c ? PQerrorMessage(c) : "out of memory";
+  std::string m = c ? pq().PQerrorMessage(c) : "out of memory";
   while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
   return m;
 }
@@ -31,9 +66,9 @@ std::string connection_error(PGconn* c) {
 class PgConnection final : public Connection {
  public:
   explicit PgConnection(PGconn* c) : c_(c) {}
-  ~PgConnection() override { PQfinish(c_); }
+  ~PgConnection() override { pq().PQfinish(c_); }
   PGconn* handle() const { return c_; }
-  bool broken() const { return PQstatus(c_) != CONNECTION_OK; }
+  bool broken() const { return pq().PQstatus(c_) != CONNECTION_OK; }
 
   using Connection::query;
   Result<Rows> query(std::string_view sql, const std::vector<Param>& params) override {
@@ -66,25 +101,25 @@ class PgConnection final : public Connection {
       ++i;
     }
     const std::string text(sql);
-    PGresult* r = PQexecParams(c_, text.c_str(), int(values.size()), types.data(), values.data(), lengths.data(),
-                               formats.data(), 1);
+    PGresult* r = pq().PQexecParams(c_, text.c_str(), int(values.size()), types.data(), values.data(), lengths.data(),
+                                    formats.data(), 1);
     struct Clear {
       PGresult* r;
-      ~Clear() { PQclear(r); }
+      ~Clear() { pq().PQclear(r); }
     } clear{r};
-    const ExecStatusType status = PQresultStatus(r);
+    const ExecStatusType status = pq().PQresultStatus(r);
     if (status != PGRES_TUPLES_OK && status != PGRES_COMMAND_OK)
-      return Error{"storage: " + std::string(r ? PQresultErrorMessage(r) : connection_error(c_))};
+      return Error{"storage: " + std::string(r ? pq().PQresultErrorMessage(r) : connection_error(c_))};
     Rows out;
-    const int columns = PQnfields(r);
-    for (int row = 0; row < PQntuples(r); ++row) {
+    const int columns = pq().PQnfields(r);
+    for (int row = 0; row < pq().PQntuples(r); ++row) {
       std::vector<std::optional<std::string>> values_out(static_cast<size_t>(columns));
       for (int c = 0; c < columns; ++c) {
-        if (PQgetisnull(r, row, c)) continue;
-        const char* v = PQgetvalue(r, row, c);
-        const int n = PQgetlength(r, row, c);
+        if (pq().PQgetisnull(r, row, c)) continue;
+        const char* v = pq().PQgetvalue(r, row, c);
+        const int n = pq().PQgetlength(r, row, c);
         uint64_t be = 0;
-        switch (PQftype(r, c)) {
+        switch (pq().PQftype(r, c)) {
           case kInt8:
             std::memcpy(&be, v, 8);
             values_out[size_t(c)] = std::to_string(int64_t(be64toh(be)));
@@ -110,7 +145,7 @@ class PgConnection final : public Connection {
       }
       out.rows.emplace_back(std::move(values_out));
     }
-    const char* affected = PQcmdTuples(r);
+    const char* affected = pq().PQcmdTuples(r);
     out.affected = affected && *affected ? std::atoll(affected) : 0;
     return out;
   }
@@ -120,10 +155,10 @@ class PgConnection final : public Connection {
   void rollback() override { (void)simple("ROLLBACK"); }
 
   Status simple(const char* sql) {
-    PGresult* r = PQexec(c_, sql);
-    const bool ok = PQresultStatus(r) == PGRES_COMMAND_OK;
-    std::string message = ok ? "" : (r ? PQresultErrorMessage(r) : connection_error(c_));
-    PQclear(r);
+    PGresult* r = pq().PQexec(c_, sql);
+    const bool ok = pq().PQresultStatus(r) == PGRES_COMMAND_OK;
+    std::string message = ok ? "" : (r ? pq().PQresultErrorMessage(r) : connection_error(c_));
+    pq().PQclear(r);
     if (!ok) return Error{"storage: " + message};
     return Status::success();
   }
@@ -133,10 +168,10 @@ class PgConnection final : public Connection {
 };
 
 Result<std::unique_ptr<PgConnection>> connect_to(const std::string& url) {
-  PGconn* c = PQconnectdb(url.c_str());
-  if (PQstatus(c) != CONNECTION_OK) {
+  PGconn* c = pq().PQconnectdb(url.c_str());
+  if (pq().PQstatus(c) != CONNECTION_OK) {
     std::string message = connection_error(c);
-    PQfinish(c);
+    pq().PQfinish(c);
     return Error{"cannot connect to PostgreSQL: " + message};
   }
   auto connection = std::make_unique<PgConnection>(c);
@@ -167,7 +202,7 @@ class PgDatabase final : public Database {
       }
     }
     if (c && c->broken()) {
-      PQreset(c->handle());  // the server restarted, or the network dropped the connection
+      pq().PQreset(c->handle());  // the server restarted, or the network dropped the connection
       if (c->broken()) c.reset();
     }
     if (!c) {
@@ -218,13 +253,13 @@ class PgDatabase final : public Database {
       if (!first) heard("");  // notices may have been missed while the connection was down
       first = false;
       PGconn* c = (*made)->handle();
-      while (!stopping_ && PQstatus(c) == CONNECTION_OK) {
-        pollfd fd{PQsocket(c), POLLIN, 0};
+      while (!stopping_ && pq().PQstatus(c) == CONNECTION_OK) {
+        pollfd fd{pq().PQsocket(c), POLLIN, 0};
         if (::poll(&fd, 1, 100) < 0) break;
-        if (!PQconsumeInput(c)) break;
-        while (PGnotify* n = PQnotifies(c)) {
+        if (!pq().PQconsumeInput(c)) break;
+        while (PGnotify* n = pq().PQnotifies(c)) {
           heard(n->extra ? n->extra : "");
-          PQfreemem(n);
+          pq().PQfreemem(n);
         }
       }
     }
@@ -252,6 +287,7 @@ class PgDatabase final : public Database {
 }  // namespace
 
 Result<std::unique_ptr<Database>> open_postgresql(const std::string& url, int pool) {
+  if (!libpq().ok()) return libpq().error();
   auto db = std::make_unique<PgDatabase>(url, pool < 1 ? 1 : pool);
   {
     auto c = db->connect();  // fail now, with libpq's reason, rather than at the first request

@@ -130,7 +130,7 @@ Result<bool> Store::commit_session(const SessionRow& s, int64_t expected, const 
         "WHERE id = $1 AND revision = $7",
         {s.id, s.revision, s.state, s.updated_at, s.model, s.gesture, expected});
     if (!updated.ok()) return updated.error();
-    if (updated->affected == 0) return Error{"lost", ErrorCode::stale_revision};
+    if (updated->affected == 0) return Error{"another writer changed the session first", ErrorCode::lost_race};
     for (const HistoryEdit& edit : edits)
       if (Status e = apply_history(**c, s.id, edit); !e.ok()) return e;
     won = true;
@@ -142,7 +142,7 @@ Result<bool> Store::commit_session(const SessionRow& s, int64_t expected, const 
                     {s.id, int64_t(keep)}));
   });
   if (!st.ok()) {
-    if (st.error().code == ErrorCode::stale_revision && st.error().message == "lost") return false;
+    if (st.error().code == ErrorCode::lost_race) return false;
     return st.error();
   }
   return won;

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "mien/error.hpp"
+#include "mien/base/error.hpp"
 #include "storage/database.hpp"
 
 namespace mien::storage {

@@ -143,7 +143,8 @@ inline void run_sql(const std::filesystem::path& data, std::string sql, const st
   if (test_postgres().empty()) {
     const auto file = data.parent_path() / "run_sql.bytes";
     std::ofstream(file, std::ios::binary) << bytes;
-    if (const auto at = sql.find("$1"); at != std::string::npos) sql.replace(at, 2, "readfile('" + file.string() + "')");
+    if (const auto at = sql.find("$1"); at != std::string::npos)
+      sql.replace(at, 2, "readfile('" + file.string() + "')");
     const std::string command = "sqlite3 " + (data / "mien.sqlite3").string() + " \"" + sql + "\"";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     return;

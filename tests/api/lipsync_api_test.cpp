@@ -9,7 +9,7 @@
 #include <set>
 
 #include "api/api_support.hpp"
-#include "mien/audio.hpp"
+#include "mien/media/audio.hpp"
 
 namespace mien {
 namespace {
@@ -154,19 +154,22 @@ json recognised_part(const json& clip) {
 // Issue #29: only a process's first recognition was placed right; every later one came early.
 TEST_F(Api, TheSameRecordingGivesTheSameClipEveryTime) {
   const std::string bob = with_quiet(recording(c, "Bob bought a big map of Paris, and we went home."));
-  auto other = c.Post("/api/v1/speech.wav", json{{"text", "Thank you very much."}, {"voice", "en"}}.dump(),
-                      "application/json");
+  auto other =
+      c.Post("/api/v1/speech.wav", json{{"text", "Thank you very much."}, {"voice", "en"}}.dump(), "application/json");
   ASSERT_EQ(other->status, 200);
   const std::string thanks = with_quiet(other->body, 2);
   const Created s = create(c);
   std::vector<json> aligned, free;
   for (int round = 0; round < 3; ++round) {
-    const json with = run_form(c, s, {part("audio", bob, "bob.wav", "audio/wav"),
-                                      part("transcript", "Bob bought a big map of Paris, and we went home.")});
+    const json with = run_form(c, s,
+                               {part("audio", bob, "bob.wav", "audio/wav"),
+                                part("transcript", "Bob bought a big map of Paris, and we went home.")});
     ASSERT_EQ(with["state"], "done") << with.dump();
     aligned.push_back(recognised_part(body_of(c.Get(with["result"].get<std::string>(), s.auth()))));
     // Others in between: another voice, free recognition, a recording that fails.
-    EXPECT_EQ(run_form(c, s, {part("audio", thanks, "thanks.wav", "audio/wav"), part("transcript", "Thank you very much.")})["state"],
+    EXPECT_EQ(run_form(c, s,
+                       {part("audio", thanks, "thanks.wav", "audio/wav"),
+                        part("transcript", "Thank you very much.")})["state"],
               "done");
     const json without = run_form(c, s, {part("audio", bob, "bob.wav", "audio/wav")});
     ASSERT_EQ(without["state"], "done") << without.dump();
@@ -191,7 +194,8 @@ TEST_F(Api, TheSameRecordingGivesTheSameClipEveryTime) {
 TEST_F(Api, ASpeechJobRunAgainAfterItsReplicaDiedPlacesItsClipOnce) {
   const std::string wav = recording(c);
   const Created s = create(c);
-  const httplib::MultipartFormDataItems form = {part("audio", wav, "voice.wav", "audio/wav"), part("transcript", kSentence)};
+  const httplib::MultipartFormDataItems form = {part("audio", wav, "voice.wav", "audio/wav"),
+                                                part("transcript", kSentence)};
   auto posted = c.Post(speech_path(s), s.auth(), form);
   ASSERT_EQ(posted->status, 202);
   const std::string job = body_of(posted)["id"];
@@ -204,7 +208,8 @@ TEST_F(Api, ASpeechJobRunAgainAfterItsReplicaDiedPlacesItsClipOnce) {
   server->stop(SIGKILL);
   run_sql(dir / "data",
           "UPDATE jobs SET state = 'running', owner = 'a replica that died', lease_until = 0, done = 0, input = $1, "
-          "result = NULL, result_bytes = 0, content_type = '', filename = '' WHERE id = '" + job + "'",
+          "result = NULL, result_bytes = 0, content_type = '', filename = '' WHERE id = '" +
+              job + "'",
           wav);
   server = std::make_unique<Server>(dir / "data");
   reconnect();
@@ -337,7 +342,10 @@ TEST_F(Api, BadFormsAre4xxWithTheirPointersAndLeaveTheSessionAsItWas) {
   // A stale If-Match is 412 before any work; a session that is not there is 404; no token, 401.
   httplib::Headers stale = s.auth();
   stale.emplace("If-Match", "\"r999\"");
-  EXPECT_EQ(c.Post(speech_path(s), stale, httplib::MultipartFormDataItems{part("audio", wav)})->status, 412);
+  const auto refused = c.Post(speech_path(s), stale, httplib::MultipartFormDataItems{part("audio", wav)});
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 412);
+  EXPECT_EQ(refused->get_header_value("ETag"), c.Get("/api/v1/sessions/" + s.id, s.auth())->get_header_value("ETag"));
   EXPECT_EQ(
       c.Post("/api/v1/sessions/nosuchsession/speech", s.auth(), httplib::MultipartFormDataItems{part("audio", wav)})
           ->status,

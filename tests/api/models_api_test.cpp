@@ -312,14 +312,14 @@ TEST_F(Api, AnUploadNeverReadsTheServersFiles) {
   std::string encoded;
   for (int i = 0; i < 16; ++i) encoded += "%2e%2e/";
   const std::vector<std::string> uris = {
-      picture.string(),                   // absolute
-      climb + relative,                   // .. out of anywhere
-      encoded + relative,                 // the same, percent-encoded
-      "file://" + picture.string(),       // a file: URI
-      "http://127.0.0.1:1/picture.png",   // a network URI (nothing listens there)
-      "picture.png",                      // "beside" an upload means nothing
-      "/etc/passwd",                      // a file that is there but is no image
-      "/no/such/file/anywhere.png",       // one that is not there
+      picture.string(),                  // absolute
+      climb + relative,                  // .. out of anywhere
+      encoded + relative,                // the same, percent-encoded
+      "file://" + picture.string(),      // a file: URI
+      "http://127.0.0.1:1/picture.png",  // a network URI (nothing listens there)
+      "picture.png",                     // "beside" an upload means nothing
+      "/etc/passwd",                     // a file that is there but is no image
+      "/no/such/file/anywhere.png",      // one that is not there
   };
   std::vector<std::string> details;
   for (const std::string& uri : uris) {

@@ -5,7 +5,7 @@
 #include <set>
 
 #include "api/api_support.hpp"
-#include "mien/audio.hpp"
+#include "mien/media/audio.hpp"
 
 namespace mien {
 namespace {

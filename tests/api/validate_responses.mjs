@@ -1,4 +1,4 @@
-// Checks every response the API tests received (tests/api/api_test.cpp logs them to
+// Checks every response the API tests received (tests/api/api_support.hpp logs them to
 // MIEN_API_RESPONSE_LOG) against the OpenAPI document the server serves: the status must be
 // documented for its route, the content type among that answer's, and a JSON body valid
 // against its schema (ajv, JSON Schema 2020-12 as OpenAPI 3.1 uses it). So the document

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "api/api_support.hpp"
-#include "mien/audio.hpp"
+#include "mien/media/audio.hpp"
 #include "unit/media_probe.hpp"
 
 namespace mien {

@@ -10,9 +10,9 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
-#include "mien/animation.hpp"
-#include "mien/audio.hpp"
-#include "mien/image.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/media/image.hpp"
 #include "unit/media_probe.hpp"
 #include "unit/test_support.hpp"
 
@@ -317,9 +317,8 @@ TEST_F(Cli, AModelReadsOnlyTheFilesBesideIt) {
   ASSERT_EQ(beside.exit_code, 0) << beside.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "out.png"));
   // From another working directory too: "beside" is the model's folder, not the caller's.
-  const ProcessResult elsewhere =
-      mien("render --model " + write_gltf("sub.gltf", "./picture.png") + " --width 32 --height 32 --out " +
-           (dir / "out2.png").string());
+  const ProcessResult elsewhere = mien("render --model " + write_gltf("sub.gltf", "./picture.png") +
+                                       " --width 32 --height 32 --out " + (dir / "out2.png").string());
   EXPECT_EQ(elsewhere.exit_code, 0) << elsewhere.output;
 
   std::string climb;

@@ -18,7 +18,10 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 [ -f "$scratch/opt/share/mien/web/index.html" ] || fail "no share/mien/web/index.html"
 [ -f "$scratch/opt/share/mien/web/node_modules/three/build/three.module.js" ] || fail "no three.js"
 grep -qx libopenimageio2.4 "$scratch/opt/runtime-packages.txt" || fail "runtime packages lack OpenImageIO"
-grep -qx libosmesa6 "$scratch/opt/runtime-packages.txt" || fail "runtime packages lack OSMesa"
+# (the libraries opened when first used, not linked, too)
+for p in libosmesa6 libegl1 libespeak-ng1 libpq5; do
+  grep -qx "$p" "$scratch/opt/runtime-packages.txt" || fail "runtime packages lack $p"
+done
 "$root/docker/runtime-stage" "$scratch/opt" --check
 
 # The installed tree on its own, from an unrelated directory, as the image runs it.

@@ -1,10 +1,10 @@
-// The animation file reader (mien/animation.hpp) on arbitrary bytes: it must refuse what is
+// The animation file reader (mien/animation/animation.hpp) on arbitrary bytes: it must refuse what is
 // not a valid animation with issues, never crash, and what it accepts must write back and read
 // again as the same animation.
 #include <cstdlib>
 
 #include "fuzz_support.hpp"
-#include "mien/animation.hpp"
+#include "mien/animation/animation.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const mien::FaceModel& model = mien::fuzz::model();

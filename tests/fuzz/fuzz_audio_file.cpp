@@ -3,7 +3,7 @@
 #include <cstdlib>
 
 #include "fuzz_support.hpp"
-#include "mien/recorded_speech.hpp"
+#include "mien/speech/recorded_speech.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto sound = mien::decode_recording(std::span<const uint8_t>(data, size));

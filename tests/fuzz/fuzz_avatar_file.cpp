@@ -10,9 +10,9 @@
 #include <iterator>
 
 #include "fuzz_support.hpp"
-#include "mien/avatar.hpp"
-#include "mien/deform.hpp"
-#include "mien/image.hpp"
+#include "mien/io/avatar.hpp"
+#include "mien/media/image.hpp"
+#include "mien/model/deform.hpp"
 
 namespace {
 
@@ -26,7 +26,8 @@ const std::string& canary_bytes() {
     image.width = 3;
     image.height = 5;
     image.rgba.assign(size_t(3 * 5 * 4), 0);
-    for (size_t i = 0; i < image.rgba.size(); i += 4) image.rgba[i] = 201, image.rgba[i + 1] = 29, image.rgba[i + 3] = 255;
+    for (size_t i = 0; i < image.rgba.size(); i += 4)
+      image.rgba[i] = 201, image.rgba[i + 1] = 29, image.rgba[i + 3] = 255;
     auto png = mien::encode_image(image, mien::ImageFormat::png);
     if (!png.ok()) std::abort();
     return std::string(png->begin(), png->end());

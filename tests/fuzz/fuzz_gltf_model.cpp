@@ -2,7 +2,7 @@
 // beside the default asset's buffers: refused with a message, or a model whose deformation
 // runs.
 #include "fuzz_support.hpp"
-#include "mien/deform.hpp"
+#include "mien/model/deform.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto model = mien::FaceModel::parse(mien::fuzz::text(data, size), mien::default_data_dir() / "fuzzed.gltf");

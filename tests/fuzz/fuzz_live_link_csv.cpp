@@ -4,7 +4,7 @@
 #include <cstdlib>
 
 #include "fuzz_support.hpp"
-#include "mien/arkit.hpp"
+#include "mien/io/arkit.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const mien::FaceModel& model = mien::fuzz::model();

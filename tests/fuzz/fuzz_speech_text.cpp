@@ -7,8 +7,8 @@
 #include <cstdlib>
 
 #include "fuzz_support.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/speech.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/speech/speech.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;

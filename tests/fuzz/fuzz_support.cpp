@@ -7,7 +7,7 @@
 
 #include <unistd.h>
 
-#include "mien/expressions.hpp"
+#include "mien/model/expressions.hpp"
 #include "render/render_pool.hpp"
 #include "sessions/export_jobs.hpp"
 #include "sessions/session_service.hpp"

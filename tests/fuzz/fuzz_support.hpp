@@ -10,7 +10,7 @@
 
 #include "http/api.hpp"
 #include "http/http_server.hpp"
-#include "mien/face_model.hpp"
+#include "mien/model/face_model.hpp"
 
 namespace mien::fuzz {
 

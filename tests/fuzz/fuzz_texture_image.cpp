@@ -3,7 +3,7 @@
 #include <cstdlib>
 
 #include "fuzz_support.hpp"
-#include "mien/image.hpp"
+#include "mien/media/image.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto image = mien::decode_image(std::span<const uint8_t>(data, size));

@@ -4,8 +4,8 @@
 #include <string_view>
 
 #include "fuzz_support.hpp"
-#include "mien/phone_sets.hpp"
-#include "mien/recorded_speech.hpp"
+#include "mien/speech/phone_sets.hpp"
+#include "mien/speech/recorded_speech.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const auto sets = mien::PhoneSets::shared();

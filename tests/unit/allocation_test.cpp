@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/deform.hpp"
-#include "mien/parameters.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/parameters.hpp"
 #include "unit/test_support.hpp"
 
 // GCC cannot see that this file's operator new is malloc; its mismatch warning is wrong here.

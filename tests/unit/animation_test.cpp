@@ -1,14 +1,12 @@
 #include <gtest/gtest.h>
 
-#include "mien/animation.hpp"
+#include "mien/animation/animation.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 
 const char* const kExample = R"({ "format": "mien-animation", "version": 1, "fps": 25,
   "interpolation": "cardinal-hold", "tension": 0.5,
@@ -25,7 +23,7 @@ Animation example() {
   return animation.ok() ? *animation : Animation{};
 }
 
-int index_of(const char* name) {
+int parameter_index(const char* name) {
   return model().find_parameter(name);
 }
 
@@ -124,7 +122,7 @@ TEST(AnimationClip, SamplesTracksThroughTheirKeysAndHoldsOutside) {
   const ParameterValues base = test::with(model(), {{"smile", 0.4}});
   auto clip = AnimationClip::compile(a, model(), base, Light{});
   ASSERT_TRUE(clip.ok());
-  const int jaw = index_of("jawangle"), eyelid = index_of("eyelid"), smile = index_of("smile");
+  const int jaw = parameter_index("jawangle"), eyelid = parameter_index("eyelid"), smile = parameter_index("smile");
   // A parameter no key holds keeps its base value.
   EXPECT_EQ(clip->sample(7).parameters[size_t(smile)], 0.4);
   // jawangle: 0 → 10 → 10, cardinal-hold: flat from 10 to 20, never above 10.
@@ -150,7 +148,7 @@ TEST(AnimationClip, SampledValuesAreClampedToTheParameterRange) {
                  {30, "", {{"jawangle", 0}}, {}}};
   auto clip = AnimationClip::compile(a, model(), default_parameters(model()), Light{});
   for (double f = 0; f <= 30; f += 0.1) {
-    const double v = clip->sample(f).parameters[size_t(index_of("jawangle"))];
+    const double v = clip->sample(f).parameters[size_t(parameter_index("jawangle"))];
     EXPECT_GE(v, 0.0);
     EXPECT_LE(v, 25.0);
   }

@@ -1,4 +1,4 @@
-// The ARKit mapping (mien/arkit.hpp): the default table, what the expressions become in ARKit's
+// The ARKit mapping (mien/io/arkit.hpp): the default table, what the expressions become in ARKit's
 // terms, the head and eye angles from the rig, refusals of bad tables, Live Link timecodes.
 #include <gtest/gtest.h>
 
@@ -7,15 +7,13 @@
 #include <iterator>
 #include <set>
 
-#include "mien/arkit.hpp"
+#include "mien/io/arkit.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 
 size_t shape(std::string_view name) {
   for (size_t i = 0; i < kArkitShapeCount; ++i)

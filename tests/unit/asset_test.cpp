@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/face_model.hpp"
+#include "mien/model/face_model.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

@@ -1,4 +1,4 @@
-// Your own avatar in (mien/avatar.hpp): the test avatars tools/test_avatar makes (the default
+// Your own avatar in (mien/io/avatar.hpp): the test avatars tools/test_avatar makes (the default
 // head rebuilt as a Ready Player Me-style glb: four meshes, ARKit-named targets, a skeleton with
 // Hips … Head, LeftEye, RightEye, no jaw bone), plain, quantised, with WebP textures, and
 // compressed by meshoptimizer and by Draco. Loaded,
@@ -11,14 +11,14 @@
 #include <fstream>
 #include <iterator>
 
-#include "mien/animation.hpp"
-#include "mien/avatar.hpp"
-#include "mien/deform.hpp"
-#include "mien/gltf_export.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/parameters.hpp"
-#include "mien/render.hpp"
-#include "mien/speech.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/io/avatar.hpp"
+#include "mien/io/gltf_export.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/parameters.hpp"
+#include "mien/render/render.hpp"
+#include "mien/speech/speech.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

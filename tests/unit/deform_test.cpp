@@ -11,17 +11,15 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtx/string_cast.hpp>
 
-#include "mien/deform.hpp"
-#include "mien/parameters.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/parameters.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
 using glm::vec3;
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 
 DeformedMesh deformed(const NamedValues& values) {
   auto mesh = deform(model(), test::with(model(), values));
@@ -298,7 +296,7 @@ TEST(Deform, NormalsMatchAFullRecomputationInRandomPosesAndAtTheCorners) {
 
 // Positions by the textbook formula, in double precision: every morph target's weighted deltas
 // over the rest pose, then Σ_k weight_k · global_k(p) over the vertex's joint influences, with
-// each joint's global pose composed from its parents' (DESIGN.md §2). Nothing of DeformPlan.
+// each joint's global pose composed from its parents' (docs/architecture.md, the face model). Nothing of DeformPlan.
 std::vector<glm::dvec3> reference_positions(const FaceModel& m, const ParameterValues& values) {
   std::vector<glm::dvec3> p(m.rest_positions.begin(), m.rest_positions.end());
   for (size_t i = 0; i < m.parameters.size(); ++i)

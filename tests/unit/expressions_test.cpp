@@ -4,16 +4,14 @@
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
-#include "mien/deform.hpp"
-#include "mien/expressions.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/expressions.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 const ExpressionLibrary& library() {
   return test::default_expressions();
 }

@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/gif_writer.hpp"
-#include "mien/render.hpp"
+#include "mien/media/gif_writer.hpp"
+#include "mien/render/render.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

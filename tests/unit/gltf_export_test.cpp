@@ -1,4 +1,4 @@
-// glTF out (mien/gltf_export.hpp): the glb read back with tinygltf and its channels evaluated
+// glTF out (mien/io/gltf_export.hpp): the glb read back with tinygltf and its channels evaluated
 // with the spec's formulas (written here from glTF 2.0 §3.11 and Appendix C, not from the
 // exporter), against the animation Mien samples.
 #include <gtest/gtest.h>
@@ -10,15 +10,13 @@
 
 #include <glm/gtc/quaternion.hpp>
 
-#include "mien/gltf_export.hpp"
+#include "mien/io/gltf_export.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 
 tinygltf::Model read_glb(const std::vector<uint8_t>& bytes) {
   tinygltf::TinyGLTF loader;

@@ -14,8 +14,9 @@
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 
-#include "mien/deform.hpp"
-#include "mien/parameters.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/geometry.hpp"
+#include "mien/model/parameters.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
@@ -23,9 +24,7 @@ namespace {
 
 using glm::vec3;
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 
 // xangle, yangle and zangle at their minimum, midpoints, default and maximum: 125 poses.
 std::vector<ParameterValues> rotation_poses() {
@@ -151,17 +150,8 @@ std::optional<float> farthest_crossing(const std::vector<vec3>& positions,
                                        vec3 direction) {
   std::optional<float> best;
   for (const auto& t : triangles) {
-    const vec3 a = positions[t[0]], e1 = positions[t[1]] - a, e2 = positions[t[2]] - a;
-    const vec3 h = glm::cross(direction, e2);
-    const float det = glm::dot(e1, h);
-    if (std::abs(det) < 1e-12f) continue;
-    const vec3 s = origin - a;
-    const float u = glm::dot(s, h) / det;
-    const vec3 q = glm::cross(s, e1);
-    const float v = glm::dot(direction, q) / det;
-    if (u < 0.0f || v < 0.0f || u + v > 1.0f) continue;
-    const float distance = glm::dot(e2, q) / det;
-    if (distance > 0.0f && (!best || distance > *best)) best = distance;
+    const auto crossing = ray_crosses_triangle(origin, direction, positions[t[0]], positions[t[1]], positions[t[2]]);
+    if (crossing && crossing->distance > 0.0f && (!best || crossing->distance > *best)) best = crossing->distance;
   }
   return best;
 }

@@ -1,4 +1,4 @@
-// Idle life (mien/idle.hpp, docs/animation.md "Idle life"): a minute of it, sampled finely, blinks
+// Idle life (mien/animation/idle.hpp, docs/animation.md "Idle life"): a minute of it, sampled finely, blinks
 // at the documented rate with documented durations, keeps every parameter inside its documented
 // bounds, is the same for a seed, and leaves what the user keyed and the mouth alone.
 #include <gtest/gtest.h>
@@ -7,17 +7,15 @@
 #include <string>
 #include <vector>
 
-#include "mien/animation.hpp"
-#include "mien/idle.hpp"
-#include "mien/parameters.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/idle.hpp"
+#include "mien/model/parameters.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 size_t index_of(const char* name) {
   return size_t(model().find_parameter(name));
 }

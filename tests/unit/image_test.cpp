@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "mien/image.hpp"
+#include "mien/media/image.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

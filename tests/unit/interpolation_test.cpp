@@ -1,11 +1,11 @@
 // Every interpolation kind against values worked out by hand from the definitions in
-// core/include/mien/interpolation.hpp, on uniform and non-uniform keys.
+// core/include/mien/animation/interpolation.hpp, on uniform and non-uniform keys.
 #include <cmath>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "mien/interpolation.hpp"
+#include "mien/animation/interpolation.hpp"
 
 namespace mien {
 namespace {

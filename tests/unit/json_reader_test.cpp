@@ -1,4 +1,4 @@
-#include "mien/json_reader.hpp"
+#include "mien/base/json_reader.hpp"
 
 #include <gtest/gtest.h>
 

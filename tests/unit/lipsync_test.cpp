@@ -6,18 +6,16 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/animation.hpp"
-#include "mien/audio.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/speech.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/speech/speech.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 const LipSync& lipsync() {
   static const std::shared_ptr<const LipSync> rig = [] {
     auto loaded = LipSync::load(model(), test::data_dir());

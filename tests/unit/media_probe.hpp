@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "mien/image.hpp"
+#include "mien/media/image.hpp"
 
 namespace mien::test {
 

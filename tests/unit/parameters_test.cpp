@@ -3,15 +3,13 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/parameters.hpp"
+#include "mien/model/parameters.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 
 TEST(Parameters, TheRigHasTheDocumentedParametersWithTheirRangesAndDefaults) {
   struct Expected {

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <random>
 
-#include "mien/lipsync.hpp"
-#include "mien/recognizer.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/speech/recognizer.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
@@ -18,7 +18,7 @@ struct Spoken {
   std::vector<std::string> transcript;  // with "" at espeak-ng's pauses
 };
 
-Spoken speak(const std::string& text, const std::string& voice = "en-us") {
+Spoken speak_for_recognition(const std::string& text, const std::string& voice = "en-us") {
   SpeechInput input;
   input.text = text;
   input.voice = voice;
@@ -91,7 +91,8 @@ void expect_contiguous(const RecognizedSpeech& r) {
 
 TEST(PhoneRecognizer, AlignsATranscriptsPhonemesToItsAudio) {
   ASSERT_TRUE(PhoneRecognizer::instance().available().ok()) << PhoneRecognizer::instance().available().error().message;
-  const Spoken s = speak("Please call Stella and ask her to bring these things with her from the store.");
+  const Spoken s =
+      speak_for_recognition("Please call Stella and ask her to bring these things with her from the store.");
   auto r = PhoneRecognizer::instance().align(s.audio, s.transcript);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->method, "aligned") << r->note;
@@ -120,7 +121,8 @@ TEST(PhoneRecognizer, AlignsATranscriptsPhonemesToItsAudio) {
 }
 
 TEST(PhoneRecognizer, RecognisesPhonesWithoutATranscript) {
-  const Spoken s = speak("We will meet at the old bridge tomorrow morning, just after the sun comes up.");
+  const Spoken s =
+      speak_for_recognition("We will meet at the old bridge tomorrow morning, just after the sun comes up.");
   auto r = PhoneRecognizer::instance().recognize(s.audio);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->method, "recognised");
@@ -133,9 +135,9 @@ TEST(PhoneRecognizer, RecognisesPhonesWithoutATranscript) {
 }
 
 TEST(PhoneRecognizer, ATranscriptThatDoesNotFitFallsBackToRecognition) {
-  const Spoken short_audio = speak("Hello.");
-  const Spoken long_text =
-      speak("This transcript is a great deal longer than the word that was actually said, by many many phonemes.");
+  const Spoken short_audio = speak_for_recognition("Hello.");
+  const Spoken long_text = speak_for_recognition(
+      "This transcript is a great deal longer than the word that was actually said, by many many phonemes.");
   auto r = PhoneRecognizer::instance().align(short_audio.audio, long_text.transcript);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->method, "recognised");
@@ -157,7 +159,7 @@ TEST(PhoneRecognizer, ATranscriptThatDoesNotFitFallsBackToRecognition) {
 // much as the voice-activity filter had learnt to cut from its quiet start.
 TEST(PhoneRecognizer, TheSameRecordingGivesTheSamePhonesWhateverCameBeforeIt) {
   PhoneRecognizer recognizer;
-  const Spoken a = as_recorded(speak("Bob bought a big map of Paris, and we went home."));
+  const Spoken a = as_recorded(speak_for_recognition("Bob bought a big map of Paris, and we went home."));
   auto first = recognizer.align(a.audio, a.transcript);
   ASSERT_TRUE(first.ok()) << first.error().message;
   ASSERT_EQ(first->method, "aligned") << first->note;
@@ -170,7 +172,8 @@ TEST(PhoneRecognizer, TheSameRecordingGivesTheSamePhonesWhateverCameBeforeIt) {
 
   // Other work in between: another voice at another level, free recognition, silence, a failure,
   // a transcript that does not fit.
-  const Spoken b = as_recorded(speak("Thank you very much for your help with the move.", "en"), 0.5, 0.3, 2);
+  const Spoken b =
+      as_recorded(speak_for_recognition("Thank you very much for your help with the move.", "en"), 0.5, 0.3, 2);
   ASSERT_TRUE(recognizer.align(b.audio, b.transcript).ok());
   ASSERT_TRUE(recognizer.recognize(b.audio).ok());
   SoundTrack silent;
@@ -196,7 +199,8 @@ TEST(PhoneRecognizer, TheSameRecordingGivesTheSamePhonesWhateverCameBeforeIt) {
 
 // Issue #29: progress went 0, 0.4, 1 whatever the length of the recording.
 TEST(PhoneRecognizer, ProgressMovesWithTheWork) {
-  const Spoken s = as_recorded(speak("Please call Stella and ask her to bring these things with her from the store."));
+  const Spoken s = as_recorded(
+      speak_for_recognition("Please call Stella and ask her to bring these things with her from the store."));
   for (const bool aligned : {true, false}) {
     std::vector<double> told;
     auto record = [&](double done) { told.push_back(done); };

@@ -1,4 +1,4 @@
-// Recordings as a speech clip takes them (mien/recorded_speech.hpp): every format libsndfile
+// Recordings as a speech clip takes them (mien/speech/recorded_speech.hpp): every format libsndfile
 // reads, made by Debian's ffmpeg; each cut short is refused as truncated, never a crash; the
 // bounds on length, channels and sample rate.
 #include <cmath>
@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/audio.hpp"
-#include "mien/recorded_speech.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/speech/recorded_speech.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

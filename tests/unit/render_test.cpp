@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/deform.hpp"
-#include "mien/render.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/render/render.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

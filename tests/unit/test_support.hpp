@@ -10,14 +10,18 @@
 #include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
-#include "mien/expressions.hpp"
-#include "mien/face_model.hpp"
+#include "mien/model/expressions.hpp"
+#include "mien/model/face_model.hpp"
 
 namespace mien::test {
 
 std::filesystem::path source_dir();
 std::filesystem::path data_dir();
 std::shared_ptr<const FaceModel> default_model();
+// The default head itself, for tests that only read it.
+inline const FaceModel& model() {
+  return *default_model();
+}
 const ExpressionLibrary& default_expressions();
 const ExpressionLibrary& default_visemes();
 

@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/lipsync.hpp"
-#include "mien/phone_sets.hpp"
-#include "mien/timing_import.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/speech/phone_sets.hpp"
+#include "mien/speech/timing_import.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {

@@ -8,17 +8,15 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "mien/deform.hpp"
-#include "mien/parameters.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/parameters.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
 namespace {
 
 using glm::vec3;
-const FaceModel& model() {
-  return *test::default_model();
-}
+using test::model;  // (test_support.hpp)
 const ExpressionLibrary& visemes() {
   return test::default_visemes();
 }

@@ -5,10 +5,10 @@
 
 #include <gtest/gtest.h>
 
-#include "mien/animation.hpp"
-#include "mien/file_io.hpp"
-#include "mien/render.hpp"
-#include "mien/webm_writer.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/base/file_io.hpp"
+#include "mien/media/webm_writer.hpp"
+#include "mien/render/render.hpp"
 #include "unit/media_probe.hpp"
 #include "unit/test_support.hpp"
 

@@ -31,13 +31,17 @@
 #include <glm/gtc/constants.hpp>
 #include <nlohmann/json.hpp>
 
+#include "io/gltf_builder.hpp"
 #include "io/gltf_value.hpp"
+#include "mien/model/geometry.hpp"
 
 namespace {
 
 using glm::vec2;
 using glm::vec3;
+using mien::ray_crosses_triangle;
 using nlohmann::json;
+namespace io = mien::io;
 namespace fs = std::filesystem;
 
 constexpr float kPi = std::numbers::pi_v<float>;
@@ -409,16 +413,9 @@ class SkinSampler {
     float best = -INFINITY;
     std::optional<std::pair<vec3, vec3>> found;
     for (const auto& t : triangles_) {
-      const vec3 a = position(t[0]), e1 = position(t[1]) - a, e2 = position(t[2]) - a;
-      const vec3 h = glm::cross(direction, e2);
-      const float det = glm::dot(e1, h);
-      if (std::abs(det) < 1e-9f) continue;
-      const vec3 s = origin - a;
-      const float u = glm::dot(s, h) / det;
-      const vec3 q = glm::cross(s, e1);
-      const float v = glm::dot(direction, q) / det;
-      if (u < 0.0f || v < 0.0f || u + v > 1.0f) continue;
-      const float distance = glm::dot(e2, q) / det;
+      const auto crossing = ray_crosses_triangle(origin, direction, position(t[0]), position(t[1]), position(t[2]));
+      if (!crossing) continue;
+      const auto [distance, u, v] = *crossing;
       if (distance <= 0.0f || distance < best) continue;
       best = distance;
       const vec3 n = (1.0f - u - v) * normals_.at(t[0]) + u * normals_.at(t[1]) + v * normals_.at(t[2]);
@@ -2066,39 +2063,6 @@ void FaceBuilder::write_textures(const fs::path& dir) const {
 
 constexpr float kMinDelta = 1e-6f;
 
-struct BinaryWriter {
-  std::vector<unsigned char> data;
-  size_t append(const void* bytes, size_t size) {
-    while (data.size() % 4) data.push_back(0);
-    const size_t offset = data.size();
-    data.insert(data.end(), static_cast<const unsigned char*>(bytes), static_cast<const unsigned char*>(bytes) + size);
-    return offset;
-  }
-};
-
-int add_view(tinygltf::Model& gltf, BinaryWriter& bin, const void* bytes, size_t size, int target) {
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = bin.append(bytes, size);
-  view.byteLength = size;
-  view.target = target;
-  gltf.bufferViews.push_back(view);
-  return int(gltf.bufferViews.size() - 1);
-}
-
-int add_accessor(tinygltf::Model& gltf, int view, int component_type, size_t count, int type,
-                 std::vector<double> min = {}, std::vector<double> max = {}) {
-  tinygltf::Accessor accessor;
-  accessor.bufferView = view;
-  accessor.componentType = component_type;
-  accessor.count = count;
-  accessor.type = type;
-  accessor.minValues = std::move(min);
-  accessor.maxValues = std::move(max);
-  gltf.accessors.push_back(accessor);
-  return int(gltf.accessors.size() - 1);
-}
-
 void bounds(const std::vector<vec3>& values, std::vector<double>& min, std::vector<double>& max) {
   vec3 lo(INFINITY), hi(-INFINITY);
   for (const vec3& v : values) {
@@ -2112,11 +2076,11 @@ void bounds(const std::vector<vec3>& values, std::vector<double>& min, std::vect
 
 void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
   const Asset& asset = builder.asset();
-  tinygltf::Model gltf;
+  io::GltfBuilder b;
+  tinygltf::Model& gltf = b.gltf;
   gltf.asset.version = "2.0";
   gltf.asset.generator = "mien build_face_asset";
   gltf.asset.copyright = "Face mesh: MediaPipe canonical face model, Apache-2.0 (see NOTICE)";
-  BinaryWriter bin;
 
   // Welded normals over points, so a point split across surfaces has one normal.
   std::vector<vec3> point_normals(asset.points.size(), vec3(0.0f));
@@ -2198,26 +2162,23 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
     std::vector<double> min, max;
     bounds(positions, min, max);
     primitive.attributes["POSITION"] =
-        add_accessor(gltf, add_view(gltf, bin, positions.data(), positions.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_FLOAT, positions.size(), TINYGLTF_TYPE_VEC3, min, max);
+        b.accessor(b.view(positions.data(), positions.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
+                   TINYGLTF_COMPONENT_TYPE_FLOAT, positions.size(), TINYGLTF_TYPE_VEC3, min, max);
     primitive.attributes["NORMAL"] =
-        add_accessor(gltf, add_view(gltf, bin, normals.data(), normals.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_FLOAT, normals.size(), TINYGLTF_TYPE_VEC3);
-    primitive.attributes["TEXCOORD_0"] =
-        add_accessor(gltf, add_view(gltf, bin, uvs.data(), uvs.size() * 8, TINYGLTF_TARGET_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_FLOAT, uvs.size(), TINYGLTF_TYPE_VEC2);
+        b.accessor(b.view(normals.data(), normals.size() * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
+                   TINYGLTF_COMPONENT_TYPE_FLOAT, normals.size(), TINYGLTF_TYPE_VEC3);
+    primitive.attributes["TEXCOORD_0"] = b.accessor(b.view(uvs.data(), uvs.size() * 8, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                                    TINYGLTF_COMPONENT_TYPE_FLOAT, uvs.size(), TINYGLTF_TYPE_VEC2);
     primitive.attributes["JOINTS_0"] =
-        add_accessor(gltf, add_view(gltf, bin, joints.data(), joints.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, joints.size(), TINYGLTF_TYPE_VEC4);
+        b.accessor(b.view(joints.data(), joints.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, joints.size(), TINYGLTF_TYPE_VEC4);
     primitive.attributes["WEIGHTS_0"] =
-        add_accessor(gltf, add_view(gltf, bin, weights.data(), weights.size() * 16, TINYGLTF_TARGET_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_FLOAT, weights.size(), TINYGLTF_TYPE_VEC4);
-    primitive.attributes["_WELD"] =
-        add_accessor(gltf, add_view(gltf, bin, weld.data(), weld.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_FLOAT, weld.size(), TINYGLTF_TYPE_SCALAR);
-    primitive.indices = add_accessor(
-        gltf, add_view(gltf, bin, indices.data(), indices.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, indices.size(), TINYGLTF_TYPE_SCALAR);
+        b.accessor(b.view(weights.data(), weights.size() * 16, TINYGLTF_TARGET_ARRAY_BUFFER),
+                   TINYGLTF_COMPONENT_TYPE_FLOAT, weights.size(), TINYGLTF_TYPE_VEC4);
+    primitive.attributes["_WELD"] = b.accessor(b.view(weld.data(), weld.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                               TINYGLTF_COMPONENT_TYPE_FLOAT, weld.size(), TINYGLTF_TYPE_SCALAR);
+    primitive.indices = b.accessor(b.view(indices.data(), indices.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, indices.size(), TINYGLTF_TYPE_SCALAR);
 
     // Morph targets as sparse accessors: only the vertices a target moves are stored. A target
     // that leaves this surface alone stores one zero entry (a sparse count must be ≥ 1).
@@ -2241,16 +2202,15 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
       }
       std::vector<double> dmin, dmax;
       bounds(dense, dmin, dmax);
-      const int accessor =
-          add_accessor(gltf, -1, TINYGLTF_COMPONENT_TYPE_FLOAT, points.size(), TINYGLTF_TYPE_VEC3, dmin, dmax);
+      const int accessor = b.accessor(-1, TINYGLTF_COMPONENT_TYPE_FLOAT, points.size(), TINYGLTF_TYPE_VEC3, dmin, dmax);
       auto& sparse = gltf.accessors[size_t(accessor)].sparse;
       sparse.isSparse = true;
       sparse.count = int(moved.size());
-      sparse.indices.bufferView = add_view(gltf, bin, moved.data(), moved.size() * 2, 0);
+      sparse.indices.bufferView = b.view(moved.data(), moved.size() * 2, 0);
       sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
       sparse.indices.byteOffset = 0;  // tinygltf 2.7 leaves these uninitialised
       sparse.values.byteOffset = 0;
-      sparse.values.bufferView = add_view(gltf, bin, deltas.data(), deltas.size() * 12, 0);
+      sparse.values.bufferView = b.view(deltas.data(), deltas.size() * 12, 0);
       primitive.targets.push_back({{"POSITION", accessor}});
     }
 
@@ -2306,8 +2266,8 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
   skin.name = "rig";
   for (int j = 0; j < kJointCount; ++j) skin.joints.push_back(1 + j);
   skin.skeleton = 1;
-  skin.inverseBindMatrices = add_accessor(gltf, add_view(gltf, bin, inverse_bind.data(), inverse_bind.size() * 4, 0),
-                                          TINYGLTF_COMPONENT_TYPE_FLOAT, kJointCount, TINYGLTF_TYPE_MAT4);
+  skin.inverseBindMatrices = b.accessor(b.view(inverse_bind.data(), inverse_bind.size() * 4, 0),
+                                        TINYGLTF_COMPONENT_TYPE_FLOAT, kJointCount, TINYGLTF_TYPE_MAT4);
   gltf.skins.push_back(skin);
   tinygltf::Scene scene;
   scene.name = "mien";
@@ -2317,10 +2277,10 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
 
   gltf.extras = tinygltf::Value(tinygltf::Value::Object{{"mien", mien::io::to_gltf_value(builder.rig())}});
 
-  while (bin.data.size() % 4) bin.data.push_back(0);
+  while (b.bin.size() % 4) b.bin.push_back(0);
   tinygltf::Buffer buffer;
   buffer.uri = "face.bin";
-  buffer.data = bin.data;
+  buffer.data = b.bin;
   gltf.buffers.push_back(buffer);
 
   tinygltf::TinyGLTF writer;

@@ -35,13 +35,13 @@
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
 
-#include "mien/arkit.hpp"
-#include "mien/deform.hpp"
-#include "mien/expressions.hpp"
-#include "mien/face_model.hpp"
-#include "mien/image.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/parameters.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/io/arkit.hpp"
+#include "mien/media/image.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/expressions.hpp"
+#include "mien/model/face_model.hpp"
+#include "mien/model/parameters.hpp"
 #include "test_avatar/compressed_variants.hpp"
 #include "test_avatar/glb_builder.hpp"
 #include "test_avatar/tiny_avatars.hpp"

@@ -1,4 +1,4 @@
-#include "mien/animation.hpp"
+#include "mien/animation/animation.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -7,9 +7,14 @@
 #include <set>
 #include <sstream>
 
-#include "mien/file_io.hpp"
+#include "mien/base/file_io.hpp"
 
 namespace mien {
+
+size_t FrameRange::count() const {
+  if (!(step > 0.0) || !(to >= from)) return 0;
+  return size_t(std::floor((to - from) / step + 1e-9)) + 1;
+}
 namespace {
 
 using nlohmann::json;

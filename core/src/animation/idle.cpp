@@ -1,4 +1,4 @@
-#include "mien/idle.hpp"
+#include "mien/animation/idle.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "mien/interpolation.hpp"
+#include "mien/animation/interpolation.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -11,7 +11,7 @@
 
 #include <tiny_gltf.h>
 
-#include "mien/error.hpp"
+#include "mien/base/error.hpp"
 
 namespace mien::io {
 

@@ -14,7 +14,7 @@
 #include "io/gltf_accessors.hpp"
 #include "io/gltf_resources.hpp"
 #include "io/gltf_value.hpp"
-#include "mien/face_model.hpp"
+#include "mien/model/face_model.hpp"
 
 namespace mien {
 namespace {

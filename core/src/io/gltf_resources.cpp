@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mien/json_reader.hpp"
+#include "mien/base/json_reader.hpp"
 
 namespace mien::io {
 namespace {

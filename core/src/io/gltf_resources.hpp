@@ -10,7 +10,7 @@
 
 #include <tiny_gltf.h>
 
-#include "mien/error.hpp"
+#include "mien/base/error.hpp"
 
 namespace mien::io {
 

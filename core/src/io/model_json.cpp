@@ -1,4 +1,4 @@
-#include "mien/model_json.hpp"
+#include "mien/io/model_json.hpp"
 
 namespace mien {
 

@@ -1,4 +1,4 @@
-#include "mien/deform.hpp"
+#include "mien/model/deform.hpp"
 
 #include <array>
 #include <cmath>
@@ -10,7 +10,8 @@
 #include <glm/mat3x3.hpp>
 #include <glm/trigonometric.hpp>
 
-#include "mien/parameters.hpp"
+#include "mien/model/parameters.hpp"
+#include "mien/model/rig.hpp"
 
 // MIEN_PORTABLE_LOOPS builds the plain loops alone, as on CPUs without these extensions (the
 // tests compile deform.cpp that way too, since this machine would always pick AVX-512).
@@ -39,20 +40,11 @@ struct JointPoses {
 };
 
 JointPoses pose_joints(const FaceModel& model, std::span<const double> parameters) {
-  std::array<glm::mat3, kMaxJoints> rotation;
-  rotation.fill(glm::mat3(1.0f));
-  for (size_t p = 0; p < model.parameters.size(); ++p) {
-    for (const RotationDriver& driver : model.parameters[p].rotations) {
-      const float radians = glm::radians(float(parameters[p] * driver.degrees_per_unit));
-      if (radians == 0.0f) continue;
-      rotation[size_t(driver.joint)] =
-          rotation[size_t(driver.joint)] * glm::mat3(glm::rotate(glm::mat4(1.0f), radians, driver.axis));
-    }
-  }
   JointPoses poses;
   for (size_t j = 0; j < model.joints.size(); ++j) {
     const Joint& joint = model.joints[j];
-    poses.local[j] = {rotation[j], joint.pivot - rotation[j] * joint.pivot};
+    const glm::mat3 rotation(glm::mat3_cast(joint_rotation(model, j, parameters)));
+    poses.local[j] = {rotation, joint.pivot - rotation * joint.pivot};
     poses.global[j] = joint.parent < 0 ? poses.local[j] : poses.local[j].then(poses.global[size_t(joint.parent)]);
   }
   return poses;
@@ -306,10 +298,7 @@ Status DeformJob::run() const {
 
   // Morph targets, over the rest pose.
   float* weights = scratch.target_weights.data();
-  std::fill_n(weights, m.targets.size(), 0.0f);
-  for (size_t p = 0; p < m.parameters.size(); ++p)
-    for (const MorphDriver& driver : m.parameters[p].morphs)
-      weights[driver.target] += float(driver.weight_at(parameters[p]));
+  target_weights_into(m, parameters, {weights, m.targets.size()});
   std::memcpy(out, m.rest_positions.data(), m.vertex_count() * sizeof(glm::vec3));
   for (size_t i = 0; i < m.targets.size(); ++i)
     if (weights[i] != 0.0f) add_table(plan.morphs[i], weights[i], out_xyz);

@@ -1,4 +1,4 @@
-#include "mien/deform_plan.hpp"
+#include "mien/model/deform_plan.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include <glm/geometric.hpp>
 
-#include "mien/face_model.hpp"
+#include "mien/model/face_model.hpp"
 
 namespace mien {
 namespace {

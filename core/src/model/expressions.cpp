@@ -1,4 +1,4 @@
-#include "mien/expressions.hpp"
+#include "mien/model/expressions.hpp"
 
 #include <fstream>
 

@@ -1,4 +1,4 @@
-#include "mien/face_model.hpp"
+#include "mien/model/face_model.hpp"
 
 #include <unistd.h>
 #include <algorithm>
@@ -7,21 +7,13 @@
 
 #include <glm/geometric.hpp>
 
-#include "mien/deform.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/rig.hpp"
 
 namespace mien {
 
 double MorphDriver::weight_at(double value) const {
-  if (value <= keys.front().first) return keys.front().second;
-  if (value >= keys.back().first) return keys.back().second;
-  for (size_t i = 1; i < keys.size(); ++i) {
-    if (value <= keys[i].first) {
-      const auto [v0, w0] = keys[i - 1];
-      const auto [v1, w1] = keys[i];
-      return w0 + (w1 - w0) * (value - v0) / (v1 - v0);
-    }
-  }
-  return keys.back().second;
+  return piecewise_linear(keys, value);
 }
 
 int FaceModel::find_parameter(std::string_view parameter_name) const {
@@ -81,17 +73,6 @@ void FaceModel::finalize() {
     framing_min = glm::min(framing_min, rest_positions[v]);
     framing_max = glm::max(framing_max, rest_positions[v]);
   }
-}
-
-std::filesystem::path default_data_dir() {
-  if (const char* env = std::getenv("MIEN_DATA_DIR"); env && *env) return env;
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto installed = exe.parent_path().parent_path() / "share" / "mien";
-    if (std::filesystem::exists(installed / "face.gltf")) return installed;
-  }
-  return MIEN_SOURCE_DATA_DIR;
 }
 
 std::filesystem::path default_face_path() {

@@ -1,4 +1,4 @@
-#include "mien/rig_table.hpp"
+#include "mien/model/rig_table.hpp"
 
 #include <cmath>
 
@@ -8,19 +8,24 @@ namespace mien {
 
 using nlohmann::json;
 
+json morph_driver_json(const FaceModel& model, const MorphDriver& driver) {
+  json keys = json::array();
+  for (const auto& [value, weight] : driver.keys) keys.push_back({value, weight});
+  return {{"target", model.targets[size_t(driver.target)].name}, {"keys", keys}};
+}
+
+json rotation_driver_json(const FaceModel& model, const RotationDriver& driver) {
+  return {{"joint", model.joints[size_t(driver.joint)].name},
+          {"axis", {driver.axis.x, driver.axis.y, driver.axis.z}},
+          {"degrees_per_unit", driver.degrees_per_unit}};
+}
+
 json rig_table(const FaceModel& model) {
   json parameters = json::object();
   for (const Parameter& p : model.parameters) {
     json morphs = json::array(), bones = json::array();
-    for (const MorphDriver& d : p.morphs) {
-      json keys = json::array();
-      for (const auto& [value, weight] : d.keys) keys.push_back({value, weight});
-      morphs.push_back({{"target", model.targets[size_t(d.target)].name}, {"keys", keys}});
-    }
-    for (const RotationDriver& r : p.rotations)
-      bones.push_back({{"joint", model.joints[size_t(r.joint)].name},
-                       {"axis", {r.axis.x, r.axis.y, r.axis.z}},
-                       {"degrees_per_unit", r.degrees_per_unit}});
+    for (const MorphDriver& d : p.morphs) morphs.push_back(morph_driver_json(model, d));
+    for (const RotationDriver& r : p.rotations) bones.push_back(rotation_driver_json(model, r));
     parameters[p.name] = {{"morphs", morphs}, {"bones", bones}};
   }
   json targets = json::array(), joints = json::array();

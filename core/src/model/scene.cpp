@@ -1,9 +1,9 @@
-#include "mien/scene.hpp"
+#include "mien/model/scene.hpp"
 
 #include <cmath>
 #include <string>
 
-#include "mien/parameters.hpp"
+#include "mien/model/parameters.hpp"
 
 namespace mien {
 

@@ -4,8 +4,8 @@
 #include <memory>
 #include <string>
 
-#include "mien/error.hpp"
-#include "mien/render.hpp"
+#include "mien/base/error.hpp"
+#include "mien/render/render.hpp"
 #include "render/gl_api.hpp"
 
 namespace mien::gl {

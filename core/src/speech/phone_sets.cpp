@@ -1,4 +1,4 @@
-#include "mien/phone_sets.hpp"
+#include "mien/speech/phone_sets.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -6,9 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mien/face_model.hpp"
-#include "mien/json_reader.hpp"
-#include "mien/lipsync.hpp"
+#include "mien/base/file_io.hpp"
+#include "mien/base/json_reader.hpp"
+#include "mien/speech/visemes.hpp"
 
 namespace mien {
 namespace {

@@ -1,4 +1,4 @@
-#include "mien/recognizer.hpp"
+#include "mien/speech/recognizer.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,9 +12,9 @@
 #include <sphinxbase/feat.h>
 #include <sphinxbase/fsg_model.h>
 
-#include "mien/face_model.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/phone_sets.hpp"
+#include "mien/base/file_io.hpp"
+#include "mien/speech/phone_sets.hpp"
+#include "mien/speech/visemes.hpp"
 
 namespace mien {
 namespace {

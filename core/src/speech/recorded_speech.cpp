@@ -1,17 +1,16 @@
-#include "mien/recorded_speech.hpp"
+#include "mien/speech/recorded_speech.hpp"
 
 #include <cmath>
 
-#include "mien/parameters.hpp"
-#include "mien/phone_sets.hpp"
+#include "mien/base/numbers.hpp"
+#include "mien/speech/phone_sets.hpp"
 
 namespace mien {
 
 Result<SoundTrack> decode_recording(std::span<const uint8_t> bytes) {
   if (bytes.size() > kMaxRecordingBytes)
-    return Error{"the recording is " + std::to_string(bytes.size()) + " bytes, more than the " +
-                     std::to_string(kMaxRecordingBytes) + " allowed",
-                 ErrorCode::invalid_input};
+    return audio_error("the recording is " + std::to_string(bytes.size()) + " bytes, more than the " +
+                       std::to_string(kMaxRecordingBytes) + " allowed");
   return decode_audio(bytes, kMaxRecordingSeconds);
 }
 

@@ -1,13 +1,12 @@
-#include "mien/timing_import.hpp"
+#include "mien/speech/timing_import.hpp"
 
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 
-#include "mien/animation.hpp"
-#include "mien/parameters.hpp"
-#include "mien/phone_sets.hpp"
+#include "mien/base/numbers.hpp"
+#include "mien/speech/phone_sets.hpp"
 
 namespace mien {
 namespace {

@@ -4,8 +4,8 @@
 
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
-#include "mien/arkit.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/io/arkit.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -100,7 +100,7 @@ Response post_keyframe(const SessionAccess& access, const Request& request) {
 using KeyChange = std::function<void(Session&, std::vector<KeyFrame>::iterator, InputIssues&)>;
 Response change_keyframe(const SessionAccess& access, const Request& request, const KeyChange& change) {
   const auto frame = path_frame(request);
-  if (!frame) return validation_problem({{"/frame", "the path's frame is not a number"}});
+  if (!frame) return problem(issues_error({{"/frame", "the path's frame is not a number"}}));
   bool missing = false;
   Response r = access.change(
       request,
@@ -115,7 +115,7 @@ Response change_keyframe(const SessionAccess& access, const Request& request, co
         change(s, at, issues);
       },
       keyframes_reply);
-  if (missing) return not_found("no key frame at frame " + format_number(*frame));
+  if (missing) return problem(Error{"no key frame at frame " + format_number(*frame), ErrorCode::not_found});
   return r;
 }
 
@@ -145,16 +145,16 @@ Response put_keyframe(const SessionAccess& access, const Request& request) {
 
 // The animation file, whole (PUT) or merged field by field (PATCH), read as a file is.
 // A Live Link Face take (PUT …/animation as text/csv): key frames fitted to its ARKit weights,
-// replacing the animation (mien/arkit.hpp); the fit's error comes back with it.
+// replacing the animation (mien/io/arkit.hpp); the fit's error comes back with it.
 Response import_take(const SessionAccess& access, const Request& request) {
   const FaceModel& model = access.model();
   const auto mapping = ArkitMapping::shared(model);
-  if (!mapping) return problem(500, status_title(500), "the model has no ARKit mapping");
+  if (!mapping) return problem(Error{"the model has no ARKit mapping"});
   InputIssues issues;
   const double fps = query_number(request, "fps", kMinFps, kMaxFps, issues).value_or(0);
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   auto take = parse_live_link_csv(request.body, issues, fps);
-  if (!take.ok()) return validation_problem(issues);
+  if (!take.ok()) return problem(issues_error(issues));
   TakeFit fit;
   return access.change(
       request,
@@ -249,22 +249,23 @@ Response curves(const SessionAccess& access, const Request& request) {
   }
   if (list.empty()) issues.push_back({"/parameters", "name the parameters, e.g. ?parameters=jawangle,smile"});
   if (to < from) issues.push_back({"/to", "must not be before from"});
-  const size_t count = issues.empty() ? size_t(std::floor((to - from) / step + 1e-9)) + 1 : 0;
+  const FrameRange range{from, to, step};
+  const size_t count = issues.empty() ? range.count() : 0;
   if (count > kMaxCurveSamples)
     issues.push_back({"/step", std::to_string(count) + " samples is more than the " + std::to_string(kMaxCurveSamples) +
                                    " allowed"});
   // ?light=true adds the sampled light per frame (for playback that is lit as the frames are).
   const bool with_light = query_choice(request, "light", {"true", "false"}, issues).value_or("false") == "true";
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   auto clip = AnimationClip::compile(s->animation, model, s->parameters, s->scene.light);
-  if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
+  if (!clip.ok()) return problem(clip.error());
   json frames = json::array(), curves = json::object(), keys = json::object();
   json light_positions = json::array(), light_colors = json::array();
   SampledFrame sampled;
   sampled.parameters.resize(model.parameters.size());
   std::vector<std::vector<double>> values(wanted.size());
   for (size_t i = 0; i < count; ++i) {
-    const double f = from + double(i) * step;
+    const double f = range.frame(i);
     frames.push_back(f);
     clip->sample_into(f, sampled);
     for (size_t w = 0; w < wanted.size(); ++w) values[w].push_back(sampled.parameters[size_t(wanted[w])]);

@@ -61,7 +61,7 @@ Response delete_expression(const SessionAccess& access, const Request& request) 
         for (const auto& [n, v] : s.expressions) names.push_back(n);
         return json{{"expressions", names}};
       });
-  if (missing) return not_found("no expression '" + name + "' in this session");
+  if (missing) return problem(Error{"no expression '" + name + "' in this session", ErrorCode::not_found});
   return r;
 }
 
@@ -83,7 +83,8 @@ void add_expression_routes(RouteList& routes, ApiContext& c) {
             if (!s.ok()) return s.problem;
             const std::string& name = r.path_parameters.at("name");
             const auto found = s->expressions.find(name);
-            if (found == s->expressions.end()) return not_found("no expression '" + name + "' in this session");
+            if (found == s->expressions.end())
+              return problem(Error{"no expression '" + name + "' in this session", ErrorCode::not_found});
             return access->with_etag(
                 {{"name", name}, {"parameters", sessions::parameters_to_json(access->model(), found->second)}}, *s);
           },

@@ -1,13 +1,13 @@
 // Interchange: a session's head and animation as glTF 2.0 (GET …/export.glb), for engines and
 // DCC tools, and as ARKit blendshape weights (GET …/arkit: JSON or Live Link Face CSV)
-// (mien/gltf_export.hpp, mien/arkit.hpp, docs/interchange.md).
+// (mien/io/gltf_export.hpp, mien/io/arkit.hpp, docs/interchange.md).
 #include <cmath>
 
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
-#include "mien/arkit.hpp"
-#include "mien/gltf_export.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/io/arkit.hpp"
+#include "mien/io/gltf_export.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -22,10 +22,10 @@ Response session_glb(const SessionAccess& access, const Request& request) {
   if (issues.empty() && to - from + 1 > double(kMaxGlbSamples))
     issues.push_back(
         {"/to", "the range holds more than the " + std::to_string(kMaxGlbSamples) + " frames an export may have"});
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   const auto face = access.face(*s);
   auto file = export_glb(*face, s->animation, fit_parameters(*face, s->parameters), GlbOptions{from, to});
-  if (!file.ok()) return problem(500, status_title(500), file.error().message);
+  if (!file.ok()) return problem(file.error());
   Response r;
   r.content_type = "model/gltf-binary";
   r.body.assign(file->bytes.begin(), file->bytes.end());
@@ -50,23 +50,24 @@ Response session_arkit(const SessionAccess& access, const Request& request) {
   // The built-in head's: ARKit's weights follow the parameters, whichever face they move.
   const FaceModel& model = access.model();
   const auto mapping = ArkitMapping::shared(model);
-  if (!mapping) return problem(500, status_title(500), "the model has no ARKit mapping");
+  if (!mapping) return problem(Error{"the model has no ARKit mapping"});
   InputIssues issues;
   const double from = query_number(request, "from", 0, kMaxFrame, issues).value_or(0);
   const double to = query_number(request, "to", 0, kMaxFrame, issues).value_or(s->animation.last_frame());
   const double step = query_number(request, "step", 0.01, kMaxFrame, issues).value_or(1);
   const auto format = query_choice(request, "format", {"json", "csv"}, issues);
   if (issues.empty() && to < from) issues.push_back({"/to", "must not be before from"});
-  const size_t frames = issues.empty() ? size_t(std::floor((to - from) / step + 1e-9)) + 1 : 0;
+  const FrameRange range{from, to, step};
+  const size_t frames = issues.empty() ? range.count() : 0;
   if (frames > kMaxArkitFrames)
     issues.push_back({"/step", std::to_string(frames) + " frames is more than the " + std::to_string(kMaxArkitFrames) +
                                    " one answer may hold"});
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   const bool csv =
       format ? *format == "csv" : request.header("accept").value_or("").find("text/csv") != std::string::npos;
 
   auto clip = AnimationClip::compile(s->animation, model, s->parameters, s->scene.light);
-  if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
+  if (!clip.ok()) return problem(clip.error());
   const double fps = s->animation.fps;
   SampledFrame sampled;
   sampled.parameters.resize(model.parameters.size());
@@ -80,7 +81,7 @@ Response session_arkit(const SessionAccess& access, const Request& request) {
     for (std::string_view n : kLiveLinkPoseColumns) (out += ',') += n;
     out += "\r\n";
     for (size_t i = 0; i < frames; ++i) {
-      const double frame = from + double(i) * step;
+      const double frame = range.frame(i);
       clip->sample_into(frame, sampled);
       mapping->weights(sampled.parameters, weights);
       mapping->pose(sampled.parameters, pose);
@@ -99,7 +100,7 @@ Response session_arkit(const SessionAccess& access, const Request& request) {
   for (std::string_view n : kArkitShapes) names.push_back(n);
   for (std::string_view n : kLiveLinkPoseColumns) pose_names.push_back(n);
   for (size_t i = 0; i < frames; ++i) {
-    const double frame = from + double(i) * step;
+    const double frame = range.frame(i);
     clip->sample_into(frame, sampled);
     mapping->weights(sampled.parameters, weights);
     mapping->pose(sampled.parameters, pose);

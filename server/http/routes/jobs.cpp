@@ -4,8 +4,10 @@
 
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
-#include "mien/gltf_export.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/animation_sound.hpp"
+#include "mien/io/gltf_export.hpp"
+#include "security/secrets.hpp"
 
 namespace mien::http::routes {
 
@@ -33,9 +35,15 @@ json job_json(const sessions::JobStatus& j) {
 }
 
 Response job_accepted(ApiContext& c, const Result<std::string>& id) {
-  if (!id.ok()) return problem(503, status_title(503), "the job could not be queued: " + id.error().message);
+  if (!id.ok())
+    return problem(Error{.message = "the job could not be queued: " + id.error().message,
+                         .code = ErrorCode::unavailable,
+                         .retry_after_seconds = 2});
   const auto status = c.jobs->status(*id);
-  if (!status) return problem(503, status_title(503), "the job was queued but cannot be read back");
+  if (!status)
+    return problem(Error{.message = "the job was queued but cannot be read back",
+                         .code = ErrorCode::unavailable,
+                         .retry_after_seconds = 2});
   Response response = Response::json(202, job_json(*status));
   response.headers["Location"] = kV1 + "/jobs/" + *id;
   return response;
@@ -51,7 +59,7 @@ Response post_export(const SessionAccess& access, const Request& request) {
   InputIssues issues;
   const JsonReader r(body, issues);
   if (!r.object("{format?, width?, height?, mode?, from?, to?, fps?, crf?, bitrate?, speed?}"))
-    return validation_problem(issues);
+    return problem(issues_error(issues));
   r.only({"format", "width", "height", "mode", "from", "to", "fps", "crf", "bitrate", "speed"});
   sessions::ExportSpec spec;
   spec.animation = s->animation;
@@ -108,13 +116,12 @@ Response post_export(const SessionAccess& access, const Request& request) {
       issues.push_back({"/to", std::to_string(frames) + " frames is more than the " +
                                    std::to_string(sessions::kMaxJobFrames) + " an export may have"});
   if (spec.format != sessions::JobFormat::png_frames) spec.scene.transparent = false;  // GIF and VP9 are opaque
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   ApiContext& c = access.context();
   // The sound is made now too, so that a voice that cannot speak is this request's 4xx, not a
   // failed job; the runner makes it again (from the synthesis cache, or on another replica).
   if (spec.format == sessions::JobFormat::webm && !spec.animation.speech.empty())
-    if (auto sound = cached_animation_sound(c, s->id, spec.animation); !sound.ok())
-      return synthesis_problem(sound.error());
+    if (auto sound = cached_animation_sound(c, s->id, spec.animation); !sound.ok()) return problem(sound.error());
   spec.model = s->model;
   const long frames = sessions::export_frame_count(spec);
   return job_accepted(c, c.jobs->submit("export", sessions::JobLane::render, s->id, s->token_sha256, frames,
@@ -139,11 +146,12 @@ Result<sessions::JobOutput> run_export_job(ApiContext& c, const sessions::JobReq
 // A job is read with the bearer token of the session that started it.
 std::optional<Response> authorise_job(ApiContext& c, const Request& request, sessions::JobStatus& status) {
   const auto found = c.jobs->status(request.path_parameters.at("job"));
-  if (!found) return not_found("no job " + request.path_parameters.at("job"));
+  if (!found) return problem(Error{"no job " + request.path_parameters.at("job"), ErrorCode::not_found});
   const auto token = bearer_token(request);
-  if (!token) return bearer_needed("a job needs its session's 'Authorization: Bearer <token>'");
-  if (sessions::sha256_hex(*token) != found->token_sha256)
-    return problem(403, status_title(403), "the token does not open this job");
+  if (!token)
+    return problem(Error{"a job needs its session's 'Authorization: Bearer <token>'", ErrorCode::unauthenticated});
+  if (secrets::sha256_hex(*token) != found->token_sha256)
+    return problem(Error{"the token does not open this job", ErrorCode::forbidden});
   status = *found;
   return std::nullopt;
 }
@@ -199,8 +207,8 @@ void add_job_routes(RouteList& routes, ApiContext& c) {
             if (auto denied = authorise_job(c, r, status)) return *denied;
             const auto bytes = c.jobs->result(status.id);
             if (!bytes)
-              return problem(409, status_title(409),
-                             "the job is " + status.state + (status.error.empty() ? "" : ": " + status.error));
+              return problem(Error{"the job is " + status.state + (status.error.empty() ? "" : ": " + status.error),
+                                   ErrorCode::conflict});
             Response response;
             response.content_type = status.content_type;
             response.body = **bytes;

@@ -5,8 +5,8 @@
 #include "http/response_cache.hpp"
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
-#include "mien/deform.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/model/deform.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -20,11 +20,6 @@ constexpr size_t kCachedMeshes = 64;
 // Revisions are counted in an int64; ?after= beyond 2^53 could not be compared exactly.
 constexpr double kMaxRevision = 9e15;
 
-void append(std::vector<float>& out, const std::vector<glm::vec3>& v) {
-  const float* first = v.empty() ? nullptr : &v.front().x;
-  out.insert(out.end(), first, first + 3 * v.size());
-}
-
 class MeshRoutes {
  public:
   explicit MeshRoutes(ApiContext& c) : access_(c) {}
@@ -36,7 +31,7 @@ class MeshRoutes {
     // asks for the mesh it makes at the same time, one round trip instead of two.
     const auto after = query_number(request, "after", 0, kMaxRevision, issues);
     if (after && *after != std::floor(*after)) issues.push_back({"/after", "must be a whole revision"});
-    if (!issues.empty()) return validation_problem(issues);
+    if (!issues.empty()) return problem(issues_error(issues));
     std::shared_ptr<sessions::Listener> listener;
     if (after && !clip) listener = access_.context().sessions->listen(request.path_parameters.at("id"));
     auto s = access_.read(request);
@@ -56,11 +51,12 @@ class MeshRoutes {
     const double step = query_number(request, "step", 0.01, kMaxFrame, issues).value_or(1);
     const std::string format = query_choice(request, "format", {"json", "f32"}, issues).value_or(clip ? "f32" : "json");
     if (clip && to < from) issues.push_back({"/to", "must not be before from"});
-    const size_t frames = clip && issues.empty() ? size_t(std::floor((to - from) / step + 1e-9)) + 1 : 1;
+    const FrameRange range{from, to, step};
+    const size_t frames = clip && issues.empty() ? range.count() : 1;
     if (clip && frames * model.vertex_count() * 24 > kMaxClipBytes)
       issues.push_back({"/step", "the clip would hold " + std::to_string(frames) + " frames, more than " +
                                      std::to_string(kMaxClipBytes / (model.vertex_count() * 24)) + " allowed"});
-    if (!issues.empty()) return validation_problem(issues);
+    if (!issues.empty()) return problem(issues_error(issues));
     const bool animated = clip || frame.has_value();
     // The editor and other clients fetch the same mesh after every edit, and deforming it
     // again is most of the work.
@@ -74,7 +70,7 @@ class MeshRoutes {
     }
     const ParameterValues base = fit_parameters(model, s->parameters);
     auto compiled = AnimationClip::compile(s->animation, model, base, s->scene.light);
-    if (!compiled.ok()) return problem(500, status_title(500), compiled.error().message);
+    if (!compiled.ok()) return problem(compiled.error());
     std::vector<float> out;
     out.reserve(frames * model.vertex_count() * 6);
     std::vector<glm::vec3> positions(model.vertex_count()), normals(model.vertex_count());
@@ -87,10 +83,9 @@ class MeshRoutes {
         compiled->sample_into(clip ? from + double(f) * step : *frame, sampled);
         values = &sampled.parameters;
       }
-      if (Status st = deform_into(model, *values, positions, normals, scratch); !st.ok())
-        return problem(500, status_title(500), st.error().message);
-      append(out, positions);
-      append(out, normals);
+      if (Status st = deform_into(model, *values, positions, normals, scratch); !st.ok()) return problem(st.error());
+      append_floats(out, positions);
+      append_floats(out, normals);
     }
     std::string body;
     if (format == "f32") {

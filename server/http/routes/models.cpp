@@ -4,8 +4,8 @@
 
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/model_json.hpp"
-#include "mien/rig_table.hpp"
+#include "mien/io/model_json.hpp"
+#include "mien/model/rig_table.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -14,12 +14,6 @@ using models::ModelEntry;
 
 const std::string kModelPath = kV1 + "/models/{id}";
 constexpr size_t kMaxModelNameLength = 64;
-
-void append(std::vector<float>& out, const std::vector<glm::vec3>& v) {
-  static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
-  const float* first = v.empty() ? nullptr : &v.front().x;
-  out.insert(out.end(), first, first + 3 * v.size());
-}
 
 // Where the model's textures are served: /model/textures/ for the built-in head.
 std::string texture_url(const ModelEntry& e) {
@@ -30,11 +24,11 @@ Response model_mesh(const ModelEntry& e, const Request& request) {
   const FaceModel& m = *e.model;
   InputIssues issues;
   const std::string format = query_choice(request, "format", {"json", "f32"}, issues).value_or("json");
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   if (format == "f32") {
     std::vector<float> out;
-    append(out, m.rest_positions);
-    append(out, m.rest_normals);
+    append_floats(out, m.rest_positions);
+    append_floats(out, m.rest_normals);
     Response r;
     r.content_type = "application/octet-stream";
     r.body.assign(reinterpret_cast<const char*>(out.data()), out.size() * sizeof(float));
@@ -60,8 +54,8 @@ Response model_mesh(const ModelEntry& e, const Request& request) {
                                                   : json(texture_url(e) + s.material.texture.filename().string())}}}});
   }
   std::vector<float> positions, normals, uvs;
-  append(positions, m.rest_positions);
-  append(normals, m.rest_normals);
+  append_floats(positions, m.rest_positions);
+  append_floats(normals, m.rest_normals);
   for (const glm::vec2& uv : m.uvs) uvs.insert(uvs.end(), {uv.x, uv.y});
   return Response::json(200, {{"vertices", m.vertex_count()},
                               {"positions", positions},
@@ -90,7 +84,7 @@ Response model_texture(const ModelEntry& e, const Request& request) {
     r.headers["Cache-Control"] = e.builtin ? "public, max-age=3600" : "private, max-age=3600";
     return r;
   }
-  return not_found("no texture " + file);
+  return problem(Error{"no texture " + file, ErrorCode::not_found});
 }
 
 json model_summary(ApiContext& c, const ModelEntry& e) {
@@ -128,7 +122,8 @@ Handler model_read(ApiContext& c, std::function<Response(const ModelEntry&, cons
   return [&c, answer = std::move(answer)](const Request& request) {
     const std::string& id = request.path_parameters.at("id");
     const auto entry = c.models->get(id);
-    return entry ? answer(*entry, request) : not_found("no model " + id + " (GET /api/v1/models lists them)");
+    return entry ? answer(*entry, request)
+                 : problem(Error{"no model " + id + " (GET /api/v1/models lists them)", ErrorCode::not_found});
   };
 }
 
@@ -139,13 +134,14 @@ std::optional<Response> authorise_change(ApiContext& c, const Request& request) 
     case models::ModelAccess::granted:
       return std::nullopt;
     case models::ModelAccess::no_model:
-      return not_found("no model " + id + " (GET /api/v1/models lists them)");
+      return problem(Error{"no model " + id + " (GET /api/v1/models lists them)", ErrorCode::not_found});
     case models::ModelAccess::builtin:
-      return problem(409, status_title(409), "the built-in head cannot be changed or deleted; upload a model instead");
+      return problem(
+          Error{"the built-in head cannot be changed or deleted; upload a model instead", ErrorCode::conflict});
     case models::ModelAccess::missing_token:
-      return bearer_needed("changing a model needs its 'Authorization: Bearer <token>'");
+      return problem(Error{"changing a model needs its 'Authorization: Bearer <token>'", ErrorCode::unauthenticated});
     case models::ModelAccess::wrong_token:
-      return problem(403, status_title(403), "the bearer token is not this model's");
+      return problem(Error{"the bearer token is not this model's", ErrorCode::forbidden});
   }
   return std::nullopt;
 }
@@ -155,23 +151,17 @@ Response upload_model(ApiContext& c, const Request& request) {
   const std::string type = request.header("content-type").value_or("");
   const std::string media = type.substr(0, type.find(';'));
   if (media != "model/gltf-binary" && media != "application/octet-stream")
-    return problem(415, status_title(415),
-                   "POST /api/v1/models takes a binary glTF file as the body (Content-Type: model/gltf-binary)" +
-                       (media.empty() ? std::string() : ", not " + media));
+    return problem(Error{"POST /api/v1/models takes a binary glTF file as the body (Content-Type: model/gltf-binary)" +
+                             (media.empty() ? std::string() : ", not " + media),
+                         ErrorCode::unsupported_media});
   InputIssues issues;
   std::string name = request.query_value("name").value_or("avatar");
   if (name.empty() || name.size() > kMaxModelNameLength)
     issues.push_back({"/name", "must be 1 to " + std::to_string(kMaxModelNameLength) + " bytes"});
   if (request.body.empty()) issues.push_back({"", "the body is empty: send the .glb file"});
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   auto added = c.models->add(request.body, name);
-  if (!added.ok()) {
-    if (added.error().code == ErrorCode::busy) return problem(507, status_title(507), added.error().message);
-    if (added.error().code == ErrorCode::invalid_input)
-      return problem(422, status_title(422), "the file is not an avatar Mien can read: " + added.error().message,
-                     added.error().issues.empty() ? InputIssues{{"", added.error().message}} : added.error().issues);
-    return problem(500, status_title(500), added.error().message);
-  }
+  if (!added.ok()) return problem(added.error());
   json reply = model_summary(c, added->entry);
   reply["token"] = added->token;
   Response r = Response::json(201, reply);
@@ -183,10 +173,10 @@ Response delete_model(ApiContext& c, const Request& request) {
   if (auto denied = authorise_change(c, request)) return *denied;
   const std::string& id = request.path_parameters.at("id");
   if (const size_t using_it = c.sessions->count_on_model(id); using_it > 0)
-    return problem(409, status_title(409),
-                   std::to_string(using_it) + (using_it == 1 ? " session animates" : " sessions animate") +
-                       " this model; delete them first");
-  if (Status s = c.models->remove(id); !s.ok()) return problem(500, status_title(500), s.error().message);
+    return problem(Error{std::to_string(using_it) + (using_it == 1 ? " session animates" : " sessions animate") +
+                             " this model; delete them first",
+                         ErrorCode::conflict});
+  if (Status s = c.models->remove(id); !s.ok()) return problem(s.error());
   Response gone;
   gone.status = 204;
   gone.content_type = "";
@@ -201,9 +191,9 @@ Response set_mapping(ApiContext& c, const Request& request, bool reset) {
   InputIssues issues;
   auto changed = c.models->set_mapping(request.path_parameters.at("id"), reset ? nullptr : &body, issues);
   if (!changed.ok()) {
-    if (changed.error().code == ErrorCode::not_found) return not_found(changed.error().message);
-    if (!issues.empty()) return validation_problem(issues);
-    return problem(500, status_title(500), changed.error().message);
+    Error error = changed.error();
+    if (error.code == ErrorCode::invalid_input && !issues.empty()) error = issues_error(issues);
+    return problem(error);
   }
   return Response::json(200, rig_table(*changed->model));
 }

@@ -2,7 +2,7 @@
 // (mode, light, material, background).
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
+#include "mien/animation/animation.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -16,10 +16,10 @@ Response get_parameters(const SessionAccess& access, const Request& request) {
   if (!s.ok()) return s.problem;
   InputIssues issues;
   const auto frame = query_number(request, "frame", 0, kMaxFrame, issues);
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   if (!frame) return access.with_etag(parameters_reply(access.model(), *s), *s);
   auto clip = AnimationClip::compile(s->animation, access.model(), s->parameters, s->scene.light);
-  if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
+  if (!clip.ok()) return problem(clip.error());
   const SampledFrame sampled = clip->sample(*frame);
   const glm::vec3 p = sampled.light.position, c = sampled.light.color;
   return access.with_etag({{"frame", *frame},

@@ -4,7 +4,8 @@
 
 #include "http/routes/routes.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
+#include "mien/animation/animation.hpp"
+#include "security/secrets.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::http::routes {
@@ -15,14 +16,7 @@ const char* const kModes = "must be one of wireframe, flat, smooth, textured";
 Response image_response(ApiContext& c, std::shared_ptr<const FaceModel> model, const ParameterValues& values,
                         const Scene& scene, int width, int height, ImageFormat format) {
   auto bytes = c.render(std::move(model), values, scene, width, height, format);
-  if (!bytes.ok()) {
-    if (bytes.error().code == ErrorCode::busy) {
-      Response busy = problem(503, status_title(503), "every renderer is busy and the render queue is full");
-      busy.headers["Retry-After"] = "1";
-      return busy;
-    }
-    return problem(500, status_title(500), bytes.error().message);
-  }
+  if (!bytes.ok()) return problem(bytes.error());
   Response r;
   r.content_type = std::string(image_mime_type(format));
   r.body.assign(bytes->begin(), bytes->end());
@@ -62,7 +56,7 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
   if (scene.transparent && !image_format_keeps_alpha(format))
     issues.push_back(
         {"/background", std::string(image_format_name(format)) + " has no alpha channel; use png or webp"});
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
 
   // The same revision, query and rig make the same image (a model's mapping may change).
   const auto face = access.face(*s);
@@ -70,13 +64,12 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
   for (const auto& [k, v] : request.query) query += k + "=" + v + "&";
   const std::string etag =
       "\"r" + std::to_string(s->revision) + "-" +
-      sessions::sha256_hex(request.path + "?" + query + access.context().models->rig_tag(s->model)).substr(0, 16) +
-      "\"";
+      secrets::sha256_hex(request.path + "?" + query + access.context().models->rig_tag(s->model)).substr(0, 16) + "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
   ParameterValues values = fit_parameters(*face, s->parameters);
   if (frame) {
     auto clip = AnimationClip::compile(s->animation, *face, values, s->scene.light);
-    if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
+    if (!clip.ok()) return problem(clip.error());
     const SampledFrame sampled = clip->sample(*frame);
     values = sampled.parameters;
     scene.light = sampled.light;
@@ -97,7 +90,7 @@ Response stateless_render(ApiContext& c, const Request& request) {
   InputIssues issues;
   const JsonReader r(body, issues);
   if (!r.object("{model?, parameters?, expression? | blend?, animation?, frame?, scene?, width?, height?, format?}"))
-    return validation_problem(issues);
+    return problem(issues_error(issues));
   r.only({"model", "parameters", "expression", "blend", "animation", "frame", "scene", "width", "height", "format"});
   std::shared_ptr<const FaceModel> face = c.model;
   if (const auto id = r.optional_string("model", kMaxNameLength)) {
@@ -156,11 +149,11 @@ Response stateless_render(ApiContext& c, const Request& request) {
     for (const InputIssue& i : found) issues.push_back({"/animation" + i.pointer, i.message});
     if (parsed.ok()) animation = *parsed;
   }
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   values = fit_parameters(*face, std::move(values));
   if (animation) {
     auto clip = AnimationClip::compile(*animation, *face, values, scene.light);
-    if (!clip.ok()) return problem(500, status_title(500), clip.error().message);
+    if (!clip.ok()) return problem(clip.error());
     const SampledFrame sampled = clip->sample(frame);
     values = sampled.parameters;
     scene.light = sampled.light;

@@ -2,8 +2,8 @@
 #pragma once
 
 #include "http/api.hpp"
-#include "mien/animation.hpp"
-#include "mien/audio.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/media/audio.hpp"
 
 namespace mien::http::routes {
 
@@ -21,10 +21,9 @@ void add_interchange_routes(RouteList& routes, ApiContext& context);  // glTF ou
 
 // Shared between route modules (http/routes/speech.cpp): a session animation's sound through the
 // server's synthesis cache and the session's recordings, for audio.wav and video exports, and
-// the answer when it fails.
+// an Error (for problem()) when it fails.
 Result<SoundTrack> cached_animation_sound(ApiContext& context, const std::string& session_id,
                                           const Animation& animation);
-Response synthesis_problem(const Error& error);
 
 // (http/routes/jobs.cpp) A job as the API shows it, and the 202 that starts one.
 nlohmann::json job_json(const sessions::JobStatus& job);

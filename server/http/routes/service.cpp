@@ -16,12 +16,10 @@ void add_service_routes(RouteList& routes, ApiContext& c) {
             // A replica that cannot reach the database answers nothing else usefully: a load
             // balancer's or Kubernetes' readiness probe takes it out of rotation.
             const auto sessions = c.sessions->count();
-            if (!sessions.ok()) {
-              Response r =
-                  problem(503, status_title(503), "the database cannot be reached: " + sessions.error().message);
-              r.headers["Retry-After"] = "2";
-              return r;
-            }
+            if (!sessions.ok())
+              return problem(Error{.message = "the database cannot be reached: " + sessions.error().message,
+                                   .code = ErrorCode::unavailable,
+                                   .retry_after_seconds = 2});
             return Response::json(
                 200, {{"status", "ok"}, {"sessions", *sessions}, {"replica", c.replica}, {"version", "0.1.0"}});
           },

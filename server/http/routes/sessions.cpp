@@ -15,15 +15,12 @@ constexpr auto kHeartbeat = std::chrono::seconds(3);
 Response create_session(ApiContext& c, const Request& request) {
   if (auto denied = check_api_key(c, request, "creating sessions")) return *denied;
   if (const auto held = c.sessions->count(); !held.ok()) {
-    Response r = problem(503, status_title(503), "the database cannot be reached; try again shortly");
-    r.headers["Retry-After"] = "2";
-    return r;
+    return problem(database_unreachable());
   } else if (*held >= sessions::kMaxSessions) {
-    Response r = problem(503, status_title(503),
-                         "the server holds the " + std::to_string(sessions::kMaxSessions) +
-                             " sessions it allows; delete some or wait for idle ones to expire");
-    r.headers["Retry-After"] = "60";
-    return r;
+    return problem(Error{.message = "the server holds the " + std::to_string(sessions::kMaxSessions) +
+                                    " sessions it allows; delete some or wait for idle ones to expire",
+                         .code = ErrorCode::busy,
+                         .retry_after_seconds = 60});
   }
   json body;
   if (auto bad = read_body(request, body, true)) return *bad;
@@ -50,9 +47,9 @@ Response create_session(ApiContext& c, const Request& request) {
       if (animation.ok()) initial.animation = *animation;
     }
   }
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   auto created = c.sessions->create(initial);
-  if (!created.ok()) return problem(500, status_title(500), created.error().message);
+  if (!created.ok()) return problem(created.error());
   const auto& [session, token] = *created;
   json reply = sessions::state_to_json(session, *c.model);
   reply["id"] = session.id;
@@ -69,18 +66,7 @@ Response history_step(const SessionAccess& access, const Request& request, bool 
   ApiContext& c = access.context();
   const std::string& id = request.path_parameters.at("id");
   auto result = back ? c.sessions->undo(id, revision) : c.sessions->redo(id, revision);
-  if (!result.ok()) {
-    switch (result.error().code) {
-      case ErrorCode::stale_revision:
-        return problem(412, status_title(412), "If-Match names no current ETag of this session");
-      case ErrorCode::nothing_to_do:
-        return problem(409, status_title(409), result.error().message);
-      case ErrorCode::not_found:
-        return not_found(result.error().message);
-      default:
-        return problem(500, status_title(500), result.error().message);
-    }
-  }
+  if (!result.ok()) return problem(result.error());
   json body = sessions::state_to_json(*result, access.model());
   body["id"] = result->id;
   return access.with_etag(body, *result);
@@ -171,7 +157,7 @@ void add_session_routes(RouteList& routes, ApiContext& c) {
           [access](const Request& r) {
             if (auto denied = access->authorise(r)) return *denied;
             if (Status st = access->context().sessions->remove(r.path_parameters.at("id")); !st.ok())
-              return problem(500, status_title(500), st.error().message);
+              return problem(st.error());
             Response gone;
             gone.status = 204;
             gone.content_type = "";

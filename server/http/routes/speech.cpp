@@ -7,11 +7,12 @@
 #include "http/routes/routes.hpp"
 #include "http/routes/speech_support.hpp"
 #include "http/routes/support.hpp"
-#include "mien/animation.hpp"
-#include "mien/audio.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/model_json.hpp"
-#include "mien/recorded_speech.hpp"
+#include "mien/animation/animation.hpp"
+#include "mien/animation/animation_sound.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/io/model_json.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/speech/recorded_speech.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -105,9 +106,9 @@ class RecordingCache {
     auto bytes = c.sessions->recording(session, clip.audio);
     if (!bytes.ok()) return bytes.error();
     if (!*bytes)
-      return Error{"/speech: clip " + clip.id + "'s recording (" + clip.audio.substr(0, 12) +
-                       "…) is not in this session: send its sound to POST /api/v1/sessions/{id}/speech",
-                   ErrorCode::invalid_input};
+      return issues_error(
+          {{"/speech", "clip " + clip.id + "'s recording (" + clip.audio.substr(0, 12) +
+                           "…) is not in this session: send its sound to POST /api/v1/sessions/{id}/speech"}});
     auto sound = decode_recording({reinterpret_cast<const uint8_t*>((*bytes)->data()), (*bytes)->size()});
     if (!sound.ok()) return sound.error();
     auto shared = std::make_shared<const SoundTrack>(std::move(sound).value());
@@ -136,14 +137,6 @@ RecordingCache& recording_cache() {
 }
 
 }  // namespace
-
-Response synthesis_problem(const Error& error) {
-  if (error.code == ErrorCode::invalid_input) {
-    const size_t colon = error.message.find(": ");
-    return validation_problem({{error.message.substr(0, colon), error.message.substr(colon + 2)}});
-  }
-  return problem(500, status_title(500), "speech synthesis failed: " + error.message);
-}
 
 namespace {
 
@@ -209,7 +202,7 @@ std::string next_clip_id(const Animation& animation) {
 
 Response wav_response(const SoundTrack& track) {
   auto wav = encode_wav(track);
-  if (!wav.ok()) return problem(500, status_title(500), wav.error().message);
+  if (!wav.ok()) return problem(wav.error());
   Response r;
   r.content_type = "audio/wav";
   r.body.assign(reinterpret_cast<const char*>(wav->data()), wav->size());
@@ -223,9 +216,9 @@ Response stateless_speech(ApiContext& c, const LipSync& lipsync, const Request& 
   if (auto bad = read_body(request, body, false)) return *bad;
   InputIssues issues;
   const SpeechRequest asked = read_speech_request(body, true, issues);
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   auto synthesis = synthesis_cache().get(asked.input);
-  if (!synthesis.ok()) return synthesis_problem(synthesis.error());
+  if (!synthesis.ok()) return problem(synthesis.error());
   if (as_wav) {
     SoundTrack track;
     track.samples = (*synthesis)->samples;
@@ -279,9 +272,9 @@ Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Re
   if (auto bad = read_body(request, body, false)) return *bad;
   InputIssues issues;
   const SpeechRequest asked = read_speech_request(body, false, issues);
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   auto synthesis = synthesis_cache().get(asked.input);
-  if (!synthesis.ok()) return synthesis_problem(synthesis.error());
+  if (!synthesis.ok()) return problem(synthesis.error());
   std::string id;
   Creation creation{true, ""};
   const std::string base = kV1 + "/sessions/" + request.path_parameters.at("id") + "/speech/";
@@ -317,7 +310,7 @@ Response delete_clip(const SessionAccess& access, const Request& request) {
         for (const SpeechClip& c : s.animation.speech) ids.push_back(c.id);
         return json{{"clips", ids}};
       });
-  if (missing) return not_found("no speech clip '" + id + "' in this session");
+  if (missing) return problem(Error{"no speech clip '" + id + "' in this session", ErrorCode::not_found});
   return r;
 }
 
@@ -329,7 +322,7 @@ Response session_audio(const SessionAccess& access, const Request& request) {
   const std::string etag = "\"a" + std::to_string(s->revision) + "\"";
   if (auto unchanged = not_modified(request, etag)) return *unchanged;
   auto track = cached_animation_sound(access.context(), s->id, s->animation);
-  if (!track.ok()) return synthesis_problem(track.error());
+  if (!track.ok()) return problem(track.error());
   Response r = wav_response(*track);
   if (r.status == 200) {
     r.headers["ETag"] = etag;
@@ -446,7 +439,9 @@ void add_speech_routes(RouteList& routes, ApiContext& c) {
             const auto s = access->read(r);
             if (!s.ok()) return s.problem;
             const SpeechClip* clip = s->animation.find_clip(r.path_parameters.at("clip"));
-            if (!clip) return not_found("no speech clip '" + r.path_parameters.at("clip") + "' in this session");
+            if (!clip)
+              return problem(
+                  Error{"no speech clip '" + r.path_parameters.at("clip") + "' in this session", ErrorCode::not_found});
             return access->with_etag(clip_json(*clip, s->animation.fps, *lipsync), *s);
           },
   });

@@ -8,7 +8,8 @@
 #include "http/routes/routes.hpp"
 #include "http/routes/speech_support.hpp"
 #include "http/routes/support.hpp"
-#include "mien/recorded_speech.hpp"
+#include "mien/speech/recorded_speech.hpp"
+#include "security/secrets.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -76,13 +77,11 @@ SpeechForm read_speech_form(const Request& request, InputIssues& issues) {
     const std::string& bytes = audio->second->content;
     auto sound = decode_recording({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()});
     if (!sound.ok()) {
-      std::string reason = sound.error().message;  // "audio: …": the pointer says it already
-      if (reason.rfind("audio: ", 0) == 0) reason.erase(0, 7);
-      issues.push_back({"/audio", reason});
+      issues.insert(issues.end(), sound.error().issues.begin(), sound.error().issues.end());
     } else {
       form.sound = std::make_shared<const SoundTrack>(std::move(sound).value());
       form.audio_bytes = std::make_shared<const std::string>(bytes);
-      form.sha256 = sessions::sha256_hex(bytes);
+      form.sha256 = secrets::sha256_hex(bytes);
     }
   }
   if (const auto cues = text_part("cues", kMaxTimingFileBytes)) {
@@ -194,27 +193,22 @@ Response post_speech_form(const SessionAccess& access, const Request& request) {
   const auto s = access.read(request);
   if (!s.ok()) return s.problem;
   // If-Match is checked now: the job adds its clip to whatever the session is when it ends.
-  if (const auto revision = access.if_match(request); revision && *revision != s->revision) {
-    Response r = problem(412, status_title(412),
-                         "If-Match names no current ETag of this session: it is at " + etag_of(s->revision));
-    r.headers["ETag"] = etag_of(s->revision);
-    return r;
-  }
+  if (const auto revision = access.if_match(request); revision && *revision != s->revision)
+    return problem(sessions::stale_revision_error(s->revision));
   // Each waiting job holds its recording (up to 64 MiB, and its samples decoded): a few at a time.
   ApiContext& c = access.context();
-  if (c.jobs->pending(sessions::JobLane::speech) >= kMaxPendingSpeechJobs) {
-    Response r =
-        problem(503, status_title(503),
-                std::to_string(kMaxPendingSpeechJobs) + " speech jobs are waiting or running; try again shortly");
-    r.headers["Retry-After"] = "5";
-    return r;
-  }
+  if (c.jobs->pending(sessions::JobLane::speech) >= kMaxPendingSpeechJobs)
+    return problem(Error{
+        .message = std::to_string(kMaxPendingSpeechJobs) + " speech jobs are waiting or running; try again shortly",
+        .code = ErrorCode::busy,
+        .retry_after_seconds = 5});
   InputIssues issues;
   auto form = std::make_shared<SpeechForm>(read_speech_form(request, issues));
-  if (!issues.empty()) return validation_problem(issues);
+  if (!issues.empty()) return problem(issues_error(issues));
   if (form->sound && form->cues.empty())
     if (Status ready = PhoneRecognizer::instance().available(); !ready.ok())
-      return problem(503, status_title(503), "speech recognition is not available here: " + ready.error().message);
+      return problem(
+          Error{"speech recognition is not available here: " + ready.error().message, ErrorCode::unavailable});
   return job_accepted(c, c.jobs->submit("speech", sessions::JobLane::speech, s->id, s->token_sha256, 1000,
                                         speech_spec(*form), form->audio_bytes ? *form->audio_bytes : std::string()));
 }

@@ -7,9 +7,9 @@
 #include <string>
 
 #include "http/routes/support.hpp"
-#include "mien/lipsync.hpp"
-#include "mien/speech.hpp"
-#include "mien/timing_import.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/speech/speech.hpp"
+#include "mien/speech/timing_import.hpp"
 
 namespace mien::http::routes {
 

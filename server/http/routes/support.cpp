@@ -3,7 +3,7 @@
 #include <charconv>
 #include <cmath>
 
-#include "mien/parameters.hpp"
+#include "mien/model/parameters.hpp"
 
 namespace mien::http::routes {
 namespace {
@@ -39,8 +39,10 @@ std::string changed_part(const Request& request) {
 
 }  // namespace
 
-std::string etag_of(int64_t revision) {
-  return "\"r" + std::to_string(revision) + "\"";
+Error database_unreachable() {
+  return Error{.message = "the database cannot be reached; try again shortly",
+               .code = ErrorCode::unavailable,
+               .retry_after_seconds = 2};
 }
 
 std::optional<Response> not_modified(const Request& request, const std::string& etag) {
@@ -59,11 +61,11 @@ std::optional<Response> read_body(const Request& request, json& body, bool empty
       body = json::object();
       return std::nullopt;
     }
-    return malformed_body_problem({{"", "the request needs a JSON body"}});
+    return problem(Error{.code = ErrorCode::malformed_input, .issues = {{"", "the request needs a JSON body"}}});
   }
   InputIssues issues;
   auto parsed = parse_json(request.body, issues);
-  if (!parsed) return malformed_body_problem(issues);
+  if (!parsed) return problem(Error{.code = ErrorCode::malformed_input, .issues = issues});
   body = std::move(*parsed);
   return std::nullopt;
 }
@@ -105,17 +107,11 @@ std::optional<std::string> bearer_token(const Request& request) {
   return header->substr(7);
 }
 
-Response bearer_needed(const std::string& detail) {
-  Response r = problem(401, status_title(401), detail);
-  r.headers["WWW-Authenticate"] = "Bearer";
-  return r;
-}
-
 std::optional<Response> check_api_key(const ApiContext& context, const Request& request, const std::string& doing) {
   if (context.api_key.empty()) return std::nullopt;
   const auto key = request.header("x-api-key");
   if ((key && *key == context.api_key) || bearer_token(request) == context.api_key) return std::nullopt;
-  return bearer_needed(doing + " needs the server's API key (X-API-Key)");
+  return problem(Error{doing + " needs the server's API key (X-API-Key)", ErrorCode::unauthenticated});
 }
 
 std::optional<Response> SessionAccess::authorise(const Request& request) const {
@@ -124,24 +120,21 @@ std::optional<Response> SessionAccess::authorise(const Request& request) const {
     case sessions::Access::granted:
       return std::nullopt;
     case sessions::Access::no_session:
-      return not_found("no session " + id);
+      return problem(Error{"no session " + id, ErrorCode::not_found});
     case sessions::Access::missing_token:
-      return bearer_needed("this session needs 'Authorization: Bearer <token>'");
+      return problem(Error{"this session needs 'Authorization: Bearer <token>'", ErrorCode::unauthenticated});
     case sessions::Access::wrong_token:
       break;
-    case sessions::Access::unavailable: {
-      Response r = problem(503, status_title(503), "the database cannot be reached; try again shortly");
-      r.headers["Retry-After"] = "2";
-      return r;
-    }
+    case sessions::Access::unavailable:
+      return problem(database_unreachable());
   }
-  return problem(403, status_title(403), "the token does not open this session");
+  return problem(Error{"the token does not open this session", ErrorCode::forbidden});
 }
 
 SessionRead SessionAccess::read(const Request& request) const {
   if (auto denied = authorise(request)) return {std::nullopt, *denied};
   auto s = context_.sessions->get(request.path_parameters.at("id"));
-  if (!s) return {std::nullopt, not_found("no session " + request.path_parameters.at("id"))};
+  if (!s) return {std::nullopt, problem(Error{"no session " + request.path_parameters.at("id"), ErrorCode::not_found})};
   return {std::move(s), {}};
 }
 
@@ -179,8 +172,8 @@ Response SessionAccess::change(const Request& request, const Change& change,
   const std::optional<int64_t> revision = if_match(request);
   const std::string gesture = request.header("x-mien-gesture").value_or("");
   if (gesture.size() > kMaxGestureLength)
-    return validation_problem(
-        {{"/headers/X-Mien-Gesture", "must be at most " + std::to_string(kMaxGestureLength) + " characters"}});
+    return problem(issues_error(
+        {{"/headers/X-Mien-Gesture", "must be at most " + std::to_string(kMaxGestureLength) + " characters"}}));
   InputIssues issues;
   const std::string& id = request.path_parameters.at("id");
   auto result = context_.sessions->mutate(
@@ -191,24 +184,9 @@ Response SessionAccess::change(const Request& request, const Change& change,
       },
       changed_part(request), gesture);
   if (!result.ok()) {
-    switch (result.error().code) {
-      case ErrorCode::stale_revision: {
-        const auto current = context_.sessions->get(id);
-        Response r = problem(412, status_title(412),
-                             "If-Match names no current ETag of this session: it is at " +
-                                 (current ? etag_of(current->revision) : std::string("no revision")));
-        if (current) r.headers["ETag"] = etag_of(current->revision);
-        return r;
-      }
-      case ErrorCode::not_found:
-        return not_found(result.error().message);
-      case ErrorCode::invalid_input:
-        if (!issues.empty()) return validation_problem(issues);
-        break;
-      default:
-        break;
-    }
-    return problem(500, status_title(500), result.error().message);
+    Error error = result.error();
+    if (error.code == ErrorCode::invalid_input && !issues.empty()) error = issues_error(issues);
+    return problem(error);
   }
   json body = reply(*result);
   body["revision"] = result->revision;

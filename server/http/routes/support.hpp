@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
 #include "http/api.hpp"
@@ -24,7 +25,6 @@ inline const std::string kSessionPath = "/api/v1/sessions/{id}";
 inline const std::vector<int> kSessionReadErrors = {401, 403, 404};
 inline const std::vector<int> kSessionChangeErrors = {400, 401, 403, 404, 412, 413, 422};
 
-std::string etag_of(int64_t revision);
 // 304 Not Modified with `etag` when If-None-Match names it; nullopt otherwise.
 std::optional<Response> not_modified(const Request& request, const std::string& etag);
 
@@ -41,8 +41,8 @@ std::optional<std::string> query_choice(const Request& request, const std::strin
 
 // The token of an `Authorization: Bearer <token>` header (nullopt without one).
 std::optional<std::string> bearer_token(const Request& request);
-// 401 asking for a bearer token: `detail` says whose.
-Response bearer_needed(const std::string& detail);
+// What a route answers when the database does not: 503, try again in a moment.
+Error database_unreachable();
 // Nullopt when the server has no API key or the request carries it (X-API-Key or as its bearer
 // token); otherwise the 401 that says `doing` needs it.
 std::optional<Response> check_api_key(const ApiContext& context, const Request& request, const std::string& doing);
@@ -100,6 +100,13 @@ class SessionAccess {
 }  // namespace mien::http::routes
 
 namespace mien::http::routes {
+
+// Appends the vectors' coordinates (x, y, z each) to a float buffer: vertex buffers as sent.
+inline void append_floats(std::vector<float>& out, const std::vector<glm::vec3>& v) {
+  static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
+  const float* first = v.empty() ? nullptr : &v.front().x;
+  out.insert(out.end(), first, first + 3 * v.size());
+}
 
 // JSON Schemas of query values, for the route table.
 inline json number_schema(double min, double max) {
