@@ -162,7 +162,9 @@ endforeach()
 # The Dockerfile's stages as scripts (no Docker engine here): build-stage into a scratch prefix,
 # runtime-stage --check, and the installed tree serving on its own.
 add_test(NAME deploy_stages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/stages_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(deploy_stages PROPERTIES LABELS deploy TIMEOUT 600)
+# (It and docs_commands, whose README block runs script/server, both run cmake --build in
+# build/: never at the same time.)
+set_tests_properties(deploy_stages PROPERTIES LABELS deploy TIMEOUT 600 RESOURCE_LOCK build_directory)
 
 # docker/nginx in front of a real `mien serve`, with Debian's nginx on loopback.
 add_test(NAME deploy_nginx COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:mien>)
@@ -180,6 +182,7 @@ set_tests_properties(deploy_compose PROPERTIES LABELS deploy)
 add_test(NAME docs_commands COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/docs/doc_commands.test.mjs)
 set_tests_properties(docs_commands PROPERTIES
   LABELS docs
+  RESOURCE_LOCK build_directory
   TIMEOUT 600
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
 

@@ -40,6 +40,7 @@ struct ServeOptions {
   // clients that connect and then stall (or hold event streams) cannot starve the rest.
   int max_connections = 1024;
   int render_workers = 2;
+  bool warm_up = true;  // each render worker draws once before the server answers
   std::string api_key;
   std::string cors_origin;
   double session_ttl_days = 30;
@@ -66,10 +67,13 @@ extern "C" void on_signal(int) {
   stop_requested = true;
 }
 
-int run_serve(const ServeOptions& o) {
+int run_serve(ServeOptions o) {
   use_speech_worker();
   if (o.port < 0 || o.port > 65535)
     return fail("serve: --port: value " + std::to_string(o.port) + " is outside its range 0..65535", kExitUsage);
+  // (CLI11's environment names do not negate a "!" flag: read by hand.)
+  if (const char* cold = std::getenv("MIEN_NO_WARM_UP"); cold && *cold && std::string_view(cold) != "0")
+    o.warm_up = false;
   if (o.render_workers < 1 || o.render_workers > 64)
     return fail("serve: --render-workers: value " + std::to_string(o.render_workers) + " is outside its range 1..64",
                 kExitUsage);
@@ -127,8 +131,9 @@ int run_serve(const ServeOptions& o) {
   server::RenderPool renders(o.render_workers, o.render_workers * kQueuedRendersPerWorker);
   // Each worker draws the default head once before the server answers anything: /health says
   // ready only when the first frame a client asks for is as quick as any (bench/startup).
-  if (Status warm = renders.warm_up(loaded->model, loaded->expressions.neutral().values, default_scene(*loaded->model),
-                                    kDefaultImageSize, kDefaultImageSize);
+  if (Status warm = !o.warm_up ? Status::success()
+                               : renders.warm_up(loaded->model, loaded->expressions.neutral().values,
+                                                 default_scene(*loaded->model), kDefaultImageSize, kDefaultImageSize);
       !warm.ok())
     return fail("serve: the render workers cannot draw: " + warm.error().message);
   sessions::JobQueue jobs(store, {.replica = replica,
@@ -262,6 +267,9 @@ Command add_serve_command(CLI::App& app) {
   c->add_option("--render-workers", o->render_workers, "Renders at once (more wait; a full queue answers 503)")
       ->envname("MIEN_RENDER_WORKERS")
       ->capture_default_str();
+  c->add_flag("!--no-warm-up", o->warm_up,
+              "Answer before each render worker has drawn a frame (a client's first frame then takes longer; for "
+              "test servers started by the hundred; MIEN_NO_WARM_UP=1 too)");
   c->add_option("--api-key", o->api_key, "Require this key (X-API-Key) to create sessions")->envname("MIEN_API_KEY");
   c->add_option("--cors-origin", o->cors_origin, "Allow browser calls from this origin (CORS)")
       ->envname("MIEN_CORS_ORIGIN");

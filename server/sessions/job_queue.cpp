@@ -172,10 +172,17 @@ void JobQueue::run(storage::JobRow job) {
       output = Error{std::string("unexpected error: ") + e.what()};
     }
   }
-  {
-    std::lock_guard lock(mutex_);
-    running_.erase(job.id);
-  }
+  // The job leaves running_ only once its row says how it ended: a status() read in between
+  // would otherwise find neither its live progress nor its end, and report the progress of
+  // its last lease renewal (progress going back, then jumping to done).
+  struct LeaveRunning {
+    JobQueue& queue;
+    const std::string& id;
+    ~LeaveRunning() {
+      std::lock_guard lock(queue.mutex_);
+      queue.running_.erase(id);
+    }
+  } leave{*this, job.id};
   if (control.lost()) return;  // another replica runs it now
   if (!output.ok() && stopping_flag_) {
     (void)store_->release_job(job.id, options_.replica);  // stopped part way: for the next server to run

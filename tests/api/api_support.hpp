@@ -176,6 +176,12 @@ class Server {
       std::vector<std::string> args = {MIEN_TEST_CLI, "serve", "--port", "0", "--data", data.string()};
       if (std::find(extra.begin(), extra.end(), "--threads") == extra.end())
         args.insert(args.end(), {"--threads", "8"});
+      // The suite starts a few hundred servers: most skip drawing a frame per render worker
+      // before they answer (RenderersAreOnlyThoseOfTheRenderWorkers checks that it happens).
+      if (std::find(extra.begin(), extra.end(), "--warm-up") == extra.end())
+        args.push_back("--no-warm-up");
+      else
+        extra.erase(std::find(extra.begin(), extra.end(), "--warm-up"));
       args.insert(args.end(), extra.begin(), extra.end());
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());

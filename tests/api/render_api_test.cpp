@@ -112,7 +112,7 @@ TEST_F(Api, AFullRenderQueueAnswers503WithRetryAfter) {
 // Renderers belong to the render workers: frames from many connections (each on whichever HTTP
 // thread takes it) and an export job never make more renderers than there are workers.
 TEST_F(Api, RenderersAreOnlyThoseOfTheRenderWorkers) {
-  Server pool(dir / "pool", {"--threads", "24", "--render-workers", "2"});
+  Server pool(dir / "pool", {"--threads", "24", "--render-workers", "2", "--warm-up"});
   Client setup = pool.client();
   // Both workers drew a frame before the server answered its first request (mien serve warms
   // them up), so that no client's first frame pays for a GL context and its shaders.

@@ -98,6 +98,10 @@ TEST(Recording, BoundsOnLengthChannelsAndRateAreStated) {
       0);
   const auto too_long = decode_recording(read_file(long_file));
   ASSERT_FALSE(too_long.ok());
+  // Each is the caller's input, at the form's /audio part.
+  EXPECT_EQ(too_long.error().code, ErrorCode::invalid_input);
+  ASSERT_EQ(too_long.error().issues.size(), 1u);
+  EXPECT_EQ(too_long.error().issues[0].pointer, "/audio");
   EXPECT_NE(too_long.error().message.find("600 s"), std::string::npos) << too_long.error().message;
   // 4 kHz is below the 8 kHz the decoder takes; so is a file with no sound in it.
   const auto low = decode_recording(read_file(ffmpeg(wav, dir / "low.wav", "-ar 4000")));
@@ -111,6 +115,8 @@ TEST(Recording, BoundsOnLengthChannelsAndRateAreStated) {
   const std::vector<uint8_t> huge(kMaxRecordingBytes + 1, 0);
   const auto big = decode_recording(huge);
   ASSERT_FALSE(big.ok());
+  EXPECT_EQ(big.error().code, ErrorCode::invalid_input);
+  EXPECT_EQ(big.error().issues.at(0).pointer, "/audio");
   EXPECT_NE(big.error().message.find("bytes"), std::string::npos);
   // Five channels are mixed down to one.
   const auto surround = decode_recording(read_file(ffmpeg(wav, dir / "five.wav", "-ac 5")));

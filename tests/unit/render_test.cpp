@@ -238,6 +238,12 @@ TEST(Render, SeveralThreadsRenderAtOnceWithARendererEach) {
 TEST(Render, InvalidRequestsAreErrors) {
   Renderer& r = shared_renderer();
   const ParameterValues defaults = default_parameters(r.model());
+  // The caller's values out of range are its input's fault (the server would answer 422); the
+  // messages are what the command line prints, so their words are checked too.
+  EXPECT_EQ(r.render_parameters(defaults, scene_in(RenderMode::smooth), 8, 256).error().code, ErrorCode::invalid_input);
+  Scene dim = scene_in(RenderMode::smooth);
+  dim.light.ambient = 2;
+  EXPECT_EQ(r.render_parameters(defaults, dim, 64, 64).error().code, ErrorCode::invalid_input);
   EXPECT_EQ(r.render_parameters(defaults, scene_in(RenderMode::smooth), 8, 256).error().message,
             "width: value 8 is outside its range 16..4096");
   EXPECT_EQ(r.render_parameters(defaults, scene_in(RenderMode::smooth), 256, 5000).error().message,

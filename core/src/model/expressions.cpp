@@ -80,7 +80,8 @@ Result<ParameterValues> blend_parameters(const FaceModel& model, const Parameter
   ParameterValues result = neutral;
   for (const BlendTerm& term : terms) {
     if (!(term.weight >= 0.0 && term.weight <= 1.0))
-      return Error{"blend: weight " + format_number(term.weight) + " is outside its range 0..1"};
+      return Error{"blend: weight " + format_number(term.weight) + " is outside its range 0..1",
+                   ErrorCode::invalid_input};
     if (term.values == nullptr || term.values->size() != neutral.size())
       return Error{"blend: an expression has the wrong size"};
     for (size_t i = 0; i < result.size(); ++i) result[i] += term.weight * ((*term.values)[i] - neutral[i]);
@@ -96,7 +97,8 @@ Result<ParameterValues> blend_expressions(const FaceModel& model, const Expressi
     const Expression* expression = library.find(name);
     if (expression == nullptr) return Error{"unknown expression '" + name + "'"};
     if (!(weight >= 0.0 && weight <= 1.0))
-      return Error{"expression '" + name + "': weight " + format_number(weight) + " is outside its range 0..1"};
+      return Error{"expression '" + name + "': weight " + format_number(weight) + " is outside its range 0..1",
+                   ErrorCode::invalid_input};
     terms.push_back({&expression->values, weight});
   }
   return blend_parameters(model, library.neutral().values, terms);

@@ -25,7 +25,8 @@ Status validate_parameter(const Parameter& parameter, double value) {
   if (!std::isfinite(value))
     return Error{"parameter '" + parameter.name + "': value " + format_number(value) +
                  " is not a finite number (range " + range + ")"};
-  return Error{"parameter '" + parameter.name + "': value " + format_number(value) + " is outside its range " + range};
+  return Error{"parameter '" + parameter.name + "': value " + format_number(value) + " is outside its range " + range,
+               ErrorCode::invalid_input};
 }
 
 Status validate_parameters(const FaceModel& model, std::span<const double> values) {

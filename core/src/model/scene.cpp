@@ -39,7 +39,8 @@ Status validate_scene(const Scene& scene) {
   auto check_color = [](const char* name, glm::vec3 c) -> Status {
     for (int i = 0; i < 3; ++i)
       if (!std::isfinite(c[i]) || c[i] < 0.0f || c[i] > 1.0f)
-        return Error{std::string(name) + ": component " + format_number(c[i]) + " is outside its range 0..1"};
+        return Error{std::string(name) + ": component " + format_number(c[i]) + " is outside its range 0..1",
+                     ErrorCode::invalid_input};
     return Status::success();
   };
   if (Status s = check_color("light.color", scene.light.color); !s.ok()) return s;
@@ -48,16 +49,21 @@ Status validate_scene(const Scene& scene) {
   if (Status s = check_color("background", scene.background); !s.ok()) return s;
   for (int i = 0; i < 3; ++i)
     if (!std::isfinite(scene.light.position[i]) || std::abs(scene.light.position[i]) > float(kMaxLightCoordinate))
-      return Error{"light.position: component " + format_number(scene.light.position[i]) +
-                   " is outside its range -1000..1000"};
+      return Error{
+          "light.position: component " + format_number(scene.light.position[i]) + " is outside its range -1000..1000",
+          ErrorCode::invalid_input};
   if (!std::isfinite(scene.light.ambient) || scene.light.ambient < 0.0f || scene.light.ambient > 1.0f)
-    return Error{"light.ambient: value " + format_number(scene.light.ambient) + " is outside its range 0..1"};
+    return Error{"light.ambient: value " + format_number(scene.light.ambient) + " is outside its range 0..1",
+                 ErrorCode::invalid_input};
   if (!std::isfinite(scene.camera.azimuth) || std::abs(scene.camera.azimuth) > float(kMaxCameraAzimuth))
-    return Error{"camera.azimuth: value " + format_number(scene.camera.azimuth) + " is outside its range -180..180"};
+    return Error{"camera.azimuth: value " + format_number(scene.camera.azimuth) + " is outside its range -180..180",
+                 ErrorCode::invalid_input};
   if (!std::isfinite(scene.camera.elevation) || std::abs(scene.camera.elevation) > float(kMaxCameraElevation))
-    return Error{"camera.elevation: value " + format_number(scene.camera.elevation) + " is outside its range -80..80"};
+    return Error{"camera.elevation: value " + format_number(scene.camera.elevation) + " is outside its range -80..80",
+                 ErrorCode::invalid_input};
   if (!std::isfinite(scene.shininess) || scene.shininess < 1.0f || scene.shininess > 256.0f)
-    return Error{"shininess: value " + format_number(scene.shininess) + " is outside its range 1..256"};
+    return Error{"shininess: value " + format_number(scene.shininess) + " is outside its range 1..256",
+                 ErrorCode::invalid_input};
   return Status::success();
 }
 

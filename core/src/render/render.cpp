@@ -556,7 +556,8 @@ Status validate_image_size(int width, int height) {
   for (auto [name, value] : {std::pair{"width", width}, std::pair{"height", height}})
     if (value < kMinImageSize || value > kMaxImageSize)
       return Error{std::string(name) + ": value " + std::to_string(value) + " is outside its range " +
-                   std::to_string(kMinImageSize) + ".." + std::to_string(kMaxImageSize)};
+                       std::to_string(kMinImageSize) + ".." + std::to_string(kMaxImageSize),
+                   ErrorCode::invalid_input};
   return Status::success();
 }
 
