@@ -2277,11 +2277,7 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
 
   gltf.extras = tinygltf::Value(tinygltf::Value::Object{{"mien", mien::io::to_gltf_value(builder.rig())}});
 
-  while (b.bin.size() % 4) b.bin.push_back(0);
-  tinygltf::Buffer buffer;
-  buffer.uri = "face.bin";
-  buffer.data = b.bin;
-  gltf.buffers.push_back(buffer);
+  b.add_buffer("face.bin");
 
   tinygltf::TinyGLTF writer;
   // The textures are written separately (write_textures); returning false keeps image.uri.

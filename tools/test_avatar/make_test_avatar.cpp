@@ -430,10 +430,7 @@ void write_avatar(const FaceModel& model, const std::vector<Shape>& shapes, cons
   }
   gltf.scenes.push_back(scene);
   gltf.defaultScene = 0;
-  while (w.bin.size() % 4) w.bin.push_back(0);
-  tinygltf::Buffer buffer;
-  buffer.data = w.bin;
-  gltf.buffers.push_back(buffer);
+  w.add_buffer();
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToFile(&gltf, file.string(), true, true, false, true))
     throw std::runtime_error("cannot write " + file.string());

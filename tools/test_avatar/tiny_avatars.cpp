@@ -83,10 +83,7 @@ void write_tiny(const fs::path& file, TinyNames names_of) {
     gltf.extensionsUsed.push_back("VRMC_vrm");
     gltf.extensions["VRMC_vrm"] = mien::io::to_gltf_value(v);
   }
-  while (w.bin.size() % 4) w.bin.push_back(0);
-  tinygltf::Buffer buffer;
-  buffer.data = w.bin;
-  gltf.buffers.push_back(buffer);
+  w.add_buffer();
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToFile(&gltf, file.string(), true, true, false, true))
     throw std::runtime_error("cannot write " + file.string());

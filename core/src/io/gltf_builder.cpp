@@ -82,6 +82,13 @@ int GltfBuilder::sparse_vec3(const std::vector<glm::vec3>& dense, float threshol
   return index;
 }
 
+void GltfBuilder::add_buffer(const std::string& uri) {
+  tinygltf::Buffer buffer;
+  buffer.uri = uri;
+  buffer.data = take_buffer();
+  gltf.buffers.push_back(std::move(buffer));
+}
+
 std::vector<unsigned char> GltfBuilder::take_buffer() {
   while (bin.size() % 4) bin.push_back(0);
   return std::move(bin);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <tiny_gltf.h>
@@ -30,6 +31,8 @@ class GltfBuilder {
   int sparse_vec3(const std::vector<glm::vec3>& dense, float threshold);
   // The buffer, padded to a multiple of 4 bytes, moved out.
   std::vector<unsigned char> take_buffer();
+  // The buffer as the model's buffer 0 (in a .glb's binary chunk when `uri` is empty).
+  void add_buffer(const std::string& uri = "");
 };
 
 }  // namespace mien::io

@@ -570,9 +570,7 @@ Result<GlbFile> export_glb(const FaceModel& model, const Animation& animation, c
   }
 
   gltf.extras = tinygltf::Value(tinygltf::Value::Object{{"mien", io::to_gltf_value(rig_json(model))}});
-  tinygltf::Buffer buffer;
-  buffer.data = b.take_buffer();
-  gltf.buffers.push_back(std::move(buffer));
+  b.add_buffer();
 
   tinygltf::TinyGLTF writer;
   std::ostringstream stream;
