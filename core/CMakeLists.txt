@@ -59,16 +59,17 @@ target_include_directories(mien_core
 target_compile_definitions(mien_core PRIVATE MIEN_SOURCE_DATA_DIR="${MIEN_SOURCE_DATA_DIR}")
 target_link_libraries(mien_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco PkgConfig::SNDFILE PkgConfig::VPX PkgConfig::OPUS PkgConfig::SAMPLERATE PkgConfig::MATROSKA mien_pocketsphinx ${LIBYUV_LIBRARY} PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF
+  PRIVATE TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer draco::draco PkgConfig::VPX PkgConfig::OPUS PkgConfig::SAMPLERATE PkgConfig::MATROSKA ${LIBYUV_LIBRARY} PkgConfig::PNG PkgConfig::LIBDEFLATE GIF::GIF
           Threads::Threads ${CMAKE_DL_LIBS})
 
 # The formats that need OpenImageIO, as a plugin loaded on first use (src/media/oiio_codecs.hpp):
 # lib/mien/ beside bin/, in the build tree as when installed. Sanitizer builds link it in
 # instead: GCC 12's LeakSanitizer crashes at exit ("Tracer caught signal 11") in a process that
 # dlopened a library with thread-local storage, as OpenImageIO has, on Debian 12's glibc.
-# libOSMesa, libEGL and libespeak-ng (and libpq, server/CMakeLists.txt) are opened when first
-# used, not linked (src/base/shared_library.hpp): their headers only, except in sanitizer builds.
-mien_use_late_library(mien_core PkgConfig::OSMESA PkgConfig::EGL PkgConfig::ESPEAK)
+# libOSMesa, libEGL, libespeak-ng, libsndfile and PocketSphinx (and libpq and libarchive,
+# server/CMakeLists.txt) are opened when first used, not linked (src/base/shared_library.hpp):
+# their headers only, except in sanitizer builds.
+mien_use_late_library(mien_core PkgConfig::OSMESA PkgConfig::EGL PkgConfig::ESPEAK PkgConfig::SNDFILE mien_pocketsphinx)
 
 if(MIEN_SANITIZE)
   target_sources(mien_core PRIVATE src/media/oiio_plugin.cpp)

@@ -37,9 +37,9 @@ add_library(mien_server STATIC
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_server ${MIEN_COMMON_HEADERS})
 mien_unity(mien_server 8)
-mien_use_late_library(mien_server PkgConfig::LIBPQ)
+mien_use_late_library(mien_server PkgConfig::LIBPQ PkgConfig::LIBARCHIVE)
 target_include_directories(mien_server PRIVATE ${CMAKE_SOURCE_DIR}/core/src)  # base/shared_library.hpp
-target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO PkgConfig::LIBARCHIVE Threads::Threads)
+target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO Threads::Threads)
 
 add_executable(mien
   main.cpp

@@ -53,8 +53,9 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/core/src/model/deform.cpp PROPER
 gtest_discover_tests(mien_portable_deform_tests TEST_PREFIX "portable_loops." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The server's own rules that need no server running: how an Error becomes a problem answer.
-add_executable(mien_server_unit_tests unit/problem_test.cpp)
-target_link_libraries(mien_server_unit_tests PRIVATE mien_server GTest::gtest GTest::gtest_main)
+# And the table of a library opened on first use (core/src/base/shared_library.hpp).
+add_executable(mien_server_unit_tests unit/problem_test.cpp unit/shared_library_test.cpp)
+target_link_libraries(mien_server_unit_tests PRIVATE mien_server mien_core_internal GTest::gtest GTest::gtest_main ${CMAKE_DL_LIBS})
 gtest_discover_tests(mien_server_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(mien_allocation_tests unit/allocation_test.cpp unit/test_support.cpp)

@@ -3,6 +3,7 @@
 #include <archive.h>
 #include <archive_entry.h>
 
+#include "base/shared_library.hpp"
 #include "mien/animation/frame_export.hpp"
 #include "mien/io/gltf_export.hpp"
 #include "mien/media/gif_writer.hpp"
@@ -12,28 +13,54 @@
 namespace mien::sessions {
 namespace {
 
+// libarchive is opened the first time a tar is written: linked, it and its compressors, libxml2
+// and ICU were loaded by every start of `mien`.
+#define MIEN_ARCHIVE_FUNCTIONS(X)   \
+  X(archive_write_new)              \
+  X(archive_write_set_format_ustar) \
+  X(archive_write_open)             \
+  X(archive_write_free)             \
+  X(archive_write_header)           \
+  X(archive_write_data)             \
+  X(archive_write_close)            \
+  X(archive_entry_new)              \
+  X(archive_entry_free)             \
+  X(archive_entry_set_pathname)     \
+  X(archive_entry_set_size)         \
+  X(archive_entry_set_filetype)     \
+  X(archive_entry_set_perm)
+MIEN_LIBRARY_TABLE(ArchiveApi, MIEN_ARCHIVE_FUNCTIONS);
+
+const Result<const ArchiveApi*>& libarchive_library() {
+  return base::load_library<ArchiveApi>("libarchive.so.13", "PNG frame exports (a tar)");
+}
+// Only after libarchive_library() has loaded it (TarWriter::open).
+const ArchiveApi& libarchive() {
+  return **libarchive_library();
+}
+
 // A tar (POSIX ustar) of files in memory, through libarchive.
 class TarWriter {
  public:
-  TarWriter() : archive_(archive_write_new()) {
-    archive_write_set_format_ustar(archive_);
-    archive_write_open(archive_, this, nullptr, &TarWriter::write_callback, nullptr);
+  TarWriter() : archive_(libarchive().archive_write_new()) {
+    libarchive().archive_write_set_format_ustar(archive_);
+    libarchive().archive_write_open(archive_, this, nullptr, &TarWriter::write_callback, nullptr);
   }
-  ~TarWriter() { archive_write_free(archive_); }
+  ~TarWriter() { libarchive().archive_write_free(archive_); }
 
   bool add(const std::string& name, const std::vector<uint8_t>& bytes) {
-    archive_entry* entry = archive_entry_new();
-    archive_entry_set_pathname(entry, name.c_str());
-    archive_entry_set_size(entry, la_int64_t(bytes.size()));
-    archive_entry_set_filetype(entry, AE_IFREG);
-    archive_entry_set_perm(entry, 0644);
-    const bool ok = archive_write_header(archive_, entry) == ARCHIVE_OK &&
-                    archive_write_data(archive_, bytes.data(), bytes.size()) == la_ssize_t(bytes.size());
-    archive_entry_free(entry);
+    archive_entry* entry = libarchive().archive_entry_new();
+    libarchive().archive_entry_set_pathname(entry, name.c_str());
+    libarchive().archive_entry_set_size(entry, la_int64_t(bytes.size()));
+    libarchive().archive_entry_set_filetype(entry, AE_IFREG);
+    libarchive().archive_entry_set_perm(entry, 0644);
+    const bool ok = libarchive().archive_write_header(archive_, entry) == ARCHIVE_OK &&
+                    libarchive().archive_write_data(archive_, bytes.data(), bytes.size()) == la_ssize_t(bytes.size());
+    libarchive().archive_entry_free(entry);
     return ok;
   }
   std::string finish() {
-    archive_write_close(archive_);
+    libarchive().archive_write_close(archive_);
     return std::move(out_);
   }
 
@@ -148,7 +175,11 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
     video.fps = fps;
     webm.emplace(video, spec.sound);
   }
-  TarWriter tar;
+  std::optional<TarWriter> tar;  // PNG frames only
+  if (spec.format == JobFormat::png_frames) {
+    if (const auto& library = libarchive_library(); !library.ok()) return library.error();
+    tar.emplace();
+  }
   Status made = render_animation_frames(
       spec.animation, model, spec.base, spec.scene, export_range(spec),
       [&](const ParameterValues& parameters, const Scene& scene) {
@@ -164,7 +195,7 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
           if (!png.ok()) return png.error();
           char name[32];
           std::snprintf(name, sizeof name, "frame-%05zu.png", i);
-          if (!tar.add(name, *png)) return Error{"could not write the tar"};
+          if (!tar->add(name, *png)) return Error{"could not write the tar"};
         }
         control.progress(long(i) + 1);
         return Status::success();
@@ -173,7 +204,7 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
   if (!made.ok()) return made.error();
   JobOutput out;
   if (spec.format == JobFormat::png_frames) {
-    out.bytes = tar.finish();
+    out.bytes = tar->finish();
   } else {
     auto finished = webm ? webm->finish() : gif.finish();
     if (!finished.ok()) return finished.error();

@@ -24,8 +24,9 @@ struct ProcessResult {
   std::string output;  // stdout and stderr together
 };
 
-ProcessResult mien(const std::string& arguments) {
-  const std::string command = std::string(MIEN_TEST_CLI) + " " + arguments + " 2>&1";
+// `environment` is prefixed to the command line: "NAME=value " assignments.
+ProcessResult mien(const std::string& arguments, const std::string& environment = "") {
+  const std::string command = environment + std::string(MIEN_TEST_CLI) + " " + arguments + " 2>&1";
   FILE* pipe = ::popen(command.c_str(), "r");
   ProcessResult run{-1, ""};
   if (!pipe) return run;
@@ -73,6 +74,32 @@ TEST_F(Cli, InfoPrintsTheModelAsJson) {
   EXPECT_TRUE(found);
   EXPECT_GE(info["surfaces"].size(), 10u);
   EXPECT_EQ(info["expressions"].size(), 7u);
+}
+
+// The libraries that only some commands need are opened when first used
+// (core/src/base/shared_library.hpp), so the quick commands start without them: the dynamic
+// loader's own record of the files it loads (LD_DEBUG=files) says which were.
+TEST_F(Cli, QuickCommandsLoadNoneOfTheLibrariesOpenedOnFirstUse) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "sanitizer builds link these libraries (MIEN_LINK_LIBRARIES)";
+#endif
+  const char* late[] = {"libOSMesa.so",  "libEGL.so",          "libespeak-ng.so", "libpq.so",
+                        "libsndfile.so", "libpocketsphinx.so", "libarchive.so",   "libOpenImageIO.so"};
+  const std::string hold = (test::source_dir() / "docs/animation/hold.json").string();
+  for (const std::string& command : std::vector<std::string>{"--version", "info", "sample " + hold + " --frame 3"}) {
+    const ProcessResult run = mien(command, "LD_DEBUG=files ");
+    ASSERT_EQ(run.exit_code, 0) << command << "\n" << run.output;
+    ASSERT_NE(run.output.find("file=libstdc++.so"), std::string::npos) << "no loader record:\n" << run.output;
+    for (const char* library : late)
+      EXPECT_EQ(run.output.find(std::string("file=") + library), std::string::npos) << command << " loads " << library;
+  }
+  // …and the commands that need one open it.
+  const ProcessResult render =
+      mien("render --width 32 --height 32 --out " + (dir / "f.png").string(), "LD_DEBUG=files ");
+  ASSERT_EQ(render.exit_code, 0) << render.output;
+  EXPECT_TRUE(render.output.find("file=libOSMesa.so.8") != std::string::npos ||
+              render.output.find("file=libEGL.so.1") != std::string::npos)
+      << "render opened neither OSMesa nor EGL";
 }
 
 TEST_F(Cli, RenderWritesEachFormat) {

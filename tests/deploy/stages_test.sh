@@ -19,7 +19,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 [ -f "$scratch/opt/share/mien/web/node_modules/three/build/three.module.js" ] || fail "no three.js"
 grep -qx libopenimageio2.4 "$scratch/opt/runtime-packages.txt" || fail "runtime packages lack OpenImageIO"
 # (the libraries opened when first used, not linked, too)
-for p in libosmesa6 libegl1 libespeak-ng1 libpq5; do
+for p in libosmesa6 libegl1 libespeak-ng1 libpq5 libsndfile1 libpocketsphinx3 libarchive13; do
   grep -qx "$p" "$scratch/opt/runtime-packages.txt" || fail "runtime packages lack $p"
 done
 "$root/docker/runtime-stage" "$scratch/opt" --check

@@ -1,8 +1,9 @@
 // C libraries that only some commands need, opened the first time one of them is used instead
 // of linked: each linked library is loaded, relocated and initialised on every start of `mien`,
-// and Mesa's (libLLVM), libpq's (Kerberos, LDAP, GnuTLS) and libespeak-ng's (PulseAudio) were
-// most of the start of the commands that never draw, query a database or speak
-// (docs/performance.md, bench/startup).
+// and Mesa's (libLLVM), libpq's (Kerberos, LDAP, GnuTLS), libespeak-ng's (PulseAudio),
+// PocketSphinx's (LAPACK, BLAS, Fortran), libsndfile's (its codecs) and libarchive's (libxml2,
+// ICU) were most of the start of the commands that never draw, query a database, speak,
+// recognise or read sound, or write a tar (docs/performance.md, bench/startup).
 //
 // A library's functions are listed once in an X-macro and reached through a table:
 //

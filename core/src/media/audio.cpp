@@ -8,6 +8,7 @@
 #include <samplerate.h>
 #include <sndfile.h>
 
+#include "base/shared_library.hpp"
 #include "mien/base/numbers.hpp"
 #include "mien/media/audio.hpp"
 
@@ -17,6 +18,26 @@ Error audio_error(const std::string& why) {
   return Error{"audio: " + why, ErrorCode::invalid_input, {{"/audio", why}}};
 }
 namespace {
+
+// libsndfile is opened the first time a sound is read or written: linked, it and its codecs
+// (FLAC, Vorbis, MPEG, LAME) were loaded by every start of `mien`.
+#define MIEN_SNDFILE_FUNCTIONS(X) \
+  X(sf_open_virtual)              \
+  X(sf_close)                     \
+  X(sf_command)                   \
+  X(sf_error)                     \
+  X(sf_readf_short)               \
+  X(sf_strerror)                  \
+  X(sf_write_short)
+MIEN_LIBRARY_TABLE(SndfileApi, MIEN_SNDFILE_FUNCTIONS);
+
+const Result<const SndfileApi*>& sndfile_library() {
+  return base::load_library<SndfileApi>("libsndfile.so.1", "reading and writing sound");
+}
+// Only after sndfile_library() has loaded it.
+const SndfileApi& sndfile() {
+  return **sndfile_library();
+}
 
 // libsndfile's virtual I/O over a byte vector (writing) or a span (reading).
 struct MemoryFile {
@@ -67,7 +88,7 @@ SF_VIRTUAL_IO memory_io() {
 // 70040)"). A size of 0 or 0xFFFFFFFF is a stream's writer that never went back to fill it in.
 std::optional<std::string> truncated_chunk(SNDFILE* in) {
   char log[8192] = {};
-  sf_command(in, SFC_GET_LOG_INFO, log, sizeof log);
+  sndfile().sf_command(in, SFC_GET_LOG_INFO, log, sizeof log);
   for (const char* chunk : {"\ndata : ", " SSND : "}) {  // (AIFF's chunks are indented under FORM)
     const char* at = std::strstr(log, chunk);
     if (!at) continue;
@@ -109,30 +130,33 @@ void mix_into(SoundTrack& track, std::span<const int16_t> samples, double at_sec
 }
 
 Result<std::vector<uint8_t>> encode_wav(const SoundTrack& track) {
+  if (const auto& library = sndfile_library(); !library.ok()) return library.error();
   MemoryFile file;
   SF_VIRTUAL_IO io = memory_io();
   SF_INFO info{};
   info.samplerate = track.sample_rate;
   info.channels = 1;
   info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
-  SNDFILE* out = sf_open_virtual(&io, SFM_WRITE, &info, &file);
-  if (out == nullptr) return Error{std::string("WAV: ") + sf_strerror(nullptr)};
-  const sf_count_t written = sf_write_short(out, track.samples.data(), sf_count_t(track.samples.size()));
-  sf_close(out);
+  SNDFILE* out = sndfile().sf_open_virtual(&io, SFM_WRITE, &info, &file);
+  if (out == nullptr) return Error{std::string("WAV: ") + sndfile().sf_strerror(nullptr)};
+  const sf_count_t written = sndfile().sf_write_short(out, track.samples.data(), sf_count_t(track.samples.size()));
+  sndfile().sf_close(out);
   if (written != sf_count_t(track.samples.size())) return Error{"WAV: could not write every sample"};
   return std::move(file.bytes);
 }
 
 Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes, double max_seconds) {
+  if (const auto& library = sndfile_library(); !library.ok()) return library.error();
   MemoryFile file;
   file.reading = true;
   file.input = bytes;
   SF_VIRTUAL_IO io = memory_io();
   SF_INFO info{};
-  SNDFILE* in = sf_open_virtual(&io, SFM_READ, &info, &file);
-  if (in == nullptr) return audio_error(std::string("not a sound file that can be read: ") + sf_strerror(nullptr));
+  SNDFILE* in = sndfile().sf_open_virtual(&io, SFM_READ, &info, &file);
+  if (in == nullptr)
+    return audio_error(std::string("not a sound file that can be read: ") + sndfile().sf_strerror(nullptr));
   const auto fail = [in](std::string message) -> Result<SoundTrack> {
-    sf_close(in);
+    sndfile().sf_close(in);
     return audio_error(std::move(message));
   };
   if (info.channels < kMinAudioChannels || info.channels > kMaxAudioChannels)
@@ -148,7 +172,7 @@ Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes, double max_secon
   track.sample_rate = info.samplerate;
   std::vector<int16_t> block(size_t(4096) * size_t(info.channels));
   for (;;) {
-    const sf_count_t got = sf_readf_short(in, block.data(), 4096);
+    const sf_count_t got = sndfile().sf_readf_short(in, block.data(), 4096);
     if (got <= 0) break;
     if (double(track.samples.size() + size_t(got)) > max_frames)
       return fail("it lasts more than the " + format_number(max_seconds) + " s allowed");
@@ -159,7 +183,7 @@ Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes, double max_secon
     }
   }
   // A file cut short reads to where it ends without complaint; the header knew its length.
-  if (sf_error(in) != SF_ERR_NO_ERROR) return fail(sf_strerror(in));
+  if (sndfile().sf_error(in) != SF_ERR_NO_ERROR) return fail(sndfile().sf_strerror(in));
   const bool length_known = info.frames > 0 && info.frames != SF_COUNT_MAX;
   // An MP3 without a Xing/Info header has its length estimated from its bitrate (within 1% for
   // constant bitrates): only a larger shortfall means the file is cut.
@@ -171,7 +195,7 @@ Result<SoundTrack> decode_audio(std::span<const uint8_t> bytes, double max_secon
   if (const auto cut = truncated_chunk(in)) return fail(*cut);
   if ((info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_OGG && ogg_truncated(bytes))
     return fail("the file is truncated: its Ogg stream ends without its end-of-stream page");
-  sf_close(in);
+  sndfile().sf_close(in);
   if (track.samples.empty()) return audio_error("the file holds no sound");
   return track;
 }

@@ -12,12 +12,58 @@
 #include <sphinxbase/feat.h>
 #include <sphinxbase/fsg_model.h>
 
+#include "base/shared_library.hpp"
 #include "mien/base/file_io.hpp"
 #include "mien/speech/phone_sets.hpp"
 #include "mien/speech/visemes.hpp"
 
 namespace mien {
 namespace {
+
+// PocketSphinx (and SphinxBase, which it links) is opened the first time audio is recognised:
+// linked, it and its LAPACK, BLAS and Fortran runtime were loaded by every start of `mien`.
+#define MIEN_SPHINX_FUNCTIONS(X) \
+  X(ps_seg_iter)                 \
+  X(ps_seg_next)                 \
+  X(ps_seg_word)                 \
+  X(ps_seg_frames)               \
+  X(ps_set_search)               \
+  X(ps_start_utt)                \
+  X(ps_end_utt)                  \
+  X(ps_free)                     \
+  X(ps_args)                     \
+  X(ps_init)                     \
+  X(ps_start_stream)             \
+  X(ps_get_fe)                   \
+  X(ps_get_feat)                 \
+  X(ps_process_cep)              \
+  X(ps_get_logmath)              \
+  X(ps_set_fsg)                  \
+  X(ps_get_hyp)                  \
+  X(err_set_logfp)               \
+  X(cmd_ln_parse_r)              \
+  X(cmd_ln_free_r)               \
+  X(fe_get_output_size)          \
+  X(fe_process_frames)           \
+  X(fe_start_utt)                \
+  X(fe_end_utt)                  \
+  X(cmn)                         \
+  X(fsg_model_init)              \
+  X(fsg_model_trans_add)         \
+  X(fsg_model_word_add)          \
+  X(fsg_model_null_trans_add)    \
+  X(fsg_model_add_silence)       \
+  X(fsg_model_free)              \
+  X(logmath_log)
+MIEN_LIBRARY_TABLE(SphinxApi, MIEN_SPHINX_FUNCTIONS);
+
+const Result<const SphinxApi*>& sphinx_library() {
+  return base::load_library<SphinxApi>("libpocketsphinx.so.3", "speech recognition");
+}
+// Only after PhoneRecognizer::open has loaded it.
+const SphinxApi& sphinx() {
+  return **sphinx_library();
+}
 
 constexpr const char* kFreeSearch = "_default";  // the -allphone search ps_init sets up
 constexpr const char* kAlignSearch = "mien_align";
@@ -55,12 +101,12 @@ bool is_filler(const std::string& word) {
 // frames count from 0).
 std::vector<Segment> segments(ps_decoder_t* decoder) {
   std::vector<Segment> out;
-  ps_seg_t* seg = ps_seg_iter(decoder);
-  for (; seg; seg = ps_seg_next(seg)) {
+  ps_seg_t* seg = sphinx().ps_seg_iter(decoder);
+  for (; seg; seg = sphinx().ps_seg_next(seg)) {
     Segment s;
-    const char* word = ps_seg_word(seg);
+    const char* word = sphinx().ps_seg_word(seg);
     s.word = word ? word : "";
-    ps_seg_frames(seg, &s.first, &s.last);
+    sphinx().ps_seg_frames(seg, &s.first, &s.last);
     out.push_back(std::move(s));
   }
   return out;
@@ -142,8 +188,9 @@ PhoneRecognizer::~PhoneRecognizer() {
   if (!decoder_) return;
   // 5prealpha's phone-loop search frees its last segment list only when it makes the next one,
   // never when it is freed: an empty utterance leaves it none to lose.
-  if (ps_set_search(decoder_, kFreeSearch) >= 0 && ps_start_utt(decoder_) >= 0) ps_end_utt(decoder_);
-  ps_free(decoder_);
+  if (sphinx().ps_set_search(decoder_, kFreeSearch) >= 0 && sphinx().ps_start_utt(decoder_) >= 0)
+    sphinx().ps_end_utt(decoder_);
+  sphinx().ps_free(decoder_);
 }
 
 Status PhoneRecognizer::open() {
@@ -158,7 +205,11 @@ Status PhoneRecognizer::open() {
                     needed.string() + " is missing";
       return Error{open_error_};
     }
-  err_set_logfp(nullptr);  // PocketSphinx logs every step to stderr otherwise
+  if (const auto& library = sphinx_library(); !library.ok()) {
+    open_error_ = library.error().message;
+    return library.error();
+  }
+  sphinx().err_set_logfp(nullptr);  // PocketSphinx logs every step to stderr otherwise
   // Measured on espeak-ng's speech (bench/recognition_bench.cpp, docs/performance.md): beams
   // this wide, or fast speech's path to its last phone is pruned away (the alignment is cheap
   // at any width); context-independent phones for free recognition, which made it a hundred
@@ -173,9 +224,9 @@ Status PhoneRecognizer::open() {
                                    "-remove_silence", "no"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
-  cmd_ln_t* config = cmd_ln_parse_r(nullptr, ps_args(), int32(argv.size()), argv.data(), FALSE);
-  if (config) decoder_ = ps_init(config);
-  if (config) cmd_ln_free_r(config);
+  cmd_ln_t* config = sphinx().cmd_ln_parse_r(nullptr, sphinx().ps_args(), int32(argv.size()), argv.data(), FALSE);
+  if (config) decoder_ = sphinx().ps_init(config);
+  if (config) sphinx().cmd_ln_free_r(config);
   if (!decoder_) {
     open_error_ = "PocketSphinx could not load its model from " + model.string();
     return Error{open_error_};
@@ -203,19 +254,19 @@ Status PhoneRecognizer::decode(const std::vector<int16_t>& samples, const Recogn
   // Each recording is a stream of its own: a stream carries its noise estimate, and its frame
   // count, from one utterance into the next, so a recording's phones would depend on the ones
   // recognised before it (issue #29: every recording after a process's first came out early).
-  if (ps_start_stream(decoder_) < 0) return Error{"PocketSphinx could not start a stream"};
+  if (sphinx().ps_start_stream(decoder_) < 0) return Error{"PocketSphinx could not start a stream"};
   if (progress) progress(0.0);
   // The features of the whole recording first, normalised by its own mean: what PocketSphinx's
   // batch CMN does with an utterance given whole (fed in pieces, 5prealpha normalises with a
   // running mean that starts from the model's default and carries over from the utterance
   // before, and a first utterance that sounds unlike that default does not align at all). Then
   // the search, a piece at a time (kSearchPieceFrames), so that progress can follow it.
-  fe_t* fe = ps_get_fe(decoder_);
-  feat_t* feat = ps_get_feat(decoder_);
-  const int32 dimensions = fe_get_output_size(fe);
+  fe_t* fe = sphinx().ps_get_fe(decoder_);
+  feat_t* feat = sphinx().ps_get_feat(decoder_);
+  const int32 dimensions = sphinx().fe_get_output_size(fe);
   size_t remaining = samples.size();
   int32 frames = 0;
-  if (fe_process_frames(fe, nullptr, &remaining, nullptr, &frames, nullptr) < 0)
+  if (sphinx().fe_process_frames(fe, nullptr, &remaining, nullptr, &frames, nullptr) < 0)
     return Error{"PocketSphinx could not measure the audio"};
   std::vector<mfcc_t> storage(size_t(frames + 1) * size_t(dimensions));
   std::vector<mfcc_t*> cepstra(size_t(frames + 1));
@@ -223,20 +274,21 @@ Status PhoneRecognizer::decode(const std::vector<int16_t>& samples, const Recogn
   const int16* raw = samples.data();
   remaining = samples.size();
   int32 made = frames, tail = 0;
-  if (fe_start_utt(fe) < 0 || fe_process_frames(fe, &raw, &remaining, cepstra.data(), &made, nullptr) < 0 ||
-      fe_end_utt(fe, cepstra[size_t(made)], &tail) < 0)
+  if (sphinx().fe_start_utt(fe) < 0 ||
+      sphinx().fe_process_frames(fe, &raw, &remaining, cepstra.data(), &made, nullptr) < 0 ||
+      sphinx().fe_end_utt(fe, cepstra[size_t(made)], &tail) < 0)
     return Error{"PocketSphinx could not process the audio"};
   made += tail;
-  if (feat->cmn != CMN_NONE && made > 0) cmn(feat->cmn_struct, cepstra.data(), feat->varnorm, made);
+  if (feat->cmn != CMN_NONE && made > 0) sphinx().cmn(feat->cmn_struct, cepstra.data(), feat->varnorm, made);
   const cmn_type_t normalised_by = feat->cmn;
   feat->cmn = CMN_NONE;  // already done, over the whole recording
-  bool processed = ps_start_utt(decoder_) >= 0;
+  bool processed = sphinx().ps_start_utt(decoder_) >= 0;
   for (int32 at = 0; processed && at < made; at += kSearchPieceFrames) {
     const int32 piece = std::min(kSearchPieceFrames, made - at);
-    processed = ps_process_cep(decoder_, cepstra.data() + at, piece, FALSE, FALSE) >= 0;
+    processed = sphinx().ps_process_cep(decoder_, cepstra.data() + at, piece, FALSE, FALSE) >= 0;
     if (progress) progress(double(at + piece) / double(made));
   }
-  const bool ended = ps_end_utt(decoder_) >= 0;
+  const bool ended = sphinx().ps_end_utt(decoder_) >= 0;
   feat->cmn = normalised_by;
   if (!ended || !processed) return Error{"PocketSphinx could not process the audio"};
   if (progress) progress(1.0);
@@ -258,7 +310,7 @@ Result<RecognizedSpeech> PhoneRecognizer::recognize(const SoundTrack& audio, con
     if (out.seconds > 0) out.phonemes.push_back({"", 0.0, out.seconds});
     return out;
   }
-  if (ps_set_search(decoder_, kFreeSearch) < 0) return Error{"PocketSphinx has no phone search"};
+  if (sphinx().ps_set_search(decoder_, kFreeSearch) < 0) return Error{"PocketSphinx has no phone search"};
   if (Status s = decode(*samples, progress); !s.ok()) return s.error();
   for (const Segment& s : segments(decoder_)) {
     const auto ipa = is_filler(s.word) ? std::optional<std::string>("") : sets->arpabet_to_ipa(s.word);
@@ -277,25 +329,29 @@ Result<std::optional<RecognizedSpeech>> PhoneRecognizer::align_pass(
     const std::vector<int16_t>& samples, double seconds, const std::vector<std::pair<std::string, size_t>>& chain,
     const std::vector<int>& pauses, const std::vector<std::string>& phonemes, bool skips,
     const RecognitionProgress& progress) {
-  logmath_t* logmath = ps_get_logmath(decoder_);
-  fsg_model_t* grammar = fsg_model_init(kAlignSearch, logmath, 1.0f, int32(chain.size() + 1));
+  logmath_t* logmath = sphinx().ps_get_logmath(decoder_);
+  fsg_model_t* grammar = sphinx().fsg_model_init(kAlignSearch, logmath, 1.0f, int32(chain.size() + 1));
   grammar->start_state = 0;
   grammar->final_state = int32(chain.size());
   for (size_t k = 0; k < chain.size(); ++k) {
-    fsg_model_trans_add(grammar, int32(k), int32(k + 1), 0, fsg_model_word_add(grammar, chain[k].first.c_str()));
-    if (skips) fsg_model_null_trans_add(grammar, int32(k), int32(k + 1), logmath_log(logmath, kSkipProbability));
+    sphinx().fsg_model_trans_add(grammar, int32(k), int32(k + 1), 0,
+                                 sphinx().fsg_model_word_add(grammar, chain[k].first.c_str()));
+    if (skips)
+      sphinx().fsg_model_null_trans_add(grammar, int32(k), int32(k + 1),
+                                        sphinx().logmath_log(logmath, kSkipProbability));
   }
   // Silence only where a pause may be: let anywhere, the search pads fast speech with silence
   // and squeezes its sounds to their shortest.
-  for (const int state : pauses) fsg_model_add_silence(grammar, "<sil>", state, kPauseProbability);
-  const bool set = ps_set_fsg(decoder_, kAlignSearch, grammar) >= 0 && ps_set_search(decoder_, kAlignSearch) >= 0;
-  fsg_model_free(grammar);
+  for (const int state : pauses) sphinx().fsg_model_add_silence(grammar, "<sil>", state, kPauseProbability);
+  const bool set =
+      sphinx().ps_set_fsg(decoder_, kAlignSearch, grammar) >= 0 && sphinx().ps_set_search(decoder_, kAlignSearch) >= 0;
+  sphinx().fsg_model_free(grammar);
   if (!set) return Error{"PocketSphinx could not take the transcript's grammar"};
   const Status decoded = decode(samples, progress);
   int32 score = 0;
-  const char* hypothesis = decoded.ok() ? ps_get_hyp(decoder_, &score) : nullptr;
+  const char* hypothesis = decoded.ok() ? sphinx().ps_get_hyp(decoder_, &score) : nullptr;
   const std::vector<Segment> found = hypothesis ? segments(decoder_) : std::vector<Segment>{};
-  ps_set_search(decoder_, kFreeSearch);
+  sphinx().ps_set_search(decoder_, kFreeSearch);
   if (!decoded.ok()) return decoded.error();
   if (!hypothesis) return std::optional<RecognizedSpeech>();
   // Which chain position each phone found stands for: in order, passing over skipped ones.
