@@ -1,6 +1,16 @@
 # Builds core/data from its sources: `cmake --build build --target face-asset` rewrites the
 # committed asset; tests/unit/asset_test.cpp checks that the committed files match its output.
-add_executable(build_face_asset face_asset/build_face_asset.cpp)
+# The default head's builder, a file per job (face_asset/face_builder.hpp says which).
+add_executable(build_face_asset
+  face_asset/main.cpp
+  face_asset/source_mesh.cpp
+  face_asset/face_builder.cpp
+  face_asset/eyes.cpp
+  face_asset/mouth.cpp
+  face_asset/head.cpp
+  face_asset/rig.cpp
+  face_asset/textures.cpp
+  face_asset/gltf_output.cpp)
 target_link_libraries(build_face_asset PRIVATE mien_core mien_core_internal TinyGLTF::TinyGLTF PkgConfig::OIIO)
 
 add_custom_target(face-asset
