@@ -1,0 +1,60 @@
+// The curve panel: which parameters are plotted, and their curves and keys from the server.
+import { kCurveColors } from './curves.js';
+import { guarded } from './messages.js';
+import { $, api, curves, state, viewLength } from './state.js';
+
+export function buildCurveChoice() {
+  const box = $('curve-choice');
+  box.replaceChildren();
+  for (const p of state.model.parameters) {
+    const label = document.createElement('label');
+    const input = Object.assign(document.createElement('input'), { type: 'checkbox', value: p.name });
+    input.checked = state.plotted.has(p.name);
+    const swatch = Object.assign(document.createElement('span'), { className: 'swatch' });
+    input.onchange = () => {
+      if (input.checked) state.plotted.add(p.name);
+      else state.plotted.delete(p.name);
+      scheduleCurves();
+    };
+    label.append(input, swatch, document.createTextNode(p.label));
+    label.dataset.curve = p.name;
+    box.append(label);
+  }
+}
+
+let curveTimer = null;
+export function scheduleCurves() {
+  clearTimeout(curveTimer);
+  curveTimer = setTimeout(guarded('Plotting the curves', drawCurves), 120);
+}
+async function drawCurves() {
+  const names = state.model.parameters.map((p) => p.name).filter((n) => state.plotted.has(n));
+  const labels = Object.fromEntries(state.model.parameters.map((p) => [p.name, p.label]));
+  const order = names;
+  document.querySelectorAll('#curve-choice label').forEach((label) => {
+    const i = order.indexOf(label.dataset.curve);
+    label.classList.toggle('on', i >= 0);
+    label.querySelector('input').checked = i >= 0;
+    label.querySelector('.swatch').style.background = i >= 0 ? kCurveColors[i % kCurveColors.length] : 'transparent';
+  });
+  if (names.length === 0) return;
+  const to = viewLength();
+  const step = Math.max(0.25, to / 800);
+  const data = await api.get(
+    api.sessionPath(`/curves?parameters=${names.join(',')}&from=0&to=${to}&step=${step}`),
+  );
+  // Parameters of one range are plotted in their units; a mix of ranges as fractions of each
+  // one's range, so that a 0..1 smile is not flattened beside a 0..25° jaw.
+  const plotted = state.model.parameters.filter((p) => state.plotted.has(p.name));
+  const sameRange = plotted.every((p) => p.min === plotted[0].min && p.max === plotted[0].max);
+  if (!sameRange) {
+    for (const p of plotted) {
+      const scale = (v) => (v - p.min) / (p.max - p.min);
+      data.curves[p.name] = data.curves[p.name].map(scale);
+      data.keys[p.name] = data.keys[p.name].map(([f, v]) => [f, scale(v)]);
+    }
+  }
+  const range = sameRange ? [plotted[0].min, plotted[0].max] : [0, 1];
+  curves.set(data, names, labels, range, sameRange ? plotted[0].unit || '' : 'fraction of each range');
+  curves.setFrame(state.frame);
+}
