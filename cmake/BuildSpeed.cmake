@@ -51,19 +51,12 @@ set(MIEN_COMMON_HEADERS
 
 # mien_use_late_library(TARGET IMPORTED...): TARGET calls these libraries through tables that
 # are filled when first used (core/src/base/shared_library.hpp). It compiles with their headers
-# and links them only in sanitizer builds, where the tables hold the linked functions.
+# and does not link them.
 function(mien_use_late_library target)
   foreach(library ${ARGN})
-    if(MIEN_SANITIZE)
-      target_link_libraries(${target} PRIVATE ${library})
-    else()
-      target_include_directories(${target} SYSTEM PRIVATE $<TARGET_PROPERTY:${library},INTERFACE_INCLUDE_DIRECTORIES>)
-      target_compile_options(${target} PRIVATE $<TARGET_PROPERTY:${library},INTERFACE_COMPILE_OPTIONS>)
-    endif()
+    target_include_directories(${target} SYSTEM PRIVATE $<TARGET_PROPERTY:${library},INTERFACE_INCLUDE_DIRECTORIES>)
+    target_compile_options(${target} PRIVATE $<TARGET_PROPERTY:${library},INTERFACE_COMPILE_OPTIONS>)
   endforeach()
-  if(MIEN_SANITIZE)
-    target_compile_definitions(${target} PRIVATE MIEN_LINK_LIBRARIES)
-  endif()
   target_link_libraries(${target} PRIVATE ${CMAKE_DL_LIBS})
 endfunction()
 

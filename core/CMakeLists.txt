@@ -63,26 +63,19 @@ target_link_libraries(mien_core
           Threads::Threads ${CMAKE_DL_LIBS})
 
 # The formats that need OpenImageIO, as a plugin loaded on first use (src/media/oiio_codecs.hpp):
-# lib/mien/ beside bin/, in the build tree as when installed. Sanitizer builds link it in
-# instead: GCC 12's LeakSanitizer crashes at exit ("Tracer caught signal 11") in a process that
-# dlopened a library with thread-local storage, as OpenImageIO has, on Debian 12's glibc.
+# lib/mien/ beside bin/, in the build tree as when installed.
 # libOSMesa, libEGL, libespeak-ng, libsndfile and PocketSphinx (and libpq and libarchive,
 # server/CMakeLists.txt) are opened when first used, not linked (src/base/shared_library.hpp):
-# their headers only, except in sanitizer builds.
+# their headers only. Sanitizer builds too: linked, OpenImageIO's 260 libraries made every
+# sanitized process take half a second to start.
 mien_use_late_library(mien_core PkgConfig::OSMESA PkgConfig::EGL PkgConfig::ESPEAK PkgConfig::SNDFILE mien_pocketsphinx)
 
-if(MIEN_SANITIZE)
-  target_sources(mien_core PRIVATE src/media/oiio_plugin.cpp)
-  target_compile_definitions(mien_core PRIVATE MIEN_OIIO_LINKED)
-  target_link_libraries(mien_core PRIVATE PkgConfig::OIIO)
-else()
-  add_library(mien_oiio MODULE src/media/oiio_plugin.cpp)
-  target_include_directories(mien_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(mien_oiio PRIVATE PkgConfig::OIIO glm::glm)
-  set_target_properties(mien_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/mien)
-  add_dependencies(mien_core mien_oiio)
-  install(TARGETS mien_oiio LIBRARY DESTINATION lib/mien COMPONENT runtime)
-endif()
+add_library(mien_oiio MODULE src/media/oiio_plugin.cpp)
+target_include_directories(mien_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(mien_oiio PRIVATE PkgConfig::OIIO glm::glm)
+set_target_properties(mien_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/mien)
+add_dependencies(mien_core mien_oiio)
+install(TARGETS mien_oiio LIBRARY DESTINATION lib/mien COMPONENT runtime)
 
 # Internal headers (src/) for the asset tool, which shares the glTF helpers.
 add_library(mien_core_internal INTERFACE)

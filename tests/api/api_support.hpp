@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -202,12 +203,18 @@ class Server {
   }
   ~Server() { stop(SIGTERM); }
 
+  // Stops the server; when it had died on its own, or the test failed, prints what the server
+  // said (its log, without the access lines) so that a crash under the sanitizers shows its report.
   void stop(int signal) {
     if (pid_ <= 0) return;
-    ::kill(pid_, signal);
     int status = 0;
-    ::waitpid(pid_, &status, 0);
+    const bool died = ::waitpid(pid_, &status, WNOHANG) == pid_;
+    if (!died) {
+      ::kill(pid_, signal);
+      ::waitpid(pid_, &status, 0);
+    }
     pid_ = -1;
+    if ((died && WIFSIGNALED(status)) || ::testing::Test::HasFailure()) print_log(died, status);
   }
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
@@ -218,6 +225,19 @@ class Server {
   }
 
  private:
+  void print_log(bool died, int status) const {
+    std::ifstream in(log_);
+    std::vector<std::string> said;
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("{\"duration_ms\"", 0) != 0) said.push_back(line);
+    std::fprintf(stderr, "--- mien serve (%s), %s:\n", log_.c_str(),
+                 !died                 ? "stopped by the test"
+                 : WIFSIGNALED(status) ? ("killed by signal " + std::to_string(WTERMSIG(status))).c_str()
+                                       : ("exited with " + std::to_string(WEXITSTATUS(status))).c_str());
+    for (size_t i = said.size() > 60 ? said.size() - 60 : 0; i < said.size(); ++i)
+      std::fprintf(stderr, "%s\n", said[i].c_str());
+  }
+
   std::filesystem::path data_;
   std::string log_;
   pid_t pid_ = -1;

@@ -80,9 +80,6 @@ TEST_F(Cli, InfoPrintsTheModelAsJson) {
 // (core/src/base/shared_library.hpp), so the quick commands start without them: the dynamic
 // loader's own record of the files it loads (LD_DEBUG=files) says which were.
 TEST_F(Cli, QuickCommandsLoadNoneOfTheLibrariesOpenedOnFirstUse) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "sanitizer builds link these libraries (MIEN_LINK_LIBRARIES)";
-#endif
   const char* late[] = {"libOSMesa.so",  "libEGL.so",          "libespeak-ng.so", "libpq.so",
                         "libsndfile.so", "libpocketsphinx.so", "libarchive.so",   "libOpenImageIO.so"};
   const std::string hold = (test::source_dir() / "docs/animation/hold.json").string();

@@ -12,9 +12,8 @@
 //   const Result<const EspeakApi*>& espeak = load_library<EspeakApi>("libespeak-ng.so.1", "speech");
 //   (*espeak)->espeak_Synth(…);
 //
-// Sanitizer builds (MIEN_LINK_LIBRARIES) link the libraries and fill the tables with the linked
-// functions: GCC 12's LeakSanitizer crashes at exit in a process that dlopened a library with
-// thread-local storage (core/CMakeLists.txt).
+// Sanitizer builds open them the same way (tests/sanitizer/lsan.supp names the libraries whose
+// process-lifetime allocations are not leaks).
 #pragma once
 
 #include <dlfcn.h>
@@ -28,7 +27,6 @@ namespace mien::base {
 #define MIEN_LIBRARY_MEMBER(name) decltype(&::name) name = nullptr;
 #define MIEN_LIBRARY_FIND(name) \
   if (!(table.name = reinterpret_cast<decltype(&::name)>(find(#name)))) return std::string(#name);
-#define MIEN_LIBRARY_LINKED(name) table.name = &::name;
 
 // A table type `Name` with one member per function of `LIST`, and how to fill it.
 #define MIEN_LIBRARY_TABLE(Name, LIST)                                            \
@@ -39,33 +37,24 @@ namespace mien::base {
       LIST(MIEN_LIBRARY_FIND)                                                     \
       return {};                                                                  \
     }                                                                             \
-    static void fill_linked(Name& table) {                                        \
-      (void)table;                                                                \
-      LIST(MIEN_LIBRARY_LINKED)                                                   \
-    }                                                                             \
   }
 
 // The table of `soname`'s functions, loaded once per process (thread-safe) and kept loaded;
-// an Error naming the library and what `needed_for` when it cannot be opened.
+// an Error naming the library and what `needed_for` when it cannot be opened. The answer is
+// never destroyed: the destructors of other statics (the recogniser's decoder) call through
+// the table at exit, after a function-local static made later would be gone.
 template <class Table>
 const Result<const Table*>& load_library(const char* soname, const char* needed_for) {
-  static const Result<const Table*> loaded = [&]() -> Result<const Table*> {
+  static const Result<const Table*>* const loaded = new Result<const Table*>([&]() -> Result<const Table*> {
     static Table table;
-#ifdef MIEN_LINK_LIBRARIES
-    (void)soname;
-    (void)needed_for;
-    Table::fill_linked(table);
-    return &table;
-#else
     void* handle = ::dlopen(soname, RTLD_NOW | RTLD_LOCAL);
     if (!handle)
       return Error{std::string(needed_for) + " needs " + soname + ", which cannot be loaded: " + ::dlerror()};
     const std::string missing = Table::fill(table, [handle](const char* name) { return ::dlsym(handle, name); });
     if (!missing.empty()) return Error{std::string(soname) + " has no " + missing};
     return &table;
-#endif
-  }();
-  return loaded;
+  }());
+  return *loaded;
 }
 
 }  // namespace mien::base

@@ -29,9 +29,6 @@ std::vector<std::filesystem::path> plugin_candidates() {
 }  // namespace
 
 Result<const OiioCodecs*> oiio_codecs() {
-#ifdef MIEN_OIIO_LINKED
-  return mien_oiio_codecs();  // linked in (sanitizer builds: core/CMakeLists.txt says why)
-#endif
   static std::once_flag once;
   static const OiioCodecs* codecs = nullptr;
   static std::string error;
