@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
+#include <string>
 
 #include <httplib.h>
 #include <sys/socket.h>
@@ -45,6 +47,26 @@ thread_local InFlight in_flight;
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   return s;
+}
+
+// Answers are compressed by httplib, which takes Brotli whenever a client accepts it, at
+// Brotli's slowest quality (11): 1.7 s of CPU for three.js (1.3 MB) and 1.3 s for the head's
+// mesh as JSON (1 MB), against 36 and 50 ms with gzip for a body a quarter larger
+// (docs/performance.md). So "br" is taken out of what the client accepts, before httplib reads
+// it; the request is httplib's own object, handed to the routing handler as const.
+void prefer_gzip(httplib::Request& in) {
+  auto found = in.headers.find("Accept-Encoding");
+  if (found == in.headers.end() || found->second.find("br") == std::string::npos) return;
+  std::string kept;
+  std::stringstream offered(found->second);
+  for (std::string coding; std::getline(offered, coding, ',');) {
+    const size_t first = coding.find_first_not_of(' ');
+    if (first == std::string::npos) continue;
+    coding = coding.substr(first);
+    if (coding == "br" || coding.rfind("br;", 0) == 0) continue;
+    kept += (kept.empty() ? "" : ", ") + coding;
+  }
+  found->second = kept;
 }
 
 // Takes the response by value so that its body moves into httplib's instead of being copied.
@@ -98,6 +120,7 @@ HttpServer::HttpServer(const Router& router, ServerLimits limits, std::filesyste
   const std::string cors = limits.cors_origin;
   s.set_pre_routing_handler([cors, limits](const httplib::Request& in, httplib::Response& out) {
     in_flight = {std::chrono::steady_clock::now(), {}};
+    prefer_gzip(const_cast<httplib::Request&>(in));
     size_t header_bytes = 0;
     for (const auto& [name, value] : in.headers) header_bytes += name.size() + value.size() + 4;
     if (in.headers.size() > limits.max_headers || header_bytes > limits.max_header_bytes) {

@@ -88,8 +88,11 @@ class Client : public httplib::Client {
                    {"path", path.substr(0, path.find('?'))},
                    {"status", result->status},
                    {"content_type", type}};
-    if (type.find("json") != std::string::npos && !result->body.empty())
-      record["body"] = json::parse(result->body, nullptr, false);
+    // (A body the client left compressed, or one that is not JSON, is logged without it.)
+    if (type.find("json") != std::string::npos && !result->body.empty()) {
+      json body = json::parse(result->body, nullptr, false);
+      if (!body.is_discarded()) record["body"] = std::move(body);
+    }
     static std::mutex mutex;
     std::lock_guard lock(mutex);
     std::ofstream(dir + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)

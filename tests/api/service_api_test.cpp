@@ -141,6 +141,33 @@ TEST_F(Api, CorsPreflightWhenAnOriginIsAllowed) {
   EXPECT_EQ(c.Get("/api/v1/health")->get_header_value("Access-Control-Allow-Origin"), "");
 }
 
+// Large answers go gzipped to a client that accepts gzip, also when it accepts Brotli too (as
+// every browser does): httplib's Brotli costs over a second per megabyte (docs/performance.md).
+TEST_F(Api, LargeAnswersAreGzippedEvenWhenBrotliIsAccepted) {
+  Client raw = server->client();
+  raw.set_decompress(false);
+  const std::string mesh = "/api/v1/models/default/mesh";
+  auto plain = c.Get(mesh);
+  ASSERT_TRUE(plain);
+  ASSERT_EQ(plain->status, 200);
+  for (const char* accepted : {"gzip, deflate, br", "br;q=1.0, gzip;q=0.8", "gzip"}) {
+    auto r = raw.Get(mesh, {{"Accept-Encoding", accepted}});
+    ASSERT_TRUE(r) << accepted;
+    EXPECT_EQ(r->get_header_value("Content-Encoding"), "gzip") << accepted;
+    EXPECT_LT(r->body.size(), plain->body.size() / 2) << accepted;
+    EXPECT_EQ(r->body.substr(0, 2), "\x1f\x8b") << accepted;  // the gzip magic number
+  }
+  // Brotli alone: the answer is not compressed (identity is always acceptable, RFC 9110 §12.5.3).
+  auto brotli_only = raw.Get(mesh, {{"Accept-Encoding", "br"}});
+  ASSERT_TRUE(brotli_only);
+  EXPECT_EQ(brotli_only->get_header_value("Content-Encoding"), "");
+  EXPECT_EQ(brotli_only->body, plain->body);
+  // And the client that decompresses gets the same JSON.
+  auto decoded = c.Get(mesh, {{"Accept-Encoding", "gzip, deflate, br"}});
+  ASSERT_TRUE(decoded);
+  EXPECT_EQ(decoded->body, plain->body);
+}
+
 // Clients that connect, send half a request line and then nothing hold a thread each until
 // their read timeout (10 s); the server starts more threads, so others are still answered.
 TEST_F(Api, StalledClientsDoNotStopOthersBeingAnswered) {
