@@ -112,6 +112,7 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
     many += (i ? "," : "") + std::string("{\"frame\":") + std::to_string(i) + "}";
   many += "]}";
   EXPECT_EQ(parse_animation(many, model()).error().message, "/keyframes: has 10001 items, more than the 10000 allowed");
+  EXPECT_EQ(parse_animation(many, model()).error().code, ErrorCode::invalid_input);
   InputIssues issues;
   (void)parse_animation(head + R"("fps":0,"tension":9})", model(), &issues);
   EXPECT_EQ(issues.size(), 2u);

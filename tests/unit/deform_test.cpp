@@ -444,6 +444,7 @@ TEST(Deform, InvalidInputIsAnErrorAndLeavesTheOutputsAlone) {
   values[size_t(model().find_parameter("jawangle"))] = 30;
   Status status = deform_into(model(), values, positions, normals);
   ASSERT_FALSE(status.ok());
+  EXPECT_EQ(status.error().code, ErrorCode::invalid_input);
   EXPECT_EQ(status.error().message, "parameter 'jawangle': value 30 is outside its range 0..25");
   EXPECT_EQ(positions[0], vec3(7.0f));
   values[size_t(model().find_parameter("jawangle"))] = std::nan("");

@@ -75,6 +75,10 @@ TEST(Expressions, BlendedMorphVerticesAreTheWeightedSumOfDeltaShapes) {
 
 TEST(Expressions, BlendRejectsUnknownNamesAndWeightsOutsideZeroToOne) {
   EXPECT_EQ(blend_expressions(model(), library(), {{"bored", 0.5}}).error().message, "unknown expression 'bored'");
+  for (const auto& [name, weight] :
+       std::vector<std::pair<std::string, double>>{{"bored", 0.5}, {"sad", 1.5}, {"sad", -0.1}})
+    EXPECT_EQ(blend_expressions(model(), library(), {{name, weight}}).error().code, ErrorCode::invalid_input)
+        << name << " " << weight;
   EXPECT_EQ(blend_expressions(model(), library(), {{"sad", 1.5}}).error().message,
             "expression 'sad': weight 1.5 is outside its range 0..1");
   EXPECT_EQ(blend_expressions(model(), library(), {{"sad", -0.1}}).error().message,

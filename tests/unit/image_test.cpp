@@ -105,6 +105,7 @@ TEST(Image, AnyKindOfPngDecodesToRgba) {
 TEST(Image, DecodingGarbageIsAnError) {
   const std::vector<uint8_t> garbage = {1, 2, 3, 4, 5};
   EXPECT_EQ(decode_image(garbage).error().message, "decode: not a PNG, BMP, JPEG, GIF, TIFF or WebP image");
+  EXPECT_EQ(decode_image(garbage).error().code, ErrorCode::invalid_input);
   const std::vector<uint8_t> truncated = {0x89, 'P', 'N', 'G', 13, 10, 26, 10, 0, 0};
   EXPECT_FALSE(decode_image(truncated).ok());
 }

@@ -318,6 +318,7 @@ TEST(AnimationFile, Version2StoresSpeechClipsAndVersion1StillLoads) {
   EXPECT_TRUE(v1->speech.empty());
   auto v1_speech = parse_animation(R"({"format":"mien-animation","version":1,"speech":[]})", model());
   EXPECT_EQ(v1_speech.error().message, "/speech: needs version 2");
+  EXPECT_EQ(v1_speech.error().code, ErrorCode::invalid_input);
   // Overlapping clips and duplicate ids are refused with pointers.
   nlohmann::json doc = animation_to_json(a);
   doc["speech"].push_back(doc["speech"][0]);

@@ -37,9 +37,13 @@ TEST(Parameters, TheRigHasTheDocumentedParametersWithTheirRangesAndDefaults) {
   EXPECT_EQ(model().parameters.size(), std::size(expected));
 }
 
+// The messages are what a user reads (the CLI prints them, a 422 carries them): their words
+// are the point, and the code says how a caller answers.
 TEST(Parameters, ValidationMessagesNameTheParameterTheValueAndTheRange) {
   const Parameter& jaw = model().parameters[size_t(model().find_parameter("jawangle"))];
   EXPECT_TRUE(validate_parameter(jaw, 12).ok());
+  for (const double bad : {40.0, -0.5, std::nan(""), std::numeric_limits<double>::infinity()})
+    EXPECT_EQ(validate_parameter(jaw, bad).error().code, ErrorCode::invalid_input) << bad;
   EXPECT_EQ(validate_parameter(jaw, 40).error().message, "parameter 'jawangle': value 40 is outside its range 0..25");
   EXPECT_EQ(validate_parameter(jaw, -0.5).error().message,
             "parameter 'jawangle': value -0.5 is outside its range 0..25");
@@ -55,6 +59,7 @@ TEST(Parameters, ValidateParametersChecksTheCountAndEveryValue) {
   values[size_t(model().find_parameter("smile"))] = 1.5;
   EXPECT_EQ(validate_parameters(model(), values).error().message,
             "parameter 'smile': value 1.5 is outside its range -1..1");
+  EXPECT_EQ(validate_parameters(model(), values).error().code, ErrorCode::invalid_input);
   values.pop_back();
   EXPECT_EQ(validate_parameters(model(), values).error().message,
             "expected " + std::to_string(model().parameters.size()) + " parameter values, got " +
@@ -67,6 +72,10 @@ TEST(Parameters, ApplyNamedValuesRejectsUnknownNamesAndBadValues) {
   EXPECT_EQ((*ok)[size_t(model().find_parameter("jawangle"))], 12);
   EXPECT_EQ(apply_named_values(model(), default_parameters(model()), {{"nose", 1}}).error().message,
             "unknown parameter 'nose'");
+  EXPECT_EQ(apply_named_values(model(), default_parameters(model()), {{"nose", 1}}).error().code,
+            ErrorCode::invalid_input);
+  EXPECT_EQ(apply_named_values(model(), default_parameters(model()), {{"eyelid", 2}}).error().code,
+            ErrorCode::invalid_input);
   EXPECT_EQ(apply_named_values(model(), default_parameters(model()), {{"eyelid", 2}}).error().message,
             "parameter 'eyelid': value 2 is outside its range 0..1");
 }

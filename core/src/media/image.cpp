@@ -142,7 +142,7 @@ Status write_image(const Image& image, const std::filesystem::path& path) {
 
 Result<std::vector<Image>> decode_frames(std::span<const uint8_t> bytes, size_t max_frames) {
   const auto format = sniff(bytes);
-  if (!format) return Error{"decode: not a PNG, BMP, JPEG, GIF, TIFF or WebP image"};
+  if (!format) return Error{"decode: not a PNG, BMP, JPEG, GIF, TIFF or WebP image", ErrorCode::invalid_input};
   if (max_frames == 0) return Error{"decode: no frames asked for"};
   if (*format == ImageFormat::png) {
     auto image = png::decode(bytes);

@@ -95,7 +95,7 @@ Result<ParameterValues> blend_expressions(const FaceModel& model, const Expressi
   std::vector<BlendTerm> terms;
   for (const auto& [name, weight] : weights) {
     const Expression* expression = library.find(name);
-    if (expression == nullptr) return Error{"unknown expression '" + name + "'"};
+    if (expression == nullptr) return Error{"unknown expression '" + name + "'", ErrorCode::invalid_input};
     if (!(weight >= 0.0 && weight <= 1.0))
       return Error{"expression '" + name + "': weight " + format_number(weight) + " is outside its range 0..1",
                    ErrorCode::invalid_input};

@@ -24,7 +24,8 @@ Status validate_parameter(const Parameter& parameter, double value) {
   const std::string range = format_number(parameter.min) + ".." + format_number(parameter.max);
   if (!std::isfinite(value))
     return Error{"parameter '" + parameter.name + "': value " + format_number(value) +
-                 " is not a finite number (range " + range + ")"};
+                     " is not a finite number (range " + range + ")",
+                 ErrorCode::invalid_input};
   return Error{"parameter '" + parameter.name + "': value " + format_number(value) + " is outside its range " + range,
                ErrorCode::invalid_input};
 }
@@ -42,7 +43,7 @@ Result<ParameterValues> apply_named_values(const FaceModel& model, ParameterValu
   if (base.size() != model.parameters.size()) base = default_parameters(model);
   for (const auto& [name, value] : named) {
     const int index = model.find_parameter(name);
-    if (index < 0) return Error{"unknown parameter '" + name + "'"};
+    if (index < 0) return Error{"unknown parameter '" + name + "'", ErrorCode::invalid_input};
     if (Status status = validate_parameter(model.parameters[size_t(index)], value); !status.ok()) return status.error();
     base[size_t(index)] = value;
   }
