@@ -56,6 +56,7 @@ gtest_discover_tests(mien_portable_deform_tests TEST_PREFIX "portable_loops." PR
 # And the table of a library opened on first use (core/src/base/shared_library.hpp).
 add_executable(mien_server_unit_tests unit/problem_test.cpp unit/shared_library_test.cpp)
 target_link_libraries(mien_server_unit_tests PRIVATE mien_server mien_core_internal GTest::gtest GTest::gtest_main ${CMAKE_DL_LIBS})
+mien_precompile(mien_server_unit_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h>)
 gtest_discover_tests(mien_server_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(mien_allocation_tests unit/allocation_test.cpp unit/test_support.cpp)

@@ -12,6 +12,9 @@ add_executable(build_face_asset
   face_asset/textures.cpp
   face_asset/gltf_output.cpp)
 target_link_libraries(build_face_asset PRIVATE mien_core mien_core_internal TinyGLTF::TinyGLTF PkgConfig::OIIO)
+# Its nine files share every header: two batches, one per core, with the headers parsed once.
+mien_precompile(build_face_asset ${MIEN_COMMON_HEADERS})
+mien_unity(build_face_asset 5)
 
 add_custom_target(face-asset
   COMMAND build_face_asset ${CMAKE_CURRENT_SOURCE_DIR}/face_asset/source ${MIEN_SOURCE_DATA_DIR}
