@@ -43,6 +43,10 @@ struct Service::Parts {
   std::thread serving;
 };
 
+namespace {
+Service* started = nullptr;  // set once service() has made it
+}  // namespace
+
 Service& service() {
   static Service* made = [] {
     auto* s = new Service;  // lives for the whole fuzzing process
@@ -82,6 +86,7 @@ Service& service() {
     if (!created.ok()) std::abort();
     s->session_id = created->first.id;
     s->token = created->second;
+    started = s;
     return s;
   }();
   return *made;
@@ -95,9 +100,21 @@ int Service::port() {
     std::string error;
     if (!p.http->bind("127.0.0.1", 0, error)) std::abort();
     p.serving = std::thread([&p] { p.http->run(); });
-    p.serving.detach();
   }
   return p.http->port();
 }
 
 }  // namespace mien::fuzz
+
+extern "C" void MienFuzzShutdown() {
+  using mien::fuzz::started;
+  if (!started) return;
+  mien::fuzz::Service::Parts& p = *started->parts;
+  if (p.http) {
+    p.http->stop();
+    p.serving.join();
+    p.http.reset();
+  }
+  p.jobs.reset();
+  p.renders.reset();
+}

@@ -32,3 +32,11 @@ struct Service {
 Service& service();
 
 }  // namespace mien::fuzz
+
+// Stops the service if a harness started it: the HTTP server's requests in flight finish, then
+// the jobs and the render workers. The replay main calls it before returning, so that no
+// worker is still rendering or serving while the libraries' static objects are destroyed
+// (OSMesa's were freed under a render in flight: a use after free, and then a hang, in CI).
+extern "C" void MienFuzzShutdown();
+
+namespace mien::fuzz {}  // namespace mien::fuzz
