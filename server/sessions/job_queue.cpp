@@ -147,10 +147,10 @@ void JobQueue::renew_leases() {
   const auto every = std::min(options_.lease / 3, std::chrono::milliseconds(500));
   std::unique_lock lock(mutex_);
   while (!wake_.wait_for(lock, every, [&] { return stopping_; })) {
-    std::vector<Control*> running;
+    std::vector<std::shared_ptr<Control>> running;
     for (const auto& [id, control] : running_) running.push_back(control);
     lock.unlock();
-    for (Control* control : running) {
+    for (const std::shared_ptr<Control>& control : running) {
       auto kept = store_->renew_job(control->id(), options_.replica, control->done(), options_.lease.count());
       if (kept.ok() && !*kept) control->lose();  // its lease ran out and another replica has it
     }
@@ -159,10 +159,11 @@ void JobQueue::renew_leases() {
 }
 
 void JobQueue::run(storage::JobRow job) {
-  Control control(*this, job.id);
+  const auto shared = std::make_shared<Control>(*this, job.id);
+  Control& control = *shared;
   {
     std::lock_guard lock(mutex_);
-    running_[job.id] = &control;
+    running_[job.id] = shared;
   }
   Result<JobOutput> output = Error{"no runner for jobs of kind '" + job.kind + "'"};
   if (const auto runner = runners_.find(job.kind); runner != runners_.end()) {

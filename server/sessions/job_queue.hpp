@@ -104,7 +104,9 @@ class JobQueue {
   std::map<std::string, JobRunner> runners_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
-  std::map<std::string, Control*> running_;  // this replica's, for renewing their leases
+  // This replica's, for renewing their leases: shared, because the renewal uses a job's control
+  // outside the lock, while the job may end and let go of it.
+  std::map<std::string, std::shared_ptr<Control>> running_;
   bool stopping_ = false;
   uint64_t submissions_ = 0;  // jobs submitted here: wakes this replica's workers at once
   std::atomic<bool> stopping_flag_ = false;
