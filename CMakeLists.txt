@@ -68,6 +68,7 @@ find_path(LIBYUV_INCLUDE_DIR libyuv.h REQUIRED)
 find_library(LIBYUV_LIBRARY yuv REQUIRED)
 find_package(meshoptimizer CONFIG REQUIRED)  # avatars in: EXT_meshopt_compression
 find_package(draco CONFIG REQUIRED)          # avatars in: KHR_draco_mesh_compression
+find_package(Boost 1.74 REQUIRED CONFIG)  # Boost.Beast: the live channel's WebSocket (server/live/)
 find_package(GIF 5 REQUIRED)  # giflib: animated GIF export (core/src/media/gif_writer.cpp)
 
 # Where the default face asset lives in the source tree; `mien` falls back to it when

@@ -4,6 +4,7 @@ add_library(mien_server STATIC
   http/problem.cpp
   http/http_server.cpp
   http/connection_threads.cpp
+  http/connection_stream.cpp
   http/api.cpp
   http/route_table.cpp
   http/schemas.cpp
@@ -20,6 +21,7 @@ add_library(mien_server STATIC
   http/routes/speech.cpp
   http/routes/speech_form.cpp
   http/routes/interchange.cpp
+  http/routes/live.cpp
   http/metrics.cpp
   sessions/session.cpp
   storage/database.cpp
@@ -33,13 +35,19 @@ add_library(mien_server STATIC
   render/render_pool.cpp
   models/model_library.cpp
   security/secrets.cpp
+  live/clause_splitter.cpp
+  live/live_protocol.cpp
+  live/live_stream.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_server ${MIEN_COMMON_HEADERS})
 mien_unity(mien_server 8)
+# Boost.Beast and Asio take half a minute to compile: in a file of their own, out of the batches
+# (and of the precompiled header), so that a change elsewhere does not recompile them.
+set_source_files_properties(live/live_stream.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)
 mien_use_late_library(mien_server PkgConfig::LIBPQ PkgConfig::LIBARCHIVE)
 target_include_directories(mien_server PRIVATE ${CMAKE_SOURCE_DIR}/core/src)  # base/shared_library.hpp
-target_link_libraries(mien_server PUBLIC mien_core PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO Threads::Threads)
+target_link_libraries(mien_server PUBLIC mien_core Boost::headers PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO Threads::Threads)
 
 add_executable(mien
   main.cpp

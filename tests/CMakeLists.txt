@@ -53,8 +53,10 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/core/src/model/deform.cpp PROPER
 gtest_discover_tests(mien_portable_deform_tests TEST_PREFIX "portable_loops." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The server's own rules that need no server running: how an Error becomes a problem answer.
-# And the table of a library opened on first use (core/src/base/shared_library.hpp).
-add_executable(mien_server_unit_tests unit/problem_test.cpp unit/shared_library_test.cpp)
+# The table of a library opened on first use (core/src/base/shared_library.hpp), the job queue
+# on a database file, and the live channel's clauses and messages.
+add_executable(mien_server_unit_tests unit/problem_test.cpp unit/shared_library_test.cpp unit/job_queue_test.cpp
+  unit/live_protocol_test.cpp)
 target_link_libraries(mien_server_unit_tests PRIVATE mien_server mien_core_internal GTest::gtest GTest::gtest_main ${CMAKE_DL_LIBS})
 mien_precompile(mien_server_unit_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h>)
 gtest_discover_tests(mien_server_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -99,12 +101,15 @@ add_executable(mien_api_tests
   api/models_api_test.cpp
   api/idle_api_test.cpp
   api/storage_api_test.cpp
+  api/live_api_test.cpp
   unit/test_support.cpp
   unit/media_probe.cpp)
+# Boost.Beast's client: compiled on its own, out of the batches and the precompiled header.
+set_source_files_properties(api/live_api_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_api_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h> <httplib.h>)
 mien_unity(mien_api_tests 6)
-target_link_libraries(mien_api_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB PkgConfig::LIBPQ Threads::Threads)
+target_link_libraries(mien_api_tests PRIVATE mien_core Boost::headers TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB PkgConfig::LIBPQ Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MIEN_TEST_CLI="$<TARGET_FILE:mien>"
@@ -187,6 +192,10 @@ set_tests_properties(docs_commands PROPERTIES
   RESOURCE_LOCK build_directory
   TIMEOUT 600
   ENVIRONMENT "MIEN_BIN=$<TARGET_FILE:mien>")
+
+# The live channel's AsyncAPI document, by @asyncapi/parser, against docs/live.md.
+add_test(NAME docs_live_asyncapi COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/docs/live_asyncapi.test.mjs)
+set_tests_properties(docs_live_asyncapi PROPERTIES LABELS docs)
 
 # What the suite may call: only programs that script/bootstrap's packages bring (script/test
 # runs every test with PATH limited to them).

@@ -17,6 +17,7 @@
 #include "http/http_server.hpp"
 #include "http/metrics.hpp"
 #include "http/problem.hpp"
+#include "live/live_service.hpp"
 #include "render/render_pool.hpp"
 #include "sessions/session_service.hpp"
 #include "storage/store.hpp"
@@ -40,6 +41,7 @@ struct ServeOptions {
   // clients that connect and then stall (or hold event streams) cannot starve the rest.
   int max_connections = 1024;
   int render_workers = 2;
+  int max_live = 32;    // live streams open at once (docs/live.md)
   bool warm_up = true;  // each render worker draws once before the server answers
   std::string api_key;
   std::string cors_origin;
@@ -94,6 +96,8 @@ int run_serve(ServeOptions o) {
     return fail("serve: --max-connections: value " + std::to_string(o.max_connections) + " is outside its range " +
                     std::to_string(o.threads) + "..16384 (at least --threads)",
                 kExitUsage);
+  if (o.max_live < 0 || o.max_live > 4096)
+    return fail("serve: --max-live: value " + std::to_string(o.max_live) + " is outside its range 0..4096", kExitUsage);
   if (o.database_pool < 1 || o.database_pool > 256)
     return fail("serve: --database-pool: value " + std::to_string(o.database_pool) + " is outside its range 1..256",
                 kExitUsage);
@@ -152,12 +156,15 @@ int run_serve(ServeOptions o) {
   };
   http::Metrics metrics;
   const http::HttpServer* listening = nullptr;  // set once the server exists
+  const live::LiveService* live = nullptr;      // likewise
   context.metrics = [&] {
     const auto sessions_held = service.count();
     return metrics.text({{"mien_sessions", sessions_held.ok() ? double(*sessions_held) : 0.0},
                          {"mien_render_queue_depth", double(renders.depth())},
                          {"mien_renderers", double(renders.renderers())},
-                         {"mien_http_threads", listening ? double(listening->connection_threads()) : 0.0}});
+                         {"mien_http_threads", listening ? double(listening->connection_threads()) : 0.0},
+                         {"mien_live_streams", live ? double(live->open_streams()) : 0.0},
+                         {"mien_live_frames_dropped_total", live ? double(live->dropped_frames()) : 0.0}});
   };
   const http::RouteList routes = http::api_routes(context);
   http::install_routes(router, routes);
@@ -202,6 +209,13 @@ int run_serve(ServeOptions o) {
       http::ServerLimits{.threads = o.threads, .max_connections = o.max_connections, .cors_origin = o.cors_origin}, web,
       true, &metrics);
   listening = &server;
+  // The live channel: a connection asking for /api/v1/sessions/{id}/live is a WebSocket.
+  live::LiveService live_streams(context,
+                                 live::LiveLimits{.max_streams = size_t(o.max_live), .cors_origin = o.cors_origin});
+  live = &live_streams;
+  server.add_connection_route({live::LiveService::matches, [&live_streams](int socket, std::string read) {
+                                 live_streams.serve(socket, std::move(read));
+                               }});
   auto stop_expiry = [&] {
     {
       std::lock_guard lock(expiry_mutex);
@@ -217,12 +231,13 @@ int run_serve(ServeOptions o) {
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  // The signal handler only sets a flag; this thread does the stopping: event streams close
+  // The signal handler only sets a flag; this thread does the stopping: event and live streams close
   // first (they hold worker threads), then the server stops accepting and lets requests in
   // flight finish.
   std::thread stopper([&] {
     while (!stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     service.close_listeners();
+    live_streams.close_all();
     server.stop();
   });
   std::fprintf(stderr, "mien serve: listening on http://%s:%d (database %s, replica %s)\n", o.host.c_str(),
@@ -263,6 +278,9 @@ Command add_serve_command(CLI::App& app) {
   c->add_option("--max-connections", o->max_connections,
                 "Connections served at once (more threads start while all are busy)")
       ->envname("MIEN_MAX_CONNECTIONS")
+      ->capture_default_str();
+  c->add_option("--max-live", o->max_live, "Live streams (WebSockets) open at once; more are refused with 503")
+      ->envname("MIEN_MAX_LIVE")
       ->capture_default_str();
   c->add_option("--render-workers", o->render_workers, "Renders at once (more wait; a full queue answers 503)")
       ->envname("MIEN_RENDER_WORKERS")

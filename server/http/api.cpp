@@ -13,6 +13,7 @@ RouteList api_routes(ApiContext& context) {
   routes::add_animation_routes(routes, context);
   routes::add_expression_routes(routes, context);
   routes::add_speech_routes(routes, context);
+  routes::add_live_routes(routes, context);
   routes::add_mesh_routes(routes, context);
   routes::add_render_routes(routes, context);
   routes::add_job_routes(routes, context);

@@ -11,16 +11,64 @@
 
 #include <httplib.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
+#include "http/connection_stream.hpp"
 #include "http/connection_threads.hpp"
 #include "http/problem.hpp"
 
 namespace mien::http {
 
+// httplib's server, with each connection's first request line looked at before httplib reads
+// it: connection routes (a WebSocket upgrade) take their connections from here. The rest are
+// served by the keep-alive loop httplib's own process_and_close_socket runs, which is private.
+class ServerWithConnectionRoutes final : public httplib::Server {
+ public:
+  std::vector<ConnectionRoute> routes;  // filled before listening
+
+ private:
+  bool process_and_close_socket(int socket) override {
+    ConnectionStream stream(socket,
+                            std::chrono::seconds(read_timeout_sec_) + std::chrono::microseconds(read_timeout_usec_),
+                            std::chrono::seconds(write_timeout_sec_) + std::chrono::microseconds(write_timeout_usec_));
+    bool served = false;
+    for (size_t left = keep_alive_max_count_;
+         left > 0 && stream.wait_for_request(std::chrono::seconds(keep_alive_timeout_sec_), svr_sock_); --left) {
+      if (!routes.empty()) {
+        std::string line;
+        switch (stream.peek_request_line(std::chrono::seconds(read_timeout_sec_), svr_sock_, line)) {
+          case ConnectionStream::Peeked::line:
+            if (const std::string path = get_path_of(line); !path.empty())
+              for (const ConnectionRoute& route : routes)
+                if (route.matches(path)) {
+                  route.serve(socket, stream.take_buffered());
+                  return true;
+                }
+            break;
+          case ConnectionStream::Peeked::nothing:
+            return close(socket, served);
+          case ConnectionStream::Peeked::other:
+            break;
+        }
+      }
+      bool closed = false;
+      served = process_request(stream, left == 1, closed, nullptr);
+      if (!served || closed) break;
+    }
+    return close(socket, served);
+  }
+
+  static bool close(int socket, bool served) {
+    ::shutdown(socket, SHUT_RDWR);
+    ::close(socket);
+    return served;
+  }
+};
+
 struct HttpServer::Impl {
   const Router& router;
   ServerLimits limits;
-  httplib::Server server;
+  ServerWithConnectionRoutes server;
   int port = 0;
   bool log_requests;
 
@@ -289,6 +337,10 @@ bool HttpServer::bind(const std::string& host, int port, std::string& error) {
     return false;
   }
   return true;
+}
+
+void HttpServer::add_connection_route(ConnectionRoute route) {
+  impl_->server.routes.push_back(std::move(route));
 }
 
 int HttpServer::port() const {

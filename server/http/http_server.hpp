@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -24,11 +25,24 @@ struct ServerLimits {
   std::string cors_origin;     // empty: no CORS headers
 };
 
+// A route that takes its connection over instead of being answered as an HTTP request (the live
+// channel's WebSocket, server/live/). `matches` is asked with the path of each GET request line
+// (the first on a connection, or a later one on a connection a proxy keeps alive); a route that
+// matches then owns the socket (and closes it), and serves it on the connection's thread for as
+// long as it stays open. `read` holds the bytes already read from it: the request, from its
+// request line.
+struct ConnectionRoute {
+  std::function<bool(const std::string& path)> matches;
+  std::function<void(int socket, std::string read)> serve;
+};
+
 class HttpServer {
  public:
   HttpServer(const Router& router, ServerLimits limits, std::filesystem::path static_dir, bool log_requests,
              Metrics* metrics = nullptr);
   ~HttpServer();
+
+  void add_connection_route(ConnectionRoute route);  // before run()
 
   // Binds host:port (port 0: any free port); false with a message when it cannot.
   bool bind(const std::string& host, int port, std::string& error);

@@ -30,6 +30,30 @@ using nlohmann::json;
 // MIEN_API_RESPONSE_LOG/<pid>.jsonl (when set); tests/api/validate_responses.mjs then checks
 // each against the OpenAPI document: its status must be documented for its route, and a JSON
 // body must match that answer's schema.
+// Appends one answer to the log validate_responses.mjs checks (when MIEN_API_RESPONSE_LOG, or
+// on PostgreSQL MIEN_TEST_POSTGRES_FILE, says where): the Client below logs each it receives,
+// and the live channel's tests their handshakes' answers.
+inline void log_response(const std::string& method, const std::string& path, int status, const std::string& type,
+                         const std::string& body) {
+  // On PostgreSQL the log is its own, beside the URL file (tests/CMakeLists.txt).
+  std::string dir = std::getenv("MIEN_API_RESPONSE_LOG") ? std::getenv("MIEN_API_RESPONSE_LOG") : "";
+  if (dir.empty() && std::getenv("MIEN_TEST_POSTGRES_FILE"))
+    dir = (std::filesystem::path(std::getenv("MIEN_TEST_POSTGRES_FILE")).parent_path() / "api-responses-postgresql")
+              .string();
+  if (dir.empty()) return;
+  json record = {
+      {"method", method}, {"path", path.substr(0, path.find('?'))}, {"status", status}, {"content_type", type}};
+  // (A body the client left compressed, or one that is not JSON, is logged without it.)
+  if (type.find("json") != std::string::npos && !body.empty()) {
+    json parsed = json::parse(body, nullptr, false);
+    if (!parsed.is_discarded()) record["body"] = std::move(parsed);
+  }
+  static std::mutex mutex;
+  std::lock_guard lock(mutex);
+  std::ofstream(dir + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)
+      << record.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
+}
+
 class Client : public httplib::Client {
  public:
   using httplib::Client::Client;
@@ -76,27 +100,7 @@ class Client : public httplib::Client {
 
  private:
   static httplib::Result logged(const char* method, const std::string& path, httplib::Result result) {
-    if (!result) return result;
-    // On PostgreSQL the log is its own, beside the URL file (tests/CMakeLists.txt).
-    std::string dir = std::getenv("MIEN_API_RESPONSE_LOG") ? std::getenv("MIEN_API_RESPONSE_LOG") : "";
-    if (dir.empty() && std::getenv("MIEN_TEST_POSTGRES_FILE"))
-      dir = (std::filesystem::path(std::getenv("MIEN_TEST_POSTGRES_FILE")).parent_path() / "api-responses-postgresql")
-                .string();
-    if (dir.empty()) return result;
-    const std::string type = result->get_header_value("Content-Type");
-    json record = {{"method", method},
-                   {"path", path.substr(0, path.find('?'))},
-                   {"status", result->status},
-                   {"content_type", type}};
-    // (A body the client left compressed, or one that is not JSON, is logged without it.)
-    if (type.find("json") != std::string::npos && !result->body.empty()) {
-      json body = json::parse(result->body, nullptr, false);
-      if (!body.is_discarded()) record["body"] = std::move(body);
-    }
-    static std::mutex mutex;
-    std::lock_guard lock(mutex);
-    std::ofstream(dir + "/" + std::to_string(::getpid()) + ".jsonl", std::ios::app)
-        << record.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
+    if (result) log_response(method, path, result->status, result->get_header_value("Content-Type"), result->body);
     return result;
   }
 };

@@ -91,8 +91,9 @@ for (const file of readdirSync(logDir).filter((f) => f.endsWith('.jsonl'))) {
   }
 }
 
-// Every route of the document answered at least once with a success in the API tests.
-const successes = new Set([...seen].filter((s) => /\s[23]\d\d$/.test(s)).map((s) => s.replace(/\s\d+$/, '')));
+// Every route of the document answered at least once with a success in the API tests (101: the
+// live channel's WebSocket handshake, logged by its tests).
+const successes = new Set([...seen].filter((s) => /\s([23]\d\d|101)$/.test(s)).map((s) => s.replace(/\s\d+$/, '')));
 for (const { template, operations } of routes)
   for (const method of Object.keys(operations))
     if (!successes.has(`${method.toUpperCase()} ${template}`))

@@ -70,6 +70,24 @@ wait "$events" || true
 grep -q '^event: hello' "$t/events" || fail "no hello event through nginx"
 grep -q '^event: change' "$t/events" || fail "the change event did not come through nginx"
 
+# The live channel through nginx: the Node example client speaks and hears the whole sentence,
+# and a page of the proxy's own origin may open the WebSocket (its Host keeps the port).
+NODE_PATH="$root/tests/node_modules" node "$root/docs/live/client.mjs" --url "$base" --session "$id" \
+  --token "$(echo "$session" | json .token)" --text "Through the proxy." --quiet > "$t/live" 2>&1 ||
+  fail "the live client through nginx: $(cat "$t/live")"
+grep -E '^closed 1000: [0-9]+ frames, (0\.[5-9]|[1-9])[0-9.]* s of audio' "$t/live" >/dev/null ||
+  fail "the live stream through nginx: $(cat "$t/live")"
+NODE_PATH="$root/tests/node_modules" node -e '
+  const WebSocket = require("ws");
+  const [base, id, token] = process.argv.slice(1);
+  const ws = new WebSocket(base.replace("http", "ws") + "/api/v1/sessions/" + id + "/live",
+                           ["mien.live.v1", "bearer." + token], { origin: base });
+  ws.on("message", (m) => { if (JSON.parse(m).type === "ready") { ws.close(); process.exit(0); } });
+  ws.on("unexpected-response", (_, r) => { console.error("refused", r.statusCode); process.exit(1); });
+  ws.on("error", (e) => { console.error(e.message); process.exit(1); });
+  setTimeout(() => { console.error("no ready"); process.exit(1); }, 5000);
+' "$base" "$id" "$(echo "$session" | json .token)" || fail "a page of the proxy's origin could not open the live channel"
+
 # An export, polled and downloaded through nginx.
 curl -fsS -H "$auth" -X POST "$s/keyframes" -d '{"frame": 0}' >/dev/null
 curl -fsS -H "$auth" -X POST "$s/keyframes" -d '{"frame": 12, "parameters": {"jawangle": 20}}' >/dev/null

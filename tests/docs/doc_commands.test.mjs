@@ -1,7 +1,7 @@
 // Every ```sh block of README.md and docs/*.md, run as it is written, so that the documentation
 // cannot drift from the code. The blocks run in order in a scratch directory that links the
-// checkout's build/, docs/, script/ and docker/, with a real `mien serve` on a free port
-// standing in for http://localhost:8080 (the one change made to the text). A comment line just
+// checkout's build/, docs/, script/, docker/, core/, web/ and tests/, with a real `mien serve` on
+// a free port standing in for http://localhost:8080 (the one change made to the text). A comment line just
 // before a block changes how it runs:
 //   <!-- doc-test: server stopped -->     the server is stopped for the block, then restarted
 //   <!-- doc-test: set-up: … -->           the README's set-up block (see the last test)
@@ -81,7 +81,7 @@ async function stopServer() {
 
 before(async () => {
   scratch = mkdtempSync(join(tmpdir(), 'mien-docs-'));
-  for (const dir of ['build', 'docs', 'script', 'docker', 'core', 'web']) symlinkSync(join(root, dir), join(scratch, dir));
+  for (const dir of ['build', 'docs', 'script', 'docker', 'core', 'web', 'tests']) symlinkSync(join(root, dir), join(scratch, dir));
   port = await freePort();
   await startServer();
 });

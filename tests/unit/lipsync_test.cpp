@@ -66,6 +66,17 @@ TEST(Speech, EspeakTimesEachPhonemeInIpaAndGivesTheAudio) {
   EXPECT_GT(loud, 1000) << "the audio is silent";
 }
 
+TEST(Speech, EachWordIsTimedWithItsOwnBytesOfTheText) {
+  // Multi-byte characters before a word must not shift it (espeak-ng counts characters).
+  const Synthesis s = say("Crème brûlée, please.");
+  std::vector<std::string> words;
+  for (const TimedWord& w : s.words) words.push_back(w.text);
+  EXPECT_EQ(words, (std::vector<std::string>{"Crème", "brûlée", "please"}));
+  for (size_t i = 0; i + 1 < s.words.size(); ++i) EXPECT_LT(s.words[i].start, s.words[i + 1].start);
+  ASSERT_FALSE(s.words.empty());
+  EXPECT_LT(s.words.back().start, s.duration);
+}
+
 TEST(Speech, RebuiltAudioIsFittedToTheStoredPhonemes) {
   // espeak-ng's output varies a little from one utterance to the next.
   const std::string text = "The quick brown fox jumps over the lazy dog, again and again.";

@@ -35,8 +35,30 @@ std::mutex engine_lock;  // espeak-ng is one global state machine
 struct Collector {
   std::vector<int16_t> samples;
   std::vector<TimedPhoneme> phonemes;
+  struct Word {
+    int position, length;  // in characters, from 1
+    double start;
+  };
+  std::vector<Word> words;
   double end = 0.0;
 };
+
+// The words' text from their character positions in the UTF-8 input.
+std::vector<TimedWord> words_of(const std::string& text, const std::vector<Collector::Word>& words) {
+  std::vector<size_t> starts;  // byte offset of each character
+  for (size_t i = 0; i < text.size(); ++i)
+    if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) starts.push_back(i);
+  starts.push_back(text.size());
+  const auto byte_at = [&](int character) {
+    return character < 1 ? 0 : starts[std::min(size_t(character - 1), starts.size() - 1)];
+  };
+  std::vector<TimedWord> out;
+  for (const Collector::Word& w : words) {
+    const size_t from = byte_at(w.position), to = byte_at(w.position + std::max(w.length, 0));
+    if (to > from) out.push_back({text.substr(from, to - from), w.start});
+  }
+  return out;
+}
 
 // The synthesis in progress; set and cleared under engine_lock (synchronous mode calls back on
 // the synthesising thread).
@@ -53,6 +75,8 @@ int on_synthesis(short* wav, int count, espeak_EVENT* events) {
       const std::string symbol(name, strnlen(name, sizeof(e->id.string)));
       if (!collector->phonemes.empty()) collector->phonemes.back().end = at;
       collector->phonemes.push_back({symbol, at, at});
+    } else if (e->type == espeakEVENT_WORD) {
+      collector->words.push_back({e->text_position, e->length, at});
     } else if (e->type == espeakEVENT_END || e->type == espeakEVENT_MSG_TERMINATED) {
       collector->end = std::max(collector->end, at);
     }
@@ -193,7 +217,8 @@ Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
 
 // ---- the worker process ---------------------------------------------------------------------
 // Requests are one JSON line {text, voice, rate, pitch, ssml}; answers one JSON line
-// {ok, error?, duration, phonemes: [[symbol, start, end]…], samples: N} and then N 16-bit
+// {ok, error?, duration, phonemes: [[symbol, start, end]…], words: [[text, start]…], samples: N}
+// and then N 16-bit
 // samples, raw.
 
 namespace {
@@ -263,8 +288,13 @@ int SpeechEngine::serve_worker(int in, int out) {
       if (made.ok()) {
         nlohmann::json phonemes = nlohmann::json::array();
         for (const TimedPhoneme& p : made->phonemes) phonemes.push_back({p.symbol, p.start, p.end});
-        answer = {
-            {"ok", true}, {"duration", made->duration}, {"phonemes", phonemes}, {"samples", made->samples.size()}};
+        nlohmann::json words = nlohmann::json::array();
+        for (const TimedWord& w : made->words) words.push_back({w.text, w.start});
+        answer = {{"ok", true},
+                  {"duration", made->duration},
+                  {"phonemes", phonemes},
+                  {"words", words},
+                  {"samples", made->samples.size()}};
         samples = std::move(made->samples);
       } else {
         nlohmann::json issues = nlohmann::json::array();
@@ -371,6 +401,8 @@ Result<Synthesis> SpeechEngine::synthesize_in_worker(const SpeechInput& input, b
     synthesis.duration = answer.at("duration").get<double>();
     for (const auto& p : answer.at("phonemes"))
       synthesis.phonemes.push_back({p.at(0).get<std::string>(), p.at(1).get<double>(), p.at(2).get<double>()});
+    for (const auto& w : answer.value("words", nlohmann::json::array()))
+      synthesis.words.push_back({w.at(0).get<std::string>(), w.at(1).get<double>()});
     synthesis.samples.resize(answer.at("samples").get<size_t>());
     if (!read_all(from_worker_, synthesis.samples.data(), synthesis.samples.size() * sizeof(int16_t), deadline)) {
       stop_worker();
@@ -403,6 +435,7 @@ Result<Synthesis> SpeechEngine::synthesize_here(const SpeechInput& input) {
   if (!collector.phonemes.empty())
     collector.phonemes.back().end = std::max(collector.phonemes.back().end, synthesis.duration);
   synthesis.phonemes = std::move(collector.phonemes);
+  synthesis.words = words_of(input.text, collector.words);
   synthesis.samples = std::move(collector.samples);
   return synthesis;
 }

@@ -18,6 +18,7 @@ void add_render_routes(RouteList& routes, ApiContext& context);       // frames,
 void add_job_routes(RouteList& routes, ApiContext& context);          // export jobs
 void add_speech_routes(RouteList& routes, ApiContext& context);       // voices, visemes, speech clips, audio
 void add_interchange_routes(RouteList& routes, ApiContext& context);  // glTF out
+void add_live_routes(RouteList& routes, ApiContext& context);         // the live channel (a WebSocket)
 
 // Shared between route modules (http/routes/speech.cpp): a session animation's sound through the
 // server's synthesis cache and the session's recordings, for audio.wav and video exports, and

@@ -79,8 +79,18 @@ struct SpeechClip {
   double end_frame(double fps) const { return start_frame + duration * fps; }
 };
 
+// A word as espeak-ng spoke it: its text (the bytes of the input it came from) and when it
+// starts, in seconds from the start of the utterance.
+struct TimedWord {
+  std::string text;
+  double start = 0.0;
+
+  bool operator==(const TimedWord&) const = default;
+};
+
 struct Synthesis {
   std::vector<TimedPhoneme> phonemes;
+  std::vector<TimedWord> words;
   std::vector<int16_t> samples;  // kSpeechSampleRate Hz, mono
   double duration = 0.0;         // seconds
 };

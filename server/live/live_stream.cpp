@@ -1,0 +1,803 @@
+// One live stream: the WebSocket (Boost.Beast) on its connection's thread, its own io_context,
+// the clock every message out is stamped on, and a worker thread that synthesises clauses.
+// Everything but the worker runs on the io_context's one thread, so the stream's state needs
+// no locks; the worker hands its results back with asio::post.
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <utility>  // (before Boost 1.74's Asio, which uses std::exchange without it)
+#include <vector>
+
+#include <sys/socket.h>
+#include <unistd.h>
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include "http/problem.hpp"
+#include "http/routes/speech_support.hpp"
+#include "live/clause_splitter.hpp"
+#include "live/live_protocol.hpp"
+#include "live/live_service.hpp"
+#include "mien/animation/idle.hpp"
+#include "mien/animation/lipsync.hpp"
+#include "mien/io/arkit.hpp"
+#include "models/model_library.hpp"
+#include "sessions/session_service.hpp"
+
+namespace mien::live {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace bhttp = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// Clauses espeak-ng speaks one after another, off the stream's thread. Results come back
+// through `done`, which the stream posts to its io_context.
+struct SynthesisJob {
+  uint64_t generation = 0;
+  SpeechInput input;
+};
+
+class SynthesisWorker {
+ public:
+  using Done = std::function<void(SynthesisJob, Result<Synthesis>)>;
+  explicit SynthesisWorker(Done done) : done_(std::move(done)), thread_([this] { run(); }) {}
+  ~SynthesisWorker() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  size_t queued() const {
+    std::lock_guard lock(mutex_);
+    return queue_.size();
+  }
+  void push(SynthesisJob job) {
+    {
+      std::lock_guard lock(mutex_);
+      queue_.push_back(std::move(job));
+    }
+    wake_.notify_one();
+  }
+  void clear() {
+    std::lock_guard lock(mutex_);
+    queue_.clear();
+  }
+  bool busy() const {
+    std::lock_guard lock(mutex_);
+    return working_ || !queue_.empty();
+  }
+
+ private:
+  void run() {
+    for (;;) {
+      SynthesisJob job;
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+        if (stopping_) return;
+        job = std::move(queue_.front());
+        queue_.pop_front();
+        working_ = true;
+      }
+      Result<Synthesis> made = SpeechEngine::instance().synthesize(job.input);
+      done_(std::move(job), std::move(made));
+      std::lock_guard lock(mutex_);
+      working_ = false;
+    }
+  }
+
+  Done done_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<SynthesisJob> queue_;
+  bool working_ = false, stopping_ = false;
+  std::thread thread_;  // last: it starts once the rest exists
+};
+
+double rounded(double v, double scale = 1e4) {
+  return std::round(v * scale) / scale;
+}
+
+std::string trim(std::string s) {
+  const size_t from = s.find_first_not_of(" \t"), to = s.find_last_not_of(" \t");
+  return from == std::string::npos ? "" : s.substr(from, to - from + 1);
+}
+
+}  // namespace
+
+class LiveStream : public std::enable_shared_from_this<LiveStream> {
+ public:
+  LiveStream(LiveService& service, asio::io_context& io, tcp::socket socket)
+      : service_(service), io_(io), ws_(std::move(socket)), timer_(io) {}
+
+  // `read`: the bytes of the request the HTTP server has already read.
+  void start(const std::string& read) {
+    buffer_.commit(asio::buffer_copy(buffer_.prepare(read.size()), asio::buffer(read)));
+    ws_.next_layer().expires_after(std::chrono::seconds(10));
+    parser_.header_limit(16 << 10);
+    parser_.body_limit(0);
+    bhttp::async_read(ws_.next_layer(), buffer_, parser_,
+                      [self = shared_from_this()](beast::error_code e, size_t) { self->on_request(e); });
+  }
+
+  // From any thread: ends the stream (the server stopping).
+  void close_from_server() {
+    asio::post(io_, [self = shared_from_this()] { self->close(websocket::close_code::going_away, "server stopping"); });
+  }
+
+  void finish() {
+    worker_.reset();  // joins the worker: nothing posts to the io_context after this
+    service_.leave(this);
+  }
+
+ private:
+  // ---- the upgrade --------------------------------------------------------------------------
+
+  void on_request(beast::error_code e) {
+    if (e) return;  // the client went, or sent no request in time: nothing to answer
+    const auto& request = parser_.get();
+    const std::string target(request.target());
+    const std::string path = target.substr(0, target.find('?'));
+    session_id_ = path.substr(std::strlen("/api/v1/sessions/"));
+    session_id_ = session_id_.substr(0, session_id_.find('/'));
+    if (!websocket::is_upgrade(request))
+      return refuse(
+          http::transport_problem(426, "this is a WebSocket (docs/live.md): connect with 'Upgrade: websocket'"));
+    // Browsers send their page's origin; others none. A page may connect from the server's own
+    // origin, or from the one CORS allows.
+    const std::string origin(request[bhttp::field::origin]);
+    const std::string cors = service_.limits().cors_origin;
+    const std::string host(request[bhttp::field::host]);
+    if (!origin.empty() && cors != "*" && origin != cors && origin != "http://" + host && origin != "https://" + host)
+      return refuse(Error{"pages from " + origin + " may not open this live channel", ErrorCode::forbidden});
+    // The token: Authorization, or (browsers cannot set headers on a WebSocket) offered as the
+    // subprotocol "bearer.<token>" beside "mien.live.v1".
+    std::optional<std::string> token;
+    const std::string authorization(request[bhttp::field::authorization]);
+    if (authorization.rfind("Bearer ", 0) == 0) token = authorization.substr(7);
+    bool offered_ours = false;
+    std::string offered(request[bhttp::field::sec_websocket_protocol]);
+    for (size_t at = 0; at <= offered.size() && !offered.empty();) {
+      const size_t comma = std::min(offered.find(',', at), offered.size());
+      const std::string protocol = trim(offered.substr(at, comma - at));
+      if (protocol == kSubprotocol) offered_ours = true;
+      if (protocol.rfind("bearer.", 0) == 0) token = protocol.substr(7);
+      at = comma + 1;
+    }
+    if (!offered.empty() && !offered_ours)
+      return refuse(
+          Error{"Sec-WebSocket-Protocol must offer '" + std::string(kSubprotocol) + "'", ErrorCode::malformed_input});
+    http::ApiContext& c = service_.context();
+    switch (c.sessions->check(session_id_, token)) {
+      case sessions::Access::granted:
+        break;
+      case sessions::Access::no_session:
+        return refuse(Error{"no session " + session_id_, ErrorCode::not_found});
+      case sessions::Access::missing_token:
+        return refuse(
+            Error{"this session needs its token: 'Authorization: Bearer <token>', or the subprotocol "
+                  "'bearer.<token>' beside '" +
+                      std::string(kSubprotocol) + "'",
+                  ErrorCode::unauthenticated});
+      case sessions::Access::wrong_token:
+        return refuse(Error{"the token does not open this session", ErrorCode::forbidden});
+      case sessions::Access::unavailable:
+        return refuse(Error{"the database cannot be reached", ErrorCode::unavailable});
+    }
+    auto session = c.sessions->get(session_id_);
+    if (!session) return refuse(Error{"no session " + session_id_, ErrorCode::not_found});
+    if (!service_.enter(this))
+      return refuse(Error{"this server has " + std::to_string(service_.limits().max_streams) +
+                              " live streams open, as many as it takes (or it is stopping)",
+                          ErrorCode::busy});
+    entered_ = true;
+    prepare(*session);
+    ws_.next_layer().expires_never();
+    websocket::stream_base::timeout timeout{std::chrono::seconds(10), service_.limits().idle_timeout, true};
+    ws_.set_option(timeout);
+    ws_.read_message_max(kMaxMessageBytes);
+    ws_.set_option(websocket::stream_base::decorator([offered_ours](websocket::response_type& response) {
+      response.set(bhttp::field::server, "mien");
+      if (offered_ours) response.set(bhttp::field::sec_websocket_protocol, kSubprotocol);
+    }));
+    ws_.async_accept(request, [self = shared_from_this()](beast::error_code e) {
+      if (!e) self->on_open();
+    });
+  }
+
+  void refuse(const Error& error) { refuse(http::problem(error)); }
+  void refuse(const http::Response& problem) {
+    const int status = problem.status;
+    auto response = std::make_shared<bhttp::response<bhttp::string_body>>(bhttp::status(status), 11);
+    response->set(bhttp::field::server, "mien");
+    response->set(bhttp::field::content_type, problem.content_type);
+    for (const auto& [name, value] : problem.headers) response->set(name, value);
+    if (status == 426) {
+      response->set(bhttp::field::upgrade, "websocket");
+      response->set(bhttp::field::connection, "Upgrade");
+    }
+    response->body() = problem.body;
+    response->keep_alive(false);
+    response->prepare_payload();
+    bhttp::async_write(ws_.next_layer(), *response, [self = shared_from_this(), response](beast::error_code, size_t) {
+      beast::error_code ignored;
+      self->ws_.next_layer().socket().shutdown(tcp::socket::shutdown_send, ignored);
+    });
+  }
+
+  // ---- the stream ---------------------------------------------------------------------------
+
+  void prepare(const sessions::Session& session) {
+    http::ApiContext& c = service_.context();
+    model_ = c.models->face(session.model);
+    lipsync_ = LipSync::shared(*model_);
+    arkit_ = ArkitMapping::shared(*model_);
+    base_ = session.parameters;
+    idle_settings_ = session.animation.idle.enabled ? session.animation.idle : IdleSettings{true, 1, 1.0};
+    build_idle();
+    last_values_ = base_;
+    worker_ = std::make_unique<SynthesisWorker>(
+        [weak = weak_from_this(), &io = io_](SynthesisJob job, Result<Synthesis> made) {
+          asio::post(io, [weak, job = std::move(job), made = std::move(made)]() mutable {
+            if (auto self = weak.lock()) self->on_synthesised(std::move(job), std::move(made));
+          });
+        });
+  }
+
+  void build_idle() {
+    idle_ =
+        IdleLayer::build(*model_, idle_settings_, fps_, 0.0, std::vector<bool>(model_->parameters.size(), false), {});
+  }
+
+  void on_open() {
+    opened_ = Clock::now();
+    json names = json::array();
+    for (size_t p = 0; p < model_->parameters.size(); ++p) names.push_back(model_->parameters[p].name);
+    send_json({{"type", "ready"},
+               {"t", 0.0},
+               {"protocol", kSubprotocol},
+               {"session", session_id_},
+               {"fps", fps_},
+               {"sample_rate", kSpeechSampleRate},
+               {"parameters", names},
+               {"limits",
+                {{"message_bytes", kMaxMessageBytes},
+                 {"queued_text_bytes", kMaxQueuedTextBytes},
+                 {"queued_clauses", kMaxQueuedClauses}}}});
+    read();
+    next_tick_ = Clock::now();
+    tick();
+  }
+
+  double now() const { return std::chrono::duration<double>(Clock::now() - opened_).count(); }
+
+  void read() {
+    ws_.async_read(in_, [self = shared_from_this()](beast::error_code e, size_t) { self->on_read(e); });
+  }
+
+  void on_read(beast::error_code e) {
+    if (e) return stopped();  // closed by the client, a protocol error (Beast sent its close code), or gone
+    const std::string message = beast::buffers_to_string(in_.data());
+    in_.consume(in_.size());
+    if (ws_.got_binary()) {
+      send_error({{"", "binary messages carry audio, which this server's live channel does not take yet"}});
+    } else {
+      handle(message);
+    }
+    if (!closing_) read();
+  }
+
+  void handle(const std::string& message) {
+    Command command;
+    InputIssues issues = parse_command(message, command);
+    if (!issues.empty()) return send_error(issues);
+    switch (command.kind) {
+      case Command::Kind::configure:
+        return configure(command);
+      case Command::Kind::text:
+        if (ending_) return send_error({{"/type", "the stream is ending: no more text after 'end'"}});
+        if (splitter_.pending_bytes() + command.text.size() > kMaxQueuedTextBytes)
+          return send_error({{"/text", "more than " + std::to_string(kMaxQueuedTextBytes) +
+                                           " bytes of text would wait to be spoken; this piece was dropped"}});
+        splitter_.add(command.text);
+        while (auto clause = splitter_.next()) speak(std::move(*clause));
+        if (command.flush) speak(splitter_.flush());
+        return;
+      case Command::Kind::flush:
+        return speak(splitter_.flush());
+      case Command::Kind::interrupt:
+        return interrupt();
+      case Command::Kind::end:
+        speak(splitter_.flush());
+        ending_ = true;
+        return;
+    }
+  }
+
+  void configure(const Command& command) {
+    if (command.fps && *command.fps != fps_) {
+      if (!utterances_.empty() || worker_->busy())
+        return send_error({{"/fps", "the frame rate can change only while nothing is spoken or waiting"}});
+      fps_ = *command.fps;
+      build_idle();
+    }
+    if (command.voice) voice_.voice = *command.voice;
+    if (command.rate) voice_.rate = *command.rate;
+    if (command.pitch) voice_.pitch = *command.pitch;
+    if (command.outputs) outputs_ = *command.outputs;
+    if (command.record) record_ = *command.record;
+    send_json({{"type", "configured"},
+               {"t", rounded(now())},
+               {"voice", voice_.voice},
+               {"rate", voice_.rate},
+               {"pitch", voice_.pitch},
+               {"fps", fps_},
+               {"outputs", outputs_},
+               {"record", record_}});
+  }
+
+  void speak(std::string clause) {
+    if (clause.empty()) return;
+    if (worker_->queued() >= kMaxQueuedClauses)
+      return send_error({{"/text", std::to_string(kMaxQueuedClauses) +
+                                       " clauses already wait to be spoken; this one was dropped: '" + clause + "'"}});
+    SpeechInput input = voice_;
+    input.text = std::move(clause);
+    worker_->push({generation_, std::move(input)});
+  }
+
+  struct Utterance {
+    std::string id;
+    SpeechInput input;
+    std::shared_ptr<const Synthesis> synthesis;
+    double start = 0.0, end = 0.0;  // stream seconds
+    ClipMouth mouth;
+    size_t samples_sent = 0, visemes_sent = 0, words_sent = 0;
+    bool cut = false, recorded = false;
+  };
+
+  void on_synthesised(SynthesisJob job, Result<Synthesis> made) {
+    if (job.generation != generation_ || closing_) return;  // interrupted since
+    if (!made.ok()) {
+      InputIssues issues = made.error().issues;
+      if (issues.empty()) issues.push_back({"/text", made.error().message});
+      for (InputIssue& i : issues) i.message += " (in '" + job.input.text + "')";
+      return send_error(issues);
+    }
+    Utterance u;
+    u.id = "u" + std::to_string(++utterance_count_);
+    u.input = std::move(job.input);
+    u.synthesis = std::make_shared<const Synthesis>(std::move(made).value());
+    u.start = std::max(now() + kStartLeadSeconds, speech_end_);
+    u.end = u.start + u.synthesis->duration;
+    speech_end_ = u.end;
+    if (lipsync_) {
+      SpeechClip clip;
+      clip.id = u.id;
+      clip.input = u.input;
+      clip.duration = u.synthesis->duration;
+      clip.phonemes = u.synthesis->phonemes;
+      clip.start_frame = u.start * fps_;
+      u.mouth = lipsync_->mouth(clip, fps_);
+    }
+    json words = json::array();
+    for (const TimedWord& w : u.synthesis->words)
+      words.push_back({{"text", w.text}, {"t", rounded(u.start + w.start)}});
+    send_json({{"type", "utterance"},
+               {"id", u.id},
+               {"text", u.input.text},
+               {"start", rounded(u.start)},
+               {"end", rounded(u.end)},
+               {"words", words}});
+    utterances_.push_back(std::move(u));
+    rebuild_speech();
+    send_audio(now());  // the first chunks at once, not at the next tick
+  }
+
+  void rebuild_speech() {
+    std::vector<ClipMouth> mouths;
+    for (const Utterance& u : utterances_)
+      if (!u.cut && lipsync_) mouths.push_back(u.mouth);
+    speech_ = mouths.empty() ? SpeechLayer() : SpeechLayer(std::move(mouths), fps_, *model_);
+  }
+
+  void interrupt() {
+    const double t = now();
+    ++generation_;
+    splitter_.clear();
+    worker_->clear();
+    ending_ = false;
+    fade_from_ = last_values_;
+    fade_start_ = t;
+    fading_ = true;
+    for (auto it = utterances_.begin(); it != utterances_.end();) {
+      if (it->start >= t) {
+        it = utterances_.erase(it);
+        continue;
+      }
+      if (it->end > t) {
+        it->end = t;
+        it->cut = true;
+        it->samples_sent = it->synthesis->samples.size();
+        record(*it);
+      }
+      ++it;
+    }
+    speech_end_ = t;
+    rebuild_speech();
+    // Audio not yet on its way is dropped; the client drops what it has buffered.
+    for (auto it = out_.begin() + (writing_ ? 1 : 0); it != out_.end();) {
+      if (it->kind == Outgoing::Kind::audio) {
+        out_bytes_ -= it->data.size();
+        it = out_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    send_json({{"type", "interrupted"}, {"t", rounded(t)}});
+  }
+
+  // ---- the clock ----------------------------------------------------------------------------
+
+  void tick() {
+    timer_.expires_at(next_tick_);
+    timer_.async_wait([self = shared_from_this()](beast::error_code e) {
+      if (!e && !self->closing_) self->on_tick();
+    });
+  }
+
+  void on_tick() {
+    const double t = now();
+    send_audio(t);
+    announce_speaking(t);  // before the first word's event
+    send_events(t);
+    send_frame(t);
+    update_state(t);
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / fps_));
+    next_tick_ += period;
+    if (next_tick_ < Clock::now()) next_tick_ = Clock::now() + period;  // late: skip, do not burst
+    if (!closing_) tick();
+  }
+
+  void send_audio(double t) {
+    const size_t chunk = size_t(kAudioChunkSeconds * kSpeechSampleRate);
+    for (Utterance& u : utterances_) {
+      const std::vector<int16_t>& samples = u.synthesis->samples;
+      while (u.samples_sent < samples.size() &&
+             u.start + double(u.samples_sent) / kSpeechSampleRate < t + kAudioLeadSeconds) {
+        const size_t n = std::min(chunk, samples.size() - u.samples_sent);
+        send_binary(encode_audio_chunk(u.start + double(u.samples_sent) / kSpeechSampleRate, kSpeechSampleRate,
+                                       std::span(samples).subspan(u.samples_sent, n)));
+        u.samples_sent += n;
+      }
+    }
+  }
+
+  void send_events(double t) {
+    for (Utterance& u : utterances_) {
+      if (u.cut) continue;
+      const auto& visemes = u.mouth.visemes;
+      for (; u.visemes_sent < visemes.size() && u.start + visemes[u.visemes_sent].start <= t; ++u.visemes_sent) {
+        const VisemeSpan& v = visemes[u.visemes_sent];
+        send_json({{"type", "viseme"},
+                   {"t", rounded(u.start + v.start)},
+                   {"end", rounded(u.start + v.end)},
+                   {"viseme", v.viseme},
+                   {"utterance", u.id}});
+      }
+      const auto& words = u.synthesis->words;
+      for (; u.words_sent < words.size() && u.start + words[u.words_sent].start <= t; ++u.words_sent)
+        send_json({{"type", "word"},
+                   {"t", rounded(u.start + words[u.words_sent].start)},
+                   {"text", words[u.words_sent].text},
+                   {"utterance", u.id}});
+    }
+  }
+
+  void send_frame(double t) {
+    std::vector<double> values = base_;
+    if (!speech_.empty()) speech_.apply(t * fps_, values);
+    if (fading_) {
+      const double w = std::clamp((t - fade_start_) / kInterruptFadeSeconds, 0.0, 1.0);
+      for (size_t p = 0; p < values.size(); ++p) values[p] = fade_from_[p] + (values[p] - fade_from_[p]) * w;
+      if (w >= 1.0) fading_ = false;
+    }
+    last_values_ = values;
+    if (idle_.active()) idle_.apply(t * fps_, values);
+    json frame = {{"type", "frame"}, {"t", rounded(t)}};
+    if (std::find(outputs_.begin(), outputs_.end(), "parameters") != outputs_.end()) {
+      json parameters = json::object();
+      for (size_t p = 0; p < values.size(); ++p) parameters[model_->parameters[p].name] = rounded(values[p]);
+      frame["parameters"] = std::move(parameters);
+    }
+    if (arkit_ && std::find(outputs_.begin(), outputs_.end(), "arkit") != outputs_.end()) {
+      double weights[kArkitShapeCount];
+      arkit_->weights(values, weights);
+      json shapes = json::object();
+      for (size_t s = 0; s < kArkitShapeCount; ++s) shapes[std::string(kArkitShapes[s])] = rounded(weights[s], 1e3);
+      frame["arkit"] = std::move(shapes);
+    }
+    if (dropped_frames_) frame["dropped_frames"] = dropped_frames_;
+    send_json(frame, Outgoing::Kind::frame);
+  }
+
+  const Utterance* current_utterance(double t) const {
+    for (const Utterance& u : utterances_)
+      if (!u.cut && u.start <= t && t < u.end) return &u;
+    return nullptr;
+  }
+
+  void announce_speaking(double t) {
+    const Utterance* current = current_utterance(t);
+    if (current && !speaking_) send_json({{"type", "speaking"}, {"t", rounded(t)}, {"utterance", current->id}});
+    if (current) speaking_ = true;
+  }
+
+  void update_state(double t) {
+    const Utterance* current = current_utterance(t);
+    const bool waiting = worker_->busy() || std::any_of(utterances_.begin(), utterances_.end(),
+                                                        [&](const Utterance& u) { return !u.cut && u.end > t; });
+    if (!current && speaking_ && !waiting) send_json({{"type", "idle"}, {"t", rounded(t)}});
+    if (!current && !waiting) speaking_ = false;
+    // Utterances over (a second past, for the layer's fade) are recorded and let go.
+    for (auto it = utterances_.begin(); it != utterances_.end();) {
+      if (it->end + 1.0 < t) {
+        record(*it);
+        it = utterances_.erase(it);
+        rebuild_speech();
+      } else {
+        ++it;
+      }
+    }
+    if (ending_ && !waiting && splitter_.pending_bytes() == 0) {
+      for (Utterance& u : utterances_) record(u);
+      send_json({{"type", "ended"}, {"t", rounded(t)}});
+      close(websocket::close_code::normal, "ended");
+    }
+  }
+
+  // ---- recording into the session -------------------------------------------------------------
+
+  void record(Utterance& u) {
+    if (!record_ || u.recorded) return;
+    u.recorded = true;
+    SpeechClip clip;
+    clip.input = u.input;
+    clip.duration = u.end - u.start;
+    for (const TimedPhoneme& p : u.synthesis->phonemes)
+      if (p.start < clip.duration)
+        clip.phonemes.push_back({p.symbol, p.start, std::min(p.end, clip.duration), p.viseme});
+    http::ApiContext& c = service_.context();
+    std::string id;
+    InputIssues issues;
+    auto changed = c.sessions->mutate(
+        session_id_, std::nullopt,
+        [&](sessions::Session& s) {
+          // The first recorded utterance goes after the session's own speech; later ones keep
+          // their distance from it, as they were spoken.
+          if (!record_origin_) record_origin_ = s.animation.end_of_speech() / s.animation.fps - u.start;
+          http::routes::place_clip(s, clip, (*record_origin_ + u.start) * s.animation.fps, id, issues);
+          return issues.empty();
+        },
+        "live speech");
+    if (!changed.ok()) {
+      if (issues.empty()) issues.push_back({"/record", changed.error().message});
+      for (InputIssue& i : issues) i.message = "utterance " + u.id + " was not recorded: " + i.message;
+      return send_error(issues);
+    }
+    send_json({{"type", "recorded"}, {"t", rounded(now())}, {"utterance", u.id}, {"clip", id}});
+  }
+
+  // ---- messages out -------------------------------------------------------------------------
+
+  struct Outgoing {
+    enum class Kind { control, frame, audio };
+    std::string data;
+    bool binary = false;
+    Kind kind = Kind::control;
+  };
+
+  void send_json(const json& message, Outgoing::Kind kind = Outgoing::Kind::control) {
+    send({message.dump(-1, ' ', false, json::error_handler_t::replace), false, kind});
+  }
+  void send_binary(std::string bytes) { send({std::move(bytes), true, Outgoing::Kind::audio}); }
+  void send_error(const InputIssues& issues) {
+    json errors = json::array();
+    for (const InputIssue& i : issues) errors.push_back({{"pointer", i.pointer}, {"message", i.message}});
+    send_json(
+        {{"type", "error"}, {"t", rounded(now())}, {"message", issues_error(issues).message}, {"errors", errors}});
+  }
+
+  void send(Outgoing message) {
+    if (closing_) return;
+    if (message.kind == Outgoing::Kind::frame && queued_frames_ >= kMaxQueuedFrames) {
+      ++dropped_frames_;  // a slow reader gets fewer frames, never a growing queue
+      service_.count_dropped_frame();
+      return;
+    }
+    if (out_bytes_ + message.data.size() > kMaxQueuedBytes)
+      return close(websocket::close_code::policy_error, "the client reads too slowly");
+    out_bytes_ += message.data.size();
+    if (message.kind == Outgoing::Kind::frame) ++queued_frames_;
+    out_.push_back(std::move(message));
+    if (!writing_) write_next();
+  }
+
+  void write_next() {
+    if (out_.empty()) {
+      writing_ = false;
+      if (close_code_) do_close();
+      return;
+    }
+    writing_ = true;
+    ws_.binary(out_.front().binary);
+    ws_.async_write(asio::buffer(out_.front().data), [self = shared_from_this()](beast::error_code e, size_t) {
+      Outgoing& sent = self->out_.front();
+      self->out_bytes_ -= sent.data.size();
+      if (sent.kind == Outgoing::Kind::frame) --self->queued_frames_;
+      self->out_.pop_front();
+      if (e) return self->stopped();
+      self->write_next();
+    });
+  }
+
+  void close(websocket::close_code code, const std::string& reason) {
+    if (close_code_ || stopped_) return;
+    closing_ = true;
+    close_code_ = code;
+    close_reason_ = reason;
+    timer_.cancel();
+    if (!writing_) do_close();
+  }
+
+  void do_close() {
+    if (closed_sent_ || stopped_) return;
+    closed_sent_ = true;
+    ws_.async_close(websocket::close_reason(*close_code_, close_reason_),
+                    [self = shared_from_this()](beast::error_code) { self->stopped(); });
+  }
+
+  void stopped() {
+    if (stopped_) return;
+    stopped_ = closing_ = true;
+    timer_.cancel();
+    for (Utterance& u : utterances_)
+      if (u.start < now()) {
+        u.end = std::min(u.end, now());
+        record(u);
+      }
+    beast::error_code ignored;
+    ws_.next_layer().socket().close(ignored);
+    // Beast's own timers (its idle pings) would keep the loop running for up to half the idle
+    // timeout: the stream's io_context is its own, so it simply stops.
+    io_.stop();
+  }
+
+  LiveService& service_;
+  asio::io_context& io_;
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_, in_;
+  bhttp::request_parser<bhttp::empty_body> parser_;
+  asio::steady_timer timer_;
+  bool entered_ = false;
+
+  std::string session_id_;
+  std::shared_ptr<const FaceModel> model_;
+  std::shared_ptr<const LipSync> lipsync_;
+  std::shared_ptr<const ArkitMapping> arkit_;
+  ParameterValues base_;
+  IdleSettings idle_settings_;
+  IdleLayer idle_;
+  SpeechLayer speech_;
+  std::unique_ptr<SynthesisWorker> worker_;
+
+  // What the client chose (configure).
+  SpeechInput voice_;
+  double fps_ = kDefaultFps;
+  std::vector<std::string> outputs_ = {"parameters"};
+  bool record_ = false;
+  std::optional<double> record_origin_;  // session seconds of stream time 0
+
+  Clock::time_point opened_, next_tick_;
+  ClauseSplitter splitter_;
+  uint64_t generation_ = 0;  // counts interrupts: clauses synthesised before one are dropped
+  size_t utterance_count_ = 0;
+  std::deque<Utterance> utterances_;
+  double speech_end_ = 0.0;  // when the last utterance scheduled ends
+  std::vector<double> last_values_, fade_from_;
+  double fade_start_ = 0.0;
+  bool fading_ = false, speaking_ = false, ending_ = false;
+
+  std::deque<Outgoing> out_;
+  size_t out_bytes_ = 0, queued_frames_ = 0;
+  uint64_t dropped_frames_ = 0;
+  bool writing_ = false, closing_ = false, closed_sent_ = false, stopped_ = false;
+  std::optional<websocket::close_code> close_code_;
+  std::string close_reason_;
+
+  friend class LiveService;
+};
+
+// ---- the service ----------------------------------------------------------------------------
+
+LiveService::LiveService(http::ApiContext& context, LiveLimits limits)
+    : context_(context), limits_(std::move(limits)) {}
+
+LiveService::~LiveService() {
+  close_all();
+  for (;;) {
+    {
+      std::lock_guard lock(mutex_);
+      if (streams_.empty()) return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+bool LiveService::matches(const std::string& path) {
+  static const std::string prefix = "/api/v1/sessions/", suffix = "/live";
+  if (path.size() <= prefix.size() + suffix.size() || path.rfind(prefix, 0) != 0) return false;
+  if (path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
+  const std::string id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
+  return !id.empty() && id.find('/') == std::string::npos;
+}
+
+void LiveService::serve(int socket, std::string read) {
+  asio::io_context io(1);
+  sockaddr_storage address{};
+  socklen_t length = sizeof address;
+  ::getsockname(socket, reinterpret_cast<sockaddr*>(&address), &length);
+  tcp::socket connection(io);
+  beast::error_code e;
+  connection.assign(address.ss_family == AF_INET6 ? tcp::v6() : tcp::v4(), socket, e);
+  if (e) {
+    ::close(socket);
+    return;
+  }
+  auto stream = std::make_shared<LiveStream>(*this, io, std::move(connection));
+  stream->start(read);
+  io.run();
+  stream->finish();
+}
+
+void LiveService::close_all() {
+  std::lock_guard lock(mutex_);
+  closing_ = true;
+  for (LiveStream* stream : streams_) stream->close_from_server();
+}
+
+size_t LiveService::open_streams() const {
+  std::lock_guard lock(mutex_);
+  return streams_.size();
+}
+
+bool LiveService::enter(LiveStream* stream) {
+  std::lock_guard lock(mutex_);
+  if (closing_ || streams_.size() >= limits_.max_streams) return false;
+  streams_.insert(stream);
+  return true;
+}
+
+void LiveService::leave(LiveStream* stream) {
+  std::lock_guard lock(mutex_);
+  streams_.erase(stream);
+}
+
+}  // namespace mien::live
