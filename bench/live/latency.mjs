@@ -135,7 +135,7 @@ try {
   // every audio chunk arrives before it is due (its stream time, on the client's clock).
   const text = 'The quick brown fox jumps over the lazy dog, and then it runs away into the woods. ';
   let largest = 0;
-  for (const n of [4, 8, 16, 24, 32]) {
+  for (const n of [4, 8, 16, 24, 32, 48, 64]) {
     const streams = await Promise.all(Array.from({ length: n }, async () => open(await session())));
     const seconds = 8;
     const started = now();
