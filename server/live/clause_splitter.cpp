@@ -26,7 +26,9 @@ std::string trimmed(std::string_view s) {
 std::optional<std::string> ClauseSplitter::next() {
   for (;;) {
     size_t end = std::string::npos;  // one past the clause's last byte
-    for (size_t i = 0; i < text_.size() && end == std::string::npos; ++i) {
+    // (An end past kMaxClauseBytes does not count: the clause is cut before it.)
+    const size_t scanned = std::min(text_.size(), kMaxClauseBytes);
+    for (size_t i = 0; i < scanned && end == std::string::npos; ++i) {
       const char c = text_[i];
       if (c == '\n') {
         end = i + 1;
