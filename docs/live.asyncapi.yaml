@@ -33,6 +33,8 @@ channels:
       refused with an RFC 9457 problem: 400 (no `mien.live.v1` among the offered subprotocols),
       401 (no token), 403 (a wrong token, another site's page), 404 (no such session), 426 (a
       GET without `Upgrade: websocket`), 503 (`serve --max-live` streams are open; Retry-After).
+      The server closes with 1000 after `ended`, 1001 when it stops, 1008 when the session is
+      deleted or the client reads so slowly that 8 MiB wait for it, 1009 for a message over 1 MiB.
     parameters:
       id:
         description: The session's id.

@@ -244,7 +244,22 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
 
   // ---- the stream ---------------------------------------------------------------------------
 
+  // The face's rest is the session's own parameters: a change made meanwhile (a slider in the
+  // editor, a PATCH) shows in the frames within kFollowSeconds. A session deleted ends the stream.
+  static constexpr double kFollowSeconds = 0.25;
+  void follow_session(double t) {
+    if (t < followed_at_ + kFollowSeconds) return;
+    followed_at_ = t;
+    const auto session = service_.context().sessions->get(session_id_);
+    if (!session) return close(websocket::close_code::policy_error, "the session was deleted");
+    if (session->revision == revision_) return;
+    revision_ = session->revision;
+    if (session->model == model_id_) base_ = session->parameters;
+  }
+
   void prepare(const sessions::Session& session) {
+    revision_ = session.revision;
+    model_id_ = session.model;
     http::ApiContext& c = service_.context();
     model_ = c.models->face(session.model);
     lipsync_ = LipSync::shared(*model_);
@@ -465,6 +480,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
 
   void on_tick() {
     const double t = now();
+    follow_session(t);
+    if (closing_) return;
     send_audio(t);
     announce_speaking(t);  // before the first word's event
     send_events(t);
@@ -698,7 +715,9 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   asio::steady_timer timer_;
   bool entered_ = false;
 
-  std::string session_id_;
+  std::string session_id_, model_id_;
+  int64_t revision_ = 0;
+  double followed_at_ = 0.0;
   std::shared_ptr<const FaceModel> model_;
   std::shared_ptr<const LipSync> lipsync_;
   std::shared_ptr<const ArkitMapping> arkit_;
@@ -764,6 +783,11 @@ void LiveService::serve(int socket, std::string read) {
   sockaddr_storage address{};
   socklen_t length = sizeof address;
   ::getsockname(socket, reinterpret_cast<sockaddr*>(&address), &length);
+  // A small send buffer: frames a slow reader has not taken then wait here, where they can be
+  // dropped (kMaxQueuedFrames), not in the kernel, where they would only grow old. 128 KiB is
+  // about 1.8 s of audio and frames at 30 fps.
+  const int send_buffer = 128 << 10;
+  ::setsockopt(socket, SOL_SOCKET, SO_SNDBUF, &send_buffer, sizeof send_buffer);
   tcp::socket connection(io);
   beast::error_code e;
   connection.assign(address.ss_family == AF_INET6 ? tcp::v6() : tcp::v4(), socket, e);

@@ -47,6 +47,10 @@ class LiveClient {
     namespace beast = boost::beast;
     beast::error_code e;
     ws_.next_layer().expires_after(std::chrono::seconds(10));
+    if (receive_buffer) {  // a small window: a reader that is slow, as far as the server can tell
+      ws_.next_layer().socket().open(boost::asio::ip::tcp::v4());
+      ws_.next_layer().socket().set_option(boost::asio::socket_base::receive_buffer_size(receive_buffer));
+    }
     ws_.next_layer().connect(boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port), e);
     if (e) return false;
     if (!first.empty()) {
@@ -129,6 +133,7 @@ class LiveClient {
 
   bool is_open() const { return open_; }
 
+  int receive_buffer = 0;  // bytes of the socket's receive buffer, set before open() (0: the system's)
   int status = 0, first_status = 0;
   std::string body, protocol, content_type;  // of the handshake's answer
   int close_code = 0;
