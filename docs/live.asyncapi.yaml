@@ -20,7 +20,7 @@ servers:
   local:
     host: localhost:8080
     protocol: ws
-    description: script/server on this machine. Behind TLS (the nginx profile, an Ingress) use wss.
+    description: script/server on this machine. Behind TLS (the nginx profile, or an ingress of your own) use wss.
 
 channels:
   live:
