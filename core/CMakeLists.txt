@@ -80,9 +80,10 @@ install(TARGETS mien_oiio LIBRARY DESTINATION lib/mien COMPONENT runtime)
 # Internal headers (src/) for the asset tool, which shares the glTF helpers.
 add_library(mien_core_internal INTERFACE)
 target_include_directories(mien_core_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# The deformation inner loops gain ~12% from -O3's vectoriser (docs/performance.md); Debug
-# builds stay unoptimised.
 # PocketSphinx's headers define int64 and uint64, as other libraries' do: compiled alone.
 set_source_files_properties(src/speech/recognizer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# The deformation inner loops gain ~12% from -O3's vectoriser (docs/performance.md); Debug
+# builds stay unoptimised. Without the precompiled header too: clang (script/fuzz) refuses one
+# made without -fno-math-errno.
 set_source_files_properties(src/model/deform.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-fno-math-errno"
-  SKIP_UNITY_BUILD_INCLUSION ON)
+  SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)

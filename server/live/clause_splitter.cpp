@@ -53,6 +53,7 @@ std::optional<std::string> ClauseSplitter::next() {
         end = kMaxClauseBytes;
         // Not inside a UTF-8 character.
         while (end > 0 && (static_cast<unsigned char>(text_[end]) & 0xC0) == 0x80) --end;
+        if (end == 0) end = kMaxClauseBytes;  // no character starts there: bytes that are no UTF-8
       }
     }
     if (end == std::string::npos) return std::nullopt;

@@ -51,6 +51,11 @@ TEST(ClauseSplitter, TextWithoutAnEndIsCutAtASpaceBeforeTheLimit) {
   const auto cut = clauses_of({long_word});
   ASSERT_EQ(cut.size(), 1u);
   EXPECT_EQ(cut[0].size() % 2, 0u);
+  // Bytes that are no UTF-8 at all (no character starts in them) are still cut, not looped on
+  // (script/fuzz found the hang).
+  const auto garbage = clauses_of({std::string(kMaxClauseBytes + 20, '\x80')});
+  ASSERT_EQ(garbage.size(), 1u);
+  EXPECT_EQ(garbage[0].size(), kMaxClauseBytes);
 }
 
 TEST(LiveProtocol, EachBadFieldIsNamed) {
