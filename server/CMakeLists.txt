@@ -37,6 +37,7 @@ add_library(mien_server STATIC
   security/secrets.cpp
   live/clause_splitter.cpp
   live/live_protocol.cpp
+  live/live_service.cpp
   live/live_stream.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -23,6 +23,7 @@ struct LiveLimits {
 };
 
 class LiveStream;
+void close_from_server(LiveStream& stream);  // from any thread: ends it with 1001 (live_stream.cpp)
 
 class LiveService {
  public:

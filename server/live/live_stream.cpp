@@ -1,5 +1,6 @@
 // One live stream: the WebSocket (Boost.Beast) on its connection's thread, its own io_context,
-// the clock every message out is stamped on, and a worker thread that synthesises clauses.
+// the clock every message out is stamped on, and a worker thread that synthesises clauses
+// (synthesis_worker.hpp). The registry of streams is live_service.cpp.
 // Everything but the worker runs on the io_context's one thread, so the stream's state needs
 // no locks; the worker hands its results back with asio::post.
 #include <algorithm>
@@ -27,6 +28,7 @@
 #include "live/clause_splitter.hpp"
 #include "live/live_protocol.hpp"
 #include "live/live_service.hpp"
+#include "live/synthesis_worker.hpp"
 #include "mien/animation/idle.hpp"
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/arkit.hpp"
@@ -44,72 +46,6 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-// Clauses espeak-ng speaks one after another, off the stream's thread. Results come back
-// through `done`, which the stream posts to its io_context.
-struct SynthesisJob {
-  uint64_t generation = 0;
-  SpeechInput input;
-};
-
-class SynthesisWorker {
- public:
-  using Done = std::function<void(SynthesisJob, Result<Synthesis>)>;
-  explicit SynthesisWorker(Done done) : done_(std::move(done)), thread_([this] { run(); }) {}
-  ~SynthesisWorker() {
-    {
-      std::lock_guard lock(mutex_);
-      stopping_ = true;
-    }
-    wake_.notify_all();
-    thread_.join();
-  }
-  size_t queued() const {
-    std::lock_guard lock(mutex_);
-    return queue_.size();
-  }
-  void push(SynthesisJob job) {
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(std::move(job));
-    }
-    wake_.notify_one();
-  }
-  void clear() {
-    std::lock_guard lock(mutex_);
-    queue_.clear();
-  }
-  bool busy() const {
-    std::lock_guard lock(mutex_);
-    return working_ || !queue_.empty();
-  }
-
- private:
-  void run() {
-    for (;;) {
-      SynthesisJob job;
-      {
-        std::unique_lock lock(mutex_);
-        wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-        if (stopping_) return;
-        job = std::move(queue_.front());
-        queue_.pop_front();
-        working_ = true;
-      }
-      Result<Synthesis> made = SpeechEngine::instance().synthesize(job.input);
-      done_(std::move(job), std::move(made));
-      std::lock_guard lock(mutex_);
-      working_ = false;
-    }
-  }
-
-  Done done_;
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  std::deque<SynthesisJob> queue_;
-  bool working_ = false, stopping_ = false;
-  std::thread thread_;  // last: it starts once the rest exists
-};
 
 double rounded(double v, double scale = 1e4) {
   return std::round(v * scale) / scale;
@@ -207,7 +143,6 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
       return refuse(Error{"this server has " + std::to_string(service_.limits().max_streams) +
                               " live streams open, as many as it takes (or it is stopping)",
                           ErrorCode::busy});
-    entered_ = true;
     prepare(*session);
     ws_.next_layer().expires_never();
     websocket::stream_base::timeout timeout{std::chrono::seconds(10), service_.limits().idle_timeout, true};
@@ -713,7 +648,6 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   beast::flat_buffer buffer_, in_;
   bhttp::request_parser<bhttp::empty_body> parser_;
   asio::steady_timer timer_;
-  bool entered_ = false;
 
   std::string session_id_, model_id_;
   int64_t revision_ = 0;
@@ -750,33 +684,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   bool writing_ = false, closing_ = false, closed_sent_ = false, stopped_ = false;
   std::optional<websocket::close_code> close_code_;
   std::string close_reason_;
-
-  friend class LiveService;
 };
-
-// ---- the service ----------------------------------------------------------------------------
-
-LiveService::LiveService(http::ApiContext& context, LiveLimits limits)
-    : context_(context), limits_(std::move(limits)) {}
-
-LiveService::~LiveService() {
-  close_all();
-  for (;;) {
-    {
-      std::lock_guard lock(mutex_);
-      if (streams_.empty()) return;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-}
-
-bool LiveService::matches(const std::string& path) {
-  static const std::string prefix = "/api/v1/sessions/", suffix = "/live";
-  if (path.size() <= prefix.size() + suffix.size() || path.rfind(prefix, 0) != 0) return false;
-  if (path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
-  const std::string id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
-  return !id.empty() && id.find('/') == std::string::npos;
-}
 
 void LiveService::serve(int socket, std::string read) {
   asio::io_context io(1);
@@ -801,27 +709,8 @@ void LiveService::serve(int socket, std::string read) {
   stream->finish();
 }
 
-void LiveService::close_all() {
-  std::lock_guard lock(mutex_);
-  closing_ = true;
-  for (LiveStream* stream : streams_) stream->close_from_server();
-}
-
-size_t LiveService::open_streams() const {
-  std::lock_guard lock(mutex_);
-  return streams_.size();
-}
-
-bool LiveService::enter(LiveStream* stream) {
-  std::lock_guard lock(mutex_);
-  if (closing_ || streams_.size() >= limits_.max_streams) return false;
-  streams_.insert(stream);
-  return true;
-}
-
-void LiveService::leave(LiveStream* stream) {
-  std::lock_guard lock(mutex_);
-  streams_.erase(stream);
+void close_from_server(LiveStream& stream) {
+  stream.close_from_server();
 }
 
 }  // namespace mien::live
