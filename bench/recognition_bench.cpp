@@ -20,7 +20,9 @@
 // Festival and its voices: `script/bootstrap --bench` (the 8 kHz voice conflicts with the 16 kHz
 // one as Debian packages it, so it is unpacked into build/bench-voices/ rather than installed).
 // A voice that is missing is left out, and said so. Run from the checkout:
-//   build/bin/mien_bench_recognition [--quick]
+//   build/bin/mien_bench_recognition [--quick] [--live]
+// --live scores the phones a live stream shows of speech as it arrives (StreamingRecognizer)
+// against the offline recogniser's, at several delays (docs/performance.md, "The live channel").
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,6 +35,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -448,10 +451,95 @@ bool same(const RecognizedSpeech& a, const RecognizedSpeech& b) {
   return true;
 }
 
+// ---- live: the phones of speech as it is heard ---------------------------------------------------
+
+// What a live stream shows of each English clip fed as a microphone sends it (20 ms chunks): at
+// every 40 ms instant τ, the class the hypothesis held once the audio up to τ + `delay` had been
+// heard (the stream shows audio time τ `delay` after τ arrived). Against the truth, as the
+// offline scores are.
+Score live_score(const Clip& c, double delay, double& busy) {
+  Score s;
+  s.clips = 1;
+  s.audio_seconds = c.audio.seconds();
+  auto at_16k = resample(c.audio, kRecognitionSampleRate);
+  auto recognizer = StreamingRecognizer::open();
+  if (!at_16k.ok() || !recognizer.ok()) return s;
+  const std::vector<int16_t>& samples = at_16k->samples;
+  const auto truth = class_frames(c.truth.classes, c.audio.seconds());
+  std::vector<MouthClass> shown(truth.size(), kRest);
+  const size_t chunk = kRecognitionSampleRate / 50;
+  size_t next_instant = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t at = 0; at < samples.size(); at += chunk) {
+    const size_t n = std::min(chunk, samples.size() - at);
+    if (!(*recognizer)->feed(std::span(samples).subspan(at, n)).ok()) return s;
+    const double arrived = double(at + n) / kRecognitionSampleRate;
+    const bool last = at + n >= samples.size();
+    if (next_instant >= shown.size() || (!last && 0.02 + 0.04 * double(next_instant) + delay > arrived)) continue;
+    auto phonemes = (*recognizer)->phonemes();
+    if (!phonemes.ok()) return s;
+    const auto classes = class_frames(classes_found(*phonemes), c.audio.seconds());
+    for (; next_instant < shown.size() && (last || 0.02 + 0.04 * double(next_instant) + delay <= arrived);
+         ++next_instant)
+      shown[next_instant] = next_instant < classes.size() ? classes[next_instant] : kRest;
+  }
+  busy = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s.busy_seconds = busy;
+  for (size_t f = 0; f < truth.size(); ++f) {
+    s.class_total++, s.class_agree += truth[f] == shown[f];
+    ++s.confusion[truth[f]][shown[f]];
+  }
+  return s;
+}
+
+int live_main(const std::vector<Clip>& clips) {
+  const double delays[] = {0.04, 0.08, 0.12, 0.16, 0.2, 10.0};
+  std::printf(
+      "\nLive: English clips fed in 20 ms chunks, each 40 ms instant shown as the hypothesis had it "
+      "once the audio `delay` past it was heard (10 s: the stream's final phones)\n\n"
+      "| voice | clips | offline, without a transcript |");
+  for (const double d : delays) std::printf(" delay %.0f ms |", d * 1000);
+  std::printf(" speed |\n|---|---|---|");
+  for (size_t i = 0; i < std::size(delays); ++i) std::printf("---|");
+  std::printf("---|\n");
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<Score>> rows;
+  std::map<std::string, Score> offline;
+  std::vector<Score> festival(std::size(delays)), espeak(std::size(delays));
+  Score festival_offline, espeak_offline;
+  const auto lipsync = LipSync::shared(*bench::default_model());
+  for (const Clip& c : clips) {
+    if (c.language.rfind("en", 0) != 0) continue;
+    if (!rows.count(c.voice)) order.push_back(c.voice), rows[c.voice].resize(std::size(delays));
+    auto found = PhoneRecognizer::instance().recognize(c.audio);
+    if (!found.ok()) return 1;
+    const Score o = score(*lipsync, c, *found, 0);
+    offline[c.voice].add(o);
+    const bool is_festival = c.voice.rfind("Festival", 0) == 0;
+    (is_festival ? festival_offline : espeak_offline).add(o);
+    for (size_t d = 0; d < std::size(delays); ++d) {
+      double busy = 0;
+      const Score s = live_score(c, delays[d], busy);
+      rows[c.voice][d].add(s);
+      (is_festival ? festival : espeak)[d].add(s);
+    }
+  }
+  auto row = [&](const std::string& name, const Score& o, const std::vector<Score>& scores) {
+    std::printf("| %s | %ld | %.1f%% |", name.c_str(), o.clips, o.classes());
+    for (const Score& s : scores) std::printf(" %.1f%% |", s.classes());
+    std::printf(" %.1f× |\n", scores.front().speed());
+  };
+  for (const std::string& v : order) row(v, offline[v], rows[v]);
+  if (festival_offline.clips) row("**Festival English, all**", festival_offline, festival);
+  if (espeak_offline.clips) row("**espeak-ng, all**", espeak_offline, espeak);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  const bool live = argc > 1 && std::string(argv[argc - 1]) == "--live";
   const auto lipsync = LipSync::shared(*bench::default_model());
   if (!lipsync || !PhoneRecognizer::instance().available().ok()) {
     std::fprintf(stderr, "the recogniser is not available\n");
@@ -461,6 +549,7 @@ int main(int argc, char** argv) {
   std::vector<Clip> clips = espeak_clips(quick);
   for (Clip& c : festival_clips(quick, missing)) clips.push_back(std::move(c));
   for (const std::string& m : missing) std::printf("left out: %s\n", m.c_str());
+  if (live) return live_main(clips);
 
   // Every clip, aligned and recognised, through one long-lived recogniser in shuffled order.
   struct Job {

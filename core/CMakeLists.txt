@@ -19,6 +19,7 @@ add_library(mien_core
   src/media/png_codec.cpp
   src/media/oiio_loader.cpp
   src/media/audio.cpp
+  src/media/audio_stream.cpp
   src/media/gif_writer.cpp
   src/media/webm_writer.cpp
   # speech: synthesis, phones and visemes, recognition, timing files

@@ -35,6 +35,7 @@ add_library(mien_server STATIC
   render/render_pool.cpp
   models/model_library.cpp
   security/secrets.cpp
+  live/audio_listener.cpp
   live/clause_splitter.cpp
   live/live_protocol.cpp
   live/live_service.cpp
@@ -48,7 +49,8 @@ mien_unity(mien_server 8)
 set_source_files_properties(live/live_stream.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)
 mien_use_late_library(mien_server PkgConfig::LIBPQ PkgConfig::LIBARCHIVE)
 target_include_directories(mien_server PRIVATE ${CMAKE_SOURCE_DIR}/core/src)  # base/shared_library.hpp
-target_link_libraries(mien_server PUBLIC mien_core Boost::headers PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO Threads::Threads)
+target_link_libraries(mien_server PUBLIC mien_core Boost::headers PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::CRYPTO Threads::Threads
+  PRIVATE PkgConfig::OPUS)  # (live audio in: an Opus packet's length)
 
 add_executable(mien
   main.cpp

@@ -109,7 +109,7 @@ set_source_files_properties(api/live_api_test.cpp PROPERTIES SKIP_UNITY_BUILD_IN
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_api_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h> <httplib.h>)
 mien_unity(mien_api_tests 6)
-target_link_libraries(mien_api_tests PRIVATE mien_core Boost::headers TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB PkgConfig::LIBPQ Threads::Threads)
+target_link_libraries(mien_api_tests PRIVATE mien_core Boost::headers TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main PkgConfig::HTTPLIB PkgConfig::LIBPQ PkgConfig::OPUS Threads::Threads)
 target_compile_definitions(mien_api_tests PRIVATE
   MIEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   MIEN_TEST_CLI="$<TARGET_FILE:mien>"

@@ -32,17 +32,18 @@ InputIssues parse_command(std::string_view message, Command& command) {
   if (m.is_discarded()) return {{"", "the message is not JSON"}};
   if (!m.is_object()) return {{"", "the message must be a JSON object"}};
   if (!m.contains("type") || !m["type"].is_string())
-    return {{"/type", "must be one of configure, text, flush, interrupt, end"}};
+    return {{"/type", "must be one of configure, text, flush, interrupt, end, timing"}};
   const std::string type = m["type"].get<std::string>();
   static const std::vector<std::pair<std::string, std::vector<std::string>>> kinds = {
       {"configure", {"type", "voice", "rate", "pitch", "fps", "outputs", "record"}},
       {"text", {"type", "text", "flush"}},
       {"flush", {"type"}},
       {"interrupt", {"type"}},
-      {"end", {"type"}}};
+      {"end", {"type"}},
+      {"timing", {"type", "cues", "at"}}};
   const auto kind = std::find_if(kinds.begin(), kinds.end(), [&](const auto& k) { return k.first == type; });
   if (kind == kinds.end())
-    return {{"/type", "must be one of configure, text, flush, interrupt, end, not '" + type + "'"}};
+    return {{"/type", "must be one of configure, text, flush, interrupt, end, timing, not '" + type + "'"}};
   for (const auto& [name, value] : m.items())
     if (std::find(kind->second.begin(), kind->second.end(), name) == kind->second.end())
       issues.push_back({"/" + name, "is not a field of a '" + type + "' message"});
@@ -59,6 +60,14 @@ InputIssues parse_command(std::string_view message, Command& command) {
       else
         command.flush = m["flush"].get<bool>();
     }
+  } else if (type == "timing") {
+    // The cues as POST …/speech takes them in its 'cues' part: JSON (given as JSON here, or as a
+    // string), or Rhubarb's TSV as a string.
+    if (!m.contains("cues") || !(m["cues"].is_string() || m["cues"].is_object() || m["cues"].is_array()))
+      issues.push_back({"/cues", "must be a timing file: a JSON object or list, or a string (Rhubarb's TSV)"});
+    else
+      command.cues = m["cues"].is_string() ? m["cues"].get<std::string>() : m["cues"].dump();
+    command.at = number(m, "at", 0.0, 3600.0, issues);
   } else if (type == "configure") {
     if (m.contains("voice")) {
       if (!m["voice"].is_string())
@@ -98,6 +107,42 @@ InputIssues parse_command(std::string_view message, Command& command) {
       probe.pitch = command.pitch.value_or(kDefaultSpeechPitch);
       for (const InputIssue& i : speech_input_issues(probe)) issues.push_back(i);
     }
+  }
+  return issues;
+}
+
+InputIssues parse_audio_chunk(std::string_view message, AudioChunk& chunk) {
+  if (message.size() < 16 || (message.substr(0, 4) != "PCM1" && message.substr(0, 4) != "OPUS"))
+    return {{"",
+             "a binary message is an audio chunk: 'PCM1' or 'OPUS', its time (float64), its rate (uint32), "
+             "then the audio (docs/live.md)"}};
+  chunk = AudioChunk{};
+  chunk.format = message.substr(0, 4) == "PCM1" ? AudioChunk::Format::pcm : AudioChunk::Format::opus;
+  std::memcpy(&chunk.t, message.data() + 4, 8);
+  std::memcpy(&chunk.rate, message.data() + 12, 4);
+  InputIssues issues;
+  if (!std::isfinite(chunk.t) || chunk.t < 0 || chunk.t > 3600)
+    issues.push_back({"/t", "must be the chunk's time on the audio's clock, from 0 to 3600 seconds"});
+  const std::string_view data = message.substr(16);
+  if (chunk.format == AudioChunk::Format::pcm) {
+    if (chunk.rate < kMinAudioRate || chunk.rate > kMaxAudioRate)
+      issues.push_back({"/rate", "must be from " + std::to_string(kMinAudioRate) + " to " +
+                                     std::to_string(kMaxAudioRate) + " Hz, not " + std::to_string(chunk.rate)});
+    if (data.size() % 2) issues.push_back({"/samples", "must be whole 16-bit samples (an even number of bytes)"});
+    if (data.empty()) issues.push_back({"/samples", "has no samples"});
+    if (issues.empty()) {
+      chunk.samples.resize(data.size() / 2);
+      std::memcpy(chunk.samples.data(), data.data(), chunk.samples.size() * 2);
+    }
+  } else {
+    static const uint32_t kOpusRates[] = {8000, 12000, 16000, 24000, 48000};
+    if (std::find(std::begin(kOpusRates), std::end(kOpusRates), chunk.rate) == std::end(kOpusRates))
+      issues.push_back(
+          {"/rate", "must be an Opus rate: 8000, 12000, 16000, 24000 or 48000, not " + std::to_string(chunk.rate)});
+    // RFC 6716: a packet is at most 1275 bytes a frame, and at most 48 frames (120 ms).
+    if (data.empty() || data.size() > 1275 * 48)
+      issues.push_back({"/packet", "must be one Opus packet (1 to 61200 bytes)"});
+    if (issues.empty()) chunk.packet.assign(data);
   }
   return issues;
 }

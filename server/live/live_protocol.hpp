@@ -31,8 +31,18 @@ inline constexpr double kAudioLeadSeconds = 0.3;       // and this far ahead of 
 inline constexpr double kStartLeadSeconds = 0.02;      // an utterance starts this long after its audio is ready
 inline constexpr double kInterruptFadeSeconds = 0.05;  // the mouth returns to rest over this after an interrupt
 
+// Audio in (docs/live.md, "Audio in").
+inline constexpr double kMaxQueuedAudioSeconds = 10.0;  // heard, not yet recognised: more is dropped
+inline constexpr double kMaxAudioGapSeconds = 2.0;      // a longer gap between chunks begins new speech
+inline constexpr double kAudioEndSeconds = 1.0;         // speech ends when no chunk has come for this long
+inline constexpr int kMinAudioRate = 8000, kMaxAudioRate = 48000;
+// Audio time a shows at stream time (arrival of the chunk at a) + this: the recogniser has heard
+// that much past a by then (bench/recognition_bench.cpp --live: 68.8% of 40 ms frames right at
+// 80 ms, as offline; 66.5% at 40 ms).
+inline constexpr double kListenDelaySeconds = 0.1;
+
 struct Command {
-  enum class Kind { configure, text, flush, interrupt, end };
+  enum class Kind { configure, text, flush, interrupt, end, timing };
   Kind kind = Kind::text;
   std::string text;    // text
   bool flush = false;  // text: speak what has come even without a clause's end
@@ -41,7 +51,24 @@ struct Command {
   std::optional<double> rate, pitch, fps;
   std::optional<std::vector<std::string>> outputs;
   std::optional<bool> record;
+  // timing: another tool's timings of the audio (a format POST …/speech imports), from `at`
+  // seconds of the audio's own clock (none: where the next chunk starts)
+  std::string cues;
+  std::optional<double> at;
 };
+
+// An audio chunk in: "PCM1" (16-bit mono samples at `rate`) or "OPUS" (one Opus packet, mono,
+// `rate` the rate it was encoded at), the time of its first sample on the audio's own clock
+// (float64), its rate (uint32), then the data; all little-endian.
+struct AudioChunk {
+  enum class Format { pcm, opus };
+  Format format = Format::pcm;
+  double t = 0.0;
+  uint32_t rate = 0;
+  std::vector<int16_t> samples;  // pcm
+  std::string packet;            // opus
+};
+InputIssues parse_audio_chunk(std::string_view message, AudioChunk& chunk);
 
 // Reads one text message; the issues name each field that is wrong and why (none: `command`
 // holds it).

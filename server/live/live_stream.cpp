@@ -25,6 +25,7 @@
 
 #include "http/problem.hpp"
 #include "http/routes/speech_support.hpp"
+#include "live/audio_listener.hpp"
 #include "live/clause_splitter.hpp"
 #include "live/live_protocol.hpp"
 #include "live/live_service.hpp"
@@ -32,7 +33,10 @@
 #include "mien/animation/idle.hpp"
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/arkit.hpp"
+#include "mien/media/audio.hpp"
+#include "mien/speech/recognizer.hpp"
 #include "models/model_library.hpp"
+#include "security/secrets.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::live {
@@ -79,7 +83,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   }
 
   void finish() {
-    worker_.reset();  // joins the worker: nothing posts to the io_context after this
+    worker_.reset();  // joins the workers: nothing posts to the io_context after this
+    listener_.reset();
     service_.leave(this);
   }
 
@@ -230,7 +235,12 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                {"limits",
                 {{"message_bytes", kMaxMessageBytes},
                  {"queued_text_bytes", kMaxQueuedTextBytes},
-                 {"queued_clauses", kMaxQueuedClauses}}}});
+                 {"queued_clauses", kMaxQueuedClauses},
+                 {"queued_audio_seconds", kMaxQueuedAudioSeconds}}},
+               {"audio",
+                {{"formats", {"PCM1", "OPUS"}},
+                 {"sample_rates", {{"min", kMinAudioRate}, {"max", kMaxAudioRate}}},
+                 {"delay", kListenDelaySeconds}}}});
     read();
     next_tick_ = Clock::now();
     tick();
@@ -247,7 +257,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     const std::string message = beast::buffers_to_string(in_.data());
     in_.consume(in_.size());
     if (ws_.got_binary()) {
-      send_error({{"", "binary messages carry audio, which this server's live channel does not take yet"}});
+      hear(message);
     } else {
       handle(message);
     }
@@ -271,13 +281,17 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
         if (command.flush) speak(splitter_.flush());
         return;
       case Command::Kind::flush:
+        if (Utterance* a = current_audio()) finish_audio(*a);
         return speak(splitter_.flush());
       case Command::Kind::interrupt:
         return interrupt();
       case Command::Kind::end:
+        if (Utterance* a = current_audio()) finish_audio(*a);
         speak(splitter_.flush());
         ending_ = true;
         return;
+      case Command::Kind::timing:
+        return take_timing(command);
     }
   }
 
@@ -313,14 +327,21 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     worker_->push({generation_, std::move(input)});
   }
 
+  // What the face says: a clause synthesised, or audio heard.
   struct Utterance {
     std::string id;
     SpeechInput input;
-    std::shared_ptr<const Synthesis> synthesis;
-    double start = 0.0, end = 0.0;  // stream seconds
+    std::shared_ptr<const Synthesis> synthesis;  // (none for audio heard)
+    double start = 0.0, end = 0.0;               // stream seconds
     ClipMouth mouth;
     size_t samples_sent = 0, visemes_sent = 0, words_sent = 0;
     bool cut = false, recorded = false;
+    // Audio heard: its clock's 0 shows at `start`; the phones found so far reach `heard`.
+    bool audio = false, finishing = false, final = false;
+    size_t audio_index = 0;
+    double received_end = 0.0, heard = 0.0, last_chunk_at = 0.0, visemes_until = -1.0;
+    std::string method;
+    std::vector<TimedPhoneme> phonemes;
   };
 
   void on_synthesised(SynthesisJob job, Result<Synthesis> made) {
@@ -377,7 +398,18 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     fade_from_ = last_values_;
     fade_start_ = t;
     fading_ = true;
+    if (listener_) listener_->drop_audio();
     for (auto it = utterances_.begin(); it != utterances_.end();) {
+      if (it->audio) {
+        // Heard until now; its recording (when asked for) comes with its last phones.
+        if (!it->final) {
+          it->end = std::max(it->start, std::min(it->end, t));
+          it->cut = true;
+          if (!it->finishing) finish_audio(*it);
+        }
+        ++it;
+        continue;
+      }
       if (it->start >= t) {
         it = utterances_.erase(it);
         continue;
@@ -404,6 +436,134 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     send_json({{"type", "interrupted"}, {"t", rounded(t)}});
   }
 
+  // ---- audio in ------------------------------------------------------------------------------
+
+  Utterance* current_audio() {
+    for (Utterance& u : utterances_)
+      if (u.audio && !u.finishing && !u.cut) return &u;
+    return nullptr;
+  }
+
+  AudioListener& listener() {
+    if (!listener_)
+      listener_ = std::make_unique<AudioListener>([weak = weak_from_this(), &io = io_](Heard heard) {
+        asio::post(io, [weak, heard = std::move(heard)]() mutable {
+          if (auto self = weak.lock()) self->on_heard(std::move(heard));
+        });
+      });
+    return *listener_;
+  }
+
+  // A new utterance of audio, its clock's `t0` arriving now.
+  Utterance& begin_audio(double t0) {
+    Utterance u;
+    u.audio = true;
+    u.audio_index = ++audio_count_;
+    u.id = "a" + std::to_string(u.audio_index);
+    u.input.voice = voice_.voice;
+    u.start = now() - t0 + kListenDelaySeconds;
+    u.end = u.start;
+    u.last_chunk_at = now();
+    send_json({{"type", "listening"}, {"t", rounded(now())}, {"utterance", u.id}, {"start", rounded(u.start)}});
+    utterances_.push_back(std::move(u));
+    return utterances_.back();
+  }
+
+  void finish_audio(Utterance& u) {
+    u.finishing = true;
+    ListenTask task;
+    task.kind = ListenTask::Kind::finish;
+    task.generation = generation_;
+    task.utterance = u.audio_index;
+    listener().push(std::move(task));
+  }
+
+  void hear(const std::string& message) {
+    AudioChunk chunk;
+    if (InputIssues issues = parse_audio_chunk(message, chunk); !issues.empty()) return send_error(issues);
+    if (ending_) return send_error({{"", "the stream is ending: no more audio after 'end'"}});
+    const double seconds = chunk_seconds(chunk);
+    if (seconds <= 0) return send_error({{"/packet", "is not an Opus packet (its header gives no length)"}});
+    if (listener().queued_seconds() + seconds > kMaxQueuedAudioSeconds)
+      return send_error({{"/samples", "more than " + std::to_string(int(kMaxQueuedAudioSeconds)) +
+                                          " s of audio would wait to be heard; this chunk was dropped"}});
+    Utterance* u = current_audio();
+    if (u && ((chunk.t < 1e-6 && u->received_end > 0) || chunk.t > u->received_end + kMaxAudioGapSeconds)) {
+      finish_audio(*u);  // the audio's clock began again, or paused long: new speech
+      u = nullptr;
+    }
+    if (u && chunk.t < u->received_end - 0.05) {
+      char why[160];
+      std::snprintf(why, sizeof why, "is %.3f s, inside audio already heard (to %.3f s): chunks follow one another",
+                    chunk.t, u->received_end);
+      return send_error({{"/t", why}});
+    }
+    if (!u) u = &begin_audio(chunk.t);
+    u->received_end = std::max(u->received_end, chunk.t + seconds);
+    u->last_chunk_at = now();
+    ListenTask task;
+    task.generation = generation_;
+    task.utterance = u->audio_index;
+    task.at = chunk.t;
+    task.keep_samples = record_;
+    task.chunk = std::move(chunk);
+    listener().push(std::move(task));
+  }
+
+  void take_timing(const Command& command) {
+    if (ending_) return send_error({{"/type", "the stream is ending: no more timings after 'end'"}});
+    Utterance* u = current_audio();
+    if (!u) u = &begin_audio(command.at.value_or(0.0));
+    ListenTask task;
+    task.kind = ListenTask::Kind::timing;
+    task.generation = generation_;
+    task.utterance = u->audio_index;
+    task.at = command.at.value_or(u->received_end);
+    task.cues = command.cues;
+    task.voice = voice_.voice;
+    task.keep_samples = record_;
+    listener().push(std::move(task));
+  }
+
+  void on_heard(Heard heard) {
+    if (closing_) return;
+    if (!heard.issues.empty()) send_error(heard.issues);
+    const auto found = std::find_if(utterances_.begin(), utterances_.end(),
+                                    [&](const Utterance& u) { return u.audio && u.audio_index == heard.utterance; });
+    if (found == utterances_.end()) return;
+    Utterance& u = *found;
+    if (!u.cut) {
+      u.phonemes = std::move(heard.phonemes);
+      u.heard = heard.heard;
+      u.method = heard.method;
+      u.end = std::max(u.end, u.start + u.heard);
+      if (lipsync_) {
+        SpeechClip clip;
+        clip.id = u.id;
+        clip.input = u.input;
+        clip.duration = u.heard;
+        clip.phonemes = u.phonemes;
+        clip.start_frame = u.start * fps_;
+        u.mouth = lipsync_->mouth(clip, fps_);
+      }
+      speech_dirty_ = true;
+    } else if (heard.final) {
+      u.phonemes = std::move(heard.phonemes);
+      u.method = heard.method;
+    }
+    if (!heard.final) return;
+    u.final = true;
+    if (!u.cut) u.end = u.start + u.heard;
+    send_json({{"type", "heard"},
+               {"t", rounded(now())},
+               {"utterance", u.id},
+               {"start", rounded(u.start)},
+               {"end", rounded(u.end)},
+               {"method", u.method},
+               {"cut", u.cut}});
+    record_audio(u, std::move(heard.samples));
+  }
+
   // ---- the clock ----------------------------------------------------------------------------
 
   void tick() {
@@ -418,6 +578,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     follow_session(t);
     if (closing_) return;
     send_audio(t);
+    if (speech_dirty_) {
+      speech_dirty_ = false;
+      rebuild_speech();
+    }
     announce_speaking(t);  // before the first word's event
     send_events(t);
     send_frame(t);
@@ -431,6 +595,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   void send_audio(double t) {
     const size_t chunk = size_t(kAudioChunkSeconds * kSpeechSampleRate);
     for (Utterance& u : utterances_) {
+      if (!u.synthesis) continue;
       const std::vector<int16_t>& samples = u.synthesis->samples;
       while (u.samples_sent < samples.size() &&
              u.start + double(u.samples_sent) / kSpeechSampleRate < t + kAudioLeadSeconds) {
@@ -445,6 +610,19 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   void send_events(double t) {
     for (Utterance& u : utterances_) {
       if (u.cut) continue;
+      if (u.audio) {
+        // The tail of what is heard may still change: each viseme is told once its start has shown.
+        for (const VisemeSpan& v : u.mouth.visemes)
+          if (v.start > u.visemes_until && u.start + v.start <= t) {
+            send_json({{"type", "viseme"},
+                       {"t", rounded(u.start + v.start)},
+                       {"end", rounded(u.start + v.end)},
+                       {"viseme", v.viseme},
+                       {"utterance", u.id}});
+            u.visemes_until = v.start;
+          }
+        continue;
+      }
       const auto& visemes = u.mouth.visemes;
       for (; u.visemes_sent < visemes.size() && u.start + visemes[u.visemes_sent].start <= t; ++u.visemes_sent) {
         const VisemeSpan& v = visemes[u.visemes_sent];
@@ -504,13 +682,19 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
 
   void update_state(double t) {
     const Utterance* current = current_utterance(t);
-    const bool waiting = worker_->busy() || std::any_of(utterances_.begin(), utterances_.end(),
-                                                        [&](const Utterance& u) { return !u.cut && u.end > t; });
+    // Audio that has stopped coming ends its utterance.
+    for (Utterance& u : utterances_)
+      if (u.audio && !u.finishing && t > u.last_chunk_at + kAudioEndSeconds && t > u.start + u.received_end)
+        finish_audio(u);
+    const bool waiting =
+        worker_->busy() || std::any_of(utterances_.begin(), utterances_.end(), [&](const Utterance& u) {
+          return (!u.cut && u.end > t) || (u.audio && !u.final);
+        });
     if (!current && speaking_ && !waiting) send_json({{"type", "idle"}, {"t", rounded(t)}});
     if (!current && !waiting) speaking_ = false;
     // Utterances over (a second past, for the layer's fade) are recorded and let go.
     for (auto it = utterances_.begin(); it != utterances_.end();) {
-      if (it->end + 1.0 < t) {
+      if (it->end + 1.0 < t && (!it->audio || it->final)) {
         record(*it);
         it = utterances_.erase(it);
         rebuild_speech();
@@ -528,7 +712,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   // ---- recording into the session -------------------------------------------------------------
 
   void record(Utterance& u) {
-    if (!record_ || u.recorded) return;
+    if (!record_ || u.recorded || u.audio) return;  // (audio: record_audio, with its samples)
     u.recorded = true;
     SpeechClip clip;
     clip.input = u.input;
@@ -536,6 +720,36 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const TimedPhoneme& p : u.synthesis->phonemes)
       if (p.start < clip.duration)
         clip.phonemes.push_back({p.symbol, p.start, std::min(p.end, clip.duration), p.viseme});
+    place_recorded(u, std::move(clip));
+  }
+
+  // Audio heard, as a clip with its recording (16 kHz, as it was recognised).
+  void record_audio(Utterance& u, std::vector<int16_t> samples) {
+    if (!record_ || u.recorded) return;
+    u.recorded = true;
+    SpeechClip clip;
+    clip.input.voice = voice_.voice;
+    clip.duration = u.cut ? u.end - u.start : u.heard;
+    samples.resize(std::min(samples.size(), size_t(std::max(0.0, clip.duration) * kRecognitionSampleRate)));
+    if (samples.empty() || clip.duration <= 0) return;
+    clip.source = u.method == "recognised" ? ClipSource::audio : ClipSource::timings;
+    clip.method = u.method;
+    for (const TimedPhoneme& p : u.phonemes)
+      if (p.start < clip.duration)
+        clip.phonemes.push_back({p.symbol, p.start, std::min(p.end, clip.duration), p.viseme});
+    SoundTrack sound;
+    sound.sample_rate = kRecognitionSampleRate;
+    sound.samples = std::move(samples);
+    auto wav = encode_wav(sound);
+    if (!wav.ok()) return send_error({{"/record", "utterance " + u.id + " was not recorded: " + wav.error().message}});
+    const std::string bytes(wav->begin(), wav->end());
+    clip.audio = secrets::sha256_hex(bytes);
+    if (Status s = service_.context().sessions->store_recording(session_id_, clip.audio, bytes); !s.ok())
+      return send_error({{"/record", "utterance " + u.id + " was not recorded: " + s.error().message}});
+    place_recorded(u, std::move(clip));
+  }
+
+  void place_recorded(const Utterance& u, SpeechClip clip) {
     http::ApiContext& c = service_.context();
     std::string id;
     InputIssues issues;
@@ -660,6 +874,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   IdleLayer idle_;
   SpeechLayer speech_;
   std::unique_ptr<SynthesisWorker> worker_;
+  std::unique_ptr<AudioListener> listener_;  // (started by the first audio)
 
   // What the client chose (configure).
   SpeechInput voice_;
@@ -671,7 +886,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   Clock::time_point opened_, next_tick_;
   ClauseSplitter splitter_;
   uint64_t generation_ = 0;  // counts interrupts: clauses synthesised before one are dropped
-  size_t utterance_count_ = 0;
+  size_t utterance_count_ = 0, audio_count_ = 0;
+  bool speech_dirty_ = false;  // an audio utterance's mouth changed: the layer is rebuilt next tick
   std::deque<Utterance> utterances_;
   double speech_end_ = 0.0;  // when the last utterance scheduled ends
   std::vector<double> last_values_, fade_from_;

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "mien/animation/lipsync.hpp"
+#include "mien/media/audio.hpp"
 #include "mien/speech/recognizer.hpp"
 #include "unit/test_support.hpp"
 
@@ -218,6 +219,84 @@ TEST(PhoneRecognizer, ProgressMovesWithTheWork) {
     // About every quarter second of the 5 s of audio.
     EXPECT_GE(between, 10u) << (aligned ? "aligned" : "recognised");
   }
+}
+
+// ---- streams (the live channel's audio in) ------------------------------------------------------
+
+// Feeds `audio` (at 16 kHz) in pieces of `piece` samples; the phones found when it ends.
+std::vector<TimedPhoneme> heard_in_pieces(const SoundTrack& audio, size_t piece) {
+  auto at_16k = resample(audio, kRecognitionSampleRate);
+  EXPECT_TRUE(at_16k.ok());
+  auto recognizer = StreamingRecognizer::open();
+  EXPECT_TRUE(recognizer.ok()) << recognizer.error().message;
+  if (!recognizer.ok()) return {};
+  const std::vector<int16_t>& samples = at_16k->samples;
+  for (size_t at = 0; at < samples.size(); at += piece)
+    EXPECT_TRUE((*recognizer)->feed(std::span(samples).subspan(at, std::min(piece, samples.size() - at))).ok());
+  EXPECT_TRUE((*recognizer)->finish().ok());
+  EXPECT_FALSE((*recognizer)->feed(samples).ok()) << "fed after it finished";
+  auto phones = (*recognizer)->phonemes();
+  EXPECT_TRUE(phones.ok());
+  return phones.ok() ? *phones : std::vector<TimedPhoneme>{};
+}
+
+TEST(StreamingRecognizer, HearsSpeechAsItArrivesAsWellAsTheRecognitionOfTheWhole) {
+  const Spoken s = as_recorded(
+      speak_for_recognition("We will meet at the old bridge tomorrow morning, just after the sun comes up."));
+  const auto whole = PhoneRecognizer::instance().recognize(s.audio);
+  ASSERT_TRUE(whole.ok());
+  const auto streamed = heard_in_pieces(s.audio, 320);  // 20 ms
+  ASSERT_FALSE(streamed.empty());
+  EXPECT_NEAR(streamed.back().end, s.audio.seconds(), 0.03);
+  for (size_t i = 1; i < streamed.size(); ++i) EXPECT_NEAR(streamed[i].start, streamed[i - 1].end, 1e-9) << i;
+  const double offline = agreement(s.synthesis.phonemes, whole->phonemes, s.audio.seconds());
+  const double live = agreement(s.synthesis.phonemes, streamed, s.audio.seconds());
+  EXPECT_GE(live, offline - 0.1) << "offline " << offline << ", streamed " << live;
+  // The size of the pieces does not matter (the front end keeps what a frame has not used).
+  const auto in_tenths = heard_in_pieces(s.audio, 1600);
+  EXPECT_NEAR(agreement(streamed, in_tenths, s.audio.seconds()), 1.0, 0.02);
+}
+
+TEST(StreamingRecognizer, KeepsTimeOverLongSpeechAndItsDecodersAreReused) {
+  // 50 s of speech: PocketSphinx's utterance is ended and begun again twice on the way, and the
+  // phones after that stay on time.
+  const Spoken s = speak_for_recognition("Peter Piper picked a peck of pickled peppers, and then he went home.");
+  SoundTrack long_audio;
+  long_audio.sample_rate = s.audio.sample_rate;
+  std::vector<double> starts;
+  while (long_audio.seconds() < 50) {
+    starts.push_back(long_audio.seconds());
+    long_audio.samples.insert(long_audio.samples.end(), s.audio.samples.begin(), s.audio.samples.end());
+    long_audio.samples.insert(long_audio.samples.end(), size_t(0.5 * s.audio.sample_rate), 0);
+  }
+  const Spoken noisy = as_recorded(Spoken{s.synthesis, long_audio, {}}, 0.0);
+  const auto streamed = heard_in_pieces(noisy.audio, 320);
+  ASSERT_FALSE(streamed.empty());
+  EXPECT_NEAR(streamed.back().end, long_audio.seconds(), 0.03);
+  // Each repetition's phones against the first's, shifted by its start.
+  auto within = [&](double from, double to) {
+    std::vector<TimedPhoneme> out;
+    for (const TimedPhoneme& p : streamed)
+      if (p.start >= from - 0.05 && p.start < to) out.push_back({p.symbol, p.start - from, p.end - from});
+    return out;
+  };
+  const double length = s.audio.seconds();
+  const auto first = within(starts[0], starts[0] + length);
+  for (size_t r = 1; r + 1 < starts.size(); ++r)
+    EXPECT_GT(agreement(first, within(starts[r], starts[r] + length), length), 0.7) << "repetition " << r;
+  // A recogniser's decoder goes back to the pool and the next one takes it.
+  const size_t pooled = StreamingRecognizer::pooled();
+  EXPECT_GE(pooled, 1u);
+  for (int i = 0; i < 5; ++i) heard_in_pieces(s.audio, 800);
+  EXPECT_EQ(StreamingRecognizer::pooled(), pooled);
+}
+
+TEST(StreamingRecognizer, DigitalSilenceIsAPause) {
+  SoundTrack quiet;
+  quiet.sample_rate = kRecognitionSampleRate;
+  quiet.samples.assign(kRecognitionSampleRate * 2, 0);
+  const auto heard = heard_in_pieces(quiet, 320);
+  for (const TimedPhoneme& p : heard) EXPECT_EQ(p.symbol, "") << p.start;
 }
 
 }  // namespace

@@ -172,6 +172,33 @@ RecognitionProgress part_of(const RecognitionProgress& whole, double from, doubl
   return [whole, from, to](double done) { whole(from + (to - from) * done); };
 }
 
+// A decoder of its own on the model (which PhoneRecognizer::open has checked is there).
+Result<ps_decoder_t*> new_decoder() {
+  const auto model = pocketsphinx_model_dir();
+  const auto hmm = model / "en-us", phone_lm = model / "en-us-phone.lm.bin";
+  const auto dictionary = default_data_dir() / "pocketsphinx-phones.dict";
+  sphinx().err_set_logfp(nullptr);  // PocketSphinx logs every step to stderr otherwise
+  // Measured on espeak-ng's speech (bench/recognition_bench.cpp, docs/performance.md): beams
+  // this wide, or fast speech's path to its last phone is pruned away (the alignment is cheap
+  // at any width); context-independent phones for free recognition, which made it a hundred
+  // times faster than triphones; a light phone language model (-lw 0.2, -wip 5: 36% → 42% of
+  // frames right); fillers (silence) only where the grammar puts them.
+  std::vector<std::string> args = {"-hmm", hmm.string(), "-allphone", phone_lm.string(), "-dict", dictionary.string(),
+                                   "-beam", "1e-300", "-pbeam", "1e-300", "-wbeam", "1e-280", "-lw", "0.2", "-wip", "5",
+                                   "-allphone_ci", "yes", "-fsgusefiller", "no",
+                                   // Every frame is kept: the voice-activity filter drops the
+                                   // frames it takes for silence, and the times of the phones
+                                   // after them move early by as much.
+                                   "-remove_silence", "no"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  cmd_ln_t* config = sphinx().cmd_ln_parse_r(nullptr, sphinx().ps_args(), int32(argv.size()), argv.data(), FALSE);
+  ps_decoder_t* decoder = config ? sphinx().ps_init(config) : nullptr;
+  if (config) sphinx().cmd_ln_free_r(config);
+  if (!decoder) return Error{"PocketSphinx could not load its model from " + model.string()};
+  return decoder;
+}
+
 }  // namespace
 
 std::filesystem::path pocketsphinx_model_dir() {
@@ -209,28 +236,12 @@ Status PhoneRecognizer::open() {
     open_error_ = library.error().message;
     return library.error();
   }
-  sphinx().err_set_logfp(nullptr);  // PocketSphinx logs every step to stderr otherwise
-  // Measured on espeak-ng's speech (bench/recognition_bench.cpp, docs/performance.md): beams
-  // this wide, or fast speech's path to its last phone is pruned away (the alignment is cheap
-  // at any width); context-independent phones for free recognition, which made it a hundred
-  // times faster than triphones; a light phone language model (-lw 0.2, -wip 5: 36% → 42% of
-  // frames right); fillers (silence) only where the grammar puts them.
-  std::vector<std::string> args = {"-hmm", hmm.string(), "-allphone", phone_lm.string(), "-dict", dictionary.string(),
-                                   "-beam", "1e-300", "-pbeam", "1e-300", "-wbeam", "1e-280", "-lw", "0.2", "-wip", "5",
-                                   "-allphone_ci", "yes", "-fsgusefiller", "no",
-                                   // Every frame is kept: the voice-activity filter drops the
-                                   // frames it takes for silence, and the times of the phones
-                                   // after them move early by as much.
-                                   "-remove_silence", "no"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  cmd_ln_t* config = sphinx().cmd_ln_parse_r(nullptr, sphinx().ps_args(), int32(argv.size()), argv.data(), FALSE);
-  if (config) decoder_ = sphinx().ps_init(config);
-  if (config) sphinx().cmd_ln_free_r(config);
-  if (!decoder_) {
-    open_error_ = "PocketSphinx could not load its model from " + model.string();
-    return Error{open_error_};
+  auto decoder = new_decoder();
+  if (!decoder.ok()) {
+    open_error_ = decoder.error().message;
+    return decoder.error();
   }
+  decoder_ = *decoder;
   return {};
 }
 
@@ -442,6 +453,236 @@ Result<RecognizedSpeech> PhoneRecognizer::align(const SoundTrack& audio, const s
   auto free = recognize(audio, chain.empty() ? progress : part_of(progress, kStrictShare + kSkipShare, 1.0));
   if (free.ok()) free.value().note = note;
   return free;
+}
+
+// ---- streams ----------------------------------------------------------------------------------
+
+namespace {
+
+// Decoders free for streams. Each holds its own copy of the model (5prealpha shares none between
+// decoders); a pooled one is clean: no utterance open, its CMN as the model set it.
+struct DecoderPool {
+  std::mutex mutex;
+  std::vector<ps_decoder_t*> free;
+  ~DecoderPool() {
+    for (ps_decoder_t* d : free) {
+      if (sphinx().ps_start_utt(d) >= 0) sphinx().ps_end_utt(d);  // (see ~PhoneRecognizer)
+      sphinx().ps_free(d);
+    }
+  }
+};
+DecoderPool& decoder_pool() {
+  static DecoderPool pool;
+  return pool;
+}
+constexpr size_t kMostPooledDecoders = 8;
+
+constexpr int kFrameShiftSamples = 160;  // 10 ms at 16 kHz
+// The running mean forgets with a time constant of this many frames (5 s), and starts as the
+// model's own mean weighted as this many frames heard (a second).
+constexpr double kMeanWindowFrames = 500.0, kMeanPriorFrames = 100.0;
+// PocketSphinx's utterance is ended and another begun every this many frames (20 s): the phone
+// loop's history grows with every frame of an utterance.
+constexpr int64_t kSettleFrames = 2000;
+
+}  // namespace
+
+Result<std::unique_ptr<StreamingRecognizer>> StreamingRecognizer::open() {
+  if (Status s = PhoneRecognizer::instance().available(); !s.ok()) return s.error();
+  ps_decoder_t* decoder = nullptr;
+  {
+    DecoderPool& pool = decoder_pool();
+    std::lock_guard lock(pool.mutex);
+    if (!pool.free.empty()) {
+      decoder = pool.free.back();
+      pool.free.pop_back();
+    }
+  }
+  if (!decoder) {
+    auto made = new_decoder();
+    if (!made.ok()) return made.error();
+    decoder = *made;
+  }
+  return std::unique_ptr<StreamingRecognizer>(new StreamingRecognizer(decoder));
+}
+
+size_t StreamingRecognizer::pooled() {
+  DecoderPool& pool = decoder_pool();
+  std::lock_guard lock(pool.mutex);
+  return pool.free.size();
+}
+
+StreamingRecognizer::StreamingRecognizer(ps_decoder_s* decoder) : decoder_(decoder) {}
+
+StreamingRecognizer::~StreamingRecognizer() {
+  if (started_) {
+    sphinx().ps_end_utt(decoder_);
+    sphinx().ps_get_feat(decoder_)->cmn = cmn_type_t(saved_cmn_);
+  }
+  DecoderPool& pool = decoder_pool();
+  std::lock_guard lock(pool.mutex);
+  if (pool.free.size() < kMostPooledDecoders) {
+    pool.free.push_back(decoder_);
+  } else {
+    if (sphinx().ps_start_utt(decoder_) >= 0) sphinx().ps_end_utt(decoder_);
+    sphinx().ps_free(decoder_);
+  }
+}
+
+Status StreamingRecognizer::start() {
+  feat_t* feat = sphinx().ps_get_feat(decoder_);
+  const int32 dimensions = sphinx().fe_get_output_size(sphinx().ps_get_fe(decoder_));
+  mean_.assign(size_t(dimensions), 0.0f);
+  if (feat->cmn_struct && feat->cmn_struct->cmn_mean)
+    for (int32 d = 0; d < dimensions && d < feat->cmn_struct->veclen; ++d)
+      mean_[size_t(d)] = feat->cmn_struct->cmn_mean[d];
+  sum_.assign(size_t(dimensions), 0.0f);
+  for (int32 d = 0; d < dimensions; ++d) sum_[size_t(d)] = mean_[size_t(d)] * float(kMeanPriorFrames);
+  counted_ = kMeanPriorFrames;
+  if (sphinx().ps_set_search(decoder_, kFreeSearch) < 0) return Error{"PocketSphinx has no phone search"};
+  if (sphinx().ps_start_stream(decoder_) < 0 || sphinx().ps_start_utt(decoder_) < 0 ||
+      sphinx().fe_start_utt(sphinx().ps_get_fe(decoder_)) < 0)
+    return Error{"PocketSphinx could not start a stream"};
+  saved_cmn_ = int(feat->cmn);
+  feat->cmn = CMN_NONE;  // normalised here, frame by frame
+  started_ = true;
+  return {};
+}
+
+Status StreamingRecognizer::feed(std::span<const int16_t> samples) {
+  if (!started_ && frames_ > 0) return Error{"the recogniser's speech has finished"};
+  if (!started_)
+    if (Status s = start(); !s.ok()) return s;
+  fe_t* fe = sphinx().ps_get_fe(decoder_);
+  const size_t dimensions = mean_.size();
+  size_t remaining = samples.size();
+  int32 count = 0;
+  if (sphinx().fe_process_frames(fe, nullptr, &remaining, nullptr, &count, nullptr) < 0)
+    return Error{"PocketSphinx could not measure the audio"};
+  std::vector<mfcc_t> storage(size_t(count + 1) * dimensions);
+  std::vector<mfcc_t*> rows(size_t(count + 1));
+  for (size_t f = 0; f < rows.size(); ++f) rows[f] = storage.data() + f * dimensions;
+  const int16* raw = samples.data();
+  remaining = samples.size();
+  int32 made = count;
+  if (sphinx().fe_process_frames(fe, &raw, &remaining, rows.data(), &made, nullptr) < 0)
+    return Error{"PocketSphinx could not process the audio"};
+  for (const int16_t v : samples) {
+    loudest_ = std::max(loudest_, std::abs(int(v)));
+    if (++block_fill_ == kFrameShiftSamples) {
+      quiet_.push_back(loudest_ <= kLoudestSilence);
+      loudest_ = 0;
+      block_fill_ = 0;
+    }
+  }
+  // What the front end holds for the next frame, kept to give it again after settle().
+  unframed_.insert(unframed_.end(), samples.begin(), samples.end());
+  const size_t consumed = std::min(unframed_.size(), size_t(made) * kFrameShiftSamples);
+  unframed_.erase(unframed_.begin(), unframed_.begin() + std::ptrdiff_t(consumed));
+  // Each frame less the mean of those before it (and itself), which forgets slowly.
+  const size_t first = cepstra_.size() / dimensions;
+  cepstra_.resize(cepstra_.size() + size_t(made) * dimensions);
+  const double keep = 1.0 - 1.0 / kMeanWindowFrames;
+  for (int32 f = 0; f < made; ++f) {
+    mfcc_t* row = rows[size_t(f)];
+    for (size_t d = 0; d < dimensions; ++d) sum_[d] = float(sum_[d] * keep + row[d]);
+    counted_ = counted_ * keep + 1.0;
+    float* out = cepstra_.data() + (first + size_t(f)) * dimensions;
+    for (size_t d = 0; d < dimensions; ++d) out[d] = row[d] - float(sum_[d] / counted_);
+  }
+  frames_ += made;
+  if (Status s = search(0, int(cepstra_.size() / dimensions)); !s.ok()) return s;
+  if (frames_ - utterance_first_ >= kSettleFrames) return settle();
+  return {};
+}
+
+Status StreamingRecognizer::search(int first, int count) {
+  const size_t dimensions = mean_.size();
+  std::vector<mfcc_t*> rows(static_cast<size_t>(count));
+  for (int f = 0; f < count; ++f) rows[size_t(f)] = cepstra_.data() + size_t(first + f) * dimensions;
+  // In pieces that stay inside PocketSphinx's feature buffer (kSearchPieceFrames).
+  for (int at = 0; at < count; at += kSearchPieceFrames) {
+    const int piece = std::min(int(kSearchPieceFrames), count - at);
+    if (sphinx().ps_process_cep(decoder_, rows.data() + at, piece, FALSE, FALSE) < 0)
+      return Error{"PocketSphinx could not process the audio"};
+  }
+  cepstra_.erase(cepstra_.begin() + std::ptrdiff_t(size_t(first) * dimensions),
+                 cepstra_.begin() + std::ptrdiff_t(size_t(first + count) * dimensions));
+  return {};
+}
+
+namespace {
+
+// The phones of the decoder's utterance so far, from `offset` seconds, appended to `out`.
+void append_phones(ps_decoder_t* decoder, const PhoneSets& sets, double offset, double until,
+                   std::vector<TimedPhoneme>& out) {
+  for (const Segment& s : segments(decoder)) {
+    const auto ipa = is_filler(s.word) ? std::optional<std::string>("") : sets.arpabet_to_ipa(s.word);
+    const double start = offset + frame_time(s.first), end = std::min(until, offset + frame_time(s.last + 1));
+    push(out, ipa.value_or(""), start, end);
+  }
+}
+
+}  // namespace
+
+Status StreamingRecognizer::settle() {
+  const auto sets = PhoneSets::shared();
+  if (!sets) return Error{"the phone tables (phone-sets.json) did not load"};
+  if (sphinx().ps_end_utt(decoder_) < 0) return Error{"PocketSphinx could not end an utterance"};
+  append_phones(decoder_, *sets, double(utterance_first_) * kFrameSeconds, heard(), settled_);
+  utterance_first_ = frames_;
+  fe_t* fe = sphinx().ps_get_fe(decoder_);
+  if (sphinx().ps_start_utt(decoder_) < 0 || sphinx().fe_start_utt(fe) < 0)
+    return Error{"PocketSphinx could not start an utterance"};
+  // The samples the front end had begun on, given again to the fresh one.
+  std::vector<int16_t> again;
+  again.swap(unframed_);
+  return again.empty() ? Status() : feed(again);
+}
+
+Result<std::vector<TimedPhoneme>> StreamingRecognizer::phonemes() {
+  std::vector<TimedPhoneme> out = settled_;
+  if (started_) {
+    const auto sets = PhoneSets::shared();
+    if (!sets) return Error{"the phone tables (phone-sets.json) did not load"};
+    append_phones(decoder_, *sets, double(utterance_first_) * kFrameSeconds, heard(), out);
+  }
+  // Phones found in silence are pauses.
+  std::vector<TimedPhoneme> heard;
+  for (const TimedPhoneme& p : out) {
+    size_t quiet = 0, frames = 0;
+    for (size_t f = size_t(std::max(0.0, p.start) * 100); f < quiet_.size() && f < size_t(p.end * 100); ++f)
+      ++frames, quiet += quiet_[f];
+    const bool silent = !p.symbol.empty() && frames > 0 && quiet * 5 >= frames * 4;
+    push(heard, silent ? "" : p.symbol, p.start, p.end);
+  }
+  absorb_short_pauses(heard);
+  return heard;
+}
+
+Status StreamingRecognizer::finish() {
+  if (!started_) return {};
+  fe_t* fe = sphinx().ps_get_fe(decoder_);
+  const size_t dimensions = mean_.size();
+  std::vector<mfcc_t> last(dimensions);
+  int32 tail = 0;
+  if (sphinx().fe_end_utt(fe, last.data(), &tail) < 0) return Error{"PocketSphinx could not process the audio"};
+  if (tail > 0) {
+    for (size_t d = 0; d < dimensions; ++d) last[d] -= float(sum_[d] / counted_);
+    cepstra_.insert(cepstra_.end(), last.begin(), last.end());
+    frames_ += tail;
+    if (Status s = search(0, int(cepstra_.size() / dimensions)); !s.ok()) return s;
+  }
+  const auto sets = PhoneSets::shared();
+  if (!sets) return Error{"the phone tables (phone-sets.json) did not load"};
+  const bool ended = sphinx().ps_end_utt(decoder_) >= 0;
+  sphinx().ps_get_feat(decoder_)->cmn = cmn_type_t(saved_cmn_);
+  started_ = false;
+  if (!ended) return Error{"PocketSphinx could not end an utterance"};
+  append_phones(decoder_, *sets, double(utterance_first_) * kFrameSeconds, heard(), settled_);
+  unframed_.clear();
+  quiet_.push_back(loudest_ <= kLoudestSilence);
+  return {};
 }
 
 }  // namespace mien

@@ -10,8 +10,10 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -77,6 +79,56 @@ class PhoneRecognizer {
   std::string open_error_;
   bool opened_ = false;
   std::atomic<bool> ready_ = false;  // the decoder loaded
+};
+
+// Phones of speech as it arrives (the live channel's audio in, docs/live.md): PocketSphinx's phone
+// loop fed a piece at a time. A stream has no whole whose mean its features could be normalised
+// by, as a recording's are: each frame is normalised by the mean of the frames before it (from
+// the model's own starting mean). The phones found are the search's best path to the last frame
+// heard: the last few may change as more is heard, the rest stay.
+class StreamingRecognizer {
+ public:
+  // A recogniser with a decoder of its own, from a pool the streams share (a decoder takes a
+  // fifth of a second and some megabytes to load, and a stream may last a few seconds), or why
+  // there is none (the model missing).
+  static Result<std::unique_ptr<StreamingRecognizer>> open();
+  StreamingRecognizer(const StreamingRecognizer&) = delete;
+  StreamingRecognizer& operator=(const StreamingRecognizer&) = delete;
+  ~StreamingRecognizer();  // the decoder back to the pool, clean
+
+  // kRecognitionSampleRate mono samples, after those fed before.
+  Status feed(std::span<const int16_t> samples);
+  // The phones from the first sample fed to the last frame heard (IPA, pauses as "", seconds).
+  Result<std::vector<TimedPhoneme>> phonemes();
+  // Seconds of audio heard (framed and searched).
+  double heard() const { return double(frames_) * 0.01; }
+  // Ends the speech: phones() is final, and the next feed starts again from time 0.
+  Status finish();
+
+  // How many decoders the pool holds, free (tests of reuse).
+  static size_t pooled();
+
+ private:
+  explicit StreamingRecognizer(ps_decoder_s* decoder);
+  Status start();
+  Status search(int first, int count);  // frames [first, first + count) of cepstra_
+  Status settle();                      // ends PocketSphinx's utterance and starts the next one
+
+  ps_decoder_s* decoder_;
+  bool started_ = false;
+  int saved_cmn_ = 0;                  // the feature module's own CMN, off while this normalises
+  std::vector<float> mean_, sum_;      // the running cepstral mean
+  double counted_ = 0.0;               // frames in sum_ (decayed)
+  std::vector<float> cepstra_;         // the frames of the utterance not yet searched
+  std::vector<int16_t> unframed_;      // samples from the next frame's start: refed after settle()
+  int64_t frames_ = 0;                 // frames heard since start
+  int64_t utterance_first_ = 0;        // where PocketSphinx's current utterance began, in frames_
+  std::vector<TimedPhoneme> settled_;  // the phones of the utterances before the current one
+  // Per 10 ms of audio fed, whether its loudest sample is below -60 dBFS: what the search makes
+  // of silence (a stream has no whole to skip, as a silent recording is) is a pause.
+  std::vector<bool> quiet_;
+  int loudest_ = 0;
+  size_t block_fill_ = 0;
 };
 
 std::filesystem::path pocketsphinx_model_dir();
