@@ -4,13 +4,14 @@ info:
   version: 1.0.0
   description: |
     One WebSocket per session, on the API's own origin and port: text arrives in pieces and is
-    spoken clause by clause; the face (parameter values, ARKit weights on request), the audio,
-    and word and viseme events come back on one clock. docs/live.md explains it in prose; this
+    spoken clause by clause, or audio arrives in chunks and is lip-synced as it is heard; the
+    face (parameter values, ARKit weights on request), the audio, and word and viseme events come
+    back on one clock. docs/live.md explains it in prose; this
     document is checked by @asyncapi/parser in the test suite (tests/docs/live_asyncapi.test.mjs).
 
     Every message the server sends carries `t`, seconds on the stream's clock, which starts
     when the server sends `ready`. Text messages are JSON objects with a `type`; binary
-    messages from the server are audio chunks.
+    messages are audio chunks, both ways.
   license:
     name: GPL-3.0-or-later
     url: https://www.gnu.org/licenses/gpl-3.0.html
@@ -61,6 +62,10 @@ channels:
         $ref: '#/components/messages/interrupt'
       end:
         $ref: '#/components/messages/end'
+      timing:
+        $ref: '#/components/messages/timing'
+      audioIn:
+        $ref: '#/components/messages/audioIn'
       ready:
         $ref: '#/components/messages/ready'
       configured:
@@ -77,6 +82,10 @@ channels:
         $ref: '#/components/messages/frame'
       audio:
         $ref: '#/components/messages/audio'
+      listening:
+        $ref: '#/components/messages/listening'
+      heard:
+        $ref: '#/components/messages/heard'
       idle:
         $ref: '#/components/messages/idle'
       interrupted:
@@ -100,6 +109,8 @@ operations:
       - $ref: '#/channels/live/messages/flush'
       - $ref: '#/channels/live/messages/interrupt'
       - $ref: '#/channels/live/messages/end'
+      - $ref: '#/channels/live/messages/timing'
+      - $ref: '#/channels/live/messages/audioIn'
   hearFromFace:
     action: send
     channel:
@@ -114,6 +125,8 @@ operations:
       - $ref: '#/channels/live/messages/viseme'
       - $ref: '#/channels/live/messages/frame'
       - $ref: '#/channels/live/messages/audio'
+      - $ref: '#/channels/live/messages/listening'
+      - $ref: '#/channels/live/messages/heard'
       - $ref: '#/channels/live/messages/idle'
       - $ref: '#/channels/live/messages/interrupted'
       - $ref: '#/channels/live/messages/recorded'
@@ -179,6 +192,40 @@ components:
         required: [type]
         properties:
           type: {const: end}
+    timing:
+      summary: Another TTS's timing of the audio it sends; it shapes the mouth instead of recognition.
+      payload:
+        type: object
+        additionalProperties: false
+        required: [type, cues]
+        properties:
+          type: {const: timing}
+          cues:
+            description: |
+              A timing file as POST /sessions/{id}/speech takes in its `cues` part: Rhubarb's
+              JSON, Azure viseme events, Oculus visemes, phonemes, words or ElevenLabs-style
+              characters (JSON), or Rhubarb's TSV as a string.
+            oneOf:
+              - {type: object}
+              - {type: array}
+              - {type: string}
+          at:
+            type: number
+            minimum: 0
+            maximum: 3600
+            description: Where the cues' 0 is on the audio's clock (default, the end of the audio received).
+    audioIn:
+      summary: A chunk of audio to lip-sync, from the client's own TTS or microphone.
+      contentType: application/octet-stream
+      payload:
+        type: string
+        format: binary
+        description: |
+          A binary message, little-endian: "PCM1" (16-bit signed mono samples, 8000 to 48000 Hz)
+          or "OPUS" (one Opus packet, mono), the time of its first sample on the audio's own
+          clock (float64), its rate (uint32; for Opus the rate it was encoded at), then the
+          samples or the packet. Chunks follow one another; a gap is silence; t of 0 again, or
+          a gap of more than 2 s, begins new speech.
     ready:
       summary: The stream is open; its clock starts now.
       payload:
@@ -198,6 +245,18 @@ components:
               message_bytes: {type: integer}
               queued_text_bytes: {type: integer}
               queued_clauses: {type: integer}
+              queued_audio_seconds: {type: number}
+          audio:
+            type: object
+            description: What audio in takes.
+            properties:
+              formats: {type: array, items: {type: string, enum: [PCM1, OPUS]}}
+              sample_rates:
+                type: object
+                properties:
+                  min: {type: integer}
+                  max: {type: integer}
+              delay: {type: number, description: Seconds from a sound's arrival to the frame that shows it}
     configured:
       summary: The settings now in force.
       payload:
@@ -289,6 +348,29 @@ components:
           A binary message, little-endian: the four bytes "PCM1", the stream time of its first
           sample (float64), the sample rate (uint32), then 16-bit signed mono samples. Chunks
           of one utterance follow one another without gaps.
+    listening:
+      summary: Audio began to arrive; its clock's 0 shows at `start` on the stream's clock.
+      payload:
+        type: object
+        required: [type, t, utterance, start]
+        properties:
+          type: {const: listening}
+          t: {$ref: '#/components/schemas/time'}
+          utterance: {type: string, description: "a1, a2, …"}
+          start: {$ref: '#/components/schemas/time'}
+    heard:
+      summary: The audio has ended (flush, end, a second without chunks, or an interrupt) and all of it is heard.
+      payload:
+        type: object
+        required: [type, t, utterance, start, end, method, cut]
+        properties:
+          type: {const: heard}
+          t: {$ref: '#/components/schemas/time'}
+          utterance: {type: string}
+          start: {$ref: '#/components/schemas/time'}
+          end: {$ref: '#/components/schemas/time'}
+          method: {type: string, description: "recognised, or the timing file's format"}
+          cut: {type: boolean, description: An interrupt cut it}
     idle:
       summary: Nothing is being said or waiting; idle life goes on in the frames.
       payload:

@@ -6,8 +6,11 @@
 //     mouth moves;
 //   - interrupt: from `interrupt` to `interrupted`, to the mouth at rest, and that no audio follows;
 //   - capacity: N streams speaking at once, each frame and audio chunk on time; the largest N
-//     that holds.
+//     that holds;
+//   - audio in: a recording sent as a microphone sends it (20 ms chunks in real time), from each
+//     sound's chunk to the frame and viseme that show it; and N streams hearing at once.
 //   node bench/live/latency.mjs [RUNS]   (tests/node_modules has ws, for Node 18 and 20)
+import { readFileSync } from 'node:fs';
 import http from 'node:http';
 import { createRequire } from 'node:module';
 import { percentile, startServer } from '../http/lib.mjs';
@@ -161,6 +164,87 @@ try {
     await new Promise((r) => setTimeout(r, 500));
   }
   console.log(`capacity: the largest number of text streams that keeps real time: ${largest}`);
+
+  // ---- audio in ----
+  // The recording (a mono 16-bit WAV) after half a second of quiet, and again, in 20 ms chunks
+  // sent at the pace they are recorded. sent[k] is when chunk k went.
+  const wav = readFileSync(new URL('../../tests/data/speech/hello.wav', import.meta.url));
+  const rate = wav.readUInt32LE(24);
+  const dataAt = wav.indexOf('data') + 8;
+  const speech = new Int16Array(wav.buffer.slice(wav.byteOffset + dataAt, wav.byteOffset + wav.length - ((wav.length - dataAt) % 2)));
+  const quiet = new Int16Array(Math.round(rate * 0.5));
+  const recording = new Int16Array(quiet.length * 2 + speech.length * 2);
+  recording.set(speech, quiet.length);
+  recording.set(speech, quiet.length * 2 + speech.length);
+  const step = Math.round(rate * 0.02);
+  async function speak(st) {
+    const sent = [];
+    const began = now();
+    for (let k = 0; k * step < recording.length; k++) {
+      const samples = recording.subarray(k * step, (k + 1) * step);
+      const chunk = Buffer.alloc(16 + samples.length * 2);
+      chunk.write('PCM1', 0);
+      chunk.writeDoubleLE((k * step) / rate, 4);
+      chunk.writeUInt32LE(rate, 12);
+      Buffer.from(samples.buffer, samples.byteOffset, samples.length * 2).copy(chunk, 16);
+      const due = began + (((k + 1) * step) / rate) * 1000;
+      await new Promise((r) => setTimeout(r, Math.max(0, due - now())));
+      st.ws.send(chunk);
+      sent.push(now());
+    }
+    send(st, { type: 'flush' });
+    return sent;
+  }
+  // Each viseme's delay: its arrival against the sending of the chunk that holds its sound.
+  function heardDelays(st, sent) {
+    const listening = st.messages.find((m) => m.type === 'listening');
+    const delays = [];
+    for (const v of st.messages.filter((m) => m.type === 'viseme' && m.viseme !== 'sil')) {
+      const k = Math.floor(((v.t - listening.start) * rate) / step);
+      if (k >= 0 && k < sent.length) delays.push(v.arrived - sent[k]);
+    }
+    return delays;
+  }
+  const toSound = [], toViseme = [];
+  for (let i = 0; i < Math.max(3, runs / 8); i++) {
+    const st = await open(await session());
+    const rest = st.messages.find((m) => m.type === 'frame')?.parameters.jawangle ?? 0;
+    const speaking = speak(st);
+    const onset = Math.floor(quiet.length / step);  // the chunk where the speech begins
+    const sent = await speaking;
+    await next(st, (m) => m.type === 'heard', 20000);
+    await new Promise((r) => setTimeout(r, 300));
+    const moving = st.messages.find((m) => m.type === 'frame' && m.arrived > sent[onset] && Math.abs(m.parameters.jawangle - rest) > 0.5);
+    toSound.push(moving.arrived - sent[onset]);
+    toViseme.push(...heardDelays(st, sent));
+    st.ws.close();
+  }
+  report('audio in: the chunk where speech begins → first moving mouth', toSound);
+  report("audio in: each sound's chunk → the viseme event that shows it", toViseme);
+
+  let largestAudio = 0;
+  for (const n of [2, 4, 6, 8, 12]) {
+    const streams = await Promise.all(Array.from({ length: n }, async () => open(await session())));
+    const sents = await Promise.all(streams.map((st) => speak(st)));
+    await Promise.all(streams.map((st) => next(st, (m) => m.type === 'heard', 30000)));
+    await new Promise((r) => setTimeout(r, 300));
+    let worstGap = 0;
+    const delays = [];
+    streams.forEach((st, i) => {
+      const fr = st.messages.filter((m) => m.type === 'frame' && m.arrived >= sents[i][0] + 500);
+      for (let f = 1; f < fr.length; f++) worstGap = Math.max(worstGap, fr[f].arrived - fr[f - 1].arrived);
+      delays.push(...heardDelays(st, sents[i]));
+      st.ws.close();
+    });
+    const p95 = percentile(delays, 95);
+    const holds = worstGap < 2.5 * (1000 / 30) && p95 <= 200;
+    console.log(`capacity: ${String(n).padStart(2)} audio streams: worst frame gap ${worstGap.toFixed(0)} ms, ` +
+                `sound → viseme p95 ${p95.toFixed(0)} ms: ${holds ? 'holds' : 'does not hold'}`);
+    if (!holds) break;
+    largestAudio = n;
+    await new Promise((r) => setTimeout(r, 500));
+  }
+  console.log(`capacity: the largest number of audio streams that keeps real time: ${largestAudio}`);
 } finally {
   agent.destroy();
   await server.stop();

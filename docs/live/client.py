@@ -3,16 +3,20 @@
 (Debian: python3-websockets; elsewhere: pip install websockets).
 
 Creates a session (or uses yours), sends text a few words at a time as a language model would,
-prints what comes back, and writes the speech it hears to a WAV file.
+prints what comes back, and writes the speech it hears to a WAV file. With --audio, it sends a
+WAV file's audio instead, in 20 ms chunks at the pace a microphone would, and the face lip-syncs
+it as it is heard.
 
     python3 docs/live/client.py --text "Hello there. How are you?" --wav hello.wav
     python3 docs/live/client.py --session ID --token TOKEN --text "..." --interrupt-after 1.5
+    python3 docs/live/client.py --audio speech.wav
 """
 import argparse
 import asyncio
 import json
 import struct
 import sys
+import time
 import urllib.request
 import wave
 
@@ -40,8 +44,26 @@ async def talk(options):
     async with websockets.connect(address, subprotocols=["mien.live.v1", "bearer." + token],
                                   max_size=2**22) as socket:
 
+        async def send_audio():
+            # A chunk: "PCM1", float64 time on the audio's clock, uint32 rate, int16 samples.
+            with wave.open(options.audio) as recording:
+                if recording.getnchannels() != 1 or recording.getsampwidth() != 2:
+                    raise SystemExit(f"{options.audio}: a mono 16-bit WAV, please")
+                rate_in = recording.getframerate()
+                pcm = recording.readframes(recording.getnframes())
+            step = rate_in // 50  # 20 ms
+            began = time.monotonic()
+            for first in range(0, len(pcm) // 2, step):
+                header = b"PCM1" + struct.pack("<dI", first / rate_in, rate_in)
+                await socket.send(header + pcm[first * 2:(first + step) * 2])
+                await asyncio.sleep(max(0.0, began + (first + step) / rate_in - time.monotonic()))
+
         async def send():
             await socket.send(json.dumps({"type": "configure", "record": options.record}))
+            if options.audio:
+                await send_audio()
+                await socket.send(json.dumps({"type": "end"}))
+                return
             words = options.text.split(" ")
             for i in range(0, len(words), 2):  # two words at a time, like a model's tokens
                 await socket.send(json.dumps({"type": "text", "text": " ".join(words[i:i + 2]) + " "}))
@@ -70,6 +92,8 @@ async def talk(options):
                 print(f'{event["t"]:.3f}  word      {event["text"]}')
             elif kind == "utterance":
                 print(f'{event["start"]:.3f}  utterance {event["id"]} "{event["text"]}" until {event["end"]:.3f}')
+            elif kind in ("listening", "heard"):
+                print(f'{event["t"]:.3f}  {kind:9} {event["utterance"]} from {event["start"]:.3f}')
             elif kind == "error":
                 print(f'{event["t"]:.3f}  error     {event["message"]}', file=sys.stderr)
             elif kind != "viseme":
@@ -94,6 +118,7 @@ def main():
     parser.add_argument("--token")
     parser.add_argument("--text", default="Hello there. How are you today?")
     parser.add_argument("--wav")
+    parser.add_argument("--audio", help="a mono 16-bit WAV to lip-sync, sent as a microphone would")
     parser.add_argument("--record", action="store_true")
     parser.add_argument("--interrupt-after", type=float)
     sys.exit(asyncio.run(talk(parser.parse_args())))

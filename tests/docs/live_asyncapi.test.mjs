@@ -24,7 +24,7 @@ test('the document is valid AsyncAPI 3.0', async () => {
   const channel = document.channels().get('live');
   assert.equal(channel.address(), '/api/v1/sessions/{id}/live');
   const sent = document.operations().get('sendToFace').messages().all().map((m) => m.id());
-  assert.deepEqual(sent.sort(), ['configure', 'end', 'flush', 'interrupt', 'text']);
+  assert.deepEqual(sent.sort(), ['audioIn', 'configure', 'end', 'flush', 'interrupt', 'text', 'timing']);
 });
 
 test("each message's type is its name, and docs/live.md names each one", async () => {
@@ -33,7 +33,7 @@ test("each message's type is its name, and docs/live.md names each one", async (
   for (const message of document.components().messages().all()) {
     const name = message.id();
     const payload = message.payload().json();
-    if (name === 'audio') {
+    if (name === 'audio' || name === 'audioIn') {
       assert.equal(payload.format, 'binary');
       continue;
     }
