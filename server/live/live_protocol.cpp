@@ -89,7 +89,7 @@ InputIssues parse_command(std::string_view message, Command& command) {
         if (known) outputs.push_back(name.get<std::string>());
       }
       if (!good)
-        issues.push_back({"/outputs", "must be a non-empty list of parameters, arkit"});
+        issues.push_back({"/outputs", "must be a non-empty list of parameters, arkit, shapes, vertices"});
       else
         command.outputs = outputs;
     }
@@ -154,6 +154,41 @@ std::string encode_audio_chunk(double t, uint32_t rate, std::span<const int16_t>
   std::memcpy(out.data() + 4, &t, 8);
   std::memcpy(out.data() + 12, &rate, 4);
   std::memcpy(out.data() + 16, samples.data(), samples.size() * 2);
+  return out;
+}
+
+VertexBox vertex_box(const float rest_min[3], const float rest_max[3]) {
+  float extent = 0;
+  for (int a = 0; a < 3; ++a) extent = std::max(extent, rest_max[a] - rest_min[a]);
+  extent = std::max(extent, 1e-6f);
+  VertexBox box;
+  for (int a = 0; a < 3; ++a) {
+    const float centre = 0.5f * (rest_min[a] + rest_max[a]);
+    box.origin[a] = centre - extent;
+    box.step[a] = 2 * extent / 65535.0f;
+  }
+  return box;
+}
+
+std::string encode_vertices(double t, const VertexBox& box, std::span<const float> positions,
+                            std::span<const float> normals) {
+  const uint32_t n = uint32_t(positions.size() / 3);
+  std::string out(kVertexHeaderBytes + size_t(n) * kVertexBytes, '\0');
+  char* at = out.data();
+  std::memcpy(at, "VTX1", 4);
+  std::memcpy(at + 4, &t, 8);
+  std::memcpy(at + 12, &n, 4);
+  std::memcpy(at + 16, box.origin, 12);
+  std::memcpy(at + 28, box.step, 12);
+  auto* q = reinterpret_cast<uint8_t*>(at + kVertexHeaderBytes);
+  for (size_t i = 0; i < size_t(n) * 3; ++i) {
+    const float v = std::round((positions[i] - box.origin[i % 3]) / box.step[i % 3]);
+    const auto u = uint16_t(std::clamp(v, 0.0f, 65535.0f));
+    std::memcpy(q + i * 2, &u, 2);
+  }
+  auto* nq = reinterpret_cast<int8_t*>(q + size_t(n) * 6);
+  for (size_t i = 0; i < size_t(n) * 3 && i < normals.size(); ++i)
+    nq[i] = int8_t(std::clamp(std::round(normals[i] * 127.0f), -127.0f, 127.0f));
   return out;
 }
 

@@ -75,10 +75,25 @@ InputIssues parse_audio_chunk(std::string_view message, AudioChunk& chunk);
 InputIssues parse_command(std::string_view message, Command& command);
 
 // The outputs a frame can carry.
-inline constexpr std::string_view kFrameOutputs[] = {"parameters", "arkit"};
+inline constexpr std::string_view kFrameOutputs[] = {"parameters", "arkit", "shapes", "vertices"};
 
 // An audio chunk out: "PCM1", the stream time of its first sample (float64), its sample rate
 // (uint32), then 16-bit mono samples; all little-endian.
 std::string encode_audio_chunk(double t, uint32_t rate, std::span<const int16_t> samples);
+
+// A frame's vertices out: "VTX1", the frame's stream time (float64), the vertex count n (uint32),
+// the box the positions are quantised in (origin and step, 3 float32 each), then n positions as
+// 3 uint16 (position = origin + q × step) and n normals as 3 int8 (normal = q / 127); all
+// little-endian. 40 + 9n bytes.
+struct VertexBox {
+  float origin[3] = {0, 0, 0};
+  float step[3] = {1, 1, 1};
+};
+inline constexpr size_t kVertexHeaderBytes = 40, kVertexBytes = 9;
+// A box around a model's rest bounds, twice their largest extent on every axis: room for the
+// head to turn and the jaw to open.
+VertexBox vertex_box(const float rest_min[3], const float rest_max[3]);
+std::string encode_vertices(double t, const VertexBox& box, std::span<const float> positions,
+                            std::span<const float> normals);
 
 }  // namespace mien::live

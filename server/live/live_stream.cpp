@@ -34,6 +34,8 @@
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/arkit.hpp"
 #include "mien/media/audio.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/rig.hpp"
 #include "mien/speech/recognizer.hpp"
 #include "models/model_library.hpp"
 #include "security/secrets.hpp"
@@ -296,6 +298,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   }
 
   void configure(const Command& command) {
+    if (command.outputs && !arkit_ && wants(*command.outputs, "arkit"))
+      return send_error({{"/outputs", "this session's model has no ARKit mapping (docs/interchange.md)"}});
     if (command.fps && *command.fps != fps_) {
       if (!utterances_.empty() || worker_->busy())
         return send_error({{"/fps", "the frame rate can change only while nothing is spoken or waiting"}});
@@ -314,7 +318,11 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                {"pitch", voice_.pitch},
                {"fps", fps_},
                {"outputs", outputs_},
-               {"record", record_}});
+               {"record", record_},
+               {"vertex_bytes_per_second",
+                wants(outputs_, "vertices")
+                    ? std::lround(double(kVertexHeaderBytes + kVertexBytes * model_->vertex_count()) * fps_)
+                    : 0}});
   }
 
   void speak(std::string clause) {
@@ -664,8 +672,38 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
       for (size_t s = 0; s < kArkitShapeCount; ++s) shapes[std::string(kArkitShapes[s])] = rounded(weights[s], 1e3);
       frame["arkit"] = std::move(shapes);
     }
+    if (wants(outputs_, "shapes")) {
+      // The model's own morph targets, by name, as its rig drives them.
+      shape_weights_.resize(model_->targets.size());
+      target_weights_into(*model_, values, shape_weights_);
+      json shapes = json::object();
+      for (size_t k = 0; k < model_->targets.size(); ++k)
+        shapes[model_->targets[k].name] = rounded(shape_weights_[k], 1e3);
+      frame["shapes"] = std::move(shapes);
+    }
     if (dropped_frames_) frame["dropped_frames"] = dropped_frames_;
     send_json(frame, Outgoing::Kind::frame);
+    if (wants(outputs_, "vertices")) send_vertices(t, values);
+  }
+
+  static bool wants(const std::vector<std::string>& outputs, const char* name) {
+    return std::find(outputs.begin(), outputs.end(), name) != outputs.end();
+  }
+
+  // The face deformed here, as the editor's view draws it (GET …/mesh), quantised (VTX1).
+  void send_vertices(double t, const std::vector<double>& values) {
+    const size_t n = model_->vertex_count();
+    positions_.resize(n);
+    normals_.resize(n);
+    if (Status s = deform_into(*model_, values, positions_, normals_, deform_scratch_); !s.ok())
+      return send_error({{"/outputs", "the face could not be deformed: " + s.error().message}});
+    if (!vertex_box_) {
+      const float low[3] = {model_->bounds_min.x, model_->bounds_min.y, model_->bounds_min.z};
+      const float high[3] = {model_->bounds_max.x, model_->bounds_max.y, model_->bounds_max.z};
+      vertex_box_ = vertex_box(low, high);
+    }
+    send({encode_vertices(t, *vertex_box_, {&positions_[0].x, n * 3}, {&normals_[0].x, n * 3}), true,
+          Outgoing::Kind::frame});
   }
 
   const Utterance* current_utterance(double t) const {
@@ -880,6 +918,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   SpeechInput voice_;
   double fps_ = kDefaultFps;
   std::vector<std::string> outputs_ = {"parameters"};
+  std::vector<float> shape_weights_;
+  std::vector<glm::vec3> positions_, normals_;
+  DeformScratch deform_scratch_;
+  std::optional<VertexBox> vertex_box_;
   bool record_ = false;
   std::optional<double> record_origin_;  // session seconds of stream time 0
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <set>
 
 #include <opus/opus.h>
 
@@ -11,6 +12,7 @@
 #include "api/live_client.hpp"
 #include "mien/io/arkit.hpp"
 #include "mien/media/audio.hpp"
+#include "mien/model/deform.hpp"
 #include "mien/speech/speech.hpp"
 
 namespace mien {
@@ -300,6 +302,75 @@ TEST_F(Api, LiveStreamsRecordedIntoTheSessionBecomeItsSpeechClips) {
   ASSERT_TRUE(wav);
   EXPECT_EQ(wav->status, 200);
   EXPECT_GT(wav->body.size(), 20000u);
+}
+
+TEST_F(Api, LiveFramesCarryTheModelsShapeWeightsAndQuantisedVerticesOnRequest) {
+  const Created s = create(c);
+  const FaceModel& model = *test::default_model();
+  const size_t n = model.vertex_count();
+  LiveClient live;
+  ASSERT_TRUE(open_live(live, server->port(), s));
+  live.send({{"type", "configure"}, {"outputs", {"parameters", "shapes", "vertices"}}});
+  std::vector<Message> seen;
+  const auto configured = live.read_until("configured", seen);
+  ASSERT_TRUE(configured);
+  EXPECT_EQ((*configured)["vertex_bytes_per_second"], std::lround((40.0 + 9.0 * double(n)) * 30));
+  // A frame's vertices are its parameters' deformed mesh, to within the quantisation.
+  seen.clear();
+  const auto values_json = live.read_until("frame", seen);
+  ASSERT_TRUE(values_json);
+  ParameterValues values;
+  for (const Parameter& p : model.parameters) values.push_back((*values_json)["parameters"][p.name].get<double>());
+  auto deformed = deform(model, values);
+  ASSERT_TRUE(deformed.ok());
+  std::vector<float> rest;
+  for (const glm::vec3& p : deformed->positions) rest.insert(rest.end(), {p.x, p.y, p.z});
+  for (const glm::vec3& p : deformed->normals) rest.insert(rest.end(), {p.x, p.y, p.z});
+  std::optional<Message> vertices;
+  for (int i = 0; i < 4 && !vertices; ++i)
+    if (auto m = live.read(); m && m->binary) vertices = m;
+  ASSERT_TRUE(vertices) << "no vertices after a frame";
+  ASSERT_EQ(vertices->data.substr(0, 4), "VTX1");
+  ASSERT_EQ(vertices->data.size(), 40 + 9 * n);
+  uint32_t count = 0;
+  float origin[3], step[3];
+  std::memcpy(&count, vertices->data.data() + 12, 4);
+  std::memcpy(origin, vertices->data.data() + 16, 12);
+  std::memcpy(step, vertices->data.data() + 28, 12);
+  EXPECT_EQ(count, n);
+  double worst_position = 0, worst_normal = 0;
+  for (size_t i = 0; i < n * 3; ++i) {
+    uint16_t q = 0;
+    std::memcpy(&q, vertices->data.data() + 40 + i * 2, 2);
+    worst_position =
+        std::max(worst_position, std::abs(double(origin[i % 3]) + q * double(step[i % 3]) - rest[i]) / step[i % 3]);
+    const auto nq = static_cast<int8_t>(vertices->data[40 + n * 6 + i]);
+    worst_normal = std::max(worst_normal, std::abs(nq / 127.0 - rest[n * 3 + i]));
+  }
+  EXPECT_LE(worst_position, 1.0) << "positions are off by more than a step";
+  EXPECT_LE(worst_normal, 0.5 / 127 + 1e-3);
+  const json first = texts_of(seen, "frame").back();
+  EXPECT_FALSE(first.contains("arkit")) << "only what was asked for";
+  ASSERT_TRUE(first.contains("shapes"));
+  ASSERT_FALSE(first["shapes"].empty());
+
+  // Speech moves the shapes and the vertices.
+  live.send({{"type", "text"}, {"text", "Bob opened the map."}, {"flush", true}});
+  std::vector<Message> speaking;
+  ASSERT_TRUE(live.read_until("idle", speaking));
+  std::map<std::string, std::pair<double, double>> range;
+  for (const json& f : texts_of(speaking, "frame"))
+    for (const auto& [name, w] : f["shapes"].items()) {
+      auto [it, fresh] = range.try_emplace(name, w.get<double>(), w.get<double>());
+      it->second = {std::min(it->second.first, w.get<double>()), std::max(it->second.second, w.get<double>())};
+    }
+  double widest = 0;
+  for (const auto& [name, r] : range) widest = std::max(widest, r.second - r.first);
+  EXPECT_GT(widest, 0.3) << "no shape weight moved with the speech";
+  std::set<std::string> distinct;
+  for (const Message& m : speaking)
+    if (m.binary && m.data.substr(0, 4) == "VTX1") distinct.insert(m.data.substr(40));
+  EXPECT_GT(distinct.size(), 10u) << "the vertices did not move with the speech";
 }
 
 // ---- audio in -----------------------------------------------------------------------------------
