@@ -82,6 +82,8 @@ channels:
         $ref: '#/components/messages/frame'
       audio:
         $ref: '#/components/messages/audio'
+      vertices:
+        $ref: '#/components/messages/vertices'
       listening:
         $ref: '#/components/messages/listening'
       heard:
@@ -125,6 +127,7 @@ operations:
       - $ref: '#/channels/live/messages/viseme'
       - $ref: '#/channels/live/messages/frame'
       - $ref: '#/channels/live/messages/audio'
+      - $ref: '#/channels/live/messages/vertices'
       - $ref: '#/channels/live/messages/listening'
       - $ref: '#/channels/live/messages/heard'
       - $ref: '#/channels/live/messages/idle'
@@ -155,7 +158,7 @@ components:
           outputs:
             type: array
             minItems: 1
-            items: {enum: [parameters, arkit]}
+            items: {enum: [parameters, arkit, shapes, vertices]}
             description: What each frame carries (parameters by default)
           record: {type: boolean, description: "Keep what is spoken as the session's speech clips"}
     text:
@@ -271,6 +274,7 @@ components:
           fps: {type: number}
           outputs: {type: array, items: {type: string}}
           record: {type: boolean}
+          vertex_bytes_per_second: {type: integer, description: "(40 + 9 × vertices) × fps when outputs has vertices, else 0"}
     utterance:
       summary: A clause synthesised and placed on the clock (sent as soon as it is).
       payload:
@@ -335,6 +339,10 @@ components:
             type: object
             additionalProperties: {type: number, minimum: 0, maximum: 1}
             description: The 52 ARKit blendshape weights (outputs has arkit)
+          shapes:
+            type: object
+            additionalProperties: {type: number}
+            description: The model's own morph targets by name, with the weights its rig gives them (outputs has shapes)
           dropped_frames:
             type: integer
             description: Frames not sent so far because this client read too slowly
@@ -371,6 +379,17 @@ components:
           end: {$ref: '#/components/schemas/time'}
           method: {type: string, description: "recognised, or the timing file's format"}
           cut: {type: boolean, description: An interrupt cut it}
+    vertices:
+      summary: A frame's face deformed on the server, quantised; after each frame when outputs has vertices.
+      contentType: application/octet-stream
+      payload:
+        type: string
+        format: binary
+        description: |
+          A binary message, little-endian: the four bytes "VTX1", the frame's stream time
+          (float64), the vertex count n (uint32), the quantisation box's origin and step (three
+          float32 each), then n positions as three uint16 each (origin + q × step) and n normals
+          as three int8 each (q / 127): 40 + 9n bytes.
     idle:
       summary: Nothing is being said or waiting; idle life goes on in the frames.
       payload:

@@ -157,7 +157,7 @@ set_tests_properties(api_responses_match_the_openapi_document PROPERTIES
 # The browser editor end to end: Debian's Chromium driven by playwright-core (tests/package.json)
 # against a real `mien serve`; screenshots in test-artifacts/e2e/. Alone, so that a busy machine
 # does not slow the browser into its timeouts.
-foreach(suite editor speech interchange video avatar)
+foreach(suite editor speech interchange video avatar live)
   add_test(NAME e2e_${suite} COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/${suite}.test.mjs)
   set_tests_properties(e2e_${suite} PROPERTIES
     LABELS e2e

@@ -67,6 +67,11 @@ const next = (stream, test, timeoutMs = 10000) =>
     stream.waiting.push((m) => (test(m) ? (clearTimeout(timer), resolve(m), true) : false));
   });
 const send = (stream, message) => stream.ws.send(JSON.stringify(message));
+// A message already here, or the next one to come.
+const had = (stream, test, timeoutMs) => {
+  const found = stream.messages.find(test);
+  return found ? Promise.resolve(found) : next(stream, test, timeoutMs);
+};
 
 function report(name, values) {
   console.log(`${name.padEnd(58)} p50 ${percentile(values, 50).toFixed(1).padStart(6)} ms   p95 ${percentile(values, 95).toFixed(1).padStart(6)} ms   (${values.length})`);
@@ -212,7 +217,7 @@ try {
     const speaking = speak(st);
     const onset = Math.floor(quiet.length / step);  // the chunk where the speech begins
     const sent = await speaking;
-    await next(st, (m) => m.type === 'heard', 20000);
+    await had(st, (m) => m.type === 'heard', 20000);
     await new Promise((r) => setTimeout(r, 300));
     const moving = st.messages.find((m) => m.type === 'frame' && m.arrived > sent[onset] && Math.abs(m.parameters.jawangle - rest) > 0.5);
     toSound.push(moving.arrived - sent[onset]);
@@ -226,7 +231,7 @@ try {
   for (const n of [2, 4, 6, 8, 12]) {
     const streams = await Promise.all(Array.from({ length: n }, async () => open(await session())));
     const sents = await Promise.all(streams.map((st) => speak(st)));
-    await Promise.all(streams.map((st) => next(st, (m) => m.type === 'heard', 30000)));
+    await Promise.all(streams.map((st) => had(st, (m) => m.type === 'heard', 30000)));
     await new Promise((r) => setTimeout(r, 300));
     let worstGap = 0;
     const delays = [];

@@ -348,6 +348,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     bool audio = false, finishing = false, final = false;
     size_t audio_index = 0;
     double received_end = 0.0, heard = 0.0, last_chunk_at = 0.0, visemes_until = -1.0;
+    double origin = 0.0;  // the client's audio time of this utterance's 0 (received_end counts from it)
     std::string method;
     std::vector<TimedPhoneme> phonemes;
   };
@@ -462,14 +463,16 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     return *listener_;
   }
 
-  // A new utterance of audio, its clock's `t0` arriving now.
-  Utterance& begin_audio(double t0) {
+  // A new utterance of audio whose own 0 is `origin` on the client's audio clock, that clock's
+  // `t0` arriving now.
+  Utterance& begin_audio(double origin, double t0) {
     Utterance u;
     u.audio = true;
     u.audio_index = ++audio_count_;
     u.id = "a" + std::to_string(u.audio_index);
     u.input.voice = voice_.voice;
-    u.start = now() - t0 + kListenDelaySeconds;
+    u.origin = origin;
+    u.start = now() - (t0 - origin) + kListenDelaySeconds;
     u.end = u.start;
     u.last_chunk_at = now();
     send_json({{"type", "listening"}, {"t", rounded(now())}, {"utterance", u.id}, {"start", rounded(u.start)}});
@@ -496,23 +499,29 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
       return send_error({{"/samples", "more than " + std::to_string(int(kMaxQueuedAudioSeconds)) +
                                           " s of audio would wait to be heard; this chunk was dropped"}});
     Utterance* u = current_audio();
-    if (u && ((chunk.t < 1e-6 && u->received_end > 0) || chunk.t > u->received_end + kMaxAudioGapSeconds)) {
-      finish_audio(*u);  // the audio's clock began again, or paused long: new speech
+    // The audio's clock began again, or paused long: new speech; and a microphone left on for
+    // longer than a recording may last goes on as the next utterance.
+    if (u && ((chunk.t < 1e-6 && u->received_end > 0) || chunk.t - u->origin > u->received_end + kMaxAudioGapSeconds ||
+              u->received_end + seconds > kMaxRecordingSeconds)) {
+      finish_audio(*u);
       u = nullptr;
     }
-    if (u && chunk.t < u->received_end - 0.05) {
+    if (u && chunk.t - u->origin < u->received_end - 0.05) {
       char why[160];
       std::snprintf(why, sizeof why, "is %.3f s, inside audio already heard (to %.3f s): chunks follow one another",
-                    chunk.t, u->received_end);
+                    chunk.t, u->origin + u->received_end);
       return send_error({{"/t", why}});
     }
-    if (!u) u = &begin_audio(chunk.t);
-    u->received_end = std::max(u->received_end, chunk.t + seconds);
+    // New speech starts at its first chunk, unless that is near the clock's 0 (a gap before it
+    // is then silence of the speech's own).
+    if (!u) u = &begin_audio(chunk.t > kMaxAudioGapSeconds ? chunk.t : 0.0, chunk.t);
+    const double at = chunk.t - u->origin;
+    u->received_end = std::max(u->received_end, at + seconds);
     u->last_chunk_at = now();
     ListenTask task;
     task.generation = generation_;
     task.utterance = u->audio_index;
-    task.at = chunk.t;
+    task.at = at;
     task.keep_samples = record_;
     task.chunk = std::move(chunk);
     listener().push(std::move(task));
@@ -521,12 +530,12 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   void take_timing(const Command& command) {
     if (ending_) return send_error({{"/type", "the stream is ending: no more timings after 'end'"}});
     Utterance* u = current_audio();
-    if (!u) u = &begin_audio(command.at.value_or(0.0));
+    if (!u) u = &begin_audio(0.0, 0.0);  // the timings' audio will begin at the clock's 0
     ListenTask task;
     task.kind = ListenTask::Kind::timing;
     task.generation = generation_;
     task.utterance = u->audio_index;
-    task.at = command.at.value_or(u->received_end);
+    task.at = command.at ? std::max(0.0, *command.at - u->origin) : u->received_end;
     task.cues = command.cues;
     task.voice = voice_.voice;
     task.keep_samples = record_;

@@ -33,7 +33,7 @@ test("each message's type is its name, and docs/live.md names each one", async (
   for (const message of document.components().messages().all()) {
     const name = message.id();
     const payload = message.payload().json();
-    if (name === 'audio' || name === 'audioIn') {
+    if (name === 'audio' || name === 'audioIn' || name === 'vertices') {
       assert.equal(payload.format, 'binary');
       continue;
     }

@@ -44,7 +44,8 @@ export async function startServer() {
   };
 }
 
-export async function launchBrowser() {
+// `extra`: more of Chromium's switches (the live suite's fake microphone).
+export async function launchBrowser(extra = []) {
   return chromium.launch({
     executablePath: process.env.MIEN_CHROMIUM || '/usr/bin/chromium',
     args: [
@@ -58,6 +59,7 @@ export async function launchBrowser() {
       '--enable-unsafe-swiftshader',
       // Web Audio plays without a click first (the tests click, but not always before sound).
       '--autoplay-policy=no-user-gesture-required',
+      ...extra,
     ],
   });
 }

@@ -9,7 +9,7 @@ import { guarded, message, showError } from './messages.js';
 import { play, stopPlayback } from './playback.js';
 import { buildCurveChoice } from './plotting.js';
 import { mutate, refreshState, startSession, uploadModel } from './session.js';
-import { speech } from './speaking.js';
+import { speech, wireLive } from './speaking.js';
 import { $, animated, api, state, timeline, viewport } from './state.js';
 import { refreshServerImage } from './view.js';
 
@@ -77,6 +77,7 @@ function wire() {
     goToFrame(0, { scrub: false });
   };
   speech.wire();
+  wireLive();
   $('set-key').onclick = setKey;
   $('delete-key').onclick = guarded('Deleting the key frame', () =>
     deleteKey(timeline.selected !== null ? timeline.selected : state.frame),

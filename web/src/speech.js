@@ -12,7 +12,8 @@ const isTimingFile = (file) => /\.(tsv|txt|json)$/i.test(file.name) || file.type
 export class SpeechPanel {
   // deps: { api, mutate(method, path, body), refresh(), showAnimation(), frame() → the playhead,
   //         clips() → the session's stored clips, fps(), lastFrame(), revision(),
-  //         timeline, sound, guarded(what, action), message(text, kind), showError(e, what) }
+  //         timeline, sound, guarded(what, action), message(text, kind), showError(e, what),
+  //         live (the Live mode, web/src/live.js) }
   constructor(deps) {
     this.deps = deps;
     this.clips = []; // GET /speech: each clip with its visemes and frames
@@ -79,8 +80,14 @@ export class SpeechPanel {
     );
   }
 
-  // A clip after the last one, or at the playhead (Shift).
+  // A clip after the last one, or at the playhead (Shift). In Live, the rest of the text is
+  // spoken now instead, and the box starts afresh.
   async #speak(atPlayhead) {
+    if (this.deps.live?.active) {
+      this.deps.live.flush();
+      $('speech-text').value = '';
+      return;
+    }
     const text = $('speech-text').value.trim();
     if (!text) throw new Error('type something to say first');
     const body = { text, voice: $('speech-voice').value, rate: Number($('speech-rate').value) };

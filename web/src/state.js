@@ -27,6 +27,7 @@ export const state = {
   meshRevision: 0, // the session revision the view shows
   editAt: null, // when the oldest slider edit not yet sent was made
   appliedEditAt: null, // … and the oldest one the server has but the view does not show yet
+  liveChannel: false, // Live is on: the view shows the live channel's frames
 };
 
 // Measurements the e2e tests read (window.mien.stats): slider edit → redrawn face, in ms, and

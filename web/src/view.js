@@ -7,6 +7,7 @@ export const revisionOf = (response) => Number((/r(\d+)/.exec(response.headers.g
 // Shows a fetched mesh; state.meshRevision keeps a late answer from replacing a newer one.
 export function showMesh({ revision, buffer }) {
   state.meshRevision = revision;
+  if (state.liveChannel) return; // the live channel's frames are the view's while Live is on
   viewport.setVertices(buffer);
   refreshServerImage();
 }
