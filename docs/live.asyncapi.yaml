@@ -239,6 +239,7 @@ components:
           t: {$ref: '#/components/schemas/time'}
           protocol: {const: mien.live.v1}
           session: {type: string}
+          replica: {type: string, description: "The server that holds the stream (serve --replica)"}
           fps: {type: number}
           sample_rate: {type: integer, description: The audio chunks' rate (22 050)}
           parameters: {type: array, items: {type: string}, description: "The model's parameters, in order"}

@@ -231,6 +231,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                {"t", 0.0},
                {"protocol", kSubprotocol},
                {"session", session_id_},
+               {"replica", service_.context().replica},
                {"fps", fps_},
                {"sample_rate", kSpeechSampleRate},
                {"parameters", names},

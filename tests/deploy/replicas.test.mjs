@@ -4,11 +4,13 @@
 // the replica that holds the editor's event stream, and runs an export, is killed with -9 in the
 // middle. Then: no acknowledged edit is lost, no two edits won from one revision, the editor's
 // own event client (web/src/api.js) reconnects to a live replica and catches up, and the export
-// is finished by another replica once its lease runs out.
+// is finished by another replica once its lease runs out. A live stream (docs/live.md) on the
+// killed replica reconnects through nginx to another and goes on with the same session.
 //   node --test tests/deploy/replicas.test.mjs      (MIEN_BIN: the mien executable)
 import assert from 'node:assert/strict';
 import { execFileSync, spawn } from 'node:child_process';
 import { mkdtempSync, readFileSync, rmSync, writeFileSync, mkdirSync } from 'node:fs';
+import { createRequire } from 'node:module';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -20,6 +22,39 @@ import { Api, openEvents } from '../../web/src/api.js';
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
 const mien = process.env.MIEN_BIN || join(root, 'build/bin/mien');
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const WebSocket = globalThis.WebSocket ?? createRequire(join(root, 'tests/package.json'))('ws');
+
+// A live stream through nginx: resolves at `ready` (or with null when the handshake fails), and
+// collects every text message; `next(type)` waits for one of a type not yet taken.
+function openLive(wsBase, session) {
+  return new Promise((resolveLive) => {
+    const ws = new WebSocket(`${wsBase}/sessions/${session.id}/live`, ['mien.live.v1', `bearer.${session.token}`]);
+    const live = { ws, messages: [], taken: 0, closed: null };
+    live.next = async (type, ms = 20000) => {
+      const end = Date.now() + ms;
+      for (;;) {
+        const at = live.messages.findIndex((m, i) => i >= live.taken && m.type === type);
+        if (at >= 0) {
+          live.taken = at + 1;
+          return live.messages[at];
+        }
+        if (live.closed || Date.now() > end) return null;
+        await sleep(20);
+      }
+    };
+    ws.onmessage = (e) => {
+      if (typeof e.data !== 'string') return;
+      const m = JSON.parse(e.data);
+      live.messages.push(m);
+      if (m.type === 'ready') resolveLive(live);
+    };
+    ws.onerror = () => resolveLive(null);
+    ws.onclose = (e) => {
+      live.closed = e.code;
+      resolveLive(null);
+    };
+  });
+}
 
 function freePort() {
   return new Promise((resolvePort) => {
@@ -157,6 +192,22 @@ test('three replicas on PostgreSQL behind nginx lose nothing when one is killed'
       await sleep(25);
     }
 
+    // A live stream on the replica that will be killed (nginx picks the replica: streams are
+    // opened until one lands there), recording what it says into its session.
+    const wsBase = base.replace('http', 'ws');
+    const talker = await create();
+    let live = null;
+    for (let attempt = 0; attempt < 12 && !live; attempt++) {
+      const candidate = await openLive(wsBase, talker);
+      if (candidate && candidate.messages[0].replica === victimName) live = candidate;
+      else candidate?.ws.close();
+    }
+    assert.ok(live, `a live stream lands on ${victimName}`);
+    live.ws.send(JSON.stringify({ type: 'configure', record: true }));
+    live.ws.send(JSON.stringify({ type: 'text', text: 'First words before the kill.', flush: true }));
+    assert.ok(await live.next('recorded'), 'the live stream recorded its first words');
+    live.ws.send(JSON.stringify({ type: 'text', text: 'These words go on and on, and are cut off by the kill of the replica that speaks them.', flush: true }));
+
     // Eight clients: key frames on their own session, If-Match edits on the shared ones.
     const acknowledged = []; // {session, frame} of key frames that got 201
     const wins = []; // {session, from, to, smile} of PATCHes that got 200
@@ -232,6 +283,27 @@ test('three replicas on PostgreSQL behind nginx lose nothing when one is killed'
       assert.ok(now.revision >= last.to);
       if (now.revision === last.to) assert.equal(now.parameters.smile, last.smile, 'the last acknowledged value holds');
     }
+
+    // The live stream was closed by the kill; its client reconnects through nginx, lands on a live
+    // replica, and goes on with the same session, which kept what was recorded before.
+    for (let i = 0; i < 100 && live.closed === null; i++) await sleep(50);
+    assert.ok(live.closed !== null, 'the live stream ended with its replica');
+    let again = null;
+    for (let attempt = 0; attempt < 20 && !again; attempt++) {
+      again = await openLive(wsBase, talker);
+      if (!again) await sleep(250);
+    }
+    assert.ok(again, 'the live stream reconnected through nginx');
+    assert.notEqual(again.messages[0].replica, victimName, 'to a live replica');
+    again.ws.send(JSON.stringify({ type: 'configure', record: true }));
+    again.ws.send(JSON.stringify({ type: 'text', text: 'Back again.', flush: true }));
+    assert.ok(await again.next('recorded'), 'the reconnected stream recorded into the session');
+    again.ws.close();
+    const spoken = (await json(await fetch(`${base}/sessions/${talker.id}`, { headers: auth(talker) }))).animation.speech;
+    const texts = spoken.map((c) => c.text);
+    assert.ok(texts.includes('First words before the kill.'), `kept from before the kill: ${texts}`);
+    assert.ok(texts.includes('Back again.'), `recorded after reconnecting: ${texts}`);
+    assert.ok(spoken.at(-1).start > spoken[0].start, 'after what was said before');
 
     // The event stream reconnected to a live replica and caught up with the session's revision.
     const finalRevision = (await json(await fetch(`${base}/sessions/${shared[0].id}`, { headers: auth(shared[0]) })))

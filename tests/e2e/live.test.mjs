@@ -36,7 +36,7 @@ async function finish({ context, page }) {
   await context.close();
   assert.deepEqual(problems, [], 'the page logged errors');
 }
-const stats = (page) => page.evaluate(() => JSON.parse(JSON.stringify(window.mien.live)));
+const stats = (page) => page.evaluate(() => JSON.parse(JSON.stringify(window.mien.stats.live)));
 const jawRange = (s, since = 0) => {
   const jaw = s.jaw.filter(([at]) => at >= since).map(([, j]) => j);
   return jaw.length ? Math.max(...jaw) - Math.min(...jaw) : 0;

@@ -16,7 +16,7 @@ export class LiveMode {
     this.sources = [];
     this.mic = null; // {stream, node, rate, sent, pending}
     this.sentText = ''; // what of the Say box has gone to the server
-    // What the e2e tests and a curious user read (window.mien.live).
+    // What the e2e tests and a curious user read (window.mien.stats.live).
     this.stats = { frames: 0, utterances: 0, visemes: 0, listening: 0, heard: 0, interrupted: 0, jaw: [], delays: [] };
   }
 
