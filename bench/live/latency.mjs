@@ -228,7 +228,7 @@ try {
   report("audio in: each sound's chunk → the viseme event that shows it", toViseme);
 
   let largestAudio = 0;
-  for (const n of [2, 4, 6, 8, 12]) {
+  for (const n of [2, 4, 8, 12, 16, 24, 32]) {
     const streams = await Promise.all(Array.from({ length: n }, async () => open(await session())));
     const sents = await Promise.all(streams.map((st) => speak(st)));
     await Promise.all(streams.map((st) => had(st, (m) => m.type === 'heard', 30000)));

@@ -157,6 +157,21 @@ test('three replicas on PostgreSQL behind nginx lose nothing when one is killed'
     const victim = replicas.find((r) => r.name === victimName);
     assert.ok(victim, `the stream's hello names its replica (${victimName})`);
 
+    // A live stream on the replica that will be killed (nginx picks the replica: streams are
+    // opened until one lands there), recording what it says into its session.
+    const wsBase = base.replace('http', 'ws');
+    const talker = await create();
+    let live = null;
+    for (let attempt = 0; attempt < 12 && !live; attempt++) {
+      const candidate = await openLive(wsBase, talker);
+      if (candidate && candidate.messages[0].replica === victimName) live = candidate;
+      else candidate?.ws.close();
+    }
+    assert.ok(live, `a live stream lands on ${victimName}`);
+    live.ws.send(JSON.stringify({ type: 'configure', record: true }));
+    live.ws.send(JSON.stringify({ type: 'text', text: 'First words before the kill.', flush: true }));
+    assert.ok(await live.next('recorded'), 'the live stream recorded its first words');
+
     // An export started on the replica that will be killed, running when it is.
     const exporter = await create();
     for (const [frame, jaw] of [[0, 0], [299, 20]])
@@ -192,20 +207,6 @@ test('three replicas on PostgreSQL behind nginx lose nothing when one is killed'
       await sleep(25);
     }
 
-    // A live stream on the replica that will be killed (nginx picks the replica: streams are
-    // opened until one lands there), recording what it says into its session.
-    const wsBase = base.replace('http', 'ws');
-    const talker = await create();
-    let live = null;
-    for (let attempt = 0; attempt < 12 && !live; attempt++) {
-      const candidate = await openLive(wsBase, talker);
-      if (candidate && candidate.messages[0].replica === victimName) live = candidate;
-      else candidate?.ws.close();
-    }
-    assert.ok(live, `a live stream lands on ${victimName}`);
-    live.ws.send(JSON.stringify({ type: 'configure', record: true }));
-    live.ws.send(JSON.stringify({ type: 'text', text: 'First words before the kill.', flush: true }));
-    assert.ok(await live.next('recorded'), 'the live stream recorded its first words');
     live.ws.send(JSON.stringify({ type: 'text', text: 'These words go on and on, and are cut off by the kill of the replica that speaks them.', flush: true }));
 
     // Eight clients: key frames on their own session, If-Match edits on the shared ones.
