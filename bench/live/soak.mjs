@@ -7,7 +7,7 @@
 //   node bench/live/soak.mjs [SECONDS] [STREAMS]   (MIEN_BIN, default build/bin/mien)
 import { readFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
-import { createSession, residentMiB, startServer } from '../http/lib.mjs';
+import { request, residentMiB, startServer } from '../http/lib.mjs';
 
 const require = createRequire(new URL('../../tests/package.json', import.meta.url));
 const WebSocket = globalThis.WebSocket ?? require('ws');
@@ -15,6 +15,7 @@ const seconds = Number(process.argv[2] || 600);
 const streams = Number(process.argv[3] || 8);
 const server = await startServer(process.env.MIEN_BIN || 'build/bin/mien', []);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const createSession = async () => JSON.parse((await request(server.base, '/api/v1/sessions', { method: 'POST', body: '{}' })).body);
 
 const wav = readFileSync(new URL('../../tests/data/speech/hello.wav', import.meta.url));
 const rate = wav.readUInt32LE(24);
@@ -75,7 +76,7 @@ async function sendAudio(s, cutAfter) {
 
 const deadline = Date.now() + seconds * 1000;
 async function talker(index) {
-  const session = await createSession(server.base);
+  const session = await createSession();
   let s = await open(session);
   let round = 0;
   while (s && Date.now() < deadline) {

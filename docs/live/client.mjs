@@ -1,14 +1,16 @@
 #!/usr/bin/env node
 // An example client of Mien's live channel (docs/live.md): creates a session (or uses yours),
 // sends text a few words at a time as a language model would, prints what comes back, and
-// writes the speech it hears to a WAV file.
+// writes the speech it hears to a WAV file. With --audio, it sends a WAV file's audio instead,
+// in 20 ms chunks at the pace a microphone would, and the face lip-syncs it as it is heard.
 //
 //   node docs/live/client.mjs --text "Hello there. How are you?" --wav hello.wav
 //   node docs/live/client.mjs --session ID --token TOKEN --text "…" --interrupt-after 1.5
+//   node docs/live/client.mjs --audio speech.wav
 //
 // Node 22 has a WebSocket of its own; on Node 18 and 20 this takes the `ws` package
 // (npm install ws, or NODE_PATH=tests/node_modules in a checkout after script/bootstrap).
-import { writeFileSync } from 'node:fs';
+import { readFileSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { parseArgs } from 'node:util';
 
@@ -20,6 +22,7 @@ const { values: options } = parseArgs({
     text: { type: 'string', default: 'Hello there. How are you today?' },
     voice: { type: 'string' },
     wav: { type: 'string' },
+    audio: { type: 'string' },
     arkit: { type: 'boolean', default: false },
     record: { type: 'boolean', default: false },
     'interrupt-after': { type: 'string' },
@@ -63,6 +66,11 @@ socket.onopen = async () => {
   if (options.voice) settings.voice = options.voice;
   if (options.arkit) settings.outputs = ['parameters', 'arkit'];
   socket.send(JSON.stringify(settings));
+  if (options.audio) {
+    await sendAudio(options.audio);
+    socket.send(JSON.stringify({ type: 'end' }));
+    return;
+  }
   // The text in pieces of two words, 30 ms apart, like a language model's tokens.
   const words = options.text.split(/(?<= )/);
   for (let i = 0; i < words.length; i += 2) {
@@ -76,6 +84,32 @@ socket.onopen = async () => {
     socket.send(JSON.stringify({ type: 'end' }));
   }
 };
+
+// A mono 16-bit WAV as a microphone sends it: chunks of 20 ms, each "PCM1", float64 time on the
+// audio's clock, uint32 rate, int16 samples (little-endian), at the pace they are recorded.
+async function sendAudio(file) {
+  const wav = readFileSync(file);
+  const format = wav.indexOf('fmt ');
+  const data = wav.indexOf('data');
+  if (wav.toString('latin1', 0, 4) !== 'RIFF' || format < 0 || data < 0 || wav.readUInt16LE(format + 10) !== 1 ||
+      wav.readUInt16LE(format + 22) !== 16) {
+    console.error(`${file}: a mono 16-bit WAV, please`);
+    process.exit(2);
+  }
+  const rate = wav.readUInt32LE(format + 12);
+  const samples = wav.subarray(data + 8, data + 8 + wav.readUInt32LE(data + 4));
+  const step = Math.round(rate / 50) * 2;  // bytes of 20 ms
+  const began = Date.now();
+  for (let at = 0; at < samples.length; at += step) {
+    const header = Buffer.alloc(16);
+    header.write('PCM1', 0);
+    header.writeDoubleLE(at / 2 / rate, 4);
+    header.writeUInt32LE(rate, 12);
+    socket.send(Buffer.concat([header, samples.subarray(at, at + step)]));
+    const due = began + ((at + step) / 2 / rate) * 1000;
+    await new Promise((resolve) => setTimeout(resolve, Math.max(0, due - Date.now())));
+  }
+}
 
 socket.onmessage = (event) => {
   if (typeof event.data !== 'string') {
@@ -97,6 +131,10 @@ socket.onmessage = (event) => {
       break;  // one every 50 to 100 ms: too many to print
     case 'word':
       say(`${message.t.toFixed(3)}  word      ${message.text}`);
+      break;
+    case 'listening':
+    case 'heard':
+      say(`${message.t.toFixed(3)}  ${message.type.padEnd(9)} ${message.utterance} from ${message.start.toFixed(3)}`);
       break;
     case 'utterance':
       say(`${message.start.toFixed(3)}  utterance ${message.id} "${message.text}" until ${message.end.toFixed(3)}`);
