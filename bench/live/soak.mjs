@@ -81,7 +81,9 @@ async function talker(index) {
   let round = 0;
   while (s && Date.now() < deadline) {
     round++;
-    s.ws.send(JSON.stringify({ type: 'configure', record: round % 5 === 0 }));
+    // Now and then recorded into the session (rarely enough that a session stays under its 100
+    // clips, and what it stores does not pass for memory the server keeps).
+    s.ws.send(JSON.stringify({ type: 'configure', record: round % 25 === 0 }));
     const choice = (index + round) % 4;
     if (choice === 0) {
       // Text a few words at a time, spoken to its end.

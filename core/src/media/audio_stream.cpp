@@ -62,6 +62,7 @@ Result<std::vector<int16_t>> OpusPacketDecoder::decode(std::string_view packet) 
   const auto* bytes = reinterpret_cast<const unsigned char*>(packet.data());
   const int samples = opus_decoder_get_nb_samples(decoder_, bytes, opus_int32(packet.size()));
   if (samples < 0) return Error{std::string("not an Opus packet: ") + opus_strerror(samples), ErrorCode::invalid_input};
+  if (samples == 0) return std::vector<int16_t>{};  // (a packet of no frames: nothing to decode into)
   std::vector<int16_t> out(static_cast<size_t>(samples));
   const int made = opus_decode(decoder_, bytes, opus_int32(packet.size()), out.data(), samples, 0);
   if (made < 0) return Error{std::string("not an Opus packet: ") + opus_strerror(made), ErrorCode::invalid_input};
