@@ -78,6 +78,13 @@ const deadline = Date.now() + seconds * 1000;
 async function talker(index) {
   const session = await createSession();
   let s = await open(session);
+  // Every stream hears audio at once first: each holds a recogniser's decoder (about 9 MB) while
+  // it hears, and the pool keeps them for the next, so the first minute has the most there will be.
+  await sendAudio(s, 1.0);
+  s.ws.send(JSON.stringify({ type: 'flush' }));
+  await waitFor(s, 'heard');
+  await waitFor(s, 'idle');
+  s.messages.length = 0;
   let round = 0;
   while (s && Date.now() < deadline) {
     round++;
