@@ -29,6 +29,7 @@
 #include "live/clause_splitter.hpp"
 #include "live/live_protocol.hpp"
 #include "live/live_service.hpp"
+#include "live/recorder.hpp"
 #include "live/synthesis_worker.hpp"
 #include "mien/animation/idle.hpp"
 #include "mien/animation/lipsync.hpp"
@@ -87,6 +88,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   void finish() {
     worker_.reset();  // joins the workers: nothing posts to the io_context after this
     listener_.reset();
+    recorder_.reset();  // (after the listener: what it heard last may still be recorded)
     service_.leave(this);
   }
 
@@ -752,6 +754,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     }
     if (ending_ && !waiting && splitter_.pending_bytes() == 0) {
       for (Utterance& u : utterances_) record(u);
+      if (pending_records_ > 0) return;  // `ended` once all is in the session
       send_json({{"type", "ended"}, {"t", rounded(t)}});
       close(websocket::close_code::normal, "ended");
     }
@@ -785,38 +788,60 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const TimedPhoneme& p : u.phonemes)
       if (p.start < clip.duration)
         clip.phonemes.push_back({p.symbol, p.start, std::min(p.end, clip.duration), p.viseme});
-    SoundTrack sound;
-    sound.sample_rate = kRecognitionSampleRate;
-    sound.samples = std::move(samples);
-    auto wav = encode_wav(sound);
-    if (!wav.ok()) return send_error({{"/record", "utterance " + u.id + " was not recorded: " + wav.error().message}});
-    const std::string bytes(wav->begin(), wav->end());
-    clip.audio = secrets::sha256_hex(bytes);
-    if (Status s = service_.context().sessions->store_recording(session_id_, clip.audio, bytes); !s.ok())
-      return send_error({{"/record", "utterance " + u.id + " was not recorded: " + s.error().message}});
-    place_recorded(u, std::move(clip));
+    place_recorded(u, std::move(clip), std::move(samples));
   }
 
-  void place_recorded(const Utterance& u, SpeechClip clip) {
-    http::ApiContext& c = service_.context();
-    std::string id;
-    InputIssues issues;
-    auto changed = c.sessions->mutate(
-        session_id_, std::nullopt,
-        [&](sessions::Session& s) {
-          // The first recorded utterance goes after the session's own speech; later ones keep
-          // their distance from it, as they were spoken.
-          if (!record_origin_) record_origin_ = s.animation.end_of_speech() / s.animation.fps - u.start;
-          http::routes::place_clip(s, clip, (*record_origin_ + u.start) * s.animation.fps, id, issues);
-          return issues.empty();
-        },
-        "live speech");
-    if (!changed.ok()) {
-      if (issues.empty()) issues.push_back({"/record", changed.error().message});
-      for (InputIssue& i : issues) i.message = "utterance " + u.id + " was not recorded: " + i.message;
-      return send_error(issues);
-    }
-    send_json({{"type", "recorded"}, {"t", rounded(now())}, {"utterance", u.id}, {"clip", id}});
+  // Puts the clip (and its sound, for audio heard) into the session on the recorder's thread;
+  // `recorded` (or the error) comes back from there.
+  void place_recorded(const Utterance& u, SpeechClip clip, std::vector<int16_t> samples = {}) {
+    if (!recorder_) recorder_ = std::make_unique<Recorder>();
+    ++pending_records_;
+    recorder_->push([context = &service_.context(), session = session_id_, clip = std::move(clip),
+                     samples = std::move(samples), start = u.start, utterance = u.id, origin = record_origin_,
+                     weak = weak_from_this(), &io = io_]() mutable {
+      auto answer = [&](InputIssues issues, std::string id) {
+        asio::post(io, [weak, issues = std::move(issues), id = std::move(id), utterance] {
+          auto self = weak.lock();
+          if (!self) return;
+          --self->pending_records_;
+          if (self->closing_) return;
+          if (!issues.empty()) return self->send_error(issues);
+          self->send_json({{"type", "recorded"}, {"t", rounded(self->now())}, {"utterance", utterance}, {"clip", id}});
+        });
+      };
+      auto failed = [&](InputIssues issues) {
+        for (InputIssue& i : issues) i.message = "utterance " + utterance + " was not recorded: " + i.message;
+        answer(std::move(issues), "");
+      };
+      if (!samples.empty()) {
+        SoundTrack sound;
+        sound.sample_rate = kRecognitionSampleRate;
+        sound.samples = std::move(samples);
+        auto wav = encode_wav(sound);
+        if (!wav.ok()) return failed({{"/record", wav.error().message}});
+        const std::string bytes(wav->begin(), wav->end());
+        clip.audio = secrets::sha256_hex(bytes);
+        if (Status s = context->sessions->store_recording(session, clip.audio, bytes); !s.ok())
+          return failed({{"/record", s.error().message}});
+      }
+      std::string id;
+      InputIssues issues;
+      auto changed = context->sessions->mutate(
+          session, std::nullopt,
+          [&](sessions::Session& s) {
+            // The first recorded utterance goes after the session's own speech; later ones keep
+            // their distance from it, as they were spoken. (Only this thread reads or sets it.)
+            if (!*origin) *origin = s.animation.end_of_speech() / s.animation.fps - start;
+            http::routes::place_clip(s, clip, (**origin + start) * s.animation.fps, id, issues);
+            return issues.empty();
+          },
+          "live speech");
+      if (!changed.ok()) {
+        if (issues.empty()) issues.push_back({"/record", changed.error().message});
+        return failed(std::move(issues));
+      }
+      answer({}, id);
+    });
   }
 
   // ---- messages out -------------------------------------------------------------------------
@@ -933,7 +958,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   DeformScratch deform_scratch_;
   std::optional<VertexBox> vertex_box_;
   bool record_ = false;
-  std::optional<double> record_origin_;  // session seconds of stream time 0
+  // Session seconds of stream time 0, set by the first recording (on the recorder's thread).
+  std::shared_ptr<std::optional<double>> record_origin_ = std::make_shared<std::optional<double>>();
+  std::unique_ptr<Recorder> recorder_;  // (started by the first recording)
+  size_t pending_records_ = 0;          // recordings not yet answered
 
   Clock::time_point opened_, next_tick_;
   ClauseSplitter splitter_;

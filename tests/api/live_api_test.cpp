@@ -641,11 +641,15 @@ TEST_F(Api, LiveBadAudioGetsErrorsNamingTheFieldAndInterruptStopsAudioBeingHeard
   ASSERT_TRUE(overlap);
   EXPECT_EQ((*overlap)["errors"][0]["pointer"], "/t");
 
-  // Speech heard, then interrupted: it is cut, and the mouth rests.
+  // (The chunk that was taken is speech of its own: it ends here.)
+  live.send({{"type", "flush"}});
+  ASSERT_TRUE(live.read_until("heard", seen));
+
+  // Speech heard, then interrupted while it shows: it is cut, and the mouth rests.
   const Spoken audio = spoken("This is a long sentence that goes on and on, so that there is time to interrupt it.");
   send_audio(live, Spoken{audio.samples, {}, 0, 0}, 0.02);
-  ASSERT_TRUE(live.read_until("speaking", seen));
-  ASSERT_TRUE(live.read_until("viseme", seen));
+  for (auto v = live.read_until("viseme", seen); v; v = live.read_until("viseme", seen))
+    if ((*v)["utterance"] == "a2" && (*v)["viseme"] != "sil") break;
   live.send({{"type", "interrupt"}});
   const auto interrupted = live.read_until("interrupted", seen);
   ASSERT_TRUE(interrupted);

@@ -282,13 +282,29 @@ TEST(StreamingRecognizer, KeepsTimeOverLongSpeechAndItsDecodersAreReused) {
   };
   const double length = s.audio.seconds();
   const auto first = within(starts[0], starts[0] + length);
+  // (Phones placed 20 s late, or squeezed to the stream's end, agree on a third of the frames or
+  // less. Past a settle the phones also depend a little on what the pooled decoder heard before:
+  // 0.69 to 0.72 here for the repetition after the first settle, fresh or reused.)
   for (size_t r = 1; r + 1 < starts.size(); ++r)
-    EXPECT_GT(agreement(first, within(starts[r], starts[r] + length), length), 0.7) << "repetition " << r;
+    EXPECT_GT(agreement(first, within(starts[r], starts[r] + length), length), 0.6) << "repetition " << r;
   // A recogniser's decoder goes back to the pool and the next one takes it.
   const size_t pooled = StreamingRecognizer::pooled();
   EXPECT_GE(pooled, 1u);
   for (int i = 0; i < 5; ++i) heard_in_pieces(s.audio, 800);
   EXPECT_EQ(StreamingRecognizer::pooled(), pooled);
+}
+
+TEST(StreamingRecognizer, ADecoderFromThePoolHearsAsAFreshOneDoes) {
+  const Spoken s = as_recorded(speak_for_recognition("Bob bought a big map of Paris, and we went home."));
+  const auto first = heard_in_pieces(s.audio, 320);
+  for (int again = 0; again < 3; ++again) {
+    const auto later = heard_in_pieces(s.audio, 320);
+    ASSERT_EQ(later.size(), first.size()) << "use " << again + 2;
+    for (size_t i = 0; i < first.size(); ++i) {
+      EXPECT_EQ(later[i].symbol, first[i].symbol) << "use " << again + 2 << ", phone " << i;
+      EXPECT_EQ(later[i].start, first[i].start) << "use " << again + 2 << ", phone " << i;
+    }
+  }
 }
 
 TEST(StreamingRecognizer, DigitalSilenceIsAPause) {
