@@ -1,8 +1,8 @@
 // The editor's Live mode against a real `mien serve` (docs/live.md): what is typed in Say is
 // spoken while it is typed, clause by clause, with the face drawn from the channel's vertices;
 // Stop interrupts; the microphone (Chromium's fake device, fed from a WAV file) is lip-synced as
-// it is heard. Latency is docs/performance.md's to measure: here each step only has to happen
-// within a bound a busy machine keeps.
+// it is heard, its median sound → viseme delay within the 200 ms target (the benchmark measures
+// the tail, docs/performance.md).
 //   node --test tests/e2e/live.test.mjs
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
@@ -93,10 +93,13 @@ describe('the Live mode', () => {
     const s = await stats(page);
     assert.ok(jawRange(s, started) > 3, `the mouth hardly moved with the voice (${jawRange(s, started)})`);
     assert.ok(s.delays.length >= 10, `only ${s.delays.length} visemes timed`);
-    // Each sound's chunk → the viseme that shows it: 200 ms is the benchmark's target on an idle
-    // machine; the bound here leaves room for the browser and a busy test run.
+    // Each sound's chunk → the viseme that shows it: by design 0.1 s plus the chunk and the frame
+    // tick (docs/live.md). The target is 200 ms; the median must keep it here, and the tail is
+    // the benchmark's to measure (docs/performance.md: p95 147 ms), not a test run's on a busy
+    // machine. (Measured here 2026-12-23: p50 124 ms, p95 140 ms.)
     const p50 = percentile(s.delays, 50);
-    assert.ok(p50 < 400, `sound → viseme p50 ${p50.toFixed(0)} ms`);
+    console.log(`live e2e: microphone sound → viseme p50 ${p50.toFixed(0)} ms, p95 ${percentile(s.delays, 95).toFixed(0)} ms (${s.delays.length})`);
+    assert.ok(p50 <= 200, `sound → viseme p50 ${p50.toFixed(0)} ms`);
     await shot(page, 'live-microphone');
     // Stop interrupts what is heard; turning the microphone off ends its speech.
     await page.locator('#live-stop').click();
