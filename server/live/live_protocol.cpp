@@ -153,7 +153,7 @@ std::string encode_audio_chunk(double t, uint32_t rate, std::span<const int16_t>
   // (x86-64 and ARM64 are little-endian, as the format is.)
   std::memcpy(out.data() + 4, &t, 8);
   std::memcpy(out.data() + 12, &rate, 4);
-  std::memcpy(out.data() + 16, samples.data(), samples.size() * 2);
+  if (!samples.empty()) std::memcpy(out.data() + 16, samples.data(), samples.size() * 2);
   return out;
 }
 

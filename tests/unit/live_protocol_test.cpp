@@ -1,7 +1,10 @@
 // The live channel's pure parts: clauses from text in pieces, and the messages read.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "live/clause_splitter.hpp"
 #include "live/live_protocol.hpp"
@@ -92,6 +95,68 @@ TEST(LiveProtocol, AudioChunksCarryTheirTimeAndRate) {
   EXPECT_EQ(t, 1.25);
   EXPECT_EQ(rate, 22050u);
   EXPECT_EQ(last, 32767);
+}
+
+TEST(LiveProtocol, AudioChunksInAreReadWhatTheServerSendsIsWhatItTakes) {
+  const int16_t samples[] = {5, -7, 300, 0};
+  AudioChunk chunk;
+  ASSERT_TRUE(parse_audio_chunk(encode_audio_chunk(0.5, 16000, samples), chunk).empty());
+  EXPECT_EQ(chunk.format, AudioChunk::Format::pcm);
+  EXPECT_EQ(chunk.t, 0.5);
+  EXPECT_EQ(chunk.rate, 16000u);
+  EXPECT_EQ(chunk.samples, (std::vector<int16_t>{5, -7, 300, 0}));
+  // Each bad part is named; the header's fields are checked whatever the format.
+  auto pointer = [](const std::string& bytes) {
+    AudioChunk c;
+    const InputIssues issues = parse_audio_chunk(bytes, c);
+    return issues.empty() ? std::string("(none)") : issues.front().pointer;
+  };
+  EXPECT_EQ(pointer("PCM1"), "");
+  EXPECT_EQ(pointer(std::string("RIFF") + std::string(20, '\0')), "");
+  EXPECT_EQ(pointer(encode_audio_chunk(0, 7, samples)), "/rate");
+  EXPECT_EQ(pointer(encode_audio_chunk(0, 96000, samples)), "/rate");
+  EXPECT_EQ(pointer(encode_audio_chunk(-0.5, 16000, samples)), "/t");
+  EXPECT_EQ(pointer(encode_audio_chunk(std::nan(""), 16000, samples)), "/t");
+  EXPECT_EQ(pointer(encode_audio_chunk(0, 16000, {})), "/samples");
+  std::string odd = encode_audio_chunk(0, 16000, samples);
+  odd.pop_back();
+  EXPECT_EQ(pointer(odd), "/samples");
+  std::string opus = encode_audio_chunk(0, 48000, {});
+  std::memcpy(opus.data(), "OPUS", 4);
+  EXPECT_EQ(pointer(opus), "/packet");
+  opus += "\x08\x01\x02";
+  EXPECT_EQ(pointer(opus), "(none)");
+  std::memcpy(opus.data() + 12, "\x44\xac\0\0", 4);  // 44 100 is no Opus rate
+  EXPECT_EQ(pointer(opus), "/rate");
+}
+
+TEST(LiveProtocol, VerticesAreQuantisedWithinAStepAndNormalsWithinAHalfOf127th) {
+  const float low[3] = {-10, -20, -5}, high[3] = {10, 15, 5};
+  const VertexBox box = vertex_box(low, high);
+  // Twice the largest extent (35) on every axis, around the centre.
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(box.step[a] * 65535.0f, 70.0f, 1e-3f);
+  EXPECT_NEAR(box.origin[1], -2.5f - 35.0f, 1e-4f);
+  const std::vector<float> positions = {-10, -20, -5, 10, 15, 5, 0.123f, -7.77f, 3.3f, 60, -60, 0};
+  const std::vector<float> normals = {1, 0, 0, 0, -1, 0, 0.6f, 0.8f, 0, 0, 0, 1};
+  const std::string out = encode_vertices(2.5, box, positions, normals);
+  ASSERT_EQ(out.size(), kVertexHeaderBytes + 4 * kVertexBytes);
+  EXPECT_EQ(out.substr(0, 4), "VTX1");
+  uint32_t n = 0;
+  std::memcpy(&n, out.data() + 12, 4);
+  EXPECT_EQ(n, 4u);
+  for (size_t i = 0; i < 9; ++i) {  // the first three, inside the box
+    uint16_t q = 0;
+    std::memcpy(&q, out.data() + kVertexHeaderBytes + i * 2, 2);
+    EXPECT_NEAR(box.origin[i % 3] + q * box.step[i % 3], positions[i], box.step[i % 3] * 0.51f) << i;
+    const auto nq = static_cast<int8_t>(out[kVertexHeaderBytes + 4 * 6 + i]);
+    EXPECT_NEAR(nq / 127.0f, normals[i], 0.5f / 127 + 1e-6f) << i;
+  }
+  // Outside the box: held at its edge, never wrapped round.
+  uint16_t far_x = 0, far_y = 0;
+  std::memcpy(&far_x, out.data() + kVertexHeaderBytes + 9 * 2, 2);
+  std::memcpy(&far_y, out.data() + kVertexHeaderBytes + 10 * 2, 2);
+  EXPECT_EQ(far_x, 65535);
+  EXPECT_EQ(far_y, 0);
 }
 
 }  // namespace
