@@ -102,10 +102,11 @@ add_executable(mien_api_tests
   api/idle_api_test.cpp
   api/storage_api_test.cpp
   api/live_api_test.cpp
+  api/live_audio_api_test.cpp
   unit/test_support.cpp
   unit/media_probe.cpp)
 # Boost.Beast's client: compiled on its own, out of the batches and the precompiled header.
-set_source_files_properties(api/live_api_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(api/live_api_test.cpp api/live_audio_api_test.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(mien_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_api_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h> <httplib.h>)
 mien_unity(mien_api_tests 6)

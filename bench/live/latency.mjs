@@ -10,10 +10,10 @@
 //   - audio in: a recording sent as a microphone sends it (20 ms chunks in real time), from each
 //     sound's chunk to the frame and viseme that show it; and N streams hearing at once.
 //   node bench/live/latency.mjs [RUNS]   (tests/node_modules has ws, for Node 18 and 20)
-import { readFileSync } from 'node:fs';
 import http from 'node:http';
 import { createRequire } from 'node:module';
 import { percentile, startServer } from '../http/lib.mjs';
+import { pcmChunk, testRecording } from './lib.mjs';
 
 const require = createRequire(new URL('../../tests/package.json', import.meta.url));
 const WebSocket = globalThis.WebSocket ?? require('ws');
@@ -173,10 +173,7 @@ try {
   // ---- audio in ----
   // The recording (a mono 16-bit WAV) after half a second of quiet, and again, in 20 ms chunks
   // sent at the pace they are recorded. sent[k] is when chunk k went.
-  const wav = readFileSync(new URL('../../tests/data/speech/hello.wav', import.meta.url));
-  const rate = wav.readUInt32LE(24);
-  const dataAt = wav.indexOf('data') + 8;
-  const speech = new Int16Array(wav.buffer.slice(wav.byteOffset + dataAt, wav.byteOffset + wav.length - ((wav.length - dataAt) % 2)));
+  const { rate, samples: speech } = testRecording();
   const quiet = new Int16Array(Math.round(rate * 0.5));
   const recording = new Int16Array(quiet.length * 2 + speech.length * 2);
   recording.set(speech, quiet.length);
@@ -186,12 +183,7 @@ try {
     const sent = [];
     const began = now();
     for (let k = 0; k * step < recording.length; k++) {
-      const samples = recording.subarray(k * step, (k + 1) * step);
-      const chunk = Buffer.alloc(16 + samples.length * 2);
-      chunk.write('PCM1', 0);
-      chunk.writeDoubleLE((k * step) / rate, 4);
-      chunk.writeUInt32LE(rate, 12);
-      Buffer.from(samples.buffer, samples.byteOffset, samples.length * 2).copy(chunk, 16);
+      const chunk = pcmChunk(recording.subarray(k * step, (k + 1) * step), (k * step) / rate, rate);
       const due = began + (((k + 1) * step) / rate) * 1000;
       await new Promise((r) => setTimeout(r, Math.max(0, due - now())));
       st.ws.send(chunk);

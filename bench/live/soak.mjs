@@ -5,9 +5,9 @@
 // not come) and samples the server's resident memory; the goals: 0 errors, and memory after the
 // first minute growing by less than 10% (docs/reliability.md).
 //   node bench/live/soak.mjs [SECONDS] [STREAMS]   (MIEN_BIN, default build/bin/mien)
-import { readFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { request, residentMiB, startServer } from '../http/lib.mjs';
+import { pcmChunk, testRecording } from './lib.mjs';
 
 const require = createRequire(new URL('../../tests/package.json', import.meta.url));
 const WebSocket = globalThis.WebSocket ?? require('ws');
@@ -17,10 +17,7 @@ const server = await startServer(process.env.MIEN_BIN || 'build/bin/mien', []);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const createSession = async () => JSON.parse((await request(server.base, '/api/v1/sessions', { method: 'POST', body: '{}' })).body);
 
-const wav = readFileSync(new URL('../../tests/data/speech/hello.wav', import.meta.url));
-const rate = wav.readUInt32LE(24);
-const dataAt = wav.indexOf('data') + 8;
-const speech = new Int16Array(wav.buffer.slice(wav.byteOffset + dataAt, wav.byteOffset + wav.length - ((wav.length - dataAt) % 2)));
+const { rate, samples: speech } = testRecording();
 const step = Math.round(rate * 0.02);
 
 const counts = { text: 0, audio: 0, interrupts: 0, reconnects: 0, frames: 0, recorded: 0 };
@@ -63,13 +60,7 @@ async function sendAudio(s, cutAfter) {
   const began = Date.now();
   const total = cutAfter ? Math.min(speech.length, Math.round(rate * cutAfter)) : speech.length;
   for (let k = 0; k * step < total; k++) {
-    const samples = speech.subarray(k * step, (k + 1) * step);
-    const chunk = Buffer.alloc(16 + samples.length * 2);
-    chunk.write('PCM1', 0);
-    chunk.writeDoubleLE((k * step) / rate, 4);
-    chunk.writeUInt32LE(rate, 12);
-    Buffer.from(samples.buffer, samples.byteOffset, samples.length * 2).copy(chunk, 16);
-    s.ws.send(chunk);
+    s.ws.send(pcmChunk(speech.subarray(k * step, (k + 1) * step), (k * step) / rate, rate));
     await sleep(Math.max(0, began + (((k + 1) * step) / rate) * 1000 - Date.now()));
   }
 }
