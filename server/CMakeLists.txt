@@ -40,6 +40,7 @@ add_library(mien_server STATIC
   live/live_protocol.cpp
   live/live_service.cpp
   live/live_stream.cpp
+  live/recorder.cpp
 )
 target_include_directories(mien_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_server ${MIEN_COMMON_HEADERS})

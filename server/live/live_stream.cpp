@@ -24,7 +24,6 @@
 #include <nlohmann/json.hpp>
 
 #include "http/problem.hpp"
-#include "http/routes/speech_support.hpp"
 #include "live/audio_listener.hpp"
 #include "live/clause_splitter.hpp"
 #include "live/live_protocol.hpp"
@@ -39,7 +38,6 @@
 #include "mien/model/rig.hpp"
 #include "mien/speech/recognizer.hpp"
 #include "models/model_library.hpp"
-#include "security/secrets.hpp"
 #include "sessions/session_service.hpp"
 
 namespace mien::live {
@@ -799,48 +797,17 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     recorder_->push([context = &service_.context(), session = session_id_, clip = std::move(clip),
                      samples = std::move(samples), start = u.start, utterance = u.id, origin = record_origin_,
                      weak = weak_from_this(), &io = io_]() mutable {
-      auto answer = [&](InputIssues issues, std::string id) {
-        asio::post(io, [weak, issues = std::move(issues), id = std::move(id), utterance] {
-          auto self = weak.lock();
-          if (!self) return;
-          --self->pending_records_;
-          if (self->closing_) return;
-          if (!issues.empty()) return self->send_error(issues);
-          self->send_json({{"type", "recorded"}, {"t", rounded(self->now())}, {"utterance", utterance}, {"clip", id}});
-        });
-      };
-      auto failed = [&](InputIssues issues) {
-        for (InputIssue& i : issues) i.message = "utterance " + utterance + " was not recorded: " + i.message;
-        answer(std::move(issues), "");
-      };
-      if (!samples.empty()) {
-        SoundTrack sound;
-        sound.sample_rate = kRecognitionSampleRate;
-        sound.samples = std::move(samples);
-        auto wav = encode_wav(sound);
-        if (!wav.ok()) return failed({{"/record", wav.error().message}});
-        const std::string bytes(wav->begin(), wav->end());
-        clip.audio = secrets::sha256_hex(bytes);
-        if (Status s = context->sessions->store_recording(session, clip.audio, bytes); !s.ok())
-          return failed({{"/record", s.error().message}});
-      }
-      std::string id;
       InputIssues issues;
-      auto changed = context->sessions->mutate(
-          session, std::nullopt,
-          [&](sessions::Session& s) {
-            // The first recorded utterance goes after the session's own speech; later ones keep
-            // their distance from it, as they were spoken. (Only this thread reads or sets it.)
-            if (!*origin) *origin = s.animation.end_of_speech() / s.animation.fps - start;
-            http::routes::place_clip(s, clip, (**origin + start) * s.animation.fps, id, issues);
-            return issues.empty();
-          },
-          "live speech");
-      if (!changed.ok()) {
-        if (issues.empty()) issues.push_back({"/record", changed.error().message});
-        return failed(std::move(issues));
-      }
-      answer({}, id);
+      std::string id = record_clip(*context, session, std::move(clip), std::move(samples), start, *origin, issues);
+      for (InputIssue& i : issues) i.message = "utterance " + utterance + " was not recorded: " + i.message;
+      asio::post(io, [weak, issues = std::move(issues), id = std::move(id), utterance] {
+        auto self = weak.lock();
+        if (!self) return;
+        --self->pending_records_;
+        if (self->closing_) return;
+        if (!issues.empty()) return self->send_error(issues);
+        self->send_json({{"type", "recorded"}, {"t", rounded(self->now())}, {"utterance", utterance}, {"clip", id}});
+      });
     });
   }
 

@@ -5,12 +5,26 @@
 #pragma once
 
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <thread>
+#include <vector>
+
+#include "http/api.hpp"
+#include "mien/base/error.hpp"
+#include "mien/speech/speech.hpp"
 
 namespace mien::live {
+
+// Puts `clip`, spoken from stream time `start`, into the session: with its sound when `samples`
+// (16 kHz) are given, stored with the session. `origin` is the session time of stream time 0,
+// set by the first recording. The clip's id, or "" with `issues` saying why not.
+std::string record_clip(http::ApiContext& context, const std::string& session, SpeechClip clip,
+                        std::vector<int16_t> samples, double start, std::optional<double>& origin, InputIssues& issues);
 
 class Recorder {
  public:
