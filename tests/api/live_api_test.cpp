@@ -364,21 +364,25 @@ TEST_F(Api, ALiveClientThatGoesAwayWithoutClosingFreesItsStreamAtOnce) {
 TEST_F(Api, ALiveClientThatReadsTooSlowlyLosesFramesNotAudioAndTheServerNoMemory) {
   const Created s = create(c);
   LiveClient live;
-  live.receive_buffer = 4096;
+  // A fixed window (no autotuning) that the vertices (50 KB a frame) fill within a second. Not a
+  // tiny one: at 4 KiB, Linux's loopback sometimes never reopened it under load.
+  live.receive_buffer = 64 << 10;
   ASSERT_TRUE(open_live(live, server->port(), s));
+  live.send({{"type", "configure"}, {"outputs", {"parameters", "vertices"}}});
   live.send({{"type", "text"},
              {"text",
               "This is a long text that the client does not read for a while, so that the frames pile up, "
               "and the server has to choose what to keep. It keeps the speech, and drops the frames."}});
   std::this_thread::sleep_for(std::chrono::seconds(7));  // not reading
   std::vector<Message> seen;
-  ASSERT_TRUE(live.read_until("idle", seen, std::chrono::seconds(30)));
+  ASSERT_TRUE(live.read_until("idle", seen, std::chrono::seconds(30)))
+      << seen.size() << " messages, then closed " << live.close_code << " '" << live.close_reason << "'";
   uint64_t dropped = 0;
   size_t samples = 0;
   double speech = 0.0;
   for (const Message& m : seen) {
     if (m.binary) {
-      samples += m.audio_samples();
+      if (m.data.substr(0, 4) != "VTX1") samples += m.audio_samples();
       continue;
     }
     const json j = m.json();
