@@ -10,6 +10,7 @@ add_executable(mien_unit_tests
   unit/asset_test.cpp
   unit/head_and_neck_test.cpp
   unit/idle_test.cpp
+  unit/behaviour_test.cpp
   unit/image_test.cpp
   unit/gif_writer_test.cpp
   unit/render_test.cpp
@@ -100,6 +101,7 @@ add_executable(mien_api_tests
   api/interchange_api_test.cpp
   api/models_api_test.cpp
   api/idle_api_test.cpp
+  api/behaviour_api_test.cpp
   api/storage_api_test.cpp
   api/live_api_test.cpp
   api/live_audio_api_test.cpp

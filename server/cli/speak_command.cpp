@@ -12,6 +12,7 @@
 #include "mien/animation/lipsync.hpp"
 #include "mien/base/file_io.hpp"
 #include "mien/media/audio.hpp"
+#include "mien/speech/prosody.hpp"
 #include "mien/speech/recorded_speech.hpp"
 #include "mien/speech/speech.hpp"
 #include "security/secrets.hpp"
@@ -27,8 +28,20 @@ struct SpeakOptions {
   std::string text, voice = kDefaultVoice, out;
   std::string audio, transcript, cues;  // lip sync from a recording or a timing file
   double rate = kDefaultSpeechRate, pitch = kDefaultSpeechPitch, start = 0.0, fps = kDefaultFps;
+  double behaviour = 1.0;  // the speaker's face: its amount, 0 for none
+  uint32_t seed = 0;
   bool ssml = false;
 };
+
+// --behaviour and --seed as the clip's settings; an error message when out of range.
+std::string behaviour_of(const SpeakOptions& o, BehaviourSettings& settings) {
+  if (!(o.behaviour >= 0.0 && o.behaviour <= kMaxBehaviourAmount))
+    return "speak: --behaviour: value " + format_number(o.behaviour) + " is outside its range 0..2 (0 for none)";
+  settings.enabled = o.behaviour > 0.0;
+  settings.amount = o.behaviour > 0.0 ? o.behaviour : 1.0;
+  settings.seed = o.seed;
+  return {};
+}
 
 int speak_from_recording(const SpeakOptions& o);
 
@@ -58,6 +71,8 @@ int run_speak(const SpeakOptions& o) {
     const std::string option = issues.front().pointer == "/text" ? "the text" : "--" + issues.front().pointer.substr(1);
     return fail("speak: " + option + ": " + issues.front().message, kExitUsage);
   }
+  BehaviourSettings behaviour;
+  if (const std::string bad = behaviour_of(o, behaviour); !bad.empty()) return fail(bad, kExitUsage);
   auto synthesis = SpeechEngine::instance().synthesize(input);
   if (!synthesis.ok()) return fail("speak: " + synthesis.error().message);
   if (extension == ".wav") {
@@ -80,6 +95,11 @@ int run_speak(const SpeakOptions& o) {
   clip.start_frame = o.start;
   clip.duration = synthesis->duration;
   clip.phonemes = synthesis->phonemes;
+  Status pitch;
+  clip.prosody = synthesis_prosody(input, *synthesis, &pitch);
+  if (!pitch.ok())
+    std::fprintf(stderr, "speak: %s: the behaviour follows stress alone\n", pitch.error().message.c_str());
+  clip.behaviour = behaviour;
   spoken.animation.speech.push_back(std::move(clip));
   if (extension == ".json") {
     if (Status s = save_animation(spoken.animation, o.out); !s.ok()) return fail("speak: " + s.error().message);
@@ -112,6 +132,7 @@ int speak_from_recording(const SpeakOptions& o) {
     return fail("speak: --voice: " + issues.front().message, kExitUsage);
 
   SpeechClip clip;
+  if (const std::string bad = behaviour_of(o, clip.behaviour); !bad.empty()) return fail(bad, kExitUsage);
   clip.id = "clip-1";
   clip.start_frame = o.start;
   clip.input.voice = o.voice;
@@ -206,6 +227,11 @@ Command add_speak_command(CLI::App& app) {
   c->add_flag("--ssml", o->ssml, "The text is SSML");
   c->add_option("--start", o->start, "The frame the speech starts at")->capture_default_str();
   c->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str();
+  c->add_option("--behaviour", o->behaviour,
+                "The speaker's face: brows, nods, gaze and blinks from the speech's prosody, this much (0..2; 0 "
+                "for none)")
+      ->capture_default_str();
+  c->add_option("--seed", o->seed, "Seed of the behaviour's choices")->capture_default_str();
   c->add_option("--out", o->out,
                 "hello.json (an animation file), hello.wav (the audio), hello.webm (video with sound) or hello.gif");
   add_frame_options(*c, o->frame);

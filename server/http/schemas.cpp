@@ -130,6 +130,9 @@ json timed_phoneme() {
 }
 
 // A speech clip as the animation file stores it (docs/speech.md).
+json behaviour_settings(bool as_answered);
+json prosody_events();
+
 json stored_speech_clip() {
   return object(
       {{"id", string(kMaxNameLength)},
@@ -149,10 +152,37 @@ json stored_speech_clip() {
         {{"type", "string"},
          {"description", "audio: aligned (to the transcript) or recognised; timings: the file's format"}}},
        {"audio_file",
-        {{"type", "string"}, {"description", "The command line's: the recording's file, beside the animation file"}}}},
+        {{"type", "string"}, {"description", "The command line's: the recording's file, beside the animation file"}}},
+       {"prosody", prosody_events()},
+       {"behaviour", behaviour_settings(false)}},
       {"id", "text", "voice", "start", "duration", "phonemes"},
       "An utterance: its inputs (to rebuild the audio, or the recording's hash) and its timed phonemes (to rebuild "
       "the mouth)");
+}
+
+// The speaker's face (docs/speech.md, "A speaker's face"): brows, head, gaze and blinks from a
+// clip's prosody.
+json behaviour_settings(bool as_answered) {
+  return object({{"enabled", {{"type", "boolean"}}},
+                 {"amount", number(0, kMaxBehaviourAmount)},
+                 {"seed", {{"type", "integer"}, {"minimum", 0}, {"maximum", int64_t(UINT32_MAX)}}}},
+                as_answered ? std::vector<std::string>{"enabled", "amount", "seed"} : std::vector<std::string>{},
+                "The speaker's face: brows on pitch accents and questions, nods on stressed syllables and phrase "
+                "ends, gaze away as an utterance starts, blinks at pauses; seeded. amount scales the motions (1: "
+                "the published sizes, 0 none); on an animation it applies to every clip (both must be enabled)");
+}
+
+json prosody_events() {
+  return {{"type", "array"},
+          {"maxItems", kMaxProsodyEvents},
+          {"items", object({{"kind", enumeration({"stress", "accent", "phrase", "question"})},
+                            {"start", number(0, kMaxClipSeconds)},
+                            {"end", number(0, kMaxClipSeconds)},
+                            {"strength", number(0, 1)}},
+                           {"kind", "start", "end", "strength"})},
+          {"description",
+           "The clip's prosody, found when it was made: stressed syllables, pitch accents, phrase breaks and "
+           "questions' rises, in seconds from the clip's start"}};
 }
 
 // The animation file (docs/animation.md). Answers always hold every field.
@@ -177,7 +207,8 @@ json animation(const FaceModel& model, bool as_answered) {
   json keys = {{"type", "array"}, {"items", keyframe(model)}, {"maxItems", kMaxKeyFrames}};
   std::vector<std::string> required = {"format", "version"};
   if (as_answered)
-    required = {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech", "idle"};
+    required = {"format", "version",   "fps",    "interpolation", "tension",
+                "tracks", "keyframes", "speech", "idle",          "behaviour"};
   json version = as_answered ? json{{"const", kAnimationFormatVersion}}
                              : json{{"type", "integer"}, {"minimum", 1}, {"maximum", kAnimationFormatVersion}};
   json a = object({{"format", {{"const", "mien-animation"}}},
@@ -188,10 +219,12 @@ json animation(const FaceModel& model, bool as_answered) {
                    {"tracks", tracks},
                    {"keyframes", keys},
                    {"speech", {{"type", "array"}, {"items", stored_speech_clip()}, {"maxItems", kMaxSpeechClips}}},
-                   {"idle", idle_settings(as_answered)}},
+                   {"idle", idle_settings(as_answered)},
+                   {"behaviour", behaviour_settings(as_answered)}},
                   required,
-                  "A key-frame animation with speech and idle life (the mien-animation file format, version 4; "
-                  "older versions still load: 1 without speech, 2 without recorded speech, 3 without idle life)");
+                  "A key-frame animation with speech, idle life and the speaker's face (the mien-animation file "
+                  "format, version 5; older versions still load: 1 without speech, 2 without recorded speech, 3 "
+                  "without idle life, 4 without the speaker's behaviour, which their clips keep off)");
   if (!as_answered)
     a["examples"] = json::array({{{"format", "mien-animation"},
                                   {"version", 1},
@@ -419,8 +452,11 @@ json api_schemas(const FaceModel& model) {
               {"rate", number(kMinSpeechRate, kMaxSpeechRate)},
               {"pitch", number(kMinSpeechPitch, kMaxSpeechPitch)},
               {"ssml", {{"type", "boolean"}, {"description", "The text is SSML (espeak-ng's own support)"}}},
-              {"start", number(0, kMaxFrame)}},
-             {"text"}, "rate in words per minute; start: the frame the speech begins at");
+              {"start", number(0, kMaxFrame)},
+              {"behaviour", behaviour_settings(false)}},
+             {"text"},
+             "rate in words per minute; start: the frame the speech begins at; behaviour: the speaker's "
+             "face (on by default)");
   speech_request["examples"] = json::array({{{"text", "Hello, how are you?"}, {"voice", "en-us"}}});
   s["SpeechRequest"] = speech_request;
   s["SpeechForm"] = object(
@@ -464,7 +500,9 @@ json api_schemas(const FaceModel& model) {
                                                      {"frame", {{"type", "number"}}}},
                                                     {"viseme", "phoneme", "start", "end", "frame"})}};
   clip["properties"]["unknown_symbols"] = {{"type", "array"}, {"items", {{"type", "string"}}}};
-  for (const char* r : {"end", "visemes", "unknown_symbols", "rate", "pitch", "ssml"}) clip["required"].push_back(r);
+  clip["properties"]["behaviour"] = behaviour_settings(true);
+  for (const char* r : {"end", "visemes", "unknown_symbols", "rate", "pitch", "ssml", "prosody", "behaviour"})
+    clip["required"].push_back(r);
   s["SpeechClip"] = revised(clip);
   s["SpeechClip"]["properties"]["location"] = {{"type", "string"}, {"description", "A speech job's: the clip's URL"}};
   s["SpeechClips"] = revised(object({{"clips", {{"type", "array"}, {"items", clip}}}}, {"clips"}));
@@ -473,7 +511,15 @@ json api_schemas(const FaceModel& model) {
   result["properties"]["fps"] = number(kMinFps, kMaxFps);
   result["properties"]["keyframes"] = {{"type", "array"}, {"items", keyframe(model)}};
   result["properties"]["animation"] = animation(model, true);
-  for (const char* r : {"fps", "keyframes", "animation"}) result["required"].push_back(r);
+  result["properties"]["behaviour_keyframes"] = {
+      {"type", "array"},
+      {"items", object({{"frame", number(0, kMaxFrame)},
+                        {"parameters", {{"type", "object"}, {"additionalProperties", {{"type", "number"}}}}}},
+                       {"frame", "parameters"})},
+      {"description",
+       "What the speaker's face adds at each frame of the clip and a second after it: offsets of the parameters it "
+       "moves (the eyelid's negative as it closes); empty when the behaviour is off"}};
+  for (const char* r : {"fps", "keyframes", "animation", "behaviour_keyframes"}) result["required"].push_back(r);
   s["SpeechResult"] = result;
   s["Parameters"] = parameters(model, false);
   s["ScenePatch"] = scene(false);
@@ -494,7 +540,10 @@ json api_schemas(const FaceModel& model) {
                                 {"interpolation", interpolation_enum()},
                                 {"tension", number(0, 1)},
                                 {"tracks", animation(model, false)["properties"]["tracks"]},
-                                {"idle", idle_settings(false)}});
+                                {"idle", idle_settings(false)},
+                                {"behaviour", behaviour_settings(false)}});
+  s["SpeechClipPatch"] = object({{"behaviour", behaviour_settings(false)}}, {"behaviour"},
+                                "Merged member by member: {\"enabled\": false} keeps the amount and the seed");
   s["SessionCreate"] = object(
       {{"model", {{"type", "string"}, {"description", "A model's id (GET /models); default: the built-in head"}}},
        {"parameters", schema_ref("Parameters")},

@@ -60,7 +60,20 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
       {R"({"format":"mien-animation","version":1,"speed":2})", "/speed: unknown field 'speed'"},
       {R"({"version":1})", "/format: is required (\"mien-animation\")"},
       {R"({"format":"gltf","version":1})", "/format: must be \"mien-animation\""},
-      {R"({"format":"mien-animation","version":5})", "/version: unsupported version 5 (this Mien reads versions 1..4)"},
+      {R"({"format":"mien-animation","version":6})", "/version: unsupported version 6 (this Mien reads versions 1..5)"},
+      {R"({"format":"mien-animation","version":4,"behaviour":{"enabled":true}})", "/behaviour: needs version 5"},
+      {R"({"format":"mien-animation","version":5,"behaviour":{"amount":2.5}})",
+       "/behaviour/amount: value 2.5 is outside its range 0..2"},
+      {R"({"format":"mien-animation","version":5,"behaviour":{"nods":1}})", "/behaviour/nods: unknown field 'nods'"},
+      {R"({"format":"mien-animation","version":5,"speech":[{"id":"a","text":"","voice":"en-us","start":0,"duration":1,)"
+       R"("phonemes":[],"prosody":[{"kind":"wink","start":0,"end":0.1,"strength":0.5}]}]})",
+       "/speech/0/prosody/0/kind: must be stress, accent, phrase or question"},
+      {R"({"format":"mien-animation","version":5,"speech":[{"id":"a","text":"","voice":"en-us","start":0,"duration":1,)"
+       R"("phonemes":[],"prosody":[{"kind":"accent","start":0.5,"end":0.1,"strength":0.5}]}]})",
+       "/speech/0/prosody/0/end: is before the event's start 0.5"},
+      {R"({"format":"mien-animation","version":5,"speech":[{"id":"a","text":"","voice":"en-us","start":0,"duration":1,)"
+       R"("phonemes":[],"prosody":[],"behaviour":{"seed":-3}}]})",
+       "/speech/0/behaviour/seed: "},
       {R"({"format":"mien-animation","version":3,"idle":{"enabled":true}})", "/idle: needs version 4"},
       {R"({"format":"mien-animation","version":4,"idle":{"enabled":"yes"}})", "/idle/enabled: must be true or false"},
       {R"({"format":"mien-animation","version":4,"idle":{"seed":-1}})", "/idle/seed: "},

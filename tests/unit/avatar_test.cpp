@@ -149,6 +149,7 @@ TEST(Avatar, ItSpeaksThroughItsOwnVisemeShapes) {
   clip.start_frame = 5;
   clip.duration = said->duration;
   clip.phonemes = said->phonemes;
+  clip.behaviour.enabled = false;  // the mouth alone: the speaker's head and brows would move it too
   const ClipMouth mouth = lipsync->mouth(clip, 25);
 
   // Speech moves the 15 shapes' weights, not the mouth parameters (whose ARKit shapes would

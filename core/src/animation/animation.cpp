@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "mien/base/file_io.hpp"
+#include "mien/speech/prosody.hpp"
 
 namespace mien {
 
@@ -92,7 +93,7 @@ class AnimationReader {
   std::optional<SpeechClip> speech_clip(const JsonReader& value) const {
     if (!value.object("{id, text, voice, rate, pitch, ssml?, start, duration, phonemes}")) return std::nullopt;
     value.only({"id", "source", "audio", "audio_file", "method", "text", "voice", "rate", "pitch", "ssml", "start",
-                "duration", "phonemes", "visemes", "end"});
+                "duration", "phonemes", "visemes", "end", "prosody", "behaviour"});
     SpeechClip clip;
     bool ok = true;
     if (value.has("source")) {
@@ -165,13 +166,53 @@ class AnimationReader {
       previous = *start;
       clip.phonemes.push_back({*symbol, *start, *end, viseme});
     }
+    if (version_ < 5) clip.behaviour.enabled = false;  // it had none
+    if (value.has("behaviour")) {
+      if (version_ < 5) value["behaviour"].issue("needs version 5");
+      clip.behaviour = behaviour(value["behaviour"]);
+    }
+    if (value.has("prosody")) {
+      if (version_ < 5) value["prosody"].issue("needs version 5");
+      const JsonReader events = value["prosody"];
+      if (events.array("of {kind, start, end, strength}", kMaxProsodyEvents)) {
+        for (size_t i = 0; i < events.size(); ++i) {
+          const JsonReader e = events[i];
+          if (!e.object("{kind, start, end, strength}")) continue;
+          e.only({"kind", "start", "end", "strength"});
+          ProsodyEvent event;
+          const auto kind = e.required_string("kind", 16);
+          if (kind == "stress")
+            event.kind = ProsodyKind::stress;
+          else if (kind == "accent")
+            event.kind = ProsodyKind::accent;
+          else if (kind == "phrase")
+            event.kind = ProsodyKind::phrase;
+          else if (kind == "question")
+            event.kind = ProsodyKind::question;
+          else if (kind)
+            e["kind"].issue("must be stress, accent, phrase or question");
+          const auto start = e.required_number("start", 0.0, kMaxClipSeconds);
+          const auto end = e.required_number("end", 0.0, kMaxClipSeconds);
+          const auto strength = e.required_number("strength", 0.0, 1.0);
+          if (!kind || !start || !end || !strength) continue;
+          if (*end < *start) e["end"].issue("is before the event's start " + format_number(*start));
+          event.start = *start;
+          event.end = std::max(*start, *end);
+          event.strength = *strength;
+          clip.prosody.push_back(event);
+        }
+        std::stable_sort(clip.prosody.begin(), clip.prosody.end(),
+                         [](const ProsodyEvent& a, const ProsodyEvent& b) { return a.start < b.start; });
+      }
+    }
     return ok ? std::optional<SpeechClip>(std::move(clip)) : std::nullopt;
   }
 
   Animation document(const JsonReader& doc) const {
     Animation animation;
     if (!doc.object("(an animation document: {format, version, keyframes, ...})")) return animation;
-    doc.only({"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech", "idle"});
+    doc.only(
+        {"format", "version", "fps", "interpolation", "tension", "tracks", "keyframes", "speech", "idle", "behaviour"});
     if (!doc.has("format"))
       doc.issues().push_back({"/format", "is required (\"mien-animation\")"});
     else if (doc.value()["format"] != "mien-animation")
@@ -186,6 +227,7 @@ class AnimationReader {
       version_ = int(doc.value()["version"].get<int64_t>());
       if (version_ < 2 && doc.has("speech")) doc["speech"].issue("needs version 2");
       if (version_ < 4 && doc.has("idle")) doc["idle"].issue("needs version 4");
+      if (version_ < 5 && doc.has("behaviour")) doc["behaviour"].issue("needs version 5");
     }
     if (const auto fps = doc.optional_number("fps", kMinFps, kMaxFps)) animation.fps = *fps;
     if (doc.has("interpolation"))
@@ -233,7 +275,21 @@ class AnimationReader {
       }
     }
     if (doc.has("idle")) animation.idle = idle(doc["idle"]);
+    if (doc.has("behaviour")) animation.behaviour = behaviour(doc["behaviour"]);
     return animation;
+  }
+
+ public:
+  static BehaviourSettings behaviour(const JsonReader& value) {
+    BehaviourSettings settings;
+    if (!value.object("{enabled?, amount?, seed?}")) return settings;
+    value.only({"enabled", "amount", "seed"});
+    if (value.has("enabled"))
+      if (const auto on = value["enabled"].boolean()) settings.enabled = *on;
+    if (value.has("seed"))
+      if (const auto seed = value["seed"].whole_number(0, int64_t(UINT32_MAX))) settings.seed = uint32_t(*seed);
+    if (const auto amount = value.optional_number("amount", 0.0, kMaxBehaviourAmount)) settings.amount = *amount;
+    return settings;
   }
 
   static IdleSettings idle(const JsonReader& value) {
@@ -300,6 +356,19 @@ const SpeechClip* Animation::find_clip(std::string_view id) const {
   return nullptr;
 }
 
+json behaviour_settings_json(const BehaviourSettings& settings) {
+  return {{"enabled", settings.enabled}, {"amount", settings.amount}, {"seed", settings.seed}};
+}
+
+Result<BehaviourSettings> behaviour_settings_from_json(const json& value, const std::string& pointer,
+                                                       InputIssues& issues) {
+  const size_t before = issues.size();
+  const JsonReader reader(value, issues, pointer);
+  BehaviourSettings settings = AnimationReader::behaviour(reader);
+  if (issues.size() > before) return issues_error({issues.begin() + long(before), issues.end()});
+  return settings;
+}
+
 json speech_clip_to_json(const SpeechClip& clip) {
   json phonemes = json::array();
   for (const TimedPhoneme& p : clip.phonemes) {
@@ -316,6 +385,12 @@ json speech_clip_to_json(const SpeechClip& clip) {
            {"start", clip.start_frame},
            {"duration", clip.duration},
            {"phonemes", phonemes}};
+  json prosody = json::array();
+  for (const ProsodyEvent& e : clip.prosody)
+    prosody.push_back(
+        {{"kind", prosody_kind_name(e.kind)}, {"start", e.start}, {"end", e.end}, {"strength", e.strength}});
+  out["prosody"] = std::move(prosody);
+  out["behaviour"] = behaviour_settings_json(clip.behaviour);
   if (clip.source != ClipSource::text) {
     out["source"] = clip_source_name(clip.source);
     out["audio"] = clip.audio;
@@ -382,8 +457,8 @@ json animation_to_json(const Animation& animation) {
       {"tracks", tracks},
       {"keyframes", keys},
       {"speech", speech},
-      {"idle",
-       {{"enabled", animation.idle.enabled}, {"seed", animation.idle.seed}, {"amount", animation.idle.amount}}}};
+      {"idle", {{"enabled", animation.idle.enabled}, {"seed", animation.idle.seed}, {"amount", animation.idle.amount}}},
+      {"behaviour", behaviour_settings_json(animation.behaviour)}};
 }
 
 Status save_animation(const Animation& animation, const std::filesystem::path& file) {
@@ -448,14 +523,16 @@ Result<AnimationClip> AnimationClip::compile(const Animation& animation, const F
     for (const SpeechClip& speech : animation.speech) mouths.push_back(lipsync->mouth(speech, animation.fps));
     clip.speech_ = SpeechLayer(std::move(mouths), animation.fps, model);
   }
+  std::vector<bool> keyed(model.parameters.size());
+  for (size_t p = 0; p < keyed.size(); ++p) keyed[p] = !clip.parameters_[p].keys.empty();
+  if (!animation.speech.empty())
+    clip.behaviour_ = BehaviourLayer::build(model, animation.speech, animation.behaviour, animation.fps, keyed);
   if (animation.idle.enabled) {
-    std::vector<bool> keyed(model.parameters.size());
-    for (size_t p = 0; p < keyed.size(); ++p) keyed[p] = !clip.parameters_[p].keys.empty();
     std::vector<std::pair<double, double>> speaking;
     for (const SpeechClip& speech : animation.speech)
       speaking.emplace_back(speech.start_frame / animation.fps, speech.end_frame(animation.fps) / animation.fps);
-    clip.idle_ =
-        IdleLayer::build(model, animation.idle, animation.fps, clip.last_frame_ / animation.fps, keyed, speaking);
+    clip.idle_ = IdleLayer::build(model, animation.idle, animation.fps, clip.last_frame_ / animation.fps, keyed,
+                                  speaking, clip.behaviour_.spans());
   }
   return clip;
 }
@@ -474,6 +551,7 @@ void AnimationClip::sample_into(double frame, SampledFrame& out) const {
   for (size_t p = 0; p < parameters_.size() && p < out.parameters.size(); ++p)
     out.parameters[p] = value_of(parameters_[p]);
   if (!speech_.empty()) speech_.apply(frame, out.parameters);
+  behaviour_.apply(frame, out.parameters);
   idle_.apply(frame, out.parameters);
   out.light = base_light_;
   for (int c = 0; c < 3; ++c) {

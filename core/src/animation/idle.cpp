@@ -5,43 +5,18 @@
 #include <numbers>
 #include <random>
 
+#include "animation/draws.hpp"
+
 namespace mien {
-namespace {
 
-constexpr double kTau = 2.0 * std::numbers::pi;
-
-// Random numbers that are the same on every platform for a seed: std::mt19937's output is fixed
-// by the standard, its distributions are not, so these are drawn by hand.
-class Draws {
- public:
-  Draws(uint32_t seed, uint32_t stream) : engine_(seed * 0x9E3779B9u + stream * 0x85EBCA6Bu + 1u) {}
-  double uniform() { return (double(engine_() >> 5) + 0.5) / double(1u << 27); }  // in (0, 1)
-  double normal() {
-    const double u = uniform(), v = uniform();
-    return std::sqrt(-2.0 * std::log(u)) * std::cos(kTau * v);
-  }
-  // Log-normal about `median`, `spread` the standard deviation of its logarithm.
-  double log_normal(double median, double spread) { return median * std::exp(spread * normal()); }
-
- private:
-  std::mt19937 engine_;
-};
-
-double ease(double t) {  // 0 → 1 with zero slope at both ends
-  return 0.5 - 0.5 * std::cos(std::numbers::pi * std::clamp(t, 0.0, 1.0));
-}
-
-double degrees_per_unit(const FaceModel& model, int parameter, double fallback) {
-  if (parameter < 0) return fallback;
-  for (const RotationDriver& r : model.parameters[size_t(parameter)].rotations)
-    if (r.degrees_per_unit != 0.0) return std::abs(r.degrees_per_unit);
-  return fallback;
-}
-
-}  // namespace
+using motion::degrees_per_unit;
+using motion::Draws;
+using motion::ease;
+using motion::kTau;
 
 IdleLayer IdleLayer::build(const FaceModel& model, const IdleSettings& settings, double fps, double end_seconds,
-                           const std::vector<bool>& keyed, const std::vector<std::pair<double, double>>& speaking) {
+                           const std::vector<bool>& keyed, const std::vector<std::pair<double, double>>& speaking,
+                           const std::vector<std::pair<double, double>>& led) {
   IdleLayer layer;
   if (!settings.enabled) return layer;
   layer.active_ = true;
@@ -102,6 +77,19 @@ IdleLayer IdleLayer::build(const FaceModel& model, const IdleSettings& settings,
       layer.fixations_.push_back({t, idle::kSaccadeBase + idle::kSaccadePerDegree * amplitude,
                                   layer.amount_ * width / width_units, layer.amount_ * height / height_units});
     }
+  }
+  // Where a speaker's behaviour leads, no blink of idle life's, and its gaze rests at home.
+  if (!led.empty()) {
+    auto in_led = [&](double t) {
+      return std::any_of(led.begin(), led.end(), [t](const auto& s) { return t >= s.first && t < s.second; });
+    };
+    std::erase_if(layer.blinks_, [&](const IdleBlink& b) { return in_led(b.start) || in_led(b.start + b.duration); });
+    for (Fixation& f : layer.fixations_)
+      if (in_led(f.start)) f.width = f.height = 0.0;
+    for (const auto& [start, end] : led)
+      if (start > 0.0 && start < layer.horizon_) layer.fixations_.push_back({start, 0.06, 0.0, 0.0});
+    std::stable_sort(layer.fixations_.begin(), layer.fixations_.end(),
+                     [](const Fixation& a, const Fixation& b) { return a.start < b.start; });
   }
   // The head's drift: per axis three sines whose amplitudes add up to the axis's bound.
   {

@@ -4,6 +4,7 @@
 
 #include "mien/base/numbers.hpp"
 #include "mien/speech/phone_sets.hpp"
+#include "mien/speech/prosody.hpp"
 
 namespace mien {
 
@@ -59,6 +60,7 @@ Result<SpeechClip> clip_from_recording(SpeechClip clip, const SoundTrack& sound,
   clip.method = recognised->method;
   clip.phonemes = recognised->phonemes;
   clip.duration = sound.seconds();
+  clip.prosody = recording_prosody(clip.phonemes, sound.samples, sound.sample_rate, clip.duration);
   return clip;
 }
 
@@ -73,6 +75,14 @@ Result<SpeechClip> clip_from_timings(SpeechClip clip, std::string_view cues, con
   clip.phonemes = timings->phonemes;
   clip.duration = std::max(timings->duration, sound ? sound->seconds() : 0.0);
   if (clip.input.text.empty()) clip.input.text = timings->text;
+  if (sound) {
+    clip.prosody = recording_prosody(clip.phonemes, sound->samples, sound->sample_rate, clip.duration);
+  } else {
+    ProsodySource source;  // no sound: stress by length, and the pauses
+    source.phonemes = clip.phonemes;
+    source.duration = clip.duration;
+    clip.prosody = find_prosody(source);
+  }
   return clip;
 }
 

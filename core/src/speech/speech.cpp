@@ -85,6 +85,78 @@ int on_synthesis(short* wav, int count, espeak_EVENT* events) {
   return 0;  // continue
 }
 
+// ---- stress -------------------------------------------------------------------------------
+
+// The text espeak-ng phonemises for stress: SSML's elements dropped and its five entities read.
+std::string plain_text(const std::string& text, bool ssml) {
+  if (!ssml) return text;
+  std::string out;
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '<') {
+      const size_t close = text.find('>', i);
+      if (close == std::string::npos) break;
+      i = close;
+      out += ' ';
+      continue;
+    }
+    if (text[i] == '&') {
+      static const std::pair<std::string_view, char> kEntities[] = {
+          {"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}};
+      bool read = false;
+      for (const auto& [entity, ch] : kEntities)
+        if (std::string_view(text).substr(i, entity.size()) == entity) {
+          out += ch;
+          i += entity.size() - 1;
+          read = true;
+          break;
+        }
+      if (read) continue;
+    }
+    out += text[i];
+  }
+  return out;
+}
+
+// Each phoneme's stress, from espeak-ng's phonemisation of the same text: its IPA string marks
+// stress (ˈ, ˌ) before a syllable, and names the same phonemes the events do, so the events are
+// found along it in order. A phoneme not found where expected is searched for a few symbols on
+// (espeak's events and its phonemisation differ at times); when too few are found, none is
+// trusted and the result is empty.
+std::vector<Stress> stress_of(const std::vector<TimedPhoneme>& phonemes, const std::string& ipa) {
+  static constexpr std::string_view kPrimary = "ˈ", kSecondary = "ˌ";
+  std::vector<Stress> out(phonemes.size(), Stress::none);
+  size_t at = 0, found = 0, vowels = 0;
+  for (size_t i = 0; i < phonemes.size(); ++i) {
+    const std::string& symbol = phonemes[i].symbol;
+    if (symbol.empty() || symbol.front() == '(') continue;  // a pause, a language switch
+    const bool vowel = is_vowel_phoneme(symbol);
+    vowels += vowel;
+    const size_t match = ipa.find(symbol, at);
+    if (match == std::string::npos || match > at + 24) continue;
+    // The last stress mark between here and the vowel (marks stand before the syllable, its
+    // onset consonants between them and the vowel).
+    Stress stress = Stress::none;
+    for (size_t j = at; j < match; ++j) {
+      if (ipa.compare(j, kPrimary.size(), kPrimary) == 0) stress = Stress::primary;
+      if (ipa.compare(j, kSecondary.size(), kSecondary) == 0) stress = Stress::secondary;
+    }
+    if (vowel) {
+      out[i] = stress;
+      ++found;
+      at = match + symbol.size();
+    } else {
+      // A consonant keeps a mark before it for the vowel that follows.
+      at = match + symbol.size();
+      if (stress != Stress::none) {
+        const std::string_view mark = stress == Stress::primary ? kPrimary : kSecondary;
+        at = ipa.rfind(std::string(mark), match);
+      }
+    }
+  }
+  if (vowels == 0 || found * 10 < vowels * 8) return {};
+  return out;
+}
+
 // libespeak-ng is opened on first use (base/shared_library.hpp): it brings PulseAudio's client
 // libraries, which every start of `mien` paid for while it was linked.
 #define MIEN_ESPEAK_FUNCTIONS(X) \
@@ -94,7 +166,8 @@ int on_synthesis(short* wav, int count, espeak_EVENT* events) {
   X(espeak_SetVoiceByName)       \
   X(espeak_SetParameter)         \
   X(espeak_Synth)                \
-  X(espeak_Synchronize)
+  X(espeak_Synchronize)          \
+  X(espeak_TextToPhonemes)
 MIEN_LIBRARY_TABLE(EspeakApi, MIEN_ESPEAK_FUNCTIONS);
 
 const Result<const EspeakApi*>& espeak_library() {
@@ -151,6 +224,15 @@ std::optional<std::string> resolve_voice_locked(const std::string& wanted) {
 }
 
 }  // namespace
+
+bool is_vowel_phoneme(std::string_view symbol) {
+  static constexpr std::string_view kVowels[] = {"a", "e", "i", "o", "u", "y", "æ", "ɐ", "ɑ", "ɒ",
+                                                 "ə", "ɚ", "ɛ", "ɜ", "ɝ", "ɞ", "ɘ", "ɤ", "ɨ", "ɪ",
+                                                 "ɵ", "ø", "œ", "ɶ", "ɔ", "ʉ", "ʊ", "ʌ", "ɯ", "ʏ"};
+  for (std::string_view v : kVowels)
+    if (symbol.substr(0, v.size()) == v) return true;
+  return false;
+}
 
 SpeechEngine& SpeechEngine::instance() {
   static SpeechEngine engine;
@@ -287,7 +369,10 @@ int SpeechEngine::serve_worker(int in, int out) {
                                          : instance().synthesize_here(input);
       if (made.ok()) {
         nlohmann::json phonemes = nlohmann::json::array();
-        for (const TimedPhoneme& p : made->phonemes) phonemes.push_back({p.symbol, p.start, p.end});
+        for (size_t i = 0; i < made->phonemes.size(); ++i) {
+          const TimedPhoneme& p = made->phonemes[i];
+          phonemes.push_back({p.symbol, p.start, p.end, i < made->stress.size() ? int(made->stress[i]) : -1});
+        }
         nlohmann::json words = nlohmann::json::array();
         for (const TimedWord& w : made->words) words.push_back({w.text, w.start});
         answer = {{"ok", true},
@@ -399,8 +484,12 @@ Result<Synthesis> SpeechEngine::synthesize_in_worker(const SpeechInput& input, b
     }
     Synthesis synthesis;
     synthesis.duration = answer.at("duration").get<double>();
-    for (const auto& p : answer.at("phonemes"))
+    for (const auto& p : answer.at("phonemes")) {
       synthesis.phonemes.push_back({p.at(0).get<std::string>(), p.at(1).get<double>(), p.at(2).get<double>()});
+      if (const int stress = p.size() > 3 ? p.at(3).get<int>() : -1; stress >= 0)
+        synthesis.stress.push_back(Stress(std::min(stress, 2)));
+    }
+    if (synthesis.stress.size() != synthesis.phonemes.size()) synthesis.stress.clear();
     for (const auto& w : answer.value("words", nlohmann::json::array()))
       synthesis.words.push_back({w.at(0).get<std::string>(), w.at(1).get<double>()});
     synthesis.samples.resize(answer.at("samples").get<size_t>());
@@ -437,6 +526,15 @@ Result<Synthesis> SpeechEngine::synthesize_here(const SpeechInput& input) {
   synthesis.phonemes = std::move(collector.phonemes);
   synthesis.words = words_of(input.text, collector.words);
   synthesis.samples = std::move(collector.samples);
+  // The stress marks: espeak_TextToPhonemes phonemises a clause per call (IPA, mode 0x02).
+  const std::string plain = plain_text(input.text, input.ssml);
+  std::string ipa;
+  const void* next = plain.c_str();
+  for (int clauses = 0; next != nullptr && clauses < 10000; ++clauses) {
+    const char* clause = espeak().espeak_TextToPhonemes(&next, espeakCHARS_UTF8, 0x02);
+    if (clause != nullptr) ipa.append(clause).push_back(' ');
+  }
+  synthesis.stress = stress_of(synthesis.phonemes, ipa);
   return synthesis;
 }
 

@@ -196,14 +196,15 @@ Response set_animation(const SessionAccess& access, const Request& request, bool
         json document = body;
         if (merge) {
           const JsonReader patch(body, issues);
-          if (!patch.object("{fps?, interpolation?, tension?, tracks?, idle?}")) return;
-          patch.only({"fps", "interpolation", "tension", "tracks", "idle"});
+          if (!patch.object("{fps?, interpolation?, tension?, tracks?, idle?, behaviour?}")) return;
+          patch.only({"fps", "interpolation", "tension", "tracks", "idle", "behaviour"});
           if (!issues.empty()) return;
           document = animation_to_json(s.animation);
           for (const auto& [key, value] : body.items()) {
-            // Idle settings merge member by member: {"idle": {"enabled": false}} keeps the seed.
-            if (key == "idle" && value.is_object())
-              for (const auto& [member, setting] : value.items()) document["idle"][member] = setting;
+            // Idle and behaviour settings merge member by member: {"idle": {"enabled": false}}
+            // keeps the seed.
+            if ((key == "idle" || key == "behaviour") && value.is_object())
+              for (const auto& [member, setting] : value.items()) document[key][member] = setting;
             else
               document[key] = value;
           }

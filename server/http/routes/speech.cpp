@@ -12,6 +12,7 @@
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/model_json.hpp"
 #include "mien/media/audio.hpp"
+#include "mien/speech/prosody.hpp"
 #include "mien/speech/recorded_speech.hpp"
 
 namespace mien::http::routes {
@@ -22,17 +23,21 @@ struct SpeechRequest {
   SpeechInput input;
   std::optional<double> start;
   double fps = kDefaultFps;
+  BehaviourSettings behaviour;
 };
 
-// {text, voice?, rate?, pitch?, ssml?, start?} (and fps? for stateless requests).
+// {text, voice?, rate?, pitch?, ssml?, start?, behaviour?} (and fps? for stateless requests).
 SpeechRequest read_speech_request(const json& body, bool takes_fps, InputIssues& issues) {
   SpeechRequest request;
   const JsonReader r(body, issues);
-  if (!r.object("{text, voice?, rate?, pitch?, ssml?, start?}")) return request;
+  if (!r.object("{text, voice?, rate?, pitch?, ssml?, start?, behaviour?}")) return request;
   if (takes_fps)
-    r.only({"text", "voice", "rate", "pitch", "ssml", "start", "fps"});
+    r.only({"text", "voice", "rate", "pitch", "ssml", "start", "behaviour", "fps"});
   else
-    r.only({"text", "voice", "rate", "pitch", "ssml", "start"});
+    r.only({"text", "voice", "rate", "pitch", "ssml", "start", "behaviour"});
+  if (r.has("behaviour"))
+    if (auto settings = behaviour_settings_from_json(body["behaviour"], "/behaviour", issues); settings.ok())
+      request.behaviour = *settings;
   if (!r.has("text"))
     issues.push_back({"/text", "is required"});
   else if (const auto text = r["text"].string(kMaxSpeechTextBytes))
@@ -175,6 +180,28 @@ json mouth_keyframes(const ClipMouth& mouth, const FaceModel& model) {
   return out;
 }
 
+// What the speaker's behaviour adds to the face at each frame of `clip` (and a second after it),
+// from frame 0 of the clip: {frame, parameters} with the offsets of what it moves (the eyelid's
+// is the share it closes by, negative).
+json behaviour_keyframes(const SpeechClip& clip, double fps, const FaceModel& model) {
+  json out = json::array();
+  const std::vector<bool> keyed(model.parameters.size(), false);
+  const BehaviourLayer layer = BehaviourLayer::build(model, std::span(&clip, 1), {}, fps, keyed);
+  if (!layer.active()) return out;
+  std::vector<double> rest(model.parameters.size()), values;
+  for (size_t p = 0; p < rest.size(); ++p) rest[p] = model.parameters[p].default_value;
+  const double last = clip.end_frame(fps) + fps;
+  for (double frame = clip.start_frame; frame <= last + 1e-9; frame += 1.0) {
+    values = rest;
+    layer.apply(frame, values);
+    json parameters = json::object();
+    for (size_t p = 0; p < values.size(); ++p)
+      if (layer.drives(p)) parameters[model.parameters[p].name] = std::round((values[p] - rest[p]) * 1e4) / 1e4;
+    out.push_back({{"frame", frame}, {"parameters", std::move(parameters)}});
+  }
+  return out;
+}
+
 // clip_json (speech_support.hpp) with the mouth already made.
 json clip_with_mouth_json(const SpeechClip& clip, double fps, const LipSync& lipsync, const ClipMouth& mouth) {
   json out = speech_clip_to_json(clip);
@@ -232,11 +259,14 @@ Response stateless_speech(ApiContext& c, const LipSync& lipsync, const Request& 
   clip.start_frame = asked.start.value_or(0.0);
   clip.duration = (*synthesis)->duration;
   clip.phonemes = (*synthesis)->phonemes;
+  clip.prosody = synthesis_prosody(asked.input, **synthesis);
+  clip.behaviour = asked.behaviour;
   animation.speech.push_back(clip);
   const ClipMouth mouth = lipsync.mouth(clip, asked.fps);
   json out = clip_with_mouth_json(clip, asked.fps, lipsync, mouth);
   out["fps"] = asked.fps;
   out["keyframes"] = mouth_keyframes(mouth, *c.model);
+  out["behaviour_keyframes"] = behaviour_keyframes(clip, asked.fps, *c.model);
   out["animation"] = animation_to_json(animation);
   return Response::json(200, out);
 }
@@ -275,6 +305,7 @@ Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Re
   if (!issues.empty()) return problem(issues_error(issues));
   auto synthesis = synthesis_cache().get(asked.input);
   if (!synthesis.ok()) return problem(synthesis.error());
+  const std::vector<ProsodyEvent> prosody = synthesis_prosody(asked.input, **synthesis);  // outside the session's lock
   std::string id;
   Creation creation{true, ""};
   const std::string base = kV1 + "/sessions/" + request.path_parameters.at("id") + "/speech/";
@@ -285,10 +316,46 @@ Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Re
         clip.input = asked.input;
         clip.duration = (*synthesis)->duration;
         clip.phonemes = (*synthesis)->phonemes;
+        clip.prosody = prosody;
+        clip.behaviour = asked.behaviour;
         place_clip(s, std::move(clip), asked.start, id, found);
         if (found.empty()) creation.location = base + id;
       },
       [&](const Session& s) { return clip_json(*s.animation.find_clip(id), s.animation.fps, lipsync); }, &creation);
+}
+
+// {behaviour}: a clip's speaker's face, merged member by member ({"enabled": false} keeps the
+// amount and the seed).
+Response patch_clip(const SessionAccess& access, const LipSync& lipsync, const Request& request) {
+  json body;
+  if (auto bad = read_body(request, body, false)) return *bad;
+  const std::string& id = request.path_parameters.at("clip");
+  bool missing = false;
+  Response r = access.change(
+      request,
+      [&](Session& s, InputIssues& issues) {
+        const JsonReader patch(body, issues);
+        if (!patch.object("{behaviour}")) return;
+        patch.only({"behaviour"});
+        if (!issues.empty()) return;
+        auto it = std::find_if(s.animation.speech.begin(), s.animation.speech.end(),
+                               [&](const SpeechClip& c) { return c.id == id; });
+        if (it == s.animation.speech.end()) {
+          missing = true;
+          return issues.push_back({"", "no such clip"});
+        }
+        if (!body.contains("behaviour")) return;
+        json merged = behaviour_settings_json(it->behaviour);
+        if (body["behaviour"].is_object())
+          for (const auto& [member, setting] : body["behaviour"].items()) merged[member] = setting;
+        else
+          merged = body["behaviour"];
+        auto settings = behaviour_settings_from_json(merged, "/behaviour", issues);
+        if (settings.ok()) it->behaviour = *settings;
+      },
+      [&](const Session& s) { return clip_json(*s.animation.find_clip(id), s.animation.fps, lipsync); });
+  if (missing) return problem(Error{"no speech clip '" + id + "' in this session", ErrorCode::not_found});
+  return r;
 }
 
 Response delete_clip(const SessionAccess& access, const Request& request) {
@@ -444,6 +511,17 @@ void add_speech_routes(RouteList& routes, ApiContext& c) {
                   Error{"no speech clip '" + r.path_parameters.at("clip") + "' in this session", ErrorCode::not_found});
             return access->with_etag(clip_json(*clip, s->animation.fps, *lipsync), *s);
           },
+  });
+  routes.push_back({
+      .method = "PATCH",
+      .path = kSessionPath + "/speech/{clip}",
+      .summary = "Change a clip's speaker's face: its behaviour {enabled, amount, seed}",
+      .request_schema = "SpeechClipPatch",
+      .answers = {{200, "The clip", "SpeechClip"}},
+      .errors = {400, 401, 403, 404, 412, 422},
+      .access = Access::session_token,
+      .conditional = true,
+      .handler = [access, lipsync](const Request& r) { return patch_clip(*access, *lipsync, r); },
   });
   routes.push_back({
       .method = "DELETE",

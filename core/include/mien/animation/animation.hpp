@@ -17,6 +17,7 @@
 #include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
+#include "mien/animation/behaviour.hpp"
 #include "mien/animation/idle.hpp"
 #include "mien/animation/interpolation.hpp"
 #include "mien/animation/lipsync.hpp"
@@ -40,8 +41,9 @@ inline constexpr size_t kMaxKeyNameLength = 128;  // a key frame's name, in byte
 inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and similar names
 // Version 2 adds speech clips, version 3 clips from recorded audio and timing files (their
 // source, sound and method, and phonemes that carry a viseme), version 4 idle life; older files
-// still load.
-inline constexpr int kAnimationFormatVersion = 4;
+// still load. Version 5 adds the speaker's behaviour (each clip's prosody and behaviour settings,
+// the animation's behaviour); clips of older files keep theirs off.
+inline constexpr int kAnimationFormatVersion = 5;
 inline constexpr size_t kMaxPhonemesPerClip = 50000;
 // How long an animation that has idle life and nothing else runs by default (playback, exports):
 // long enough to see several blinks and gaze shifts, short enough to prefetch in the editor.
@@ -81,6 +83,7 @@ struct Animation {
   std::vector<KeyFrame> keyframes;              // strictly increasing frames
   std::vector<SpeechClip> speech;               // in time order, never overlapping
   IdleSettings idle;                            // blinks, gaze, head drift, breathing (mien/animation/idle.hpp)
+  BehaviourSettings behaviour;                  // the speaker's face for every clip (mien/animation/behaviour.hpp)
 
   bool operator==(const Animation&) const = default;
   // The last key's frame, or the end of the last speech clip if later (0 without either; with
@@ -104,8 +107,14 @@ Result<Animation> animation_from_json(const nlohmann::json& document, const Face
 Result<Animation> parse_animation(std::string_view text, const FaceModel& model, InputIssues* issues = nullptr);
 Result<Animation> load_animation(const std::filesystem::path& file, const FaceModel& model);
 nlohmann::json animation_to_json(const Animation& animation);
-// One clip as the file stores it: {id, text, voice, rate, pitch, ssml, start, duration, phonemes}.
+// One clip as the file stores it: {id, text, voice, rate, pitch, ssml, start, duration, phonemes,
+// prosody, behaviour}.
 nlohmann::json speech_clip_to_json(const SpeechClip& clip);
+// A behaviour's settings {enabled, amount, seed}, as clips, animations and requests give them;
+// issues point below `pointer`.
+nlohmann::json behaviour_settings_json(const BehaviourSettings& settings);
+Result<BehaviourSettings> behaviour_settings_from_json(const nlohmann::json& value, const std::string& pointer,
+                                                       InputIssues& issues);
 Status save_animation(const Animation& animation, const std::filesystem::path& file);
 
 struct SampledFrame {
@@ -144,6 +153,7 @@ class AnimationClip {
   const std::vector<Key>& keys_of(size_t parameter) const { return parameters_[parameter].keys; }
   TrackCurve curve_of(size_t parameter) const;
   const SpeechLayer& speech() const { return speech_; }
+  const BehaviourLayer& behaviour() const { return behaviour_; }
   const IdleLayer& idle() const { return idle_; }
 
  private:
@@ -160,6 +170,7 @@ class AnimationClip {
   std::array<Track, 6> light_;  // position x, y, z; colour r, g, b
   Light base_light_;
   SpeechLayer speech_;
+  BehaviourLayer behaviour_;
   IdleLayer idle_;
   double fps_ = kDefaultFps;
   double last_frame_ = 0.0;

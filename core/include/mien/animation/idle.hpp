@@ -74,8 +74,11 @@ class IdleLayer {
   // For `model`, sampled at `fps`, with events drawn up to `end_seconds` (see kHorizonPastEnd).
   // `keyed[p]` says which parameters the animation's keys hold: those the layer leaves alone.
   // `speaking` lists the seconds that speech covers, (start, end): blinks come faster there.
+  // `led` lists those where a speaker's behaviour (mien/animation/behaviour.hpp) blinks and
+  // moves the eyes: idle life leaves both to it there.
   static IdleLayer build(const FaceModel& model, const IdleSettings& settings, double fps, double end_seconds,
-                         const std::vector<bool>& keyed, const std::vector<std::pair<double, double>>& speaking);
+                         const std::vector<bool>& keyed, const std::vector<std::pair<double, double>>& speaking,
+                         const std::vector<std::pair<double, double>>& led = {});
 
   bool active() const { return active_; }
   // Whether the layer moves this parameter.

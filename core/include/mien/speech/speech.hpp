@@ -57,6 +57,36 @@ struct TimedPhoneme {
   bool operator==(const TimedPhoneme&) const = default;
 };
 
+// What a clip's voice does besides its phonemes, found once when the clip is made
+// (mien/speech/prosody.hpp) and stored with it, so loading gives the same motion:
+//   stress    a stressed syllable's vowel (espeak-ng's marks; for recordings, the prominent ones)
+//   accent    a pitch accent: the voice's rise to a peak on a stressed syllable
+//   phrase    a phrase break: a pause in the speech (start..end)
+//   question  a question's rise (start..end: the rise)
+// `strength` is 0..1: the syllable's loudness, the accent's or rise's size, the pause's length.
+enum class ProsodyKind { stress, accent, phrase, question };
+std::string_view prosody_kind_name(ProsodyKind kind);
+struct ProsodyEvent {
+  ProsodyKind kind = ProsodyKind::stress;
+  double start = 0.0, end = 0.0;  // seconds from the clip's start
+  double strength = 0.0;
+
+  bool operator==(const ProsodyEvent&) const = default;
+};
+inline constexpr size_t kMaxProsodyEvents = 20000;  // per clip
+
+// The speaker's face that goes with a clip's speech (mien/animation/behaviour.hpp): brows, head,
+// gaze and blinks from its prosody. Seeded; `amount` scales the motions (0 still, 1 the published
+// sizes, 2 twice them).
+struct BehaviourSettings {
+  bool enabled = true;
+  double amount = 1.0;
+  uint32_t seed = 0;
+
+  bool operator==(const BehaviourSettings&) const = default;
+};
+inline constexpr double kMaxBehaviourAmount = 2.0;
+
 // Where a clip's timing came from: espeak-ng speaking its text, recorded audio recognised or
 // aligned to a transcript, or another tool's timing file (docs/speech.md).
 enum class ClipSource { text, audio, timings };
@@ -74,6 +104,8 @@ struct SpeechClip {
   double start_frame = 0.0;  // where the utterance's time 0 sits in the animation
   double duration = 0.0;     // seconds: the end of the audio
   std::vector<TimedPhoneme> phonemes;
+  std::vector<ProsodyEvent> prosody;  // in start order
+  BehaviourSettings behaviour;
 
   bool operator==(const SpeechClip&) const = default;
   double end_frame(double fps) const { return start_frame + duration * fps; }
@@ -88,8 +120,14 @@ struct TimedWord {
   bool operator==(const TimedWord&) const = default;
 };
 
+// A syllable's stress as espeak-ng marks it (ˈ primary, ˌ secondary), on its vowel's phoneme.
+enum class Stress : uint8_t { none = 0, secondary = 1, primary = 2 };
+
 struct Synthesis {
   std::vector<TimedPhoneme> phonemes;
+  // One per phoneme: the stress espeak-ng's own phonemisation (espeak_TextToPhonemes) gives the
+  // vowel it sounds; `none` elsewhere. Empty when the two could not be matched.
+  std::vector<Stress> stress;
   std::vector<TimedWord> words;
   std::vector<int16_t> samples;  // kSpeechSampleRate Hz, mono
   double duration = 0.0;         // seconds
@@ -146,6 +184,9 @@ Result<std::shared_ptr<const Synthesis>> synthesize_shared(const SpeechInput& in
 // Where a recorded clip's sound comes from (by its SHA-256): the session's store, or the files
 // the command line was given. Without one, recorded clips are silent.
 using RecordedSound = std::function<Result<std::shared_ptr<const SoundTrack>>(const SpeechClip&)>;
+
+// Whether an IPA phoneme name is a vowel (its first letter is one of IPA's vowels).
+bool is_vowel_phoneme(std::string_view symbol);
 
 // Checks the bounds above and that the voice exists; each issue points at its field
 // ("/voice": "unknown voice 'xx' (GET /api/v1/voices lists them)").

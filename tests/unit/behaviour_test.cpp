@@ -1,0 +1,398 @@
+// The speaker's face (mien/animation/behaviour.hpp, docs/speech.md "A speaker's face"), measured
+// on the speech benchmark's sentences (bench/recognition_bench.cpp) as espeak-ng speaks them:
+// brow raises and nods start at the prosody they come from, blinks come at a talking rate and at
+// the pauses, the gaze leaves as utterances start and is back by their end, the head moves 2–6°
+// while speaking and rests in long silences. Each test samples the compiled animation, as every
+// export and frame does, and finds the motions in the parameters themselves.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "mien/animation/animation.hpp"
+#include "mien/animation/behaviour.hpp"
+#include "mien/model/parameters.hpp"
+#include "mien/speech/prosody.hpp"
+#include "mien/speech/speech.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+using test::model;
+
+const char* const kSentences[] = {
+    "Bob bought a big map of Paris, and we went home.",
+    "The quick brown fox jumps over the lazy dog.",
+    "Please call Stella and ask her to bring these things with her from the store.",
+    "She sells sea shells by the sea shore, and the shells she sells are surely sea shells.",
+    "Peter Piper picked a peck of pickled peppers; how many pickled peppers did he pick?",
+    "We will meet at the old bridge tomorrow morning, just after the sun comes up.",
+    "Thank you very much for your help with the move, I could not have done it alone.",
+    "Would you like a cup of coffee, or maybe some tea with milk and honey?",
+    "Il gatto mangia la mela rossa sotto il tavolo.",
+    "Domani mattina andiamo al mercato a comprare il pane.",
+    "La mia famiglia vive in una piccola casa vicino al mare.",
+    "Puoi chiudere la finestra, per favore? Fa molto freddo.",
+    "Kissa istuu ikkunalla ja katsoo lintuja puussa.",
+    "Huomenna menemme torille ostamaan leipää ja maitoa.",
+    "Meidän perhe asuu pienessä talossa meren rannalla.",
+    "Voisitko sulkea ikkunan? Täällä on todella kylmä.",
+};
+const char* voice_of(size_t i) {
+  return i < 8 ? "en-us" : i < 12 ? "it" : "fi";
+}
+
+constexpr double kFps = 30.0, kRate = 100.0;  // animation frames; samples a second
+
+SpeechClip spoken(const std::string& text, const std::string& voice, double start_frame, bool ssml = false,
+                  double rate = kDefaultSpeechRate) {
+  SpeechInput input;
+  input.text = text;
+  input.voice = voice;
+  input.ssml = ssml;
+  input.rate = rate;
+  auto s = SpeechEngine::instance().synthesize(input);
+  EXPECT_TRUE(s.ok()) << s.error().message;
+  SpeechClip clip;
+  clip.id = "c" + std::to_string(int(start_frame));
+  clip.input = input;
+  clip.start_frame = start_frame;
+  clip.duration = s->duration;
+  clip.phonemes = s->phonemes;
+  Status pitch;
+  clip.prosody = synthesis_prosody(input, *s, &pitch);
+  EXPECT_TRUE(pitch.ok()) << pitch.error().message;
+  return clip;
+}
+
+// Every benchmark sentence, one after another with 2 s between them.
+const Animation& benchmark_animation() {
+  static const Animation animation = [] {
+    Animation a;
+    a.fps = kFps;
+    double at = 15.0;
+    // The sixteen sentences, and the English ones again at 140 words a minute: over a minute.
+    for (size_t i = 0; i < std::size(kSentences) + 8; ++i) {
+      a.speech.push_back(spoken(kSentences[i % std::size(kSentences)], voice_of(i % std::size(kSentences)), at, false,
+                                i >= std::size(kSentences) ? 140.0 : kDefaultSpeechRate));
+      at = a.speech.back().end_frame(kFps) + 2.0 * kFps;
+    }
+    return a;
+  }();
+  return animation;
+}
+
+struct Sampled {
+  std::vector<double> t;
+  std::vector<ParameterValues> rows;
+  double at(size_t i, const char* name) const { return rows[i][size_t(model().find_parameter(name))]; }
+};
+
+Sampled sample(const Animation& a, double seconds) {
+  auto clip = AnimationClip::compile(a, model(), default_parameters(model()), Light{});
+  EXPECT_TRUE(clip.ok()) << clip.error().message;
+  Sampled out;
+  SampledFrame frame;
+  frame.parameters.resize(model().parameters.size());
+  for (double t = 0.0; t < seconds; t += 1.0 / kRate) {
+    clip->sample_into(t * a.fps, frame);
+    out.t.push_back(t);
+    out.rows.push_back(frame.parameters);
+  }
+  return out;
+}
+
+double seconds_of(const Animation& a) {
+  return a.speech.back().end_frame(a.fps) / a.fps + 2.0;
+}
+
+// The events of `kind` over the whole animation, in its seconds.
+std::vector<ProsodyEvent> events_of(const Animation& a, ProsodyKind kind) {
+  std::vector<ProsodyEvent> out;
+  for (const SpeechClip& c : a.speech)
+    for (ProsodyEvent e : c.prosody)
+      if (e.kind == kind) {
+        e.start += c.start_frame / a.fps;
+        e.end += c.start_frame / a.fps;
+        out.push_back(e);
+      }
+  return out;
+}
+
+bool near_any(double t, const std::vector<double>& marks, double within) {
+  return std::any_of(marks.begin(), marks.end(), [&](double m) { return std::abs(m - t) <= within; });
+}
+
+// Where a signal starts to move away from rest by at least `size`: each time it leaves
+// `threshold` (in the direction of `sign`), the onset is where it last sat at rest before.
+std::vector<double> onsets(const Sampled& s, const char* name, double sign, double threshold) {
+  std::vector<double> out;
+  bool away = false;
+  size_t rest = 0;
+  for (size_t i = 1; i < s.t.size(); ++i) {
+    const double v = sign * s.at(i, name), dv = v - sign * s.at(i - 1, name);
+    if (dv <= 1e-6) rest = i;  // not rising: a later rise starts after here
+    if (!away && v > threshold) {
+      out.push_back(s.t[rest]);
+      away = true;
+    }
+    if (away && dv < 0.0) away = false;  // falling again: the next rise is a new one
+  }
+  return out;
+}
+
+TEST(Behaviour, BrowRaisesStartAtPitchAccentsAndQuestions) {
+  const Animation& a = benchmark_animation();
+  std::vector<double> marks;
+  for (const auto kind : {ProsodyKind::accent, ProsodyKind::question})
+    for (const ProsodyEvent& e : events_of(a, kind)) marks.push_back(e.start);
+  ASSERT_GT(marks.size(), 20u) << "the sentences should hold many accents";
+  const Sampled s = sample(a, seconds_of(a));
+  // A raise: the brows rising by a tenth of their range from where they were.
+  std::vector<double> raises;
+  double low = 0.0;
+  bool rising = false;  // within a raise already found
+  for (size_t i = 1; i < s.t.size(); ++i) {
+    const double v = s.at(i, "eyebrow"), before = s.at(i - 1, "eyebrow");
+    if (v < before || v <= 1e-4) low = v, rising = false;
+    if (!rising && v - low > 0.1) {
+      size_t j = i;
+      while (j > 0 && s.at(j - 1, "eyebrow") < s.at(j, "eyebrow")) --j;
+      raises.push_back(s.t[j]);
+      rising = true;
+    }
+  }
+  ASSERT_GT(raises.size(), 15u);
+  size_t near = 0;
+  for (double r : raises) near += near_any(r, marks, 0.15);
+  const double share = double(near) / double(raises.size());
+  std::printf("brow raises: %zu, %.0f%% within 150 ms of an accent or a question's rise\n", raises.size(), 100 * share);
+
+  EXPECT_GE(share, 0.7);
+}
+
+TEST(Behaviour, NodsStartAtStressedSyllablesAndPhraseEnds) {
+  const Animation& a = benchmark_animation();
+  std::vector<double> marks;
+  for (const ProsodyEvent& e : events_of(a, ProsodyKind::stress)) marks.push_back(e.start);
+  for (const ProsodyEvent& e : events_of(a, ProsodyKind::phrase)) marks.push_back(e.start);
+  const Sampled s = sample(a, seconds_of(a));
+  // A nod: the head dipping (xangle falling) by a degree or more from where it was.
+  std::vector<double> nods;
+  double high = 0.0;
+  size_t top = 0;
+  for (size_t i = 1; i < s.t.size(); ++i) {
+    const double v = s.at(i, "xangle");
+    if (v >= s.at(i - 1, "xangle")) high = v, top = i;
+    if (high - v > 1.0) {
+      if (nods.empty() || s.t[top] - nods.back() > 0.05) nods.push_back(s.t[top]);
+      high = v;
+    }
+  }
+  ASSERT_GT(nods.size(), 30u);
+  size_t near = 0;
+  for (double n : nods) near += near_any(n, marks, 0.15);
+  const double share = double(near) / double(nods.size());
+  std::printf("nods: %zu, %.0f%% within 150 ms of a stressed syllable or a phrase end\n", nods.size(), 100 * share);
+  EXPECT_GE(share, 0.7);
+}
+
+TEST(Behaviour, BlinksComeAtATalkingRateAndAtPauses) {
+  const Animation& a = benchmark_animation();
+  // The phrase boundaries: each pause's edges, and where each utterance begins.
+  std::vector<double> breaks;
+  for (const ProsodyEvent& e : events_of(a, ProsodyKind::phrase)) breaks.push_back(e.start), breaks.push_back(e.end);
+  for (const SpeechClip& c : a.speech)
+    for (const TimedPhoneme& p : c.phonemes)
+      if (!p.symbol.empty()) {
+        breaks.push_back(c.start_frame / a.fps + p.start);
+        break;
+      }
+  const Sampled s = sample(a, seconds_of(a));
+  double speaking = 0.0;
+  for (const SpeechClip& c : a.speech) speaking += c.duration;
+  ASSERT_GT(speaking, 60.0) << "a minute of speech at least";
+  std::vector<double> blinks;
+  for (size_t i = 1; i < s.t.size(); ++i)
+    if (s.at(i, "eyelid") < 0.5 && s.at(i - 1, "eyelid") >= 0.5) blinks.push_back(s.t[i]);
+  const double per_minute = double(blinks.size()) / speaking * 60.0;
+  size_t near = 0;
+  for (double b : blinks) near += near_any(b, breaks, 0.3);
+  const double share = double(near) / double(blinks.size());
+  std::printf("blinks: %.1f a minute over %.0f s of speech, %.0f%% within 300 ms of a pause\n", per_minute, speaking,
+              100 * share);
+  EXPECT_GE(per_minute, 20.0);
+  EXPECT_LE(per_minute, 32.0);
+  EXPECT_GE(share, 0.6);
+}
+
+TEST(Behaviour, GazeLeavesAsUtterancesStartAndIsBackByTheirEnd) {
+  const Animation& a = benchmark_animation();
+  const Sampled s = sample(a, seconds_of(a));
+  const double away = 0.1;  // of gazewidth's unit: about 3°
+  size_t left = 0, back = 0;
+  for (const SpeechClip& c : a.speech) {
+    double first = c.duration;  // the voice's first sound
+    for (const TimedPhoneme& p : c.phonemes)
+      if (!p.symbol.empty()) {
+        first = p.start;
+        break;
+      }
+    const double start = c.start_frame / a.fps + first, end = c.end_frame(a.fps) / a.fps;
+    bool gone = false;
+    for (size_t i = 0; i < s.t.size(); ++i)
+      if (s.t[i] >= start && s.t[i] <= start + 0.5 && std::hypot(s.at(i, "gazewidth"), s.at(i, "gazeheight")) > away)
+        gone = true;
+    left += gone;
+    const size_t at_end = std::min(s.t.size() - 1, size_t(end * kRate));
+    back += std::hypot(s.at(at_end, "gazewidth"), s.at(at_end, "gazeheight")) < 0.01;
+  }
+  std::printf("gaze: away within 500 ms of %zu of %zu utterance starts, back by the end of %zu\n", left,
+              a.speech.size(), back);
+  EXPECT_GE(double(left), 0.6 * double(a.speech.size()));
+  EXPECT_EQ(back, a.speech.size());
+}
+
+TEST(Behaviour, TheHeadMovesTwoToSixDegreesWhileSpeakingAndRestsInLongSilences) {
+  const Animation& a = benchmark_animation();
+  const Sampled s = sample(a, seconds_of(a));
+  for (const char* axis : {"xangle", "yangle", "zangle"}) {
+    double sum = 0.0, squares = 0.0;
+    size_t n = 0;
+    for (const SpeechClip& c : a.speech)
+      for (size_t i = size_t(c.start_frame / a.fps * kRate); i < size_t(c.end_frame(a.fps) / a.fps * kRate); ++i) {
+        sum += s.at(i, axis);
+        squares += s.at(i, axis) * s.at(i, axis);
+        ++n;
+      }
+    const double mean = sum / double(n), sd = std::sqrt(squares / double(n) - mean * mean);
+    std::printf("head %s: standard deviation %.2f° while speaking\n", axis, sd);
+    EXPECT_GE(sd, 2.0) << axis;
+    EXPECT_LE(sd, 6.0) << axis;
+  }
+  // A clip silent for three seconds in its middle: after its first second the head is still.
+  Animation paused;
+  paused.fps = kFps;
+  paused.speech.push_back(
+      spoken("<speak>We begin here. <break time=\"3s\"/> And we go on after a long pause.</speak>", "en-us", 0, true));
+  const SpeechClip& clip = paused.speech.front();
+  const ProsodyEvent* longest = nullptr;
+  for (const ProsodyEvent& e : clip.prosody)
+    if (e.kind == ProsodyKind::phrase && (!longest || e.end - e.start > longest->end - longest->start)) longest = &e;
+  ASSERT_TRUE(longest && longest->end - longest->start > 2.5) << "the break should be a phrase break";
+  const Sampled q = sample(paused, clip.duration + 1.0);
+  double most = 0.0;
+  for (size_t i = 0; i < q.t.size(); ++i)
+    if (q.t[i] > longest->start + 1.0 && q.t[i] < longest->end - 0.5)
+      for (const char* axis : {"xangle", "yangle", "zangle"}) most = std::max(most, std::abs(q.at(i, axis)));
+  EXPECT_LT(most, 1e-6) << "the head moved in the silence";
+}
+
+TEST(Behaviour, IsSeededScaledAndOffWhenAsked) {
+  Animation a;
+  a.fps = kFps;
+  a.speech.push_back(spoken("Is this the way to the station? I think it is.", "en-us", 0));
+  const double seconds = a.speech.front().duration + 1.0;
+  const Sampled once = sample(a, seconds), again = sample(a, seconds);
+  EXPECT_EQ(once.rows, again.rows) << "the same seed gives the same motion";
+  Animation other = a;
+  other.speech.front().behaviour.seed = 7;
+  EXPECT_NE(sample(other, seconds).rows, once.rows) << "another seed gives another";
+  // amount 2 moves the head twice as far; off and amount 0 move nothing but the mouth.
+  Animation twice = a, off = a, none = a, session_off = a;
+  twice.speech.front().behaviour.amount = 2.0;
+  off.speech.front().behaviour.enabled = false;
+  none.speech.front().behaviour.amount = 0.0;
+  session_off.behaviour.enabled = false;
+  const Sampled doubled = sample(twice, seconds);
+  double most = 0.0, most_doubled = 0.0;
+  for (size_t i = 0; i < once.t.size(); ++i) {
+    most = std::max(most, std::abs(once.at(i, "xangle")));
+    most_doubled = std::max(most_doubled, std::abs(doubled.at(i, "xangle")));
+  }
+  EXPECT_NEAR(most_doubled, 2.0 * most, 0.05 * most);
+  for (const Animation* still : {&off, &none, &session_off}) {
+    const Sampled s = sample(*still, seconds);
+    for (size_t i = 0; i < s.t.size(); ++i)
+      for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "gazewidth"})
+        ASSERT_EQ(s.at(i, name), 0.0) << name << " moved at " << s.t[i] << " s";
+  }
+}
+
+TEST(Behaviour, LeavesKeyedParametersToTheirKeys) {
+  Animation a;
+  a.fps = kFps;
+  a.speech.push_back(spoken("Well, what do you think of that?", "en-us", 0));
+  a.keyframes.push_back({0.0, "", {{"xangle", 5.0}, {"eyebrow", -0.2}}, std::nullopt});
+  a.keyframes.push_back({60.0, "", {{"xangle", 5.0}, {"eyebrow", -0.2}}, std::nullopt});
+  const Sampled s = sample(a, a.speech.front().duration);
+  bool turned = false;
+  for (size_t i = 0; i < s.t.size(); ++i) {
+    ASSERT_DOUBLE_EQ(s.at(i, "xangle"), 5.0);
+    ASSERT_DOUBLE_EQ(s.at(i, "eyebrow"), -0.2);
+    turned = turned || std::abs(s.at(i, "yangle")) > 0.5;
+  }
+  EXPECT_TRUE(turned) << "what is not keyed still moves";
+}
+
+TEST(Behaviour, ProsodyFindsStressAccentsPhrasesAndQuestions) {
+  SpeechInput input;
+  input.text = "Bob opened the map, and then he left. Would you like some tea?";
+  auto s = SpeechEngine::instance().synthesize(input);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_EQ(s->stress.size(), s->phonemes.size()) << "espeak-ng's stress marks were not matched";
+  // "Bob" and "map" carry primary stress; "the" none.
+  auto stress_of_vowel_after = [&](double t) {
+    for (size_t i = 0; i < s->phonemes.size(); ++i)
+      if (s->phonemes[i].start >= t && is_vowel_phoneme(s->phonemes[i].symbol)) return s->stress[i];
+    return Stress::none;
+  };
+  EXPECT_EQ(stress_of_vowel_after(0.0), Stress::primary);
+  const auto events = synthesis_prosody(input, *s);
+  size_t phrases = 0, questions = 0, accents = 0;
+  auto pitch = measure_pitch(s->samples, kSpeechSampleRate);
+  ASSERT_TRUE(pitch.ok()) << pitch.error().message;
+  for (const ProsodyEvent& e : events) {
+    phrases += e.kind == ProsodyKind::phrase;
+    questions += e.kind == ProsodyKind::question;
+    if (e.kind == ProsodyKind::accent) {
+      ++accents;
+      // An accent's end is its peak: the voice is higher there than 150 ms either side.
+      const size_t peak = size_t(e.end / pitch->hop);
+      ASSERT_GT(pitch->f0[peak], 0.0f) << "accent at " << e.end << " s is unvoiced";
+      for (int side : {-15, 15}) {
+        const size_t other = size_t(std::clamp<long>(long(peak) + side, 0, long(pitch->size()) - 1));
+        if (pitch->f0[other] > 0.0f) EXPECT_GE(pitch->f0[peak], pitch->f0[other]) << "accent at " << e.end;
+      }
+    }
+    EXPECT_LE(e.start, e.end);
+    EXPECT_GE(e.strength, 0.0);
+    EXPECT_LE(e.strength, 1.0);
+  }
+  EXPECT_GE(phrases, 3u) << "a comma, a full stop and the end";
+  EXPECT_EQ(questions, 1u);
+  EXPECT_GE(accents, 2u);
+}
+
+TEST(Behaviour, PitchIsMeasuredOnASteadyTone) {
+  std::vector<int16_t> tone(22050);
+  for (size_t i = 0; i < tone.size(); ++i) tone[i] = int16_t(8000 * std::sin(2 * M_PI * 180.0 * double(i) / 22050.0));
+  for (int call = 0; call < 3; ++call) {  // the tracker is made afresh each time: the same answer
+    auto pitch = measure_pitch(tone, 22050);
+    ASSERT_TRUE(pitch.ok()) << pitch.error().message;
+    ASSERT_EQ(pitch->size(), 100u);
+    for (size_t i = 5; i < 95; ++i) ASSERT_NEAR(pitch->f0[i], 180.0, 2.0) << "hop " << i;
+    EXPECT_NEAR(pitch->energy[50], 20 * std::log10(8000.0 / 32768.0 / std::sqrt(2.0)), 0.5);
+  }
+  std::vector<int16_t> silence(22050, 0);
+  auto quiet = measure_pitch(silence, 22050);
+  ASSERT_TRUE(quiet.ok());
+  for (float f : quiet->f0) ASSERT_EQ(f, 0.0f);
+}
+
+}  // namespace
+}  // namespace mien
