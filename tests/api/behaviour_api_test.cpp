@@ -3,6 +3,7 @@
 // that samples the animation (curves, ARKit, glTF); the stateless route gives it as key frames.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 #include "api/api_support.hpp"
@@ -58,6 +59,20 @@ TEST_F(Api, ASpeakersFaceMovesWithTheSpeechAndIsOffWhenAsked) {
   EXPECT_GT(brow_most, 0.1);
   EXPECT_GT(pitch_most, 2.0 * M_PI / 180);
 
+  // glTF takes it: the head's rotation is animated (the mouth alone would not turn it).
+  auto glb_json = [&] {
+    const std::string glb = c.Get(base + "/export.glb", s.auth())->body;
+    uint32_t length = 0;
+    std::memcpy(&length, glb.data() + 12, 4);
+    return json::parse(glb.substr(20, length));
+  };
+  auto head_keys = [](const json& gltf) {  // animations[0].extras.mien tells each channel's keys
+    for (const json& ch : gltf["animations"][0]["extras"]["mien"]["channels"])
+      if (ch["node"] == "head" && ch["path"] == "rotation") return ch["keys"].get<int>();
+    return 0;
+  };
+  EXPECT_GT(head_keys(glb_json()), 50);
+
   // Off for the clip: only the mouth moves; the amount and seed stay.
   auto off = c.Patch(base + "/speech/" + id, s.auth(), R"({"behaviour":{"enabled":false}})", "application/json");
   ASSERT_EQ(off->status, 200) << off->body;
@@ -66,6 +81,7 @@ TEST_F(Api, ASpeakersFaceMovesWithTheSpeechAndIsOffWhenAsked) {
   for (const char* name : {"eyebrow", "xangle", "yangle", "gazewidth"})
     EXPECT_EQ(spread(still["curves"][name]), (std::pair{0.0, 0.0})) << name;
   EXPECT_GT(spread(still["curves"]["jawangle"]).second, 5.0) << "the mouth still speaks";
+  EXPECT_EQ(head_keys(glb_json()), 2) << "nothing turns the head: two keys hold it";
   // On again for the clip, off for the session: still again; the file keeps both.
   ASSERT_EQ(c.Patch(base + "/speech/" + id, s.auth(), R"({"behaviour":{"enabled":true}})", "application/json")->status,
             200);

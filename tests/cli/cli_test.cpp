@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
@@ -80,8 +82,8 @@ TEST_F(Cli, InfoPrintsTheModelAsJson) {
 // (core/src/base/shared_library.hpp), so the quick commands start without them: the dynamic
 // loader's own record of the files it loads (LD_DEBUG=files) says which were.
 TEST_F(Cli, QuickCommandsLoadNoneOfTheLibrariesOpenedOnFirstUse) {
-  const char* late[] = {"libOSMesa.so",  "libEGL.so",          "libespeak-ng.so", "libpq.so",
-                        "libsndfile.so", "libpocketsphinx.so", "libarchive.so",   "libOpenImageIO.so"};
+  const char* late[] = {"libOSMesa.so",       "libEGL.so",     "libespeak-ng.so",   "libpq.so",   "libsndfile.so",
+                        "libpocketsphinx.so", "libarchive.so", "libOpenImageIO.so", "libaubio.so"};
   const std::string hold = (test::source_dir() / "docs/animation/hold.json").string();
   for (const std::string& command : std::vector<std::string>{"--version", "info", "sample " + hold + " --frame 3"}) {
     const ProcessResult run = mien(command, "LD_DEBUG=files ");
@@ -405,6 +407,47 @@ TEST_F(Cli, RenderShapesTheMouthAsAViseme) {
   const ProcessResult bad = mien("render --viseme xx --out " + closed.string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("unknown viseme 'xx' (known: sil, PP"), std::string::npos) << bad.output;
+}
+
+// --behaviour sets the speaker's face: its amount (0 for none) with --seed, and the clip keeps the
+// prosody it came from; from a recording, the prosody is the recording's.
+TEST_F(Cli, SpeakSetsTheSpeakersBehaviour) {
+  const auto file = dir / "said.json";
+  const std::string text = "\"Is it far? No, it is just past the bridge.\"";
+  ASSERT_EQ(mien("speak " + text + " --behaviour 1.5 --seed 4 --out " + file.string()).exit_code, 0);
+  auto animation = load_animation(file, *test::default_model());
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  const SpeechClip& clip = animation->speech.at(0);
+  EXPECT_EQ(clip.behaviour, (BehaviourSettings{true, 1.5, 4}));
+  auto count = [&](const SpeechClip& c, ProsodyKind kind) {
+    return std::count_if(c.prosody.begin(), c.prosody.end(), [&](const ProsodyEvent& e) { return e.kind == kind; });
+  };
+  EXPECT_GT(count(clip, ProsodyKind::stress), 3);
+  EXPECT_GE(count(clip, ProsodyKind::accent), 1);
+  EXPECT_EQ(count(clip, ProsodyKind::question), 1);
+  // The head moves in what `sample` reads.
+  double most = 0;
+  for (int frame = 0; frame < int(clip.end_frame(animation->fps)); frame += 2) {
+    const ProcessResult sampled = mien("sample " + file.string() + " --frame " + std::to_string(frame));
+    ASSERT_EQ(sampled.exit_code, 0) << sampled.output;
+    most = std::max(most, std::abs(nlohmann::json::parse(sampled.output)["parameters"]["xangle"].get<double>()));
+  }
+  EXPECT_GT(most, 2.0) << "no nod";
+
+  ASSERT_EQ(mien("speak " + text + " --behaviour 0 --out " + file.string()).exit_code, 0);
+  EXPECT_FALSE(load_animation(file, *test::default_model())->speech.at(0).behaviour.enabled);
+  const ProcessResult bad = mien("speak " + text + " --behaviour 3 --out " + file.string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--behaviour: value 3 is outside its range 0..2"), std::string::npos) << bad.output;
+
+  const auto heard = dir / "heard.json";
+  const ProcessResult recorded = mien("speak --audio " + (test::source_dir() / "tests/data/speech/hello.wav").string() +
+                                      " --out " + heard.string());
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.output;
+  auto from_audio = load_animation(heard, *test::default_model());
+  ASSERT_TRUE(from_audio.ok()) << from_audio.error().message;
+  EXPECT_GE(count(from_audio->speech.at(0), ProsodyKind::stress), 1) << "stress from the recording's voice";
+  EXPECT_GE(count(from_audio->speech.at(0), ProsodyKind::phrase), 1);
 }
 
 TEST_F(Cli, SpeakWritesAnAnimationItsAudioAndFrames) {

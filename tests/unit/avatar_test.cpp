@@ -18,6 +18,7 @@
 #include "mien/model/deform.hpp"
 #include "mien/model/parameters.hpp"
 #include "mien/render/render.hpp"
+#include "mien/speech/prosody.hpp"
 #include "mien/speech/speech.hpp"
 #include "unit/test_support.hpp"
 
@@ -132,6 +133,49 @@ TEST(Avatar, ItMovesAsTheDefaultHeadInEachPoseItsShapesHold) {
                                                           {{"yangle", 30}, {"xangle", -12}, {"zangle", 8}},
                                                           {{"gazewidth", 0.6}, {"gazeheight", -0.5}}})
     EXPECT_LT(worst_difference(*a, pose), 2e-3) << pose.front().first;
+}
+
+// The speaker's face moves what the avatar's rig maps: its head bone, brow and lid shapes, eyes.
+TEST(Avatar, TheSpeakersFaceMovesItsHeadBrowsEyesAndLids) {
+  const auto a = avatar("avatar.glb");
+  ASSERT_NE(a, nullptr);
+  SpeechInput input;
+  input.text = "Is it far from here? No, it is just past the old bridge, on the left.";
+  auto said = SpeechEngine::instance().synthesize(input);
+  ASSERT_TRUE(said.ok()) << said.error().message;
+  SpeechClip clip;
+  clip.id = "c";
+  clip.input = input;
+  clip.duration = said->duration;
+  clip.phonemes = said->phonemes;
+  clip.prosody = synthesis_prosody(input, *said);
+  Animation on, off;
+  on.speech.push_back(clip);
+  clip.behaviour.enabled = false;
+  off.speech.push_back(clip);
+  auto with = AnimationClip::compile(on, *a, default_parameters(*a), Light{});
+  auto without = AnimationClip::compile(off, *a, default_parameters(*a), Light{});
+  ASSERT_TRUE(with.ok() && without.ok());
+  std::map<std::string, double> moved;
+  double mesh_moved = 0;
+  for (double f = 0; f < clip.end_frame(on.fps); f += 1.0) {
+    const auto p = with->sample(f).parameters, q = without->sample(f).parameters;
+    for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "eyelid", "gazewidth"})
+      moved[name] =
+          std::max(moved[name], std::abs(p[size_t(a->find_parameter(name))] - q[size_t(a->find_parameter(name))]));
+    if (int(f) % 10 == 0) {
+      auto mp = deform(*a, p), mq = deform(*a, q);
+      ASSERT_TRUE(mp.ok() && mq.ok());
+      for (size_t v = 0; v < mp->positions.size(); ++v)
+        mesh_moved = std::max(mesh_moved, double(glm::length(mp->positions[v] - mq->positions[v])));
+    }
+  }
+  for (const auto& [name, most] : moved)
+    EXPECT_GT(most, name == std::string("eyebrow") || name == std::string("eyelid") || name == std::string("gazewidth")
+                        ? 0.1
+                        : 1.0)
+        << name;
+  EXPECT_GT(mesh_moved, 0.5) << "cm: the avatar's mesh follows its parameters";
 }
 
 TEST(Avatar, ItSpeaksThroughItsOwnVisemeShapes) {

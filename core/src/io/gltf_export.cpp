@@ -223,9 +223,10 @@ std::vector<float> target_weights(const FaceModel& model, std::span<const double
 
 // What the exporter knows about one parameter's track over the exported frames.
 struct TrackInfo {
-  bool animated = false;  // two keys or more
-  bool speech = false;    // a speech clip layers over it
-  bool idle = false;      // idle life moves it
+  bool animated = false;   // two keys or more
+  bool speech = false;     // a speech clip layers over it
+  bool idle = false;       // idle life moves it
+  bool behaviour = false;  // a speaker's behaviour moves it
   Interpolation interpolation = Interpolation::linear;
   std::vector<double> knots;  // its keys inside the range, and where it crosses a kink (below)
 };
@@ -240,6 +241,7 @@ class AnimationWriter {
     for (size_t p = 0; p < model.parameters.size(); ++p) {
       TrackInfo& t = tracks_[p];
       t.idle = clip.idle().drives(p);
+      t.behaviour = clip.behaviour().drives(p);
       const TrackCurve curve = clip.curve_of(p);
       t.animated = curve.keys.size() >= 2;
       t.interpolation = curve.interpolation;
@@ -254,7 +256,8 @@ class AnimationWriter {
   GlbChannel weights_channel() {
     std::vector<size_t> drivers;  // parameters that drive morph targets and move
     for (size_t p = 0; p < model_.parameters.size(); ++p)
-      if (!model_.parameters[p].morphs.empty() && (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle))
+      if (!model_.parameters[p].morphs.empty() &&
+          (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle || tracks_[p].behaviour))
         drivers.push_back(p);
     GlbChannel channel{.node = "face", .path = "weights"};
     const Form form = form_of(drivers, false);
@@ -289,7 +292,8 @@ class AnimationWriter {
     std::vector<size_t> drivers;
     for (size_t p = 0; p < model_.parameters.size(); ++p)
       for (const RotationDriver& r : model_.parameters[p].rotations)
-        if (size_t(r.joint) == joint && (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle))
+        if (size_t(r.joint) == joint &&
+            (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle || tracks_[p].behaviour))
           drivers.push_back(p);
     GlbChannel channel{.node = model_.joints[joint].name, .path = "rotation"};
     const Form form = form_of(drivers, true);
@@ -344,6 +348,9 @@ class AnimationWriter {
         return {"LINEAR", true, "speech moves " + model_.parameters[p].name + ": sampled at every frame"};
       if (tracks_[p].idle)
         return {"LINEAR", true, "idle life moves " + model_.parameters[p].name + ": sampled at every frame"};
+      if (tracks_[p].behaviour)
+        return {"LINEAR", true,
+                "the speaker's behaviour moves " + model_.parameters[p].name + ": sampled at every frame"};
       kinds.insert(tracks_[p].interpolation);
     }
     if (kinds == std::set<Interpolation>{Interpolation::step}) return {"STEP", false, "step keys, exact"};
