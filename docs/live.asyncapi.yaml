@@ -142,9 +142,17 @@ components:
       type: number
       minimum: 0
       description: Seconds on the stream's clock (0 when `ready` was sent).
+    behaviour:
+      type: object
+      additionalProperties: false
+      description: "The speaker's face over what is said: brows, nods, gaze and blinks from each clause's prosody (docs/speech.md); the session's animation behaviour by default"
+      properties:
+        enabled: {type: boolean}
+        amount: {type: number, minimum: 0, maximum: 2}
+        seed: {type: integer, minimum: 0, maximum: 4294967295}
   messages:
     configure:
-      summary: Voice, frame rate, outputs and recording; any field may be left out.
+      summary: Voice, frame rate, outputs, recording and the speaker's behaviour; any field may be left out.
       payload:
         type: object
         additionalProperties: false
@@ -161,6 +169,7 @@ components:
             items: {enum: [parameters, arkit, shapes, vertices]}
             description: What each frame carries (parameters by default)
           record: {type: boolean, description: "Keep what is spoken as the session's speech clips"}
+          behaviour: {$ref: '#/components/schemas/behaviour'}
     text:
       summary: A piece of text; speech starts as soon as a clause is complete.
       payload:
@@ -265,7 +274,7 @@ components:
       summary: The settings now in force.
       payload:
         type: object
-        required: [type, t, voice, rate, pitch, fps, outputs, record]
+        required: [type, t, voice, rate, pitch, fps, outputs, record, behaviour]
         properties:
           type: {const: configured}
           t: {$ref: '#/components/schemas/time'}
@@ -275,6 +284,7 @@ components:
           fps: {type: number}
           outputs: {type: array, items: {type: string}}
           record: {type: boolean}
+          behaviour: {$ref: '#/components/schemas/behaviour'}
           vertex_bytes_per_second: {type: integer, description: "(40 + 9 × vertices) × fps when outputs has vertices, else 0"}
     utterance:
       summary: A clause synthesised and placed on the clock (sent as soon as it is).

@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mien/animation/animation.hpp"
+
 namespace mien::live {
 
 namespace {
@@ -35,7 +37,7 @@ InputIssues parse_command(std::string_view message, Command& command) {
     return {{"/type", "must be one of configure, text, flush, interrupt, end, timing"}};
   const std::string type = m["type"].get<std::string>();
   static const std::vector<std::pair<std::string, std::vector<std::string>>> kinds = {
-      {"configure", {"type", "voice", "rate", "pitch", "fps", "outputs", "record"}},
+      {"configure", {"type", "voice", "rate", "pitch", "fps", "outputs", "record", "behaviour"}},
       {"text", {"type", "text", "flush"}},
       {"flush", {"type"}},
       {"interrupt", {"type"}},
@@ -99,6 +101,9 @@ InputIssues parse_command(std::string_view message, Command& command) {
       else
         command.record = m["record"].get<bool>();
     }
+    if (m.contains("behaviour"))
+      if (auto settings = behaviour_settings_from_json(m["behaviour"], "/behaviour", issues); settings.ok())
+        command.behaviour = *settings;
     if (command.voice || command.rate || command.pitch) {
       SpeechInput probe;
       probe.text = "x";

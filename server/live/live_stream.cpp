@@ -30,6 +30,7 @@
 #include "live/live_service.hpp"
 #include "live/recorder.hpp"
 #include "live/synthesis_worker.hpp"
+#include "mien/animation/behaviour.hpp"
 #include "mien/animation/idle.hpp"
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/arkit.hpp"
@@ -208,6 +209,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     arkit_ = ArkitMapping::shared(*model_);
     base_ = session.parameters;
     idle_settings_ = session.animation.idle.enabled ? session.animation.idle : IdleSettings{true, 1, 1.0};
+    behaviour_settings_ = session.animation.behaviour;
     build_idle();
     last_values_ = base_;
     worker_ = std::make_unique<SynthesisWorker>(
@@ -218,9 +220,12 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
         });
   }
 
+  // Idle life leaves blinks and the gaze to the speaker's behaviour while it leads; its events
+  // reach an hour past now.
   void build_idle() {
-    idle_ =
-        IdleLayer::build(*model_, idle_settings_, fps_, 0.0, std::vector<bool>(model_->parameters.size(), false), {});
+    const double at = opened_ == Clock::time_point{} ? 0.0 : now();
+    idle_ = IdleLayer::build(*model_, idle_settings_, fps_, at + 3600.0,
+                             std::vector<bool>(model_->parameters.size(), false), {}, behaviour_.spans());
   }
 
   void on_open() {
@@ -312,6 +317,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     if (command.pitch) voice_.pitch = *command.pitch;
     if (command.outputs) outputs_ = *command.outputs;
     if (command.record) record_ = *command.record;
+    if (command.behaviour) {
+      behaviour_settings_ = *command.behaviour;
+      rebuild_speech();
+    }
     send_json({{"type", "configured"},
                {"t", rounded(now())},
                {"voice", voice_.voice},
@@ -320,6 +329,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                {"fps", fps_},
                {"outputs", outputs_},
                {"record", record_},
+               {"behaviour", behaviour_settings_json(behaviour_settings_)},
                {"vertex_bytes_per_second",
                 wants(outputs_, "vertices")
                     ? std::lround(double(kVertexHeaderBytes + kVertexBytes * model_->vertex_count()) * fps_)
@@ -341,6 +351,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     std::string id;
     SpeechInput input;
     std::shared_ptr<const Synthesis> synthesis;  // (none for audio heard)
+    std::vector<ProsodyEvent> prosody;           // text: the synthesis's
     double start = 0.0, end = 0.0;               // stream seconds
     ClipMouth mouth;
     size_t samples_sent = 0, visemes_sent = 0, words_sent = 0;
@@ -366,6 +377,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     u.id = "u" + std::to_string(++utterance_count_);
     u.input = std::move(job.input);
     u.synthesis = std::make_shared<const Synthesis>(std::move(made).value());
+    u.prosody = std::move(job.prosody);
     u.start = std::max(now() + kStartLeadSeconds, speech_end_);
     u.end = u.start + u.synthesis->duration;
     speech_end_ = u.end;
@@ -397,6 +409,25 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const Utterance& u : utterances_)
       if (!u.cut && lipsync_) mouths.push_back(u.mouth);
     speech_ = mouths.empty() ? SpeechLayer() : SpeechLayer(std::move(mouths), fps_, *model_);
+    // The speaker's face over what is said (text: its prosody; audio heard has none yet).
+    std::vector<SpeechClip> clips;
+    for (const Utterance& u : utterances_)
+      if (!u.cut && u.synthesis) clips.push_back(behaviour_clip(u));
+    const bool had = behaviour_.active();
+    behaviour_ = BehaviourLayer::build(*model_, clips, behaviour_settings_, fps_,
+                                       std::vector<bool>(model_->parameters.size(), false));
+    if (had || behaviour_.active()) build_idle();
+  }
+
+  SpeechClip behaviour_clip(const Utterance& u) const {
+    SpeechClip clip;
+    clip.id = u.id;
+    clip.input = u.input;
+    clip.start_frame = u.start * fps_;
+    clip.duration = u.end - u.start;
+    clip.phonemes = u.synthesis->phonemes;
+    clip.prosody = u.prosody;
+    return clip;
   }
 
   void interrupt() {
@@ -662,6 +693,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   void send_frame(double t) {
     std::vector<double> values = base_;
     if (!speech_.empty()) speech_.apply(t * fps_, values);
+    behaviour_.apply(t * fps_, values);
     if (fading_) {
       const double w = std::clamp((t - fade_start_) / kInterruptFadeSeconds, 0.0, 1.0);
       for (size_t p = 0; p < values.size(); ++p) values[p] = fade_from_[p] + (values[p] - fade_from_[p]) * w;
@@ -769,6 +801,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const TimedPhoneme& p : u.synthesis->phonemes)
       if (p.start < clip.duration)
         clip.phonemes.push_back({p.symbol, p.start, std::min(p.end, clip.duration), p.viseme});
+    for (const ProsodyEvent& e : u.prosody)
+      if (e.start < clip.duration)
+        clip.prosody.push_back({e.kind, e.start, std::min(e.end, clip.duration), e.strength});
+    clip.behaviour = behaviour_settings_;
     place_recorded(u, std::move(clip));
   }
 
@@ -782,6 +818,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     samples.resize(std::min(samples.size(), size_t(std::max(0.0, clip.duration) * kRecognitionSampleRate)));
     if (samples.empty() || clip.duration <= 0) return;
     clip.source = u.method == "recognised" ? ClipSource::audio : ClipSource::timings;
+    clip.behaviour = behaviour_settings_;
     clip.method = u.method;
     for (const TimedPhoneme& p : u.phonemes)
       if (p.start < clip.duration)
@@ -798,6 +835,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                      samples = std::move(samples), start = u.start, utterance = u.id, origin = record_origin_,
                      weak = weak_from_this(), &io = io_]() mutable {
       InputIssues issues;
+      if (!samples.empty() && clip.prosody.empty())  // audio heard: its voice's prosody, here off the stream
+        clip.prosody = recording_prosody(clip.phonemes, samples, kRecognitionSampleRate, clip.duration);
       std::string id = record_clip(*context, session, std::move(clip), std::move(samples), start, *origin, issues);
       for (InputIssue& i : issues) i.message = "utterance " + utterance + " was not recorded: " + i.message;
       asio::post(io, [weak, issues = std::move(issues), id = std::move(id), utterance] {
@@ -913,6 +952,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   IdleSettings idle_settings_;
   IdleLayer idle_;
   SpeechLayer speech_;
+  BehaviourSettings behaviour_settings_;
+  BehaviourLayer behaviour_;
   std::unique_ptr<SynthesisWorker> worker_;
   std::unique_ptr<AudioListener> listener_;  // (started by the first audio)
 

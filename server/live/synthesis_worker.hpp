@@ -1,7 +1,8 @@
 // The clauses of one live stream, synthesised by espeak-ng one after another on a thread of
 // their own, off the stream's; each result goes to `done` (which the stream posts back to its
 // io_context). A job carries the stream's interrupt count when it was queued, so that results
-// of clauses interrupted since can be dropped.
+// of clauses interrupted since can be dropped. The clause's prosody (its pitch measured) is found
+// here too, for the speaker's face.
 #pragma once
 
 #include <condition_variable>
@@ -11,6 +12,7 @@
 #include <mutex>
 #include <thread>
 
+#include "mien/speech/prosody.hpp"
 #include "mien/speech/speech.hpp"
 
 namespace mien::live {
@@ -18,6 +20,7 @@ namespace mien::live {
 struct SynthesisJob {
   uint64_t generation = 0;
   SpeechInput input;
+  std::vector<ProsodyEvent> prosody;  // the synthesis's, found on the worker too
 };
 
 class SynthesisWorker {
@@ -65,6 +68,7 @@ class SynthesisWorker {
         working_ = true;
       }
       Result<Synthesis> made = SpeechEngine::instance().synthesize(job.input);
+      if (made.ok()) job.prosody = synthesis_prosody(job.input, *made);
       done_(std::move(job), std::move(made));
       std::lock_guard lock(mutex_);
       working_ = false;

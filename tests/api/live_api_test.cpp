@@ -269,6 +269,49 @@ TEST_F(Api, LiveStreamsRecordedIntoTheSessionBecomeItsSpeechClips) {
   EXPECT_GT(wav->body.size(), 20000u);
 }
 
+// The speaker's face moves with live text as with a clip: brows, nods, gaze and blinks from each
+// clause's prosody; `configure` {behaviour} turns it off; recorded clips keep its prosody.
+TEST_F(Api, LiveSpeechMovesTheSpeakersFaceUnlessConfiguredOff) {
+  const Created s = create(c);
+  auto range_of = [](const std::vector<Message>& seen, const char* name) {
+    double low = INFINITY, high = -INFINITY;
+    for (const json& f : texts_of(seen, "frame")) {
+      low = std::min(low, f["parameters"][name].get<double>());
+      high = std::max(high, f["parameters"][name].get<double>());
+    }
+    return high - low;
+  };
+  {
+    LiveClient live;
+    ASSERT_TRUE(open_live(live, server->port(), s));
+    live.send({{"type", "configure"}, {"record", true}, {"behaviour", {{"amount", 1.5}}}});
+    live.send({{"type", "text"}, {"text", "Do you know the way to the station? It is past the old bridge."}});
+    live.send({{"type", "end"}});
+    std::vector<Message> seen;
+    ASSERT_TRUE(live.read_until("ended", seen));
+    ASSERT_EQ(texts_of(seen, "configured").at(0)["behaviour"], (json{{"enabled", true}, {"amount", 1.5}, {"seed", 0}}));
+    EXPECT_GT(range_of(seen, "eyebrow"), 0.2) << "brows";
+    EXPECT_GT(range_of(seen, "xangle"), 3.0) << "nods";
+    EXPECT_GT(range_of(seen, "yangle"), 1.0) << "turns";
+    const json clips = body_of(c.Get("/api/v1/sessions/" + s.id, s.auth()))["animation"]["speech"];
+    ASSERT_EQ(clips.size(), 2u);
+    EXPECT_FALSE(clips[0]["prosody"].empty());
+    EXPECT_EQ(clips[0]["behaviour"]["amount"], 1.5);
+  }
+  LiveClient live;
+  ASSERT_TRUE(open_live(live, server->port(), s));
+  live.send({{"type", "configure"}, {"behaviour", {{"enabled", false}}}});
+  live.send({{"type", "text"}, {"text", "Do you know the way to the station?"}, {"flush", true}});
+  std::vector<Message> seen;
+  ASSERT_TRUE(live.read_until("idle", seen));
+  EXPECT_GT(range_of(seen, "jawangle"), 5.0) << "the mouth speaks";
+  EXPECT_LT(range_of(seen, "eyebrow"), 1e-9) << "no brows";
+  EXPECT_LT(range_of(seen, "xangle"), 1.5) << "idle life's drift only";
+  live.send({{"type", "configure"}, {"behaviour", {{"amount", 9}}}});
+  ASSERT_TRUE(live.read_until("error", seen));
+  EXPECT_EQ(texts_of(seen, "error").back()["errors"][0]["pointer"], "/behaviour/amount");
+}
+
 TEST_F(Api, LiveFramesCarryTheModelsShapeWeightsAndQuantisedVerticesOnRequest) {
   const Created s = create(c);
   const FaceModel& model = *test::default_model();
