@@ -1,6 +1,7 @@
 // Speech. Targets (issue #14): text → clip and audio for 10 s of speech at ≥ 100× real time
 // (synthesis on libespeak-ng, phonemes → visemes → co-articulated keys); sampling a frame with
-// speech layered over the keys within 1.2× of sampling it without.
+// speech layered over the keys within 1.2× of sampling it without. Issue #32: sampling with the
+// speaker's behaviour within 1.2× of sampling the same speech without it.
 #include <cmath>
 
 #include <benchmark/benchmark.h>
@@ -8,6 +9,7 @@
 #include "bench_support.hpp"
 #include "mien/animation/animation.hpp"
 #include "mien/animation/lipsync.hpp"
+#include "mien/speech/prosody.hpp"
 #include "mien/speech/speech.hpp"
 
 namespace {
@@ -75,8 +77,45 @@ void BM_SampleFrameWithSpeech(benchmark::State& state) {
   state.SetLabel(speech ? "with speech" : "keys only");
 }
 
+// A clip's prosody from its synthesis: aubio's YIN over the audio, then the events.
+void BM_ProsodyOfTenSeconds(benchmark::State& state) {
+  const auto synthesis = SpeechEngine::instance().synthesize(ten_seconds());
+  for (auto _ : state) benchmark::DoNotOptimize(synthesis_prosody(ten_seconds(), *synthesis).data());
+  state.counters["realtime_x"] = benchmark::Counter(synthesis->duration, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The same animation with the keys of what the speaker's behaviour moves taken out (brows,
+// head, gaze, lids: else its keys would hold them), and the clip with its prosody: sampled with
+// the behaviour off and on.
+void BM_SampleFrameWithBehaviour(benchmark::State& state) {
+  const auto model = bench::default_model();
+  Animation animation = bench::hundred_keys(*model, Interpolation::cardinal_hold);
+  for (KeyFrame& key : animation.keyframes)
+    for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "gazewidth", "gazeheight", "eyelid"})
+      key.parameters.erase(name);
+  const auto synthesis = SpeechEngine::instance().synthesize(ten_seconds());
+  SpeechClip clip = clip_of(*synthesis, 20.0);
+  clip.prosody = synthesis_prosody(clip.input, *synthesis);
+  clip.behaviour.enabled = state.range(0) == 1;
+  animation.speech.push_back(clip);
+  const AnimationClip compiled =
+      *AnimationClip::compile(animation, *model, default_parameters(*model), Light{}, LipSync::shared(*model).get());
+  SampledFrame out;
+  out.parameters.resize(compiled.parameter_count());
+  double frame = 20.0;
+  for (auto _ : state) {
+    compiled.sample_into(frame, out);
+    benchmark::DoNotOptimize(out.parameters.data());
+    frame += 0.37;
+    if (frame > 290.0) frame = 20.0;
+  }
+  state.SetLabel(state.range(0) == 1 ? "speech with behaviour" : "speech without behaviour");
+}
+
 }  // namespace
 
 BENCHMARK(BM_TextToClipAndAudio)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleFrameWithSpeech)->Arg(0)->Arg(1);
+BENCHMARK(BM_SampleFrameWithBehaviour)->Arg(0)->Arg(1);
+BENCHMARK(BM_ProsodyOfTenSeconds)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

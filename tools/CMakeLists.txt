@@ -38,6 +38,12 @@ add_custom_target(viseme-sheet
   DEPENDS contact_sheet
   COMMENT "Rendering docs/visemes.png")
 
+# docs/speech/speaker.png and speaker.svg: `cmake --build build --target speaker-sheet`.
+add_custom_target(speaker-sheet
+  COMMAND contact_sheet --speaker ${CMAKE_SOURCE_DIR}/docs/speech/speaker.png 160
+  DEPENDS contact_sheet
+  COMMENT "Rendering docs/speech/speaker.png and plotting docs/speech/speaker.svg")
+
 # Test avatars for "your own avatar in" (docs/interchange.md): the default head rebuilt as a
 # Ready Player Me-style glb with ARKit-named targets, plain, quantised, with WebP textures, and
 # compressed with meshoptimizer and with Draco.

@@ -2,18 +2,25 @@
 // expression, and every parameter at its minimum and maximum — into one labelled PNG; with
 // --visemes, every viseme's mouth, from the front and from three-quarters; with --rotations,
 // the head turns' extremes and their combinations from the front, three-quarters, the side and
-// below the chin; with --turntable, a GIF of the camera going once around the head.
+// below the chin; with --turntable, a GIF of the camera going once around the head; with
+// --speaker, frames across a question and its answer as the speaker's behaviour moves the face,
+// and beside it (OUTPUT with .svg) a plot of the sentence's pitch, stress and accents with the
+// brows and head over them.
 //
 //   contact_sheet OUTPUT.png [CELL_SIZE]
 //   contact_sheet --visemes OUTPUT.png [CELL_SIZE]
 //   contact_sheet --rotations OUTPUT.png [CELL_SIZE]
 //   contact_sheet --turntable OUTPUT.gif [SIZE]
+//   contact_sheet --speaker OUTPUT.png [CELL_SIZE]
 //
 // docs/model.md shows the first (docs/contact-sheet.png), the rotations (docs/rotations.png)
-// and the turntable (docs/turntable.gif); docs/speech.md the visemes (docs/visemes.png).
+// and the turntable (docs/turntable.gif); docs/speech.md the visemes (docs/visemes.png) and the
+// speaker (docs/speech/speaker.png, speaker.svg).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,12 +29,14 @@
 
 #include <glm/trigonometric.hpp>
 
+#include "mien/animation/animation.hpp"
 #include "mien/base/file_io.hpp"
 #include "mien/media/gif_writer.hpp"
 #include "mien/media/image.hpp"
 #include "mien/model/deform.hpp"
 #include "mien/model/expressions.hpp"
 #include "mien/render/render.hpp"
+#include "mien/speech/prosody.hpp"
 
 namespace {
 
@@ -70,15 +79,148 @@ glm::vec2 focus_in_frame(const Renderer& renderer, const FaceModel& model, const
   return {(clip.x / clip.w * 0.5f + 0.5f) * float(size), (0.5f - clip.y / clip.w * 0.5f) * float(size)};
 }
 
+// The speaker's sheet and plot: a question and its answer, said with the behaviour on.
+constexpr const char* kSpeakerText = "Do you know the way to the old bridge? It is just past the station, on the left.";
+constexpr double kSpeakerFps = 25.0;
+
+struct Spoken {
+  Synthesis synthesis;
+  Animation animation;
+  PitchTrack pitch;
+};
+
+Result<Spoken> speaker_animation() {
+  SpeechInput input;
+  input.text = kSpeakerText;
+  auto synthesis = SpeechEngine::instance().synthesize(input);
+  if (!synthesis.ok()) return synthesis.error();
+  auto pitch = measure_pitch(synthesis->samples, kSpeechSampleRate);
+  if (!pitch.ok()) return pitch.error();
+  Spoken out{*synthesis, {}, *pitch};
+  out.animation.fps = kSpeakerFps;
+  SpeechClip clip;
+  clip.id = "question-and-answer";
+  clip.input = input;
+  clip.duration = synthesis->duration;
+  clip.phonemes = synthesis->phonemes;
+  clip.prosody = synthesis_prosody(input, *synthesis);
+  out.animation.speech.push_back(clip);
+  return out;
+}
+
+// The word being said at `t` seconds ("" between words).
+std::string word_at(const Synthesis& s, double t) {
+  std::string word;
+  for (const TimedWord& w : s.words)
+    if (w.start <= t) word = w.text;
+  for (const TimedPhoneme& p : s.phonemes)
+    if (p.start <= t && t < p.end && p.symbol.empty()) return "(pause)";
+  return word;
+}
+
+// The plot, as SVG: pitch in semitones about its median with stressed syllables and accents
+// marked, then the brows, then the head's three angles, then the lids and the gaze, on one time
+// axis.
+std::string speaker_plot(const Spoken& spoken, const AnimationClip& clip, const FaceModel& model) {
+  const double seconds = spoken.synthesis.duration + 0.5;
+  const double width = 960, left = 20, right = 20, lane = 120, gap = 22;
+  const char* lanes[] = {"pitch (semitones)", "eyebrow", "head (degrees)", "eyelid, gaze"};
+  const double height = 4 * (lane + gap) + 50;
+  auto x_of = [&](double t) { return left + (width - left - right) * t / seconds; };
+  std::ostringstream svg;
+  svg.setf(std::ios::fixed);
+  svg.precision(1);
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+      << "\" font-family=\"DejaVu Sans, sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
+         "fill=\"white\"/>\n";
+  auto lane_top = [&](int k) { return 10 + k * (lane + gap); };
+  for (int k = 0; k < 4; ++k) {
+    svg << "<rect x=\"" << left << "\" y=\"" << lane_top(k) << "\" width=\"" << width - left - right << "\" height=\""
+        << lane << "\" fill=\"#f6f6f6\" stroke=\"#ccc\"/>\n";
+    svg << "<text x=\"" << left + 6 << "\" y=\"" << lane_top(k) + 14 << "\" font-weight=\"bold\">" << lanes[k]
+        << "</text>\n";
+  }
+  auto polyline = [&](int k, double low, double high, const std::vector<std::pair<double, double>>& points,
+                      const char* colour) {
+    svg << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"1.6\" points=\"";
+    for (const auto& [t, v] : points)
+      svg << x_of(t) << "," << lane_top(k) + lane * (1.0 - (std::clamp(v, low, high) - low) / (high - low)) << " ";
+    svg << "\"/>\n";
+  };
+  // Words along the top lane, stress and accents as marks.
+  for (const TimedWord& w : spoken.synthesis.words)
+    svg << "<text x=\"" << x_of(w.start) << "\" y=\"" << lane_top(0) + lane - 4 << "\" fill=\"#555\">" << w.text
+        << "</text>\n";
+  for (const ProsodyEvent& e : spoken.animation.speech[0].prosody) {
+    const char* colour = e.kind == ProsodyKind::stress   ? "#d62728"
+                         : e.kind == ProsodyKind::accent ? "#ff7f0e"
+                         : e.kind == ProsodyKind::phrase ? "#999"
+                                                         : "#9467bd";
+    svg << "<rect x=\"" << x_of(e.start) << "\" y=\"" << lane_top(0) << "\" width=\""
+        << std::max(1.5, x_of(e.end) - x_of(e.start)) << "\" height=\"" << lane << "\" fill=\"" << colour
+        << "\" opacity=\"" << (e.kind == ProsodyKind::phrase ? 0.15 : 0.25) << "\"/>\n";
+  }
+  std::vector<float> voiced;
+  for (float f : spoken.pitch.f0)
+    if (f > 0) voiced.push_back(f);
+  std::nth_element(voiced.begin(), voiced.begin() + long(voiced.size() / 2), voiced.end());
+  const double median = voiced.empty() ? 100.0 : voiced[voiced.size() / 2];
+  std::vector<std::pair<double, double>> run;
+  auto flush = [&] {
+    if (run.size() > 1) polyline(0, -6, 6, run, "#1f77b4");
+    run.clear();
+  };
+  for (size_t i = 0; i < spoken.pitch.size(); ++i) {
+    const double st = spoken.pitch.f0[i] > 0 ? 12.0 * std::log2(spoken.pitch.f0[i] / median) : NAN;
+    // (unvoiced, or a jump no voice makes in 10 ms: the tracker's octave error, a gap)
+    if (std::isnan(st) || (!run.empty() && std::abs(st - run.back().second) > 4.0)) flush();
+    if (!std::isnan(st)) run.emplace_back(spoken.pitch.time(i), st);
+  }
+  flush();
+  // The face, sampled every 10 ms.
+  const auto index = [&](const char* name) { return size_t(model.find_parameter(name)); };
+  std::vector<std::pair<double, double>> brow, x, y, z, lid, gaze;
+  SampledFrame frame;
+  frame.parameters.resize(model.parameters.size());
+  for (double t = 0; t <= seconds; t += 0.01) {
+    clip.sample_into(t * kSpeakerFps, frame);
+    brow.emplace_back(t, frame.parameters[index("eyebrow")]);
+    x.emplace_back(t, frame.parameters[index("xangle")]);
+    y.emplace_back(t, frame.parameters[index("yangle")]);
+    z.emplace_back(t, frame.parameters[index("zangle")]);
+    lid.emplace_back(t, frame.parameters[index("eyelid")]);
+    gaze.emplace_back(t, 0.5 + frame.parameters[index("gazewidth")]);
+  }
+  polyline(1, -0.1, 0.8, brow, "#2ca02c");
+  polyline(2, -10, 10, x, "#d62728");
+  polyline(2, -10, 10, y, "#1f77b4");
+  polyline(2, -10, 10, z, "#9467bd");
+  polyline(3, 0, 1, lid, "#333");
+  polyline(3, 0, 1, gaze, "#ff7f0e");
+  svg << "<text x=\"" << left << "\" y=\"" << height - 22
+      << "\">Pitch (blue) with stressed syllables (red), pitch accents (orange), pauses (grey) and the question's "
+         "rise (purple).</text>\n<text x=\""
+      << left << "\" y=\"" << height - 6
+      << "\">Head: nod xangle (red, down negative), turn yangle (blue), tilt zangle (purple). Eyelid (black), "
+         "gazewidth + 0.5 (orange).</text>\n";
+  for (int second = 0; second <= int(seconds); ++second)
+    svg << "<text x=\"" << x_of(second) << "\" y=\"" << lane_top(3) + lane + 14 << "\" text-anchor=\"middle\">"
+        << second << " s</text>\n";
+  svg << "</svg>\n";
+  return svg.str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   const std::string kind = !args.empty() && args[0].rfind("--", 0) == 0 ? args[0] : "";
   if (!kind.empty()) args.erase(args.begin());
-  const bool visemes = kind == "--visemes", rotations = kind == "--rotations", turntable = kind == "--turntable";
-  if (args.empty() || args.size() > 2 || !(kind.empty() || visemes || rotations || turntable)) {
-    std::fprintf(stderr, "usage: contact_sheet [--visemes | --rotations | --turntable] OUTPUT [CELL_SIZE]\n");
+  const bool visemes = kind == "--visemes", rotations = kind == "--rotations", turntable = kind == "--turntable",
+             speaker = kind == "--speaker";
+  if (args.empty() || args.size() > 2 || !(kind.empty() || visemes || rotations || turntable || speaker)) {
+    std::fprintf(stderr,
+                 "usage: contact_sheet [--visemes | --rotations | --turntable | --speaker] OUTPUT [CELL_SIZE]\n");
     return 2;
   }
   const std::string output = args[0];
@@ -142,7 +284,24 @@ int main(int argc, char** argv) {
       cells.push_back({v.name + " (3/4)", turned, RenderMode::textured, {}, kMouthZoom, "lips"});
     }
   }
-  const bool everything = !visemes && !rotations;
+  if (speaker) {
+    auto spoken = speaker_animation();
+    if (!spoken.ok()) return std::fprintf(stderr, "%s\n", spoken.error().message.c_str()), 1;
+    auto clip = AnimationClip::compile(spoken->animation, **model, neutral, Light{});
+    if (!clip.ok()) return std::fprintf(stderr, "%s\n", clip.error().message.c_str()), 1;
+    // Sixteen frames across the question and the answer.
+    const double seconds = spoken->synthesis.duration;
+    for (int k = 0; k < 16; ++k) {
+      const double t = seconds * (k + 0.5) / 16.0;
+      char label[96];
+      std::snprintf(label, sizeof label, "%.2f s %s", t, word_at(spoken->synthesis, t).c_str());
+      cells.push_back({label, clip->sample(t * kSpeakerFps).parameters, RenderMode::textured});
+    }
+    const std::string plot = output.substr(0, output.rfind('.')) + ".svg";
+    std::ofstream(plot) << speaker_plot(*spoken, *clip, **model);
+    std::printf("wrote %s\n", plot.c_str());
+  }
+  const bool everything = !visemes && !rotations && !speaker;
   for (RenderMode mode : {RenderMode::wireframe, RenderMode::flat, RenderMode::smooth, RenderMode::textured})
     if (everything) cells.push_back({std::string(render_mode_name(mode)), neutral, mode});
   for (const Expression& e : library->expressions())
@@ -157,7 +316,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  const int kColumns = visemes ? 6 : rotations ? 9 : 8;
+  const int kColumns = visemes ? 6 : rotations ? 9 : 8;  // (the speaker's: 8, two rows)
   const int label_height = cell / 9 + 4;
   const int rows = int((cells.size() + kColumns - 1) / kColumns);
   const int width = kColumns * cell, height = rows * (cell + label_height);

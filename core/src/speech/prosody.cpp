@@ -63,7 +63,7 @@ Result<PitchTrack> measure_pitch(std::span<const int16_t> samples, int rate) {
   while (window < uint_t(rate * prosody::kWindowSeconds)) window *= 2;
   if (hop == 0 || rate <= 0) return Error{"pitch: the rate " + std::to_string(rate) + " Hz is too low"};
   track.hop = double(hop) / rate;
-  aubio_pitch_t* yin = a.new_aubio_pitch("yin", window, hop, uint_t(rate));
+  aubio_pitch_t* yin = a.new_aubio_pitch("yinfast", window, hop, uint_t(rate));
   fvec_t* in = a.new_fvec(hop);
   fvec_t* out = a.new_fvec(1);
   if (yin == nullptr || in == nullptr || out == nullptr) {
