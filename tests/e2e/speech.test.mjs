@@ -76,6 +76,30 @@ describe('speech in the editor', () => {
     await finish(t);
   });
 
+  test("the speaker's face: the switch and the amount go with the clip, and the curves show what it moves", async () => {
+    const t = await fresh();
+    const page = t.page;
+    assert.equal(await page.locator('#speech-behaviour').isChecked(), true, 'on by default');
+    await page.locator('#speech-behaviour-amount').fill('1.5');
+    let [clip] = await say(page, 'Do you know the way to the station?');
+    assert.deepEqual([clip.behaviour.enabled, clip.behaviour.amount], [true, 1.5]);
+    // "Plot the speaker" plots the brows, the head, the gaze and the lids: the head nods in them.
+    await page.locator('#plot-speaker').click();
+    await until(async () => (await page.locator('#curve-choice label.on').count()) === 6, { what: 'six curves' });
+    for (const name of ['eyebrow', 'xangle', 'yangle', 'zangle', 'gazewidth', 'eyelid'])
+      assert.ok(await page.locator(`#curve-choice label[data-curve="${name}"] input`).isChecked(), name);
+    const curves = await serverGet(server.base, await sessionOf(page), '/curves?parameters=xangle,eyebrow');
+    assert.ok(Math.min(...curves.curves.xangle) < -2, 'the head nods');
+    assert.ok(Math.max(...curves.curves.eyebrow) > 0.2, 'the brows rise');
+    await shot(page, 'speech-speaker');
+    // Off: the next clip is said with the face still but for the mouth.
+    await page.locator('#speech-behaviour').uncheck();
+    const clips = await say(page, 'It is past the old bridge.');
+    clip = clips.at(-1);
+    assert.equal(clip.behaviour.enabled, false);
+    await finish(t);
+  });
+
   test('playback plays the sound with the frames: drift ≤ 1 frame over a 10 s clip; pause, stop, loop, scrub', async () => {
     const t = await fresh();
     const page = t.page;

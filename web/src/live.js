@@ -7,7 +7,8 @@ const kChunkSeconds = 0.02; // the microphone's chunks
 const kPlayLead = 0.05; // audio plays this long after its stream time reaches the page
 
 export class LiveMode {
-  // deps: { api, viewport, voice() → the voice, rate() → words per minute, onChange(active),
+  // deps: { api, viewport, voice() → the voice, rate() → words per minute, behaviour() → the
+  //         speaker's face {enabled, amount}, onChange(active),
   //         message(text, kind), showError(e, what) }
   constructor(deps) {
     this.deps = deps;
@@ -51,10 +52,16 @@ export class LiveMode {
       type: 'configure',
       voice: this.deps.voice(),
       rate: this.deps.rate(),
+      behaviour: this.deps.behaviour(),
       outputs: ['parameters', 'vertices'],
     });
     this.sentText = '';
     this.deps.onChange(true);
+  }
+
+  // The speaker's face changed in the speech row: what is said from now on follows it.
+  configureBehaviour(behaviour) {
+    if (this.active) this.#send({ type: 'configure', behaviour });
   }
 
   stop() {

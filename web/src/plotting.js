@@ -6,6 +6,13 @@ import { $, api, curves, state, viewLength } from './state.js';
 export function buildCurveChoice() {
   const box = $('curve-choice');
   box.replaceChildren();
+  const speaker = Object.assign(document.createElement('button'), {
+    id: 'plot-speaker',
+    textContent: 'Plot the speaker',
+    title: "Plot what the speaker's face moves: the brows, the head's nod, turn and tilt, the gaze and the lids",
+  });
+  speaker.onclick = plotSpeaker;
+  box.append(speaker);
   for (const p of state.model.parameters) {
     const label = document.createElement('label');
     const input = Object.assign(document.createElement('input'), { type: 'checkbox', value: p.name });
@@ -20,6 +27,14 @@ export function buildCurveChoice() {
     label.dataset.curve = p.name;
     box.append(label);
   }
+}
+
+// What the speaker's face moves (docs/speech.md): "Plot the speaker" plots these.
+const kSpeakerParameters = ['eyebrow', 'xangle', 'yangle', 'zangle', 'gazewidth', 'eyelid'];
+function plotSpeaker() {
+  const known = new Set(state.model.parameters.map((p) => p.name));
+  state.plotted = new Set(kSpeakerParameters.filter((n) => known.has(n)));
+  scheduleCurves();
 }
 
 let curveTimer = null;

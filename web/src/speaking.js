@@ -3,7 +3,7 @@
 import { LiveMode } from './live.js';
 import { guarded, message, showError } from './messages.js';
 import { mutate, refreshState } from './session.js';
-import { SpeechPanel } from './speech.js';
+import { SpeechPanel, behaviour } from './speech.js';
 import { $, api, lastKey, sound, speechClips, state, stats, timeline, viewport } from './state.js';
 import { refreshMesh } from './view.js';
 
@@ -12,6 +12,7 @@ export const live = new LiveMode({
   viewport,
   voice: () => $('speech-voice').value,
   rate: () => Number($('speech-rate').value),
+  behaviour,
   message,
   showError,
   onChange(active) {
@@ -35,6 +36,8 @@ export function wireLive() {
   });
   $('speech-text').addEventListener('input', () => live.typed($('speech-text').value));
   $('live-stop').onclick = () => live.interrupt();
+  for (const id of ['speech-behaviour', 'speech-behaviour-amount'])
+    $(id).addEventListener('change', () => live.configureBehaviour(behaviour()));
   $('live-mic').onclick = guarded('The microphone', async () => {
     const on = $('live-mic').getAttribute('aria-pressed') === 'true';
     if (on) live.stopMic();

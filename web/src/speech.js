@@ -9,6 +9,15 @@ const $ = (id) => document.getElementById(id);
 // sound, for the server's decoder to judge.
 const isTimingFile = (file) => /\.(tsv|txt|json)$/i.test(file.name) || file.type === 'application/json';
 
+// The speaker's face the speech row asks for: on or off, and how much (docs/speech.md).
+export function behaviour() {
+  const amount = Number($('speech-behaviour-amount').value);
+  return {
+    enabled: $('speech-behaviour').checked && amount > 0,
+    amount: Number.isFinite(amount) ? Math.min(2, Math.max(0, amount)) || 1 : 1,
+  };
+}
+
 export class SpeechPanel {
   // deps: { api, mutate(method, path, body), refresh(), showAnimation(), frame() → the playhead,
   //         clips() → the session's stored clips, fps(), lastFrame(), revision(),
@@ -90,7 +99,7 @@ export class SpeechPanel {
     }
     const text = $('speech-text').value.trim();
     if (!text) throw new Error('type something to say first');
-    const body = { text, voice: $('speech-voice').value, rate: Number($('speech-rate').value) };
+    const body = { text, voice: $('speech-voice').value, rate: Number($('speech-rate').value), behaviour: behaviour() };
     if (atPlayhead) body.start = this.deps.frame();
     $('speak').disabled = true;
     try {
