@@ -127,24 +127,6 @@ bool near_any(double t, const std::vector<double>& marks, double within) {
   return std::any_of(marks.begin(), marks.end(), [&](double m) { return std::abs(m - t) <= within; });
 }
 
-// Where a signal starts to move away from rest by at least `size`: each time it leaves
-// `threshold` (in the direction of `sign`), the onset is where it last sat at rest before.
-std::vector<double> onsets(const Sampled& s, const char* name, double sign, double threshold) {
-  std::vector<double> out;
-  bool away = false;
-  size_t rest = 0;
-  for (size_t i = 1; i < s.t.size(); ++i) {
-    const double v = sign * s.at(i, name), dv = v - sign * s.at(i - 1, name);
-    if (dv <= 1e-6) rest = i;  // not rising: a later rise starts after here
-    if (!away && v > threshold) {
-      out.push_back(s.t[rest]);
-      away = true;
-    }
-    if (away && dv < 0.0) away = false;  // falling again: the next rise is a new one
-  }
-  return out;
-}
-
 TEST(Behaviour, BrowRaisesStartAtPitchAccentsAndQuestions) {
   const Animation& a = benchmark_animation();
   std::vector<double> marks;
@@ -321,6 +303,35 @@ TEST(Behaviour, IsSeededScaledAndOffWhenAsked) {
       for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "gazewidth"})
         ASSERT_EQ(s.at(i, name), 0.0) << name << " moved at " << s.t[i] << " s";
   }
+}
+
+// With idle life on, its blinks and glances give way while the speaker leads: inside a clip
+// (and the second after it) every blink is one the behaviour chose; outside, idle life's go on.
+TEST(Behaviour, IdleLifeLeavesTheEyesToTheSpeakerWhileItLeads) {
+  Animation a;
+  a.fps = kFps;
+  a.idle = {true, 5, 1.0};
+  a.speech.push_back(
+      spoken("Well, is it far from here? No, it is just past the old bridge, on the left.", "en-us", 10.0 * kFps));
+  const double start = 10.0, end = a.speech.front().end_frame(kFps) / kFps + 1.0;
+  auto clip = AnimationClip::compile(a, model(), default_parameters(model()), Light{});
+  ASSERT_TRUE(clip.ok());
+  const auto& chosen = clip->behaviour().decisions().blinks;
+  ASSERT_FALSE(chosen.empty());
+  const Sampled s = sample(a, end + 10.0);
+  size_t inside = 0, outside = 0;
+  for (size_t i = 1; i < s.t.size(); ++i)
+    if (s.at(i, "eyelid") < 0.5 && s.at(i - 1, "eyelid") >= 0.5) {
+      const double t = s.t[i];
+      if (t >= start && t < end) {
+        ++inside;
+        EXPECT_TRUE(near_any(t, chosen, 0.2)) << "a blink at " << t << " s the speaker did not choose";
+      } else {
+        ++outside;
+      }
+    }
+  EXPECT_EQ(inside, chosen.size());
+  EXPECT_GT(outside, 2u) << "idle life blinks before and after";
 }
 
 TEST(Behaviour, LeavesKeyedParametersToTheirKeys) {
