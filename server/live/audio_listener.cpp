@@ -7,6 +7,7 @@
 
 #include "mien/media/audio_stream.hpp"
 #include "mien/speech/phone_sets.hpp"
+#include "mien/speech/prosody.hpp"
 #include "mien/speech/recognizer.hpp"
 #include "mien/speech/recorded_speech.hpp"
 
@@ -32,7 +33,10 @@ struct AudioListener::Utterance {
   std::optional<std::string> timing_format;  // once timings came, they are the phones
   std::vector<TimedPhoneme> timed;
   double timed_end = 0.0;
-  bool unavailable = false;  // the recogniser could not start: said once
+  bool unavailable = false;           // the recogniser could not start: said once
+  std::optional<PitchTracker> pitch;  // the voice's pitch and loudness, for the speaker's face
+  bool no_pitch = false;              // libaubio could not be opened
+  size_t pitch_told = 0;              // hops already sent in a Heard
 };
 
 AudioListener::AudioListener(Done done) : done_(std::move(done)), thread_([this] { run(); }) {}
@@ -156,6 +160,14 @@ void AudioListener::handle(ListenTask& task, Utterance& u, bool more) {
     if (piece.size() > room) piece.resize(room);
     u.fed += piece.size();
     if (u.keep) u.kept.insert(u.kept.end(), piece.begin(), piece.end());
+    if (!u.pitch && !u.no_pitch) {
+      auto opened = PitchTracker::open(kRate);
+      if (opened.ok())
+        u.pitch = std::move(opened).value();
+      else
+        u.no_pitch = true;  // the face's behaviour then follows the phones alone
+    }
+    if (u.pitch) u.pitch->feed(piece);
     if (!u.timing_format && !u.unavailable) {
       if (!u.recognizer) {
         auto opened = StreamingRecognizer::open();
@@ -187,6 +199,16 @@ void AudioListener::handle(ListenTask& task, Utterance& u, bool more) {
       out.heard = u.recognizer->heard();
     }
     if (out.final) out.heard = u.fed / double(kRate);
+  }
+  // The pitch measured since the last Heard.
+  if (u.pitch) {
+    if (out.final) u.pitch->finish();
+    const PitchTrack& track = u.pitch->track();
+    out.pitch_from = u.pitch_told;
+    out.f0.assign(track.f0.begin() + long(std::min(u.pitch_told, track.f0.size())), track.f0.end());
+    out.energy.assign(track.energy.begin() + long(std::min(u.pitch_told, track.energy.size())),
+                      track.energy.begin() + long(std::min(track.energy.size(), track.f0.size())));
+    u.pitch_told = track.f0.size();
   }
   if (out.final) {
     out.samples = std::move(u.kept);

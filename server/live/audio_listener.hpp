@@ -1,8 +1,9 @@
 // The audio a live stream hears (docs/live.md, "Audio in"), recognised on a thread of its own,
 // off the stream's: each chunk is decoded (Opus) or resampled to 16 kHz, and fed to a
 // StreamingRecognizer; or, when the client sends another tool's timings for it, the timings are
-// the phones. After each run of chunks the phones so far go to `heard` (which the stream posts
-// back to its io_context). Chunks carry the stream's interrupt count, as synthesis jobs do.
+// the phones. The voice's pitch is measured as it comes too, for the speaker's face. After each
+// run of chunks the phones so far go to `heard` (which the stream posts back to its io_context). Chunks carry the
+// stream's interrupt count, as synthesis jobs do.
 #pragma once
 
 #include <condition_variable>
@@ -42,6 +43,10 @@ struct Heard {
   std::string method;            // "recognised", or the timing file's format
   std::vector<int16_t> samples;  // final and kept: the audio at kRecognitionSampleRate
   InputIssues issues;            // a chunk or timing that could not be used, named
+  // The voice's pitch (Hz, 0 unvoiced) and loudness (dB) per 10 ms hop measured since the last
+  // Heard, from hop `pitch_from` of the utterance on (mien/speech/prosody.hpp).
+  size_t pitch_from = 0;
+  std::vector<float> f0, energy;
 };
 
 // Seconds of audio in a chunk (an Opus packet's from its own header; 0 when it is no packet).

@@ -40,6 +40,10 @@ inline constexpr int kMinAudioRate = 8000, kMaxAudioRate = 48000;
 // that much past a by then (bench/recognition_bench.cpp --live: 68.8% of 40 ms frames right at
 // 80 ms, as offline; 66.5% at 40 ms).
 inline constexpr double kListenDelaySeconds = 0.1;
+// Audio heard: its prosody (for the speaker's face) is found again at most this often.
+inline constexpr double kProsodyEverySeconds = 0.25;
+// …and while it comes, its face runs this far past what has been heard.
+inline constexpr double kGrowingAudioSeconds = 1.0;
 
 struct Command {
   enum class Kind { configure, text, flush, interrupt, end, timing };

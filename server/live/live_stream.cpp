@@ -363,6 +363,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     double origin = 0.0;  // the client's audio time of this utterance's 0 (received_end counts from it)
     std::string method;
     std::vector<TimedPhoneme> phonemes;
+    PitchTrack pitch;          // audio: its voice as measured so far (16 kHz hops)
+    double prosody_at = -1e9;  // audio: when its prosody was last found (stream seconds)
   };
 
   void on_synthesised(SynthesisJob job, Result<Synthesis> made) {
@@ -409,10 +411,11 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const Utterance& u : utterances_)
       if (!u.cut && lipsync_) mouths.push_back(u.mouth);
     speech_ = mouths.empty() ? SpeechLayer() : SpeechLayer(std::move(mouths), fps_, *model_);
-    // The speaker's face over what is said (text: its prosody; audio heard has none yet).
+    // The speaker's face over what is said (text: its synthesis's prosody; audio: what is heard
+    // so far).
     std::vector<SpeechClip> clips;
     for (const Utterance& u : utterances_)
-      if (!u.cut && u.synthesis) clips.push_back(behaviour_clip(u));
+      if (!u.cut && (u.synthesis || (u.audio && !u.phonemes.empty()))) clips.push_back(behaviour_clip(u));
     const bool had = behaviour_.active();
     behaviour_ = BehaviourLayer::build(*model_, clips, behaviour_settings_, fps_,
                                        std::vector<bool>(model_->parameters.size(), false));
@@ -424,8 +427,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     clip.id = u.id;
     clip.input = u.input;
     clip.start_frame = u.start * fps_;
-    clip.duration = u.end - u.start;
-    clip.phonemes = u.synthesis->phonemes;
+    // Audio still coming runs on past what is heard (recognition lags the clock), so the face
+    // does not take its edge for the end of the utterance.
+    clip.duration = !u.audio ? u.end - u.start : u.final ? u.heard : u.heard + kGrowingAudioSeconds;
+    clip.phonemes = u.synthesis ? u.synthesis->phonemes : u.phonemes;
     clip.prosody = u.prosody;
     return clip;
   }
@@ -581,10 +586,27 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                                     [&](const Utterance& u) { return u.audio && u.audio_index == heard.utterance; });
     if (found == utterances_.end()) return;
     Utterance& u = *found;
+    if (heard.pitch_from == u.pitch.f0.size()) {
+      u.pitch.hop = double(std::lround(kRecognitionSampleRate * prosody::kHopSeconds)) / kRecognitionSampleRate;
+      u.pitch.f0.insert(u.pitch.f0.end(), heard.f0.begin(), heard.f0.end());
+      u.pitch.energy.insert(u.pitch.energy.end(), heard.energy.begin(), heard.energy.end());
+      u.pitch.energy.resize(u.pitch.f0.size(), -100.0f);
+    }
     if (!u.cut) {
       u.phonemes = std::move(heard.phonemes);
       u.heard = heard.heard;
       u.method = heard.method;
+      // Its prosody so far, for the speaker's face: found again at most kProsodyEverySeconds
+      // (the tail changes as more is heard).
+      if (heard.final || now() - u.prosody_at >= kProsodyEverySeconds) {
+        ProsodySource source;
+        source.phonemes = u.phonemes;
+        source.pitch = &u.pitch;
+        source.duration = u.heard;
+        source.open_end = !heard.final;
+        u.prosody = find_prosody(source);
+        u.prosody_at = now();
+      }
       u.end = std::max(u.end, u.start + u.heard);
       if (lipsync_) {
         SpeechClip clip;
@@ -823,6 +845,9 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const TimedPhoneme& p : u.phonemes)
       if (p.start < clip.duration)
         clip.phonemes.push_back({p.symbol, p.start, std::min(p.end, clip.duration), p.viseme});
+    for (const ProsodyEvent& e : u.prosody)
+      if (e.start < clip.duration)
+        clip.prosody.push_back({e.kind, e.start, std::min(e.end, clip.duration), e.strength});
     place_recorded(u, std::move(clip), std::move(samples));
   }
 

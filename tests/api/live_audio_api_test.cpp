@@ -101,6 +101,15 @@ TEST_F(Api, LiveAudioInIsLipSyncedAsItIsHeardAndRecordedIntoTheSession) {
   }
   EXPECT_GT(in_speech, size_t(audio.speech * 30 * 0.8)) << "frames went missing while it spoke";
   EXPECT_GT(high - low, 4.0) << "the jaw hardly moved with the speech";
+  // The speaker's face follows what is heard: the head nods with its stressed syllables (idle
+  // life's drift alone moves it under a degree in these seconds: 0.6° with the behaviour off).
+  double nod_low = 1e9, nod_high = -1e9;
+  for (const json& f : frames) {
+    const double t = f["t"].get<double>() - start, x = f["parameters"]["xangle"];
+    if (t > audio.quiet && t < audio.quiet + audio.speech)
+      nod_low = std::min(nod_low, x), nod_high = std::max(nod_high, x);
+  }
+  EXPECT_GT(nod_high - nod_low, 2.5) << "the head did not move with the voice heard";
   const auto visemes = of_utterance(texts_of(seen, "viseme"), "a1");
   ASSERT_GT(visemes.size(), 12u);
   for (const json& v : visemes) {
@@ -116,6 +125,9 @@ TEST_F(Api, LiveAudioInIsLipSyncedAsItIsHeardAndRecordedIntoTheSession) {
   ASSERT_EQ(clips.size(), 1u) << session.dump();
   EXPECT_EQ(clips[0]["source"], "audio");
   EXPECT_EQ(clips[0]["method"], "recognised");
+  size_t stresses = 0;
+  for (const json& e : clips[0]["prosody"]) stresses += e["kind"] == "stress";
+  EXPECT_GE(stresses, 3u) << "the recorded clip keeps the prosody of what was heard";
   EXPECT_NEAR(clips[0]["duration"].get<double>(), audio.seconds(), 0.05);
   auto wav = c.Get("/api/v1/sessions/" + s.id + "/audio.wav", s.auth());
   ASSERT_TRUE(wav);

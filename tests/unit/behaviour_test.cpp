@@ -389,6 +389,33 @@ TEST(Behaviour, ProsodyFindsStressAccentsPhrasesAndQuestions) {
   EXPECT_GE(accents, 2u);
 }
 
+// Live audio's pitch, fed as it arrives in 20 ms pieces, is the recording's measured at once;
+// and what is in the track while it comes never changes after.
+TEST(Behaviour, PitchFedInPiecesIsThePitchMeasuredAtOnce) {
+  SpeechInput input;
+  input.text = "Is it far from here? No, just past the bridge.";
+  auto s = SpeechEngine::instance().synthesize(input);
+  ASSERT_TRUE(s.ok());
+  auto whole = measure_pitch(s->samples, kSpeechSampleRate);
+  ASSERT_TRUE(whole.ok());
+  for (size_t piece : {441u, 97u}) {
+    auto opened = PitchTracker::open(kSpeechSampleRate);
+    ASSERT_TRUE(opened.ok()) << opened.error().message;
+    PitchTracker tracker = std::move(opened).value();
+    std::vector<float> seen;
+    for (size_t at = 0; at < s->samples.size(); at += piece) {
+      tracker.feed(std::span(s->samples).subspan(at, std::min(piece, s->samples.size() - at)));
+      const PitchTrack& so_far = tracker.track();
+      ASSERT_LE(so_far.f0.size(), so_far.energy.size());
+      for (size_t i = 0; i < seen.size(); ++i) ASSERT_EQ(so_far.f0[i], seen[i]) << "hop " << i << " changed";
+      seen = so_far.f0;
+    }
+    tracker.finish();
+    EXPECT_EQ(tracker.track().f0, whole->f0) << piece;
+    EXPECT_EQ(tracker.track().energy, whole->energy) << piece;
+  }
+}
+
 TEST(Behaviour, PitchIsMeasuredOnASteadyTone) {
   std::vector<int16_t> tone(22050);
   for (size_t i = 0; i < tone.size(); ++i) tone[i] = int16_t(8000 * std::sin(2 * M_PI * 180.0 * double(i) / 22050.0));

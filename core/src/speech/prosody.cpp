@@ -53,55 +53,94 @@ std::pair<size_t, size_t> hops(const PitchTrack& pitch, double from, double to) 
 
 }  // namespace
 
-Result<PitchTrack> measure_pitch(std::span<const int16_t> samples, int rate) {
+struct PitchTracker::Aubio {
+  const AubioApi* api = nullptr;
+  aubio_pitch_t* yin = nullptr;
+  fvec_t* in = nullptr;
+  fvec_t* out = nullptr;
+  ~Aubio() {
+    if (yin) api->del_aubio_pitch(yin);
+    if (in) api->del_fvec(in);
+    if (out) api->del_fvec(out);
+  }
+};
+
+Result<PitchTracker> PitchTracker::open(int rate) {
   const auto& api = aubio();
   if (!api.ok()) return api.error();
-  const AubioApi& a = **api;
-  PitchTrack track;
   const auto hop = uint_t(std::lround(rate * prosody::kHopSeconds));
+  if (hop == 0 || rate <= 0) return Error{"pitch: the rate " + std::to_string(rate) + " Hz is too low"};
   uint_t window = 1;
   while (window < uint_t(rate * prosody::kWindowSeconds)) window *= 2;
-  if (hop == 0 || rate <= 0) return Error{"pitch: the rate " + std::to_string(rate) + " Hz is too low"};
-  track.hop = double(hop) / rate;
-  aubio_pitch_t* yin = a.new_aubio_pitch("yinfast", window, hop, uint_t(rate));
-  fvec_t* in = a.new_fvec(hop);
-  fvec_t* out = a.new_fvec(1);
-  if (yin == nullptr || in == nullptr || out == nullptr) {
-    if (yin) a.del_aubio_pitch(yin);
-    if (in) a.del_fvec(in);
-    if (out) a.del_fvec(out);
+  PitchTracker tracker;
+  tracker.aubio_ = std::make_unique<Aubio>();
+  Aubio& a = *tracker.aubio_;
+  a.api = *api;
+  // yinfast: YIN's difference function by FFT; the same pitches as "yin", several times faster
+  // (docs/performance.md).
+  a.yin = a.api->new_aubio_pitch("yinfast", window, hop, uint_t(rate));
+  a.in = a.api->new_fvec(hop);
+  a.out = a.api->new_fvec(1);
+  if (a.yin == nullptr || a.in == nullptr || a.out == nullptr)
     return Error{"pitch: aubio could not make a YIN tracker"};
-  }
-  a.aubio_pitch_set_unit(yin, "Hz");
-  a.aubio_pitch_set_silence(yin, -60.0f);
-  // Each hop is measured once the window that centres on it has been read: the tracker's output
-  // lags by half a window, which is taken off here.
-  const size_t lag = (window / 2) / hop;
-  std::vector<float> f0, energy;
-  for (size_t at = 0; at < samples.size() + lag * hop; at += hop) {
+  a.api->aubio_pitch_set_unit(a.yin, "Hz");
+  a.api->aubio_pitch_set_silence(a.yin, -60.0f);
+  tracker.hop_ = hop;
+  tracker.lag_ = (window / 2) / hop;  // the output lags by half a window: taken off
+  tracker.track_.hop = double(hop) / rate;
+  return tracker;
+}
+
+PitchTracker::PitchTracker(PitchTracker&&) noexcept = default;
+PitchTracker& PitchTracker::operator=(PitchTracker&&) noexcept = default;
+PitchTracker::~PitchTracker() = default;
+
+void PitchTracker::feed(std::span<const int16_t> samples) {
+  const AubioApi& api = *aubio_->api;
+  size_t used = 0;
+  while (used < samples.size()) {
+    const size_t take = std::min(hop_ - partial_.size(), samples.size() - used);
+    partial_.insert(partial_.end(), samples.begin() + long(used), samples.begin() + long(used + take));
+    used += take;
+    if (partial_.size() < hop_) break;
     double sum = 0.0;
-    for (uint_t i = 0; i < hop; ++i) {
-      const float v = at + i < samples.size() ? float(samples[at + i]) / 32768.0f : 0.0f;
-      in->data[i] = v;
+    for (size_t i = 0; i < hop_; ++i) {
+      const float v = float(partial_[i]) / 32768.0f;
+      aubio_->in->data[i] = v;
       sum += double(v) * v;
     }
-    a.aubio_pitch_do(yin, in, out);
-    const double hz = out->data[0];
-    const double confidence = a.aubio_pitch_get_confidence(yin);
+    partial_.clear();
+    api.aubio_pitch_do(aubio_->yin, aubio_->in, aubio_->out);
+    const double hz = aubio_->out->data[0];
+    const double confidence = api.aubio_pitch_get_confidence(aubio_->yin);
     const bool voiced =
         confidence >= prosody::kVoicedConfidence && hz >= prosody::kMinPitch && hz <= prosody::kMaxPitch;
-    f0.push_back(voiced ? float(hz) : 0.0f);
-    energy.push_back(float(std::max(-100.0, 10.0 * std::log10(sum / hop + 1e-12))));
+    f0_.push_back(voiced ? float(hz) : 0.0f);
+    track_.energy.push_back(float(std::max(-100.0, 10.0 * std::log10(sum / double(hop_) + 1e-12))));
+    if (f0_.size() > lag_) track_.f0.push_back(f0_[f0_.size() - 1 - lag_]);
   }
-  a.del_aubio_pitch(yin);
-  a.del_fvec(in);
-  a.del_fvec(out);
-  const size_t n = (samples.size() + hop - 1) / hop;
-  for (size_t i = 0; i < n; ++i) {
-    track.f0.push_back(i + lag < f0.size() ? f0[i + lag] : 0.0f);
-    track.energy.push_back(i < energy.size() ? energy[i] : -100.0f);
+}
+
+void PitchTracker::finish() {
+  const size_t hops = track_.energy.size() + (partial_.empty() ? 0 : 1);
+  if (!partial_.empty()) feed(std::vector<int16_t>(hop_ - partial_.size(), 0));
+  const std::vector<int16_t> silence(hop_, 0);
+  while (track_.f0.size() < hops) {
+    const size_t energy = track_.energy.size();
+    feed(silence);
+    track_.energy.resize(energy);  // (the silence's own loudness is not the sound's)
   }
-  return track;
+  track_.f0.resize(hops);
+  track_.energy.resize(hops, -100.0f);
+}
+
+Result<PitchTrack> measure_pitch(std::span<const int16_t> samples, int rate) {
+  auto opened = PitchTracker::open(rate);
+  if (!opened.ok()) return opened.error();
+  PitchTracker tracker = std::move(opened).value();
+  tracker.feed(samples);
+  tracker.finish();
+  return tracker.track();
 }
 
 std::vector<ProsodyEvent> find_prosody(const ProsodySource& source) {
@@ -119,11 +158,14 @@ std::vector<ProsodyEvent> find_prosody(const ProsodySource& source) {
     // Adjacent pause phonemes are one pause.
     double end = p.end;
     while (i + 1 < phonemes.size() && is_pause(phonemes[i + 1])) end = phonemes[++i].end;
-    if (p.start >= last_sound) end = std::max(end, source.duration);
+    if (p.start >= last_sound) {
+      if (source.open_end) break;  // the silence so far may be a breath, or the edge of what is heard
+      end = std::max(end, source.duration);
+    }
     if (end - p.start >= prosody::kMinPauseSeconds && p.start > 0.0)
       events.push_back({ProsodyKind::phrase, p.start, end, std::clamp((end - p.start) / 0.5, 0.0, 1.0)});
   }
-  if (last_sound > 0.0 && (events.empty() || events.back().start < last_sound - 1e-6))
+  if (!source.open_end && last_sound > 0.0 && (events.empty() || events.back().start < last_sound - 1e-6))
     events.push_back({ProsodyKind::phrase, last_sound, std::max(last_sound, source.duration), 1.0});
 
   // The voice's median pitch: semitones are counted from it.

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string_view>
 #include <utility>
@@ -46,6 +47,30 @@ struct PitchTrack {
 // Measures `samples` (mono, at `rate` Hz). An error when libaubio cannot be loaded.
 Result<PitchTrack> measure_pitch(std::span<const int16_t> samples, int rate);
 
+// The same, as the sound arrives (live audio): each hop is in track() once the window centred
+// on it has been fed; finish() measures the last ones against silence. Not thread-safe: one
+// owner.
+class PitchTracker {
+ public:
+  static Result<PitchTracker> open(int rate);
+  PitchTracker(PitchTracker&&) noexcept;
+  PitchTracker& operator=(PitchTracker&&) noexcept;
+  ~PitchTracker();
+
+  void feed(std::span<const int16_t> samples);
+  void finish();
+  const PitchTrack& track() const { return track_; }
+
+ private:
+  PitchTracker() = default;
+  struct Aubio;
+  std::unique_ptr<Aubio> aubio_;
+  PitchTrack track_;
+  std::vector<float> f0_;         // the tracker's output, one per hop fed, half a window late
+  std::vector<int16_t> partial_;  // the samples of a hop not yet complete
+  size_t hop_ = 0, lag_ = 0;
+};
+
 // What the events are found in: a clip's phonemes and its sound's pitch, with what else is
 // known. `stress` (one per phoneme, may be empty) is espeak-ng's; without it the stressed
 // syllables are the prominent ones (long, loud, high). `questions` are the spans (seconds) of
@@ -58,6 +83,7 @@ struct ProsodySource {
   std::vector<std::pair<double, double>> questions;
   bool text_known = false;
   double duration = 0.0;
+  bool open_end = false;  // more may follow (live audio): its end, or a pause at it, is no break
 };
 std::vector<ProsodyEvent> find_prosody(const ProsodySource& source);
 
