@@ -334,6 +334,30 @@ TEST(Behaviour, IdleLifeLeavesTheEyesToTheSpeakerWhileItLeads) {
   EXPECT_GT(outside, 2u) << "idle life blinks before and after";
 }
 
+// A hostile file cannot make the layer take the memory or time of hours of motion: a hundred
+// hour-long clips, each one phoneme long with 20 000 pauses in it, table at most an hour in all.
+TEST(Behaviour, HoursOfClipsTableAnHourAtMost) {
+  Animation a;
+  a.fps = 1.0;
+  for (int k = 0; k < int(kMaxSpeechClips); ++k) {
+    SpeechClip clip;
+    clip.id = "c" + std::to_string(k);
+    clip.start_frame = k * 3600.0;
+    clip.duration = 3600.0;
+    clip.phonemes = {{"a", 0.0, 3600.0}};
+    for (int e = 0; e < int(kMaxProsodyEvents); ++e)
+      clip.prosody.push_back({ProsodyKind::phrase, e * 0.18, e * 0.18 + 0.15, 0.5});
+    a.speech.push_back(std::move(clip));
+  }
+  auto clip = AnimationClip::compile(a, model(), default_parameters(model()), Light{});
+  ASSERT_TRUE(clip.ok()) << clip.error().message;
+  double tabled = 0.0;
+  for (const auto& [start, end] : clip->behaviour().spans()) tabled += end - start;
+  EXPECT_LE(tabled, behaviour::kMaxSeconds);
+  EXPECT_GT(tabled, 0.0);
+  (void)clip->sample(100.0);
+}
+
 TEST(Behaviour, LeavesKeyedParametersToTheirKeys) {
   Animation a;
   a.fps = kFps;

@@ -71,9 +71,13 @@ BehaviourLayer BehaviourLayer::build(const FaceModel& model, std::span<const Spe
   const double width_units = motion::degrees_per_unit(model, layer.parameter_[gaze_width], idle::kGazeWidthDegrees);
   const double height_units = motion::degrees_per_unit(model, layer.parameter_[gaze_height], idle::kGazeHeightDegrees);
 
+  double tabled = 0.0;  // seconds of table so far
   for (const SpeechClip& clip : clips) {
     const BehaviourSettings settings = effective_behaviour(clip.behaviour, animation, clip.id);
     if (!settings.enabled || clip.duration <= 0.0) continue;
+    const double length = std::min(clip.duration, b::kMaxClipSeconds);
+    if (tabled + length + kTail > b::kMaxSeconds) break;
+    tabled += length + kTail;
     const double amount = settings.amount;
     const double offset = clip.start_frame / fps;  // the clip's 0 in the animation's seconds
     // The clip's prosody; an older clip without it gets what its phonemes alone tell.
@@ -108,6 +112,9 @@ BehaviourLayer BehaviourLayer::build(const FaceModel& model, std::span<const Spe
         at = std::max(at, e.end);
       }
       if (at < clip.duration) phrase_spans.push_back({at, clip.duration});
+      // (what lies past the table moves nothing)
+      std::erase_if(phrase_spans, [&](const Span& p) { return p.start >= length; });
+      if (!phrase_spans.empty()) phrase_spans.back().end = std::min(phrase_spans.back().end, length);
     }
     if (phrase_spans.empty()) continue;
     std::vector<Span> utterances;  // phrases joined across silences shorter than kUtteranceGap
@@ -117,7 +124,7 @@ BehaviourLayer BehaviourLayer::build(const FaceModel& model, std::span<const Spe
       else
         utterances.push_back(s);
 
-    const double seconds = clip.duration + kTail;
+    const double seconds = length + kTail;
     const size_t n = size_t(std::ceil(seconds * b::kRate)) + 2;
     Clip out;
     out.start = offset;
@@ -204,17 +211,20 @@ BehaviourLayer BehaviourLayer::build(const FaceModel& model, std::span<const Spe
       }
       // At rest outside the utterances: up from kWakeBefore ahead of each, down within
       // kRestAfter of its end.
-      for (size_t i = 0; i < n; ++i) {
-        const double t = time_of(i);
-        double gain = 0.0;
-        for (const Span& u : utterances) {
-          if (t >= u.start - b::kWakeBefore && t < u.start)
-            gain = std::max(gain, ease((t - (u.start - b::kWakeBefore)) / b::kWakeBefore));
-          if (t >= u.start && t <= u.end) gain = 1.0;
-          if (t > u.end) gain = std::max(gain, 1.0 - ease((t - u.end) / b::kRestAfter));
+      std::vector<float> gain(n, 0.0f);
+      for (const Span& u : utterances) {
+        const size_t from = size_t(std::max(0.0, std::floor((u.start - b::kWakeBefore) * b::kRate)));
+        const size_t to = std::min(n, size_t(std::ceil((u.end + b::kRestAfter) * b::kRate)) + 1);
+        for (size_t i = from; i < to; ++i) {
+          const double t = time_of(i);
+          const double g = t < u.start  ? ease((t - (u.start - b::kWakeBefore)) / b::kWakeBefore)
+                           : t <= u.end ? 1.0
+                                        : 1.0 - ease((t - u.end) / b::kRestAfter);
+          gain[i] = std::max(gain[i], float(g));
         }
-        for (Channel c : {pitch, yaw, roll}) channel(i, c) *= float(gain);
       }
+      for (size_t i = 0; i < n; ++i)
+        for (Channel c : {pitch, yaw, roll}) channel(i, c) *= gain[i];
     }
 
     // Gaze: away as most utterances begin, back before they end.
@@ -258,20 +268,22 @@ BehaviourLayer BehaviourLayer::build(const FaceModel& model, std::span<const Spe
       for (const ProsodyEvent& e : breaks) {
         const double t = e.start + b::kBlinkAfterBreak;
         if (blinks.size() >= most) break;
-        if (t < clip.duration && fits(t)) blinks.push_back(t);
+        if (t < length && fits(t)) blinks.push_back(t);
       }
+      std::vector<double> sorted = blinks;
+      std::sort(sorted.begin(), sorted.end());
       while (blinks.size() < wanted) {
-        // The longest stretch of speech without one: a blink in its middle, at a syllable's end
-        // if one is near.
-        std::vector<double> edges = blinks;
-        for (const Span& u : utterances) edges.push_back(u.start), edges.push_back(u.end);
-        std::sort(edges.begin(), edges.end());
+        // The longest stretch of speech without one (between an utterance's edges and the
+        // blinks inside it): a blink in its middle, at a syllable's end if one is near.
         double best = 0.0, at = -1.0;
-        for (size_t i = 1; i < edges.size(); ++i) {
-          const double mid = 0.5 * (edges[i - 1] + edges[i]);
-          const bool inside = std::any_of(utterances.begin(), utterances.end(),
-                                          [&](const Span& u) { return mid > u.start && mid < u.end; });
-          if (inside && edges[i] - edges[i - 1] > best) best = edges[i] - edges[i - 1], at = mid;
+        for (const Span& u : utterances) {
+          double before = u.start;
+          for (auto it = std::upper_bound(sorted.begin(), sorted.end(), u.start); it != sorted.end() && *it < u.end;
+               ++it) {
+            if (*it - before > best) best = *it - before, at = 0.5 * (before + *it);
+            before = *it;
+          }
+          if (u.end - before > best) best = u.end - before, at = 0.5 * (before + u.end);
         }
         if (at < 0.0 || best < 1.6 * b::kMinBlinkGap) break;
         for (const ProsodyEvent& s : stresses)
@@ -280,6 +292,7 @@ BehaviourLayer BehaviourLayer::build(const FaceModel& model, std::span<const Spe
             break;
           }
         blinks.push_back(at);
+        sorted.insert(std::upper_bound(sorted.begin(), sorted.end(), at), at);
       }
       std::sort(blinks.begin(), blinks.end());
       for (double t : blinks) {

@@ -25,6 +25,10 @@ namespace mien {
 // The sizes and timings the layer uses; docs/speech.md says where each comes from.
 namespace behaviour {
 inline constexpr double kRate = 100.0;  // the layer's motion is tabled this many times a second
+// The table's bounds (about 2.8 KB a second): a clip moves the face for its first
+// kMaxClipSeconds (a recording's longest; text is shorter), and an animation's clips for
+// kMaxSeconds in all; later clips of a longer one say their words with the mouth alone.
+inline constexpr double kMaxClipSeconds = 600.0, kMaxSeconds = 3600.0;
 // Brows (eyebrow units: 1 is the face's highest raise): an accent raises them by kBrowAccent
 // plus kBrowStrength times its strength, a question by kBrowQuestion; at most one raise starts
 // per kBrowMinGap seconds (the stronger accent wins).
