@@ -396,13 +396,20 @@ TEST(Behaviour, ProsodyFindsStressAccentsPhrasesAndQuestions) {
     questions += e.kind == ProsodyKind::question;
     if (e.kind == ProsodyKind::accent) {
       ++accents;
-      // An accent's end is its peak: the voice is higher there than 150 ms either side.
-      const size_t peak = size_t(e.end / pitch->hop);
-      ASSERT_GT(pitch->f0[peak], 0.0f) << "accent at " << e.end << " s is unvoiced";
-      for (int side : {-15, 15}) {
-        const size_t other = size_t(std::clamp<long>(long(peak) + side, 0, long(pitch->size()) - 1));
-        if (pitch->f0[other] > 0.0f) EXPECT_GE(pitch->f0[peak], pitch->f0[other]) << "accent at " << e.end;
+      // An accent's end is its peak: the voice is at its highest within 50 ms either side, and
+      // 0.8 semitones lower somewhere in the 0.3 s before or after it.
+      const long peak = long(std::floor(e.end / pitch->hop));
+      ASSERT_GT(pitch->f0[size_t(peak)], 0.0f) << "accent at " << e.end << " s is unvoiced";
+      const double top = pitch->f0[size_t(peak)];
+      double lowest = top;
+      for (long h = std::max(0L, peak - 30); h <= std::min(long(pitch->size()) - 1, peak + 30); ++h) {
+        const double f = pitch->f0[size_t(h)];
+        if (f <= 0.0) continue;
+        if (std::abs(h - peak) <= 5)
+          EXPECT_LE(f, top) << "accent at " << e.end << ": higher " << (h - peak) << " hops off";
+        lowest = std::min(lowest, f);
       }
+      EXPECT_GE(12.0 * std::log2(top / lowest), 0.8) << "accent at " << e.end << " stands out from nothing";
     }
     EXPECT_LE(e.start, e.end);
     EXPECT_GE(e.strength, 0.0);

@@ -246,6 +246,15 @@ std::vector<ProsodyEvent> find_prosody(const ProsodySource& source) {
   if (pitch && median > 0.0) {
     for (const Nucleus& n : nuclei) {
       if (!n.stressed || std::isnan(n.peak) || n.peak < prosody::kAccentAboveMedian) continue;
+      // A peak of the voice's own, not the edge of a higher one next to it.
+      {
+        const auto [from, to] = hops(*pitch, n.peak_time - prosody::kPeakNeighbourhood,
+                                     n.peak_time + prosody::kPeakNeighbourhood + pitch->hop);
+        bool highest = true;
+        for (size_t h = from; h < to && highest; ++h)
+          if (const double st = st_at(h); !std::isnan(st) && st > n.peak) highest = false;
+        if (!highest) continue;
+      }
       // The peak stands out: risen to from a low before it, or falling to one after (an
       // utterance's first accent often starts high and falls).
       auto lowest = [&](double from_t, double to_t, double& at) {

@@ -29,6 +29,8 @@ inline constexpr double kMinPauseSeconds = 0.1;               // a shorter gap i
 // A peak that only falls after it (as an utterance's first accent often does) stands higher.
 inline constexpr double kAccentAboveMedian = 0.5, kAccentRise = 0.8, kAccentRiseSeconds = 0.3;
 inline constexpr double kFallingAccentAboveMedian = 1.5;
+// …and it is the highest pitch this far either side of it (seconds).
+inline constexpr double kPeakNeighbourhood = 0.05;
 // A question's rise: over its last kQuestionRiseSeconds of voice, at least this many semitones.
 inline constexpr double kQuestionRise = 1.5, kQuestionRiseSeconds = 0.6;
 }  // namespace prosody
