@@ -36,8 +36,10 @@ std::optional<std::string> ClauseSplitter::next() {
       }
       const bool strong = c == '.' || c == '!' || c == '?' || c == ';' || c == ':';
       if (!strong && c != ',') continue;
+      // Closing quotes and more stops go with it, but never past kMaxClauseBytes (fuzzing found
+      // a run of quotes that carried a clause past it).
       size_t after = i + 1;
-      while (after < text_.size() &&
+      while (after < text_.size() && after < kMaxClauseBytes &&
              (closing(text_[after]) || text_[after] == '.' || text_[after] == '!' || text_[after] == '?'))
         ++after;
       if (after < text_.size()) {

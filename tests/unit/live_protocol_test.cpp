@@ -59,6 +59,10 @@ TEST(ClauseSplitter, TextWithoutAnEndIsCutAtASpaceBeforeTheLimit) {
   const auto garbage = clauses_of({std::string(kMaxClauseBytes + 20, '\x80')});
   ASSERT_EQ(garbage.size(), 1u);
   EXPECT_EQ(garbage[0].size(), kMaxClauseBytes);
+  // A stop near the limit followed by a run of quotes and stops: the clause still ends within it
+  // (script/fuzz found one carried past it).
+  const std::string quoted = std::string(kMaxClauseBytes - 5, 'a') + ":" + std::string(40, '"') + " and on.";
+  for (const std::string& clause : clauses_of({quoted}, true)) EXPECT_LE(clause.size(), kMaxClauseBytes) << clause;
 }
 
 TEST(LiveProtocol, EachBadFieldIsNamed) {
