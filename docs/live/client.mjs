@@ -5,7 +5,8 @@
 // in 20 ms chunks at the pace a microphone would, and the face lip-syncs it as it is heard.
 //
 //   node docs/live/client.mjs --text "Hello there. How are you?" --wav hello.wav
-//   node docs/live/client.mjs --session ID --token TOKEN --text "…" --interrupt-after 1.5
+//   node docs/live/client.mjs --session ID --token=TOKEN --text "…" --interrupt-after 1.5
+//   (--token=TOKEN with the "=": a token may begin with "-")
 //   node docs/live/client.mjs --audio speech.wav
 //
 // Node 22 has a WebSocket of its own; on Node 18 and 20 this takes the `ws` package

@@ -8,7 +8,8 @@ WAV file's audio instead, in 20 ms chunks at the pace a microphone would, and th
 it as it is heard.
 
     python3 docs/live/client.py --text "Hello there. How are you?" --wav hello.wav
-    python3 docs/live/client.py --session ID --token TOKEN --text "..." --interrupt-after 1.5
+    python3 docs/live/client.py --session ID --token=TOKEN --text "..." --interrupt-after 1.5
+    (--token=TOKEN with the "=": a token may begin with "-")
     python3 docs/live/client.py --audio speech.wav
 """
 import argparse

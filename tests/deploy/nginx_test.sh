@@ -73,13 +73,13 @@ grep -q '^event: change' "$t/events" || fail "the change event did not come thro
 # The live channel through nginx: the Node example client speaks and hears the whole sentence,
 # and a page of the proxy's own origin may open the WebSocket (its Host keeps the port).
 NODE_PATH="$root/tests/node_modules" node "$root/docs/live/client.mjs" --url "$base" --session "$id" \
-  --token "$(echo "$session" | json .token)" --text "Through the proxy." --quiet > "$t/live" 2>&1 ||
+  --token="$(echo "$session" | json .token)" --text "Through the proxy." --quiet > "$t/live" 2>&1 ||
   fail "the live client through nginx: $(cat "$t/live")"
 grep -E '^closed 1000: [0-9]+ frames, (0\.[5-9]|[1-9])[0-9.]* s of audio' "$t/live" >/dev/null ||
   fail "the live stream through nginx: $(cat "$t/live")"
 # Audio in through nginx: a recording sent as a microphone sends it moves the mouth.
 NODE_PATH="$root/tests/node_modules" node "$root/docs/live/client.mjs" --url "$base" --session "$id" \
-  --token "$(echo "$session" | json .token)" --audio "$root/tests/data/speech/hello.wav" --quiet > "$t/heard" 2>&1 ||
+  --token="$(echo "$session" | json .token)" --audio "$root/tests/data/speech/hello.wav" --quiet > "$t/heard" 2>&1 ||
   fail "the live client's audio through nginx: $(cat "$t/heard")"
 grep -E '^closed 1000: [0-9]+ frames, .* jaw [0-9.-]+\.\.([4-9]|[1-9][0-9])' "$t/heard" >/dev/null ||
   fail "audio heard through nginx did not move the mouth: $(cat "$t/heard")"
