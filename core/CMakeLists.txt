@@ -30,11 +30,13 @@ add_library(mien_core
   src/speech/timing_import.cpp
   src/speech/recorded_speech.cpp
   src/speech/prosody.cpp
+  src/speech/text_marks.cpp
   # animation: curves, key frames, idle life, lip sync, the export loop, the sound track
   src/animation/interpolation.cpp
   src/animation/animation.cpp
   src/animation/idle.cpp
   src/animation/behaviour.cpp
+  src/animation/feeling.cpp
   src/animation/lipsync.cpp
   src/animation/animation_sound.cpp
   src/animation/frame_export.cpp

@@ -11,6 +11,7 @@ add_executable(mien_unit_tests
   unit/head_and_neck_test.cpp
   unit/idle_test.cpp
   unit/behaviour_test.cpp
+  unit/feeling_test.cpp
   unit/image_test.cpp
   unit/gif_writer_test.cpp
   unit/render_test.cpp
@@ -102,6 +103,7 @@ add_executable(mien_api_tests
   api/models_api_test.cpp
   api/idle_api_test.cpp
   api/behaviour_api_test.cpp
+  api/feeling_api_test.cpp
   api/storage_api_test.cpp
   api/live_api_test.cpp
   api/live_audio_api_test.cpp

@@ -31,6 +31,7 @@ struct SpeakOptions {
   double behaviour = 1.0;  // the speaker's face: its amount, 0 for none
   uint32_t seed = 0;
   bool ssml = false;
+  bool no_marks = false;  // speak [marks] and emoji as written
 };
 
 // --behaviour and --seed as the clip's settings; an error message when out of range.
@@ -65,7 +66,7 @@ int run_speak(const SpeakOptions& o) {
     return fail(
         "speak: --start: value " + format_number(o.start) + " is outside its range 0.." + format_number(kMaxFrame),
         kExitUsage);
-  SpeechInput input{o.text, o.voice, o.rate, o.pitch, o.ssml};
+  SpeechInput input{o.text, o.voice, o.rate, o.pitch, o.ssml, !o.no_marks};
   use_speech_worker();
   if (const InputIssues issues = speech_input_issues(input); !issues.empty()) {
     const std::string option = issues.front().pointer == "/text" ? "the text" : "--" + issues.front().pointer.substr(1);
@@ -100,6 +101,11 @@ int run_speak(const SpeakOptions& o) {
   if (!pitch.ok())
     std::fprintf(stderr, "speak: %s: the behaviour follows stress alone\n", pitch.error().message.c_str());
   clip.behaviour = behaviour;
+  std::vector<UnknownMark> unknown = synthesis->unknown_marks;
+  clip.expressions =
+      expression_clip_marks(*synthesis, expression_finder(*spoken.model.model, spoken.model.expressions), unknown);
+  for (const UnknownMark& m : unknown)  // a warning: the rest of the text is spoken
+    std::fprintf(stderr, "speak: the text's byte %zu: %s: %s (not spoken)\n", m.at, m.mark.c_str(), m.reason.c_str());
   spoken.animation.speech.push_back(std::move(clip));
   if (extension == ".json") {
     if (Status s = save_animation(spoken.animation, o.out); !s.ok()) return fail("speak: " + s.error().message);
@@ -225,6 +231,8 @@ Command add_speak_command(CLI::App& app) {
   c->add_option("--rate", o->rate, "Words per minute (80..450)")->capture_default_str();
   c->add_option("--pitch", o->pitch, "Pitch (0..100)")->capture_default_str();
   c->add_flag("--ssml", o->ssml, "The text is SSML");
+  c->add_flag("--no-marks", o->no_marks,
+              "Speak [marks], emoji and <mien:expression> as written instead of taking them as expressions");
   c->add_option("--start", o->start, "The frame the speech starts at")->capture_default_str();
   c->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str();
   c->add_option("--behaviour", o->behaviour,

@@ -131,6 +131,8 @@ json timed_phoneme() {
 
 // A speech clip as the animation file stores it (docs/speech.md).
 json behaviour_settings(bool as_answered);
+json clip_expressions();
+json unknown_marks();
 json prosody_events();
 
 json stored_speech_clip() {
@@ -154,7 +156,13 @@ json stored_speech_clip() {
        {"audio_file",
         {{"type", "string"}, {"description", "The command line's: the recording's file, beside the animation file"}}},
        {"prosody", prosody_events()},
-       {"behaviour", behaviour_settings(false)}},
+       {"behaviour", behaviour_settings(false)},
+       {"marks",
+        {{"type", "boolean"},
+         {"description",
+          "Whether [marks], emoji and <mien:expression> in the text chose expressions and were left "
+          "unspoken (default true; false for clips of files before version 6)"}}},
+       {"expressions", clip_expressions()}},
       {"id", "text", "voice", "start", "duration", "phonemes"},
       "An utterance: its inputs (to rebuild the audio, or the recording's hash) and its timed phonemes (to rebuild "
       "the mouth)");
@@ -170,6 +178,32 @@ json behaviour_settings(bool as_answered) {
                 "The speaker's face: brows on pitch accents and questions, nods on stressed syllables and phrase "
                 "ends, gaze away as an utterance starts, blinks at pauses; seeded. amount scales the motions (1: "
                 "the published sizes, 0 none); on an animation it applies to every clip (both must be enabled)");
+}
+
+// Feeling in the text (docs/speech.md): the expressions a clip's marks chose.
+json clip_expressions() {
+  return {{"type", "array"},
+          {"maxItems", kMaxClipExpressions},
+          {"items", object({{"name", string(kMaxMarkNameLength)},
+                            {"intensity", number(0, kMaxMarkIntensity)},
+                            {"start", number(0, kMaxClipSeconds)},
+                            {"end", number(0, kMaxClipSeconds)},
+                            {"parameters", {{"type", "object"}, {"additionalProperties", {{"type", "number"}}}}}},
+                           {"name", "intensity", "start", "end", "parameters"})},
+          {"description",
+           "The expressions the text's marks chose, in seconds from the clip's start, with the values (where they "
+           "differ from neutral) they had when the clip was made; blended over the face under the speech"}};
+}
+
+json unknown_marks() {
+  return {{"type", "array"},
+          {"items", object({{"mark", {{"type", "string"}}},
+                            {"at", {{"type", "integer"}, {"minimum", 0}}},
+                            {"reason", {{"type", "string"}}}},
+                           {"mark", "at", "reason"})},
+          {"description",
+           "Marks in the text that chose nothing (an unknown name, element or emoji, a bad intensity), with the byte "
+           "they stand at; none of them was spoken"}};
 }
 
 json prosody_events() {
@@ -223,8 +257,9 @@ json animation(const FaceModel& model, bool as_answered) {
                    {"behaviour", behaviour_settings(as_answered)}},
                   required,
                   "A key-frame animation with speech, idle life and the speaker's face (the mien-animation file "
-                  "format, version 5; older versions still load: 1 without speech, 2 without recorded speech, 3 "
-                  "without idle life, 4 without the speaker's behaviour, which their clips keep off)");
+                  "format, version 6; older versions still load: 1 without speech, 2 without recorded speech, 3 "
+                  "without idle life, 4 without the speaker's behaviour, which their clips keep off, 5 without the "
+                  "feeling of the text's marks, whose clips speak their text as written)");
   if (!as_answered)
     a["examples"] = json::array({{{"format", "mien-animation"},
                                   {"version", 1},
@@ -452,6 +487,11 @@ json api_schemas(const FaceModel& model) {
               {"rate", number(kMinSpeechRate, kMaxSpeechRate)},
               {"pitch", number(kMinSpeechPitch, kMaxSpeechPitch)},
               {"ssml", {{"type", "boolean"}, {"description", "The text is SSML (espeak-ng's own support)"}}},
+              {"marks",
+               {{"type", "boolean"},
+                {"description",
+                 "Read [happy], [sad 0.5], emoji and <mien:expression name intensity> as expressions "
+                 "and leave them unspoken (default true); false speaks the text as written"}}},
               {"start", number(0, kMaxFrame)},
               {"behaviour", behaviour_settings(false)}},
              {"text"},
@@ -501,13 +541,18 @@ json api_schemas(const FaceModel& model) {
                                                     {"viseme", "phoneme", "start", "end", "frame"})}};
   clip["properties"]["unknown_symbols"] = {{"type", "array"}, {"items", {{"type", "string"}}}};
   clip["properties"]["behaviour"] = behaviour_settings(true);
-  for (const char* r : {"end", "visemes", "unknown_symbols", "rate", "pitch", "ssml", "prosody", "behaviour"})
+  for (const char* r :
+       {"end", "visemes", "unknown_symbols", "rate", "pitch", "ssml", "prosody", "behaviour", "marks", "expressions"})
     clip["required"].push_back(r);
+  json created_clip = clip;  // as POST …/speech answers: with the marks that chose nothing
+  created_clip["properties"]["unknown_marks"] = unknown_marks();
+  created_clip["required"].push_back("unknown_marks");
   s["SpeechClip"] = revised(clip);
   s["SpeechClip"]["properties"]["location"] = {{"type", "string"}, {"description", "A speech job's: the clip's URL"}};
   s["SpeechClips"] = revised(object({{"clips", {{"type", "array"}, {"items", clip}}}}, {"clips"}));
   s["SpeechClipIds"] = revised(object({{"clips", {{"type", "array"}, {"items", {{"type", "string"}}}}}}, {"clips"}));
-  json result = clip;
+  s["SpeechClipCreated"] = revised(created_clip);
+  json result = created_clip;
   result["properties"]["fps"] = number(kMinFps, kMaxFps);
   result["properties"]["keyframes"] = {{"type", "array"}, {"items", keyframe(model)}};
   result["properties"]["animation"] = animation(model, true);

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "api/api_support.hpp"
+#include "mien/animation/animation.hpp"
 
 namespace mien {
 namespace {
@@ -63,7 +64,7 @@ TEST_F(Api, IdleLifeIsSetByPatchAndAppliedWhereverTheAnimationIsSampled) {
   for (const json& v : keyed["curves"]["eyelid"]) EXPECT_DOUBLE_EQ(v.get<double>(), 0.9);
   // The file keeps it.
   const json file = body_of(c.Get(base + "/animation", s.auth()));
-  EXPECT_EQ(file["version"], 5);
+  EXPECT_EQ(file["version"], kAnimationFormatVersion);
   EXPECT_EQ(file["idle"]["enabled"], true);
 }
 

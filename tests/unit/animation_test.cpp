@@ -60,7 +60,7 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
       {R"({"format":"mien-animation","version":1,"speed":2})", "/speed: unknown field 'speed'"},
       {R"({"version":1})", "/format: is required (\"mien-animation\")"},
       {R"({"format":"gltf","version":1})", "/format: must be \"mien-animation\""},
-      {R"({"format":"mien-animation","version":6})", "/version: unsupported version 6 (this Mien reads versions 1..5)"},
+      {R"({"format":"mien-animation","version":7})", "/version: unsupported version 7 (this Mien reads versions 1..6)"},
       {R"({"format":"mien-animation","version":4,"behaviour":{"enabled":true}})", "/behaviour: needs version 5"},
       {R"({"format":"mien-animation","version":5,"behaviour":{"amount":2.5}})",
        "/behaviour/amount: value 2.5 is outside its range 0..2"},

@@ -93,7 +93,7 @@ class AnimationReader {
   std::optional<SpeechClip> speech_clip(const JsonReader& value) const {
     if (!value.object("{id, text, voice, rate, pitch, ssml?, start, duration, phonemes}")) return std::nullopt;
     value.only({"id", "source", "audio", "audio_file", "method", "text", "voice", "rate", "pitch", "ssml", "start",
-                "duration", "phonemes", "visemes", "end", "prosody", "behaviour"});
+                "duration", "phonemes", "visemes", "end", "prosody", "behaviour", "marks", "expressions"});
     SpeechClip clip;
     bool ok = true;
     if (value.has("source")) {
@@ -166,6 +166,15 @@ class AnimationReader {
       previous = *start;
       clip.phonemes.push_back({*symbol, *start, *end, viseme});
     }
+    if (version_ < 6) clip.input.marks = false;  // its text was spoken as written
+    if (value.has("marks")) {
+      if (version_ < 6) value["marks"].issue("needs version 6");
+      if (const auto v = value["marks"].boolean()) clip.input.marks = *v;
+    }
+    if (value.has("expressions")) {
+      if (version_ < 6) value["expressions"].issue("needs version 6");
+      clip.expressions = clip_expressions(value["expressions"], clip.duration);
+    }
     if (version_ < 5) clip.behaviour.enabled = false;  // it had none
     if (value.has("behaviour")) {
       if (version_ < 5) value["behaviour"].issue("needs version 5");
@@ -206,6 +215,41 @@ class AnimationReader {
       }
     }
     return ok ? std::optional<SpeechClip>(std::move(clip)) : std::nullopt;
+  }
+
+  // [{name, intensity, start, end, parameters: {name: value}}], in start order, not overlapping.
+  std::vector<ClipExpression> clip_expressions(const JsonReader& list, double duration) const {
+    std::vector<ClipExpression> out;
+    if (!list.array("of {name, intensity, start, end, parameters}", kMaxClipExpressions)) return out;
+    double previous_end = 0.0;
+    for (size_t i = 0; i < list.size(); ++i) {
+      const JsonReader e = list[i];
+      if (!e.object("{name, intensity, start, end, parameters}")) continue;
+      e.only({"name", "intensity", "start", "end", "parameters"});
+      const auto name = e.required_string("name", kMaxMarkNameLength);
+      const auto intensity = e.required_number("intensity", 0.0, kMaxMarkIntensity);
+      const auto start = e.required_number("start", 0.0, kMaxClipSeconds);
+      const auto end = e.required_number("end", 0.0, kMaxClipSeconds);
+      if (!e.has("parameters")) e.issues().push_back({e.pointer() + "/parameters", "is required"});
+      NamedValues parameters;
+      if (e.has("parameters") && e["parameters"].object("of parameter values, e.g. {\"smile\": 0.8}"))
+        for (const auto& [parameter, value] : e["parameters"].members()) {
+          const int index = model_.find_parameter(parameter);
+          if (index < 0) {
+            value.issue("unknown parameter '" + parameter + "'");
+            continue;
+          }
+          const Parameter& p = model_.parameters[size_t(index)];
+          if (const auto v = value.number(p.min, p.max)) parameters.emplace_back(parameter, *v);
+        }
+      if (!name || !intensity || !start || !end) continue;
+      if (*end <= *start) e["end"].issue("is not after the expression's start " + format_number(*start));
+      if (*start < previous_end) e["start"].issue("is before the previous expression's end");
+      if (*end > duration + 1e-6) e["end"].issue("is past the clip's duration " + format_number(duration));
+      previous_end = *end;
+      out.push_back({*name, *intensity, *start, *end, std::move(parameters)});
+    }
+    return out;
   }
 
   Animation document(const JsonReader& doc) const {
@@ -391,6 +435,18 @@ json speech_clip_to_json(const SpeechClip& clip) {
         {{"kind", prosody_kind_name(e.kind)}, {"start", e.start}, {"end", e.end}, {"strength", e.strength}});
   out["prosody"] = std::move(prosody);
   out["behaviour"] = behaviour_settings_json(clip.behaviour);
+  out["marks"] = clip.input.marks;
+  json expressions = json::array();
+  for (const ClipExpression& e : clip.expressions) {
+    json parameters = json::object();
+    for (const auto& [name, value] : e.parameters) parameters[name] = value;
+    expressions.push_back({{"name", e.name},
+                           {"intensity", e.intensity},
+                           {"start", e.start},
+                           {"end", e.end},
+                           {"parameters", std::move(parameters)}});
+  }
+  out["expressions"] = std::move(expressions);
   if (clip.source != ClipSource::text) {
     out["source"] = clip_source_name(clip.source);
     out["audio"] = clip.audio;
@@ -522,6 +578,7 @@ Result<AnimationClip> AnimationClip::compile(const Animation& animation, const F
     std::vector<ClipMouth> mouths;
     for (const SpeechClip& speech : animation.speech) mouths.push_back(lipsync->mouth(speech, animation.fps));
     clip.speech_ = SpeechLayer(std::move(mouths), animation.fps, model);
+    clip.feeling_ = FeelingLayer::build(model, animation.speech, animation.fps);
   }
   std::vector<bool> keyed(model.parameters.size());
   for (size_t p = 0; p < keyed.size(); ++p) keyed[p] = !clip.parameters_[p].keys.empty();
@@ -550,6 +607,7 @@ void AnimationClip::sample_into(double frame, SampledFrame& out) const {
   };
   for (size_t p = 0; p < parameters_.size() && p < out.parameters.size(); ++p)
     out.parameters[p] = value_of(parameters_[p]);
+  if (!feeling_.empty()) feeling_.apply(frame, out.parameters);
   if (!speech_.empty()) speech_.apply(frame, out.parameters);
   behaviour_.apply(frame, out.parameters);
   idle_.apply(frame, out.parameters);

@@ -227,6 +227,7 @@ struct TrackInfo {
   bool speech = false;     // a speech clip layers over it
   bool idle = false;       // idle life moves it
   bool behaviour = false;  // a speaker's behaviour moves it
+  bool feeling = false;    // an expression a clip's text chose moves it
   Interpolation interpolation = Interpolation::linear;
   std::vector<double> knots;  // its keys inside the range, and where it crosses a kink (below)
 };
@@ -242,6 +243,7 @@ class AnimationWriter {
       TrackInfo& t = tracks_[p];
       t.idle = clip.idle().drives(p);
       t.behaviour = clip.behaviour().drives(p);
+      t.feeling = clip.feeling().drives(p);
       const TrackCurve curve = clip.curve_of(p);
       t.animated = curve.keys.size() >= 2;
       t.interpolation = curve.interpolation;
@@ -257,7 +259,7 @@ class AnimationWriter {
     std::vector<size_t> drivers;  // parameters that drive morph targets and move
     for (size_t p = 0; p < model_.parameters.size(); ++p)
       if (!model_.parameters[p].morphs.empty() &&
-          (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle || tracks_[p].behaviour))
+          (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle || tracks_[p].behaviour || tracks_[p].feeling))
         drivers.push_back(p);
     GlbChannel channel{.node = "face", .path = "weights"};
     const Form form = form_of(drivers, false);
@@ -293,7 +295,7 @@ class AnimationWriter {
     for (size_t p = 0; p < model_.parameters.size(); ++p)
       for (const RotationDriver& r : model_.parameters[p].rotations)
         if (size_t(r.joint) == joint &&
-            (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle || tracks_[p].behaviour))
+            (tracks_[p].animated || tracks_[p].speech || tracks_[p].idle || tracks_[p].behaviour || tracks_[p].feeling))
           drivers.push_back(p);
     GlbChannel channel{.node = model_.joints[joint].name, .path = "rotation"};
     const Form form = form_of(drivers, true);
@@ -351,6 +353,9 @@ class AnimationWriter {
       if (tracks_[p].behaviour)
         return {"LINEAR", true,
                 "the speaker's behaviour moves " + model_.parameters[p].name + ": sampled at every frame"};
+      if (tracks_[p].feeling)
+        return {"LINEAR", true,
+                "an expression the text chose moves " + model_.parameters[p].name + ": sampled at every frame"};
       kinds.insert(tracks_[p].interpolation);
     }
     if (kinds == std::set<Interpolation>{Interpolation::step}) return {"STEP", false, "step keys, exact"};

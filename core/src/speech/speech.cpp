@@ -2,8 +2,10 @@
 // espeakINITIALIZE_PHONEME_EVENTS delivers phoneme events (the espeak_ng_* initialisation does
 // not), and espeakINITIALIZE_PHONEME_IPA names them in IPA.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <optional>
 
@@ -55,7 +57,7 @@ std::vector<TimedWord> words_of(const std::string& text, const std::vector<Colle
   std::vector<TimedWord> out;
   for (const Collector::Word& w : words) {
     const size_t from = byte_at(w.position), to = byte_at(w.position + std::max(w.length, 0));
-    if (to > from) out.push_back({text.substr(from, to - from), w.start});
+    if (to > from) out.push_back({text.substr(from, to - from), w.start, from});
   }
   return out;
 }
@@ -290,11 +292,88 @@ InputIssues speech_input_issues(const SpeechInput& input) {
   return issues;
 }
 
+namespace {
+
+// The marks' ranges timed by the words: a range starts as the first word at or after its
+// beginning starts, and ends as the first word at or after its end starts (the end of the
+// speech when no word follows).
+std::vector<TimedExpression> time_marks(const MarkedText& marked, const std::vector<TimedWord>& words,
+                                        double duration) {
+  auto time_at = [&](size_t byte) {
+    for (const TimedWord& w : words)
+      if (w.position >= byte) return w.start;
+    return duration;
+  };
+  std::vector<TimedExpression> out;
+  for (const ExpressionMark& m : marked.marks) {
+    const double start = m.begin == 0 ? 0.0 : time_at(m.begin), end = time_at(m.end);
+    if (end > start) out.push_back({m.name, m.intensity, start, end, m.form, m.at, m.mark});
+  }
+  return out;
+}
+
+}  // namespace
+
 Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
   if (const InputIssues issues = speech_input_issues(input); !issues.empty()) return issues_error(issues);
-  std::lock_guard lock(engine_lock);
-  if (const auto& error = initialisation_error()) return Error{*error};
-  return worker_.empty() ? synthesize_here(input) : synthesize_in_worker(input);
+  // The marks come out of the text here, before the worker: it speaks what they leave.
+  MarkedText marked;
+  if (input.marks) {
+    marked = read_text_marks(input.text, input.ssml, TextMarkTable::shared());
+  } else {
+    marked.spoken = input.text;
+    marked.ssml = input.ssml;
+  }
+  SpeechInput spoken = input;
+  spoken.text = marked.spoken;
+  spoken.ssml = marked.ssml;
+  Result<Synthesis> made = [&]() -> Result<Synthesis> {
+    std::lock_guard lock(engine_lock);
+    if (const auto& error = initialisation_error()) return Error{*error};
+    return worker_.empty() ? synthesize_here(spoken) : synthesize_in_worker(spoken);
+  }();
+  if (!made.ok() || !marked.changed()) return made;
+  Synthesis synthesis = std::move(made).value();
+  // The words back in the caller's text. espeak-ng's positions after an SSML element that
+  // follows a sentence's end are a character late (and its length one short), so each word is
+  // the run of word characters around where espeak-ng says it is.
+  const std::string& text = input.text;
+  auto word_char = [&](size_t i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    return c >= 0x80 || std::isalnum(c) || c == '\'' || c == '-';
+  };
+  for (TimedWord& w : synthesis.words) {
+    size_t from = std::min(marked.original_of(w.position), text.size());
+    while (from < text.size() && !word_char(from) && text[from] != '<') ++from;
+    while (from > 0 && word_char(from - 1)) --from;
+    size_t to = from;
+    while (to < text.size() && word_char(to)) ++to;
+    if (to > from) w.text = text.substr(from, to - from);
+    w.position = from;
+  }
+  synthesis.expressions = time_marks(marked, synthesis.words, synthesis.duration);
+  synthesis.named_marks = marked.named;
+  synthesis.unknown_marks = marked.unknown;
+  return synthesis;
+}
+
+std::vector<ClipExpression> expression_clip_marks(const Synthesis& synthesis, const ExpressionFinder& find,
+                                                  std::vector<UnknownMark>& unknown) {
+  std::map<std::string, std::optional<std::vector<std::pair<std::string, double>>>, std::less<>> found;
+  auto look_up = [&](const std::string& name) -> const auto& {
+    auto it = found.find(name);
+    if (it == found.end()) it = found.emplace(name, find(name)).first;
+    return it->second;
+  };
+  for (const NamedMark& m : synthesis.named_marks)
+    if (m.name != "neutral" && !look_up(m.name))
+      unknown.push_back({m.mark, m.at, "no expression '" + m.name + "' (the presets and the session's own)"});
+  std::vector<ClipExpression> out;
+  for (const TimedExpression& e : synthesis.expressions)
+    if (const auto& parameters = look_up(e.name); parameters && out.size() < kMaxClipExpressions)
+      out.push_back({e.name, e.intensity, e.start, e.end, *parameters});
+  std::sort(unknown.begin(), unknown.end(), [](const UnknownMark& a, const UnknownMark& b) { return a.at < b.at; });
+  return out;
 }
 
 // ---- the worker process ---------------------------------------------------------------------
@@ -374,7 +453,7 @@ int SpeechEngine::serve_worker(int in, int out) {
           phonemes.push_back({p.symbol, p.start, p.end, i < made->stress.size() ? int(made->stress[i]) : -1});
         }
         nlohmann::json words = nlohmann::json::array();
-        for (const TimedWord& w : made->words) words.push_back({w.text, w.start});
+        for (const TimedWord& w : made->words) words.push_back({w.text, w.start, w.position});
         answer = {{"ok", true},
                   {"duration", made->duration},
                   {"phonemes", phonemes},
@@ -491,7 +570,7 @@ Result<Synthesis> SpeechEngine::synthesize_in_worker(const SpeechInput& input, b
     }
     if (synthesis.stress.size() != synthesis.phonemes.size()) synthesis.stress.clear();
     for (const auto& w : answer.value("words", nlohmann::json::array()))
-      synthesis.words.push_back({w.at(0).get<std::string>(), w.at(1).get<double>()});
+      synthesis.words.push_back({w.at(0).get<std::string>(), w.at(1).get<double>(), w.at(2).get<size_t>()});
     synthesis.samples.resize(answer.at("samples").get<size_t>());
     if (!read_all(from_worker_, synthesis.samples.data(), synthesis.samples.size() * sizeof(int16_t), deadline)) {
       stop_worker();

@@ -30,11 +30,13 @@ struct SpeechRequest {
 SpeechRequest read_speech_request(const json& body, bool takes_fps, InputIssues& issues) {
   SpeechRequest request;
   const JsonReader r(body, issues);
-  if (!r.object("{text, voice?, rate?, pitch?, ssml?, start?, behaviour?}")) return request;
+  if (!r.object("{text, voice?, rate?, pitch?, ssml?, marks?, start?, behaviour?}")) return request;
   if (takes_fps)
-    r.only({"text", "voice", "rate", "pitch", "ssml", "start", "behaviour", "fps"});
+    r.only({"text", "voice", "rate", "pitch", "ssml", "marks", "start", "behaviour", "fps"});
   else
-    r.only({"text", "voice", "rate", "pitch", "ssml", "start", "behaviour"});
+    r.only({"text", "voice", "rate", "pitch", "ssml", "marks", "start", "behaviour"});
+  if (r.has("marks"))
+    if (const auto marks = r["marks"].boolean()) request.input.marks = *marks;
   if (r.has("behaviour"))
     if (auto settings = behaviour_settings_from_json(body["behaviour"], "/behaviour", issues); settings.ok())
       request.behaviour = *settings;
@@ -64,8 +66,9 @@ SpeechRequest read_speech_request(const json& body, bool takes_fps, InputIssues&
 class SynthesisCache {
  public:
   Result<std::shared_ptr<const Synthesis>> get(const SpeechInput& input) {
-    const std::string key =
-        json{{"t", input.text}, {"v", input.voice}, {"r", input.rate}, {"p", input.pitch}, {"s", input.ssml}}.dump();
+    const std::string key = json{{"t", input.text},  {"v", input.voice}, {"r", input.rate},
+                                 {"p", input.pitch}, {"s", input.ssml},  {"m", input.marks}}
+                                .dump();
     {
       std::lock_guard lock(lock_);
       for (auto it = entries_.begin(); it != entries_.end(); ++it)
@@ -218,6 +221,14 @@ json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync) {
   return clip_with_mouth_json(clip, fps, lipsync, lipsync.mouth(clip, fps));
 }
 
+namespace {}  // namespace
+
+json unknown_marks_json(const std::vector<UnknownMark>& marks) {
+  json out = json::array();
+  for (const UnknownMark& m : marks) out.push_back({{"mark", m.mark}, {"at", m.at}, {"reason", m.reason}});
+  return out;
+}
+
 namespace {
 
 std::string next_clip_id(const Animation& animation) {
@@ -261,12 +272,15 @@ Response stateless_speech(ApiContext& c, const LipSync& lipsync, const Request& 
   clip.phonemes = (*synthesis)->phonemes;
   clip.prosody = synthesis_prosody(asked.input, **synthesis);
   clip.behaviour = asked.behaviour;
+  std::vector<UnknownMark> unknown = (*synthesis)->unknown_marks;
+  clip.expressions = expression_clip_marks(**synthesis, expression_finder(*c.model, *c.expressions), unknown);
   animation.speech.push_back(clip);
   const ClipMouth mouth = lipsync.mouth(clip, asked.fps);
   json out = clip_with_mouth_json(clip, asked.fps, lipsync, mouth);
   out["fps"] = asked.fps;
   out["keyframes"] = mouth_keyframes(mouth, *c.model);
   out["behaviour_keyframes"] = behaviour_keyframes(clip, asked.fps, *c.model);
+  out["unknown_marks"] = unknown_marks_json(unknown);
   out["animation"] = animation_to_json(animation);
   return Response::json(200, out);
 }
@@ -309,6 +323,7 @@ Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Re
   std::string id;
   Creation creation{true, ""};
   const std::string base = kV1 + "/sessions/" + request.path_parameters.at("id") + "/speech/";
+  std::vector<UnknownMark> unknown = (*synthesis)->unknown_marks;
   return access.change(
       request,
       [&](Session& s, InputIssues& found) {
@@ -318,10 +333,17 @@ Response post_clip(const SessionAccess& access, const LipSync& lipsync, const Re
         clip.phonemes = (*synthesis)->phonemes;
         clip.prosody = prosody;
         clip.behaviour = asked.behaviour;
+        clip.expressions = expression_clip_marks(
+            **synthesis, expression_finder(access.model(), *access.context().expressions, &s.expressions), unknown);
         place_clip(s, std::move(clip), asked.start, id, found);
         if (found.empty()) creation.location = base + id;
       },
-      [&](const Session& s) { return clip_json(*s.animation.find_clip(id), s.animation.fps, lipsync); }, &creation);
+      [&](const Session& s) {
+        json out = clip_json(*s.animation.find_clip(id), s.animation.fps, lipsync);
+        out["unknown_marks"] = unknown_marks_json(unknown);
+        return out;
+      },
+      &creation);
 }
 
 // {behaviour}: a clip's speaker's face, merged member by member ({"enabled": false} keeps the
@@ -482,7 +504,7 @@ void add_speech_routes(RouteList& routes, ApiContext& c) {
       .request_schema = "SpeechRequest",
       .form_schema = "SpeechForm",
       .max_body_bytes = kMaxSpeechFormBytes,
-      .answers = {{201, "The clip; Location names it", "SpeechClip"},
+      .answers = {{201, "The clip; Location names it", "SpeechClipCreated"},
                   {202, "The form's job: poll it; its result is the clip", "Job"}},
       .errors = {400, 401, 403, 404, 412, 413, 422, 500, 503},
       .access = Access::session_token,

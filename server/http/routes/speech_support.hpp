@@ -20,6 +20,8 @@ inline constexpr size_t kMaxSpeechFormBytes = kMaxRecordingBytes + kMaxTimingFil
 // A clip as the API answers it: what the file stores, with its frames, visemes and any phoneme
 // symbols that took the table's fallback.
 json clip_json(const SpeechClip& clip, double fps, const LipSync& lipsync);
+// [{mark, at, reason}]: the marks a text held that chose nothing (none of them was spoken).
+json unknown_marks_json(const std::vector<UnknownMark>& marks);
 
 // Puts `clip` into the session at `start` (else after its last clip), with the id `id` names,
 // or, when `id` is empty, the next free one (into `id`); a clip that would overlap another or

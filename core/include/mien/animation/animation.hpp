@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mien/animation/behaviour.hpp"
+#include "mien/animation/feeling.hpp"
 #include "mien/animation/idle.hpp"
 #include "mien/animation/interpolation.hpp"
 #include "mien/animation/lipsync.hpp"
@@ -42,8 +43,10 @@ inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and sim
 // Version 2 adds speech clips, version 3 clips from recorded audio and timing files (their
 // source, sound and method, and phonemes that carry a viseme), version 4 idle life; older files
 // still load. Version 5 adds the speaker's behaviour (each clip's prosody and behaviour settings,
-// the animation's behaviour); clips of older files keep theirs off.
-inline constexpr int kAnimationFormatVersion = 5;
+// the animation's behaviour); clips of older files keep theirs off. Version 6 adds the feeling
+// a clip's text chose (its expressions, and `marks`); clips of older files speak their text as
+// written.
+inline constexpr int kAnimationFormatVersion = 6;
 inline constexpr size_t kMaxPhonemesPerClip = 50000;
 // How long an animation that has idle life and nothing else runs by default (playback, exports):
 // long enough to see several blinks and gaze shifts, short enough to prefetch in the editor.
@@ -154,6 +157,7 @@ class AnimationClip {
   TrackCurve curve_of(size_t parameter) const;
   const SpeechLayer& speech() const { return speech_; }
   const BehaviourLayer& behaviour() const { return behaviour_; }
+  const FeelingLayer& feeling() const { return feeling_; }
   const IdleLayer& idle() const { return idle_; }
 
  private:
@@ -169,6 +173,7 @@ class AnimationClip {
   std::vector<Track> parameters_;
   std::array<Track, 6> light_;  // position x, y, z; colour r, g, b
   Light base_light_;
+  FeelingLayer feeling_;
   SpeechLayer speech_;
   BehaviourLayer behaviour_;
   IdleLayer idle_;

@@ -8,13 +8,16 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "mien/base/error.hpp"
 #include "mien/base/json_reader.hpp"
 #include "mien/media/audio.hpp"
+#include "mien/speech/text_marks.hpp"
 
 namespace mien {
 
@@ -40,6 +43,10 @@ struct SpeechInput {
   double rate = kDefaultSpeechRate;
   double pitch = kDefaultSpeechPitch;
   bool ssml = false;
+  // Whether marks in the text choose expressions and are taken out of what is spoken
+  // (mien/speech/text_marks.hpp); off, the text is spoken as written (and files before
+  // version 6 load with it off: their clips were spoken that way).
+  bool marks = true;
 
   bool operator==(const SpeechInput&) const = default;
 };
@@ -87,6 +94,22 @@ struct BehaviourSettings {
 };
 inline constexpr double kMaxBehaviourAmount = 2.0;
 
+// An expression a clip's text chose (mien/speech/text_marks.hpp), blended over the face from
+// `start` to `end` (seconds from the clip's start) under the speech: `parameters` are the
+// expression's values where they differ from the neutral face, resolved when the clip was made
+// (so the clip keeps its feeling if the session's expression changes later).
+struct ClipExpression {
+  std::string name;
+  double intensity = 1.0;
+  double start = 0.0, end = 0.0;
+  std::vector<std::pair<std::string, double>> parameters;  // as NamedValues (model layer)
+
+  bool operator==(const ClipExpression&) const = default;
+};
+inline constexpr size_t kMaxClipExpressions = 1000;
+// Seconds an expression takes to come and to go, centred on its start and its end.
+inline constexpr double kExpressionRampSeconds = 0.3;
+
 // Where a clip's timing came from: espeak-ng speaking its text, recorded audio recognised or
 // aligned to a transcript, or another tool's timing file (docs/speech.md).
 enum class ClipSource { text, audio, timings };
@@ -106,6 +129,7 @@ struct SpeechClip {
   std::vector<TimedPhoneme> phonemes;
   std::vector<ProsodyEvent> prosody;  // in start order
   BehaviourSettings behaviour;
+  std::vector<ClipExpression> expressions;  // in start order, never overlapping
 
   bool operator==(const SpeechClip&) const = default;
   double end_frame(double fps) const { return start_frame + duration * fps; }
@@ -116,6 +140,7 @@ struct SpeechClip {
 struct TimedWord {
   std::string text;
   double start = 0.0;
+  size_t position = 0;  // its first byte in the input's text
 
   bool operator==(const TimedWord&) const = default;
 };
@@ -131,6 +156,12 @@ struct Synthesis {
   std::vector<TimedWord> words;
   std::vector<int16_t> samples;  // kSpeechSampleRate Hz, mono
   double duration = 0.0;         // seconds
+  // The text's marks (when the input's `marks` is on): the expressions they choose, timed by
+  // the words around them, and the marks that choose nothing. Names are not yet checked
+  // against any expression library: expression_clip_marks() does that.
+  std::vector<TimedExpression> expressions;
+  std::vector<NamedMark> named_marks;  // every mark naming an expression, to check each name
+  std::vector<UnknownMark> unknown_marks;
 };
 
 struct Voice {
@@ -184,6 +215,14 @@ Result<std::shared_ptr<const Synthesis>> synthesize_shared(const SpeechInput& in
 // Where a recorded clip's sound comes from (by its SHA-256): the session's store, or the files
 // the command line was given. Without one, recorded clips are silent.
 using RecordedSound = std::function<Result<std::shared_ptr<const SoundTrack>>(const SpeechClip&)>;
+
+// The expressions of `synthesis` for a clip: each mark's name looked up with `find` (the
+// session's own expressions, then the presets; null when there is none), its parameters kept
+// where they differ from `neutral`. Names found nowhere join `unknown`.
+using ExpressionFinder =
+    std::function<std::optional<std::vector<std::pair<std::string, double>>>(std::string_view name)>;
+std::vector<ClipExpression> expression_clip_marks(const Synthesis& synthesis, const ExpressionFinder& find,
+                                                  std::vector<UnknownMark>& unknown);
 
 // Whether an IPA phoneme name is a vowel (its first letter is one of IPA's vowels).
 bool is_vowel_phoneme(std::string_view symbol);
