@@ -169,6 +169,7 @@ components:
             items: {enum: [parameters, arkit, shapes, vertices]}
             description: What each frame carries (parameters by default)
           record: {type: boolean, description: "Keep what is spoken as the session's speech clips"}
+          marks: {type: boolean, description: "Read [happy], [sad 0.5] and emoji in the text as expressions, unspoken (true by default); false speaks them as written"}
           behaviour: {$ref: '#/components/schemas/behaviour'}
     text:
       summary: A piece of text; speech starts as soon as a clause is complete.
@@ -274,7 +275,7 @@ components:
       summary: The settings now in force.
       payload:
         type: object
-        required: [type, t, voice, rate, pitch, fps, outputs, record, behaviour]
+        required: [type, t, voice, rate, pitch, fps, outputs, record, marks, behaviour]
         properties:
           type: {const: configured}
           t: {$ref: '#/components/schemas/time'}
@@ -284,17 +285,18 @@ components:
           fps: {type: number}
           outputs: {type: array, items: {type: string}}
           record: {type: boolean}
+          marks: {type: boolean}
           behaviour: {$ref: '#/components/schemas/behaviour'}
           vertex_bytes_per_second: {type: integer, description: "(40 + 9 × vertices) × fps when outputs has vertices, else 0"}
     utterance:
       summary: A clause synthesised and placed on the clock (sent as soon as it is).
       payload:
         type: object
-        required: [type, id, text, start, end, words]
+        required: [type, id, text, start, end, words, expressions, unknown_marks]
         properties:
           type: {const: utterance}
           id: {type: string, description: "u1, u2, …"}
-          text: {type: string}
+          text: {type: string, description: The clause as it was sent, marks and all}
           start: {$ref: '#/components/schemas/time'}
           end: {$ref: '#/components/schemas/time'}
           words:
@@ -304,6 +306,27 @@ components:
               properties:
                 text: {type: string}
                 t: {$ref: '#/components/schemas/time'}
+          expressions:
+            type: array
+            description: "What the text's marks chose (docs/speech.md, Feeling in the text); a [mark] reaches into the clauses after its own until the next mark or [neutral]"
+            items:
+              type: object
+              required: [name, intensity, start, end]
+              properties:
+                name: {type: string}
+                intensity: {type: number, minimum: 0, maximum: 1}
+                start: {$ref: '#/components/schemas/time'}
+                end: {$ref: '#/components/schemas/time'}
+          unknown_marks:
+            type: array
+            description: Marks in the clause that chose nothing (none was spoken); at is the byte in text
+            items:
+              type: object
+              required: [mark, at, reason]
+              properties:
+                mark: {type: string}
+                at: {type: integer, minimum: 0}
+                reason: {type: string}
     speaking:
       summary: Speech begins after silence.
       payload:

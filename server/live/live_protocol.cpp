@@ -37,7 +37,7 @@ InputIssues parse_command(std::string_view message, Command& command) {
     return {{"/type", "must be one of configure, text, flush, interrupt, end, timing"}};
   const std::string type = m["type"].get<std::string>();
   static const std::vector<std::pair<std::string, std::vector<std::string>>> kinds = {
-      {"configure", {"type", "voice", "rate", "pitch", "fps", "outputs", "record", "behaviour"}},
+      {"configure", {"type", "voice", "rate", "pitch", "fps", "outputs", "record", "behaviour", "marks"}},
       {"text", {"type", "text", "flush"}},
       {"flush", {"type"}},
       {"interrupt", {"type"}},
@@ -100,6 +100,12 @@ InputIssues parse_command(std::string_view message, Command& command) {
         issues.push_back({"/record", "must be true or false"});
       else
         command.record = m["record"].get<bool>();
+    }
+    if (m.contains("marks")) {
+      if (!m["marks"].is_boolean())
+        issues.push_back({"/marks", "must be true or false"});
+      else
+        command.marks = m["marks"].get<bool>();
     }
     if (m.contains("behaviour"))
       if (auto settings = behaviour_settings_from_json(m["behaviour"], "/behaviour", issues); settings.ok())

@@ -55,6 +55,7 @@ struct Command {
   std::optional<double> rate, pitch, fps;
   std::optional<std::vector<std::string>> outputs;
   std::optional<bool> record;
+  std::optional<bool> marks;                   // [marks] and emoji in the text choose expressions (default true)
   std::optional<BehaviourSettings> behaviour;  // the speaker's face over what is said
   // timing: another tool's timings of the audio (a format POST …/speech imports), from `at`
   // seconds of the audio's own clock (none: where the next chunk starts)

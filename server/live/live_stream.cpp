@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,6 +32,7 @@
 #include "live/recorder.hpp"
 #include "live/synthesis_worker.hpp"
 #include "mien/animation/behaviour.hpp"
+#include "mien/animation/feeling.hpp"
 #include "mien/animation/idle.hpp"
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/arkit.hpp"
@@ -198,6 +200,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     if (session->revision == revision_) return;
     revision_ = session->revision;
     if (session->model == model_id_) base_ = session->parameters;
+    own_expressions_ = session->expressions;
   }
 
   void prepare(const sessions::Session& session) {
@@ -208,6 +211,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     lipsync_ = LipSync::shared(*model_);
     arkit_ = ArkitMapping::shared(*model_);
     base_ = session.parameters;
+    own_expressions_ = session.expressions;
     idle_settings_ = session.animation.idle.enabled ? session.animation.idle : IdleSettings{true, 1, 1.0};
     behaviour_settings_ = session.animation.behaviour;
     build_idle();
@@ -317,6 +321,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     if (command.pitch) voice_.pitch = *command.pitch;
     if (command.outputs) outputs_ = *command.outputs;
     if (command.record) record_ = *command.record;
+    if (command.marks) {
+      voice_.marks = *command.marks;
+      if (!voice_.marks) carried_mark_.clear();
+    }
     if (command.behaviour) {
       behaviour_settings_ = *command.behaviour;
       rebuild_speech();
@@ -329,6 +337,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
                {"fps", fps_},
                {"outputs", outputs_},
                {"record", record_},
+               {"marks", voice_.marks},
                {"behaviour", behaviour_settings_json(behaviour_settings_)},
                {"vertex_bytes_per_second",
                 wants(outputs_, "vertices")
@@ -341,9 +350,14 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     if (worker_->queued() >= kMaxQueuedClauses)
       return send_error({{"/text", std::to_string(kMaxQueuedClauses) +
                                        " clauses already wait to be spoken; this one was dropped: '" + clause + "'"}});
+    // A [mark] reaches into the clauses after its own, as it would in one text: the clause is
+    // said with the mark still holding put before it (a mark of its own takes over where it stands).
+    const MarkedText marked = voice_.marks ? read_text_marks(clause, false, TextMarkTable::shared()) : MarkedText{};
     SpeechInput input = voice_;
-    input.text = std::move(clause);
-    worker_->push({generation_, std::move(input)});
+    input.text = carried_mark_.empty() ? clause : carried_mark_ + " " + clause;
+    if (marked.trailing_point)
+      carried_mark_ = marked.trailing_point->name == "neutral" ? std::string() : marked.trailing_point->mark;
+    worker_->push({generation_, std::move(input), {}, std::move(clause)});
   }
 
   // What the face says: a clause synthesised, or audio heard.
@@ -363,8 +377,10 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     double origin = 0.0;  // the client's audio time of this utterance's 0 (received_end counts from it)
     std::string method;
     std::vector<TimedPhoneme> phonemes;
-    PitchTrack pitch;          // audio: its voice as measured so far (16 kHz hops)
-    double prosody_at = -1e9;  // audio: when its prosody was last found (stream seconds)
+    PitchTrack pitch;                         // audio: its voice as measured so far (16 kHz hops)
+    std::vector<ClipExpression> expressions;  // text: what its marks chose
+    std::string said;                         // text: the clause as the client sent it
+    double prosody_at = -1e9;                 // audio: when its prosody was last found (stream seconds)
   };
 
   void on_synthesised(SynthesisJob job, Result<Synthesis> made) {
@@ -375,11 +391,17 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
       for (InputIssue& i : issues) i.message += " (in '" + job.input.text + "')";
       return send_error(issues);
     }
+    const size_t carried = job.input_offset();  // the bytes of a mark carried in front of the clause
     Utterance u;
     u.id = "u" + std::to_string(++utterance_count_);
     u.input = std::move(job.input);
     u.synthesis = std::make_shared<const Synthesis>(std::move(made).value());
     u.prosody = std::move(job.prosody);
+    std::vector<UnknownMark> unknown = u.synthesis->unknown_marks;
+    http::ApiContext& c = service_.context();
+    u.expressions =
+        expression_clip_marks(*u.synthesis, expression_finder(*c.model, *c.expressions, &own_expressions_), unknown);
+    u.said = std::move(job.said);
     u.start = std::max(now() + kStartLeadSeconds, speech_end_);
     u.end = u.start + u.synthesis->duration;
     speech_end_ = u.end;
@@ -395,12 +417,22 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     json words = json::array();
     for (const TimedWord& w : u.synthesis->words)
       words.push_back({{"text", w.text}, {"t", rounded(u.start + w.start)}});
+    json expressions = json::array(), unknown_marks = json::array();
+    for (const ClipExpression& e : u.expressions)
+      expressions.push_back({{"name", e.name},
+                             {"intensity", e.intensity},
+                             {"start", rounded(u.start + e.start)},
+                             {"end", rounded(u.start + e.end)}});
+    for (const UnknownMark& m : unknown)
+      if (m.at >= carried) unknown_marks.push_back({{"mark", m.mark}, {"at", m.at - carried}, {"reason", m.reason}});
     send_json({{"type", "utterance"},
                {"id", u.id},
-               {"text", u.input.text},
+               {"text", u.said},
                {"start", rounded(u.start)},
                {"end", rounded(u.end)},
-               {"words", words}});
+               {"words", words},
+               {"expressions", expressions},
+               {"unknown_marks", unknown_marks}});
     utterances_.push_back(std::move(u));
     rebuild_speech();
     send_audio(now());  // the first chunks at once, not at the next tick
@@ -411,6 +443,16 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     for (const Utterance& u : utterances_)
       if (!u.cut && lipsync_) mouths.push_back(u.mouth);
     speech_ = mouths.empty() ? SpeechLayer() : SpeechLayer(std::move(mouths), fps_, *model_);
+    std::vector<SpeechClip> felt;  // the expressions the text chose
+    for (const Utterance& u : utterances_)
+      if (!u.cut && !u.expressions.empty()) {
+        SpeechClip clip;
+        clip.start_frame = u.start * fps_;
+        clip.duration = u.end - u.start;
+        clip.expressions = u.expressions;
+        felt.push_back(std::move(clip));
+      }
+    feeling_ = FeelingLayer::build(*model_, felt, fps_);
     // The speaker's face over what is said (text: its synthesis's prosody; audio: what is heard
     // so far).
     std::vector<SpeechClip> clips;
@@ -439,6 +481,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
     const double t = now();
     ++generation_;
     splitter_.clear();
+    carried_mark_.clear();  // what was interrupted takes its feeling with it
     worker_->clear();
     ending_ = false;
     fade_from_ = last_values_;
@@ -714,6 +757,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
 
   void send_frame(double t) {
     std::vector<double> values = base_;
+    if (!feeling_.empty()) feeling_.apply(t * fps_, values);
     if (!speech_.empty()) speech_.apply(t * fps_, values);
     behaviour_.apply(t * fps_, values);
     if (fading_) {
@@ -827,6 +871,9 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
       if (e.start < clip.duration)
         clip.prosody.push_back({e.kind, e.start, std::min(e.end, clip.duration), e.strength});
     clip.behaviour = behaviour_settings_;
+    for (const ClipExpression& e : u.expressions)
+      if (e.start < clip.duration)
+        clip.expressions.push_back({e.name, e.intensity, e.start, std::min(e.end, clip.duration), e.parameters});
     place_recorded(u, std::move(clip));
   }
 
@@ -976,6 +1023,7 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
   ParameterValues base_;
   IdleSettings idle_settings_;
   IdleLayer idle_;
+  FeelingLayer feeling_;
   SpeechLayer speech_;
   BehaviourSettings behaviour_settings_;
   BehaviourLayer behaviour_;
@@ -998,6 +1046,8 @@ class LiveStream : public std::enable_shared_from_this<LiveStream> {
 
   Clock::time_point opened_, next_tick_;
   ClauseSplitter splitter_;
+  std::string carried_mark_;                                // the [mark] reaching past the last clause sent, as written
+  std::map<std::string, ParameterValues> own_expressions_;  // the session's, for the marks
   uint64_t generation_ = 0;  // counts interrupts: clauses synthesised before one are dropped
   size_t utterance_count_ = 0, audio_count_ = 0;
   bool speech_dirty_ = false;  // an audio utterance's mouth changed: the layer is rebuilt next tick

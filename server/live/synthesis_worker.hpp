@@ -21,6 +21,9 @@ struct SynthesisJob {
   uint64_t generation = 0;
   SpeechInput input;
   std::vector<ProsodyEvent> prosody;  // the synthesis's, found on the worker too
+  std::string said;                   // the clause as sent (input.text may carry a mark before it)
+  // Where `said` begins in input.text.
+  size_t input_offset() const { return input.text.size() - said.size(); }
 };
 
 class SynthesisWorker {

@@ -312,6 +312,56 @@ TEST_F(Api, LiveSpeechMovesTheSpeakersFaceUnlessConfiguredOff) {
   EXPECT_EQ(texts_of(seen, "error").back()["errors"][0]["pointer"], "/behaviour/amount");
 }
 
+// Marks work in live text as in a clip's: a [mark] reaches into the clauses after its own, an
+// emoji colours its clause, unknown marks are reported per utterance and never spoken, and the
+// frames wear the expressions under the speech; recorded clips keep them.
+TEST_F(Api, LiveTextMarksChooseExpressionsAcrossClauses) {
+  const Created s = create(c);
+  LiveClient live;
+  ASSERT_TRUE(open_live(live, server->port(), s));
+  live.send({{"type", "configure"}, {"record", true}, {"behaviour", {{"enabled", false}}}});
+  // In pieces, a mark split between two of them.
+  live.send({{"type", "text"}, {"text", "[hap"}});
+  live.send({{"type", "text"}, {"text", "py] We won the cup. And the crowd sang all night. [laughs] "}});
+  live.send({{"type", "text"}, {"text", "Then it rained 😢. [neutral] That was all."}});
+  live.send({{"type", "end"}});
+  std::vector<Message> seen;
+  ASSERT_TRUE(live.read_until("ended", seen));
+  const auto utterances = texts_of(seen, "utterance");
+  ASSERT_EQ(utterances.size(), 4u);
+  auto names = [](const json& u) {
+    std::vector<std::string> out;
+    for (const json& e : u["expressions"]) out.push_back(e["name"]);
+    return out;
+  };
+  EXPECT_EQ(names(utterances[0]), std::vector<std::string>{"happy"});
+  EXPECT_EQ(names(utterances[1]), std::vector<std::string>{"happy"}) << "the mark reaches the next clause";
+  EXPECT_EQ(utterances[1]["text"], "And the crowd sang all night.");
+  EXPECT_EQ(names(utterances[2]), std::vector<std::string>{"sad"});
+  ASSERT_EQ(utterances[2]["unknown_marks"].size(), 1u) << utterances[2].dump();
+  EXPECT_EQ(utterances[2]["unknown_marks"][0]["mark"], "[laughs]");
+  EXPECT_TRUE(names(utterances[3]).empty()) << "[neutral] ended it";
+  for (const json& u : utterances)
+    for (const json& w : u["words"]) {
+      const std::string word = w["text"];
+      EXPECT_TRUE(word.find("happy") == std::string::npos && word.find("laughs") == std::string::npos) << word;
+    }
+  // The frames smile through the first two clauses and frown in the third.
+  auto smile_between = [&](double from, double to) {
+    double total = 0;
+    int n = 0;
+    for (const json& f : texts_of(seen, "frame"))
+      if (f["t"].get<double>() > from && f["t"].get<double>() < to)
+        total += f["parameters"]["smile"].get<double>(), ++n;
+    return n ? total / n : 0.0;
+  };
+  EXPECT_GT(smile_between(utterances[1]["start"].get<double>(), utterances[1]["end"].get<double>()), 0.7);
+  EXPECT_LT(smile_between(utterances[2]["start"].get<double>() + 0.3, utterances[2]["end"].get<double>()), -0.3);
+  const json clips = body_of(c.Get("/api/v1/sessions/" + s.id, s.auth()))["animation"]["speech"];
+  ASSERT_EQ(clips.size(), 4u);
+  EXPECT_EQ(clips[1]["expressions"][0]["name"], "happy");
+}
+
 TEST_F(Api, LiveFramesCarryTheModelsShapeWeightsAndQuantisedVerticesOnRequest) {
   const Created s = create(c);
   const FaceModel& model = *test::default_model();

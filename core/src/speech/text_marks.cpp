@@ -326,7 +326,10 @@ MarkedText read_text_marks(std::string_view text, bool ssml, const TextMarkTable
   for (const Open& o : open)
     if (o.found != std::string::npos) found[o.found].end = text.size();  // unclosed: to the end
 
-  for (const Found& f : found) out.named.push_back({f.name, std::string(text.substr(f.at, f.bytes)), f.at});
+  for (const Found& f : found) {
+    out.named.push_back({f.name, std::string(text.substr(f.at, f.bytes)), f.at});
+    if (f.point) out.trailing_point = out.named.back();
+  }
 
   // What each mark colours. A point mark reaches to the next one; an emoji, its sentence (the
   // one it ends when it stands just after a sentence's end, which is how emoji are written).

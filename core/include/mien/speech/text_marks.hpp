@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -91,6 +92,8 @@ struct MarkedText {
   std::vector<ExpressionMark> marks;
   std::vector<UnknownMark> unknown;
   std::vector<NamedMark> named;  // every mark that names an expression, in text order
+  // The last [mark] (or empty element) of the text, which would reach into text after it.
+  std::optional<NamedMark> trailing_point;
 
   // The original text's byte for a byte of `spoken` (what it was copied from; inserted markup
   // maps to the byte after it).
