@@ -100,6 +100,24 @@ describe('speech in the editor', () => {
     await finish(t);
   });
 
+  test('marks in the text choose the feeling, and the ones that choose nothing are named', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const [clip] = await say(page, '[happy] We won the cup! [laughs] Then it rained 😢');
+    assert.deepEqual(clip.expressions.map((e) => e.name), ['happy', 'sad']);
+    await until(async () => (await page.locator('#messages .message.warning').textContent()).includes('[laughs]'), {
+      what: 'the warning naming [laughs]',
+    });
+    const said = await page.locator('#messages .message.warning').textContent();
+    assert.ok(said.includes('feeling happy, sad'), said);
+    // The face smiles at the first sentence.
+    const middle = Math.round((clip.start + clip.expressions[0].end * (clip.end - clip.start) / clip.duration) / 2);
+    const curves = await serverGet(server.base, await sessionOf(page), `/curves?parameters=smile&from=${middle}&to=${middle}`);
+    assert.ok(curves.curves.smile[0] > 0.8, `smile ${curves.curves.smile[0]}`);
+    await shot(page, 'speech-feeling');
+    await finish(t);
+  });
+
   test('playback plays the sound with the frames: drift ≤ 1 frame over a 10 s clip; pause, stop, loop, scrub', async () => {
     const t = await fresh();
     const page = t.page;

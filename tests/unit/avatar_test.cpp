@@ -314,6 +314,44 @@ TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {
   ASSERT_TRUE(image.ok()) << image.error().message;
 }
 
+// Feeling in the text on an avatar: [happy] smiles through its rig, under the speech.
+TEST(Avatar, ItWearsTheExpressionsItsTextChooses) {
+  const auto a = avatar("avatar.glb");
+  ASSERT_NE(a, nullptr);
+  auto presets = ExpressionLibrary::load(default_expressions_path(), *a);
+  ASSERT_TRUE(presets.ok()) << presets.error().message;
+  SpeechInput input;
+  input.text = "[happy] We won the cup, and everyone sang.";
+  auto said = SpeechEngine::instance().synthesize(input);
+  ASSERT_TRUE(said.ok()) << said.error().message;
+  SpeechClip clip;
+  clip.id = "c";
+  clip.input = input;
+  clip.duration = said->duration;
+  clip.phonemes = said->phonemes;
+  clip.behaviour.enabled = false;
+  std::vector<UnknownMark> unknown;
+  clip.expressions = expression_clip_marks(*said, expression_finder(*a, *presets), unknown);
+  ASSERT_EQ(clip.expressions.size(), 1u);
+  Animation felt, plain;
+  felt.speech.push_back(clip);
+  clip.expressions.clear();
+  plain.speech.push_back(clip);
+  auto with = AnimationClip::compile(felt, *a, default_parameters(*a), Light{});
+  auto without = AnimationClip::compile(plain, *a, default_parameters(*a), Light{});
+  ASSERT_TRUE(with.ok() && without.ok());
+  const size_t smile = size_t(a->find_parameter("smile"));
+  const double middle = 0.5 * clip.end_frame(felt.fps);
+  const auto p = with->sample(middle).parameters, q = without->sample(middle).parameters;
+  EXPECT_GT(p[smile] - q[smile], 0.5);
+  auto mp = deform(*a, p), mq = deform(*a, q);
+  ASSERT_TRUE(mp.ok() && mq.ok());
+  double mesh_moved = 0;
+  for (size_t v = 0; v < mp->positions.size(); ++v)
+    mesh_moved = std::max(mesh_moved, double(glm::length(mp->positions[v] - mq->positions[v])));
+  EXPECT_GT(mesh_moved, 0.2) << "cm: its smile shapes moved";
+}
+
 // The compressions glTF-Transform and other pipelines apply, decoded by their libraries.
 TEST(Avatar, MeshoptAndDracoAvatarsLoadTheSame) {
   const auto plain = avatar("avatar.glb");

@@ -10,6 +10,18 @@ const $ = (id) => document.getElementById(id);
 const isTimingFile = (file) => /\.(tsv|txt|json)$/i.test(file.name) || file.type === 'application/json';
 
 // The speaker's face the speech row asks for: on or off, and how much (docs/speech.md).
+// What the status line says of a clip said from text: its frames, the feeling its marks chose,
+// and the marks that chose nothing (never spoken).
+export function speechAdded(text, clip) {
+  let said = `Added “${text}”: frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}`;
+  const felt = [...new Set((clip.expressions ?? []).map((e) => e.name))];
+  if (felt.length) said += `, feeling ${felt.join(', ')}`;
+  const unknown = clip.unknown_marks ?? [];
+  if (unknown.length)
+    said += `. Not spoken and no expression: ${unknown.map((m) => `${m.mark} (${m.reason})`).join('; ')}`;
+  return said + '.';
+}
+
 export function behaviour() {
   const amount = Number($('speech-behaviour-amount').value);
   return {
@@ -106,7 +118,8 @@ export class SpeechPanel {
       const clip = await this.deps.mutate('POST', '/speech', body);
       this.deps.showAnimation(); // the view follows the animation (and its new clip) from now on
       await this.deps.refresh();
-      this.deps.message(`Added “${text}”: frames ${clip.start.toFixed(0)}–${clip.end.toFixed(0)}.`, 'info');
+      const unknown = clip.unknown_marks?.length > 0;
+      this.deps.message(speechAdded(text, clip), unknown ? 'warning' : 'info', unknown ? 12 : 4);
     } finally {
       $('speak').disabled = false;
     }
