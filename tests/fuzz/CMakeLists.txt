@@ -3,7 +3,7 @@
 # (corpus/<harness>/) as a test; with MIEN_FUZZ (script/fuzz, clang) each is a libFuzzer
 # program under ASan and UBSan.
 set(MIEN_FUZZ_HARNESSES animation_json session_json gltf_model texture_image query_string http_request speech_text
-  audio_file timing_file avatar_file live_link_csv live_message live_audio)
+  audio_file timing_file avatar_file live_link_csv live_message live_audio text_marks)
 
 add_library(mien_fuzz_support STATIC fuzz_support.cpp)
 target_include_directories(mien_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
