@@ -44,6 +44,17 @@ std::vector<uint8_t> bytes_of(const std::filesystem::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// A clip of `input` as espeak-ng said it, with its prosody.
+SpeechClip spoken_clip(const SpeechInput& input, const Synthesis& said) {
+  SpeechClip clip;
+  clip.id = "c";
+  clip.input = input;
+  clip.duration = said.duration;
+  clip.phonemes = said.phonemes;
+  clip.prosody = synthesis_prosody(input, said);
+  return clip;
+}
+
 std::shared_ptr<const FaceModel> avatar(const std::string& file) {
   auto loaded = load_avatar(bytes_of(avatars() / file), reference(), file, avatars() / (file + ".textures"));
   EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
@@ -139,16 +150,10 @@ TEST(Avatar, ItMovesAsTheDefaultHeadInEachPoseItsShapesHold) {
 TEST(Avatar, TheSpeakersFaceMovesItsHeadBrowsEyesAndLids) {
   const auto a = avatar("avatar.glb");
   ASSERT_NE(a, nullptr);
-  SpeechInput input;
-  input.text = "Is it far from here? No, it is just past the old bridge, on the left.";
+  const SpeechInput input{"Is it far from here? No, it is just past the old bridge, on the left."};
   auto said = SpeechEngine::instance().synthesize(input);
   ASSERT_TRUE(said.ok()) << said.error().message;
-  SpeechClip clip;
-  clip.id = "c";
-  clip.input = input;
-  clip.duration = said->duration;
-  clip.phonemes = said->phonemes;
-  clip.prosody = synthesis_prosody(input, *said);
+  SpeechClip clip = spoken_clip(input, *said);
   Animation on, off;
   on.speech.push_back(clip);
   clip.behaviour.enabled = false;
@@ -183,16 +188,11 @@ TEST(Avatar, ItSpeaksThroughItsOwnVisemeShapes) {
   ASSERT_NE(a, nullptr);
   auto lipsync = LipSync::shared(*a);
   ASSERT_NE(lipsync, nullptr);
-  SpeechInput input;
-  input.text = "Peter picked a pepper, and how are you?";
+  const SpeechInput input{"Peter picked a pepper, and how are you?"};
   auto said = SpeechEngine::instance().synthesize(input);
   ASSERT_TRUE(said.ok()) << said.error().message;
-  SpeechClip clip;
-  clip.id = "c";
-  clip.input = input;
+  SpeechClip clip = spoken_clip(input, *said);
   clip.start_frame = 5;
-  clip.duration = said->duration;
-  clip.phonemes = said->phonemes;
   clip.behaviour.enabled = false;  // the mouth alone: the speaker's head and brows would move it too
   const ClipMouth mouth = lipsync->mouth(clip, 25);
 
@@ -320,15 +320,10 @@ TEST(Avatar, ItWearsTheExpressionsItsTextChooses) {
   ASSERT_NE(a, nullptr);
   auto presets = ExpressionLibrary::load(default_expressions_path(), *a);
   ASSERT_TRUE(presets.ok()) << presets.error().message;
-  SpeechInput input;
-  input.text = "[happy] We won the cup, and everyone sang.";
+  const SpeechInput input{"[happy] We won the cup, and everyone sang."};
   auto said = SpeechEngine::instance().synthesize(input);
   ASSERT_TRUE(said.ok()) << said.error().message;
-  SpeechClip clip;
-  clip.id = "c";
-  clip.input = input;
-  clip.duration = said->duration;
-  clip.phonemes = said->phonemes;
+  SpeechClip clip = spoken_clip(input, *said);
   clip.behaviour.enabled = false;
   std::vector<UnknownMark> unknown;
   clip.expressions = expression_clip_marks(*said, expression_finder(*a, *presets), unknown);
