@@ -1,13 +1,15 @@
 // Speech. Targets (issue #14): text → clip and audio for 10 s of speech at ≥ 100× real time
 // (synthesis on libespeak-ng, phonemes → visemes → co-articulated keys); sampling a frame with
 // speech layered over the keys within 1.2× of sampling it without. Issue #32: sampling with the
-// speaker's behaviour within 1.2× of sampling the same speech without it.
+// speaker's behaviour within 1.2× of sampling the same speech without it, and what the feeling of
+// the text's marks adds to that.
 #include <cmath>
 
 #include <benchmark/benchmark.h>
 
 #include "bench_support.hpp"
 #include "mien/animation/animation.hpp"
+#include "mien/animation/feeling.hpp"
 #include "mien/animation/lipsync.hpp"
 #include "mien/speech/prosody.hpp"
 #include "mien/speech/speech.hpp"
@@ -112,10 +114,47 @@ void BM_SampleFrameWithBehaviour(benchmark::State& state) {
   state.SetLabel(state.range(0) == 1 ? "speech with behaviour" : "speech without behaviour");
 }
 
+// The same, behaviour on, with the feeling its marks chose ([happy] for the first half, [sad]
+// for the rest: a layer over every frame) or without it.
+void BM_SampleFrameWithFeeling(benchmark::State& state) {
+  const auto model = bench::default_model();
+  Animation animation = bench::hundred_keys(*model, Interpolation::cardinal_hold);
+  for (KeyFrame& key : animation.keyframes)
+    for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "gazewidth", "gazeheight", "eyelid"})
+      key.parameters.erase(name);
+  SpeechInput marked = ten_seconds();
+  marked.text =
+      "[happy] The quick brown fox jumps over the lazy dog, and then it runs around the old barn twice. "
+      "[sad] Before settling down under the big apple tree to rest in the warm afternoon sun for a little "
+      "while longer.";
+  const auto synthesis = SpeechEngine::instance().synthesize(marked);
+  SpeechClip clip = clip_of(*synthesis, 20.0);
+  clip.input = marked;
+  clip.prosody = synthesis_prosody(clip.input, *synthesis);
+  static const ExpressionLibrary presets = *ExpressionLibrary::load(default_expressions_path(), *model);
+  std::vector<UnknownMark> unknown;
+  if (state.range(0) == 1)
+    clip.expressions = expression_clip_marks(*synthesis, expression_finder(*model, presets), unknown);
+  animation.speech.push_back(clip);
+  const AnimationClip compiled =
+      *AnimationClip::compile(animation, *model, default_parameters(*model), Light{}, LipSync::shared(*model).get());
+  SampledFrame out;
+  out.parameters.resize(compiled.parameter_count());
+  double frame = 20.0;
+  for (auto _ : state) {
+    compiled.sample_into(frame, out);
+    benchmark::DoNotOptimize(out.parameters.data());
+    frame += 0.37;
+    if (frame > 290.0) frame = 20.0;
+  }
+  state.SetLabel(state.range(0) == 1 ? "with the text's feeling" : "without it");
+}
+
 }  // namespace
 
 BENCHMARK(BM_TextToClipAndAudio)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleFrameWithSpeech)->Arg(0)->Arg(1);
 BENCHMARK(BM_SampleFrameWithBehaviour)->Arg(0)->Arg(1);
+BENCHMARK(BM_SampleFrameWithFeeling)->Arg(0)->Arg(1);
 BENCHMARK(BM_ProsodyOfTenSeconds)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
