@@ -63,6 +63,15 @@ TEST_F(Api, MarksInTheTextChooseExpressionsUnderTheSpeech) {
   EXPECT_LT(curve("smile", 2), -0.4);
   const json jaw = body_of(c.Get(base + "/curves?parameters=jawangle", s.auth()))["curves"]["jawangle"];
   EXPECT_GT(most(jaw), 8.0);
+  // ARKit takes them: the mouth's smile shapes in the happy part.
+  const json arkit = body_of(c.Get(base + "/arkit", s.auth()));
+  const auto& arkit_names = arkit["names"];
+  const size_t smile_left =
+      size_t(std::find(arkit_names.begin(), arkit_names.end(), "mouthSmileLeft") - arkit_names.begin());
+  ASSERT_LT(smile_left, arkit_names.size());
+  const size_t happy_frame = size_t(std::stoi(at(1)));
+  ASSERT_LT(happy_frame, arkit["frames"].size());
+  EXPECT_GT(arkit["frames"][happy_frame]["weights"][smile_left].get<double>(), 0.3);
   // The file keeps them, and glTF samples what they move.
   const json file = body_of(c.Get(base + "/animation", s.auth()));
   EXPECT_EQ(file["speech"][0]["expressions"], clip["expressions"]);

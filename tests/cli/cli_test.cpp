@@ -411,6 +411,30 @@ TEST_F(Cli, RenderShapesTheMouthAsAViseme) {
 
 // --behaviour sets the speaker's face: its amount (0 for none) with --seed, and the clip keeps the
 // prosody it came from; from a recording, the prosody is the recording's.
+// Marks in the text: the clip keeps what they chose, a mark that chose nothing is a warning on
+// standard error (the rest is said), and --no-marks speaks them as written.
+TEST_F(Cli, SpeakReadsTheTextsMarks) {
+  const auto file = dir / "felt.json";
+  const ProcessResult said =
+      mien("speak \"[happy] We won the cup! [laughs] Then it rained.\" --behaviour 0 --out " + file.string());
+  ASSERT_EQ(said.exit_code, 0) << said.output;
+  EXPECT_NE(said.output.find("[laughs]: no expression 'laughs'"), std::string::npos) << said.output;
+  auto animation = load_animation(file, *test::default_model());
+  ASSERT_TRUE(animation.ok()) << animation.error().message;
+  const SpeechClip& clip = animation->speech.at(0);
+  ASSERT_EQ(clip.expressions.size(), 1u);
+  EXPECT_EQ(clip.expressions[0].name, "happy");
+  const int middle = int(animation->fps * 0.5 * (clip.expressions[0].start + clip.expressions[0].end));
+  const ProcessResult sampled = mien("sample " + file.string() + " --frame " + std::to_string(middle));
+  ASSERT_EQ(sampled.exit_code, 0) << sampled.output;
+  EXPECT_GT(nlohmann::json::parse(sampled.output)["parameters"]["smile"].get<double>(), 0.8);
+  ASSERT_EQ(mien("speak \"[happy] Hi\" --no-marks --out " + file.string()).exit_code, 0);
+  const SpeechClip plain = load_animation(file, *test::default_model())->speech.at(0);
+  EXPECT_FALSE(plain.input.marks);
+  EXPECT_TRUE(plain.expressions.empty());
+  EXPECT_GT(plain.phonemes.size(), 6u) << "happy, hi";
+}
+
 TEST_F(Cli, SpeakSetsTheSpeakersBehaviour) {
   const auto file = dir / "said.json";
   const std::string text = "\"Is it far? No, it is just past the bridge.\"";
