@@ -323,6 +323,7 @@ Result<Synthesis> SpeechEngine::synthesize(const SpeechInput& input) {
   } else {
     marked.spoken = input.text;
     marked.ssml = input.ssml;
+    marked.original_size = input.text.size();
   }
   SpeechInput spoken = input;
   spoken.text = marked.spoken;

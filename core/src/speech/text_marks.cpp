@@ -219,7 +219,7 @@ std::string_view mark_form_name(MarkForm form) {
 }
 
 size_t MarkedText::original_of(size_t spoken_byte) const {
-  if (pieces.empty()) return spoken_byte;
+  if (pieces.empty()) return std::min(spoken_byte, original_size);  // (markup alone maps to the end)
   // The last piece starting at or before the byte.
   auto it = std::upper_bound(pieces.begin(), pieces.end(), spoken_byte,
                              [](size_t b, const Piece& p) { return b < p.spoken; });
@@ -234,6 +234,7 @@ size_t MarkedText::original_of(size_t spoken_byte) const {
 
 MarkedText read_text_marks(std::string_view text, bool ssml, const TextMarkTable& table) {
   MarkedText out;
+  out.original_size = text.size();
   std::vector<Found> found;
   std::vector<std::pair<size_t, size_t>> dropped;  // byte ranges taken out: marks
   struct Open {

@@ -106,6 +106,7 @@ struct MarkedText {
   };
   std::vector<Piece> pieces;
   bool spoken_changed = false;
+  size_t original_size = 0;  // the original text's bytes
 };
 
 // Finds the marks in `text` (SSML when `ssml`) and builds what espeak-ng is to read.
