@@ -47,34 +47,14 @@
 #include "mien/speech/recognizer.hpp"
 #include "mien/speech/recorded_speech.hpp"
 #include "mien/speech/speech.hpp"
+#include "speech_sentences.hpp"
 
 namespace {
 
 using namespace mien;
 namespace fs = std::filesystem;
 
-const char* const kEnglish[] = {
-    "Bob bought a big map of Paris, and we went home.",
-    "The quick brown fox jumps over the lazy dog.",
-    "Please call Stella and ask her to bring these things with her from the store.",
-    "She sells sea shells by the sea shore, and the shells she sells are surely sea shells.",
-    "Peter Piper picked a peck of pickled peppers; how many pickled peppers did he pick?",
-    "We will meet at the old bridge tomorrow morning, just after the sun comes up.",
-    "Thank you very much for your help with the move, I could not have done it alone.",
-    "Would you like a cup of coffee, or maybe some tea with milk and honey?",
-};
-const char* const kItalian[] = {
-    "Il gatto mangia la mela rossa sotto il tavolo.",
-    "Domani mattina andiamo al mercato a comprare il pane.",
-    "La mia famiglia vive in una piccola casa vicino al mare.",
-    "Puoi chiudere la finestra, per favore? Fa molto freddo.",
-};
-const char* const kFinnish[] = {
-    "Kissa istuu ikkunalla ja katsoo lintuja puussa.",
-    "Huomenna menemme torille ostamaan leipää ja maitoa.",
-    "Meidän perhe asuu pienessä talossa meren rannalla.",
-    "Voisitko sulkea ikkunan? Täällä on todella kylmä.",
-};
+using speech_sentences::kEnglish, speech_sentences::kFinnish, speech_sentences::kItalian;
 
 // ---- the eight mouth classes ---------------------------------------------------------------
 

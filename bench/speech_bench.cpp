@@ -86,22 +86,19 @@ void BM_ProsodyOfTenSeconds(benchmark::State& state) {
   state.counters["realtime_x"] = benchmark::Counter(synthesis->duration, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// The same animation with the keys of what the speaker's behaviour moves taken out (brows,
-// head, gaze, lids: else its keys would hold them), and the clip with its prosody: sampled with
-// the behaviour off and on.
-void BM_SampleFrameWithBehaviour(benchmark::State& state) {
-  const auto model = bench::default_model();
-  Animation animation = bench::hundred_keys(*model, Interpolation::cardinal_hold);
+// The 100-key animation with the keys of what the speaker's behaviour moves taken out (brows,
+// head, gaze, lids: else its keys would hold them), and `clip` over it.
+AnimationClip speaking_animation(const FaceModel& model, const SpeechClip& clip) {
+  Animation animation = bench::hundred_keys(model, Interpolation::cardinal_hold);
   for (KeyFrame& key : animation.keyframes)
     for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "gazewidth", "gazeheight", "eyelid"})
       key.parameters.erase(name);
-  const auto synthesis = SpeechEngine::instance().synthesize(ten_seconds());
-  SpeechClip clip = clip_of(*synthesis, 20.0);
-  clip.prosody = synthesis_prosody(clip.input, *synthesis);
-  clip.behaviour.enabled = state.range(0) == 1;
   animation.speech.push_back(clip);
-  const AnimationClip compiled =
-      *AnimationClip::compile(animation, *model, default_parameters(*model), Light{}, LipSync::shared(*model).get());
+  return *AnimationClip::compile(animation, model, default_parameters(model), Light{}, LipSync::shared(model).get());
+}
+
+// Samples `compiled` at frames across the clip, 0.37 apart.
+void sample_across_the_clip(benchmark::State& state, const AnimationClip& compiled) {
   SampledFrame out;
   out.parameters.resize(compiled.parameter_count());
   double frame = 20.0;
@@ -111,6 +108,16 @@ void BM_SampleFrameWithBehaviour(benchmark::State& state) {
     frame += 0.37;
     if (frame > 290.0) frame = 20.0;
   }
+}
+
+// The clip with its prosody, sampled with the behaviour off and on.
+void BM_SampleFrameWithBehaviour(benchmark::State& state) {
+  const auto model = bench::default_model();
+  const auto synthesis = SpeechEngine::instance().synthesize(ten_seconds());
+  SpeechClip clip = clip_of(*synthesis, 20.0);
+  clip.prosody = synthesis_prosody(clip.input, *synthesis);
+  clip.behaviour.enabled = state.range(0) == 1;
+  sample_across_the_clip(state, speaking_animation(*model, clip));
   state.SetLabel(state.range(0) == 1 ? "speech with behaviour" : "speech without behaviour");
 }
 
@@ -118,10 +125,6 @@ void BM_SampleFrameWithBehaviour(benchmark::State& state) {
 // for the rest: a layer over every frame) or without it.
 void BM_SampleFrameWithFeeling(benchmark::State& state) {
   const auto model = bench::default_model();
-  Animation animation = bench::hundred_keys(*model, Interpolation::cardinal_hold);
-  for (KeyFrame& key : animation.keyframes)
-    for (const char* name : {"eyebrow", "xangle", "yangle", "zangle", "gazewidth", "gazeheight", "eyelid"})
-      key.parameters.erase(name);
   SpeechInput marked = ten_seconds();
   marked.text =
       "[happy] The quick brown fox jumps over the lazy dog, and then it runs around the old barn twice. "
@@ -135,18 +138,7 @@ void BM_SampleFrameWithFeeling(benchmark::State& state) {
   std::vector<UnknownMark> unknown;
   if (state.range(0) == 1)
     clip.expressions = expression_clip_marks(*synthesis, expression_finder(*model, presets), unknown);
-  animation.speech.push_back(clip);
-  const AnimationClip compiled =
-      *AnimationClip::compile(animation, *model, default_parameters(*model), Light{}, LipSync::shared(*model).get());
-  SampledFrame out;
-  out.parameters.resize(compiled.parameter_count());
-  double frame = 20.0;
-  for (auto _ : state) {
-    compiled.sample_into(frame, out);
-    benchmark::DoNotOptimize(out.parameters.data());
-    frame += 0.37;
-    if (frame > 290.0) frame = 20.0;
-  }
+  sample_across_the_clip(state, speaking_animation(*model, clip));
   state.SetLabel(state.range(0) == 1 ? "with the text's feeling" : "without it");
 }
 

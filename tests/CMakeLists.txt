@@ -29,7 +29,7 @@ add_executable(mien_unit_tests
   unit/arkit_test.cpp
   unit/avatar_test.cpp
 )
-target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(mien_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/bench)  # bench: speech_sentences.hpp
 mien_precompile(mien_unit_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h>)
 mien_unity(mien_unit_tests 6)
 target_link_libraries(mien_unit_tests PRIVATE mien_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main Threads::Threads)

@@ -17,6 +17,7 @@
 #include "mien/model/parameters.hpp"
 #include "mien/speech/prosody.hpp"
 #include "mien/speech/speech.hpp"
+#include "speech_sentences.hpp"
 #include "unit/test_support.hpp"
 
 namespace mien {
@@ -24,24 +25,13 @@ namespace {
 
 using test::model;
 
-const char* const kSentences[] = {
-    "Bob bought a big map of Paris, and we went home.",
-    "The quick brown fox jumps over the lazy dog.",
-    "Please call Stella and ask her to bring these things with her from the store.",
-    "She sells sea shells by the sea shore, and the shells she sells are surely sea shells.",
-    "Peter Piper picked a peck of pickled peppers; how many pickled peppers did he pick?",
-    "We will meet at the old bridge tomorrow morning, just after the sun comes up.",
-    "Thank you very much for your help with the move, I could not have done it alone.",
-    "Would you like a cup of coffee, or maybe some tea with milk and honey?",
-    "Il gatto mangia la mela rossa sotto il tavolo.",
-    "Domani mattina andiamo al mercato a comprare il pane.",
-    "La mia famiglia vive in una piccola casa vicino al mare.",
-    "Puoi chiudere la finestra, per favore? Fa molto freddo.",
-    "Kissa istuu ikkunalla ja katsoo lintuja puussa.",
-    "Huomenna menemme torille ostamaan leipää ja maitoa.",
-    "Meidän perhe asuu pienessä talossa meren rannalla.",
-    "Voisitko sulkea ikkunan? Täällä on todella kylmä.",
-};
+// The speech benchmark's sixteen: English, Italian, Finnish (bench/speech_sentences.hpp).
+const std::vector<const char*> kSentences = [] {
+  std::vector<const char*> all(speech_sentences::kEnglish.begin(), speech_sentences::kEnglish.end());
+  all.insert(all.end(), speech_sentences::kItalian.begin(), speech_sentences::kItalian.end());
+  all.insert(all.end(), speech_sentences::kFinnish.begin(), speech_sentences::kFinnish.end());
+  return all;
+}();
 const char* voice_of(size_t i) {
   return i < 8 ? "en-us" : i < 12 ? "it" : "fi";
 }
