@@ -120,6 +120,25 @@ TEST(TextMarks, UnknownMarksAreReportedAndNeverSpokenAndOtherBracketsStayText) {
   for (const char* kept : {"[1]", "[see above]", "Yes"}) EXPECT_NE(m.spoken.find(kept), std::string::npos) << kept;
 }
 
+// Prose keeps its symbols and a stray '<' in SSML does not hide the marks after it.
+TEST(TextMarks, SymbolsInProseStayTextAndAStrayAngleBracketHidesNothing) {
+  const std::string prose = "© 2026 Mien™: A → B ✓ and ♥";
+  const MarkedText p = read_text_marks(prose, false, table());
+  EXPECT_TRUE(p.unknown.empty());
+  EXPECT_TRUE(p.marks.empty());
+  EXPECT_EQ(p.spoken, prose);
+  // In emoji presentation (U+FE0F) they are emoji: ♥️ is not in the table, so it is reported.
+  const MarkedText e = read_text_marks("I ♥️ it", false, table());
+  ASSERT_EQ(e.unknown.size(), 1u);
+  EXPECT_EQ(e.unknown[0].mark, "♥️");
+  const std::string ssml = "1 < 2 [happy] yes 😀";  // SSML with a '<' that opens no element
+  const MarkedText s = read_text_marks(ssml, true, table());
+  ASSERT_EQ(s.marks.size(), 1u);
+  EXPECT_EQ(s.marks[0].name, "happy");
+  EXPECT_EQ(s.spoken.find("[happy]"), std::string::npos);
+  EXPECT_EQ(s.spoken.find("😀"), std::string::npos);
+}
+
 TEST(TextMarks, OffTheTextIsSpokenAsWritten) {
   SpeechInput input{"[happy] Hello 😀"};
   input.marks = false;

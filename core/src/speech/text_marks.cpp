@@ -245,7 +245,10 @@ MarkedText read_text_marks(std::string_view text, bool ssml, const TextMarkTable
     const char c = text[i];
     if (ssml && c == '<') {
       const size_t close = text.find('>', i);
-      if (close == std::string_view::npos) break;  // espeak-ng reads the rest as it will
+      if (close == std::string_view::npos) {  // a stray '<': text, and the marks after it are still marks
+        ++i;
+        continue;
+      }
       const std::string_view tag = text.substr(i, close + 1 - i);
       const bool closing = tag.starts_with("</mien:");
       if (tag.starts_with("<mien:") || closing) {
@@ -289,8 +292,8 @@ MarkedText read_text_marks(std::string_view text, bool ssml, const TextMarkTable
       // [name] or [name intensity] (or [name:intensity]); anything else is text.
       size_t j = i + 1;
       while (j < text.size() && j - i <= kMaxMarkNameLength && name_char(text[j], j == i + 1)) ++j;
-      const size_t close = text.find(']', j);
-      if (j > i + 1 && close != std::string_view::npos && close - i <= kMaxMarkNameLength + 20) {
+      const size_t close = text.substr(0, std::min(text.size(), i + kMaxMarkNameLength + 21)).find(']', j);
+      if (j > i + 1 && close != std::string_view::npos) {
         const std::string_view name = text.substr(i + 1, j - i - 1);
         std::string_view rest = text.substr(j, close - j);
         const bool plain = rest.empty();
@@ -312,7 +315,13 @@ MarkedText read_text_marks(std::string_view text, bool ssml, const TextMarkTable
         }
       }
     }
-    if (const size_t n = emoji_length(text, i); n > 0) {
+    // An emoji: any pictograph from U+1F000 on; an older symbol (☺ ♥ ✓ © ™ →) only in emoji
+    // presentation (with U+FE0F) or when the table knows it, so prose keeps its symbols.
+    size_t n = emoji_length(text, i);
+    if (n > 0 && code_point_at(text, i).first < 0x1F000 &&
+        text.substr(i, n).find("\xEF\xB8\x8F") == std::string_view::npos && table.emoji(text.substr(i, n)) == nullptr)
+      n = 0;
+    if (n > 0) {
       const std::string sequence(text.substr(i, n));
       dropped.emplace_back(i, i + n);
       if (const EmojiExpression* e = table.emoji(sequence))
