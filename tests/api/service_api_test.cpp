@@ -112,16 +112,19 @@ TEST_F(Api, MetricsCountRequestsByRouteAndStatus) {
   c.Get("/api/v1/health");
   c.Get("/api/v1/sessions/0123456789abcdef0123456789abcdef");
   // A request is counted after its answer is sent (its duration is part of the line), so the
-  // client can be a moment ahead of the counters: read them until both requests are in.
+  // client can be a moment ahead of the counters, and the two need not be counted in the order
+  // they were sent (a clean run saw the 404 counted first): read them until both are in.
+  const std::string health = "mien_http_requests_total{method=\"GET\",route=\"/api/v1/health\",status=\"200\"} 1";
+  auto both_in = [&](const std::string& body) {
+    return body.find("status=\"404\"} 1") != std::string::npos && body.find(health) != std::string::npos;
+  };
   auto m = c.Get("/metrics");
-  for (int i = 0; i < 100 && m && m->body.find("status=\"404\"} 1") == std::string::npos; ++i) {
+  for (int i = 0; i < 100 && m && !both_in(m->body); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     m = c.Get("/metrics");
   }
   ASSERT_EQ(m->status, 200);
-  EXPECT_NE(m->body.find("mien_http_requests_total{method=\"GET\",route=\"/api/v1/health\",status=\"200\"} 1"),
-            std::string::npos)
-      << m->body;
+  EXPECT_NE(m->body.find(health), std::string::npos) << m->body;
   EXPECT_NE(m->body.find("route=\"/api/v1/sessions/{id}\",status=\"404\"} 1"), std::string::npos);
   EXPECT_NE(m->body.find("mien_http_request_duration_seconds_bucket{le=\"+Inf\"}"), std::string::npos);
   EXPECT_NE(m->body.find("mien_sessions 0"), std::string::npos);
