@@ -176,8 +176,10 @@ Result<TextMarkTable> TextMarkTable::load(const std::filesystem::path& file) {
   try {
     for (const auto& [name, v] : doc->at("voices").items())
       table.voices_[name] = {v.at("pitch").get<double>(), v.at("range").get<double>(), v.at("rate").get<double>()};
+    // Kept by the sequence without its variation selectors and skin tones: what a lookup matches.
     for (const auto& [sequence, v] : doc->at("emoji").items())
-      table.emoji_[sequence] = {v.at("expression").get<std::string>(), v.at("intensity").get<double>()};
+      table.emoji_[without_modifiers(sequence)] = {v.at("expression").get<std::string>(),
+                                                   v.at("intensity").get<double>()};
   } catch (const nlohmann::json::exception& e) {
     return Error{file.string() + ": " + e.what()};
   }
@@ -198,11 +200,7 @@ const MarkVoice* TextMarkTable::voice(std::string_view expression) const {
 }
 
 const EmojiExpression* TextMarkTable::emoji(std::string_view sequence) const {
-  auto found = emoji_.find(sequence);
-  if (found == emoji_.end()) found = emoji_.find(without_modifiers(sequence));
-  if (found == emoji_.end())  // the table's own entry may carry the variation selector
-    for (const auto& [key, value] : emoji_)
-      if (without_modifiers(key) == without_modifiers(sequence)) return &value;
+  const auto found = emoji_.find(without_modifiers(sequence));
   return found == emoji_.end() ? nullptr : &found->second;
 }
 

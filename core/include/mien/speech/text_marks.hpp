@@ -45,7 +45,7 @@ class TextMarkTable {
 
  private:
   std::map<std::string, MarkVoice, std::less<>> voices_;
-  std::map<std::string, EmojiExpression, std::less<>> emoji_;
+  std::map<std::string, EmojiExpression, std::less<>> emoji_;  // by the sequence without its modifiers
 };
 
 inline constexpr size_t kMaxMarkNameLength = 64;
