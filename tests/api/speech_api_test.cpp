@@ -105,8 +105,10 @@ TEST_F(Api, SpeechClipsFollowEachOtherUndoAndSurviveKillNine) {
   server = std::make_unique<Server>(dir / "data");
   reconnect();
   Client& c2 = *client_;
-  const json clips = body_of(c2.Get(base + "/speech", s.auth()))["clips"];
-  ASSERT_EQ(clips.size(), 2u);
+  auto listed = c2.Get(base + "/speech", s.auth());
+  ASSERT_TRUE(listed);
+  const json clips = body_of(listed)["clips"];
+  ASSERT_EQ(clips.size(), 2u) << listed->status << " " << listed->body;  // (once empty on PostgreSQL under load)
   EXPECT_EQ(clips[1]["phonemes"], two["phonemes"]);
   auto rebuilt = c2.Get(base + "/audio.wav", s.auth());
   ASSERT_EQ(rebuilt->status, 200);
