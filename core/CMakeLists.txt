@@ -11,6 +11,7 @@ add_library(mien_core
   src/model/deform_plan.cpp
   src/model/expressions.cpp
   src/model/scene.cpp
+  src/model/framing.cpp
   src/model/rig_table.cpp
   src/model/rig.cpp
   src/model/geometry.cpp

@@ -20,6 +20,9 @@ void add_frame_options(CLI::App& c, FrameOptions& o) {
   c.add_option("--height", o.height, "Image height in pixels (16..4096)")->capture_default_str();
   c.add_option("--camera", o.camera,
                "Orbit the camera: azimuth,elevation in degrees (e.g. 90,0 the left profile, 0,-40 from below)");
+  c.add_option("--framing", o.framing,
+               "How close the camera stands: face (brows to chin), head, or bust (the head and neck, every head turn "
+               "in the picture). Default: face with --viseme, else bust");
   c.add_option("--light-pos", o.light_pos, "Light position x,y,z in centimetres (model space)");
   c.add_option("--light-color", o.light_color, "Light colour r,g,b in 0..1");
   c.add_option("--ambient", o.ambient, "Ambient light level 0..1");
@@ -116,7 +119,15 @@ Result<Scene> scene_from(const FrameOptions& o, const FaceModel& model, bool kee
     const double elevation = comma == std::string::npos ? 0.0 : std::strtod(o.camera.c_str() + comma + 1, &end);
     if (comma == std::string::npos || !azimuth_read || end == o.camera.c_str() + comma + 1 || *end != '\0')
       return Error{"--camera must be azimuth,elevation in degrees, e.g. 90,0; got '" + o.camera + "'"};
-    scene.camera = {float(azimuth), float(elevation)};
+    scene.camera.azimuth = float(azimuth);
+    scene.camera.elevation = float(elevation);
+  }
+  if (!o.framing.empty()) {
+    const auto framing = parse_framing(o.framing);
+    if (!framing) return Error{"--framing must be face, head or bust, got '" + o.framing + "'"};
+    scene.camera.framing = *framing;
+  } else if (!o.viseme.empty()) {
+    scene.camera.framing = Framing::face;  // a mouth shape reads in a close-up
   }
   if (o.shininess >= 0) scene.shininess = float(o.shininess);
   if (o.ambient >= 0) scene.light.ambient = float(o.ambient);

@@ -16,8 +16,9 @@ namespace mien::cli {
 struct FrameOptions {
   std::string expression, blend, viseme, set, mode = "smooth", light_pos, light_color, diffuse, specular, background;
   std::string context = "osmesa";
-  std::string camera;  // "azimuth,elevation" in degrees
-  std::string model;   // an avatar (.glb) instead of the default head
+  std::string camera;   // "azimuth,elevation" in degrees
+  std::string framing;  // face, head or bust; empty: face for a --viseme, else bust
+  std::string model;    // an avatar (.glb) instead of the default head
   int width = kDefaultImageSize, height = kDefaultImageSize;
   double shininess = -1, ambient = -1;
 };

@@ -65,6 +65,14 @@ json mode_enum() {
   return enumeration({"wireframe", "flat", "smooth", "textured"});
 }
 
+json framing_enum() {
+  json e = enumeration({"face", "head", "bust"});
+  e["description"] =
+      "How close the camera stands: face (brows to chin, a close-up a turned head can leave), head, or bust (the "
+      "head and neck, framed so that every head turn stays in the picture)";
+  return e;
+}
+
 // The parameter values of `model`; with `all_required`, every parameter (as answers give).
 json parameters(const FaceModel& model, bool all_required) {
   json properties = json::object();
@@ -90,10 +98,12 @@ json scene(bool all_required) {
   return object(
       {{"mode", mode},
        {"camera", object({{"azimuth", number(-kMaxCameraAzimuth, kMaxCameraAzimuth)},
-                          {"elevation", number(-kMaxCameraElevation, kMaxCameraElevation)}},
-                         required({"azimuth", "elevation"}),
+                          {"elevation", number(-kMaxCameraElevation, kMaxCameraElevation)},
+                          {"framing", framing_enum()}},
+                         required({"azimuth", "elevation", "framing"}),
                          "Degrees the camera orbits the head: azimuth about the vertical (+ toward the subject's "
-                         "left), elevation (+ from above, − from below the chin); 0, 0 is the front")},
+                         "left), elevation (+ from above, − from below the chin); 0, 0 is the front. Framing: how "
+                         "close it stands")},
        {"light", object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)},
                          {"color", vec3(0, 1)},
                          {"ambient", number(0, 1)}},
@@ -331,6 +341,7 @@ json model_schema() {
   json joint =
       object({{"name", {{"type", "string"}}}, {"parent", nullable({{"type", "string"}})}, {"pivot", vec3(-1e6, 1e6)}},
              {"name", "parent", "pivot"});
+  json box = object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"});
   return object(
       {{"name", {{"type", "string"}}},
        {"vertices", whole()},
@@ -341,8 +352,13 @@ json model_schema() {
        {"joints", {{"type", "array"}, {"items", joint}}},
        {"bounds", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"})},
        {"framing", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"},
-                          "The rest bounds of what a camera frames: the head, not a full-body avatar's body")}},
-      {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds", "framing"});
+                          "The rest bounds of what the bust framing shows: the head and neck, not a full-body "
+                          "avatar's body")},
+       {"framings", object({{"face", box}, {"head", box}, {"bust", box}}, {"face", "head", "bust"},
+                           "The rest bounds of what each framing shows (scene.camera.framing): face, brows to chin; "
+                           "head; bust, the head and neck")}},
+      {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds", "framing",
+       "framings"});
 }
 
 // An uploaded model or the built-in head, as GET /models lists it.
@@ -644,6 +660,7 @@ json api_schemas(const FaceModel& model) {
               {"width", integer(kMinImageSize, kMaxImageSize)},
               {"height", integer(kMinImageSize, kMaxImageSize)},
               {"mode", mode_enum()},
+              {"framing", framing_enum()},
               {"from", number(0, kMaxFrame)},
               {"to", number(0, kMaxFrame)},
               {"fps", number(kMinFps, kMaxFps)},
@@ -655,7 +672,8 @@ json api_schemas(const FaceModel& model) {
                  " frames; fps (default the animation's) steps through its frames; crf (default " +
                  std::to_string(kDefaultCrf) + "), bitrate (kbit/s, instead of crf) and speed (VP9 realtime, default " +
                  std::to_string(kDefaultVideoSpeed) +
-                 ") are for webm. A glb is not rendered: width, height, mode and fps are "
+                 ") are for webm. mode and framing (default the session's scene's) say how it is drawn. A glb is not "
+                 "rendered: width, height, mode, framing and fps are "
                  "refused, and its range may hold " +
                  std::to_string(kMaxGlbSamples) + " frames");
   s["ExportRequest"]["examples"] = json::array({{{"format", "webm"}, {"width", 512}, {"height", 512}},

@@ -22,7 +22,10 @@ json parameters_to_json(const FaceModel& model, const ParameterValues& values) {
 json scene_to_json(const Scene& s) {
   return json{
       {"mode", std::string(render_mode_name(s.mode))},
-      {"camera", {{"azimuth", s.camera.azimuth}, {"elevation", s.camera.elevation}}},
+      {"camera",
+       {{"azimuth", s.camera.azimuth},
+        {"elevation", s.camera.elevation},
+        {"framing", std::string(framing_name(s.camera.framing))}}},
       {"light", {{"position", vec3(s.light.position)}, {"color", vec3(s.light.color)}, {"ambient", s.light.ambient}}},
       {"material", {{"diffuse", vec3(s.diffuse)}, {"specular", vec3(s.specular)}, {"shininess", s.shininess}}},
       {"background", s.transparent ? json("transparent") : vec3(s.background)}};
@@ -43,8 +46,17 @@ Scene patch_scene(const Scene& scene, const JsonReader& patch) {
   }
   if (patch.has("camera")) {
     const JsonReader camera = patch["camera"];
-    if (camera.object("{azimuth?, elevation?}")) {
-      camera.only({"azimuth", "elevation"});
+    if (camera.object("{azimuth?, elevation?, framing?}")) {
+      camera.only({"azimuth", "elevation", "framing"});
+      if (camera.has("framing")) {
+        const JsonReader framing = camera["framing"];
+        if (const auto name = framing.string(kMaxNameLength)) {
+          if (const auto parsed = parse_framing(*name))
+            s.camera.framing = *parsed;
+          else
+            framing.issue(kFramingChoices);
+        }
+      }
       if (auto v = camera.optional_number("azimuth", -kMaxCameraAzimuth, kMaxCameraAzimuth))
         s.camera.azimuth = float(*v);
       if (auto v = camera.optional_number("elevation", -kMaxCameraElevation, kMaxCameraElevation))

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <csignal>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -38,7 +39,7 @@ TEST_F(Api, SceneAndFrames) {
   const std::string front = c.Get(base + "/frame.png?width=64&height=64", s.auth())->body;
   auto side = c.Patch(base + "/scene", s.auth(), R"({"camera":{"azimuth":90}})", "application/json");
   ASSERT_EQ(side->status, 200) << side->body;
-  EXPECT_EQ(body_of(side)["scene"]["camera"], (json{{"azimuth", 90.0}, {"elevation", 0.0}}));
+  EXPECT_EQ(body_of(side)["scene"]["camera"], (json{{"azimuth", 90.0}, {"elevation", 0.0}, {"framing", "bust"}}));
   EXPECT_FALSE(c.Get(base + "/frame.png?width=64&height=64", s.auth())->body == front);
   auto below = c.Patch(base + "/scene", s.auth(), R"({"camera":{"elevation":-85}})", "application/json");
   ASSERT_EQ(below->status, 422);
@@ -63,6 +64,81 @@ TEST_F(Api, SceneAndFrames) {
   EXPECT_EQ(bad->status, 422);
   EXPECT_EQ(body_of(bad)["errors"].size(), 2u);
   EXPECT_EQ(c.Get(base + "/frame.jpg?background=transparent", s.auth())->status, 422);
+}
+
+// Framing: in the scene, on a frame's query, in a stateless render's scene and in an export.
+TEST_F(Api, FramingsCloseInOnTheFaceEverywhereAFrameIsDrawn) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  auto decode = [](const std::string& body) {
+    auto image = decode_image(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(body.data()), body.size()));
+    EXPECT_TRUE(image.ok());
+    return image.ok() ? std::move(image).value() : Image{};
+  };
+  // How many pixels are not the background: a closer framing fills more of the picture.
+  auto covered = [](const Image& image) {
+    int n = 0;
+    for (int y = 0; y < image.height; ++y)
+      for (int x = 0; x < image.width; ++x) n += std::abs(int(image.pixel(x, y)[0]) - 41) > 6;
+    return n;
+  };
+  std::map<std::string, int> coverage;
+  std::map<std::string, std::string> etags;
+  for (const char* f : {"face", "head", "bust"}) {
+    auto frame = c.Get(base + "/frame.png?width=96&height=96&framing=" + f, s.auth());
+    ASSERT_EQ(frame->status, 200) << frame->body;
+    coverage[f] = covered(decode(frame->body));
+    etags[f] = frame->get_header_value("ETag");
+  }
+  EXPECT_GT(coverage["face"], coverage["head"]);
+  EXPECT_GT(coverage["head"], coverage["bust"]);
+  EXPECT_NE(etags["face"], etags["bust"]) << "a framing is another picture, with its own ETag";
+  // The bust is the default; the scene can choose another, and the query overrides it.
+  const std::string bust = c.Get(base + "/frame.png?width=96&height=96", s.auth())->body;
+  auto close = c.Patch(base + "/scene", s.auth(), R"({"camera":{"framing":"face"}})", "application/json");
+  ASSERT_EQ(close->status, 200) << close->body;
+  EXPECT_EQ(body_of(close)["scene"]["camera"]["framing"], "face");
+  EXPECT_EQ(body_of(c.Get(base, s.auth()))["scene"]["camera"]["framing"], "face");
+  EXPECT_EQ(covered(decode(c.Get(base + "/frame.png?width=96&height=96", s.auth())->body)), coverage["face"]);
+  EXPECT_EQ(c.Get(base + "/frame.png?width=96&height=96&framing=bust", s.auth())->body, bust);
+  // Bad framings are named.
+  auto bad_query = c.Get(base + "/frame.png?framing=close", s.auth());
+  ASSERT_EQ(bad_query->status, 422);
+  EXPECT_EQ(body_of(bad_query)["errors"][0]["pointer"], "/framing");
+  EXPECT_EQ(body_of(bad_query)["errors"][0]["message"], "must be one of face, head, bust");
+  auto bad_scene = c.Patch(base + "/scene", s.auth(), R"({"camera":{"framing":7}})", "application/json");
+  ASSERT_EQ(bad_scene->status, 422);
+  EXPECT_EQ(body_of(bad_scene)["errors"][0]["pointer"], "/camera/framing");
+  EXPECT_EQ(body_of(c.Get(base, s.auth()))["scene"]["camera"]["framing"], "face") << "a refused patch changes nothing";
+  // A stateless render's scene frames the same way.
+  auto stateless =
+      c.Post("/api/v1/render", R"({"scene":{"camera":{"framing":"face"}},"width":96,"height":96})", "application/json");
+  ASSERT_EQ(stateless->status, 200) << stateless->body;
+  EXPECT_EQ(covered(decode(stateless->body)), coverage["face"]);
+  // An export takes the scene's framing, or its own.
+  c.Put(
+      base + "/animation", s.auth(),
+      R"({"format":"mien-animation","version":1,"fps":20,"keyframes":[{"frame":0,"parameters":{"jawangle":0}},{"frame":1,"parameters":{"jawangle":20}}]})",
+      "application/json");
+  auto exported = [&](const std::string& body) {
+    auto started = c.Post(base + "/exports", s.auth(), body, "application/json");
+    EXPECT_EQ(started->status, 202) << started->body;
+    const std::string job = body_of(started)["id"];
+    for (int i = 0; i < 600; ++i) {
+      const json status = body_of(c.Get("/api/v1/jobs/" + job, s.auth()));
+      if (status["state"] == "done" || status["state"] == "failed") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    const std::string tar = c.Get("/api/v1/jobs/" + job + "/result", s.auth())->body;
+    // The first member's data starts after its 512-byte header; its size is octal at 124.
+    const size_t size = std::stoul(tar.substr(124, 11), nullptr, 8);
+    return covered(decode(tar.substr(512, size)));
+  };
+  EXPECT_EQ(exported(R"({"format":"png-frames","width":96,"height":96,"to":0})"), coverage["face"]);
+  EXPECT_EQ(exported(R"({"format":"png-frames","width":96,"height":96,"to":0,"framing":"bust"})"), coverage["bust"]);
+  auto bad_export = c.Post(base + "/exports", s.auth(), R"({"format":"glb","framing":"face"})", "application/json");
+  ASSERT_EQ(bad_export->status, 422);
+  EXPECT_EQ(body_of(bad_export)["errors"][0]["pointer"], "/framing");
 }
 
 TEST_F(Api, StatelessRender) {

@@ -157,6 +157,7 @@ TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
       {"render --out " + (dir / "x.xyz").string(), "--out must end in .png, .bmp, .jpg or .webp"},
       {"render", "--out FILE is required"},
       {"render --context vulkan" + out, "--context must be osmesa or egl, got 'vulkan'"},
+      {"render --framing close" + out, "--framing must be face, head or bust, got 'close'"},
   };
   for (const Case& c : cases) {
     const ProcessResult run = mien(c.arguments);
@@ -407,6 +408,16 @@ TEST_F(Cli, RenderShapesTheMouthAsAViseme) {
   const ProcessResult bad = mien("render --viseme xx --out " + closed.string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("unknown viseme 'xx' (known: sil, PP"), std::string::npos) << bad.output;
+  // A mouth shape reads in a close-up: a viseme is framed on the face unless --framing says
+  // otherwise.
+  const auto face = dir / "face.png", bust = dir / "bust.png";
+  ASSERT_EQ(mien("render --framing face --viseme sil --width 96 --height 96 --out " + face.string()).exit_code, 0);
+  ASSERT_EQ(mien("render --framing bust --viseme sil --width 96 --height 96 --out " + bust.string()).exit_code, 0);
+  EXPECT_EQ(read_image(closed)->rgba, read_image(face)->rgba);
+  EXPECT_NE(read_image(closed)->rgba, read_image(bust)->rgba);
+  const auto plain = dir / "plain.png";
+  ASSERT_EQ(mien("render --width 96 --height 96 --out " + plain.string()).exit_code, 0);
+  EXPECT_EQ(read_image(plain)->rgba, read_image(bust)->rgba) << "without a viseme, the bust is the default";
 }
 
 // --behaviour sets the speaker's face: its amount (0 for none) with --seed, and the clip keeps the

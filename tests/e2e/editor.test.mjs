@@ -459,6 +459,42 @@ describe('the editor', () => {
     await finish(t);
   });
 
+  test('the framing menu closes in on the face, on the server too; the wheel zooms; a reload keeps it', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const covered = (thumb) => thumb.filter((v) => Math.abs(v - thumb[0]) > 20).length;
+    const bust = await canvasThumb(page, viewCanvas);
+    await page.locator('#framing').selectOption('face');
+    await until(async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera.framing === 'face', {
+      what: 'the framing on the server',
+    });
+    await until(async () => covered(await canvasThumb(page, viewCanvas)) > covered(bust) * 1.5, {
+      what: 'the view to close in on the face',
+    });
+    await shot(page, 'framing-face');
+    // The server's own frame is framed the same way.
+    await page.locator('#server-render').check();
+    await until(() => page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100), {
+      what: 'the server render',
+    });
+    await page.locator('#server-render').uncheck();
+    // The wheel zooms out from the framing; choosing it again puts the camera back.
+    const face = await canvasThumb(page, viewCanvas);
+    const box = await page.locator(viewCanvas).boundingBox();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    for (let i = 0; i < 5; i++) await page.mouse.wheel(0, 200);
+    await until(async () => covered(await canvasThumb(page, viewCanvas)) < covered(face) * 0.8, {
+      what: 'the wheel to zoom out',
+    });
+    await page.locator('#framing').selectOption('bust');
+    await until(async () => thumbDifference(bust, await canvasThumb(page, viewCanvas)) < 3, { what: 'the bust again' });
+    await page.locator('#framing').selectOption('head');
+    await until(async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera.framing === 'head');
+    await page.reload();
+    await until(async () => (await page.locator('#framing').inputValue()) === 'head', { what: 'the menu after a reload' });
+    await finish(t);
+  });
+
   test('undo and redo with the buttons and Ctrl+Z / Ctrl+Shift+Z', async () => {
     const t = await fresh();
     const page = t.page;

@@ -271,9 +271,11 @@ TEST(Avatar, AFullBodyAvatarIsFramedByItsHead) {
   ASSERT_NE(body, nullptr);
   // The torso follows the still root: it is drawn, but the camera frames what the head carries.
   EXPECT_GT(body->bounds_max.y - body->bounds_min.y, 1.5f * (head->bounds_max.y - head->bounds_min.y));
-  EXPECT_EQ(body->framed_vertices.size(), head->framed_vertices.size());
-  EXPECT_LT(glm::length(body->framing_min - head->framing_min) + glm::length(body->framing_max - head->framing_max),
-            1e-4f);
+  for (Framing f : kFramings) {
+    const FramedRegion &a = body->framed(f), &b = head->framed(f);
+    EXPECT_EQ(a.vertices.size(), b.vertices.size()) << framing_name(f);
+    EXPECT_LT(glm::length(a.min - b.min) + glm::length(a.max - b.max), 1e-4f) << framing_name(f);
+  }
   auto head_renderer = Renderer::create(head), body_renderer = Renderer::create(body);
   ASSERT_TRUE(head_renderer.ok() && body_renderer.ok());
   const glm::mat4 a = (*head_renderer)->view_projection(256, 256), b = (*body_renderer)->view_projection(256, 256);
@@ -289,7 +291,7 @@ TEST(Avatar, AFullBodyAvatarIsFramedByItsHead) {
     still += weight > 0.5f;
   }
   EXPECT_GT(still, 0u);
-  EXPECT_EQ(reference().framed_vertices.size() + still, reference().vertex_count());
+  EXPECT_EQ(reference().framed(Framing::bust).vertices.size() + still, reference().vertex_count());
 }
 
 TEST(Avatar, QuantisedAndWebpAvatarsLoadTheSame) {

@@ -235,6 +235,95 @@ TEST(Render, SeveralThreadsRenderAtOnceWithARendererEach) {
   }
 }
 
+// Where a surface's vertices land in the picture, in normalised device coordinates.
+struct Footprint {
+  glm::vec2 min{INFINITY}, max{-INFINITY};
+  float width() const { return max.x - min.x; }
+  float height() const { return max.y - min.y; }
+  bool inside(float edge = 1.0f) const { return min.x >= -edge && min.y >= -edge && max.x <= edge && max.y <= edge; }
+};
+Footprint footprint(const glm::mat4& view_projection, const std::vector<glm::vec3>& positions,
+                    const std::vector<uint32_t>& vertices) {
+  Footprint f;
+  for (uint32_t v : vertices) {
+    const glm::vec4 clip = view_projection * glm::vec4(positions[v], 1.0f);
+    const glm::vec2 ndc = glm::vec2(clip) / clip.w;
+    f.min = glm::min(f.min, ndc);
+    f.max = glm::max(f.max, ndc);
+  }
+  return f;
+}
+std::vector<uint32_t> surface_vertices(const FaceModel& model, const char* name) {
+  const Surface& s = model.surfaces[size_t(model.find_surface(name))];
+  std::vector<uint32_t> out(model.indices.begin() + s.first_index,
+                            model.indices.begin() + s.first_index + s.index_count);
+  return out;
+}
+
+TEST(Framing, TheFaceFramingShowsBrowsToChinAndMakesTheMouthReadable) {
+  const FaceModel& model = *test::default_model();
+  Renderer& r = shared_renderer();
+  const auto rest = deform(model, default_parameters(model));
+  const auto open = deform(model, test::with(model, {{"jawangle", 25}}));
+  const auto raised = deform(model, test::with(model, {{"eyebrow", 1}}));
+  ASSERT_TRUE(rest.ok() && open.ok() && raised.ok());
+  const auto lips = surface_vertices(model, "lips"), brows = surface_vertices(model, "eyebrows");
+  for (const CameraView view :
+       {CameraView{0, 0, Framing::face}, CameraView{35, 0, Framing::face}, CameraView{0, 15, Framing::face}}) {
+    const glm::mat4 vp = r.view_projection(512, 512, view);
+    SCOPED_TRACE(testing::Message() << "camera " << view.azimuth << "," << view.elevation);
+    // The raised brows and the open chin stay in the picture.
+    EXPECT_TRUE(footprint(vp, raised->positions, brows).inside(0.98f));
+    EXPECT_TRUE(footprint(vp, open->positions, model.framed(Framing::face).vertices).inside(0.98f));
+  }
+  const glm::mat4 face = r.view_projection(512, 512, {0, 0, Framing::face});
+  const glm::mat4 bust = r.view_projection(512, 512, {0, 0, Framing::bust});
+  const Footprint close = footprint(face, rest->positions, lips), far = footprint(bust, rest->positions, lips);
+  // At 512², the mouth is 100 pixels wide or more (it was 60 when every picture framed the bust).
+  EXPECT_GE(close.width() * 256.0f, 100.0f);
+  EXPECT_GT(close.width(), 1.8f * far.width());
+  // Brows to chin fill most of the picture's height.
+  const Footprint face_region = footprint(face, rest->positions, model.framed(Framing::face).vertices);
+  EXPECT_GT(face_region.height(), 1.35f) << "of the 2 the picture spans";
+}
+
+TEST(Framing, TheHeadFramingShowsTheHeadAndTheBustEveryTurn) {
+  const FaceModel& model = *test::default_model();
+  Renderer& r = shared_renderer();
+  const auto rest = deform(model, default_parameters(model));
+  ASSERT_TRUE(rest.ok());
+  const glm::mat4 head = r.view_projection(512, 512, {0, 0, Framing::head});
+  const glm::mat4 bust = r.view_projection(512, 512, {0, 0, Framing::bust});
+  const Footprint whole = footprint(head, rest->positions, model.framed(Framing::head).vertices);
+  EXPECT_TRUE(whole.inside(0.99f));
+  EXPECT_GT(whole.height(), 1.3f * footprint(bust, rest->positions, model.framed(Framing::head).vertices).height());
+  // The neck is not the head's: the shoulders go on past the bottom edge.
+  EXPECT_LT(footprint(head, rest->positions, surface_vertices(model, "shirt")).min.y, -1.5f);
+  // The bust keeps the head in the picture at every turn's extreme.
+  for (const double x : {-30.0, 30.0})
+    for (const double y : {-45.0, 45.0}) {
+      const auto turned = deform(model, test::with(model, {{"xangle", x}, {"yangle", y}, {"zangle", 30}}));
+      ASSERT_TRUE(turned.ok());
+      EXPECT_TRUE(footprint(bust, turned->positions, model.framed(Framing::head).vertices).inside(1.0f));
+    }
+}
+
+TEST(Framing, EachFramingDrawsADifferentPictureAndNamesRoundTrip) {
+  Scene scene = scene_in(RenderMode::smooth);
+  std::vector<Image> images;
+  for (Framing f : kFramings) {
+    EXPECT_EQ(parse_framing(framing_name(f)), f);
+    scene.camera.framing = f;
+    images.push_back(render(shared_renderer(), {}, scene, 128));
+  }
+  EXPECT_EQ(parse_framing("close"), std::nullopt);
+  for (size_t a = 0; a < images.size(); ++a)
+    for (size_t b = a + 1; b < images.size(); ++b) EXPECT_GT(compare_images(images[a], images[b])->mean, 5.0);
+  // A framing is a camera, not a cache key of its own: going back draws the first picture again.
+  scene.camera.framing = kFramings[0];
+  EXPECT_EQ(compare_images(render(shared_renderer(), {}, scene, 128), images[0])->max, 0);
+}
+
 TEST(Render, InvalidRequestsAreErrors) {
   Renderer& r = shared_renderer();
   const ParameterValues defaults = default_parameters(r.model());

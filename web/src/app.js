@@ -58,6 +58,12 @@ function wire() {
     viewport.setScene(reply.scene);
     refreshServerImage();
   });
+  $('framing').onchange = guarded('Changing the framing', async () => {
+    const reply = await mutate('PATCH', '/scene', { camera: { framing: $('framing').value } });
+    state.session.scene = reply.scene;
+    viewport.setScene(reply.scene);
+    refreshServerImage();
+  });
   $('server-render').onchange = () => {
     $('server-view').hidden = !$('server-render').checked;
     refreshServerImage();

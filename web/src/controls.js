@@ -204,6 +204,7 @@ export function applyState({ keepSliders = false } = {}) {
   ui.scene.background = [...s.scene.background];
   for (const f of state.sceneFolders) f.controllersRecursive().forEach((c) => c.updateDisplay());
   $('mode').value = s.scene.mode;
+  $('framing').value = s.scene.camera.framing ?? 'bust';
   viewport.setScene(s.scene);
   Object.assign(ui.animation, {
     fps: s.animation.fps,

@@ -34,7 +34,9 @@ const models = new ModelPicker($('model'), api);
 async function showModel(id) {
   if (state.modelId === id) return;
   const [detail, mesh] = await Promise.all([api.get(`/models/${id}`), api.get(`/models/${id}/mesh`)]);
-  viewport.setModel(mesh, detail.framing); // the head, not a full-body avatar's body
+  // What each framing shows (the head, not a full-body avatar's body); an older server gives
+  // only the bust's.
+  viewport.setModel(mesh, detail.framings ?? { bust: detail.framing });
   state.modelId = id;
 }
 

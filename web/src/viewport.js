@@ -8,6 +8,9 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 THREE.ColorManagement.enabled = false;
 
 const kFieldOfView = 22; // degrees, as the server's camera
+// Room around what a framing shows, as the server leaves it: more for the face, whose box is
+// measured at rest, than for the bust, whose box already holds the head's turns.
+const kFramingMargin = { face: 1.16, head: 1.12, bust: 1.25 };
 const kFrameInterval = 1000 / 60; // ms
 
 // True when WebGL runs on a CPU rasterizer (SwiftShader, llvmpipe: headless browsers, machines
@@ -49,8 +52,9 @@ export class Viewport {
     new ResizeObserver(() => this.resize()).observe(container);
   }
 
-  // mesh: GET /api/v1/models/{id}/mesh; bounds: GET /api/v1/models/{id}'s framing.
-  setModel(mesh, bounds) {
+  // mesh: GET /api/v1/models/{id}/mesh; framings: GET /api/v1/models/{id}'s framings (the rest
+  // bounds of the face, the head and the bust).
+  setModel(mesh, framings) {
     if (this.mesh) {
       // Another model (a session on an uploaded avatar): the last one's buffers and textures go.
       this.scene.remove(this.mesh);
@@ -86,9 +90,19 @@ export class Viewport {
     this.mesh.frustumCulled = false; // the deformed mesh moves; its rest bounds would be wrong
     this.scene.add(this.mesh);
 
+    this.framings = framings;
+    this.framing = null;
+    this.frame(this.sceneState?.camera?.framing ?? 'bust');
+  }
+
+  // Puts the camera in front of what `framing` shows, at the distance that fits it; the wheel
+  // zooms from there, the drag orbits.
+  frame(framing) {
+    const bounds = this.framings[framing] ?? this.framings.bust;
+    this.framing = framing;
     const center = new THREE.Vector3().fromArray(bounds.min).add(new THREE.Vector3().fromArray(bounds.max)).multiplyScalar(0.5);
     const extent = new THREE.Vector3().fromArray(bounds.max).sub(new THREE.Vector3().fromArray(bounds.min)).multiplyScalar(0.5);
-    const radius = Math.max(extent.x, extent.y) * 1.25;
+    const radius = Math.max(extent.x, extent.y) * (kFramingMargin[framing] ?? kFramingMargin.bust);
     const distance = radius / Math.tan(THREE.MathUtils.degToRad(kFieldOfView) / 2) + (bounds.max[2] - center.z);
     this.camera.position.set(center.x, center.y, center.z + distance);
     this.camera.near = distance * 0.05;
@@ -128,6 +142,8 @@ export class Viewport {
   // scene: the session's scene (light, material, background).
   setScene(scene) {
     this.sceneState = scene;
+    const framing = scene.camera?.framing ?? 'bust';
+    if (this.framings && framing !== this.framing) this.frame(framing);
     const [x, y, z] = scene.light.position;
     this.light.position.set(x, y, z);
     this.light.color.setRGB(...scene.light.color);

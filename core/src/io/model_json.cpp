@@ -32,6 +32,11 @@ json describe_model(const FaceModel& model) {
     joints.push_back({{"name", j.name},
                       {"parent", j.parent < 0 ? json(nullptr) : json(model.joints[size_t(j.parent)].name)},
                       {"pivot", {j.pivot.x, j.pivot.y, j.pivot.z}}});
+  auto box = [](const FramedRegion& r) {
+    return json{{"min", {r.min.x, r.min.y, r.min.z}}, {"max", {r.max.x, r.max.y, r.max.z}}};
+  };
+  json framings = json::object();
+  for (Framing f : kFramings) framings[std::string(framing_name(f))] = box(model.framed(f));
   return json{{"name", model.name},
               {"vertices", model.vertex_count()},
               {"triangles", model.triangle_count()},
@@ -42,9 +47,8 @@ json describe_model(const FaceModel& model) {
               {"bounds",
                {{"min", {model.bounds_min.x, model.bounds_min.y, model.bounds_min.z}},
                 {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}},
-              {"framing",
-               {{"min", {model.framing_min.x, model.framing_min.y, model.framing_min.z}},
-                {"max", {model.framing_max.x, model.framing_max.y, model.framing_max.z}}}}};
+              {"framing", box(model.framed(Framing::bust))},
+              {"framings", framings}};
 }
 
 json describe_expressions(const FaceModel& model, const ExpressionLibrary& library) {

@@ -22,8 +22,11 @@ namespace {
 // Vertical field of view of the default camera. Narrow, like a portrait lens, so the face is
 // not distorted; the camera distance frames the head's bounding sphere.
 constexpr float kFieldOfViewDegrees = 22.0f;
-// Extra room around the bounding sphere so a turned or tilted head stays inside the frame.
-constexpr float kFramingMargin = 1.08f;
+// Extra room around what a framing shows: a little for the bust and the head, whose reach
+// already holds every turn; more for the face, so the brows and the chin do not touch the edge.
+constexpr float framing_margin(Framing framing) {
+  return framing == Framing::face ? 1.16f : 1.08f;
+}
 // Wireframe lines are drawn on top of a depth-only pass pushed back by this polygon offset, so
 // hidden lines are removed without the visible ones flickering.
 constexpr float kWireframeOffsetFactor = 1.0f;
@@ -130,7 +133,7 @@ struct Renderer::State {
   std::vector<GLuint> surface_textures;  // per surface, 0 when untextured
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, resolve_fbo = 0, resolve_color = 0;
   int fbo_width = 0, fbo_height = 0;
-  Reach reach;  // what the camera frames
+  std::array<Reach, 3> reaches;  // what the camera frames, per Framing
   // The last camera framed, for its view and size: framing measures every reachable point, and
   // consecutive frames (an animation, a session's edits) keep their view.
   struct FramedCamera {
@@ -299,11 +302,14 @@ struct Renderer::State {
 
 namespace {
 
-// The points the head can reach: the framed vertices' (FaceModel::framed_vertices: not a
-// full-body avatar's body) under every combination of the extremes of the parameters that turn
-// the outermost turning joint (the head; an avatar's still root above it does not count). One fixed camera then frames
-// every pose, and an animation never jumps.
-Reach reachable_points(const FaceModel& model) {
+// What each framing holds: the points its vertices (FaceModel::framed) can reach.
+// - bust: under every combination of the extremes of the parameters that turn the outermost
+//   turning joint (the neck, or the head; an avatar's still root above it does not count). One
+//   fixed camera then frames every pose, and an animation never jumps.
+// - head and face: close-ups, framed at rest and at each other parameter's extremes one at a
+//   time (an open jaw, raised brows), but not under the head turns: a head turned far leaves
+//   them, as it leaves a close-up on film.
+std::array<Reach, 3> reachable_points(const FaceModel& model) {
   std::vector<bool> driven(model.joints.size(), false);
   for (const Parameter& p : model.parameters)
     for (const RotationDriver& r : p.rotations)
@@ -318,11 +324,22 @@ Reach reachable_points(const FaceModel& model) {
     for (const RotationDriver& r : model.parameters[p].rotations)
       if (r.joint >= 0 && outermost(r.joint) && std::find(turning.begin(), turning.end(), p) == turning.end())
         turning.push_back(p);
-  Reach reach;
-  std::set<std::array<int, 3>> seen;
+  std::array<Reach, 3> reaches;
+  std::array<std::set<std::array<int, 3>>, 3> seen;
+  auto add = [&](Framing framing, const DeformedMesh& mesh) {
+    Reach& reach = reaches[size_t(framing)];
+    for (uint32_t v : model.framed(framing).vertices) {
+      const glm::vec3 p = mesh.positions[v];
+      reach.min = glm::min(reach.min, p);
+      reach.max = glm::max(reach.max, p);
+      const glm::vec3 cell = glm::round(p / kReachGrid);
+      if (seen[size_t(framing)].insert({int(cell.x), int(cell.y), int(cell.z)}).second) reach.points.push_back(p);
+    }
+  };
   size_t combinations = 1;
   for (size_t i = 0; i < turning.size() && i < 6; ++i) combinations *= 3;
-  ParameterValues values = default_parameters(model);
+  const ParameterValues rest = default_parameters(model);
+  ParameterValues values = rest;
   for (size_t c = 0; c < combinations; ++c) {
     size_t code = c;
     for (size_t i = 0; i < turning.size() && i < 6; ++i, code /= 3) {
@@ -331,15 +348,23 @@ Reach reachable_points(const FaceModel& model) {
     }
     auto mesh = deform(model, values);
     if (!mesh.ok()) continue;
-    for (uint32_t v : model.framed_vertices) {
-      const glm::vec3 p = mesh->positions[v];
-      reach.min = glm::min(reach.min, p);
-      reach.max = glm::max(reach.max, p);
-      const glm::vec3 cell = glm::round(p / kReachGrid);
-      if (seen.insert({int(cell.x), int(cell.y), int(cell.z)}).second) reach.points.push_back(p);
+    add(Framing::bust, *mesh);
+    if (c > 0) continue;
+    add(Framing::head, *mesh);
+    add(Framing::face, *mesh);
+  }
+  for (size_t p = 0; p < model.parameters.size(); ++p) {
+    if (std::find(turning.begin(), turning.end(), p) != turning.end()) continue;
+    for (const double extreme : {model.parameters[p].min, model.parameters[p].max}) {
+      values = rest;
+      values[p] = extreme;
+      if (auto mesh = deform(model, values); mesh.ok()) {
+        add(Framing::head, *mesh);
+        add(Framing::face, *mesh);
+      }
     }
   }
-  return reach;
+  return reaches;
 }
 
 Camera frame_head(const Reach& reach, const CameraView& view, int width, int height) {
@@ -358,7 +383,7 @@ Camera frame_head(const Reach& reach, const CameraView& view, int width, int hei
   }
   const float aspect = float(width) / float(height);
   // Fit the reach's width and height as seen (not a bounding sphere, which wastes room).
-  const float radius = std::max(seen.y, seen.x / aspect) * kFramingMargin;
+  const float radius = std::max(seen.y, seen.x / aspect) * framing_margin(view.framing);
   // The field of view applies to the narrower side, so the sphere fits either way.
   const float fov = glm::radians(kFieldOfViewDegrees);
   const float fovy = aspect < 1.0f ? 2.0f * std::atan(std::tan(fov * 0.5f) / aspect) : fov;
@@ -400,14 +425,14 @@ Result<std::unique_ptr<Renderer>> Renderer::create(std::shared_ptr<const FaceMod
   if (!lines.ok()) return lines.error();
   state->lines = std::move(lines).value();
   if (Status s = state->upload_static(); !s.ok()) return s.error();
-  state->reach = reachable_points(*state->model);
+  state->reaches = reachable_points(*state->model);
   state->positions.resize(state->model->vertex_count());
   state->normals.resize(state->model->vertex_count());
   return std::unique_ptr<Renderer>(new Renderer(std::move(state)));
 }
 
 glm::mat4 Renderer::view_projection(int width, int height, const CameraView& view) const {
-  return frame_head(state_->reach, view, width, height).view_projection;
+  return frame_head(state_->reaches[size_t(view.framing)], view, width, height).view_projection;
 }
 
 std::string Renderer::gl_renderer() const {
@@ -460,8 +485,9 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
 
   State::FramedCamera& last = s.last_camera;
   if (last.view.azimuth != scene.camera.azimuth || last.view.elevation != scene.camera.elevation ||
-      last.width != width || last.height != height)
-    last = {scene.camera, width, height, frame_head(s.reach, scene.camera, width, height)};
+      last.view.framing != scene.camera.framing || last.width != width || last.height != height)
+    last = {scene.camera, width, height,
+            frame_head(s.reaches[size_t(scene.camera.framing)], scene.camera, width, height)};
   const Camera& camera = last.camera;
   auto draw_surfaces = [&](const Program& program, bool lit) {
     g.UseProgram(program.id);

@@ -58,9 +58,9 @@ Response post_export(const SessionAccess& access, const Request& request) {
   if (auto bad = read_body(request, body, true)) return *bad;
   InputIssues issues;
   const JsonReader r(body, issues);
-  if (!r.object("{format?, width?, height?, mode?, from?, to?, fps?, crf?, bitrate?, speed?}"))
+  if (!r.object("{format?, width?, height?, mode?, framing?, from?, to?, fps?, crf?, bitrate?, speed?}"))
     return problem(issues_error(issues));
-  r.only({"format", "width", "height", "mode", "from", "to", "fps", "crf", "bitrate", "speed"});
+  r.only({"format", "width", "height", "mode", "framing", "from", "to", "fps", "crf", "bitrate", "speed"});
   sessions::ExportSpec spec;
   spec.animation = s->animation;
   spec.base = fit_parameters(*access.face(*s), s->parameters);
@@ -81,7 +81,7 @@ Response post_export(const SessionAccess& access, const Request& request) {
   }
   // A glb is not rendered: a request that sets how pictures look is told so, not ignored.
   if (spec.format == sessions::JobFormat::glb)
-    for (const char* field : {"width", "height", "mode", "fps"})
+    for (const char* field : {"width", "height", "mode", "framing", "fps"})
       if (r.has(field)) r[field].issue("is for rendered exports; a glb keeps the animation's own times");
   if (const auto fps = r.optional_number("fps", kMinFps, kMaxFps)) spec.fps = *fps;
   // Video quality: for WebM only, so a GIF request that names them is told, not ignored.
@@ -106,6 +106,13 @@ Response post_export(const SessionAccess& access, const Request& request) {
       spec.scene.mode = *mode;
     else if (name)
       r["mode"].issue("must be one of wireframe, flat, smooth, textured");
+  }
+  if (r.has("framing")) {
+    const auto name = r["framing"].string(kMaxNameLength);
+    if (const auto framing = name ? parse_framing(*name) : std::nullopt)
+      spec.scene.camera.framing = *framing;
+    else if (name)
+      r["framing"].issue(kFramingChoices);
   }
   if (spec.to < spec.from) issues.push_back({"/to", "must not be before from"});
   if (issues.empty() && spec.format == sessions::JobFormat::glb && spec.to - spec.from + 1 > double(kMaxGlbSamples))

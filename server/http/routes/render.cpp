@@ -40,6 +40,12 @@ Response session_frame(const SessionAccess& access, const Request& request, Imag
     else
       issues.push_back({"/mode", kModes});
   }
+  if (const auto framing = request.query_value("framing")) {
+    if (const auto f = parse_framing(*framing))
+      scene.camera.framing = *f;
+    else
+      issues.push_back({"/framing", kFramingChoices});
+  }
   if (const auto background = request.query_value("background")) {
     if (*background == "transparent") {
       scene.transparent = true;
@@ -178,6 +184,8 @@ void add_render_routes(RouteList& routes, ApiContext& c) {
                   {"height", integer_schema(kMinImageSize, kMaxImageSize), "pixels (default 512)"},
                   {"frame", number_schema(0, kMaxFrame), "render the animation at this frame"},
                   {"mode", enum_schema({"wireframe", "flat", "smooth", "textured"}), "override the scene's mode"},
+                  {"framing", enum_schema({"face", "head", "bust"}),
+                   "override the scene's framing: face (brows to chin), head, or bust"},
                   {"background", {{"type", "string"}}, "r,g,b in 0..1, or 'transparent' (png and webp)"}},
         .access = Access::session_token,
         .handler = [access, format](const Request& r) { return session_frame(*access, r, format); },

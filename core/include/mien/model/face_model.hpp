@@ -3,6 +3,7 @@
 // asset and shared (read-only) by every session and thread.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -22,6 +23,7 @@
 #include "mien/base/error.hpp"
 #include "mien/base/file_io.hpp"
 #include "mien/model/deform_plan.hpp"
+#include "mien/model/framing.hpp"
 
 namespace mien {
 
@@ -150,13 +152,17 @@ struct FaceModel {
   DeformPlan plan;
   glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};
-  // What a camera frames: the vertices that the outermost turning joint (the neck or head) and
-  // the joints below it carry with at least half their weight; every vertex when nothing turns.
-  // What stays still (the default bust's shoulders, a full-body avatar's body) is left out, so
-  // the head and neck fill the picture and the rest goes on past its bottom edge.
-  std::vector<uint32_t> framed_vertices;
-  glm::vec3 framing_min{0.0f};  // their rest bounds
-  glm::vec3 framing_max{0.0f};
+  // What a camera frames, per Framing (finalize() derives them from the rig):
+  // - bust: the vertices that the outermost turning joint (the neck or head) and the joints
+  //   below it carry with at least half their weight; every vertex when nothing turns. What
+  //   stays still (the default bust's shoulders, a full-body avatar's body) is left out, so the
+  //   head and neck fill the picture and the rest goes on past its bottom edge;
+  // - head: the same for the head joint (the innermost turning joint that carries other
+  //   turning joints, such as the jaw and the eyes), so the neck is left out;
+  // - face: the head's vertices that the expressions move: those a morph target moves and
+  //   those the joints below the head (the jaw, the eyes) carry. Brows to chin.
+  std::array<FramedRegion, 3> framings;
+  const FramedRegion& framed(Framing framing) const { return framings[size_t(framing)]; }
   DerivedData derived;
 
   static Result<std::shared_ptr<const FaceModel>> load(const std::filesystem::path& gltf_file);
@@ -174,6 +180,9 @@ struct FaceModel {
   // Derives normal groups, rest normals, bounds and the deformation plan from the geometry and
   // the rig; loaders call it last.
   void finalize();
+
+ private:
+  void derive_framings();
 };
 
 std::filesystem::path default_face_path();

@@ -30,12 +30,13 @@ struct Light {
 // The camera orbits the framed head, always looking at its centre: azimuth turns it about the
 // vertical axis (+ toward the subject's left, 90 is a profile from the left), elevation raises it
 // (+ from above, − from below the chin). 0, 0 is the front view. Elevation stops short of the
-// poles, where "up" would be undefined.
+// poles, where "up" would be undefined. Framing says how close it stands (mien/model/framing.hpp).
 inline constexpr double kMaxCameraAzimuth = 180.0, kMaxCameraElevation = 80.0;
 
 struct CameraView {
   float azimuth = 0.0f;    // degrees
   float elevation = 0.0f;  // degrees
+  Framing framing = Framing::bust;
 };
 
 struct Scene {
