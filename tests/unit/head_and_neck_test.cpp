@@ -14,6 +14,7 @@
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 
+#include "mien/media/image.hpp"
 #include "mien/model/deform.hpp"
 #include "mien/model/geometry.hpp"
 #include "mien/model/parameters.hpp"
@@ -197,6 +198,158 @@ TEST(HeadAndNeck, TheHairHidesTheScalpAtEveryRotation) {
     EXPECT_EQ(showing, 0u) << describe(pose);
   }
   EXPECT_GT(checked, 125u * 200u) << "the hair covers a good part of the scalp";
+}
+
+}  // namespace
+}  // namespace mien
+
+namespace mien {
+namespace {
+
+// The seam where the face's skin meets the head's: the points (normal groups) the two surfaces
+// share; and the band about it: the skin's triangles on the seam and the head's within `reach`
+// cm of it (the grid's first rows, where the head turns away from the face).
+struct SeamBand {
+  std::set<uint32_t> seam;
+  std::vector<std::array<uint32_t, 3>> triangles;
+};
+SeamBand seam_band(float reach) {
+  const auto skin = triangles_of({"skin"}), head = triangles_of({"head"});
+  std::set<uint32_t> skin_groups, head_groups;
+  for (const auto& t : skin)
+    for (uint32_t v : t) skin_groups.insert(model().normal_group[v]);
+  for (const auto& t : head)
+    for (uint32_t v : t) head_groups.insert(model().normal_group[v]);
+  SeamBand band;
+  std::set_intersection(skin_groups.begin(), skin_groups.end(), head_groups.begin(), head_groups.end(),
+                        std::inserter(band.seam, band.seam.begin()));
+  auto near_seam = [&](uint32_t v, float within) {
+    for (uint32_t s : band.seam)
+      if (glm::distance(model().rest_positions[v], model().rest_positions[s]) <= within) return true;
+    return false;
+  };
+  for (const auto& t : skin)
+    if (near_seam(t[0], 0.0f) || near_seam(t[1], 0.0f) || near_seam(t[2], 0.0f)) band.triangles.push_back(t);
+  for (const auto& t : head)
+    if (near_seam(t[0], reach) || near_seam(t[1], reach) || near_seam(t[2], reach)) band.triangles.push_back(t);
+  return band;
+}
+
+// The largest turn of the face normal between two triangles that share an edge (by point, so
+// across the surfaces' seam too), in degrees, and where.
+struct Turn {
+  float degrees = 0.0f;
+  vec3 at{0.0f};
+};
+Turn largest_turn(const std::vector<std::array<uint32_t, 3>>& triangles, const std::vector<vec3>& positions) {
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<vec3>> by_edge;
+  for (const auto& t : triangles) {
+    const vec3 n = glm::normalize(glm::cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]));
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = model().normal_group[t[size_t(k)]], b = model().normal_group[t[size_t((k + 1) % 3)]];
+      by_edge[{std::min(a, b), std::max(a, b)}].push_back(n);
+    }
+  }
+  Turn worst;
+  for (const auto& [edge, normals] : by_edge)
+    for (size_t i = 0; i < normals.size(); ++i)
+      for (size_t j = i + 1; j < normals.size(); ++j) {
+        const float d = glm::degrees(std::acos(std::clamp(glm::dot(normals[i], normals[j]), -1.0f, 1.0f)));
+        if (d > worst.degrees) worst = {d, 0.5f * (positions[edge.first] + positions[edge.second])};
+      }
+  return worst;
+}
+
+// The seam where MediaPipe's face mask meets the builder's head, from ear to chin. Its first
+// rows used to fold out past the jaw's angle and back, and neighbouring columns left the oval
+// 30° apart: a ridge with dark streaks along the jaw, worst in three-quarter views. At rest, two
+// neighbouring triangles in the band turned by up to 45°, in every preset by 45–55°. Now: no
+// more than 30° at rest and with the lips alone moved (the face's own chin turns 27° between
+// MediaPipe's triangles), no more than 45° in any preset. A jaw opened wide and the head turned
+// to its extremes still fold the skin under the jaw (docs/model.md says by how much).
+TEST(HeadAndNeck, TheJawSeamHasNoRidge) {
+  const SeamBand band = seam_band(3.0f);
+  ASSERT_GT(band.seam.size(), 30u);
+  ASSERT_GT(band.triangles.size(), 500u);
+  auto largest_in = [&](const ParameterValues& values) {
+    const auto mesh = deform(model(), values);
+    EXPECT_TRUE(mesh.ok());
+    return mesh.ok() ? largest_turn(band.triangles, mesh->positions) : Turn{};
+  };
+  for (const NamedValues& pose : std::vector<NamedValues>{
+           {}, {{"smile", 1}}, {{"smile", -1}, {"lipwidth", -1}}, {{"lipround", 1}}, {{"lippress", 1}}}) {
+    std::string named;
+    for (const auto& [name, value] : pose) named += name + "=" + format_number(value) + " ";
+    const Turn turn = largest_in(test::with(model(), pose));
+    EXPECT_LE(turn.degrees, 30.0f) << named << "at (" << turn.at.x << ", " << turn.at.y << ", " << turn.at.z << ")";
+  }
+  for (const Expression& e : test::default_expressions().expressions()) {
+    const Turn turn = largest_in(e.values);
+    EXPECT_LE(turn.degrees, 45.0f) << e.name << " at (" << turn.at.x << ", " << turn.at.y << ", " << turn.at.z << ")";
+  }
+  // The head's rows leave the oval evenly: none is crowded against the next (rows a millimetre
+  // apart between columns a centimetre apart made slivers).
+  for (const auto& t : band.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const float e =
+          glm::distance(model().rest_positions[t[size_t(k)]], model().rest_positions[t[size_t((k + 1) % 3)]]);
+      EXPECT_GT(e, 0.05f) << "a sliver edge in the seam band";
+    }
+}
+
+// What the skin's texture shows at the hairline: skin, nothing else. The hairline is where the
+// hair's shell meets the face's skin; every texel a skin triangle there samples (its UV footprint,
+// two texels wider for the filter and the first mipmap level) is within a little of the skin's
+// tone. The texture once carried a decal of scratches there, which showed as red streaks under
+// the fringe in every picture.
+TEST(HeadAndNeck, TheHairlineSamplesOnlySkin) {
+  const auto skin_png = read_image(test::source_dir() / "core/data/skin.png");
+  ASSERT_TRUE(skin_png.ok()) << skin_png.error().message;
+  const Image& texture = *skin_png;
+  const std::vector<uint32_t> hair = test::surface_vertices(model(), "hair");
+  auto near_hair = [&](uint32_t v) {
+    for (uint32_t h : hair)
+      if (glm::distance(model().rest_positions[v], model().rest_positions[h]) < 1.5f) return true;
+    return false;
+  };
+  const glm::vec3 tone = model().skin_color;
+  int triangles = 0, texels = 0, off = 0;
+  glm::vec3 worst(0.0f);
+  for (const auto& t : triangles_of({"skin"})) {
+    if (!near_hair(t[0]) && !near_hair(t[1]) && !near_hair(t[2])) continue;
+    ++triangles;
+    glm::vec2 uv[3];
+    for (int k = 0; k < 3; ++k)
+      uv[k] = model().uvs[t[size_t(k)]] * glm::vec2(float(texture.width), float(texture.height));
+    constexpr float kFilterReach = 2.0f;  // texels
+    const glm::vec2 lo = glm::min(uv[0], glm::min(uv[1], uv[2])) - kFilterReach;
+    const glm::vec2 hi = glm::max(uv[0], glm::max(uv[1], uv[2])) + kFilterReach;
+    for (int y = std::max(0, int(lo.y)); y <= std::min(texture.height - 1, int(hi.y)); ++y)
+      for (int x = std::max(0, int(lo.x)); x <= std::min(texture.width - 1, int(hi.x)); ++x) {
+        const glm::vec2 p(float(x) + 0.5f, float(y) + 0.5f);
+        // Inside the triangle, or within the filter's reach of one of its edges.
+        float distance = INFINITY;
+        int sign = 0;
+        for (int k = 0; k < 3; ++k) {
+          const glm::vec2 a = uv[k], b = uv[(k + 1) % 3], ab = b - a;
+          const float side = ab.x * (p.y - a.y) - ab.y * (p.x - a.x);
+          sign += side > 0 ? 1 : -1;
+          const float f = std::clamp(glm::dot(p - a, ab) / std::max(glm::dot(ab, ab), 1e-9f), 0.0f, 1.0f);
+          distance = std::min(distance, glm::distance(p, a + f * ab));
+        }
+        if (std::abs(sign) != 3 && distance > kFilterReach) continue;
+        ++texels;
+        const uint8_t* c = texture.pixel(x, y);
+        const glm::vec3 colour(c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f);
+        const glm::vec3 difference = glm::abs(colour - tone);
+        worst = glm::max(worst, difference);
+        off += std::max(difference.x, std::max(difference.y, difference.z)) > 0.12f;
+      }
+  }
+  EXPECT_GT(triangles, 40);
+  EXPECT_GT(texels, 5000);
+  EXPECT_EQ(off, 0) << "texels at the hairline that are not skin; the worst differs from the skin's tone by ("
+                    << worst.x << ", " << worst.y << ", " << worst.z << ")";
 }
 
 }  // namespace

@@ -203,11 +203,11 @@ class FaceBuilder {
   static constexpr float kBustCut = -22.0f;
   static constexpr float kShoulderStart = -14.5f;
   static constexpr float kBendAboveNeck = 3.5f;  // cm above the neck's top ring the bend reaches
-  static constexpr float kJawFade = 7.0f;
+  static constexpr float kJawFade = 9.0f;
   static constexpr int kColumnSmoothing = 20;
-  static constexpr float kSeamBlend = 2.5f;         // cm from the face oval over which the head turns away from it
+  static constexpr float kSeamBlend = 4.0f;         // cm from the face oval over which the head turns away from it
   static constexpr float kNeckInsideSkull = -1.0f;  // the neck's field ends inside the skull
-  static constexpr float kJunctionRadius = 1.6f;    // smooth-union radius where neck, jaw and skull meet
+  static constexpr float kJunctionRadius = 2.5f;    // smooth-union radius where neck, jaw and skull meet
   static constexpr float kSkullLowerAxis = 9.5f;    // below its centre the skull is shorter: the nape tucks in
   static constexpr vec3 kJawCentre{0.0f, -6.6f, 0.2f};
   static constexpr vec3 kJawAxes{6.3f, 3.4f, 5.2f};

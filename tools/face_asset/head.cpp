@@ -29,6 +29,32 @@ void FaceBuilder::add_head_and_neck() {
           ++inward_count[a];
         }
       }
+  // The way each column leaves its oval point: across the oval, in the plane of the face's skin
+  // there (its normal from the mask's triangles, the oval's tangent from its neighbours), and
+  // away from the face. Taken from the mask's irregular triangles alone, neighbouring columns
+  // left at angles 30° apart, twisting the grid's first rows into a ridge along the jaw.
+  std::map<uint32_t, vec3> mask_normal;
+  for (const auto& t : mask_triangles_) {
+    const vec3 n = glm::cross(point(t[1]) - point(t[0]), point(t[2]) - point(t[0]));
+    for (uint32_t v : t)
+      if (on_oval.count(v)) mask_normal[v] += n;
+  }
+  std::vector<vec3> leaving_directions(columns);
+  for (size_t i = 0; i < columns; ++i) {
+    const uint32_t p = oval[i];
+    const vec3 tangent = point(oval[(i + 1) % columns]) - point(oval[(i + columns - 1) % columns]);
+    vec3 across = glm::normalize(glm::cross(tangent, mask_normal[p]));
+    const vec3 outward = inward_count[p] > 0 ? point(p) - inward_sum[p] / float(inward_count[p]) : across;
+    if (glm::dot(across, outward) < 0.0f) across = -across;
+    leaving_directions[i] = across;
+  }
+  {  // and once more smoothly around the oval
+    std::vector<vec3> smoothed(columns);
+    for (size_t i = 0; i < columns; ++i)
+      smoothed[i] = glm::normalize(leaving_directions[(i + columns - 1) % columns] + 2.0f * leaving_directions[i] +
+                                   leaving_directions[(i + 1) % columns]);
+    leaving_directions = smoothed;
+  }
   for (size_t i = 0; i <= columns; ++i) {
     // Column `columns` repeats column 0 with new points (welded to them) for the texture's seam.
     const uint32_t oval_point = oval[i % columns];
@@ -43,25 +69,34 @@ void FaceBuilder::add_head_and_neck() {
     const vec3 arc_end_hit = body_surface(kSkullCenter, glm::normalize(arc.at(1.0f) * kSkullAxes));
     const float length = std::abs(arc.angle) * 10.0f;  // cm, roughly: the skull's mean radius is about 10
     const float blend = std::min(0.5f, 3.0f / length);
-    const vec3 leaving =
-        inward_count[oval_point] > 0
-            ? glm::normalize(point(oval_point) - inward_sum[oval_point] / float(inward_count[oval_point]))
-            : vec3(0.0f);
-    for (int r = 0; r <= kHeadRows; ++r) {
-      if (r == 0) {
-        grid[0].push_back(oval_point);
-        continue;
-      }
+    const vec3 leaving = leaving_directions[i % columns];
+    // The path over the skull, from the oval point onto the field and to the neck's top.
+    std::vector<vec3> path(size_t(kHeadRows) + 1, point(oval_point));
+    for (int r = 1; r <= kHeadRows; ++r) {
       const float t = float(r) / kHeadRows;
       const vec3 d = arc.at(t);
       const vec3 hit = body_surface(kSkullCenter, glm::normalize(d * kSkullAxes));
       const float hit_radius = glm::length((hit - kSkullCenter) / kSkullAxes);
+      vec3& q = path[size_t(r)];
+      q = kSkullCenter + kSkullAxes * d * glm::mix(oval_radius, hit_radius, smoothstep(0.0f, blend, t));
+      q += (neck_top - arc_end_hit) * smoothstep(1.0f - blend, 1.0f, t);
+    }
+    // Bent near the oval so that it leaves the way the face's skin does: the path plus
+    // (leaving − its own first direction)·s·(1 − s/L)², whose slope at the oval is `leaving` and
+    // which fades to nothing by L = kSeamBlend. (Mixing toward a straight continuation of the
+    // face instead carried the first rows out past the jaw's angle and back: a ridge.)
+    vec3 first_direction = leaving;
+    for (size_t r = 1; r < path.size(); ++r)
+      if (glm::distance(path[r], path[0]) > 0.3f) {
+        first_direction = glm::normalize(path[r] - path[0]);
+        break;
+      }
+    grid[0].push_back(oval_point);
+    for (int r = 1; r <= kHeadRows; ++r) {
       Point p;
-      p.position = kSkullCenter + kSkullAxes * d * glm::mix(oval_radius, hit_radius, smoothstep(0.0f, blend, t));
-      p.position += (neck_top - arc_end_hit) * smoothstep(1.0f - blend, 1.0f, t);
-      const float out = glm::distance(p.position, point(oval_point));
-      const vec3 along_face = point(oval_point) + out * leaving;
-      p.position = glm::mix(along_face, p.position, smoothstep(0.0f, kSeamBlend, out));
+      const float out = glm::distance(path[size_t(r)], path[0]);
+      const float fade = std::max(0.0f, 1.0f - out / kSeamBlend);
+      p.position = path[size_t(r)] + (leaving - first_direction) * out * fade * fade;
       p.uv = scalp_uv(p.position, seam_side);
       grid[size_t(r)].push_back(asset_.add_point(p));
     }
@@ -89,6 +124,26 @@ void FaceBuilder::add_head_and_neck() {
         }
         for (size_t r = 1; r < last; ++r) asset_.points[grid[r][i]].position = moved[r - 1];
       }
+    // Even out the rows over the head by length along the column: the blend toward the face
+    // crowds them under the jaw, and rows a millimetre apart between columns a centimetre apart
+    // make slivers whose normals turn sharply at the smallest waviness (the ridge along the jaw).
+    {
+      const size_t last = size_t(kHeadRows);
+      std::vector<vec3> line;
+      std::vector<float> walked(1, 0.0f);
+      for (size_t r = 0; r <= last; ++r) {
+        line.push_back(point(grid[r][i]));
+        if (r > 0) walked.push_back(walked.back() + glm::distance(line[r - 1], line[r]));
+      }
+      size_t segment = 0;
+      for (size_t r = 1; r < last; ++r) {
+        const float target = walked.back() * float(r) / float(last);
+        while (segment + 2 < walked.size() && walked[segment + 1] < target) ++segment;
+        const float span = walked[segment + 1] - walked[segment];
+        const float f = span > 0.0f ? (target - walked[segment]) / span : 0.0f;
+        asset_.points[grid[r][i]].position = glm::mix(line[segment], line[segment + 1], f);
+      }
+    }
     for (size_t r = 1; r < grid.size(); ++r) asset_.points[grid[r][i]].uv = scalp_uv(point(grid[r][i]), seam_side);
     // The bend: from the cut (with the body) up the neck to kBendAboveNeck cm past its top (with
     // the head), by quadratic Bernstein weights of the way up, u: body (1 − u)², neck 2u(1 − u),

@@ -44,9 +44,10 @@ float segment_distance(vec2 p, vec2 a, vec2 b) {
 }
 
 void FaceBuilder::write_textures(const fs::path& dir) const {
-  // skin.png, in the source mesh's UV layout: skin tone with soft variation and pores, the lips
-  // painted where the lip triangles fall, and three healing scratches on the forehead (the
-  // paper's Figure 6 decal).
+  // skin.png, in the source mesh's UV layout: skin tone with soft variation and pores, and the
+  // lips painted where the lip triangles fall. (It once carried the paper's Figure 6 decal,
+  // three healing scratches on the forehead; the fringe hid most of them, and what showed at
+  // the hairline read as texture bleeding in every picture.)
   {
     constexpr int kSize = 1024;
     Texture skin(kSize, kSize);
@@ -101,27 +102,6 @@ void FaceBuilder::write_textures(const fs::path& dir) const {
         const vec3 lip =
             kLipColor * (1.0f - 0.06f * lines) * (1.0f + 0.05f * (fractal_noise(u * 60, v * 60, 7, 3) - 0.5f));
         skin.set(x, y, glm::mix(skin.get(x, y), lip, m));
-      }
-    // Forehead scratches: three slightly wavy, reddened lines above the right brow.
-    struct Scratch {
-      vec2 from, to;
-      float width;
-    };
-    const Scratch scratches[] = {{{0.38f, 0.085f}, {0.52f, 0.16f}, 2.2f},
-                                 {{0.41f, 0.07f}, {0.55f, 0.145f}, 1.6f},
-                                 {{0.36f, 0.11f}, {0.47f, 0.17f}, 1.3f}};
-    for (int y = 0; y < kSize / 3; ++y)
-      for (int x = 0; x < kSize; ++x) {
-        const vec2 p(float(x) + 0.5f, float(y) + 0.5f);
-        float amount = 0.0f;
-        for (const Scratch& s : scratches) {
-          const vec2 wobble(0.0f, 4.0f * (fractal_noise(p.x * 0.03f, 1.0f, 31, 2) - 0.5f));
-          const float d = segment_distance(p + wobble, s.from * float(kSize), s.to * float(kSize));
-          amount = std::max(amount, 1.0f - smoothstep(s.width * 0.5f, s.width * 2.5f, d));
-          // A faint red halo around each scratch.
-          amount = std::max(amount, 0.25f * (1.0f - smoothstep(s.width, s.width * 7.0f, d)));
-        }
-        if (amount > 0) skin.set(x, y, glm::mix(skin.get(x, y), vec3(0.62f, 0.22f, 0.2f), amount));
       }
     write_png(skin, dir / "skin.png");
   }
