@@ -156,6 +156,13 @@ TEST(Deform, ASweepOverEveryParameterGivesNoNaNAndNoInvertedTriangle) {
   auto normal_of = [&](const std::vector<vec3>& p, size_t t) {
     return glm::cross(p[indices[t + 1]] - p[indices[t]], p[indices[t + 2]] - p[indices[t]]);
   };
+  // The lashes are strands drawn as two-sided ribbons: they have no outside to turn away from,
+  // and a lash bending down with the closing lid may pass edge-on.
+  const Surface* lashes =
+      model().find_surface("eyelashes") >= 0 ? &model().surfaces[size_t(model().find_surface("eyelashes"))] : nullptr;
+  auto a_lash = [&](size_t t) {
+    return lashes && t >= lashes->first_index && t < lashes->first_index + lashes->index_count;
+  };
   for (const Parameter& parameter : model().parameters) {
     for (int step = 0; step <= 10; ++step) {
       const double value = parameter.min + (parameter.max - parameter.min) * step / 10.0;
@@ -170,7 +177,7 @@ TEST(Deform, ASweepOverEveryParameterGivesNoNaNAndNoInvertedTriangle) {
                               model().joints[size_t(parameter.rotations[0].joint)].parent < 0;
       for (size_t t = 0; t < indices.size(); t += 3) {
         const vec3 rest = normal_of(model().rest_positions, t);
-        if (glm::length(rest) < 1e-6f) continue;  // degenerate at rest (closed mouth pouch)
+        if (glm::length(rest) < 1e-6f || a_lash(t)) continue;  // degenerate at rest (closed mouth pouch)
         const vec3 now = normal_of(mesh.positions, t);
         if (rigid_head) {
           ASSERT_NEAR(glm::length(now), glm::length(rest), 1e-3f * glm::length(rest) + 1e-6f) << parameter.name;

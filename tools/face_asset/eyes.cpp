@@ -151,6 +151,85 @@ void FaceBuilder::add_eyelid(int side, vec3 center) {
   ensure_surface("eyelids", {"eyelids", kSkinColor * vec3(0.97f, 0.93f, 0.93f), "", true, 0.3f, 0.5f});
   add_grid(asset_.surface("eyelids"), asset_, grid,
            [&](size_t r, size_t c) { return asset_.points[grid[r][c]].position - center; });
+  // The lid's margin: its thickness, a strip from the shell's edge in toward the eyeball and a
+  // little below it, facing down. Open, it is the thin line under the skin's edge; closing, it
+  // is the edge the closed lid shows.
+  auto margin_point = [&](size_t column, float closure) {
+    const vec3 edge = lid_point(column, kLidRows, closure), above = lid_point(column, kLidRows - 1, closure);
+    const vec3 out = glm::normalize(edge - center);
+    // Down the lid, square to its edge (at the corners the edge itself runs steeply down, and a
+    // drop along it would make slivers that turn over as the lid closes).
+    const vec3 along = lid_point(std::min(column + 1, columns - 1), kLidRows, closure) -
+                       lid_point(column > 0 ? column - 1 : 0, kLidRows, closure);
+    vec3 down = edge - above;
+    down -= glm::dot(down, out) * out;
+    down -= glm::dot(down, along) / glm::dot(along, along) * along;
+    return center + (kEyeRadius + kMarginClearance) * glm::normalize(out + kMarginDrop * glm::normalize(down));
+  };
+  std::vector<uint32_t> margin_row;
+  for (size_t column = 0; column < columns; ++column) {
+    Point p;
+    p.position = margin_point(column, 0.0f);
+    p.uv = vec2(0.5f, 0.15f);
+    margin_row.push_back(asset_.add_point(p));
+  }
+  ensure_surface("lid_margins", {"lid_margins", kSkinColor * vec3(0.93f, 0.76f, 0.74f), "", true, 0.9f, 0.25f});
+  // Between the contour's own columns only: past the corners the lid is under the skin, and the
+  // columns there turn so sharply as it closes that a strip would twist through itself.
+  const std::vector<uint32_t> edge_inner(grid.back().begin() + 1, grid.back().end() - 1),
+      margin_inner(margin_row.begin() + 1, margin_row.end() - 1);
+  add_grid(asset_.surface("lid_margins"), asset_, {edge_inner, margin_inner}, [&](size_t, size_t c) {
+    return glm::normalize(asset_.points[edge_inner[c]].position - asset_.points[grid[kLidRows - 1][c + 1]].position);
+  });
+
+  // The upper lashes: a dark fringe from the margin's front edge, out and curling up, longest
+  // toward the outer corner and short at both. Dense at the root (a band), then one spike per
+  // lash, so that the fringe's outline is a row of lashes rather than a ribbon.
+  const float outer_end = std::abs(point(upper.back()).x) > std::abs(point(upper.front()).x) ? 1.0f : 0.0f;
+  const size_t lashes = (columns - 1) * size_t(kLashesPerSpan);
+  auto lash = [&](size_t k, float closure) {
+    // Where along the margin (0..1) and the frame there: out from the eye, up the lid.
+    const float along = float(k) / float(lashes);
+    const float f = along * float(columns - 1);
+    const size_t c = std::min(size_t(f), columns - 2);
+    const float w = f - float(c);
+    const vec3 edge = glm::mix(lid_point(c, kLidRows, closure), lid_point(c + 1, kLidRows, closure), w);
+    const vec3 above = glm::mix(lid_point(c, kLidRows - 1, closure), lid_point(c + 1, kLidRows - 1, closure), w);
+    const vec3 out = glm::normalize(edge - center);
+    const vec3 up = glm::normalize((above - edge) - glm::dot(above - edge, out) * out);
+    const float from_outer = std::abs(along - outer_end);  // 0 at the outer corner
+    const float length = kLashLength * (0.55f + 0.45f * std::sqrt(std::max(0.0f, std::sin(kPi * along)))) *
+                         (1.1f - 0.35f * from_outer) *
+                         (k % 3 == 0   ? 1.0f
+                          : k % 3 == 1 ? 0.78f
+                                       : 0.88f);
+    // Out from the margin a little downward, clear of the skin over the open lid, then curling up.
+    const vec3 root = center + (kLidRadius + 0.01f) * out;
+    const vec3 middle = root + 0.3f * length * glm::normalize(out - 0.25f * up);
+    const vec3 tip = middle + 0.7f * length * glm::normalize(out + 0.55f * up);
+    return std::array<vec3, 3>{root, middle, tip};
+  };
+  ensure_surface("eyelashes", {"eyelashes", kLashColor, "", false, 0.15f, 0.7f, true});
+  SurfaceBuild& lash_surface = asset_.surface("eyelashes");
+  std::vector<std::array<uint32_t, 3>> lash_ids;
+  for (size_t k = 0; k <= lashes; ++k) {
+    const auto at = lash(k, 0.0f);
+    std::array<uint32_t, 3> ids{};
+    for (size_t j = 0; j < 3; ++j) {
+      Point p;
+      p.position = at[j];
+      p.uv = vec2(float(k) / float(lashes), float(j) / 2.0f);
+      ids[j] = asset_.add_point(p);
+    }
+    lash_ids.push_back(ids);
+  }
+  for (size_t k = 0; k < lashes; ++k) {
+    const vec3 out = glm::normalize(asset_.points[lash_ids[k][0]].position - center);
+    add_triangle(lash_surface, asset_, lash_ids[k][0], lash_ids[k + 1][0], lash_ids[k + 1][1], out);
+    add_triangle(lash_surface, asset_, lash_ids[k][0], lash_ids[k + 1][1], lash_ids[k][1], out);
+    add_triangle(lash_surface, asset_, lash_ids[k][1], lash_ids[k + 1][1], lash_ids[k][2], out);
+  }
+
   for (int k = 1; k <= kLidInbetweens; ++k) {
     const float closure = float(k) / float(kLidInbetweens);
     Target& target = asset_.target("eyelid_close_" + std::to_string(k));
@@ -159,6 +238,12 @@ void FaceBuilder::add_eyelid(int side, vec3 center) {
         const uint32_t id = grid[size_t(row)][column];
         target.delta[id] = lid_point(column, row, closure) - asset_.points[id].position;
       }
+    for (size_t column = 0; column < columns; ++column)
+      target.delta[margin_row[column]] = margin_point(column, closure) - asset_.points[margin_row[column]].position;
+    for (size_t l = 0; l <= lashes; ++l) {
+      const auto at = lash(l, closure);
+      for (size_t j = 0; j < 3; ++j) target.delta[lash_ids[l][j]] = at[j] - asset_.points[lash_ids[l][j]].position;
+    }
   }
 }
 
@@ -172,7 +257,7 @@ void FaceBuilder::add_socket(int side, vec3 center, const std::vector<uint32_t>&
   }
   outer.push_back(outer.front());
   inner.push_back(inner.front());
-  ensure_surface("eye_sockets", {"eye_sockets", kSkinColor * vec3(0.8f, 0.6f, 0.6f), "", true, 0.3f, 0.5f});
+  ensure_surface("eye_sockets", {"eye_sockets", kSkinColor * vec3(0.86f, 0.72f, 0.7f), "", true, 0.3f, 0.5f});
   add_grid(asset_.surface("eye_sockets"), asset_, {outer, inner}, [&](size_t, size_t) { return vec3(0, 0, 1); });
   socket_inner_[size_t(side)] = inner;
 }

@@ -4,6 +4,9 @@
 // textures.cpp; gltf_output.cpp writes it.
 #pragma once
 
+#include <functional>
+#include <utility>
+
 #include "asset.hpp"
 #include "shape_helpers.hpp"
 #include "source_mesh.hpp"
@@ -80,6 +83,10 @@ class FaceBuilder {
 
   // A domed tongue resting on the mouth floor, following the jaw.
   void add_tongue();
+  // The gums over one row's roots; `frame(s)` gives the arch's point and inward direction s cm
+  // along it from the middle (signed by side).
+  void add_gums(bool upper, const std::function<std::pair<vec2, vec2>(float)>& frame, float length,
+                const std::vector<float>& boundaries, float root_y, float thickness, float jaw);
 
   // ---- head, neck and shoulders ---------------------------------------------------------------
   // The skin from the face oval to the bust's cut is one grid. Column i runs from oval point i
@@ -193,6 +200,11 @@ class FaceBuilder {
   static constexpr float kLidOvershoot = 0.12f;  // radians past the lower contour when closed
   static constexpr float kLidRootAbove = 0.55f;  // radians the lid shell reaches above the margin
   static constexpr int kLidRows = 6;
+  static constexpr float kMarginClearance = 0.02f;  // cm the margin's inner edge keeps off the eyeball
+  static constexpr float kMarginDrop = 0.08f;       // how far below the shell's edge it lies (radians, roughly)
+  static constexpr float kLashLength = 0.7f;        // cm, the upper lashes' longest
+  static constexpr int kLashesPerSpan = 5;          // between two of the lid's columns
+  static constexpr vec3 kLashColor{0.10f, 0.07f, 0.05f};
   static constexpr int kLidInbetweens = 4;
   // The head and neck grid: rows over the skull, down the neck, and of the shirt.
   static constexpr int kHeadRows = 26, kNeckRows = 9, kShirtRows = 4;

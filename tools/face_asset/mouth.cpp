@@ -1,6 +1,8 @@
 // The mouth cavity, the teeth and the tongue.
 #include "face_builder.hpp"
 
+#include <functional>
+
 #include <algorithm>
 
 namespace face_asset {
@@ -81,34 +83,9 @@ void FaceBuilder::add_teeth(bool upper) {
       if (lengths[i] >= s) return glm::mix(xs[i - 1], xs[i], (s - lengths[i - 1]) / (lengths[i] - lengths[i - 1]));
     return xs.back();
   };
-  // Column positions across the whole row, right to left, with tooth boundaries marked.
-  struct Column {
-    float x;
-    bool boundary;
-    float within;
-    float u;
-  };
-  std::vector<Column> columns;
   const float scale = lengths.back() / total;
   std::vector<float> boundaries{0.0f};
   for (float w : widths) boundaries.push_back(boundaries.back() + w * scale);
-  for (int sideSign : {-1, 1}) {
-    std::vector<Column> half;
-    for (size_t t = 0; t < widths.size(); ++t)
-      for (int k = 0; k < 4; ++k) {
-        const float s = glm::mix(boundaries[t], boundaries[t + 1], float(k) / 4.0f);
-        half.push_back({float(sideSign) * x_at_length(s), k == 0, float(k) / 4.0f, s / lengths.back()});
-      }
-    half.push_back({float(sideSign) * x_at_length(lengths.back()), true, 0.0f, 1.0f});
-    if (sideSign < 0) {
-      std::reverse(half.begin(), half.end());
-      half.pop_back();  // x = 0 comes from the other half
-      for (auto& c : half) c.u = 0.5f - 0.5f * c.u;
-    } else {
-      for (auto& c : half) c.u = 0.5f + 0.5f * c.u;
-    }
-    columns.insert(columns.end(), half.begin(), half.end());
-  }
   const float jaw = upper ? 0.0f : 1.0f;
   auto make = [&](vec3 p, vec2 uv) {
     Point q;
@@ -118,36 +95,127 @@ void FaceBuilder::add_teeth(bool upper) {
     return asset_.add_point(q);
   };
   const float direction = upper ? 1.0f : -1.0f;  // from edge toward root
-  std::vector<std::vector<uint32_t>> grid(5);
-  for (const Column& c : columns) {
-    const vec2 a = arch_point(c.x);
-    const vec2 tangent = glm::normalize(vec2(1.0f, -2.0f * arch * c.x));
-    const vec2 inward(-tangent.y, tangent.x);  // toward the tongue (−z at the front)
-    const vec2 in2 = inward.y > 0 ? -inward : inward;
-    // Rounded corners: the edge rises at tooth boundaries; a slight groove between teeth.
-    const float corner = c.boundary ? 1.0f : std::pow(std::abs(2.0f * c.within - 1.0f), 3.0f);
-    const float edge = edge_y + direction * 0.09f * corner;
-    const float groove = c.boundary ? 0.06f : 0.0f;
-    const vec3 front_root(a.x, root_y, a.y - groove);
-    const vec3 front_edge(a.x, edge, a.y - groove);
-    const vec3 tip(a.x + in2.x * 0.5f * thickness * 0.4f, edge - direction * 0.02f,
-                   a.y + in2.y * 0.5f * thickness * 0.4f);
-    const vec3 back_edge(a.x + in2.x * thickness, edge + direction * 0.12f, a.y + in2.y * thickness);
-    const vec3 back_root(a.x + in2.x * thickness, root_y, a.y + in2.y * thickness);
-    grid[0].push_back(make(front_root, vec2(c.u, upper ? 0.0f : 1.0f)));
-    grid[1].push_back(make(front_edge, vec2(c.u, upper ? 0.9f : 0.1f)));
-    grid[2].push_back(make(tip, vec2(c.u, upper ? 0.97f : 0.03f)));
-    grid[3].push_back(make(back_edge, vec2(c.u, upper ? 0.9f : 0.1f)));
-    grid[4].push_back(make(back_root, vec2(c.u, upper ? 0.0f : 1.0f)));
-  }
   const std::string name = upper ? "upper_teeth" : "lower_teeth";
   ensure_surface(name, {name, vec3(0.93f, 0.9f, 0.82f), "teeth.png", false, 0.7f, 0.3f});
-  const vec3 center(0.0f, m.y, front_z - 2.0f);
-  add_grid(asset_.surface(name), asset_, grid, [&](size_t r, size_t c) {
+  SurfaceBuild& teeth = asset_.surface(name);
+  // Where along the arch (cm from the middle, signed by side) a tooth's point lies, and its
+  // frame: the arch's point, and inward (toward the tongue).
+  auto frame = [&](float s) {
+    const float x = (s < 0 ? -1.0f : 1.0f) * x_at_length(std::abs(s));
+    const vec2 a = arch_point(x);
+    const vec2 tangent = glm::normalize(vec2(1.0f, -2.0f * arch * x));
+    vec2 inward(-tangent.y, tangent.x);
+    if (inward.y > 0) inward = -inward;
+    return std::pair{a, inward};
+  };
+  // Each tooth on its own: a rounded block between its boundaries on the arch, a little narrower
+  // than its slot so that a dark gap shows between neighbours, its biting edge rounded at the
+  // corners (a superellipse across the tooth), thinner at the edge than at the root, and closed
+  // at both sides. Five columns across, five rows from the front root over the edge to the back
+  // root.
+  constexpr int kAcross = 6;
+  constexpr float kGap = 0.035f;  // cm between neighbouring teeth
+  for (int side : {-1, 1})
+    for (size_t t = 0; t < widths.size(); ++t) {
+      const float from = boundaries[t] + kGap * 0.5f, to = boundaries[t + 1] - kGap * 0.5f;
+      std::vector<std::vector<uint32_t>> grid(5);
+      for (int k = 0; k <= kAcross; ++k) {
+        const float f = float(k) / kAcross;  // across the tooth
+        const float s = float(side) * glm::mix(from, to, f);
+        const auto [a, inward] = frame(s);
+        // The edge: level across the middle, rising toward the corners.
+        const float across = std::abs(2.0f * f - 1.0f);
+        const float corner = 1.0f - std::sqrt(std::max(0.0f, 1.0f - std::pow(across, 4.0f)));
+        const float edge = edge_y + direction * 0.12f * corner;
+        // The front face bulges a little across the tooth (labial convexity).
+        const float bulge = 0.05f * (1.0f - across * across);
+        const vec3 front_root(a.x - inward.x * bulge, root_y, a.y - inward.y * bulge);
+        const vec3 front_edge(a.x - inward.x * bulge * 0.5f, edge, a.y - inward.y * bulge * 0.5f);
+        const vec3 tip(a.x + inward.x * thickness * 0.25f, edge - direction * 0.02f,
+                       a.y + inward.y * thickness * 0.25f);
+        const vec3 back_edge(a.x + inward.x * thickness * 0.7f, edge + direction * 0.12f,
+                             a.y + inward.y * thickness * 0.7f);
+        const vec3 back_root(a.x + inward.x * thickness, root_y, a.y + inward.y * thickness);
+        const float u = 0.5f + 0.5f * s / lengths.back();
+        grid[0].push_back(make(front_root, vec2(u, upper ? 0.0f : 1.0f)));
+        grid[1].push_back(make(front_edge, vec2(u, upper ? 0.9f : 0.1f)));
+        grid[2].push_back(make(tip, vec2(u, upper ? 0.97f : 0.03f)));
+        grid[3].push_back(make(back_edge, vec2(u, upper ? 0.9f : 0.1f)));
+        grid[4].push_back(make(back_root, vec2(u, upper ? 0.0f : 1.0f)));
+      }
+      const vec3 centre(0.0f, m.y, front_z - 2.0f);
+      add_grid(teeth, asset_, grid, [&](size_t r, size_t c) {
+        const vec3 p = asset_.points[grid[r][c]].position;
+        vec3 out = p - vec3(centre.x, p.y, centre.z);
+        if (r >= 2) out = -out;  // the back face looks inward
+        if (r == 1 || r == 2) out += vec3(0, -direction * 0.5f, 0);
+        return out;
+      });
+      // The sides: a fan from the side's middle (between the edge and the root) to its rim.
+      for (const size_t c : {size_t(0), size_t(kAcross)}) {
+        const vec3 sideways = glm::normalize(asset_.points[grid[0][c]].position -
+                                             asset_.points[grid[0][c == 0 ? 1 : kAcross - 1]].position);
+        vec3 middle(0.0f);
+        for (size_t r = 0; r < grid.size(); ++r) middle += asset_.points[grid[r][c]].position;
+        const uint32_t hub = make(middle / float(grid.size()), asset_.points[grid[1][c]].uv);
+        for (size_t r = 0; r + 1 < grid.size(); ++r)
+          add_triangle(teeth, asset_, hub, grid[r][c], grid[r + 1][c], sideways);
+        add_triangle(teeth, asset_, hub, grid.back()[c], grid.front()[c], sideways);
+      }
+    }
+  add_gums(
+      upper, [&](float s) { return frame(s); }, lengths.back(), boundaries, root_y, thickness, jaw);
+}
+
+void FaceBuilder::add_gums(bool upper, const std::function<std::pair<vec2, vec2>(float)>& frame, float length,
+                           const std::vector<float>& boundaries, float root_y, float thickness, float jaw) {
+  // The gums: a band over the roots along the arch, in front of and behind the teeth, its edge
+  // scalloped (down between the teeth, the papillae, up over each tooth's middle).
+  const float direction = upper ? 1.0f : -1.0f;  // toward the root
+  constexpr int kPerTooth = 6;
+  std::vector<float> along;  // signed cm along the arch
+  for (int side : {-1, 1}) {
+    std::vector<float> half;
+    for (size_t t = 0; t + 1 < boundaries.size(); ++t)
+      for (int k = 0; k < kPerTooth; ++k)
+        half.push_back(float(side) * glm::mix(boundaries[t], boundaries[t + 1], float(k) / kPerTooth));
+    half.push_back(float(side) * (boundaries.back() + 0.15f));
+    if (side < 0) {
+      std::reverse(half.begin(), half.end());
+      half.pop_back();  // the middle comes from the other side
+    }
+    along.insert(along.end(), half.begin(), half.end());
+  }
+  auto make = [&](vec3 p) {
+    Point q;
+    q.position = p;
+    q.uv = vec2(0.5f, 0.5f);
+    q.jaw_weight = jaw;
+    return asset_.add_point(q);
+  };
+  std::vector<std::vector<uint32_t>> grid(4);
+  for (float s : along) {
+    const auto [a, inward] = frame(std::clamp(s, -length, length));
+    // How far the gum line comes down the tooth here: most between teeth.
+    float nearest = INFINITY;
+    for (float b : boundaries) nearest = std::min(nearest, std::abs(std::abs(s) - b));
+    const float papilla = 1.0f - smoothstep(0.0f, 0.22f, nearest);
+    const float line = root_y - direction * (0.18f + 0.14f * papilla);
+    const float top = root_y + direction * 0.25f;
+    const vec2 front = a - inward * 0.07f, back = a + inward * (thickness + 0.07f);
+    grid[0].push_back(make(vec3(front.x, top, front.y)));
+    grid[1].push_back(make(vec3(front.x, line, front.y)));
+    grid[2].push_back(make(vec3(back.x, line, back.y)));
+    grid[3].push_back(make(vec3(back.x, top, back.y)));
+  }
+  ensure_surface("gums", {"gums", vec3(0.78f, 0.42f, 0.44f), "", false, 0.5f, 0.4f});
+  SurfaceBuild& gums = asset_.surface("gums");
+  const vec3 centre(0.0f, root_y, frame(0.0f).first.y - 2.0f);
+  add_grid(gums, asset_, grid, [&](size_t r, size_t c) {
     const vec3 p = asset_.points[grid[r][c]].position;
-    vec3 out = p - vec3(center.x, p.y, center.z);
-    if (r >= 2) out = -out;  // the back face looks inward
-    if (r == 1 || r == 2) out += vec3(0, -direction * 0.5f, 0);
+    vec3 out = p - vec3(centre.x, p.y, centre.z);
+    if (r == 2) out = -out;
+    if (r == 1) out = vec3(0, -direction, 0);
     return out;
   });
 }

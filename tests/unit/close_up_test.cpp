@@ -1,0 +1,229 @@
+// The default head close up (docs/model.md, "Close up"): the eyelids' lashes and margins, and a
+// closed eye that reads as closed lids with lashes, not a blank slit of skin.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "mien/animation/lipsync.hpp"
+#include "mien/model/deform.hpp"
+#include "mien/model/parameters.hpp"
+#include "mien/render/render.hpp"
+#include "unit/test_support.hpp"
+
+namespace mien {
+namespace {
+
+using glm::vec3;
+using test::model;
+
+std::vector<uint32_t> vertices(const char* surface) {
+  return test::surface_vertices(model(), surface);
+}
+
+vec3 eye_centre(int side) {
+  return model().joints[size_t(model().find_joint(side == 0 ? "eye_r" : "eye_l"))].pivot;
+}
+
+// Which eye a vertex belongs to: the nearer eyeball's.
+int side_of(uint32_t v) {
+  const vec3 p = model().rest_positions[v];
+  return glm::distance(p, eye_centre(0)) < glm::distance(p, eye_centre(1)) ? 0 : 1;
+}
+
+DeformedMesh deformed(const NamedValues& values) {
+  auto mesh = deform(model(), test::with(model(), values));
+  EXPECT_TRUE(mesh.ok());
+  return mesh.ok() ? std::move(mesh).value() : DeformedMesh{};
+}
+
+// The lashes ride on the lid's edge: as the lid closes they come down with it, never into the
+// eyeball; the margin (the lid's thickness) stays between the eyeball and the lid's shell.
+TEST(CloseUp, EachLidHasLashesAndAMarginThatCloseWithIt) {
+  const auto lashes = vertices("eyelashes"), margins = vertices("lid_margins"), lids = vertices("eyelids");
+  ASSERT_GT(lashes.size(), 60u);
+  ASSERT_GT(margins.size(), 20u);
+  for (int side = 0; side < 2; ++side) {
+    EXPECT_GT(std::count_if(lashes.begin(), lashes.end(), [&](uint32_t v) { return side_of(v) == side; }), 30)
+        << "both eyes have lashes";
+  }
+  const vec3 down(0, -1, 0);
+  float open_lid = 0, open_lash = 0;
+  for (const double eyelid : {1.0, 0.75, 0.5, 0.25, 0.0}) {
+    const DeformedMesh mesh = deformed({{"eyelid", eyelid}});
+    float lid_low = 0, lash_low = 0;  // mean heights
+    for (uint32_t v : lids) lid_low += glm::dot(mesh.positions[v], -down);
+    for (uint32_t v : lashes) lash_low += glm::dot(mesh.positions[v], -down);
+    lid_low /= float(lids.size());
+    lash_low /= float(lashes.size());
+    if (eyelid == 1.0) {
+      open_lid = lid_low;
+      open_lash = lash_low;
+    } else {
+      // The lashes come down by at least as much as the lid's shell does on average (they are on
+      // its edge, which moves most).
+      EXPECT_GT(open_lash - lash_low, 0.9f * (open_lid - lid_low)) << "eyelid " << eyelid;
+    }
+    for (uint32_t v : lashes)
+      EXPECT_GT(glm::distance(mesh.positions[v], eye_centre(side_of(v))), 1.2f) << "a lash in the eyeball";
+    for (uint32_t v : margins) {
+      const float r = glm::distance(mesh.positions[v], eye_centre(side_of(v)));
+      EXPECT_GT(r, 1.2f) << "the margin in the eyeball, eyelid " << eyelid;
+      EXPECT_LT(r, 1.3f) << "the margin off the lid, eyelid " << eyelid;
+    }
+  }
+}
+
+// A closed eye in a close-up: no white or iris shows, and a dark lash line crosses the eye from
+// corner to corner. An open one shows the lashes above the iris.
+TEST(CloseUp, AClosedEyeReadsAsClosedLidsWithLashes) {
+  auto renderer = Renderer::create(test::default_model());
+  ASSERT_TRUE(renderer.ok()) << renderer.error().message;
+  Scene scene = default_scene(model());
+  scene.mode = RenderMode::textured;
+  scene.camera.framing = Framing::face;
+  constexpr int kSize = 512;
+  const glm::mat4 camera = (*renderer)->view_projection(kSize, kSize, scene.camera);
+  auto pixel_of = [&](vec3 p) {
+    const glm::vec4 clip = camera * glm::vec4(p, 1.0f);
+    return glm::vec2((clip.x / clip.w * 0.5f + 0.5f) * kSize, (0.5f - clip.y / clip.w * 0.5f) * kSize);
+  };
+  // The right eye's opening on the picture, from its sclera's rest footprint.
+  glm::vec2 lo(INFINITY), hi(-INFINITY);
+  for (uint32_t v : vertices("sclera"))
+    if (side_of(v) == 0 && model().rest_positions[v].z > eye_centre(0).z + 0.6f) {
+      lo = glm::min(lo, pixel_of(model().rest_positions[v]));
+      hi = glm::max(hi, pixel_of(model().rest_positions[v]));
+    }
+  ASSERT_GT(hi.x - lo.x, 30.0f) << "the eye is large enough in a close-up to judge";
+  auto picture = [&](double eyelid) {
+    auto image = (*renderer)->render_parameters(test::with(model(), {{"eyelid", eyelid}}), scene, kSize, kSize);
+    EXPECT_TRUE(image.ok());
+    return image.ok() ? std::move(image).value() : Image{};
+  };
+  auto luminance = [](const uint8_t* p) { return (0.3f * p[0] + 0.59f * p[1] + 0.11f * p[2]) / 255.0f; };
+  const Image closed = picture(0.0);
+  int white = 0, iris = 0;
+  std::vector<bool> dark_column(size_t(hi.x - lo.x) + 1, false);
+  for (int y = int(lo.y) - 10; y <= int(hi.y) + 10; ++y)
+    for (int x = int(lo.x); x <= int(hi.x); ++x) {
+      const uint8_t* p = closed.pixel(x, y);
+      white += p[0] > 200 && p[1] > 200 && p[2] > 190;
+      iris += p[1] > p[0] + 10 && p[1] > p[2];
+      if (luminance(p) < 0.2f) dark_column[size_t(x - int(lo.x))] = true;
+    }
+  EXPECT_EQ(white, 0) << "the white of a closed eye shows";
+  EXPECT_EQ(iris, 0) << "the iris of a closed eye shows";
+  const auto dark = std::count(dark_column.begin(), dark_column.end(), true);
+  EXPECT_GT(float(dark), 0.7f * float(dark_column.size())) << "no lash line across the closed eye";
+  // Open: dark lashes along the middle of the upper lid's edge (the margin's footprint).
+  glm::vec2 edge_lo(INFINITY), edge_hi(-INFINITY);
+  for (uint32_t v : vertices("lid_margins"))
+    if (side_of(v) == 0) {
+      edge_lo = glm::min(edge_lo, pixel_of(model().rest_positions[v]));
+      edge_hi = glm::max(edge_hi, pixel_of(model().rest_positions[v]));
+    }
+  const Image open = picture(1.0);
+  int lash_pixels = 0;
+  const float third = (edge_hi.x - edge_lo.x) / 3.0f;
+  for (int y = int(edge_lo.y) - 12; y <= int(edge_hi.y); ++y)
+    for (int x = int(edge_lo.x + third); x <= int(edge_hi.x - third); ++x)
+      lash_pixels += luminance(open.pixel(x, y)) < 0.2f;
+  EXPECT_GT(lash_pixels, 20) << "no lashes over the open eye";
+}
+
+// The pieces of a surface that share no point: by union-find over its triangles' corners.
+std::vector<std::vector<uint32_t>> pieces_of(const char* surface) {
+  const Surface& s = model().surfaces[size_t(model().find_surface(surface))];
+  std::vector<uint32_t> parent(model().vertex_count());
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto root = [&](uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (uint32_t i = s.first_index; i < s.first_index + s.index_count; i += 3)
+    for (int k = 1; k < 3; ++k) parent[root(model().indices[i + uint32_t(k)])] = root(model().indices[i]);
+  std::map<uint32_t, std::vector<uint32_t>> by_root;
+  for (uint32_t v = s.first_vertex; v < s.first_vertex + s.vertex_count; ++v) by_root[root(v)].push_back(v);
+  std::vector<std::vector<uint32_t>> out;
+  for (auto& [r, vs] : by_root) out.push_back(std::move(vs));
+  return out;
+}
+
+// Teeth are teeth: each a piece of its own, as wide as an adult's (0.5 to 1.1 cm along the
+// arch), with gums over the roots; in a close-up of f/v the upper teeth read as a row of teeth,
+// bright crowns with dark gaps between them, not one white strip.
+TEST(CloseUp, TeethAreSeparateTeethWithGums) {
+  for (const char* row : {"upper_teeth", "lower_teeth"}) {
+    const auto pieces = pieces_of(row);
+    EXPECT_EQ(pieces.size(), 12u) << row << ": six teeth a side";
+    for (const auto& piece : pieces) {
+      float lo = INFINITY, hi = -INFINITY;
+      for (uint32_t v : piece) {
+        lo = std::min(lo, model().rest_positions[v].x);
+        hi = std::max(hi, model().rest_positions[v].x);
+      }
+      // Along x for the front teeth; the side teeth run back along the arch, so their x extent
+      // is smaller than their width.
+      EXPECT_LT(hi - lo, 1.1f) << row;
+      EXPECT_GT(hi - lo, 0.2f) << row;
+    }
+  }
+  const auto gums = vertices("gums");
+  ASSERT_GT(gums.size(), 100u);
+  float upper_root = -INFINITY, lower_root = INFINITY;
+  for (uint32_t v : vertices("upper_teeth")) upper_root = std::max(upper_root, model().rest_positions[v].y);
+  for (uint32_t v : vertices("lower_teeth")) lower_root = std::min(lower_root, model().rest_positions[v].y);
+  int over_upper = 0, under_lower = 0;
+  for (uint32_t v : gums) {
+    over_upper += model().rest_positions[v].y > upper_root;
+    under_lower += model().rest_positions[v].y < lower_root;
+  }
+  EXPECT_GT(over_upper, 30) << "gums over the upper roots";
+  EXPECT_GT(under_lower, 30) << "gums under the lower roots";
+
+  auto renderer = Renderer::create(test::default_model());
+  ASSERT_TRUE(renderer.ok()) << renderer.error().message;
+  Scene scene = default_scene(model());
+  scene.mode = RenderMode::textured;
+  scene.camera.framing = Framing::face;
+  const auto lipsync = LipSync::shared(model());
+  ASSERT_TRUE(lipsync);
+  const Expression* ff = lipsync->visemes().find("FF");
+  ASSERT_NE(ff, nullptr);
+  constexpr int kSize = 512;
+  auto image = (*renderer)->render_parameters(ff->values, scene, kSize, kSize);
+  ASSERT_TRUE(image.ok());
+  // The row through the middle of the upper front teeth's crowns, on the picture.
+  const auto mesh = deform(model(), ff->values);
+  ASSERT_TRUE(mesh.ok());
+  const glm::mat4 camera = (*renderer)->view_projection(kSize, kSize, scene.camera);
+  float edge = -INFINITY, x_lo = INFINITY, x_hi = -INFINITY;
+  for (uint32_t v : vertices("upper_teeth")) {
+    const vec3 p = mesh->positions[v];
+    if (std::abs(p.x) > 1.6f) continue;  // the six front teeth
+    const glm::vec4 clip = camera * glm::vec4(p, 1.0f);
+    const glm::vec2 at((clip.x / clip.w * 0.5f + 0.5f) * kSize, (0.5f - clip.y / clip.w * 0.5f) * kSize);
+    edge = std::max(edge, at.y);  // the biting edge is the lowest on the picture
+    x_lo = std::min(x_lo, at.x);
+    x_hi = std::max(x_hi, at.x);
+  }
+  const int y = int(edge) - 3;
+  int runs = 0;
+  bool bright = false;
+  for (int x = int(x_lo); x <= int(x_hi); ++x) {
+    const uint8_t* p = image->pixel(x, y);
+    const bool now = p[0] > 190 && p[1] > 180 && p[2] > 160;
+    runs += now && !bright;
+    bright = now;
+  }
+  EXPECT_GE(runs, 5) << "the upper front teeth as separate crowns along row " << y;
+}
+
+}  // namespace
+}  // namespace mien
