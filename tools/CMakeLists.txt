@@ -32,6 +32,13 @@ add_custom_target(contact-sheet
   DEPENDS contact_sheet
   COMMENT "Rendering docs/contact-sheet.png, docs/rotations.png and docs/turntable.gif")
 
+# docs/close-up.png: every expression and viseme framed on the face, front and three-quarters,
+# each rendered at 1024²: `cmake --build build --target close-up-sheet`.
+add_custom_target(close-up-sheet
+  COMMAND contact_sheet --close-up ${CMAKE_SOURCE_DIR}/docs/close-up.png 320
+  DEPENDS contact_sheet
+  COMMENT "Rendering docs/close-up.png")
+
 # docs/visemes.png: `cmake --build build --target viseme-sheet`.
 add_custom_target(viseme-sheet
   COMMAND contact_sheet --visemes ${CMAKE_SOURCE_DIR}/docs/visemes.png

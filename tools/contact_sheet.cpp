@@ -5,17 +5,21 @@
 // below the chin; with --turntable, a GIF of the camera going once around the head; with
 // --speaker, frames across a question and its answer as the speaker's behaviour moves the face,
 // and beside it (OUTPUT with .svg) a plot of the sentence's pitch, stress and accents with the
-// brows and head over them.
+// brows and head over them; with --close-up, every viseme and expression framed on the face,
+// from the front and three-quarters, each rendered at 1024² and shown at CELL_SIZE.
+// Expressions, visemes and the parameters that do not turn the head are framed on the face; the
+// modes and the head turns on the bust.
 //
 //   contact_sheet OUTPUT.png [CELL_SIZE]
 //   contact_sheet --visemes OUTPUT.png [CELL_SIZE]
 //   contact_sheet --rotations OUTPUT.png [CELL_SIZE]
 //   contact_sheet --turntable OUTPUT.gif [SIZE]
 //   contact_sheet --speaker OUTPUT.png [CELL_SIZE]
+//   contact_sheet --close-up OUTPUT.png [CELL_SIZE]
 //
 // docs/model.md shows the first (docs/contact-sheet.png), the rotations (docs/rotations.png)
-// and the turntable (docs/turntable.gif); docs/speech.md the visemes (docs/visemes.png) and the
-// speaker (docs/speech/speaker.png, speaker.svg).
+// and the turntable (docs/turntable.gif) and the close-up sheet (docs/close-up.png); docs/speech.md
+// the visemes (docs/visemes.png) and the speaker (docs/speech/speaker.png, speaker.svg).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -54,9 +58,11 @@ struct Cell {
   // named surface's middle falls.
   float zoom = 1.0f;
   std::string focus;
+  int render_size = 0;  // > 0: rendered at this size and resized to the cell
 };
 
-constexpr float kMouthZoom = 3.0f;
+constexpr float kMouthZoom = 1.8f;  // on the face framing
+constexpr int kCloseUpSize = 1024;
 constexpr double kThreeQuarterYaw = 35.0;
 
 // The views of the rotations sheet: front, three-quarters, the side, and below the chin.
@@ -65,6 +71,7 @@ struct View {
   CameraView camera;
 };
 constexpr View kViews[] = {{"front", {0, 0}}, {"3/4", {35, 0}}, {"side", {90, 0}}, {"below", {0, -40}}};
+constexpr CameraView kFace{0, 0, Framing::face};
 // The turntable: frames per turn and per second.
 constexpr int kTurntableFrames = 48;
 constexpr double kTurntableFps = 16;
@@ -217,10 +224,11 @@ int main(int argc, char** argv) {
   const std::string kind = !args.empty() && args[0].rfind("--", 0) == 0 ? args[0] : "";
   if (!kind.empty()) args.erase(args.begin());
   const bool visemes = kind == "--visemes", rotations = kind == "--rotations", turntable = kind == "--turntable",
-             speaker = kind == "--speaker";
-  if (args.empty() || args.size() > 2 || !(kind.empty() || visemes || rotations || turntable || speaker)) {
+             speaker = kind == "--speaker", close_up = kind == "--close-up";
+  if (args.empty() || args.size() > 2 || !(kind.empty() || visemes || rotations || turntable || speaker || close_up)) {
     std::fprintf(stderr,
-                 "usage: contact_sheet [--visemes | --rotations | --turntable | --speaker] OUTPUT [CELL_SIZE]\n");
+                 "usage: contact_sheet [--visemes | --rotations | --turntable | --speaker | --close-up] OUTPUT "
+                 "[CELL_SIZE]\n");
     return 2;
   }
   const std::string output = args[0];
@@ -278,11 +286,23 @@ int main(int argc, char** argv) {
     if (!loaded.ok()) return std::fprintf(stderr, "%s\n", loaded.error().message.c_str()), 1;
     const int yangle = (*model)->find_parameter("yangle");
     for (const Expression& v : loaded->expressions()) {
-      cells.push_back({v.name, v.values, RenderMode::textured, {}, kMouthZoom, "lips"});
+      cells.push_back({v.name, v.values, RenderMode::textured, kFace, kMouthZoom, "lips"});
       ParameterValues turned = v.values;
       turned[size_t(yangle)] = kThreeQuarterYaw;
-      cells.push_back({v.name + " (3/4)", turned, RenderMode::textured, {}, kMouthZoom, "lips"});
+      cells.push_back({v.name + " (3/4)", turned, RenderMode::textured, kFace, kMouthZoom, "lips"});
     }
+  }
+  if (close_up) {
+    auto loaded = ExpressionLibrary::load_visemes(default_visemes_path(), **model);
+    if (!loaded.ok()) return std::fprintf(stderr, "%s\n", loaded.error().message.c_str()), 1;
+    // Three-quarters by the camera, so that the face stays framed as it is from the front.
+    const CameraView three_quarters{float(kThreeQuarterYaw), 0, Framing::face};
+    for (const auto* set : {&library.value(), &loaded.value()})
+      for (const Expression& e : set->expressions()) {
+        const std::string name = set == &library.value() ? e.name : "viseme " + e.name;
+        cells.push_back({name, e.values, RenderMode::textured, kFace, 1.0f, "", kCloseUpSize});
+        cells.push_back({name + " (3/4)", e.values, RenderMode::textured, three_quarters, 1.0f, "", kCloseUpSize});
+      }
   }
   if (speaker) {
     auto spoken = speaker_animation();
@@ -301,18 +321,22 @@ int main(int argc, char** argv) {
     std::ofstream(plot) << speaker_plot(*spoken, *clip, **model);
     std::printf("wrote %s\n", plot.c_str());
   }
-  const bool everything = !visemes && !rotations && !speaker;
+  const bool everything = !visemes && !rotations && !speaker && !close_up;
   for (RenderMode mode : {RenderMode::wireframe, RenderMode::flat, RenderMode::smooth, RenderMode::textured})
     if (everything) cells.push_back({std::string(render_mode_name(mode)), neutral, mode});
   for (const Expression& e : library->expressions())
-    if (everything && e.name != "neutral") cells.push_back({e.name, e.values, RenderMode::textured});
+    if (everything && e.name != "neutral") cells.push_back({e.name, e.values, RenderMode::textured, kFace});
   for (size_t i = 0; i < (*model)->parameters.size() && everything; ++i) {
     const Parameter& p = (*model)->parameters[i];
+    // A head turn is shown on the bust (the face framing does not follow the head).
+    const bool turns = !p.rotations.empty() && p.rotations[0].joint >= 0 &&
+                       (*model)->joints[size_t(p.rotations[0].joint)].name != "jaw" &&
+                       (*model)->joints[size_t(p.rotations[0].joint)].name.rfind("eye", 0) != 0;
     for (double value : {p.min, p.max}) {
       if (value == p.default_value) continue;
       ParameterValues values = neutral;
       values[i] = value;
-      cells.push_back({p.name + " " + format_number(value), values, RenderMode::smooth});
+      cells.push_back({p.name + " " + format_number(value), values, RenderMode::smooth, turns ? CameraView{} : kFace});
     }
   }
 
@@ -330,12 +354,16 @@ int main(int argc, char** argv) {
     scene.camera = cells[k].camera;
     // Seen from below, the light comes from below too, so the underside is not in shadow.
     if (scene.camera.elevation < 0) scene.light.position.y = -scene.light.position.y;
-    const int size = int(float(cell) * cells[k].zoom);
-    auto image = (*renderer)->render_parameters(cells[k].values, scene, size, size);
+    const int rendered = cells[k].render_size > 0 ? cells[k].render_size : int(float(cell) * cells[k].zoom);
+    auto image = (*renderer)->render_parameters(cells[k].values, scene, rendered, rendered);
     if (!image.ok()) return std::fprintf(stderr, "%s\n", image.error().message.c_str()), 1;
     const int x0 = int(k % kColumns) * cell, y0 = int(k / kColumns) * (cell + label_height);
-    OIIO::ImageBuf frame(OIIO::ImageSpec(size, size, 4, OIIO::TypeDesc::UINT8),
+    OIIO::ImageBuf frame(OIIO::ImageSpec(rendered, rendered, 4, OIIO::TypeDesc::UINT8),
                          const_cast<uint8_t*>(image->rgba.data()));
+    // A close-up rendered larger than its cell is resized to it (filtered: the cell shows the
+    // 1024² picture's detail, not a smaller picture's aliasing).
+    const int size = cells[k].render_size > 0 ? cell : rendered;
+    if (cells[k].render_size > 0) frame = OIIO::ImageBufAlgo::resize(frame, "", 0.0f, OIIO::ROI(0, cell, 0, cell));
     int cx = 0, cy = 0;
     if (!cells[k].focus.empty()) {
       const glm::vec2 focus = focus_in_frame(**renderer, **model, cells[k], size);
