@@ -51,6 +51,18 @@ TEST(CloseUp, EachLidHasLashesAndAMarginThatCloseWithIt) {
   for (int side = 0; side < 2; ++side) {
     EXPECT_GT(std::count_if(lashes.begin(), lashes.end(), [&](uint32_t v) { return side_of(v) == side; }), 30)
         << "both eyes have lashes";
+    EXPECT_GT(std::count_if(lashes.begin(), lashes.end(),
+                            [&](uint32_t v) {
+                              return side_of(v) == side && model().rest_positions[v].y < eye_centre(side).y - 0.3f;
+                            }),
+              20)
+        << "both eyes have lower lashes";
+  }
+  // The lower lashes ride the lower lid's skin: a smile that lifts the cheek lifts them.
+  for (const NamedValues& pose : std::vector<NamedValues>{{{"smile", 1}}, {{"smile", -1}}, {{"eyebrow", 1}}}) {
+    const DeformedMesh mesh = deformed(pose);
+    for (uint32_t v : lashes)
+      EXPECT_GT(glm::distance(mesh.positions[v], eye_centre(side_of(v))), 1.2f) << "a lash in the eyeball";
   }
   const vec3 down(0, -1, 0);
   float open_lid = 0, open_lash = 0;

@@ -230,6 +230,45 @@ void FaceBuilder::add_eyelid(int side, vec3 center) {
     add_triangle(lash_surface, asset_, lash_ids[k][1], lash_ids[k + 1][1], lash_ids[k][2], out);
   }
 
+  // The lower lashes: shorter and sparser, from the lower lid's edge (the mask's contour), out
+  // and down. They are embedded in the skin beside their root, so they follow every morph that
+  // moves the lower lid.
+  {
+    const size_t spans = lower.size() - 1, per_span = size_t(kLashesPerSpan) / 2;
+    const size_t count = spans * per_span;
+    std::vector<std::array<uint32_t, 3>> ids;
+    for (size_t k = 0; k <= count; ++k) {
+      const float along = float(k) / float(count);
+      const float f = along * float(spans);
+      const size_t c = std::min(size_t(f), spans - 1);
+      const vec3 edge = glm::mix(point(lower[c]), point(lower[c + 1]), f - float(c));
+      const vec3 out = glm::normalize(edge - center);
+      const vec3 down(0.0f, -1.0f, 0.0f);
+      const float length =
+          kLowerLashLength * std::sqrt(std::max(0.0f, std::sin(kPi * along))) * (k % 2 == 0 ? 1.0f : 0.75f);
+      const vec3 root = edge + 0.02f * out;
+      const vec3 middle = root + 0.4f * length * glm::normalize(out + 0.3f * down);
+      const vec3 tip = middle + 0.6f * length * glm::normalize(out + 1.0f * down);
+      const Embedding e = embed(asset_, mask_triangles_, edge);
+      std::array<uint32_t, 3> lash{};
+      const vec3 at[3] = {root, middle, tip};
+      for (size_t j = 0; j < 3; ++j) {
+        Point p;
+        p.position = at[j];
+        p.uv = vec2(along, float(j) / 2.0f);
+        lash[j] = asset_.add_point(p);
+        embedded_.push_back({lash[j], e});
+      }
+      ids.push_back(lash);
+    }
+    // Spikes alone, no band at the root: the lower lashes are finer than the upper.
+    for (size_t k = 0; k < count; ++k) {
+      const vec3 out = glm::normalize(asset_.points[ids[k][0]].position - center);
+      add_triangle(lash_surface, asset_, ids[k][0], ids[k + 1][0], ids[k][1], out);
+      add_triangle(lash_surface, asset_, ids[k][1], ids[k + 1][0], ids[k][2], out);
+    }
+  }
+
   for (int k = 1; k <= kLidInbetweens; ++k) {
     const float closure = float(k) / float(kLidInbetweens);
     Target& target = asset_.target("eyelid_close_" + std::to_string(k));

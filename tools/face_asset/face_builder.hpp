@@ -203,6 +203,7 @@ class FaceBuilder {
   static constexpr float kMarginClearance = 0.02f;  // cm the margin's inner edge keeps off the eyeball
   static constexpr float kMarginDrop = 0.08f;       // how far below the shell's edge it lies (radians, roughly)
   static constexpr float kLashLength = 0.7f;        // cm, the upper lashes' longest
+  static constexpr float kLowerLashLength = 0.24f;  // cm, the lower lashes' longest
   static constexpr int kLashesPerSpan = 5;          // between two of the lid's columns
   static constexpr vec3 kLashColor{0.10f, 0.07f, 0.05f};
   static constexpr int kLidInbetweens = 4;
