@@ -413,18 +413,21 @@ json rig_mapping(const FaceModel& model) {
 }
 
 json model_mesh() {
-  json surface = object({{"name", {{"type", "string"}}},
-                         {"first_vertex", whole()},
-                         {"vertex_count", whole()},
-                         {"first_index", whole()},
-                         {"index_count", whole()},
-                         {"material", object({{"color", vec3(0, 1)},
-                                              {"skin_tinted", {{"type", "boolean"}}},
-                                              {"specular", {{"type", "number"}}},
-                                              {"double_sided", {{"type", "boolean"}}},
-                                              {"texture", nullable({{"type", "string"}})}},
-                                             {"color", "skin_tinted", "specular", "double_sided", "texture"})}},
-                        {"name", "first_vertex", "vertex_count", "first_index", "index_count", "material"});
+  json surface =
+      object({{"name", {{"type", "string"}}},
+              {"first_vertex", whole()},
+              {"vertex_count", whole()},
+              {"first_index", whole()},
+              {"index_count", whole()},
+              {"material", object({{"color", vec3(0, 1)},
+                                   {"skin_tinted", {{"type", "boolean"}}},
+                                   {"specular", {{"type", "number"}}},
+                                   {"wrap", vec3(0, 1)},
+                                   {"gloss", {{"type", "number"}, {"minimum", 0.1}, {"maximum", 16}}},
+                                   {"double_sided", {{"type", "boolean"}}},
+                                   {"texture", nullable({{"type", "string"}})}},
+                                  {"color", "skin_tinted", "specular", "wrap", "gloss", "double_sided", "texture"})}},
+             {"name", "first_vertex", "vertex_count", "first_index", "index_count", "material"});
   return object({{"vertices", whole()},
                  {"positions", numbers()},
                  {"normals", numbers()},

@@ -120,6 +120,12 @@ TEST(CloseUp, AClosedEyeReadsAsClosedLidsWithLashes) {
   };
   auto luminance = [](const uint8_t* p) { return (0.3f * p[0] + 0.59f * p[1] + 0.11f * p[2]) / 255.0f; };
   const Image closed = picture(0.0);
+  // Dark: under half the closed lid's own brightness (the median over the eye's box).
+  std::vector<float> around;
+  for (int y = int(lo.y) - 10; y <= int(hi.y) + 10; ++y)
+    for (int x = int(lo.x); x <= int(hi.x); ++x) around.push_back(luminance(closed.pixel(x, y)));
+  std::nth_element(around.begin(), around.begin() + long(around.size() / 2), around.end());
+  const float dark_below = 0.5f * around[around.size() / 2];
   int white = 0, iris = 0;
   std::vector<bool> dark_column(size_t(hi.x - lo.x) + 1, false);
   for (int y = int(lo.y) - 10; y <= int(hi.y) + 10; ++y)
@@ -127,7 +133,7 @@ TEST(CloseUp, AClosedEyeReadsAsClosedLidsWithLashes) {
       const uint8_t* p = closed.pixel(x, y);
       white += p[0] > 200 && p[1] > 200 && p[2] > 190;
       iris += p[1] > p[0] + 10 && p[1] > p[2];
-      if (luminance(p) < 0.2f) dark_column[size_t(x - int(lo.x))] = true;
+      if (luminance(p) < dark_below) dark_column[size_t(x - int(lo.x))] = true;
     }
   EXPECT_EQ(white, 0) << "the white of a closed eye shows";
   EXPECT_EQ(iris, 0) << "the iris of a closed eye shows";
@@ -145,7 +151,7 @@ TEST(CloseUp, AClosedEyeReadsAsClosedLidsWithLashes) {
   const float third = (edge_hi.x - edge_lo.x) / 3.0f;
   for (int y = int(edge_lo.y) - 12; y <= int(edge_hi.y); ++y)
     for (int x = int(edge_lo.x + third); x <= int(edge_hi.x - third); ++x)
-      lash_pixels += luminance(open.pixel(x, y)) < 0.2f;
+      lash_pixels += luminance(open.pixel(x, y)) < dark_below;
   EXPECT_GT(lash_pixels, 20) << "no lashes over the open eye";
 }
 

@@ -2,8 +2,13 @@
 #include <cstdlib>
 #include <thread>
 
-#include <gtest/gtest.h>
+#include <filesystem>
+#include <fstream>
 
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "mien/base/file_io.hpp"
 #include "mien/model/deform.hpp"
 #include "mien/render/render.hpp"
 #include "unit/test_support.hpp"
@@ -322,6 +327,64 @@ TEST(Framing, EachFramingDrawsADifferentPictureAndNamesRoundTrip) {
   // A framing is a camera, not a cache key of its own: going back draws the first picture again.
   scene.camera.framing = kFramings[0];
   EXPECT_EQ(compare_images(render(shared_renderer(), {}, scene, 128), images[0])->max, 0);
+}
+
+// The default head without one of its shading parameters (extras.mien `key`: wrap or gloss),
+// loaded from a copy of the asset: what the same renderer draws with plain Lambert, or with one
+// shininess for every surface.
+std::shared_ptr<const FaceModel> plain_shaded_head(const std::filesystem::path& dir, const char* key) {
+  std::filesystem::create_directories(dir);
+  for (const auto& entry : std::filesystem::directory_iterator(default_face_path().parent_path()))
+    if (entry.path().extension() != ".gltf")
+      std::filesystem::copy_file(entry.path(), dir / entry.path().filename(),
+                                 std::filesystem::copy_options::overwrite_existing);
+  std::ifstream in(default_face_path());
+  nlohmann::json gltf = nlohmann::json::parse(in);
+  for (auto& material : gltf["materials"]) material["extras"]["mien"].erase(key);
+  const auto file = dir / "face.gltf";
+  std::ofstream(file) << gltf.dump();
+  auto model = FaceModel::load(file);
+  EXPECT_TRUE(model.ok()) << (model.ok() ? "" : model.error().message);
+  return model.ok() ? *model : nullptr;
+}
+
+// Skin lets light wrap past the terminator, red furthest, so the shadow side of a face lit from
+// the side is softer and warmer than Lambert makes it; the eyes' highlight is small and sharp.
+TEST(Shading, SkinWrapsLightWarmlyAndTheEyesAreWet) {
+  const auto plain = plain_shaded_head(std::filesystem::temp_directory_path() / "mien-no-wrap", "wrap");
+  const auto dry = plain_shaded_head(std::filesystem::temp_directory_path() / "mien-no-gloss", "gloss");
+  ASSERT_NE(plain, nullptr);
+  ASSERT_NE(dry, nullptr);
+  auto plain_renderer = Renderer::create(plain), dry_renderer = Renderer::create(dry);
+  ASSERT_TRUE(plain_renderer.ok() && dry_renderer.ok());
+  Scene side = scene_in(RenderMode::smooth);
+  side.camera.framing = Framing::face;
+  side.light.position = {80, 10, 10};
+  const ParameterValues rest = default_parameters(*test::default_model());
+  const Image wrapped = *shared_renderer().render_parameters(rest, side, 256, 256);
+  const Image lambert = *(*plain_renderer)->render_parameters(rest, side, 256, 256);
+  glm::dvec3 added(0.0);
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x)
+      for (int c = 0; c < 3; ++c) added[c] += int(wrapped.pixel(x, y)[c]) - int(lambert.pixel(x, y)[c]);
+  EXPECT_GT(added.r, 0.0) << "the wrapped light adds light";
+  EXPECT_GT(added.r, 1.4 * added.g) << "and it is red, as light scattered under skin is";
+  EXPECT_GT(added.g, 1.2 * added.b);
+  // The eyes: a sharper highlight (the same peak, a faster fall-off), so the plain head's broad
+  // highlight is brighter than the wet one around it, and nowhere much darker.
+  Scene front = scene_in(RenderMode::smooth);
+  front.camera.framing = Framing::face;
+  const Image wet = *shared_renderer().render_parameters(rest, front, 512, 512);
+  const Image dull = *(*dry_renderer)->render_parameters(rest, front, 512, 512);
+  int broader = 0, brighter = 0;
+  for (int y = 0; y < 512; ++y)
+    for (int x = 0; x < 512; ++x) {
+      const int w = wet.pixel(x, y)[1], d = dull.pixel(x, y)[1];
+      broader += d > w + 20;
+      brighter += w > d + 20;
+    }
+  EXPECT_GT(broader, 30) << "the eyes' highlight is no sharper than the scene's";
+  EXPECT_LT(brighter, broader / 4);
 }
 
 TEST(Render, InvalidRequestsAreErrors) {

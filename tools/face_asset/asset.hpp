@@ -73,6 +73,10 @@ struct MaterialSpec {
   // glTF's doubleSided: false lets renderers cull back faces. Only open shells whose back can
   // be seen (the ears, which flare away from the skull) need both sides.
   bool double_sided = false;
+  // How far light wraps past the terminator, per colour channel (0: Lambert): skin scatters light
+  // under its surface, red furthest, so its shadow edge is soft and warm.
+  vec3 wrap{0.0f};
+  float gloss = 1.0f;  // times the scene's shininess: wet surfaces (the eyes) have a sharp highlight
 };
 
 struct SurfaceBuild {

@@ -25,6 +25,17 @@ void FaceBuilder::build() {
   add_mask_morphs();
   add_speech_morphs();
   derive_embedded_morphs();
+  set_shading();
+}
+
+void FaceBuilder::set_shading() {
+  for (SurfaceBuild& s : asset_.surfaces) {
+    // Skin scatters light under its surface: the light wraps past the terminator, red furthest.
+    if (s.material.skin_tinted) s.material.wrap = kSkinWrap;
+    // The eyes are wet: a small, bright highlight (the cornea's), and the lid's margin a softer one.
+    if (s.name == "sclera" || s.name == "irises" || s.name == "pupils") s.material.gloss = kEyeGloss;
+    if (s.name == "lid_margins") s.material.gloss = kMarginGloss;
+  }
 }
 
 void FaceBuilder::classify_source_triangles() {

@@ -83,6 +83,9 @@ class FaceBuilder {
 
   // A domed tongue resting on the mouth floor, following the jaw.
   void add_tongue();
+  // The shading parameters that are not colour: how far light wraps on the skin, how sharp the
+  // wet highlights are (docs/model.md, "Shading").
+  void set_shading();
   // The gums over one row's roots; `frame(s)` gives the arch's point and inward direction s cm
   // along it from the middle (signed by side).
   void add_gums(bool upper, const std::function<std::pair<vec2, vec2>(float)>& frame, float length,
@@ -206,6 +209,8 @@ class FaceBuilder {
   static constexpr float kLowerLashLength = 0.24f;  // cm, the lower lashes' longest
   static constexpr int kLashesPerSpan = 5;          // between two of the lid's columns
   static constexpr vec3 kLashColor{0.10f, 0.07f, 0.05f};
+  static constexpr vec3 kSkinWrap{0.42f, 0.2f, 0.12f};  // per colour channel: red scatters furthest
+  static constexpr float kEyeGloss = 8.0f, kMarginGloss = 3.0f;
   static constexpr int kLidInbetweens = 4;
   // The head and neck grid: rows over the skull, down the neck, and of the shirt.
   static constexpr int kHeadRows = 26, kNeckRows = 9, kShirtRows = 4;

@@ -179,6 +179,9 @@ void write_gltf(const FaceBuilder& builder, const fs::path& dir) {
     json extra{{"skin_tinted", surface.material.skin_tinted},
                {"specular", surface.material.specular},
                {"color", {surface.material.color.x, surface.material.color.y, surface.material.color.z}}};
+    if (surface.material.wrap != vec3(0.0f))
+      extra["wrap"] = {surface.material.wrap.x, surface.material.wrap.y, surface.material.wrap.z};
+    if (surface.material.gloss != 1.0f) extra["gloss"] = surface.material.gloss;
     material.extras = tinygltf::Value(tinygltf::Value::Object{{"mien", mien::io::to_gltf_value(extra)}});
     gltf.materials.push_back(material);
     primitive.material = int(gltf.materials.size() - 1);

@@ -13,6 +13,25 @@ const kFieldOfView = 22; // degrees, as the server's camera
 const kFramingMargin = { face: 1.16, head: 1.12, bust: 1.25 };
 const kFrameInterval = 1000 / 60; // ms
 
+// Diffuse light that wraps past the terminator by `wrap` per colour channel, as the server's
+// renderer lights skin ((n·l + w) / (1 + w); core/src/render/render.cpp): three.js's Blinn-Phong
+// with its direct diffuse term replaced. The specular term keeps n·l.
+const kWrappedDiffuse = THREE.ShaderChunk.lights_phong_pars_fragment.replace(
+  'reflectedLight.directDiffuse += irradiance * BRDF_Lambert( material.diffuseColor );',
+  'vec3 wrapped = saturate( ( vec3( dot( geometryNormal, directLight.direction ) ) + mienWrap ) / ( 1.0 + mienWrap ) ) * directLight.color;\n' +
+    '\treflectedLight.directDiffuse += wrapped * BRDF_Lambert( material.diffuseColor );',
+);
+function wrapLighting(material, wrap) {
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.mienWrap = { value: new THREE.Vector3(...wrap) };
+    shader.fragmentShader = shader.fragmentShader
+      .replace('#include <common>', '#include <common>\nuniform vec3 mienWrap;')
+      .replace('#include <lights_phong_pars_fragment>', kWrappedDiffuse);
+  };
+  // Materials that wrap differently compile to different programs.
+  material.customProgramCacheKey = () => `wrap:${wrap.join(',')}`;
+}
+
 // True when WebGL runs on a CPU rasterizer (SwiftShader, llvmpipe: headless browsers, machines
 // without a GPU). There 4× MSAA costs more than a whole frame at 30 fps (13 of 34 ms measured
 // with SwiftShader on two cores), so the view is drawn without it.
@@ -77,6 +96,8 @@ export class Viewport {
       geometry.addGroup(surface.first_index, surface.index_count, i);
       // As the server renders: back faces culled except on the open shells (glTF doubleSided).
       const material = new THREE.MeshPhongMaterial({ side: surface.material.double_sided ? THREE.DoubleSide : THREE.FrontSide });
+      const wrap = surface.material.wrap ?? [0, 0, 0];
+      if (wrap.some((w) => w > 0)) wrapLighting(material, wrap);
       if (surface.material.texture) {
         material.userData.texture = loader.load(surface.material.texture, (t) => {
           t.colorSpace = THREE.NoColorSpace;
@@ -168,7 +189,7 @@ export class Viewport {
       const albedo = textured ? tint : base.map((b, c) => b * tint[c]);
       m.color.setRGB(...albedo);
       m.specular.setRGB(...s.material.specular.map((v) => v * surface.material.specular));
-      m.shininess = s.material.shininess;
+      m.shininess = s.material.shininess * (surface.material.gloss ?? 1); // the eyes are wet: a sharper highlight
       m.flatShading = this.mode === 'flat' || this.mode === 'wireframe';
       m.wireframe = this.mode === 'wireframe';
       m.needsUpdate = true;

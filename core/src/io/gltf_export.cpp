@@ -194,9 +194,11 @@ Status add_mesh(GltfBuilder& b, const FaceModel& model, const std::vector<float>
       // The texture holds the colour; Mien's untextured modes show the one in extras.
       material.pbrMetallicRoughness.baseColorFactor = {1.0, 1.0, 1.0, 1.0};
     }
-    const json extra = {{"skin_tinted", m.skin_tinted},
-                        {"specular", m.specular_scale},
-                        {"color", {m.base_color.x, m.base_color.y, m.base_color.z}}};
+    json extra = {{"skin_tinted", m.skin_tinted},
+                  {"specular", m.specular_scale},
+                  {"color", {m.base_color.x, m.base_color.y, m.base_color.z}}};
+    if (m.wrap != glm::vec3(0.0f)) extra["wrap"] = {m.wrap.x, m.wrap.y, m.wrap.z};
+    if (m.gloss != 1.0f) extra["gloss"] = m.gloss;
     material.extras = tinygltf::Value(tinygltf::Value::Object{{"mien", io::to_gltf_value(extra)}});
     gltf.materials.push_back(material);
     primitive.material = int(gltf.materials.size() - 1);

@@ -187,6 +187,14 @@ Result<std::shared_ptr<const FaceModel>> from_gltf(const tinygltf::Model& gltf,
         const json extra = io::to_json(material.extras.Get("mien"));
         surface.material.skin_tinted = extra.value("skin_tinted", false);
         surface.material.specular_scale = extra.value("specular", 1.0f);
+        // Optional, and an uploaded file's: anything but three numbers is ignored, values are clamped.
+        if (extra.contains("wrap") && extra["wrap"].is_array() && extra["wrap"].size() == 3 &&
+            std::all_of(extra["wrap"].begin(), extra["wrap"].end(), [](const json& c) { return c.is_number(); })) {
+          for (int c = 0; c < 3; ++c)
+            surface.material.wrap[c] = std::clamp(extra["wrap"][size_t(c)].get<float>(), 0.0f, 1.0f);
+        }
+        if (extra.contains("gloss") && extra["gloss"].is_number())
+          surface.material.gloss = std::clamp(extra["gloss"].get<float>(), 0.1f, 16.0f);
         // A textured material's factor is white (the texture holds the colour); the colour that
         // untextured modes show is kept here.
         if (extra.contains("color")) {

@@ -49,7 +49,10 @@ void main() {
 )";
 
 // Blinn-Phong with one point light. Lighting is two-sided: a normal facing away from the eye is
-// flipped, so interior surfaces seen through the mouth are lit like the rest.
+// flipped, so interior surfaces seen through the mouth are lit like the rest. Diffuse light wraps
+// past the terminator by `wrap` per colour channel ((n·l + w) / (1 + w), Green's "wrap lighting",
+// GPU Gems ch. 16): on skin, red wraps furthest, so the shadow's edge is soft and warm as light
+// scattered under the skin makes it. The editor's shaders do the same (web/src/viewport.js).
 // Lighting modes are compiled as separate programs (FLAT, TEXTURED defined or not) rather than
 // branching on a uniform: llvmpipe runs both sides of a branch across a pixel block.
 const char* const kFragmentShader = R"(
@@ -63,6 +66,7 @@ uniform float ambient;
 uniform vec3 base_color;
 uniform vec3 specular_color;
 uniform float shininess;
+uniform vec3 wrap;
 uniform int use_texture;
 uniform vec3 texture_tint;
 uniform sampler2D color_map;
@@ -81,8 +85,9 @@ void main() {
 #ifdef TEXTURED
   if (use_texture == 1) albedo = texture(color_map, texcoord).rgb * texture_tint;
 #endif
-  float diffuse = max(dot(n, l), 0.0);
-  float specular = diffuse > 0.0 ? pow(max(dot(n, h), 0.0), shininess) : 0.0;
+  float facing = dot(n, l);
+  vec3 diffuse = clamp((vec3(facing) + wrap) / (1.0 + wrap), 0.0, 1.0);
+  float specular = facing > 0.0 ? pow(max(dot(n, h), 0.0), shininess) : 0.0;
   vec3 color = albedo * (ambient + diffuse * light_color) + specular_color * light_color * specular;
   fragment = vec4(clamp(color, 0.0, 1.0), 1.0);
 }
@@ -415,9 +420,10 @@ Result<std::unique_ptr<Renderer>> Renderer::create(std::shared_ptr<const FaceMod
   for (auto [program, defines] : {std::pair{&state->flat, "#define FLAT\n"}, std::pair{&state->smooth, ""},
                                   std::pair{&state->textured, "#define TEXTURED\n"}}) {
     const std::string fragment = std::string("#version 330 core\n") + defines + kFragmentShader;
-    auto lit = state->link(kVertexShader, fragment.c_str(),
-                           {"view_projection", "camera_position", "light_position", "light_color", "ambient",
-                            "base_color", "specular_color", "shininess", "use_texture", "texture_tint", "color_map"});
+    auto lit =
+        state->link(kVertexShader, fragment.c_str(),
+                    {"view_projection", "camera_position", "light_position", "light_color", "ambient", "base_color",
+                     "specular_color", "shininess", "wrap", "use_texture", "texture_tint", "color_map"});
     if (!lit.ok()) return lit.error();
     *program = std::move(lit).value();
   }
@@ -497,7 +503,6 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
       g.Uniform3fv(program.uniforms.at("camera_position"), 1, glm::value_ptr(camera.position));
       g.Uniform3fv(program.uniforms.at("light_position"), 1, glm::value_ptr(scene.light.position));
       g.Uniform1f(program.uniforms.at("ambient"), scene.light.ambient);
-      g.Uniform1f(program.uniforms.at("shininess"), scene.shininess);
       g.Uniform1i(program.uniforms.at("color_map"), 0);
       g.ActiveTexture(GL_TEXTURE0);
     }
@@ -507,6 +512,8 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
       if (lit) {
         const glm::vec3 specular = scene.specular * surface.material.specular_scale;
         g.Uniform3fv(program.uniforms.at("specular_color"), 1, glm::value_ptr(specular));
+        g.Uniform1f(program.uniforms.at("shininess"), std::min(scene.shininess * surface.material.gloss, 1024.0f));
+        g.Uniform3fv(program.uniforms.at("wrap"), 1, glm::value_ptr(surface.material.wrap));
         const bool textured = scene.mode == RenderMode::textured && s.surface_textures[i] != 0;
         g.Uniform1i(program.uniforms.at("use_texture"), textured ? 1 : 0);
         g.Uniform3fv(program.uniforms.at("texture_tint"), 1, glm::value_ptr(s.texture_tint(surface, scene)));

@@ -49,6 +49,8 @@ Response model_mesh(const ModelEntry& e, const Request& request) {
           {{"color", {c.r, c.g, c.b}},
            {"skin_tinted", s.material.skin_tinted},
            {"specular", s.material.specular_scale},
+           {"wrap", {s.material.wrap.r, s.material.wrap.g, s.material.wrap.b}},
+           {"gloss", s.material.gloss},
            {"double_sided", s.material.double_sided},
            {"texture", s.material.texture.empty() ? json(nullptr)
                                                   : json(texture_url(e) + s.material.texture.filename().string())}}}});

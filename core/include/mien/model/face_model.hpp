@@ -89,6 +89,10 @@ struct Material {
   // glTF doubleSided: drawn from both sides. Otherwise back faces are culled (the mesh is wound
   // counter-clockwise seen from outside).
   bool double_sided = false;
+  // How far light wraps past the terminator, per colour channel (extras.mien.wrap; 0: Lambert):
+  // skin's light scattered under the surface, red furthest, softens and warms its shadow edge.
+  glm::vec3 wrap{0.0f};
+  float gloss = 1.0f;  // times the scene's shininess (extras.mien.gloss): a wet surface's sharp highlight
 };
 
 // One glTF primitive: a contiguous range of the global vertex and index arrays.
