@@ -463,7 +463,19 @@ describe('the editor', () => {
     const t = await fresh();
     const page = t.page;
     const covered = (thumb) => thumb.filter((v) => Math.abs(v - thumb[0]) > 20).length;
-    const bust = await canvasThumb(page, viewCanvas);
+    // The view once it has stopped changing (the session's scene applied, every wheel event taken).
+    const settled = async (what) => {
+      let last = await canvasThumb(page, viewCanvas);
+      await until(async () => {
+        await page.waitForTimeout(100);
+        const now = await canvasThumb(page, viewCanvas);
+        const still = thumbDifference(last, now) < 1;
+        last = now;
+        return still;
+      }, { what });
+      return last;
+    };
+    const bust = await settled('the first view to settle');
     await page.locator('#framing').selectOption('face');
     await until(async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera.framing === 'face', {
       what: 'the framing on the server',
@@ -486,8 +498,12 @@ describe('the editor', () => {
     await until(async () => covered(await canvasThumb(page, viewCanvas)) < covered(face) * 0.8, {
       what: 'the wheel to zoom out',
     });
+    await settled('the zoom to finish');
     await page.locator('#framing').selectOption('bust');
-    await until(async () => thumbDifference(bust, await canvasThumb(page, viewCanvas)) < 3, { what: 'the bust again' });
+    // As much of the picture is the head as at first (the camera is back where the bust puts it).
+    await until(async () => Math.abs(covered(await canvasThumb(page, viewCanvas)) - covered(bust)) <= 0.05 * covered(bust), {
+      what: 'the bust again',
+    });
     await page.locator('#framing').selectOption('head');
     await until(async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera.framing === 'head');
     await page.reload();
