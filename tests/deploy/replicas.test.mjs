@@ -362,7 +362,13 @@ test('three replicas on PostgreSQL behind nginx lose nothing when one is killed'
     assert.notEqual(ranOn, victimName, 'another replica finished it');
     assert.equal(attempts, '2', 'it was started twice: on the killed replica, then again');
   } finally {
-    for (const p of processes) p.kill('SIGKILL');
+    // nginx is stopped (SIGTERM: its master stops its worker and exits), the replicas killed. A
+    // SIGKILLed nginx master left its worker running after the test.
+    const stopped = processes.map(
+      (p) => new Promise((resolve) => (p.exitCode !== null || p.signalCode !== null ? resolve() : p.once('exit', resolve))),
+    );
+    for (const p of processes) p.kill(p.spawnargs[0] === 'nginx' ? 'SIGTERM' : 'SIGKILL');
+    await Promise.race([Promise.all(stopped), sleep(5000)]);
     execFileSync(join(root, 'script/lib/scratch-postgres'), ['stop', pgDir]);
     rmSync(scratch, { recursive: true, force: true });
   }
