@@ -12,6 +12,7 @@ add_library(mien_core
   src/model/expressions.cpp
   src/model/scene.cpp
   src/model/framing.cpp
+  src/model/camera_fit.cpp
   src/model/rig_table.cpp
   src/model/rig.cpp
   src/model/geometry.cpp

@@ -23,6 +23,8 @@ void add_frame_options(CLI::App& c, FrameOptions& o) {
   c.add_option("--framing", o.framing,
                "How close the camera stands: face (brows to chin), head, or bust (the head and neck, every head turn "
                "in the picture). Default: face with --viseme, else bust");
+  c.add_option("--zoom", o.zoom,
+               "Scale what the framing shows: 2 shows half as much, 0.5 twice as much (0.25..4, default 1)");
   c.add_option("--light-pos", o.light_pos, "Light position x,y,z in centimetres (model space)");
   c.add_option("--light-color", o.light_color, "Light colour r,g,b in 0..1");
   c.add_option("--ambient", o.ambient, "Ambient light level 0..1");
@@ -129,6 +131,7 @@ Result<Scene> scene_from(const FrameOptions& o, const FaceModel& model, bool kee
   } else if (!o.viseme.empty()) {
     scene.camera.framing = Framing::face;  // a mouth shape reads in a close-up
   }
+  if (o.zoom) scene.camera.zoom = float(*o.zoom);
   if (o.shininess >= 0) scene.shininess = float(o.shininess);
   if (o.ambient >= 0) scene.light.ambient = float(o.ambient);
   if (Status s = validate_scene(scene); !s.ok()) return s.error();

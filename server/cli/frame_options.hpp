@@ -21,6 +21,7 @@ struct FrameOptions {
   std::string model;    // an avatar (.glb) instead of the default head
   int width = kDefaultImageSize, height = kDefaultImageSize;
   double shininess = -1, ambient = -1;
+  std::optional<double> zoom;  // unset: the framing's own distance
 };
 
 void add_frame_options(CLI::App& command, FrameOptions& options);

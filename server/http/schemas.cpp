@@ -99,11 +99,13 @@ json scene(bool all_required) {
       {{"mode", mode},
        {"camera", object({{"azimuth", number(-kMaxCameraAzimuth, kMaxCameraAzimuth)},
                           {"elevation", number(-kMaxCameraElevation, kMaxCameraElevation)},
-                          {"framing", framing_enum()}},
-                         required({"azimuth", "elevation", "framing"}),
+                          {"framing", framing_enum()},
+                          {"zoom", number(kMinCameraZoom, kMaxCameraZoom)}},
+                         required({"azimuth", "elevation", "framing", "zoom"}),
                          "Degrees the camera orbits the head: azimuth about the vertical (+ toward the subject's "
                          "left), elevation (+ from above, − from below the chin); 0, 0 is the front. Framing: how "
-                         "close it stands")},
+                         "close it stands; zoom scales what it shows (2 shows half as much, 0.5 twice as much; 1 "
+                         "by default)")},
        {"light", object({{"position", vec3(-kMaxLightCoordinate, kMaxLightCoordinate)},
                          {"color", vec3(0, 1)},
                          {"ambient", number(0, 1)}},
@@ -341,7 +343,15 @@ json model_schema() {
   json joint =
       object({{"name", {{"type", "string"}}}, {"parent", nullable({{"type", "string"}})}, {"pivot", vec3(-1e6, 1e6)}},
              {"name", "parent", "pivot"});
-  json box = object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"});
+  json reach = {{"type", "array"},
+                {"items", vec3(-1e6, 1e6)},
+                {"description",
+                 "The outermost points the framing's vertices can reach, along a few hundred directions: the "
+                 "camera looks at their bounding box's centre and stands back until they fit, times `margin`, "
+                 "then zoom divides the gap to their nearest point (a client fitting them so draws the "
+                 "server's picture)"}};
+  json box = object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}, {"reach", reach}, {"margin", number(1, 2)}},
+                    {"min", "max", "reach", "margin"});
   return object(
       {{"name", {{"type", "string"}}},
        {"vertices", whole()},

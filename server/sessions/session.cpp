@@ -25,7 +25,8 @@ json scene_to_json(const Scene& s) {
       {"camera",
        {{"azimuth", s.camera.azimuth},
         {"elevation", s.camera.elevation},
-        {"framing", std::string(framing_name(s.camera.framing))}}},
+        {"framing", std::string(framing_name(s.camera.framing))},
+        {"zoom", s.camera.zoom}}},
       {"light", {{"position", vec3(s.light.position)}, {"color", vec3(s.light.color)}, {"ambient", s.light.ambient}}},
       {"material", {{"diffuse", vec3(s.diffuse)}, {"specular", vec3(s.specular)}, {"shininess", s.shininess}}},
       {"background", s.transparent ? json("transparent") : vec3(s.background)}};
@@ -46,8 +47,8 @@ Scene patch_scene(const Scene& scene, const JsonReader& patch) {
   }
   if (patch.has("camera")) {
     const JsonReader camera = patch["camera"];
-    if (camera.object("{azimuth?, elevation?, framing?}")) {
-      camera.only({"azimuth", "elevation", "framing"});
+    if (camera.object("{azimuth?, elevation?, framing?, zoom?}")) {
+      camera.only({"azimuth", "elevation", "framing", "zoom"});
       if (camera.has("framing")) {
         const JsonReader framing = camera["framing"];
         if (const auto name = framing.string(kMaxNameLength)) {
@@ -61,6 +62,7 @@ Scene patch_scene(const Scene& scene, const JsonReader& patch) {
         s.camera.azimuth = float(*v);
       if (auto v = camera.optional_number("elevation", -kMaxCameraElevation, kMaxCameraElevation))
         s.camera.elevation = float(*v);
+      if (auto v = camera.optional_number("zoom", kMinCameraZoom, kMaxCameraZoom)) s.camera.zoom = float(*v);
     }
   }
   if (patch.has("light")) {

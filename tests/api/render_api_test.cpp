@@ -39,8 +39,20 @@ TEST_F(Api, SceneAndFrames) {
   const std::string front = c.Get(base + "/frame.png?width=64&height=64", s.auth())->body;
   auto side = c.Patch(base + "/scene", s.auth(), R"({"camera":{"azimuth":90}})", "application/json");
   ASSERT_EQ(side->status, 200) << side->body;
-  EXPECT_EQ(body_of(side)["scene"]["camera"], (json{{"azimuth", 90.0}, {"elevation", 0.0}, {"framing", "bust"}}));
-  EXPECT_FALSE(c.Get(base + "/frame.png?width=64&height=64", s.auth())->body == front);
+  EXPECT_EQ(body_of(side)["scene"]["camera"],
+            (json{{"azimuth", 90.0}, {"elevation", 0.0}, {"framing", "bust"}, {"zoom", 1.0}}));
+  const std::string profile = c.Get(base + "/frame.png?width=64&height=64", s.auth())->body;
+  EXPECT_FALSE(profile == front);
+  // Zoom comes in on what the framing shows, and is kept with the rest of the camera.
+  auto closer = c.Patch(base + "/scene", s.auth(), R"({"camera":{"zoom":2}})", "application/json");
+  ASSERT_EQ(closer->status, 200) << closer->body;
+  EXPECT_EQ(body_of(closer)["scene"]["camera"]["azimuth"], 90.0);
+  EXPECT_EQ(body_of(closer)["scene"]["camera"]["zoom"], 2.0);
+  EXPECT_FALSE(c.Get(base + "/frame.png?width=64&height=64", s.auth())->body == profile);
+  auto too_close = c.Patch(base + "/scene", s.auth(), R"({"camera":{"zoom":8}})", "application/json");
+  ASSERT_EQ(too_close->status, 422);
+  EXPECT_EQ(body_of(too_close)["errors"][0]["pointer"], "/camera/zoom") << too_close->body;
+  EXPECT_EQ(c.Patch(base + "/scene", s.auth(), R"({"camera":{"zoom":1}})", "application/json")->status, 200);
   auto below = c.Patch(base + "/scene", s.auth(), R"({"camera":{"elevation":-85}})", "application/json");
   ASSERT_EQ(below->status, 422);
   EXPECT_EQ(body_of(below)["errors"][0]["pointer"], "/camera/elevation") << below->body;

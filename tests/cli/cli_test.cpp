@@ -138,6 +138,9 @@ TEST_F(Cli, RenderTakesBlendSetSceneAndTransparency) {
   ASSERT_EQ(mien("render --width 64 --height 64 --out " + (dir / "front.png").string()).exit_code, 0);
   ASSERT_EQ(mien("render --camera 90,0 --width 64 --height 64 --out " + (dir / "side.png").string()).exit_code, 0);
   EXPECT_GT(compare_images(*read_image(dir / "front.png"), *read_image(dir / "side.png"))->mean, 1.0);
+  // --zoom comes in on what the framing shows.
+  ASSERT_EQ(mien("render --zoom 2 --width 64 --height 64 --out " + (dir / "closer.png").string()).exit_code, 0);
+  EXPECT_GT(compare_images(*read_image(dir / "front.png"), *read_image(dir / "closer.png"))->mean, 1.0);
 }
 
 TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
@@ -159,6 +162,7 @@ TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
       {"render --light-pos 1,2" + out, "--light-pos: expected three numbers x,y,z"},
       {"render --camera 90" + out, "--camera must be azimuth,elevation in degrees, e.g. 90,0; got '90'"},
       {"render --camera 0,-85" + out, "camera.elevation: value -85 is outside its range -80..80"},
+      {"render --zoom 0" + out, "camera.zoom: value 0 is outside its range 0.25..4"},
       {"render --diffuse 2,0,0" + out, "diffuse: component 2 is outside its range 0..1"},
       {"render --shininess 0" + out, "shininess: value 0 is outside its range 1..256"},
       {"render --background transparent --out " + (dir / "x.jpg").string(),

@@ -632,6 +632,80 @@ describe('the editor', () => {
     await finish(t);
   });
 
+  test('the drag orbits and the wheel zooms the session camera, so server frames show what the view shows; undo, the sliders and the front view', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const camera = async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera;
+    const serverImage = async () => {
+      await until(() => page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100), {
+        what: 'the server render',
+      });
+      return canvasThumb(page, '#server-image');
+    };
+    await page.locator('#server-render').check();
+    const frontFrame = await serverImage();
+    const frontView = await canvasThumb(page, viewCanvas);
+    // A 200-pixel drag across the view turns the camera, not half round the head (it was 180°).
+    const box = await page.locator(viewCanvas).boundingBox();
+    const y = box.y + box.height / 2;
+    await page.mouse.move(box.x + box.width / 2 - 100, y);
+    await page.mouse.down();
+    for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width / 2 - 100 + 20 * i, y);
+    await page.mouse.up();
+    const turned = await until(async () => {
+      const c = await camera();
+      return Math.abs(c.azimuth) > 15 && c;
+    }, { what: 'the session camera to turn' });
+    assert.ok(Math.abs(turned.azimuth) < 90, `200 px turned it ${turned.azimuth}°`);
+    assert.equal(turned.zoom, 1);
+    await until(async () => near(Number(await page.locator('[data-scene=camera-azimuth] input').inputValue()), turned.azimuth, 0.6), {
+      what: 'the Camera azimuth field to follow the orbit',
+    });
+    // The server's frame turned with it and shows what the view shows: the view fits the same
+    // reach points as the server's camera does. (Measured: 133 of 2304 thumbnail pixels differ,
+    // shading and edges; 397 when the view framed its own box and the server came closer.)
+    await until(async () => thumbDifference(await serverImage(), frontFrame) > 100, { what: 'the server frame to turn' });
+    await page.waitForTimeout(300);
+    const view = await canvasThumb(page, viewCanvas);
+    const frame = await serverImage();
+    const message = `view↔frame ${thumbDifference(view, frame)}, view↔front frame ${thumbDifference(view, frontFrame)}`;
+    await shot(page, 'camera-orbit');
+    assert.ok(thumbDifference(view, frame) < 0.35 * thumbDifference(view, frontFrame), message);
+
+    // The wheel zooms in; the session's camera keeps it, and one undo takes the whole wheel back.
+    await page.mouse.move(box.x + box.width / 2, y);
+    for (let i = 0; i < 3; i++) await page.mouse.wheel(0, -150);
+    const closer = await until(async () => {
+      const c = await camera();
+      return c.zoom > 1.15 && c;
+    }, { what: 'the wheel to zoom the session camera' });
+    assert.ok(near(closer.azimuth, turned.azimuth, 0.1), 'zooming keeps the orbit');
+    await page.waitForTimeout(400); // the wheel's last turn sent
+    await page.locator('#undo').click();
+    await until(async () => {
+      const c = await camera();
+      return c.zoom === 1 && near(c.azimuth, turned.azimuth, 0.1);
+    }, { what: 'undo to take the zoom back, as one step' });
+
+    // By keyboard: the Camera sliders, and Home for the front view.
+    await page.locator('.lil-gui .title', { hasText: 'Camera' }).click();
+    await typeNumber(page, '[data-scene=camera-elevation]', 30);
+    await until(async () => (await camera()).elevation === 30, { what: 'the elevation field to move the camera' });
+    await page.locator('#viewport').click({ position: { x: 5, y: 5 } });
+    await page.keyboard.press('Home');
+    await until(async () => {
+      const c = await camera();
+      return c.azimuth === 0 && c.elevation === 0 && c.zoom === 1;
+    }, { what: 'Home to put the camera in front' });
+    await until(async () => thumbDifference(await canvasThumb(page, viewCanvas), frontView) < 20, { what: 'the front view again' });
+    // And the button does the same, from anywhere.
+    await typeNumber(page, '[data-scene=camera-azimuth]', -60);
+    await until(async () => (await camera()).azimuth === -60);
+    await page.locator('#reset-view').click();
+    await until(async () => (await camera()).azimuth === 0, { what: 'the Front view button' });
+    await finish(t);
+  });
+
   test('undo and redo with the buttons and Ctrl+Z / Ctrl+Shift+Z', async () => {
     const t = await fresh();
     const page = t.page;

@@ -315,6 +315,44 @@ TEST(Framing, TheHeadFramingShowsTheHeadAndTheBustEveryTurn) {
     }
 }
 
+// Zoom scales what a framing shows about its centre: 2 shows the face twice as large, 0.5 half
+// as large, and however close it comes the camera stays outside what it frames (the nose is
+// drawn, not clipped by the near plane).
+TEST(Framing, ZoomScalesWhatTheFramingShowsAndNeverEntersTheHead) {
+  const FaceModel& model = *test::default_model();
+  Renderer& r = shared_renderer();
+  const auto rest = deform(model, default_parameters(model));
+  ASSERT_TRUE(rest.ok());
+  const auto lips = surface_vertices(model, "lips");
+  for (const Framing framing : kFramings) {
+    SCOPED_TRACE(framing_name(framing));
+    const auto lips_width = [&](float zoom) {
+      CameraView view{0, 0, framing};
+      view.zoom = zoom;
+      return footprint(r.view_projection(512, 512, view), rest->positions, lips).width();
+    };
+    const float one = lips_width(1.0f);
+    EXPECT_GT(lips_width(2.0f), 1.7f * one);
+    EXPECT_LT(lips_width(0.5f), 0.6f * one);
+    EXPECT_GT(lips_width(4.0f), lips_width(2.0f));
+  }
+  // Right up close, the nose's tip is still in front of the near plane: it is drawn.
+  Scene scene = scene_in(RenderMode::smooth);
+  scene.camera = {0, 0, Framing::face};
+  scene.camera.zoom = float(kMaxCameraZoom);
+  const Image close = render(shared_renderer(), {}, scene, 128);
+  const auto centre = [&](const Image& image) {
+    const uint8_t* p = image.pixel(image.width / 2, image.height / 2);
+    return glm::vec3(p[0], p[1], p[2]);
+  };
+  EXPECT_GT(glm::distance(centre(close), 255.0f * scene.background), 40.0f) << "the middle shows skin";
+  // Out of its range, zoom is an error that names it.
+  scene.camera.zoom = 5.0f;
+  const Status invalid = validate_scene(scene);
+  ASSERT_FALSE(invalid.ok());
+  EXPECT_NE(invalid.error().message.find("camera.zoom"), std::string::npos);
+}
+
 TEST(Framing, EachFramingDrawsADifferentPictureAndNamesRoundTrip) {
   Scene scene = scene_in(RenderMode::smooth);
   std::vector<Image> images;

@@ -3,6 +3,7 @@
 // playback.js, speaking.js). Every value shown comes from the server.
 import { ApiError } from './api.js';
 import { buildControls } from './controls.js';
+import { editCamera } from './editing.js';
 import { fileActions } from './files.js';
 import { deleteKey, goToFrame, setKey } from './keyframes.js';
 import { guarded, message, showError } from './messages.js';
@@ -60,12 +61,11 @@ function wire() {
     viewport.setScene(reply.scene);
     refreshServerImage();
   });
-  $('framing').onchange = guarded('Changing the framing', async () => {
-    const reply = await mutate('PATCH', '/scene', { camera: { framing: $('framing').value } });
-    state.session.scene = reply.scene;
-    viewport.setScene(reply.scene);
-    refreshServerImage();
-  });
+  // A framing preset stands the camera at its own distance again; the orbit stays.
+  $('framing').onchange = () => editCamera({ framing: $('framing').value, zoom: 1 }, { now: true });
+  const resetView = () => editCamera({ azimuth: 0, elevation: 0, zoom: 1 }, { now: true });
+  $('reset-view').onclick = resetView;
+  viewport.onCameraChange = (view) => editCamera(view);
   $('server-render').onchange = () => {
     $('server-view').hidden = !$('server-render').checked;
     refreshServerImage();
@@ -110,6 +110,8 @@ function wire() {
       e.preventDefault();
       if (state.playing) stopPlayback();
       else play();
+    } else if (e.key === 'Home') {
+      resetView();
     } else if (e.key === 'k' || e.key === 'K') {
       setKey();
     } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {

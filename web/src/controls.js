@@ -1,7 +1,7 @@
 // The controls (lil-gui): parameter sliders, expressions and blends, light and material, the
 // animation's settings; shown from the session's state.
 import GUI from 'lil-gui';
-import { editParameter, editScene, endGesture } from './editing.js';
+import { editCamera, editParameter, editScene, endGesture, showCamera } from './editing.js';
 import { updateCounter, updateKeyButtons } from './keyframes.js';
 import { guarded, message } from './messages.js';
 import { scheduleCurves } from './plotting.js';
@@ -21,6 +21,7 @@ export const ui = {
   parameters: {}, // name → controller
   values: {},
   scene: {
+    camera: { azimuth: 0, elevation: 0, zoom: 1 },
     light: { x: 0, y: 0, z: 0, color: [1, 1, 1], ambient: 0.3 },
     material: { diffuse: [1, 1, 1], specular: [1, 1, 1], shininess: 20 },
     background: [0, 0, 0],
@@ -67,6 +68,20 @@ export function buildControls() {
   state.expressionFolder = gui.addFolder('Expressions');
   state.blendFolder = gui.addFolder('Blend').close();
   buildExpressionControls();
+
+  // The orbit and the wheel set these too; by keyboard they are the way to turn the camera.
+  const camera = gui.addFolder('Camera').close();
+  const cameraControl = (key, name, min, max, step) =>
+    camera
+      .add(ui.scene.camera, key, min, max, step)
+      .decimals(step < 1 ? 2 : 0)
+      .name(name)
+      .onChange(() => editCamera({ ...ui.scene.camera }))
+      .onFinishChange(endGesture);
+  cameraControl('azimuth', 'azimuth °', -180, 180, 1).domElement.dataset.scene = 'camera-azimuth';
+  cameraControl('elevation', 'elevation °', -80, 80, 1).domElement.dataset.scene = 'camera-elevation';
+  cameraControl('zoom', 'zoom', 0.25, 4, 0.05).domElement.dataset.scene = 'camera-zoom';
+  state.cameraFolder = camera;
 
   const light = gui.addFolder('Light');
   const material = gui.addFolder('Material');
@@ -205,6 +220,7 @@ export function applyState({ keepSliders = false } = {}) {
   for (const f of state.sceneFolders) f.controllersRecursive().forEach((c) => c.updateDisplay());
   $('mode').value = s.scene.mode;
   $('framing').value = s.scene.camera.framing ?? 'bust';
+  showCamera(s.scene.camera);
   viewport.setScene(s.scene);
   Object.assign(ui.animation, {
     fps: s.animation.fps,

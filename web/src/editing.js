@@ -87,10 +87,36 @@ export function editParameter(name, value) {
 
 const sendScene = coalescing(async (scene) => {
   const reply = await mutate('PATCH', '/scene', scene, { gesture: gesture() });
+  // A camera move made since is still to be sent: the view stays where it is meanwhile.
+  if (cameraTimer !== null) reply.scene.camera = state.session.scene.camera;
   state.session.scene = reply.scene;
   viewport.setScene(reply.scene);
   refreshServerImage();
 });
+
+// The session's camera: the orbit, the wheel, the Camera sliders, the framing menu and the reset
+// move it (a later move supersedes one still waiting to be sent), and the
+// server's frames and exports show what the view shows. A wheel's turns come as many short
+// gestures; those within kCameraQuietMs are sent as one and undo as one.
+const kCameraQuietMs = 200;
+let cameraTimer = null;
+export function editCamera(view, { now = false } = {}) {
+  state.session.scene = { ...state.session.scene, camera: { ...state.session.scene.camera, ...view } };
+  viewport.setCamera(state.session.scene.camera);
+  showCamera(state.session.scene.camera);
+  clearTimeout(cameraTimer);
+  const send = () => {
+    cameraTimer = null;
+    sendScene({ camera: view });
+    endGesture();
+  };
+  if (now) send();
+  else cameraTimer = setTimeout(send, kCameraQuietMs);
+}
+export function showCamera(camera) {
+  Object.assign(ui.scene.camera, { azimuth: camera.azimuth, elevation: camera.elevation, zoom: camera.zoom ?? 1 });
+  state.cameraFolder?.controllers.forEach((c) => c.updateDisplay());
+}
 
 export function editScene() {
   const l = ui.scene.light;

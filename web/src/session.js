@@ -36,7 +36,7 @@ async function showModel(id) {
   const [detail, mesh] = await Promise.all([api.get(`/models/${id}`), api.get(`/models/${id}/mesh`)]);
   // What each framing shows (the head, not a full-body avatar's body); an older server gives
   // only the bust's.
-  viewport.setModel(mesh, detail.framings ?? { bust: detail.framing });
+  viewport.setModel(mesh, detail.framings);
   state.modelId = id;
 }
 

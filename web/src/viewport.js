@@ -8,10 +8,14 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 THREE.ColorManagement.enabled = false;
 
 const kFieldOfView = 22; // degrees, as the server's camera
-// Room around what a framing shows, as the server leaves it: more for the face, whose box is
-// measured at rest, than for the bust, whose box already holds the head's turns.
-const kFramingMargin = { face: 1.16, head: 1.12, bust: 1.25 };
 const kFrameInterval = 1000 / 60; // ms
+// The session camera's ranges (core/include/mien/model/scene.hpp): elevation stops short of the
+// poles; zoom scales what the framing shows.
+export const kCameraLimits = { azimuth: 180, elevation: 80, minZoom: 0.25, maxZoom: 4 };
+// A drag across the view's height turns the head a quarter turn and a bit (OrbitControls'
+// default, a full turn, made a 200-pixel drag turn it about 180°).
+const kRotateSpeed = 0.3;
+const kFrontView = { azimuth: 0, elevation: 0, zoom: 1 };
 
 // The direct light as the server's renderer computes it (core/src/render/render.cpp), in place of
 // three.js's Blinn-Phong: diffuse light that wraps past the terminator by `mienWrap` per colour
@@ -94,7 +98,27 @@ export class Viewport {
     this.camera = new THREE.PerspectiveCamera(kFieldOfView, 1, 1, 1000);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = false;
-    this.controls.addEventListener('change', () => this.draw());
+    // The view is the session's camera (azimuth, elevation, zoom about the framing): it orbits
+    // and zooms about the framed head and never pans, which the server's camera cannot.
+    this.controls.enablePan = false;
+    this.controls.rotateSpeed = kRotateSpeed;
+    this.controls.minPolarAngle = THREE.MathUtils.degToRad(90 - kCameraLimits.elevation);
+    this.controls.maxPolarAngle = THREE.MathUtils.degToRad(90 + kCameraLimits.elevation);
+    this.controls.addEventListener('change', () => {
+      if (!this.placing && this.center) this.followControls();
+      this.draw();
+    });
+    this.controls.addEventListener('start', () => {
+      this.orbiting = true;
+      this.viewAtStart = { ...this.view };
+    });
+    this.controls.addEventListener('end', () => {
+      this.orbiting = false;
+      // A click that moved nothing is no edit (it would clear the redo history).
+      const moved = ['azimuth', 'elevation', 'zoom'].some((k) => this.view[k] !== this.viewAtStart?.[k]);
+      if (moved) this.onCameraChange?.(this.view);
+    });
+    this.view = { ...kFrontView };
 
     // Light intensities of π undo three.js's 1/π Lambert factor: albedo × N·L as on the server.
     this.light = new THREE.PointLight(0xffffff, Math.PI, 0, 0);
@@ -155,24 +179,93 @@ export class Viewport {
     this.frame(this.sceneState?.camera?.framing ?? 'bust');
   }
 
-  // Puts the camera in front of what `framing` shows, at the distance that fits it; the wheel
-  // zooms from there, the drag orbits.
+  // Frames `framing` (face, head or bust) with the session camera's view.
   frame(framing) {
-    const bounds = this.framings[framing] ?? this.framings.bust;
     this.framing = framing;
-    const center = new THREE.Vector3().fromArray(bounds.min).add(new THREE.Vector3().fromArray(bounds.max)).multiplyScalar(0.5);
-    const extent = new THREE.Vector3().fromArray(bounds.max).sub(new THREE.Vector3().fromArray(bounds.min)).multiplyScalar(0.5);
-    const radius = Math.max(extent.x, extent.y) * (kFramingMargin[framing] ?? kFramingMargin.bust);
-    const distance = radius / Math.tan(THREE.MathUtils.degToRad(kFieldOfView) / 2) + (bounds.max[2] - center.z);
-    this.camera.position.set(center.x, center.y, center.z + distance);
-    this.camera.near = distance * 0.05;
-    this.camera.far = distance * 10;
+    const reach = (this.framings[framing] ?? this.framings.bust).reach;
+    const min = [0, 1, 2].map((i) => Math.min(...reach.map((p) => p[i])));
+    const max = [0, 1, 2].map((i) => Math.max(...reach.map((p) => p[i])));
+    this.center = new THREE.Vector3(...min.map((v, i) => (v + max[i]) / 2));
+    this.placeCamera(this.view);
+  }
+
+  // The server's camera for `view` (core/src/model/camera_fit.cpp, on the reach points GET
+  // /models/{id} serves): it looks at the centre of what the framing reaches and stands back until
+  // all of it fits the picture's width and height as seen from there, times the framing's margin;
+  // zoom divides the gap to the nearest point.
+  fitCamera(view) {
+    const { reach, margin } = this.framings[this.framing] ?? this.framings.bust;
+    const azimuth = THREE.MathUtils.degToRad(view.azimuth);
+    const elevation = THREE.MathUtils.degToRad(view.elevation);
+    const toward = new THREE.Vector3(Math.sin(azimuth) * Math.cos(elevation), Math.sin(elevation), Math.cos(azimuth) * Math.cos(elevation));
+    const side = new THREE.Vector3().crossVectors(toward.clone().negate(), new THREE.Vector3(0, 1, 0)).normalize();
+    const up = new THREE.Vector3().crossVectors(side, toward.clone().negate());
+    const seen = [0, 0, 0];
+    let front = 0;
+    const d = new THREE.Vector3();
+    for (const p of reach) {
+      d.set(p[0] - this.center.x, p[1] - this.center.y, p[2] - this.center.z);
+      const q = [d.dot(side), d.dot(up), d.dot(toward)];
+      for (let i = 0; i < 3; i++) seen[i] = Math.max(seen[i], Math.abs(q[i]));
+      front = Math.max(front, q[2]);
+    }
+    const aspect = this.camera.aspect;
+    const radius = Math.max(seen[1], seen[0] / aspect) * margin;
+    const fov = THREE.MathUtils.degToRad(kFieldOfView);
+    const fovy = aspect < 1 ? 2 * Math.atan(Math.tan(fov / 2) / aspect) : fov;
+    const fullGap = radius / Math.tan(fov / 2); // at zoom 1
+    const distance = fullGap / view.zoom + front;
+    const depth = Math.max(radius, seen[2]) * 1.2;
+    return { toward, front, fullGap, distance, fovy, near: Math.max(distance - depth, (0.5 * fullGap) / view.zoom), far: distance + depth };
+  }
+
+  // The session's camera: its framing, azimuth, elevation and zoom.
+  setCamera(camera) {
+    const view = { ...kFrontView, ...camera };
+    const moved = ['azimuth', 'elevation', 'zoom'].some((k) => Math.abs(view[k] - this.view[k]) > 1e-3);
+    if (this.framings && (camera.framing ?? 'bust') !== this.framing) {
+      this.view = { azimuth: view.azimuth, elevation: view.elevation, zoom: view.zoom };
+      this.frame(camera.framing ?? 'bust');
+    } else if (moved) {
+      this.placeCamera(view);
+    }
+  }
+
+  // Puts the camera where the session's camera stands: `view` is its azimuth and elevation
+  // (degrees) and zoom.
+  placeCamera(view) {
+    this.view = { azimuth: view.azimuth ?? 0, elevation: view.elevation ?? 0, zoom: view.zoom ?? 1 };
+    if (!this.center) return;
+    const fit = this.fitCamera(this.view);
+    this.fit = fit;
+    this.placing = true;
+    this.camera.position.copy(this.center).addScaledVector(fit.toward, fit.distance);
+    this.camera.fov = THREE.MathUtils.radToDeg(fit.fovy);
+    this.camera.near = fit.near;
+    this.camera.far = fit.far;
     this.camera.updateProjectionMatrix();
-    this.controls.target.copy(center);
-    this.controls.minDistance = distance * 0.3;
-    this.controls.maxDistance = distance * 4;
+    this.controls.target.copy(this.center);
     this.controls.update();
+    this.placing = false;
     this.draw();
+  }
+
+  // The orbit or the wheel moved the camera: the session camera's view from its direction and
+  // distance (azimuth and elevation in tenths of a degree, zoom in hundredths, within range),
+  // and the camera put where that view's fit puts it, as on the server.
+  followControls() {
+    const offset = this.camera.position.clone().sub(this.center);
+    const distance = offset.length();
+    const round = (v, step) => Math.round(v / step) * step;
+    const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
+    const azimuth = THREE.MathUtils.radToDeg(Math.atan2(offset.x, offset.z));
+    const elevation = THREE.MathUtils.radToDeg(Math.asin(clamp(offset.y / distance, -1, 1)));
+    const zoom = this.fit.fullGap / Math.max(distance - this.fit.front, 1e-6);
+    this.placeCamera({
+      azimuth: clamp(round(azimuth, 0.1), -kCameraLimits.azimuth, kCameraLimits.azimuth),
+      elevation: clamp(round(elevation, 0.1), -kCameraLimits.elevation, kCameraLimits.elevation),
+      zoom: clamp(round(zoom, 0.01), kCameraLimits.minZoom, kCameraLimits.maxZoom),
+    });
   }
 
   // buffer: f32 positions then normals (GET …/mesh?format=f32, or one frame of …/clip).
@@ -202,8 +295,8 @@ export class Viewport {
   // scene: the session's scene (light, material, background).
   setScene(scene) {
     this.sceneState = scene;
-    const framing = scene.camera?.framing ?? 'bust';
-    if (this.framings && framing !== this.framing) this.frame(framing);
+    // A drag in progress is not undone by an answer to the one before it.
+    if (!this.orbiting) this.setCamera(scene.camera ?? {});
     const [x, y, z] = scene.light.position;
     this.light.position.set(x, y, z);
     this.light.color.setRGB(...scene.light.color);
@@ -242,8 +335,7 @@ export class Viewport {
     if (w === 0 || h === 0) return;
     this.renderer.setSize(w, h, true);
     this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this.draw();
+    this.placeCamera(this.view); // the fit depends on the picture's shape, as the server's does
   }
 
   // Draws once the current task's changes are made (a microtask) when nothing was drawn during

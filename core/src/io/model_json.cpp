@@ -1,5 +1,9 @@
 #include "mien/io/model_json.hpp"
 
+#include <cmath>
+
+#include "mien/model/camera_fit.hpp"
+
 namespace mien {
 
 using nlohmann::json;
@@ -35,8 +39,20 @@ json describe_model(const FaceModel& model) {
   auto box = [](const FramedRegion& r) {
     return json{{"min", {r.min.x, r.min.y, r.min.z}}, {"max", {r.max.x, r.max.y, r.max.z}}};
   };
+  // Each framing's reach and margin, which the camera fits (mien/model/camera_fit.hpp): a client
+  // that fits them as the server does draws what the server's frames show.
+  const auto reaches = framing_reaches(model);
   json framings = json::object();
-  for (Framing f : kFramings) framings[std::string(framing_name(f))] = box(model.framed(f));
+  for (Framing f : kFramings) {
+    json framing = box(model.framed(f));
+    json points = json::array();
+    const auto to_hundredth_mm = [](float v) { return std::round(double(v) * 1000.0) / 1000.0; };
+    for (const glm::vec3& p : (*reaches)[f].points)
+      points.push_back({to_hundredth_mm(p.x), to_hundredth_mm(p.y), to_hundredth_mm(p.z)});
+    framing["reach"] = std::move(points);
+    framing["margin"] = std::round(double(framing_margin(f)) * 1000.0) / 1000.0;
+    framings[std::string(framing_name(f))] = std::move(framing);
+  }
   return json{{"name", model.name},
               {"vertices", model.vertex_count()},
               {"triangles", model.triangle_count()},

@@ -61,6 +61,10 @@ Status validate_scene(const Scene& scene) {
   if (!std::isfinite(scene.camera.elevation) || std::abs(scene.camera.elevation) > float(kMaxCameraElevation))
     return Error{"camera.elevation: value " + format_number(scene.camera.elevation) + " is outside its range -80..80",
                  ErrorCode::invalid_input};
+  if (!std::isfinite(scene.camera.zoom) || scene.camera.zoom < float(kMinCameraZoom) ||
+      scene.camera.zoom > float(kMaxCameraZoom))
+    return Error{"camera.zoom: value " + format_number(scene.camera.zoom) + " is outside its range 0.25..4",
+                 ErrorCode::invalid_input};
   if (!std::isfinite(scene.shininess) || scene.shininess < 1.0f || scene.shininess > 256.0f)
     return Error{"shininess: value " + format_number(scene.shininess) + " is outside its range 1..256",
                  ErrorCode::invalid_input};

@@ -12,6 +12,7 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/mat4x4.hpp>
 
+#include "mien/model/camera_fit.hpp"
 #include "mien/model/deform.hpp"
 #include "mien/model/parameters.hpp"
 #include "render/gl_context.hpp"
@@ -19,14 +20,6 @@
 namespace mien {
 namespace {
 
-// Vertical field of view of the default camera. Narrow, like a portrait lens, so the face is
-// not distorted; the camera distance frames the head's bounding sphere.
-constexpr float kFieldOfViewDegrees = 22.0f;
-// Extra room around what a framing shows: a little for the bust and the head, whose reach
-// already holds every turn; more for the face, so the brows and the chin do not touch the edge.
-constexpr float framing_margin(Framing framing) {
-  return framing == Framing::face ? 1.16f : 1.08f;
-}
 // Wireframe lines are drawn on top of a depth-only pass pushed back by this polygon offset, so
 // hidden lines are removed without the visible ones flickering.
 constexpr float kWireframeOffsetFactor = 1.0f;
@@ -122,20 +115,6 @@ void main() {
 }
 )";
 
-// What the camera frames: the points the head can reach (on a coarse grid, so that a view's
-// extent is quick to measure) and their bounding box, whose centre the camera looks at.
-struct Reach {
-  glm::vec3 min{INFINITY}, max{-INFINITY};
-  std::vector<glm::vec3> points;
-};
-struct Camera {
-  glm::mat4 view_projection;
-  glm::vec3 position;
-};
-
-// The grid (cm) the reachable points are kept on: far finer than the framing margin.
-constexpr float kReachGrid = 0.25f;
-
 struct Program {
   GLuint id = 0;
   std::map<std::string, GLint> uniforms;
@@ -154,13 +133,13 @@ struct Renderer::State {
   std::vector<GLuint> surface_textures;  // per surface, 0 when untextured
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, resolve_fbo = 0, resolve_color = 0;
   int fbo_width = 0, fbo_height = 0;
-  std::array<Reach, 3> reaches;  // what the camera frames, per Framing
+  std::shared_ptr<const FramingReaches> reaches;  // what the camera frames, per Framing
   // The last camera framed, for its view and size: framing measures every reachable point, and
   // consecutive frames (an animation, a session's edits) keep their view.
   struct FramedCamera {
     CameraView view{NAN, NAN};
     int width = 0, height = 0;
-    Camera camera;
+    CameraFit camera;
   } last_camera;
   std::vector<glm::vec3> positions, normals;  // render_parameters' own buffers
   DeformScratch deform_scratch;
@@ -327,104 +306,6 @@ struct Renderer::State {
   }
 };
 
-namespace {
-
-// What each framing holds: the points its vertices (FaceModel::framed) can reach.
-// - bust: under every combination of the extremes of the parameters that turn the outermost
-//   turning joint (the neck, or the head; an avatar's still root above it does not count). One
-//   fixed camera then frames every pose, and an animation never jumps.
-// - head and face: close-ups, framed at rest and at each other parameter's extremes one at a
-//   time (an open jaw, raised brows), but not under the head turns: a head turned far leaves
-//   them, as it leaves a close-up on film.
-std::array<Reach, 3> reachable_points(const FaceModel& model) {
-  std::vector<bool> driven(model.joints.size(), false);
-  for (const Parameter& p : model.parameters)
-    for (const RotationDriver& r : p.rotations)
-      if (r.joint >= 0) driven[size_t(r.joint)] = true;
-  auto outermost = [&](int joint) {
-    for (int up = model.joints[size_t(joint)].parent; up >= 0; up = model.joints[size_t(up)].parent)
-      if (driven[size_t(up)]) return false;
-    return true;
-  };
-  std::vector<size_t> turning;
-  for (size_t p = 0; p < model.parameters.size(); ++p)
-    for (const RotationDriver& r : model.parameters[p].rotations)
-      if (r.joint >= 0 && outermost(r.joint) && std::find(turning.begin(), turning.end(), p) == turning.end())
-        turning.push_back(p);
-  std::array<Reach, 3> reaches;
-  std::array<std::set<std::array<int, 3>>, 3> seen;
-  auto add = [&](Framing framing, const DeformedMesh& mesh) {
-    Reach& reach = reaches[size_t(framing)];
-    for (uint32_t v : model.framed(framing).vertices) {
-      const glm::vec3 p = mesh.positions[v];
-      reach.min = glm::min(reach.min, p);
-      reach.max = glm::max(reach.max, p);
-      const glm::vec3 cell = glm::round(p / kReachGrid);
-      if (seen[size_t(framing)].insert({int(cell.x), int(cell.y), int(cell.z)}).second) reach.points.push_back(p);
-    }
-  };
-  size_t combinations = 1;
-  for (size_t i = 0; i < turning.size() && i < 6; ++i) combinations *= 3;
-  const ParameterValues rest = default_parameters(model);
-  ParameterValues values = rest;
-  for (size_t c = 0; c < combinations; ++c) {
-    size_t code = c;
-    for (size_t i = 0; i < turning.size() && i < 6; ++i, code /= 3) {
-      const Parameter& p = model.parameters[turning[i]];
-      values[turning[i]] = code % 3 == 0 ? p.default_value : (code % 3 == 1 ? p.min : p.max);
-    }
-    auto mesh = deform(model, values);
-    if (!mesh.ok()) continue;
-    add(Framing::bust, *mesh);
-    if (c > 0) continue;
-    add(Framing::head, *mesh);
-    add(Framing::face, *mesh);
-  }
-  for (size_t p = 0; p < model.parameters.size(); ++p) {
-    if (std::find(turning.begin(), turning.end(), p) != turning.end()) continue;
-    for (const double extreme : {model.parameters[p].min, model.parameters[p].max}) {
-      values = rest;
-      values[p] = extreme;
-      if (auto mesh = deform(model, values); mesh.ok()) {
-        add(Framing::head, *mesh);
-        add(Framing::face, *mesh);
-      }
-    }
-  }
-  return reaches;
-}
-
-Camera frame_head(const Reach& reach, const CameraView& view, int width, int height) {
-  const glm::vec3 center = 0.5f * (reach.min + reach.max);
-  const float azimuth = glm::radians(view.azimuth), elevation = glm::radians(view.elevation);
-  const glm::vec3 toward_camera(std::sin(azimuth) * std::cos(elevation), std::sin(elevation),
-                                std::cos(azimuth) * std::cos(elevation));
-  // The reachable points as the camera sees them: in the camera's axes, about the centre.
-  const glm::mat3 orientation(glm::lookAt(toward_camera, glm::vec3(0.0f), glm::vec3(0, 1, 0)));
-  glm::vec3 seen(0.0f);
-  float front = 0.0f;
-  for (const glm::vec3& p : reach.points) {
-    const glm::vec3 q = orientation * (p - center);
-    seen = glm::max(seen, glm::abs(q));
-    front = std::max(front, q.z);
-  }
-  const float aspect = float(width) / float(height);
-  // Fit the reach's width and height as seen (not a bounding sphere, which wastes room).
-  const float radius = std::max(seen.y, seen.x / aspect) * framing_margin(view.framing);
-  // The field of view applies to the narrower side, so the sphere fits either way.
-  const float fov = glm::radians(kFieldOfViewDegrees);
-  const float fovy = aspect < 1.0f ? 2.0f * std::atan(std::tan(fov * 0.5f) / aspect) : fov;
-  // Measured from the reach's nearest point, which is nearer the camera than the centre.
-  const float distance = radius / std::tan(fov * 0.5f) + front;
-  const float depth = std::max(radius, seen.z) * 1.2f;
-  const glm::vec3 eye = center + toward_camera * distance;
-  const glm::mat4 camera_view = glm::lookAt(eye, center, glm::vec3(0, 1, 0));
-  const glm::mat4 projection = glm::perspective(fovy, aspect, distance - depth, distance + depth);
-  return {projection * camera_view, eye};
-}
-
-}  // namespace
-
 Renderer::Renderer(std::unique_ptr<State> state) : state_(std::move(state)) {}
 Renderer::~Renderer() = default;
 
@@ -453,14 +334,14 @@ Result<std::unique_ptr<Renderer>> Renderer::create(std::shared_ptr<const FaceMod
   if (!lines.ok()) return lines.error();
   state->lines = std::move(lines).value();
   if (Status s = state->upload_static(); !s.ok()) return s.error();
-  state->reaches = reachable_points(*state->model);
+  state->reaches = framing_reaches(*state->model);
   state->positions.resize(state->model->vertex_count());
   state->normals.resize(state->model->vertex_count());
   return std::unique_ptr<Renderer>(new Renderer(std::move(state)));
 }
 
 glm::mat4 Renderer::view_projection(int width, int height, const CameraView& view) const {
-  return frame_head(state_->reaches[size_t(view.framing)], view, width, height).view_projection;
+  return fit_camera((*state_->reaches)[view.framing], view, width, height).view_projection;
 }
 
 std::string Renderer::gl_renderer() const {
@@ -513,10 +394,10 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
 
   State::FramedCamera& last = s.last_camera;
   if (last.view.azimuth != scene.camera.azimuth || last.view.elevation != scene.camera.elevation ||
-      last.view.framing != scene.camera.framing || last.width != width || last.height != height)
-    last = {scene.camera, width, height,
-            frame_head(s.reaches[size_t(scene.camera.framing)], scene.camera, width, height)};
-  const Camera& camera = last.camera;
+      last.view.framing != scene.camera.framing || last.view.zoom != scene.camera.zoom || last.width != width ||
+      last.height != height)
+    last = {scene.camera, width, height, fit_camera((*s.reaches)[scene.camera.framing], scene.camera, width, height)};
+  const CameraFit& camera = last.camera;
   auto draw_surfaces = [&](const Program& program, bool lit) {
     g.UseProgram(program.id);
     g.UniformMatrix4fv(program.uniforms.at("view_projection"), 1, GL_FALSE, glm::value_ptr(camera.view_projection));

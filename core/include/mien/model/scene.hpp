@@ -30,13 +30,17 @@ struct Light {
 // The camera orbits the framed head, always looking at its centre: azimuth turns it about the
 // vertical axis (+ toward the subject's left, 90 is a profile from the left), elevation raises it
 // (+ from above, − from below the chin). 0, 0 is the front view. Elevation stops short of the
-// poles, where "up" would be undefined. Framing says how close it stands (mien/model/framing.hpp).
+// poles, where "up" would be undefined. Framing says how close it stands (mien/model/framing.hpp);
+// zoom scales what it shows about that: 2 shows half as much (the camera comes in, never past the
+// nearest point the framing can reach), 0.5 twice as much.
 inline constexpr double kMaxCameraAzimuth = 180.0, kMaxCameraElevation = 80.0;
+inline constexpr double kMinCameraZoom = 0.25, kMaxCameraZoom = 4.0;
 
 struct CameraView {
   float azimuth = 0.0f;    // degrees
   float elevation = 0.0f;  // degrees
   Framing framing = Framing::bust;
+  float zoom = 1.0f;
 };
 
 struct Scene {
