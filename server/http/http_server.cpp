@@ -132,7 +132,8 @@ void write_back(Response response, httplib::Response& out) {
     return;
   }
   out.body = std::move(response.body);
-  out.set_header("Content-Type", response.content_type);
+  // A bodiless answer (204) names no type: an empty Content-Type header is malformed.
+  if (!response.content_type.empty()) out.set_header("Content-Type", response.content_type);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@ import { dirname, join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 import { threePositions, validate, worstError } from './gltf_check.mjs';
 import {
+  assertAccessible,
   canvasThumb,
   launchBrowser,
   openEditor,
@@ -92,6 +93,7 @@ describe('your own avatar', () => {
     const avatarThumb = await canvasThumb(page, viewCanvas);
     assert.ok(thumbDifference(headThumb, avatarThumb) > 20, 'the view changed to the avatar');
     await shot(page, 'avatar-uploaded');
+    await assertAccessible(page, 'an uploaded avatar');
 
     // It speaks: the clip's mouth moves the avatar's mesh.
     await page.locator('#speech-text').fill('Hello, I am your own avatar.');
@@ -136,6 +138,80 @@ describe('your own avatar', () => {
     await context.close();
   });
 
+  test('the Rig dialog shows what each parameter drives, edits and resets an upload’s rig, and deletes the upload', async () => {
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const page = await openEditor(context, server.base);
+    const modelsNow = async () => (await (await fetch(`${server.base}/api/v1/models`)).json()).models;
+    // The built-in head's rig is shown, not changed.
+    await page.locator('#rig').click();
+    await until(() => page.locator('#rig-dialog').evaluate((d) => d.open), { what: 'the Rig dialog' });
+    assert.match(await page.locator('#rig-note').textContent(), /built-in head’s rig is shown/);
+    assert.ok(await page.locator('#rig-save').isDisabled(), 'no saving the built-in rig');
+    await page.keyboard.press('Escape');
+
+    const before = await sessionOf(page);
+    await page.locator('#upload-model').setInputFiles(join(avatars, 'avatar.glb'));
+    await until(async () => (await sessionOf(page)).id !== before.id, { what: 'the session on the upload', ms: 30000 });
+    const session = await sessionOf(page);
+    const id = (await serverGet(server.base, session, '')).model;
+    const mapping = async () => (await fetch(`${server.base}/api/v1/models/${id}/mapping`)).json();
+    const derived = await mapping();
+    assert.ok(derived.parameters.jawangle.morphs.length > 0, 'the jaw drives a morph target');
+
+    await page.locator('#rig').click();
+    await page.locator('#rig-parameter').selectOption('jawangle');
+    const rows = page.locator('#rig-morphs .rig-row');
+    assert.equal(await rows.count(), derived.parameters.jawangle.morphs.length);
+    assert.equal(await rows.first().locator('select').inputValue(), derived.parameters.jawangle.morphs[0].target);
+    await assertAccessible(page, 'the Rig dialog on an upload');
+    // A key that does not read is named, and nothing is sent.
+    await rows.first().locator('input').fill('0:0, 25:zero');
+    await page.locator('#rig-save').click();
+    await until(async () => /jawangle, morph target 1: write each key as value:weight/.test(await page.locator('.message.error').last().textContent()), {
+      what: 'the bad key named',
+    });
+    assert.deepEqual(await mapping(), derived, 'nothing changed on the server');
+    // Half the jaw's weight, and a bone that tilts the head with the smile: saved, and drawn.
+    // With the jaw open, the session's mesh is the rig's: it changes when the rig does.
+    const auth = { Authorization: `Bearer ${session.token}`, 'Content-Type': 'application/json' };
+    const base = `${server.base}/api/v1/sessions/${session.id}`;
+    assert.equal((await fetch(`${base}/parameters`, { method: 'PATCH', headers: auth, body: '{"jawangle": 20}' })).status, 200);
+    const mesh = async () => Buffer.from(await (await fetch(`${base}/mesh?format=f32`, { headers: auth })).arrayBuffer());
+    const openMesh = await mesh();
+    await rows.first().locator('input').fill('0:0, 25:0.5');
+    await page.locator('#rig-parameter').selectOption('smile');
+    await page.locator('#rig-add-bone').click();
+    const bone = page.locator('#rig-bones .rig-row').last();
+    await bone.locator('select').selectOption('head');
+    await bone.locator('input[aria-label="degrees per unit"]').fill('20');
+    await page.locator('#rig-save').click();
+    const edited = await until(async () => {
+      const m = await mapping();
+      return m.parameters.jawangle.morphs[0].keys[1][1] === 0.5 && m;
+    }, { what: 'the edited rig on the server' });
+    assert.ok(edited.parameters.smile.bones.some((b) => b.joint === 'head' && b.degrees_per_unit === 20), JSON.stringify(edited.parameters.smile));
+    assert.equal((await modelsNow()).find((m) => m.id === id).mapping_edited, true);
+    assert.ok(!(await mesh()).equals(openMesh), 'the half-weighted jaw opens less');
+    // Derived rig takes it back.
+    await page.locator('#rig-reset').click();
+    await until(async () => !(await modelsNow()).find((m) => m.id === id).mapping_edited, { what: 'the derived rig again' });
+    assert.deepEqual((await mapping()).parameters, derived.parameters);
+    assert.ok((await mesh()).equals(openMesh), 'the derived rig draws as before');
+
+    // Delete model…: confirmed, the upload and this browser's session on it are gone, and the
+    // editor goes on with the built-in head.
+    page.once('dialog', (d) => d.accept());
+    await page.locator('#rig-delete-model').click();
+    await until(async () => !(await modelsNow()).some((m) => m.id === id), { what: 'the upload deleted' });
+    const now = await sessionOf(page);
+    assert.notEqual(now.id, session.id);
+    assert.equal((await serverGet(server.base, now, '')).model, 'default');
+    assert.equal((await fetch(`${server.base}/api/v1/sessions/${session.id}`, { headers: { Authorization: `Bearer ${session.token}` } })).status, 404);
+    await until(async () => !(await page.locator('#model').innerHTML()).includes(id), { what: 'the menu without it' });
+    assert.deepEqual(page.problems, []);
+    await context.close();
+  });
+
   test('a file the rig cannot use gets the reason, and the session stays', async () => {
     const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
     const page = await openEditor(context, server.base);
@@ -150,6 +226,7 @@ describe('your own avatar', () => {
     assert.match(text, /Key 1/, 'what the file has');
     assert.equal((await sessionOf(page)).id, before.id, 'the session stays');
     await shot(page, 'avatar-refused');
+    await assertAccessible(page, 'the message refusing an upload');
     // The failed upload is the one problem the page saw: the 422 it asked for.
     assert.ok(page.problems.every((p) => /422/.test(p)), page.problems.join('\n'));
     await context.close();

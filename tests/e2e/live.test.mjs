@@ -7,7 +7,18 @@
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
-import { canvasThumb, launchBrowser, openEditor, root, shot, startServer, thumbDifference, until, viewCanvas } from './support.mjs';
+import {
+  assertAccessible,
+  canvasThumb,
+  launchBrowser,
+  openEditor,
+  root,
+  shot,
+  startServer,
+  thumbDifference,
+  until,
+  viewCanvas,
+} from './support.mjs';
 
 let server;
 let browser;
@@ -63,6 +74,7 @@ describe('the Live mode', () => {
     const moving = await canvasThumb(page, viewCanvas);
     assert.ok(thumbDifference(still, moving) > 0.5, 'the view did not change with the live frames');
     await shot(page, 'live-typing');
+    await assertAccessible(page, 'Live on, speaking what is typed');
     await page.keyboard.press('Enter'); // speaks the rest
     assert.equal(await page.locator('#speech-text').inputValue(), '');
     await until(async () => (await stats(page)).utterances >= 2, { what: 'the rest spoken', ms: 15000 });

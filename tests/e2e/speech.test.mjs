@@ -7,6 +7,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 import {
+  assertAccessible,
   canvasThumb,
   launchBrowser,
   openEditor,
@@ -94,6 +95,7 @@ describe('speech in the editor', () => {
     const timeline = await canvasThumb(page, '#timeline');
     assert.ok(timeline, 'the timeline canvas');
     await shot(page, 'speech-clip');
+    await assertAccessible(page, 'the speech row with a clip and its visemes');
     // Empty text is refused in words, with nothing sent.
     await page.locator('#speech-text').fill('   ');
     await page.locator('#speak').click();
@@ -294,6 +296,7 @@ describe('speech in the editor', () => {
     assert.equal((await clipsOf(page)).length, 2);
     await until(async () => await page.locator('#speech-progress').isHidden(), { what: 'the progress bar to go' });
     await shot(page, 'speech-audio-row');
+    await assertAccessible(page, 'the speech row after Audio…');
     rmSync(dir, { recursive: true, force: true });
     // The browser logs the 422 it was given on purpose.
     page.problems = page.problems.filter((p) => !/status of 422/.test(p));

@@ -163,3 +163,27 @@ export async function typeNumber(page, selector, value) {
   await input.fill(String(value));
   await input.press('Enter');
 }
+
+// WCAG 2.2 A and AA checked by axe-core in the page as it is now; `what` names the state in the
+// failure. Each violation is listed with the rule, its help text and the elements it found.
+const kAxeSource = join(root, 'tests/node_modules/axe-core/axe.min.js');
+export async function accessibilityViolations(page) {
+  if (!(await page.evaluate(() => typeof window.axe === 'object'))) await page.addScriptTag({ path: kAxeSource });
+  return page.evaluate(async () => {
+    const result = await window.axe.run(document, {
+      runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa', 'wcag22a', 'wcag22aa'] },
+      resultTypes: ['violations'],
+    });
+    return result.violations.map((v) => ({
+      rule: v.id,
+      help: v.help,
+      nodes: v.nodes.slice(0, 6).map((n) => `${n.target.join(' ')}: ${n.failureSummary.split('\n').slice(1, 3).join(' ')}`),
+      count: v.nodes.length,
+    }));
+  });
+}
+export async function assertAccessible(page, what) {
+  const violations = await accessibilityViolations(page);
+  const described = violations.map((v) => `${v.rule} (${v.count}): ${v.help}\n    ${v.nodes.join('\n    ')}`).join('\n');
+  if (violations.length) throw new Error(`${what}: ${violations.length} WCAG 2.2 AA violations\n${described}`);
+}

@@ -33,7 +33,7 @@ export class Api {
   // raw: 'json' (default), 'arraybuffer', 'blob', 'text' or 'response'.
   async request(method, path, { body, headers = {}, raw = 'json', signal } = {}) {
     const h = { ...headers };
-    if (this.session && (path.startsWith('/sessions/') || path.startsWith('/jobs/'))) {
+    if (!h.Authorization && this.session && (path.startsWith('/sessions/') || path.startsWith('/jobs/'))) {
       h.Authorization = `Bearer ${this.session.token}`;
     }
     let payload;
@@ -68,7 +68,11 @@ export class Api {
     if (raw === 'arraybuffer') return response.arrayBuffer();
     if (raw === 'blob') return response.blob();
     if (raw === 'text') return response.text();
-    return response.status === 204 ? null : response.json();
+    if (response.status === 204) {
+      await response.arrayBuffer(); // read to its (empty) end, so the request completes
+      return null;
+    }
+    return response.json();
   }
 
   get(path, options) {

@@ -9,7 +9,8 @@ import { deleteKey, goToFrame, setKey } from './keyframes.js';
 import { guarded, message, showError } from './messages.js';
 import { play, stopPlayback } from './playback.js';
 import { buildCurveChoice } from './plotting.js';
-import { mutate, refreshState, startSession, uploadModel } from './session.js';
+import { rigActions } from './rig.js';
+import { mutate, refreshState, reloadModel, startSession, uploadModel } from './session.js';
 import { speech, wireLive } from './speaking.js';
 import { $, animated, api, state, timeline, viewport } from './state.js';
 import { refreshServerImage } from './view.js';
@@ -86,6 +87,7 @@ function wire() {
   };
   speech.wire();
   wireLive();
+  rigActions({ startSession, reloadModel });
   $('set-key').onclick = setKey;
   $('delete-key').onclick = guarded('Deleting the key frame', () =>
     deleteKey(timeline.selected !== null ? timeline.selected : state.frame),

@@ -4,6 +4,7 @@ import GUI from 'lil-gui';
 import { editCamera, editParameter, editScene, endGesture, showCamera } from './editing.js';
 import { updateCounter, updateKeyButtons } from './keyframes.js';
 import { guarded, message } from './messages.js';
+import { makeAccessible } from './sliders.js';
 import { scheduleCurves } from './plotting.js';
 import { mutate, refreshState } from './session.js';
 import { $, animated, keyFrames, state, timeline, viewLength, viewport } from './state.js';
@@ -48,6 +49,7 @@ export function buildControls() {
         .onFinishChange(() => endGesture());
       c.domElement.title = `${p.name}: ${p.description}${p.unit ? ` (${p.unit})` : ''}`;
       c.domElement.dataset.parameter = p.name;
+      makeAccessible(c, { unit: p.unit });
       ui.parameters[p.name] = c;
     }
   }
@@ -151,6 +153,7 @@ export function buildControls() {
       }),
     );
   state.animationFolder = animation;
+  for (const c of gui.controllersRecursive()) makeAccessible(c);
 }
 
 function buildExpressionControls() {
@@ -188,7 +191,9 @@ function buildExpressionControls() {
   const all = state.presets.map((e) => e.name).concat(Object.keys(state.session ? state.session.expressions : {}));
   for (const name of all) {
     if (!(name in ui.blend)) ui.blend[name] = 0;
-    blend.add(ui.blend, name, 0, 1, 0.05).domElement.dataset.blend = name;
+    const weight = blend.add(ui.blend, name, 0, 1, 0.05);
+    weight.domElement.dataset.blend = name;
+    makeAccessible(weight);
   }
   actions.applyBlend = guarded('Blending', async () => {
     const weights = Object.fromEntries(Object.entries(ui.blend).filter(([n, w]) => w > 0 && all.includes(n)));

@@ -6,20 +6,25 @@ import { animated, api, state, stats, viewport } from './state.js';
 import { refreshMesh, refreshServerImage, revisionOf, showMesh } from './view.js';
 
 // Slider changes are merged while one request is in flight, so a drag sends as fast as the
-// server answers; all of one drag carry one gesture id and undo as one step.
+// server answers; all of one drag carry one gesture id and undo as one step. Changes of two
+// gestures (two key presses on a slider) are never merged: each is sent, and undone, on its own.
+// The gesture is taken when a change is made, not when it is sent (a gesture ended meanwhile
+// would otherwise be taken up again by the next one).
 // `.settled()` resolves once everything pushed so far has been sent.
 function coalescing(send) {
-  let pending = null;
+  const queue = []; // [{ gesture, partial }], one per gesture
   let running = null;
   const push = (partial) => {
-    pending = { ...(pending || {}), ...partial };
+    const id = gesture();
+    const last = queue[queue.length - 1];
+    if (last && last.gesture === id) last.partial = { ...last.partial, ...partial };
+    else queue.push({ gesture: id, partial });
     if (running) return;
     running = (async () => {
-      while (pending) {
-        const next = pending;
-        pending = null;
+      while (queue.length) {
+        const next = queue.shift();
         try {
-          await send(next);
+          await send(next.partial, next.gesture);
         } catch (e) {
           showError(e);
         }
@@ -41,7 +46,7 @@ export function endGesture() {
 // Each batch is a PATCH and, at the same time, a GET of the mesh "after" the revision we know:
 // the server answers it as soon as the PATCH lands, so the face is redrawn one round trip after
 // the edit instead of two. The next batch does not wait for the mesh.
-export const sendParameters = coalescing(async (values) => {
+export const sendParameters = coalescing(async (values, id) => {
   const editedAt = state.editAt;
   state.editAt = null;
   const cancel = new AbortController();
@@ -51,7 +56,7 @@ export const sendParameters = coalescing(async (values) => {
     .catch(() => null); // a failed PATCH cancels it; a failed GET falls back to refreshMesh below
   let reply;
   try {
-    reply = await mutate('PATCH', '/parameters', values, { gesture: gesture() });
+    reply = await mutate('PATCH', '/parameters', values, { gesture: id });
   } catch (e) {
     cancel.abort();
     throw e;
@@ -85,8 +90,8 @@ export function editParameter(name, value) {
   sendParameters(values);
 }
 
-const sendScene = coalescing(async (scene) => {
-  const reply = await mutate('PATCH', '/scene', scene, { gesture: gesture() });
+const sendScene = coalescing(async (scene, id) => {
+  const reply = await mutate('PATCH', '/scene', scene, { gesture: id });
   // A camera move made since is still to be sent: the view stays where it is meanwhile.
   if (cameraTimer !== null) reply.scene.camera = state.session.scene.camera;
   state.session.scene = reply.scene;

@@ -42,6 +42,16 @@ export class ModelPicker {
   }
 }
 
+// The token this browser holds for upload `id` (null: not uploaded from here).
+export function tokenFor(id) {
+  return readTokens()[id] ?? null;
+}
+export function forgetToken(id) {
+  const tokens = readTokens();
+  delete tokens[id];
+  localStorage.setItem(kTokensKey, JSON.stringify(tokens));
+}
+
 function readTokens() {
   try {
     return JSON.parse(localStorage.getItem(kTokensKey) || '{}') || {};

@@ -82,6 +82,14 @@ export async function startSession({ fresh = false, model } = {}) {
   await refreshMesh();
 }
 
+// The session's model again after its rig changed: its framings and the deformed mesh.
+export async function reloadModel() {
+  state.modelId = null;
+  await showModel(state.session.model);
+  await models.refresh(state.session.model);
+  await refreshMesh();
+}
+
 // An avatar from a file: uploaded, then a new session animates it.
 export async function uploadModel(file) {
   const created = await models.upload(file);

@@ -1,6 +1,8 @@
 // The timeline: frame ruler, key frames as diamonds, and the playhead. Click or drag on the
-// ruler to scrub; drag a key to move it; click selects; double-click jumps to it; the keyboard
-// steps frames (←/→, Home/End) and deletes the selected key (Delete).
+// ruler to scrub; drag a key to move it; click selects; double-click jumps to it. By keyboard it
+// is a slider over the playhead: ←/→ step a frame, Home/End go to frame 0 and the last key, Page
+// Up/Down select the previous and next key (and go to it), Shift+←/→ move the selected key a frame
+// (Shift+Page Up/Down ten), Delete deletes it, Escape lets it go.
 
 const kKeyRadius = 6;
 
@@ -36,6 +38,7 @@ export class Timeline {
     this.length = Math.max(10, length);
     if (this.selected !== null && !keys.includes(this.selected)) this.selected = null;
     this.draw();
+    this.describe();
   }
 
   // Speech clips drawn under the keys, each viseme a labelled cell.
@@ -47,12 +50,25 @@ export class Timeline {
   setFrame(frame) {
     this.frame = frame;
     this.playhead.style.transform = `translateX(${Math.round(this.xOf(frame)) - 1}px)`;
+    this.describe();
+  }
+
+  // What a screen reader says of it: the playhead as its value, the keys and the selected one.
+  describe() {
+    const c = this.canvas;
+    c.setAttribute('aria-valuemin', '0');
+    c.setAttribute('aria-valuemax', String(this.length));
+    c.setAttribute('aria-valuenow', String(this.frame));
+    const keys = this.keys.length ? `key frames at ${this.keys.join(', ')}` : 'no key frames';
+    const selected = this.selected !== null ? `; key ${this.selected} selected` : '';
+    c.setAttribute('aria-valuetext', `frame ${this.frame}; ${keys}${selected}`);
   }
 
   select(frame) {
     this.selected = frame;
     this.cb.onSelect(frame);
     this.draw();
+    this.describe();
   }
 
   get margin() {
@@ -109,7 +125,29 @@ export class Timeline {
     this.draw();
   }
   keyDown(e) {
-    if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+    const selected = this.selected;
+    const shiftMove = { ArrowLeft: -1, ArrowRight: 1, PageDown: -10, PageUp: 10 }[e.key];
+    if (e.shiftKey && shiftMove !== undefined && selected !== null) {
+      const to = Math.max(0, selected + shiftMove);
+      // A key cannot land on another; it stops where it is.
+      if (to !== selected && !this.keys.includes(to)) {
+        Promise.resolve(this.cb.onMoveKey(selected, to)).then(() => {
+          if (this.keys.includes(to)) this.select(to);
+        });
+      }
+    } else if (e.key === 'PageUp' || e.key === 'PageDown') {
+      const from = selected ?? this.frame;
+      const next =
+        e.key === 'PageDown'
+          ? this.keys.find((k) => k > from)
+          : [...this.keys].reverse().find((k) => k < from);
+      if (next !== undefined) {
+        this.select(next);
+        this.cb.onScrub(next);
+      }
+    } else if (e.key === 'Escape' && selected !== null) {
+      this.select(null);
+    } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
       this.cb.onScrub(Math.max(0, this.frame + (e.key === 'ArrowLeft' ? -1 : 1)));
     } else if (e.key === 'Home') {
       this.cb.onScrub(0);
