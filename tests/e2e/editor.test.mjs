@@ -528,7 +528,10 @@ describe('the editor', () => {
     const outline = await page.evaluate(() => getComputedStyle(document.activeElement).outlineStyle);
     assert.notEqual(outline, 'none', 'a focus outline on the focused field');
     // Upload… and Open… are reached by Tab and open the file chooser with Enter (they were labels
-    // over hidden inputs, which take no focus).
+    // over hidden inputs, which take no focus). Playwright intercepts choosers once a listener
+    // has turned that on, which it does asynchronously: a chooser opened before is missed.
+    page.on('filechooser', () => {});
+    await page.waitForTimeout(200);
     for (const id of ['upload-model-button', 'load-animation-button']) {
       await page.locator('#new-session').focus();
       let reached = false;
@@ -539,6 +542,7 @@ describe('the editor', () => {
       assert.ok(reached, `${id} is reached by Tab`);
       const [chooser] = await Promise.all([page.waitForEvent('filechooser'), page.keyboard.press('Enter')]);
       assert.ok(chooser, `${id} opens the file chooser`);
+      await chooser.setFiles([]); // closed with nothing chosen, as Cancel does
     }
     // With nothing focused, Space still plays and pauses.
     await page.locator('#stop').blur();

@@ -14,7 +14,8 @@ export const artifacts = resolve(process.env.MIEN_E2E_ARTIFACTS || join(root, 't
 export async function startServer() {
   const mien = process.env.MIEN_BIN || join(root, 'build/bin/mien');
   const data = mkdtempSync(join(tmpdir(), 'mien-e2e-'));
-  const child = spawn(mien, ['serve', '--port', '0', '--data', data, '--web', join(root, 'web')], {
+  // MIEN_E2E_WEB: another copy of web/ (an older commit's, to tell the editor's faults from the browser's).
+  const child = spawn(mien, ['serve', '--port', '0', '--data', data, '--web', process.env.MIEN_E2E_WEB || join(root, 'web')], {
     stdio: ['ignore', 'pipe', 'pipe'],
   });
   const base = await new Promise((resolveBase, reject) => {
