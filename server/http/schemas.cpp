@@ -122,10 +122,20 @@ json light_key() {
                 {"position", "color"});
 }
 
+// Slopes set at a key frame, by parameter (each one the key holds).
+json key_tangents() {
+  return {{"type", "object"},
+          {"additionalProperties", {{"type", "number"}}},
+          {"description",
+           "Slopes (value per frame) set at this key, by parameter: the cardinal, cardinal-hold and monotone curves "
+           "leave the key at that slope instead of their own; each at most the parameter's range per frame"}};
+}
+
 json keyframe(const FaceModel& model) {
   return object({{"frame", number(0, kMaxFrame)},
                  {"name", string(kMaxKeyNameLength)},
                  {"parameters", parameters(model, false)},
+                 {"tangents", key_tangents()},
                  {"light", light_key()}},
                 {"frame"});
 }
@@ -291,6 +301,7 @@ json keyframe_input(const FaceModel& model, bool frame_required) {
                 {"description", "true: the scene's current light; or a light of its own"}};
   json o = object({{"frame", number(0, kMaxFrame)},
                    {"parameters", parameters(model, false)},
+                   {"tangents", key_tangents()},
                    {"light", light},
                    {"name", string(kMaxKeyNameLength)}},
                   frame_required ? std::vector<std::string>{"frame"} : std::vector<std::string>{});
@@ -658,8 +669,11 @@ json api_schemas(const FaceModel& model) {
       {{"frames", numbers()},
        {"curves", {{"type", "object"}, {"additionalProperties", numbers()}}},
        {"keys", {{"type", "object"}, {"additionalProperties", {{"type", "array"}, {"items", pair}}}}},
+       {"tangents", {{"type", "object"}, {"additionalProperties", numbers()}}},
        {"light", sampled_light}},
-      {"frames", "curves", "keys"}, "Per parameter, its value at each sampled frame, and its keys as [frame, value]"));
+      {"frames", "curves", "keys", "tangents"},
+      "Per parameter, its value at each sampled frame, its keys as [frame, value], and the slope (value per frame) "
+      "its key track leaves each key at (empty for linear, step and bspline, which have no tangents)"));
   s["SessionMesh"] =
       object({{"vertices", whole()}, {"revision", integer(1, 9e15)}, {"positions", numbers()}, {"normals", numbers()}},
              {"vertices", "revision", "positions", "normals"});

@@ -26,6 +26,44 @@ namespace {
 
 using nlohmann::json;
 
+// A key's tangent handle, as the editor's curve panel sets it: PUT with `tangents` shapes the
+// curve, /curves reports the slope at each key, a PUT that leaves them out keeps them, a bad one
+// is named at its pointer, and undo takes it back.
+TEST_F(Api, TangentsSetAtKeysShapeTheCurveAndUndo) {
+  const Created s = create(c);
+  const std::string base = "/api/v1/sessions/" + s.id;
+  ASSERT_EQ(c.Patch(base + "/animation", s.auth(), R"({"interpolation":"cardinal"})", "application/json")->status, 200);
+  for (const char* key : {R"({"frame":0,"parameters":{"jawangle":0}})", R"({"frame":10,"parameters":{"jawangle":10}})",
+                          R"({"frame":20,"parameters":{"jawangle":0}})"})
+    ASSERT_EQ(c.Post(base + "/keyframes", s.auth(), key, "application/json")->status, 201);
+  const auto curves = [&] {
+    return body_of(c.Get(base + "/curves?parameters=jawangle&from=0&to=20&step=1", s.auth()));
+  };
+  const json before = curves();
+  ASSERT_EQ(before["tangents"]["jawangle"].size(), 3u);
+  EXPECT_EQ(before["tangents"]["jawangle"][1], 0.0) << "a cardinal peak is flat";
+  auto set = c.Put(base + "/keyframes/10", s.auth(), R"({"tangents":{"jawangle":1.5}})", "application/json");
+  ASSERT_EQ(set->status, 200) << set->body;
+  EXPECT_EQ(body_of(set)["keyframes"][1]["tangents"]["jawangle"], 1.5);
+  EXPECT_EQ(body_of(set)["keyframes"][1]["parameters"]["jawangle"], 10) << "the key keeps its values";
+  const json after = curves();
+  EXPECT_EQ(after["tangents"]["jawangle"][1], 1.5);
+  EXPECT_GT(after["curves"]["jawangle"][11].get<double>(), before["curves"]["jawangle"][11].get<double>());
+  // Moving the key keeps its tangent; a tangent for what the key does not hold is named.
+  auto moved = c.Put(base + "/keyframes/10", s.auth(), R"({"frame":12})", "application/json");
+  ASSERT_EQ(moved->status, 200);
+  EXPECT_EQ(body_of(moved)["keyframes"][1]["tangents"]["jawangle"], 1.5);
+  auto bad = c.Put(base + "/keyframes/12", s.auth(), R"({"tangents":{"smile":1}})", "application/json");
+  ASSERT_EQ(bad->status, 422);
+  EXPECT_EQ(body_of(bad)["errors"][0]["pointer"], "/tangents/smile") << bad->body;
+  // Linear has no tangents: none reported.
+  ASSERT_EQ(c.Patch(base + "/animation", s.auth(), R"({"interpolation":"linear"})", "application/json")->status, 200);
+  EXPECT_EQ(curves()["tangents"]["jawangle"], json::array());
+  // Undo: linear again cardinal, then the move, then the tangent.
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(c.Post(base + "/undo", s.auth(), "", "application/json")->status, 200);
+  EXPECT_EQ(curves()["tangents"]["jawangle"], before["tangents"]["jawangle"]);
+}
+
 TEST_F(Api, KeyFramesAndTheAnimationFile) {
   const Created s = create(c);
   const std::string base = "/api/v1/sessions/" + s.id;

@@ -50,6 +50,40 @@ TEST(AnimationFile, SaveThenLoadGivesTheIdenticalAnimation) {
   EXPECT_EQ(animation_to_json(*back), animation_to_json(a));
 }
 
+// Tangents set at keys (version 7) are kept by the file, shape the clip's curve there, and are
+// refused where the key does not hold the parameter or the slope is beyond its range per frame.
+TEST(AnimationFile, TangentsSetAtKeysRoundTripAndShapeTheCurve) {
+  const char* const text = R"({"format":"mien-animation","version":7,"interpolation":"cardinal","keyframes":[
+    {"frame":0,"parameters":{"jawangle":0}},
+    {"frame":10,"parameters":{"jawangle":10},"tangents":{"jawangle":2}},
+    {"frame":20,"parameters":{"jawangle":0}}]})";
+  auto a = parse_animation(text, model());
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  EXPECT_EQ(a->keyframes[1].tangents.at("jawangle"), 2);
+  auto back = parse_animation(animation_to_json(*a).dump(), model());
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(*back, *a);
+  EXPECT_EQ(animation_to_json(*a)["keyframes"][1]["tangents"], (nlohmann::json{{"jawangle", 2.0}}));
+  EXPECT_FALSE(animation_to_json(*a)["keyframes"][0].contains("tangents")) << "written only where set";
+  const int jaw = parameter_index("jawangle");
+  auto clip = AnimationClip::compile(*a, model(), default_parameters(model()), Light{});
+  ASSERT_TRUE(clip.ok());
+  const double e = 1e-4;
+  EXPECT_NEAR((clip->sample(10 + e).parameters[size_t(jaw)] - clip->sample(10).parameters[size_t(jaw)]) / e, 2, 1e-2);
+  for (const auto& [tangents, message] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"smile":1})", "/keyframes/0/tangents/smile: the key frame does not hold smile"},
+           {R"({"jawangle":26})", "/keyframes/0/tangents/jawangle: value 26 is outside its range -25..25"},
+           {R"({"nose":1})", "/keyframes/0/tangents/nose: unknown parameter 'nose'"},
+           {R"([1])", "/keyframes/0/tangents: must be an object"}}) {
+    const std::string bad =
+        R"({"format":"mien-animation","version":7,"keyframes":[{"frame":0,"parameters":{"jawangle":5},"tangents":)" +
+        tangents + "}]}";
+    auto refused = parse_animation(bad, model());
+    ASSERT_FALSE(refused.ok()) << tangents;
+    EXPECT_NE(refused.error().message.find(message), std::string::npos) << refused.error().message;
+  }
+}
+
 TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
   struct Case {
     std::string text, message;
@@ -60,7 +94,9 @@ TEST(AnimationFile, RejectsEachKindOfBadInputWithAPointerAndAReason) {
       {R"({"format":"mien-animation","version":1,"speed":2})", "/speed: unknown field 'speed'"},
       {R"({"version":1})", "/format: is required (\"mien-animation\")"},
       {R"({"format":"gltf","version":1})", "/format: must be \"mien-animation\""},
-      {R"({"format":"mien-animation","version":7})", "/version: unsupported version 7 (this Mien reads versions 1..6)"},
+      {R"({"format":"mien-animation","version":8})", "/version: unsupported version 8 (this Mien reads versions 1..7)"},
+      {head + R"("keyframes":[{"frame":0,"parameters":{"jawangle":5},"tangents":{"jawangle":1}}]})",
+       "/keyframes/0/tangents: needs version 7"},
       {R"({"format":"mien-animation","version":4,"behaviour":{"enabled":true}})", "/behaviour: needs version 5"},
       {R"({"format":"mien-animation","version":5,"behaviour":{"amount":2.5}})",
        "/behaviour/amount: value 2.5 is outside its range 0..2"},

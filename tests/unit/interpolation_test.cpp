@@ -117,6 +117,39 @@ double derivative(const std::vector<Key>& keys, Interpolation kind, double f, in
   return (at(keys, kind, f + 2 * e) - 2 * at(keys, kind, f + e) + at(keys, kind, f)) / (e * e);
 }
 
+// A tangent set at a key is the slope the curve leaves and meets it at, for the Hermite kinds
+// (sampled with the tangents precomputed or not, and as the exporters' pieces give it); the
+// others have no tangents and ignore it.
+TEST(Interpolation, ATangentSetAtAKeyIsTheSlopeTheCurveHasThere) {
+  const std::vector<Key> plain = {{0, 0}, {10, 5}, {20, 2}, {30, 6}};
+  std::vector<Key> set = plain;
+  set[1].tangent = 1.5;
+  const double e = 1e-5;
+  for (const Interpolation kind : {Interpolation::cardinal, Interpolation::cardinal_hold, Interpolation::monotone}) {
+    SCOPED_TRACE(interpolation_name(kind));
+    EXPECT_TRUE(has_tangents(kind));
+    const TrackCurve curve{set, kind, kDefaultTension, 1e-9};
+    const std::vector<double> m = curve.tangents();
+    ASSERT_EQ(m.size(), 4u);
+    EXPECT_EQ(m[1], 1.5);
+    EXPECT_EQ(m[2], TrackCurve(plain, kind, kDefaultTension, 1e-9).tangents()[2]) << "the other keys keep theirs";
+    const TrackCurve precomputed{set, kind, kDefaultTension, 1e-9, m};
+    for (const TrackCurve& c : {curve, precomputed}) {
+      EXPECT_NEAR((c.sample(10 + e) - c.sample(10)) / e, 1.5, 1e-3) << "leaving the key";
+      EXPECT_NEAR((c.sample(10) - c.sample(10 - e)) / e, 1.5, 1e-3) << "meeting it";
+      EXPECT_EQ(c.sample(10), 5) << "still through the key";
+    }
+    EXPECT_DOUBLE_EQ(curve.piece_at(10).slope0, 1.5);
+    EXPECT_DOUBLE_EQ(curve.piece_at(10, true).slope1, 1.5);
+    EXPECT_NE(curve.sample(14), TrackCurve(plain, kind, kDefaultTension, 1e-9).sample(14));
+  }
+  for (const Interpolation kind : {Interpolation::step, Interpolation::linear, Interpolation::bspline}) {
+    SCOPED_TRACE(interpolation_name(kind));
+    EXPECT_FALSE(has_tangents(kind));
+    for (double f = 0; f <= 30; f += 0.5) EXPECT_EQ(at(set, kind, f), at(plain, kind, f)) << f;
+  }
+}
+
 TEST(Interpolation, Continuity) {
   const std::vector<Key> keys = {{0, 0}, {3, 4}, {10, -2}, {12, 6}, {20, 6}, {25, 1}};
   for (Interpolation kind : kAll) {

@@ -51,8 +51,8 @@ class AnimationReader {
   }
 
   std::optional<KeyFrame> keyframe(const JsonReader& value) const {
-    if (!value.object("{frame, name?, parameters?, light?}")) return std::nullopt;
-    value.only({"frame", "name", "parameters", "light"});
+    if (!value.object("{frame, name?, parameters?, tangents?, light?}")) return std::nullopt;
+    value.only({"frame", "name", "parameters", "tangents", "light"});
     KeyFrame key;
     const auto frame = value.required_number("frame", 0.0, kMaxFrame);
     if (frame) key.frame = *frame;
@@ -70,6 +70,10 @@ class AnimationReader {
           if (const auto n = v.number(p.min, p.max)) key.parameters[name] = *n;
         }
       }
+    }
+    if (value.has("tangents")) {
+      if (version_ < 7) value["tangents"].issue("needs version 7");
+      key.tangents = read_key_tangents(model_, key, value["tangents"]);
     }
     if (value.has("light")) {
       const JsonReader light = value["light"];
@@ -456,6 +460,26 @@ json speech_clip_to_json(const SpeechClip& clip) {
   return out;
 }
 
+std::map<std::string, double> read_key_tangents(const FaceModel& model, const KeyFrame& key, const JsonReader& value) {
+  std::map<std::string, double> tangents;
+  if (!value.object("of slopes (value per frame) by parameter, e.g. {\"jawangle\": 0.8}")) return tangents;
+  for (const auto& [name, v] : value.members()) {
+    const int index = model.find_parameter(name);
+    if (index < 0) {
+      v.issue("unknown parameter '" + name + "'");
+      continue;
+    }
+    if (!key.parameters.contains(name)) {
+      v.issue("the key frame does not hold " + name + ": a tangent is set where its curve has a key");
+      continue;
+    }
+    const Parameter& p = model.parameters[size_t(index)];
+    const double most = p.max - p.min;
+    if (const auto slope = v.number(-most, most)) tangents[name] = *slope;
+  }
+  return tangents;
+}
+
 Result<Animation> animation_from_json(const json& document, const FaceModel& model, InputIssues* issues) {
   InputIssues local;
   InputIssues& found = issues ? *issues : local;
@@ -499,6 +523,7 @@ json animation_to_json(const Animation& animation) {
     json parameters = json::object();
     for (const auto& [name, value] : k.parameters) parameters[name] = value;
     key["parameters"] = parameters;
+    if (!k.tangents.empty()) key["tangents"] = k.tangents;
     if (k.light) key["light"] = {{"position", vec3_json(k.light->position)}, {"color", vec3_json(k.light->color)}};
     keys.push_back(key);
   }
@@ -555,7 +580,10 @@ Result<AnimationClip> AnimationClip::compile(const Animation& animation, const F
     track.hold_tolerance = kHoldTolerance * (parameter.max - parameter.min);
     for (const KeyFrame& key : animation.keyframes) {
       const auto value = key.parameters.find(parameter.name);
-      if (value != key.parameters.end()) track.keys.push_back({key.frame, value->second});
+      if (value == key.parameters.end()) continue;
+      const auto tangent = key.tangents.find(parameter.name);
+      track.keys.push_back({key.frame, value->second,
+                            tangent == key.tangents.end() ? std::nullopt : std::optional<double>(tangent->second)});
     }
   }
   for (size_t c = 0; c < 6; ++c) {

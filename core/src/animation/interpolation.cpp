@@ -70,6 +70,10 @@ double hermite_at(const Key& a, const Key& b, double m0, double m1, double frame
   return hermite(a.value, b.value, m0, m1, h, (frame - a.frame) / h);
 }
 
+bool has_tangents(Interpolation kind) {
+  return kind == Interpolation::cardinal || kind == Interpolation::cardinal_hold || kind == Interpolation::monotone;
+}
+
 std::vector<double> TrackCurve::tangents() const {
   const size_t n = keys.size();
   std::vector<double> out;
@@ -77,18 +81,23 @@ std::vector<double> TrackCurve::tangents() const {
   switch (interpolation) {
     case Interpolation::cardinal:
       for (size_t k = 0; k < n; ++k) out.push_back(cardinal_tangent(keys, k, tension));
-      return out;
+      break;
     case Interpolation::cardinal_hold:
       for (size_t k = 0; k < n; ++k) {
         const bool borders_hold = (k > 0 && held(keys, k - 1, hold_tolerance)) || held(keys, k, hold_tolerance);
         out.push_back(borders_hold ? 0.0 : cardinal_tangent(keys, k, tension));
       }
-      return out;
+      break;
     case Interpolation::monotone:
-      return pchip_slopes(keys);
+      out = pchip_slopes(keys);
+      break;
     default:
       return out;
   }
+  // A tangent set at a key wins (a held stretch of cardinal-hold stays flat all the same).
+  for (size_t k = 0; k < n; ++k)
+    if (keys[k].tangent) out[k] = *keys[k].tangent;
+  return out;
 }
 
 double TrackCurve::sample(double frame) const {
@@ -101,6 +110,14 @@ double TrackCurve::sample(double frame) const {
   const Key& b = keys[i + 1];
   const double h = b.frame - a.frame;
   const double t = (frame - a.frame) / h;
+  // Tangents set at keys, with none precomputed: all of them, computed here once.
+  std::vector<double> own;
+  std::span<const double> key_tangents = this->key_tangents;
+  if (key_tangents.empty() && has_tangents(interpolation) &&
+      std::any_of(keys.begin(), keys.end(), [](const Key& k) { return k.tangent.has_value(); })) {
+    own = tangents();
+    key_tangents = own;
+  }
   switch (interpolation) {
     case Interpolation::step:
       return a.value;

@@ -23,8 +23,8 @@ json keyframes_reply(const Session& s) {
 // (`s.parameters`), and `default_frame` is the frame when the body has none.
 std::optional<KeyFrame> keyframe_from(const FaceModel& model, const JsonReader& body, const Session& s,
                                       std::optional<double> default_frame) {
-  if (!body.object("{frame, parameters?, light?, name?}")) return std::nullopt;
-  body.only({"frame", "parameters", "light", "name"});
+  if (!body.object("{frame, parameters?, tangents?, light?, name?}")) return std::nullopt;
+  body.only({"frame", "parameters", "tangents", "light", "name"});
   KeyFrame key;
   const size_t before = body.issues().size();
   if (body.has("frame") || !default_frame) {
@@ -40,6 +40,7 @@ std::optional<KeyFrame> keyframe_from(const FaceModel& model, const JsonReader& 
   } else {
     for (size_t i = 0; i < model.parameters.size(); ++i) key.parameters[model.parameters[i].name] = s.parameters[i];
   }
+  if (body.has("tangents")) key.tangents = read_key_tangents(model, key, body["tangents"]);
   if (body.has("light")) {
     const JsonReader light = body["light"];
     if (light.value() == true) {
@@ -138,6 +139,10 @@ Response put_keyframe(const SessionAccess& access, const Request& request) {
     auto key = keyframe_from(model, JsonReader(merged, issues), keyed, at->frame);
     if (!key) return;
     if (!body.contains("light")) key->light = at->light;
+    // Tangents the body leaves out stay, for the parameters the key still holds.
+    if (!(body.is_object() && body.contains("tangents")))
+      for (const auto& [name, slope] : at->tangents)
+        if (key->parameters.contains(name)) key->tangents[name] = slope;
     s.animation.keyframes.erase(at);
     if (std::string p = insert_key(s.animation, std::move(*key)); !p.empty()) issues.push_back({"/frame", p});
   });
@@ -260,7 +265,7 @@ Response curves(const SessionAccess& access, const Request& request) {
   if (!issues.empty()) return problem(issues_error(issues));
   auto clip = AnimationClip::compile(s->animation, model, s->parameters, s->scene.light);
   if (!clip.ok()) return problem(clip.error());
-  json frames = json::array(), curves = json::object(), keys = json::object();
+  json frames = json::array(), curves = json::object(), keys = json::object(), tangents = json::object();
   json light_positions = json::array(), light_colors = json::array();
   SampledFrame sampled;
   sampled.parameters.resize(model.parameters.size());
@@ -282,8 +287,12 @@ Response curves(const SessionAccess& access, const Request& request) {
     json k = json::array();
     for (const Key& key : clip->keys_of(size_t(wanted[w]))) k.push_back({key.frame, key.value});
     keys[name] = k;
+    // The slope the curve leaves each key at (set there or its interpolation's own); none for the
+    // kinds without tangents.
+    const TrackCurve curve = clip->curve_of(size_t(wanted[w]));
+    tangents[name] = has_tangents(curve.interpolation) ? json(curve.tangents()) : json::array();
   }
-  json body = {{"frames", frames}, {"curves", curves}, {"keys", keys}};
+  json body = {{"frames", frames}, {"curves", curves}, {"keys", keys}, {"tangents", tangents}};
   if (with_light) body["light"] = {{"position", light_positions}, {"color", light_colors}};
   return access.with_etag(body, *s);
 }

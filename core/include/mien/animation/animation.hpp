@@ -45,8 +45,8 @@ inline constexpr size_t kMaxNameLength = 64;      // interpolation, mode and sim
 // still load. Version 5 adds the speaker's behaviour (each clip's prosody and behaviour settings,
 // the animation's behaviour); clips of older files keep theirs off. Version 6 adds the feeling
 // a clip's text chose (its expressions, and `marks`); clips of older files speak their text as
-// written.
-inline constexpr int kAnimationFormatVersion = 6;
+// written. Version 7 adds tangents set at key frames (`tangents`: a slope per parameter).
+inline constexpr int kAnimationFormatVersion = 7;
 inline constexpr size_t kMaxPhonemesPerClip = 50000;
 // How long an animation that has idle life and nothing else runs by default (playback, exports):
 // long enough to see several blinks and gaze shifts, short enough to prefetch in the editor.
@@ -64,6 +64,9 @@ struct KeyFrame {
   std::string name;
   std::map<std::string, double> parameters;  // the parameters this key holds
   std::optional<LightKey> light;
+  // Slopes (value per frame) set for some of them: the curve leaves the key at that slope when
+  // its interpolation is a cardinal or monotone one (has_tangents), and ignores it otherwise.
+  std::map<std::string, double> tangents = {};
 
   bool operator==(const KeyFrame&) const = default;
 };
@@ -96,6 +99,11 @@ struct Animation {
   double end_of_speech() const;
   const SpeechClip* find_clip(std::string_view id) const;
 };
+
+// A tangent's slope is at most the parameter's whole range per frame, either way.
+// Reads `tangents` ({parameter: slope}) for `key`, whose parameters are read: each must be one
+// the key holds. Issues point below `value`'s pointer.
+std::map<std::string, double> read_key_tangents(const FaceModel& model, const KeyFrame& key, const JsonReader& value);
 
 // Checks clips against each other and the animation: unique ids, no overlaps (issues point at
 // /speech/N/...). animation_from_json runs it; so do the speech routes before adding a clip.

@@ -32,7 +32,12 @@ inline constexpr double kHoldTolerance = 1e-9;
 struct Key {
   double frame = 0.0;
   double value = 0.0;
+  // A slope (value per frame) set at this key: the Hermite kinds (cardinal, cardinal-hold,
+  // monotone) use it in place of the one they compute; the others have no tangents.
+  std::optional<double> tangent = std::nullopt;
 };
+// Whether `kind` is a cubic Hermite whose key tangents can be set.
+bool has_tangents(Interpolation kind);
 
 // The monotone curve's slope (value per frame) at every key, for callers that precompute it.
 std::vector<double> pchip_slopes(std::span<const Key> keys);
