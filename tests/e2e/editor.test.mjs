@@ -315,6 +315,93 @@ describe('the editor', () => {
     await finish(t);
   });
 
+  test('in the curve panel a key is dragged to another value and frame, and its tangent handle sets its slope; undo takes each back', async () => {
+    const t = await fresh();
+    const page = t.page;
+    const session = await sessionOf(page);
+    const auth = { Authorization: `Bearer ${session.token}`, 'Content-Type': 'application/json' };
+    const base = `${server.base}/api/v1/sessions/${session.id}`;
+    await fetch(`${base}/animation`, { method: 'PATCH', headers: auth, body: '{"interpolation":"cardinal"}' });
+    for (const [frame, jaw] of [[0, 0], [10, 10], [20, 0]])
+      await fetch(`${base}/keyframes`, { method: 'POST', headers: auth, body: JSON.stringify({ frame, parameters: { jawangle: jaw, smile: 0.2 } }) });
+    const keys = async () => (await serverGet(server.base, session, '/keyframes')).keyframes;
+    // Jaw open is plotted; its key at 10 is found where the panel draws it.
+    const where = (frame, value) =>
+      page.evaluate(([f, v]) => {
+        const u = window.mien.curves.plot;
+        const r = u.over.getBoundingClientRect();
+        return { x: r.left + u.valToPos(f, 'x'), y: r.top + u.valToPos(v, 'y') };
+      }, [frame, value]);
+    await until(async () => (await page.evaluate(() => window.mien.curves.data?.keys?.jawangle?.length)) === 3, { what: 'the three keys plotted' });
+    const drag = async (from, to) => {
+      await page.mouse.move(from.x, from.y);
+      await page.mouse.down();
+      for (let i = 1; i <= 8; i++) await page.mouse.move(from.x + ((to.x - from.x) * i) / 8, from.y + ((to.y - from.y) * i) / 8);
+      await page.mouse.up();
+    };
+    // Up: a higher value at the same frame; the key keeps what else it holds.
+    const key = await where(10, 10);
+    await drag(key, { x: key.x, y: key.y - 30 });
+    const raised = await until(async () => {
+      const k = (await keys()).find((k) => k.frame === 10);
+      return k.parameters.jawangle > 12 && k;
+    }, { what: 'the key at 10 to rise' });
+    assert.equal(raised.parameters.smile, 0.2);
+    await shot(page, 'curve-key-dragged');
+    await page.locator('#undo').click();
+    await until(async () => (await keys()).find((k) => k.frame === 10).parameters.jawangle === 10, { what: 'undo to lower it again' });
+    // The key last touched shows its handles; the right one dragged up sets a rising slope.
+    await until(async () => page.evaluate(() => window.mien.curves.activeMarker()?.frame === 10), { what: 'the key active' });
+    const ends = await page.evaluate(() => {
+      const c = window.mien.curves;
+      const r = c.plot.over.getBoundingClientRect();
+      return c.handleEnds(c.activeMarker()).map((p) => ({ x: r.left + p.x, y: r.top + p.y }));
+    });
+    assert.ok(Math.abs(ends[1].y - ends[0].y) < 2, 'a cardinal peak has a flat tangent');
+    await drag(ends[1], { x: ends[1].x, y: ends[1].y - 25 });
+    const sloped = await until(async () => (await keys()).find((k) => k.frame === 10).tangents?.jawangle > 0 && (await keys()), {
+      what: 'the handle to set a slope',
+    });
+    assert.equal(sloped.find((k) => k.frame === 10).parameters.jawangle, 10, 'the value stays');
+    const curve = (await (await fetch(`${base}/curves?parameters=jawangle&from=0&to=20&step=1`, { headers: auth })).json());
+    assert.ok(curve.curves.jawangle[11] > 10, 'the curve rises on past the key');
+    await until(async () => page.evaluate(() => window.mien.curves.data.tangents.jawangle[1] > 0), { what: 'the panel to show it' });
+    await shot(page, 'curve-tangent');
+    // Sideways: the key moves to frame 14, its tangent with it.
+    const now = await where(10, 10);
+    await drag(now, { x: (await where(14, 10)).x, y: now.y });
+    await until(async () => (await keys()).map((k) => k.frame).join() === '0,14,20', { what: 'the key moved to 14' });
+    assert.ok((await keys())[1].tangents.jawangle > 0);
+    await page.locator('#undo').click();
+    await until(async () => (await keys()).map((k) => k.frame).join() === '0,10,20', { what: 'undo to move it back' });
+    await page.locator('#undo').click();
+    await until(async () => !(await keys())[1].tangents, { what: 'undo to take the slope back' });
+    // By keyboard: → chooses the next key, ↑ raises it a hundredth of the range, Shift+↑ tilts
+    // its tangent as much, Shift+→ moves it a frame.
+    const panel = page.locator('#curve-plot');
+    await until(
+      async () =>
+        page.evaluate(() => {
+          const d = window.mien.curves.data;
+          return d.keys.jawangle.map(([f]) => f).join() === '0,10,20' && d.tangents.jawangle[1] === 0;
+        }),
+      { what: 'the panel to show the keys as they were' },
+    );
+    await panel.focus();
+    await page.keyboard.press('ArrowLeft'); // from the key at 10 to the one at 0
+    await page.keyboard.press('ArrowRight');
+    await until(async () => /key at frame 10 of jawangle/.test(await panel.getAttribute('aria-label')), { what: 'the key at 10 chosen' });
+    await page.keyboard.press('ArrowUp');
+    await until(async () => (await keys())[1].parameters.jawangle === 10.25, { what: '↑ to raise it' });
+    await until(async () => /value 10\.250/.test(await panel.getAttribute('aria-label')));
+    await page.keyboard.press('Shift+ArrowUp');
+    await until(async () => (await keys())[1].tangents?.jawangle === 0.25, { what: 'Shift+↑ to tilt its tangent' });
+    await page.keyboard.press('Shift+ArrowRight');
+    await until(async () => (await keys()).map((k) => k.frame).join() === '0,11,20', { what: 'Shift+→ to move it a frame' });
+    assert.equal(await page.locator('#frame-counter').textContent(), 'frame 0 / 20', 'the arrows stay in the panel');
+    await finish(t);
+  });
+
   test('changing the interpolation changes the plotted curve', async () => {
     const t = await fresh();
     const page = t.page;

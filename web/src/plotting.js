@@ -1,7 +1,25 @@
 // The curve panel: which parameters are plotted, and their curves and keys from the server.
 import { kCurveColors } from './curves.js';
 import { guarded } from './messages.js';
+import { mutate, refreshState } from './session.js';
 import { $, api, curves, state, viewLength } from './state.js';
+
+// A key dragged in the curve panel, or its tangent handle: one PUT of that key (one undo step),
+// in the parameter's own units. The key keeps everything else it holds.
+curves.onEdit = guarded('Editing the curve', async ({ name, frame, to, slope }) => {
+  const key = state.session.animation.keyframes.find((k) => k.frame === frame);
+  if (!key) return;
+  const { min, span } = state.curveUnits[name];
+  const body = { parameters: { ...key.parameters } };
+  if (to) {
+    body.parameters[name] = min + to.value * span;
+    if (to.frame !== frame) body.frame = to.frame;
+  } else {
+    body.tangents = { ...(key.tangents ?? {}), [name]: slope * span };
+  }
+  await mutate('PUT', `/keyframes/${frame}`, body);
+  await refreshState();
+});
 
 export function buildCurveChoice() {
   const box = $('curve-choice');
@@ -62,11 +80,14 @@ async function drawCurves() {
   // one's range, so that a 0..1 smile is not flattened beside a 0..25° jaw.
   const plotted = state.model.parameters.filter((p) => state.plotted.has(p.name));
   const sameRange = plotted.every((p) => p.min === plotted[0].min && p.max === plotted[0].max);
+  state.curveUnits = {};
+  for (const p of plotted) state.curveUnits[p.name] = sameRange ? { min: 0, span: 1 } : { min: p.min, span: p.max - p.min };
   if (!sameRange) {
     for (const p of plotted) {
       const scale = (v) => (v - p.min) / (p.max - p.min);
       data.curves[p.name] = data.curves[p.name].map(scale);
       data.keys[p.name] = data.keys[p.name].map(([f, v]) => [f, scale(v)]);
+      data.tangents[p.name] = (data.tangents?.[p.name] ?? []).map((m) => m / (p.max - p.min));
     }
   }
   const range = sameRange ? [plotted[0].min, plotted[0].max] : [0, 1];

@@ -41,6 +41,7 @@ const debug = window.mien;
 export const viewport = new Viewport($('webgl-view'));
 debug.viewport = viewport; // for the console and the benchmarks
 export const curves = new CurvePanel($('curve-plot'));
+debug.curves = curves; // the e2e tests find its keys and handles
 // The timeline's handlers are the key-frame editing's (keyframes.js fills them in).
 export const timelineHandlers = {};
 export const timeline = new Timeline($('timeline'), timelineHandlers);
