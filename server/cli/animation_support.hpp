@@ -39,6 +39,8 @@ struct ExportOptions {
   // WebM only.
   std::string audio;  // another sound track instead of the animation's speech
   int crf = kDefaultCrf, bitrate = 0, speed = kDefaultVideoSpeed;
+  // glb only: "relaxed" (the pose shown: an avatar's raised arms lowered) or "file".
+  std::string rest_pose = "relaxed";
   std::string command = "export";  // the subcommand its messages name (speak renders through it too)
 };
 

@@ -58,7 +58,10 @@ int export_gltf(const Loaded& loaded, const ExportOptions& o) {
     return fail("export: --from and --to must be frames with 0 ≤ from ≤ to, got " + format_number(o.from) + " and " +
                     format_number(to),
                 kExitUsage);
-  auto file = export_glb(*loaded.model.model, loaded.animation, *parameters, GlbOptions{o.from, to});
+  if (o.rest_pose != "relaxed" && o.rest_pose != "file")
+    return fail("export: --rest-pose must be relaxed or file, got '" + o.rest_pose + "'", kExitUsage);
+  auto file =
+      export_glb(*loaded.model.model, loaded.animation, *parameters, GlbOptions{o.from, to, o.rest_pose == "file"});
   if (!file.ok()) return fail("export: " + file.error().message);
   if (Status s = write_file(o.out, file->bytes); !s.ok()) return fail("export: " + s.error().message);
   // What each channel became, so nobody has to open the file to learn what is exact.
@@ -133,6 +136,8 @@ int run_export(const ExportOptions& o) {
     if (!loaded.ok()) return fail("export: " + loaded.error().message, kExitUsage);
     return export_gltf(*loaded, o);
   }
+  if (o.rest_pose != "relaxed")
+    return fail("export: --rest-pose is for glb (--out FILE.glb); pictures show the pose shown", kExitUsage);
   const auto format = image_format_from_path(o.out);
   const bool gif = format == ImageFormat::gif, webm = is_webm(o.out);
   if (!webm && (!format || (!gif && *format != ImageFormat::png && *format != ImageFormat::bmp)))
@@ -266,6 +271,9 @@ Command add_export_command(CLI::App& app) {
   c->add_option("--fps", o->fps, "Output frame rate (default: the animation's)");
   c->add_option("--from", o->from, "First frame (default 0)");
   c->add_option("--to", o->to, "Last frame (default: the last key frame)");
+  c->add_option("--rest-pose", o->rest_pose,
+                "glb: relaxed (the pose shown: an avatar's raised arms lowered) or file (the file's own rest)")
+      ->capture_default_str();
   add_video_options(*c, *o);
   add_frame_options(*c, o->frame);
   return [o]() { return run_export(*o); };

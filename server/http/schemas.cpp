@@ -375,11 +375,23 @@ json model_schema() {
        {"framing", object({{"min", vec3(-1e6, 1e6)}, {"max", vec3(-1e6, 1e6)}}, {"min", "max"},
                           "The rest bounds of what the bust framing shows: the head and neck, not a full-body "
                           "avatar's body")},
+       {"rest_pose",
+        {{"type", "array"},
+         {"items", object({{"bone", {{"type", "string"}}},
+                           {"axis", vec3(-1, 1)},
+                           {"degrees", number(-180, 180)},
+                           {"from_vertical", number(0, 180)},
+                           {"to_vertical", number(0, 180)}},
+                          {"bone", "axis", "degrees", "from_vertical", "to_vertical"})},
+         {"description",
+          "What the reader changed of the file's rest pose: each upper arm the file left raised (a T- or A-pose, "
+          "from_vertical degrees from hanging down) turned about its shoulder by `degrees` to hang to_vertical "
+          "from down. Empty when nothing changed. A glb export with rest_pose: file gives the file's own rest"}}},
        {"framings", object({{"face", box}, {"head", box}, {"bust", box}}, {"face", "head", "bust"},
                            "The rest bounds of what each framing shows (scene.camera.framing): face, brows to chin; "
                            "head; bust, the head and neck")}},
       {"name", "vertices", "triangles", "parameters", "surfaces", "morph_targets", "joints", "bounds", "framing",
-       "framings"});
+       "framings", "rest_pose"});
 }
 
 // An uploaded model or the built-in head, as GET /models lists it.
@@ -696,7 +708,8 @@ json api_schemas(const FaceModel& model) {
               {"fps", number(kMinFps, kMaxFps)},
               {"crf", integer(kMinCrf, kMaxCrf)},
               {"bitrate", integer(kMinVideoBitrate, kMaxVideoBitrate)},
-              {"speed", integer(kMinVideoSpeed, kMaxVideoSpeed)}},
+              {"speed", integer(kMinVideoSpeed, kMaxVideoSpeed)},
+              {"rest_pose", enumeration({"relaxed", "file"})}},
              {},
              "At most " + std::to_string(sessions::kMaxJobFrames) +
                  " frames; fps (default the animation's) steps through its frames; crf (default " +
@@ -705,7 +718,9 @@ json api_schemas(const FaceModel& model) {
                  ") are for webm. mode and framing (default the session's scene's) say how it is drawn. A glb is not "
                  "rendered: width, height, mode, framing and fps are "
                  "refused, and its range may hold " +
-                 std::to_string(kMaxGlbSamples) + " frames");
+                 std::to_string(kMaxGlbSamples) +
+                 " frames; its rest_pose is relaxed (the pose shown: an avatar's raised arms lowered, the model's "
+                 "rest_pose) or file (the file's own rest)");
   s["ExportRequest"]["examples"] = json::array({{{"format", "webm"}, {"width", 512}, {"height", 512}},
                                                 {{"format", "gif"}, {"width", 256}, {"height", 256}},
                                                 {{"format", "glb"}}});

@@ -121,6 +121,7 @@ std::string export_spec_to_json(const ExportSpec& spec, const FaceModel& referen
       {"from", spec.from},
       {"to", spec.to},
       {"fps", spec.fps},
+      {"file_rest_pose", spec.file_rest_pose},
       {"video", {{"crf", spec.video.crf}, {"bitrate_kbps", spec.video.bitrate_kbps}, {"speed", spec.video.speed}}},
       {"state", state_to_json(frozen, reference)}};
   return out.dump();
@@ -139,6 +140,7 @@ Result<ExportSpec> export_spec_from_json(const std::string& text, const FaceMode
     spec.from = j.at("from").get<double>();
     spec.to = j.at("to").get<double>();
     spec.fps = j.at("fps").get<double>();
+    spec.file_rest_pose = j.value("file_rest_pose", false);  // jobs stored before it: the pose shown
     spec.video.crf = j.at("video").at("crf").get<int>();
     spec.video.bitrate_kbps = j.at("video").at("bitrate_kbps").get<int>();
     spec.video.speed = j.at("video").at("speed").get<int>();
@@ -158,7 +160,7 @@ Result<JobOutput> run_export(const std::shared_ptr<const FaceModel>& shared_mode
                              const ExportSpec& spec, JobControl& control) {
   const FaceModel& model = *shared_model;
   if (spec.format == JobFormat::glb) {
-    auto file = export_glb(model, spec.animation, spec.base, GlbOptions{spec.from, spec.to});
+    auto file = export_glb(model, spec.animation, spec.base, GlbOptions{spec.from, spec.to, spec.file_rest_pose});
     if (!file.ok()) return file.error();
     control.progress(1);
     return JobOutput{.bytes = std::string(file->bytes.begin(), file->bytes.end()),

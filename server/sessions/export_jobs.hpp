@@ -30,6 +30,8 @@ struct ExportSpec {
   ParameterValues base;
   Scene scene;
   std::string model;  // the session's ("" for the built-in head)
+  // glb: the rest pose the avatar's file had (raised arms as it left them), not the one shown.
+  bool file_rest_pose = false;
 };
 
 // Renders one frame; the server passes its render pool's, so export frames take turns with

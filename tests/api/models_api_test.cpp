@@ -189,6 +189,43 @@ TEST_F(Api, ASessionOnAnAvatarDrawsDeformsAndExportsIt) {
   EXPECT_EQ(body_of(no_model)["errors"][0]["pointer"], "/model");
 }
 
+// A T-posed avatar's arms hang relaxed: its description says which bones turned and how far, its
+// glb stands relaxed unless ?rest_pose=file (or an export job's rest_pose) asks for the file's own,
+// and rest_pose is refused where it means nothing.
+TEST_F(Api, ATPosedAvatarStandsRelaxedAndExportsItsOwnRestOnlyWhenAsked) {
+  const Model m = upload(c, "avatar-tpose.glb");
+  const json described = body_of(c.Get("/api/v1/models/" + m.id));
+  ASSERT_EQ(described["rest_pose"].size(), 2u) << described["rest_pose"];
+  EXPECT_EQ(described["rest_pose"][0]["bone"], "LeftArm");
+  EXPECT_NEAR(described["rest_pose"][0]["from_vertical"].get<double>(), 90.0, 0.5);
+  EXPECT_EQ(described["rest_pose"][0]["to_vertical"], 12.0);
+  EXPECT_EQ(body_of(c.Get("/api/v1/model"))["rest_pose"], json::array()) << "the built-in head is as it is";
+  const Created s = create(c, R"({"model":")" + m.id + R"("})");
+  const std::string base = "/api/v1/sessions/" + s.id;
+  const auto relaxed = c.Get(base + "/export.glb", s.auth());
+  const auto filed = c.Get(base + "/export.glb?rest_pose=file", s.auth());
+  ASSERT_EQ(relaxed->status, 200);
+  ASSERT_EQ(filed->status, 200);
+  EXPECT_NE(relaxed->body, filed->body);
+  EXPECT_EQ(c.Get(base + "/export.glb?rest_pose=relaxed", s.auth())->body, relaxed->body);
+  EXPECT_EQ(c.Get(base + "/export.glb?rest_pose=t", s.auth())->status, 422);
+  auto gif = c.Post(base + "/exports", s.auth(), R"({"format":"gif","rest_pose":"file"})", "application/json");
+  ASSERT_EQ(gif->status, 422);
+  EXPECT_EQ(body_of(gif)["errors"][0]["pointer"], "/rest_pose") << gif->body;
+  auto job = c.Post(base + "/exports", s.auth(), R"({"format":"glb","rest_pose":"file"})", "application/json");
+  ASSERT_EQ(job->status, 202) << job->body;
+  const std::string id = body_of(job)["id"];
+  std::string result;
+  for (int i = 0; i < 200 && result.empty(); ++i) {
+    const json state = body_of(c.Get("/api/v1/jobs/" + id, s.auth()));
+    if (state["state"] == "done")
+      result = c.Get("/api/v1/jobs/" + id + "/result", s.auth())->body;
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(result, filed->body) << "the job's glb is the file's rest too";
+}
+
 TEST_F(Api, AModelsMappingIsReadEditedAndReset) {
   const Model m = upload(c, "avatar.glb");
   const Created s = create(c, R"({"model":")" + m.id + R"(","parameters":{"smile":1}})");

@@ -333,6 +333,24 @@ TEST_F(Cli, RenderAndSpeakTakeAnAvatarWithModel) {
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--model: "), std::string::npos) << bad.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+  // A T-posed avatar's glb stands relaxed, or as its file stood with --rest-pose file.
+  const std::string animation = write_animation(dir).string(), tpose = (dir / "avatar-tpose.glb").string();
+  for (const char* pose : {"relaxed", "file"}) {
+    const ProcessResult exported = mien("export " + animation + " --model " + tpose + " --rest-pose " + pose +
+                                        " --out " + (dir / (std::string(pose) + ".glb")).string());
+    ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  }
+  EXPECT_NE(std::filesystem::file_size(dir / "relaxed.glb"), 0u);
+  std::ifstream relaxed(dir / "relaxed.glb", std::ios::binary), filed(dir / "file.glb", std::ios::binary);
+  EXPECT_NE(std::string(std::istreambuf_iterator<char>(relaxed), {}),
+            std::string(std::istreambuf_iterator<char>(filed), {}));
+  for (const auto& [arguments, message] : std::vector<std::pair<std::string, std::string>>{
+           {" --rest-pose t --out " + (dir / "t.glb").string(), "--rest-pose must be relaxed or file, got 't'"},
+           {" --rest-pose file --out " + (dir / "t.gif").string(), "--rest-pose is for glb"}}) {
+    const ProcessResult refused = mien("export " + animation + " --model " + tpose + arguments);
+    EXPECT_EQ(refused.exit_code, 2) << refused.output;
+    EXPECT_NE(refused.output.find(message), std::string::npos) << refused.output;
+  }
 }
 
 // A .gltf reads its own files beside it, and only those (issue #29).

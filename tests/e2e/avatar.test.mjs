@@ -7,6 +7,7 @@
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { readFile } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import { dirname, join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
@@ -209,6 +210,45 @@ describe('your own avatar', () => {
     assert.equal((await fetch(`${server.base}/api/v1/sessions/${session.id}`, { headers: { Authorization: `Bearer ${session.token}` } })).status, 404);
     await until(async () => !(await page.locator('#model').innerHTML()).includes(id), { what: 'the menu without it' });
     assert.deepEqual(page.problems, []);
+    await context.close();
+  });
+
+  test('a T-posed avatar stands with its arms lowered, says so, and exports the file’s own pose only when asked', async () => {
+    const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+    const page = await openEditor(context, server.base);
+    const before = await sessionOf(page);
+    await page.locator('#upload-model').setInputFiles(join(avatars, 'avatar-tpose.glb'));
+    await until(async () => (await sessionOf(page)).id !== before.id, { what: 'the session on the upload', ms: 30000 });
+    const id = (await serverGet(server.base, await sessionOf(page), '')).model;
+    const described = await (await fetch(`${server.base}/api/v1/models/${id}`)).json();
+    assert.deepEqual(described.rest_pose.map((r) => r.bone), ['LeftArm', 'RightArm']);
+    // Zoomed out, the server's picture shows the arms hanging beside the body, not outstretched.
+    await page.locator('#server-render').check();
+    await page.locator('.lil-gui .title', { hasText: 'Camera' }).click();
+    await page.locator('[data-scene=camera-zoom] input').fill('0.25');
+    await page.locator('[data-scene=camera-zoom] input').press('Enter');
+    await page.waitForTimeout(1500);
+    await shot(page, 'avatar-arms-relaxed');
+    await page.locator('#rig').click();
+    await until(() => page.locator('#rig-dialog').evaluate((d) => d.open), { what: 'the Rig dialog' });
+    assert.match(await page.locator('#rig-pose').textContent(), /LeftArm 90° from hanging.*lowered to 12°/);
+    await page.keyboard.press('Escape');
+    // The glb: arms down as shown, or out as the file has them when the dialog says so.
+    const widest = async (restPose) => {
+      await page.locator('#export').click();
+      await page.locator('#export-format').selectOption('glb');
+      await page.locator('#export-rest-pose').selectOption(restPose);
+      const [download] = await Promise.all([page.waitForEvent('download', { timeout: 60000 }), page.locator('#export-start').click()]);
+      return readFile(await download.path());
+    };
+    const relaxed = await widest('relaxed');
+    const filed = await widest('file');
+    const reach = (glb) => {
+      const json = JSON.parse(glb.subarray(20, 20 + glb.readUInt32LE(12)).toString('utf8'));
+      return Math.max(...json.accessors.filter((a) => a.type === 'VEC3' && a.max && a.min).map((a) => Math.max(Math.abs(a.max[0]), Math.abs(a.min[0]))));
+    };
+    assert.ok(reach(relaxed) < 31, `relaxed reach ${reach(relaxed)}`);
+    assert.ok(reach(filed) > 40, `the file's reach ${reach(filed)}`);
     await context.close();
   });
 

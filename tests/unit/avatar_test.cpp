@@ -425,6 +425,73 @@ TEST(Avatar, AnAvatarExportsAsGlbAgain) {
   EXPECT_EQ(std::string(file->bytes.begin(), file->bytes.begin() + 4), "glTF");
 }
 
+// Arms the file leaves raised (T-pose, A-pose) hang at the sides, 12° out from straight down:
+// each upper arm turned about its shoulder, said in the model's rest_pose. The file's own rest is
+// kept, and a glb export gives it only when asked. Arms already down are left as they are.
+TEST(Avatar, RaisedArmsHangRelaxedAndTheFilesOwnRestIsKeptForExport) {
+  const auto body = avatar("avatar-body.glb");
+  ASSERT_NE(body, nullptr);
+  EXPECT_TRUE(body->rest_pose.empty()) << "no arms, nothing turned";
+  EXPECT_TRUE(body->file_rest_positions.empty());
+  // The arm boxes' vertices: the skin-coloured surface the arms are.
+  const auto arm_vertices = [](const FaceModel& m) {
+    const Surface& s = m.surfaces[size_t(m.find_surface("Wolf3D_Body"))];
+    return std::pair{s.first_vertex, s.first_vertex + s.vertex_count};
+  };
+  for (const auto& [file, raised] : {std::pair{"avatar-tpose.glb", 90.0f}, std::pair{"avatar-apose.glb", 45.0f}}) {
+    SCOPED_TRACE(file);
+    const auto a = avatar(file);
+    ASSERT_NE(a, nullptr);
+    ASSERT_EQ(a->rest_pose.size(), 2u);
+    for (const RestRotation& r : a->rest_pose) {
+      EXPECT_TRUE(r.bone == "LeftArm" || r.bone == "RightArm") << r.bone;
+      EXPECT_NEAR(r.from_vertical, raised, 0.5f);
+      EXPECT_NEAR(r.to_vertical, 12.0f, 1e-4f);
+      EXPECT_NEAR(r.degrees, raised - 12.0f, 0.5f);
+    }
+    ASSERT_GE(a->find_surface("Wolf3D_Body"), 0);
+    const auto [first, end] = arm_vertices(*a);
+    // Hanging: the hands low, every arm vertex within 31 cm of the middle (shoulders at 15, the
+    // 52 cm arm 12° out, 4 cm thick); in the file they reach 71 cm out, or 56 cm down and out.
+    float lowest = INFINITY, widest = 0.0f, file_widest = 0.0f;
+    for (uint32_t v = first; v < end; ++v) {
+      lowest = std::min(lowest, a->rest_positions[v].y);
+      widest = std::max(widest, std::abs(a->rest_positions[v].x));
+      file_widest = std::max(file_widest, std::abs(a->file_rest_positions[v].x));
+    }
+    EXPECT_LT(widest, 31.0f);
+    EXPECT_GT(file_widest, 40.0f);
+    EXPECT_LT(lowest, a->joints[size_t(a->find_joint("head"))].pivot.y - 55.0f) << "the hands hang low";
+    // The face is the file's: only the arms moved.
+    ASSERT_EQ(a->file_rest_positions.size(), a->vertex_count());
+    for (uint32_t v = 0; v < a->vertex_count(); ++v)
+      if (v < first || v >= end) ASSERT_EQ(a->rest_positions[v], a->file_rest_positions[v]) << v;
+    // glb: the relaxed rest by default, the file's when asked.
+    const auto widest_exported = [&](bool file_rest_pose) {
+      GlbOptions options;
+      options.file_rest_pose = file_rest_pose;
+      auto glb = export_glb(*a, Animation{}, default_parameters(*a), options);
+      EXPECT_TRUE(glb.ok());
+      tinygltf::TinyGLTF loader;
+      tinygltf::Model gltf;
+      std::string error, warning;
+      loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*,
+                               int, void*) { return true; },
+                            nullptr);
+      EXPECT_TRUE(loader.LoadBinaryFromMemory(&gltf, &error, &warning, glb->bytes.data(), unsigned(glb->bytes.size())));
+      double most = 0.0;
+      for (const auto& mesh : gltf.meshes)
+        for (const auto& primitive : mesh.primitives) {
+          const auto& accessor = gltf.accessors[size_t(primitive.attributes.at("POSITION"))];
+          most = std::max({most, std::abs(accessor.minValues[0]), std::abs(accessor.maxValues[0])});
+        }
+      return most;
+    };
+    EXPECT_LT(widest_exported(false), 31.0);
+    EXPECT_GT(widest_exported(true), 40.0);
+  }
+}
+
 Error load_error_of(std::vector<uint8_t> bytes) {
   auto loaded = load_avatar(bytes, reference(), "bad", test::temporary_directory("bad-avatar"));
   EXPECT_FALSE(loaded.ok());

@@ -17,7 +17,8 @@
 //   EXT_meshopt_compression with a fallback buffer) and avatar-draco.glb (every primitive through
 //   Draco's encoder, sequential so the morph targets keep their vertex order, under
 //   KHR_draco_mesh_compression)
-//   avatar-body.glb is avatar.glb with a torso below the head (full-body avatars' framing).
+//   avatar-body.glb is avatar.glb with a torso below the head (full-body avatars' framing);
+//   avatar-tpose.glb and avatar-apose.glb add skinned arms, raised sideways and 45° down.
 //   make_test_avatar --tiny OUT_DIR   →   tetrahedra: tiny.glb, tiny-vrm.glb (VRM 1.0 names only),
 //   tiny-meshopt.glb, tiny-draco.glb (the fuzzer's seeds), and nameless.glb (names the rig does
 //   not know: what an upload that cannot be rigged looks like)
@@ -34,6 +35,7 @@
 
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
+#include <glm/trigonometric.hpp>
 
 #include "mien/animation/lipsync.hpp"
 #include "mien/io/arkit.hpp"
@@ -104,11 +106,117 @@ std::vector<Shape> bake_shapes(const FaceModel& model, const ArkitMapping& mappi
   return shapes;
 }
 
+enum class Arms { none, t_pose, a_pose };
+
 struct Options {
   bool quantized = false;
   bool webp = false;
-  bool body = false;  // and a torso below the head, as full-body avatars have
+  bool body = false;       // and a torso below the head, as full-body avatars have
+  Arms arms = Arms::none;  // and skinned arms, raised as full-body files stand at rest
 };
+
+// Arms as Ready Player Me and Mixamo files have them: LeftShoulder → LeftArm → LeftForeArm →
+// LeftHand under the spine (the subject's left at +x), raised sideways (T) or 45° down (A), each
+// arm two boxes skinned to its upper arm and forearm.
+void add_arms(Writer& w, const glm::vec3& head, const glm::vec3& spine, Arms arms, int spine_node,
+              std::vector<int>& scene_nodes) {
+  tinygltf::Model& gltf = w.gltf;
+  const float down = arms == Arms::t_pose ? 0.0f : glm::radians(45.0f);
+  std::vector<int> skin_joints;
+  std::vector<glm::vec3> skin_pivots;
+  std::vector<float> positions;
+  std::vector<uint8_t> joints;
+  std::vector<float> weights;
+  std::vector<uint32_t> indices;
+  for (const float side : {1.0f, -1.0f}) {
+    const std::string prefix = side > 0 ? "Left" : "Right";
+    const glm::vec3 along(side * std::cos(down), -std::sin(down), 0.0f);
+    const glm::vec3 clavicle = head + glm::vec3(side * 6, -15, -2), shoulder = head + glm::vec3(side * 15, -16, -2);
+    const glm::vec3 elbow = shoulder + 27.0f * along, wrist = elbow + 25.0f * along;
+    const glm::vec3 pivots[4] = {clavicle, shoulder, elbow, wrist};
+    const char* names[4] = {"Shoulder", "Arm", "ForeArm", "Hand"};
+    int up = spine_node;
+    glm::vec3 up_pivot = spine;
+    for (int b = 0; b < 4; ++b) {
+      tinygltf::Node node;
+      node.name = prefix + names[b];
+      const glm::vec3 t = pivots[b] - up_pivot;
+      node.translation = {t.x, t.y, t.z};
+      gltf.nodes.push_back(node);
+      const int index = int(gltf.nodes.size() - 1);
+      gltf.nodes[size_t(up)].children.push_back(index);
+      if (b == 1 || b == 2) {
+        skin_joints.push_back(index);
+        skin_pivots.push_back(pivots[b]);
+      }
+      up = index;
+      up_pivot = pivots[b];
+    }
+    // Two boxes, 8 cm thick: shoulder to elbow on the upper arm, elbow to wrist on the forearm.
+    const glm::vec3 across = glm::normalize(glm::cross(along, glm::vec3(0, 0, 1))), depth(0, 0, 1);
+    const int faces[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+    for (int segment = 0; segment < 2; ++segment) {
+      const glm::vec3 a = segment == 0 ? shoulder : elbow, b = segment == 0 ? elbow : wrist;
+      const uint8_t joint = uint8_t(skin_joints.size() - 2 + size_t(segment));
+      for (const auto& face : faces) {
+        const uint32_t first = uint32_t(positions.size() / 3);
+        for (int c : face) {
+          const glm::vec3 p = (c & 4 ? b : a) + (c & 2 ? 4.0f : -4.0f) * across + (c & 1 ? 4.0f : -4.0f) * depth;
+          positions.insert(positions.end(), {p.x, p.y, p.z});
+          joints.insert(joints.end(), {joint, 0, 0, 0});
+          weights.insert(weights.end(), {1.0f, 0.0f, 0.0f, 0.0f});
+        }
+        indices.insert(indices.end(), {first, first + 1, first + 2, first, first + 2, first + 3});
+      }
+    }
+  }
+  std::vector<float> inverse_bind;
+  for (const glm::vec3& pivot : skin_pivots) {
+    glm::mat4 m(1.0f);
+    m[3] = glm::vec4(-pivot, 1.0f);
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) inverse_bind.push_back(m[c][r]);
+  }
+  tinygltf::Skin skin;
+  skin.name = "Arms";
+  skin.joints = skin_joints;
+  skin.inverseBindMatrices =
+      w.accessor(inverse_bind, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_MAT4, skin_joints.size());
+  gltf.skins.push_back(skin);
+  glm::vec3 mn(INFINITY), mx(-INFINITY);
+  for (size_t i = 0; i < positions.size(); i += 3) {
+    mn = glm::min(mn, glm::vec3(positions[i], positions[i + 1], positions[i + 2]));
+    mx = glm::max(mx, glm::vec3(positions[i], positions[i + 1], positions[i + 2]));
+  }
+  tinygltf::Primitive primitive;
+  primitive.mode = TINYGLTF_MODE_TRIANGLES;
+  const size_t n = positions.size() / 3;
+  primitive.attributes["POSITION"] = w.accessor(positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n, false,
+                                                {mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z}, TINYGLTF_TARGET_ARRAY_BUFFER);
+  primitive.attributes["JOINTS_0"] = w.accessor(joints, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, n,
+                                                false, {}, {}, TINYGLTF_TARGET_ARRAY_BUFFER);
+  primitive.attributes["WEIGHTS_0"] = w.accessor(weights, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, n, false,
+                                                 {}, {}, TINYGLTF_TARGET_ARRAY_BUFFER);
+  primitive.indices = w.accessor(indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size(),
+                                 false, {}, {}, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+  tinygltf::Material material;
+  material.name = "Wolf3D_Body";
+  material.pbrMetallicRoughness.baseColorFactor = {0.87, 0.66, 0.55, 1.0};
+  material.pbrMetallicRoughness.metallicFactor = 0.0;
+  material.doubleSided = true;
+  gltf.materials.push_back(material);
+  primitive.material = int(gltf.materials.size() - 1);
+  tinygltf::Mesh mesh;
+  mesh.name = "Wolf3D_Body";
+  mesh.primitives.push_back(primitive);
+  gltf.meshes.push_back(mesh);
+  tinygltf::Node node;
+  node.name = "Wolf3D_Body";
+  node.mesh = int(gltf.meshes.size() - 1);
+  node.skin = int(gltf.skins.size() - 1);
+  gltf.nodes.push_back(node);
+  scene_nodes.push_back(int(gltf.nodes.size() - 1));
+}
 
 int16_t to_short(float v) {
   return int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f));
@@ -415,6 +523,7 @@ void write_avatar(const FaceModel& model, const std::vector<Shape>& shapes, cons
     gltf.nodes.push_back(node);
     gltf.nodes[1].children.push_back(int(gltf.nodes.size() - 1));  // under Spine
   }
+  if (o.arms != Arms::none) add_arms(w, head, spine, o.arms, 1, scene.nodes);
   for (auto& [mesh_name, mesh] : meshes) {
     tinygltf::Value::Array names;
     for (const std::string& t : mesh_targets[mesh_name]) names.emplace_back(t);
@@ -467,6 +576,8 @@ int main(int argc, char** argv) {
     write_avatar(**model, shapes, {.quantized = true}, out / "avatar-quantized.glb");
     write_avatar(**model, shapes, {.webp = true}, out / "avatar-webp.glb");
     write_avatar(**model, shapes, {.body = true}, out / "avatar-body.glb");
+    write_avatar(**model, shapes, {.body = true, .arms = Arms::t_pose}, out / "avatar-tpose.glb");
+    write_avatar(**model, shapes, {.body = true, .arms = Arms::a_pose}, out / "avatar-apose.glb");
     meshopt_variant(out / "avatar.glb", out / "avatar-meshopt.glb");
     draco_variant(out / "avatar.glb", out / "avatar-draco.glb");
   } catch (const std::exception& e) {

@@ -12,7 +12,7 @@ const exportFormats = {
   webm: { size: 512, file: 'mien-animation.webm', rendered: true, video: true },
   gif: { size: 256, file: 'mien-animation.gif', rendered: true },
   'png-frames': { size: 512, file: 'mien-frames.tar', rendered: true },
-  glb: { file: 'mien-animation.glb' },
+  glb: { file: 'mien-animation.glb', gltf: true },
 };
 
 // Opens a <dialog> and resolves with the button that closed it ('' for Escape).
@@ -42,6 +42,7 @@ function wireExportDialog() {
     const f = exportFormats[$('export-format').value];
     $('export-dialog').querySelector('.rendered').disabled = !f.rendered;
     $('export-dialog').querySelector('.video').disabled = !f.video;
+    $('export-dialog').querySelector('.gltf').disabled = !f.gltf;
     if (f.size && !sizeTouched) $('export-width').value = $('export-height').value = String(f.size);
   };
   $('export-format').addEventListener('change', follow);
@@ -98,6 +99,7 @@ export function fileActions({ api, state, mutate, refreshState, animated }) {
       Object.assign(body, { width: optionalNumber('export-width'), height: optionalNumber('export-height'), fps: optionalNumber('export-fps') });
     if (f.video)
       Object.assign(body, { crf: optionalNumber('export-crf'), bitrate: optionalNumber('export-bitrate'), speed: optionalNumber('export-speed') });
+    if (f.gltf && $('export-rest-pose').value === 'file') body.rest_pose = 'file';
     for (const k of Object.keys(body)) if (body[k] === undefined) delete body[k];
     const button = $('export');
     const progress = $('export-progress');

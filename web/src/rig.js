@@ -125,6 +125,14 @@ export function rigActions({ startSession, reloadModel }) {
       : token === null
         ? 'This browser did not upload this model, so it cannot change it: that takes the upload’s token.'
         : 'Edit a parameter’s drivers, then Save rig: the view, frames and exports use it at once.';
+    // What the reader changed of the file's rest pose (a T- or A-pose's raised arms lowered).
+    const { rest_pose: pose = [] } = await api.get(`/models/${id}`);
+    $('rig-pose').hidden = pose.length === 0;
+    $('rig-pose').textContent = pose.length
+      ? `The file stands with raised arms: ${pose
+          .map((r) => `${r.bone} ${Math.round(r.from_vertical)}° from hanging`)
+          .join(', ')}; they are shown lowered to ${Math.round(pose[0].to_vertical)}°. Export… keeps the file's own pose for glTF when asked.`
+      : '';
     await load();
     dialog.showModal();
   });

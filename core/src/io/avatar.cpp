@@ -16,6 +16,7 @@
 #include <glm/mat4x4.hpp>
 #include <nlohmann/json.hpp>
 
+#include "io/arm_pose.hpp"
 #include "io/gltf_accessors.hpp"
 #include "io/gltf_compression.hpp"
 #include "io/gltf_resources.hpp"
@@ -237,6 +238,29 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
       return 0;
     };
 
+    // Arms left raised (a T- or A-pose) hang at the sides: every vertex below is skinned by the
+    // lowered arms. The file's own rest is kept for exports that ask for it.
+    const std::vector<glm::mat4> file_global = in.global;
+    {
+      std::array<int, 2> vrm_arms = {-1, -1};
+      if (const auto vrm = gltf.extensions.find("VRMC_vrm"); vrm != gltf.extensions.end()) {
+        const json v = io::to_json(vrm->second);
+        if (v.contains("humanoid") && v["humanoid"].contains("humanBones")) {
+          const json& human = v["humanoid"]["humanBones"];
+          if (human.contains("leftUpperArm")) vrm_arms[0] = human["leftUpperArm"].value("node", -1);
+          if (human.contains("rightUpperArm")) vrm_arms[1] = human["rightUpperArm"].value("node", -1);
+        }
+      }
+      std::vector<std::string> node_names(node_count), node_keys(node_count);
+      for (size_t n = 0; n < node_count; ++n) {
+        node_names[n] = gltf.nodes[n].name;
+        node_keys[n] = bone_key(gltf.nodes[n].name);
+      }
+      model->rest_pose =
+          io::relax_arms(io::find_upper_arms(node_keys, vrm_arms), node_names, node_keys, in.parent, in.global);
+    }
+    const bool relaxed = !model->rest_pose.empty();
+
     // VRM 1.0 expressions: named blends of morph targets, (mesh node, target, weight).
     std::map<std::string, std::vector<std::tuple<int, int, double>>> vrm_expressions;
     if (const auto vrm = gltf.extensions.find("VRMC_vrm"); vrm != gltf.extensions.end()) {
@@ -281,8 +305,8 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
       if (mesh.extras.Has("targetNames"))
         for (const auto& n : io::to_json(mesh.extras.Get("targetNames"))) names.push_back(n.get<std::string>());
       // The skin's matrices at rest: global joint × inverse bind.
-      std::vector<glm::mat4> skin_matrix;
-      std::vector<int> skin_joint;  // the Mien joint of each skin joint
+      std::vector<glm::mat4> skin_matrix, file_skin_matrix;  // file_: in the file's own rest
+      std::vector<int> skin_joint;                           // the Mien joint of each skin joint
       if (node.skin >= 0) {
         const tinygltf::Skin& skin = gltf.skins.at(size_t(node.skin));
         std::vector<float> ibm;
@@ -295,10 +319,12 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
           glm::mat4 inverse(1.0f);
           if (ibm.size() >= 16 * (j + 1)) inverse = glm::make_mat4(&ibm[16 * j]);
           skin_matrix.push_back(in.global.at(size_t(skin.joints[j])) * inverse);
+          file_skin_matrix.push_back(file_global.at(size_t(skin.joints[j])) * inverse);
           skin_joint.push_back(joint_for_node(skin.joints[j]));
         }
       }
       const glm::mat4 node_matrix = in.global[size_t(node_index)];
+      const glm::mat4 file_node_matrix = file_global[size_t(node_index)];
       const int node_joint = joint_for_node(node_index);
 
       for (size_t p = 0; p < mesh.primitives.size(); ++p) {
@@ -403,7 +429,7 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
         std::vector<glm::mat3> linear(count);
         for (size_t i = 0; i < count; ++i) {
           const glm::vec4 p0((*positions)[3 * i], (*positions)[3 * i + 1], (*positions)[3 * i + 2], 1.0f);
-          glm::mat4 m(0.0f);
+          glm::mat4 m(0.0f), file_m(0.0f);
           std::map<int, float> follow;
           if (!joints.empty()) {
             float total = 0;
@@ -416,18 +442,22 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
                 return avatar_error(mesh.name + ": a joint index is out of range");
               const size_t j = size_t(joint);
               m += w * skin_matrix[j];
+              file_m += w * file_skin_matrix[j];
               follow[skin_joint[j]] += w;
               total += w;
             }
             if (total <= 0) {
               m = node_matrix;
+              file_m = file_node_matrix;
               follow = {{node_joint, 1.0f}};
             } else {
               m /= total;
+              file_m /= total;
               for (auto& [j, w] : follow) w /= total;
             }
           } else {
             m = node_matrix;
+            file_m = file_node_matrix;
             follow[node_joint] = 1.0f;
           }
           linear[i] = glm::mat3(m);
@@ -436,6 +466,7 @@ Result<std::shared_ptr<const FaceModel>> load_avatar(std::span<const uint8_t> gl
               std::abs(at.y) > 1e7f || std::abs(at.z) > 1e7f)
             return avatar_error(mesh.name + ": a vertex lies at infinity or is not a number");
           model->rest_positions.push_back(at);
+          if (relaxed) model->file_rest_positions.push_back(glm::vec3(file_m * p0));
           model->uvs.emplace_back(uvs[2 * i], uvs[2 * i + 1]);
           if (!colors.empty())
             model->vertex_colors.emplace_back(colors[3 * i], colors[3 * i + 1], colors[3 * i + 2]);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -513,8 +514,17 @@ class AnimationWriter {
 
 }  // namespace
 
-Result<GlbFile> export_glb(const FaceModel& model, const Animation& animation, const ParameterValues& base,
+Result<GlbFile> export_glb(const FaceModel& shown, const Animation& animation, const ParameterValues& base,
                            const GlbOptions& options, const LipSync* lipsync) {
+  // As the file stood at rest, when asked: its rest positions, and normals from them.
+  std::optional<FaceModel> as_filed;
+  if (options.file_rest_pose && !shown.file_rest_positions.empty()) {
+    as_filed = shown;
+    as_filed->rest_positions = shown.file_rest_positions;
+    compute_normals_into(*as_filed, as_filed->rest_positions, as_filed->rest_normals);
+    as_filed->rest_pose.clear();
+  }
+  const FaceModel& model = as_filed ? *as_filed : shown;
   if (model.targets.empty() && model.joints.empty()) return Error{"the model has no morph targets and no joints"};
   auto compiled = AnimationClip::compile(animation, model, base, Light{}, lipsync);
   if (!compiled.ok()) return compiled.error();

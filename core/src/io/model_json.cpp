@@ -53,6 +53,14 @@ json describe_model(const FaceModel& model) {
     framing["margin"] = std::round(double(framing_margin(f)) * 1000.0) / 1000.0;
     framings[std::string(framing_name(f))] = std::move(framing);
   }
+  // What the reader changed of the file's rest pose: an avatar's raised arms lowered.
+  json rest_pose = json::array();
+  for (const RestRotation& r : model.rest_pose)
+    rest_pose.push_back({{"bone", r.bone},
+                         {"axis", {r.axis.x, r.axis.y, r.axis.z}},
+                         {"degrees", std::round(double(r.degrees) * 10.0) / 10.0},
+                         {"from_vertical", std::round(double(r.from_vertical) * 10.0) / 10.0},
+                         {"to_vertical", std::round(double(r.to_vertical) * 10.0) / 10.0}});
   return json{{"name", model.name},
               {"vertices", model.vertex_count()},
               {"triangles", model.triangle_count()},
@@ -64,7 +72,8 @@ json describe_model(const FaceModel& model) {
                {{"min", {model.bounds_min.x, model.bounds_min.y, model.bounds_min.z}},
                 {"max", {model.bounds_max.x, model.bounds_max.y, model.bounds_max.z}}}},
               {"framing", box(model.framed(Framing::bust))},
-              {"framings", framings}};
+              {"framings", framings},
+              {"rest_pose", rest_pose}};
 }
 
 json describe_expressions(const FaceModel& model, const ExpressionLibrary& library) {

@@ -18,13 +18,16 @@ Response session_glb(const SessionAccess& access, const Request& request) {
   InputIssues issues;
   const double from = query_number(request, "from", 0, kMaxFrame, issues).value_or(0);
   const double to = query_number(request, "to", 0, kMaxFrame, issues).value_or(s->animation.last_frame());
+  const bool file_rest_pose =
+      query_choice(request, "rest_pose", {"relaxed", "file"}, issues).value_or("relaxed") == "file";
   if (issues.empty() && to < from) issues.push_back({"/to", "must not be before from"});
   if (issues.empty() && to - from + 1 > double(kMaxGlbSamples))
     issues.push_back(
         {"/to", "the range holds more than the " + std::to_string(kMaxGlbSamples) + " frames an export may have"});
   if (!issues.empty()) return problem(issues_error(issues));
   const auto face = access.face(*s);
-  auto file = export_glb(*face, s->animation, fit_parameters(*face, s->parameters), GlbOptions{from, to});
+  auto file =
+      export_glb(*face, s->animation, fit_parameters(*face, s->parameters), GlbOptions{from, to, file_rest_pose});
   if (!file.ok()) return problem(file.error());
   Response r;
   r.content_type = "model/gltf-binary";
@@ -122,7 +125,10 @@ void add_interchange_routes(RouteList& routes, ApiContext& c) {
                    "model/gltf-binary"}},
       .errors = {401, 403, 404, 422},
       .query = {{"from", number_schema(0, kMaxFrame), "first frame (default 0): time 0 of the glTF animation"},
-                {"to", number_schema(0, kMaxFrame), "last frame (default: the animation's last)"}},
+                {"to", number_schema(0, kMaxFrame), "last frame (default: the animation's last)"},
+                {"rest_pose", enum_schema({"relaxed", "file"}),
+                 "relaxed (default): the rest pose shown (an avatar's raised arms lowered, the model's rest_pose); "
+                 "file: the file's own"}},
       .access = Access::session_token,
       .handler = [access](const Request& r) { return session_glb(*access, r); },
   });

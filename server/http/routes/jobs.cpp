@@ -58,9 +58,9 @@ Response post_export(const SessionAccess& access, const Request& request) {
   if (auto bad = read_body(request, body, true)) return *bad;
   InputIssues issues;
   const JsonReader r(body, issues);
-  if (!r.object("{format?, width?, height?, mode?, framing?, from?, to?, fps?, crf?, bitrate?, speed?}"))
+  if (!r.object("{format?, width?, height?, mode?, framing?, from?, to?, fps?, crf?, bitrate?, speed?, rest_pose?}"))
     return problem(issues_error(issues));
-  r.only({"format", "width", "height", "mode", "framing", "from", "to", "fps", "crf", "bitrate", "speed"});
+  r.only({"format", "width", "height", "mode", "framing", "from", "to", "fps", "crf", "bitrate", "speed", "rest_pose"});
   sessions::ExportSpec spec;
   spec.animation = s->animation;
   spec.base = fit_parameters(*access.face(*s), s->parameters);
@@ -94,6 +94,17 @@ Response post_export(const SessionAccess& access, const Request& request) {
       spec.video.bitrate_kbps = int(*kbps);
   if (r.has("speed"))
     if (const auto speed = r["speed"].whole_number(kMinVideoSpeed, kMaxVideoSpeed)) spec.video.speed = int(*speed);
+  // The rest pose a glb's mesh stands in: the one Mien shows (an avatar's raised arms lowered) or
+  // the file's own.
+  if (r.has("rest_pose")) {
+    const auto pose = r["rest_pose"].string(kMaxNameLength);
+    if (spec.format != sessions::JobFormat::glb)
+      r["rest_pose"].issue("is for glb exports only");
+    else if (pose == "file")
+      spec.file_rest_pose = true;
+    else if (pose && *pose != "relaxed")
+      r["rest_pose"].issue("must be relaxed (the pose shown) or file (the file's own rest)");
+  }
   if (r.has("width"))
     if (const auto w = r["width"].whole_number(kMinImageSize, kMaxImageSize)) spec.width = int(*w);
   if (r.has("height"))

@@ -24,6 +24,9 @@ inline constexpr long kMaxGlbSamples = 216000;
 struct GlbOptions {
   double from = 0.0;  // the animation's frames, inclusive; time 0 of the glTF animation is `from`
   double to = -1.0;   // < 0: the animation's last frame
+  // The rest pose the file had (an avatar's arms raised as it left them) instead of the one Mien
+  // shows (FaceModel::rest_pose: raised arms lowered). Nothing changes for a model without one.
+  bool file_rest_pose = false;
 };
 
 // How one channel was written, for the report in animations[0].extras.mien and for tests.

@@ -98,6 +98,15 @@ struct Material {
   float anisotropy = 0.0f;
 };
 
+// A turn the reader gave a bone of the file at rest: an avatar's upper arm left raised (T- or
+// A-pose) lowered to hang at its side. The file's own rest is kept beside (file_rest_positions).
+struct RestRotation {
+  std::string bone;   // the file's node name
+  glm::vec3 axis{0};  // model space, through the bone's joint
+  float degrees = 0.0f;
+  float from_vertical = 0.0f, to_vertical = 0.0f;  // the arm's angle from hanging straight down
+};
+
 // One glTF primitive: a contiguous range of the global vertex and index arrays.
 struct Surface {
   std::string name;
@@ -146,6 +155,10 @@ struct FaceModel {
   // glTF COLOR_0, which multiplies the base colour (the default head's: its baked ambient
   // occlusion); empty when no primitive has one, white for the vertices of those that do not.
   std::vector<glm::vec3> vertex_colors;
+  // What the reader changed of the file's rest pose (an avatar's raised arms lowered), and the
+  // rest positions as the file has them; both empty when it changed nothing.
+  std::vector<RestRotation> rest_pose;
+  std::vector<glm::vec3> file_rest_positions;
   std::vector<uint32_t> indices;  // triangles, global vertex numbers
   // Vertices that are one point of the surface (split only for UVs or materials) share a
   // normal group, so smooth shading has no seams; each group is named by its lowest vertex.
