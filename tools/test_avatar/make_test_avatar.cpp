@@ -115,6 +115,31 @@ struct Options {
   Arms arms = Arms::none;  // and skinned arms, raised as full-body files stand at rest
 };
 
+// A mesh of one plain-coloured primitive, double-sided (its winding does not matter then), on a
+// node of its own (skinned by `skin`, or −1 to follow its node); the node's index.
+int add_plain_mesh(Writer& w, tinygltf::Primitive primitive, const std::string& name, std::vector<double> colour,
+                   int skin) {
+  tinygltf::Model& gltf = w.gltf;
+  tinygltf::Material material;
+  material.name = name;
+  material.pbrMetallicRoughness.baseColorFactor = std::move(colour);
+  material.pbrMetallicRoughness.metallicFactor = 0.0;
+  material.doubleSided = true;
+  gltf.materials.push_back(material);
+  primitive.mode = TINYGLTF_MODE_TRIANGLES;
+  primitive.material = int(gltf.materials.size() - 1);
+  tinygltf::Mesh mesh;
+  mesh.name = name;
+  mesh.primitives.push_back(primitive);
+  gltf.meshes.push_back(mesh);
+  tinygltf::Node node;
+  node.name = name;
+  node.mesh = int(gltf.meshes.size() - 1);
+  node.skin = skin;
+  gltf.nodes.push_back(node);
+  return int(gltf.nodes.size() - 1);
+}
+
 // Arms as Ready Player Me and Mixamo files have them: LeftShoulder → LeftArm → LeftForeArm →
 // LeftHand under the spine (the subject's left at +x), raised sideways (T) or 45° down (A), each
 // arm two boxes skinned to its upper arm and forearm.
@@ -189,7 +214,6 @@ void add_arms(Writer& w, const glm::vec3& head, const glm::vec3& spine, Arms arm
     mx = glm::max(mx, glm::vec3(positions[i], positions[i + 1], positions[i + 2]));
   }
   tinygltf::Primitive primitive;
-  primitive.mode = TINYGLTF_MODE_TRIANGLES;
   const size_t n = positions.size() / 3;
   primitive.attributes["POSITION"] = w.accessor(positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n, false,
                                                 {mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z}, TINYGLTF_TARGET_ARRAY_BUFFER);
@@ -199,23 +223,8 @@ void add_arms(Writer& w, const glm::vec3& head, const glm::vec3& spine, Arms arm
                                                  {}, {}, TINYGLTF_TARGET_ARRAY_BUFFER);
   primitive.indices = w.accessor(indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size(),
                                  false, {}, {}, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-  tinygltf::Material material;
-  material.name = "Wolf3D_Body";
-  material.pbrMetallicRoughness.baseColorFactor = {0.87, 0.66, 0.55, 1.0};
-  material.pbrMetallicRoughness.metallicFactor = 0.0;
-  material.doubleSided = true;
-  gltf.materials.push_back(material);
-  primitive.material = int(gltf.materials.size() - 1);
-  tinygltf::Mesh mesh;
-  mesh.name = "Wolf3D_Body";
-  mesh.primitives.push_back(primitive);
-  gltf.meshes.push_back(mesh);
-  tinygltf::Node node;
-  node.name = "Wolf3D_Body";
-  node.mesh = int(gltf.meshes.size() - 1);
-  node.skin = int(gltf.skins.size() - 1);
-  gltf.nodes.push_back(node);
-  scene_nodes.push_back(int(gltf.nodes.size() - 1));
+  scene_nodes.push_back(
+      add_plain_mesh(w, primitive, "Wolf3D_Body", {0.87, 0.66, 0.55, 1.0}, int(gltf.skins.size() - 1)));
 }
 
 int16_t to_short(float v) {
@@ -505,23 +514,8 @@ void write_avatar(const FaceModel& model, const std::vector<Shape>& shapes, cons
                    {mn.x, mn.y, mn.z}, {mx.x, mx.y, mx.z}, TINYGLTF_TARGET_ARRAY_BUFFER);
     primitive.indices = w.accessor(indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size(),
                                    false, {}, {}, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-    primitive.mode = TINYGLTF_MODE_TRIANGLES;
-    tinygltf::Material shirt;
-    shirt.name = "Wolf3D_Outfit_Top";
-    shirt.pbrMetallicRoughness.baseColorFactor = {0.2, 0.3, 0.6, 1.0};
-    shirt.pbrMetallicRoughness.metallicFactor = 0.0;
-    shirt.doubleSided = true;  // its winding does not matter then
-    gltf.materials.push_back(shirt);
-    primitive.material = int(gltf.materials.size() - 1);
-    tinygltf::Mesh torso;
-    torso.name = "Wolf3D_Outfit_Top";
-    torso.primitives.push_back(primitive);
-    gltf.meshes.push_back(torso);
-    tinygltf::Node node;
-    node.name = "Wolf3D_Outfit_Top";
-    node.mesh = int(gltf.meshes.size() - 1);
-    gltf.nodes.push_back(node);
-    gltf.nodes[1].children.push_back(int(gltf.nodes.size() - 1));  // under Spine
+    const int torso = add_plain_mesh(w, primitive, "Wolf3D_Outfit_Top", {0.2, 0.3, 0.6, 1.0}, -1);
+    gltf.nodes[1].children.push_back(torso);  // under Spine
   }
   if (o.arms != Arms::none) add_arms(w, head, spine, o.arms, 1, scene.nodes);
   for (auto& [mesh_name, mesh] : meshes) {
