@@ -164,7 +164,7 @@ set_tests_properties(api_responses_match_the_openapi_document PROPERTIES
 # The browser editor end to end: Debian's Chromium driven by playwright-core (tests/package.json)
 # against a real `mien serve`; screenshots in test-artifacts/e2e/. Alone, so that a busy machine
 # does not slow the browser into its timeouts.
-foreach(suite editor speech interchange video avatar live)
+foreach(suite editor view access speech interchange video avatar live)
   add_test(NAME e2e_${suite} COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/${suite}.test.mjs)
   set_tests_properties(e2e_${suite} PROPERTIES
     LABELS e2e

@@ -5,54 +5,30 @@ import assert from 'node:assert/strict';
 import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { after, before, describe, test } from 'node:test';
+import { describe, test } from 'node:test';
 import {
   artifacts,
-  assertAccessible,
   canvasThumb,
   curveCanvas,
   dragSlider,
-  launchBrowser,
+  editorSuite,
+  near,
   openEditor,
   serverGet,
   sessionOf,
   shot,
-  startServer,
   thumbDifference,
   typeNumber,
   until,
   viewCanvas,
 } from './support.mjs';
 
-let server;
-let browser;
+const editor = editorSuite();
+const { fresh, finish, parameters } = editor;
 const scratch = mkdtempSync(join(tmpdir(), 'mien-e2e-files-'));
-
-before(async () => {
-  server = await startServer();
-  browser = await launchBrowser();
-});
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-});
-
-// Each test gets its own browser context (its own localStorage, so its own session).
-async function fresh(options) {
-  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 800 } });
-  const page = await openEditor(context, server.base, options);
-  return { context, page };
-}
 // Chromium logs every fetch answered 4xx as a console error; tests that provoke one on purpose
 // (and check the message the page shows) allow exactly that line.
 const refused = /^console error: Failed to load resource: the server responded with a status of 422/;
-async function finish({ context, page }, allowed = []) {
-  const problems = page.problems.filter((p) => !allowed.some((a) => a.test(p)));
-  await context.close();
-  assert.deepEqual(problems, [], 'the page logged errors');
-}
-const parameters = async (page) => (await serverGet(server.base, await sessionOf(page), '')).parameters;
-const near = (a, b, eps = 1e-6) => Math.abs(a - b) <= eps;
 
 describe('the editor', () => {
   test('loads with no console errors, draws the face, and looks calm at 1280×800 and 1920×1080', async () => {
@@ -75,7 +51,7 @@ describe('the editor', () => {
     let last = thumb;
     for (const mode of ['wireframe', 'flat', 'textured', 'smooth']) {
       await t.page.locator('#mode').selectOption(mode);
-      await until(async () => (await serverGet(server.base, await sessionOf(t.page), '/scene')).scene.mode === mode);
+      await until(async () => (await serverGet(editor.server.base, await sessionOf(t.page), '/scene')).scene.mode === mode);
       if (mode !== 'smooth') {
         await until(async () => thumbDifference(last, await canvasThumb(t.page, viewCanvas)) > 10, {
           what: `the ${mode} view`,
@@ -120,7 +96,7 @@ describe('the editor', () => {
 
   test('each expression button sets its preset; blending applies the weighted mix', async () => {
     const t = await fresh();
-    const presets = (await (await fetch(`${server.base}/api/v1/expressions`)).json()).expressions;
+    const presets = (await (await fetch(`${editor.server.base}/api/v1/expressions`)).json()).expressions;
     for (const preset of presets) {
       await t.page.locator(`[data-expression="${preset.name}"] button`).click();
       await until(async () => {
@@ -140,14 +116,14 @@ describe('the editor', () => {
     await typeNumber(t.page, '[data-blend=sad]', 0.5);
     await t.page.locator('.lil-gui button', { hasText: 'Apply blend' }).click();
     const reference = await (
-      await fetch(`${server.base}/api/v1/sessions`, {
+      await fetch(`${editor.server.base}/api/v1/sessions`, {
         method: 'POST',
         body: JSON.stringify({}),
         headers: { 'Content-Type': 'application/json' },
       })
     ).json();
     const blended = await (
-      await fetch(`${server.base}/api/v1/sessions/${reference.id}/expression`, {
+      await fetch(`${editor.server.base}/api/v1/sessions/${reference.id}/expression`, {
         method: 'POST',
         body: JSON.stringify({ blend: { fear: 0.5, sad: 0.5 } }),
         headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${reference.token}` },
@@ -186,11 +162,11 @@ describe('the editor', () => {
     await page.locator('#set-key').click();
     await typeNumber(page, '[data-parameter=jawangle]', 20);
     await typeNumber(page, '[data-scene=light-x]', -70);
-    await until(async () => (await serverGet(server.base, session, '/scene')).scene.light.position[0] === -70);
+    await until(async () => (await serverGet(editor.server.base, session, '/scene')).scene.light.position[0] === -70);
     await page.locator('#key-light').check();
     await page.locator('#set-key').click();
     const keys = await until(async () => {
-      const k = (await serverGet(server.base, session, '/keyframes')).keyframes;
+      const k = (await serverGet(editor.server.base, session, '/keyframes')).keyframes;
       return k.length === 2 && k;
     });
     // The playhead waits past the last key for the next one; the counter says so rather than
@@ -200,13 +176,13 @@ describe('the editor', () => {
     assert.deepEqual(keys[1].light.position, [-70, 30, 70]);
     // Move the session's light away; the frames keep the keyed one.
     await typeNumber(page, '[data-scene=light-x]', 60);
-    await until(async () => (await serverGet(server.base, session, '/scene')).scene.light.position[0] === 60);
+    await until(async () => (await serverGet(editor.server.base, session, '/scene')).scene.light.position[0] === 60);
     // Click on the ruler at frame 5: the sliders show the in-between, and so does the face.
     const box = await page.locator('#timeline').boundingBox();
     const xOf = (f) => box.x + 16 + (f / 50) * (box.width - 32);
     await page.mouse.click(xOf(5), box.y + 10);
     await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 5 / 10');
-    const atFive = await serverGet(server.base, session, '/parameters?frame=5');
+    const atFive = await serverGet(editor.server.base, session, '/parameters?frame=5');
     assert.deepEqual(atFive.light.position, [-70, 30, 70]); // the only light key holds everywhere
     const sampled = atFive.parameters.jawangle;
     assert.ok(sampled > 0 && sampled < 20);
@@ -224,7 +200,7 @@ describe('the editor', () => {
     await page.locator('#pause').click();
     // The tension slider reaches the server (cardinal-hold's default is 0.5).
     await typeNumber(page, '[data-setting=tension]', 0.1);
-    await until(async () => (await serverGet(server.base, session, '/animation')).tension === 0.1);
+    await until(async () => (await serverGet(editor.server.base, session, '/animation')).tension === 0.1);
     await shot(page, 'scrubbed-to-frame-5');
     await finish(t, [refused]);
   });
@@ -244,7 +220,7 @@ describe('the editor', () => {
     await until(async () => (await parameters(page)).smile === 1, { what: 'smile 1' });
     await page.locator('#set-key').click();
     const keys = await until(async () => {
-      const k = (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes;
+      const k = (await serverGet(editor.server.base, await sessionOf(page), '/keyframes')).keyframes;
       return k.length === 3 && k;
     }, { what: 'three key frames' });
     assert.deepEqual(keys.map((k) => k.frame), [0, 10, 20]);
@@ -260,7 +236,7 @@ describe('the editor', () => {
     for (const f of [11, 12, 13, 14, 15]) await page.mouse.move(xOf(f), keyY);
     await page.mouse.up();
     await until(async () => {
-      const k = (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes;
+      const k = (await serverGet(editor.server.base, await sessionOf(page), '/keyframes')).keyframes;
       return JSON.stringify(k.map((x) => x.frame)) === '[0,15,20]';
     }, { what: 'the key to move to 15' });
     await page.mouse.dblclick(xOf(20), keyY);
@@ -287,7 +263,7 @@ describe('the editor', () => {
     const t = await fresh();
     const page = t.page;
     await page.locator('[data-setting=idle] input').check();
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/animation')).idle.enabled, {
+    await until(async () => (await serverGet(editor.server.base, await sessionOf(page), '/animation')).idle.enabled, {
       what: 'idle life to be on',
     });
     // Idle life alone runs ten seconds (250 frames at 25 fps), and plays without a key frame.
@@ -306,11 +282,11 @@ describe('the editor', () => {
     await page.locator('#pause').click();
     // The curves the server samples show the blinks; a key on the eyelid silences them.
     const session = await sessionOf(page);
-    const lids = async () => (await serverGet(server.base, session, '/curves?parameters=eyelid')).curves.eyelid;
+    const lids = async () => (await serverGet(editor.server.base, session, '/curves?parameters=eyelid')).curves.eyelid;
     assert.ok(Math.min(...(await lids())) < 0.5, 'a blink in ten seconds');
     await page.locator('#stop').click();
     await page.locator('#set-key').click();
-    await until(async () => (await serverGet(server.base, session, '/keyframes')).keyframes.length === 1);
+    await until(async () => (await serverGet(editor.server.base, session, '/keyframes')).keyframes.length === 1);
     assert.ok((await lids()).every((v) => v === 1), 'the keyed eyelid holds');
     await finish(t);
   });
@@ -320,11 +296,11 @@ describe('the editor', () => {
     const page = t.page;
     const session = await sessionOf(page);
     const auth = { Authorization: `Bearer ${session.token}`, 'Content-Type': 'application/json' };
-    const base = `${server.base}/api/v1/sessions/${session.id}`;
+    const base = `${editor.server.base}/api/v1/sessions/${session.id}`;
     await fetch(`${base}/animation`, { method: 'PATCH', headers: auth, body: '{"interpolation":"cardinal"}' });
     for (const [frame, jaw] of [[0, 0], [10, 10], [20, 0]])
       await fetch(`${base}/keyframes`, { method: 'POST', headers: auth, body: JSON.stringify({ frame, parameters: { jawangle: jaw, smile: 0.2 } }) });
-    const keys = async () => (await serverGet(server.base, session, '/keyframes')).keyframes;
+    const keys = async () => (await serverGet(editor.server.base, session, '/keyframes')).keyframes;
     // Jaw open is plotted; its key at 10 is found where the panel draws it.
     const where = (frame, value) =>
       page.evaluate(([f, v]) => {
@@ -407,7 +383,7 @@ describe('the editor', () => {
     const page = t.page;
     const session = await sessionOf(page);
     const put = (path, body) =>
-      fetch(`${server.base}/api/v1/sessions/${session.id}${path}`, {
+      fetch(`${editor.server.base}/api/v1/sessions/${session.id}${path}`, {
         method: 'PUT',
         body: JSON.stringify(body),
         headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${session.token}` },
@@ -430,14 +406,14 @@ describe('the editor', () => {
     await page.waitForTimeout(400);
     const linear = await canvasThumb(page, curveCanvas);
     await page.locator('[data-setting=interpolation] select').selectOption('bspline');
-    await until(async () => (await serverGet(server.base, session, '/animation')).interpolation === 'bspline');
+    await until(async () => (await serverGet(editor.server.base, session, '/animation')).interpolation === 'bspline');
     await until(async () => thumbDifference(linear, await canvasThumb(page, curveCanvas)) > 5, {
       what: 'the curve to change',
     });
     await shot(page, 'curve-bspline');
     // A per-parameter override plots too.
     await page.locator('[data-setting=override-interpolation] select').selectOption('step');
-    await until(async () => (await serverGet(server.base, session, '/animation')).tracks.jawangle?.interpolation === 'step');
+    await until(async () => (await serverGet(editor.server.base, session, '/animation')).tracks.jawangle?.interpolation === 'step');
     await finish(t);
   });
 
@@ -448,7 +424,7 @@ describe('the editor', () => {
     await typeNumber(page, '[data-parameter=eyebrow]', 0.8);
     await until(async () => (await parameters(page)).eyebrow === 0.8);
     await page.locator('#set-key').click();
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
+    await until(async () => (await serverGet(editor.server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
     const [saved] = await Promise.all([page.waitForEvent('download'), page.locator('#save-animation').click()]);
     const file = join(scratch, 'saved.json');
     await saved.saveAs(file);
@@ -459,10 +435,10 @@ describe('the editor', () => {
     await page.locator('#timeline').focus();
     await page.keyboard.press('End');
     await page.locator('#delete-key').click();
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 1);
+    await until(async () => (await serverGet(editor.server.base, await sessionOf(page), '/keyframes')).keyframes.length === 1);
     await page.locator('#load-animation').setInputFiles(file);
     await until(async () => {
-      const now = await serverGet(server.base, await sessionOf(page), '/animation');
+      const now = await serverGet(editor.server.base, await sessionOf(page), '/animation');
       delete now.revision;
       return JSON.stringify(now) === JSON.stringify(animation);
     }, { what: 'the loaded animation to equal the saved one' });
@@ -476,7 +452,7 @@ describe('the editor', () => {
     assert.match(text, /fps: value 500 is outside its range 1\.\.120/);
     assert.match(text, /keyframes\/0\/frame: value -1 is outside its range 0\.\.1000000/);
     await shot(page, 'bad-animation-file');
-    const now = await serverGet(server.base, await sessionOf(page), '/animation');
+    const now = await serverGet(editor.server.base, await sessionOf(page), '/animation');
     assert.equal(now.fps, animation.fps);
     await finish(t, [refused]);
   });
@@ -513,7 +489,7 @@ describe('the editor', () => {
     await typeNumber(page, '[data-parameter=yangle]', 30);
     await until(async () => (await parameters(page)).yangle === 30);
     await page.keyboard.press('k');
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
+    await until(async () => (await serverGet(editor.server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
     // Record what the progress bar shows while the export runs.
     await page.evaluate(() => {
       window.progressSeen = [];
@@ -560,7 +536,7 @@ describe('the editor', () => {
   test('the light and the material: position, colour, ambient, diffuse, specular, shininess', async () => {
     const t = await fresh();
     const page = t.page;
-    const scene = async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene;
+    const scene = async () => (await serverGet(editor.server.base, await sessionOf(page), '/scene')).scene;
     let last = await canvasThumb(page, viewCanvas);
     const changed = async (what) => {
       await until(async () => thumbDifference(last, await canvasThumb(page, viewCanvas)) > 10, { what });
@@ -591,318 +567,6 @@ describe('the editor', () => {
       return m.shininess === 4 && near(m.specular[0], 1, 0.01);
     }, { what: 'specular and shininess' });
     await shot(page, 'light-and-material');
-    await finish(t);
-  });
-
-  test('Space on a focused button presses it instead of starting playback; focus shows', async () => {
-    const t = await fresh();
-    const page = t.page;
-    // Keys at 0 and 10 (something to play, looped); the playhead waits at 20.
-    await page.locator('#set-key').click();
-    await typeNumber(page, '[data-parameter=jawangle]', 15);
-    await until(async () => (await parameters(page)).jawangle === 15);
-    await page.locator('#set-key').click();
-    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 20 · after the end (10)');
-    await page.locator('#stop').focus();
-    await page.keyboard.press('Space'); // Stop, pressed: the playhead goes to the start
-    await until(async () => (await page.locator('#frame-counter').textContent()) === 'frame 0 / 10', { what: 'Stop pressed' });
-    await page.waitForTimeout(800);
-    assert.equal(await page.locator('#frame-counter').textContent(), 'frame 0 / 10', 'nothing plays');
-    // The keyboard's place shows, on lil-gui's fields too (they showed no outline).
-    await page.locator('[data-parameter=smile] input').focus();
-    await page.keyboard.press('Tab');
-    await page.keyboard.press('Shift+Tab');
-    const outline = await page.evaluate(() => getComputedStyle(document.activeElement).outlineStyle);
-    assert.notEqual(outline, 'none', 'a focus outline on the focused field');
-    // Upload… and Open… are reached by Tab and open the file chooser with Enter (they were labels
-    // over hidden inputs, which take no focus). Playwright intercepts choosers once a listener
-    // has turned that on, which it does asynchronously: a chooser opened before is missed.
-    page.on('filechooser', () => {});
-    await page.waitForTimeout(200);
-    for (const id of ['upload-model-button', 'load-animation-button']) {
-      await page.locator('#new-session').focus();
-      let reached = false;
-      for (let i = 0; i < 20 && !reached; i++) {
-        await page.keyboard.press('Tab');
-        reached = await page.evaluate((wanted) => document.activeElement?.id === wanted, id);
-      }
-      assert.ok(reached, `${id} is reached by Tab`);
-      const [chooser] = await Promise.all([page.waitForEvent('filechooser'), page.keyboard.press('Enter')]);
-      assert.ok(chooser, `${id} opens the file chooser`);
-      await chooser.setFiles([]); // closed with nothing chosen, as Cancel does
-    }
-    // With nothing focused, Space still plays and pauses.
-    await page.locator('#stop').blur();
-    await page.keyboard.press('Space');
-    await page.keyboard.press('Space');
-    await finish(t);
-  });
-
-  test('sliders follow the ARIA slider pattern and timeline keys are selected and moved by keyboard', async () => {
-    const t = await fresh();
-    const page = t.page;
-    // Every slider track is a focusable slider with a name, a value and a range.
-    const tracks = await page.locator('.lil-gui .slider').evaluateAll((all) =>
-      all.map((el) => ({
-        role: el.getAttribute('role'),
-        focusable: el.tabIndex === 0,
-        named: Boolean(document.getElementById(el.getAttribute('aria-labelledby'))?.textContent.trim()),
-        ranged: el.hasAttribute('aria-valuemin') && el.hasAttribute('aria-valuemax') && el.hasAttribute('aria-valuenow'),
-      })),
-    );
-    assert.ok(tracks.length >= 36, `${tracks.length} slider tracks`);
-    for (const track of tracks) assert.deepEqual(track, { role: 'slider', focusable: true, named: true, ranged: true });
-
-    // Smile runs −1..1 in steps of 0.01: → a step, Page Up a tenth of the range, End and Home its ends.
-    const smile = page.locator('[data-parameter=smile] .slider');
-    await smile.focus();
-    const smileIs = (v, what) => until(async () => near((await parameters(page)).smile, v, 1e-9), { what });
-    await page.keyboard.press('ArrowRight');
-    await smileIs(0.01, '→ to step smile to 0.01');
-    await page.keyboard.press('PageUp');
-    await smileIs(0.21, 'Page Up to add a tenth of the range');
-    await page.keyboard.press('End');
-    await smileIs(1, 'End to go to the top');
-    assert.equal(await smile.getAttribute('aria-valuenow'), '1');
-    assert.equal(await page.locator('[data-parameter=smile] input').inputValue(), '1.00');
-    await page.keyboard.press('Home');
-    await smileIs(-1, 'Home to go to the bottom');
-    // The editor's own keys wait: ← on a slider steps the slider, not the playhead.
-    await page.keyboard.press('ArrowLeft');
-    assert.equal(await page.locator('#frame-counter').textContent(), 'frame 0');
-    // Each key press is one undo step.
-    await page.locator('#undo').click();
-    await smileIs(1, 'undo to take back Home alone');
-
-    // The timeline: keys at 0, 10 and 20 (K sets one and moves on by "frames between keys").
-    await page.locator('#viewport').click({ position: { x: 5, y: 5 } });
-    for (let i = 0; i < 3; i++) await page.keyboard.press('k');
-    const keyFrames = async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.map((k) => k.frame);
-    await until(async () => (await keyFrames()).length === 3, { what: 'three keys' });
-    const timelineCanvas = page.locator('#timeline');
-    await until(async () => (await timelineCanvas.getAttribute('aria-valuetext')).includes('key frames at 0, 10, 20'), {
-      what: 'the timeline to show the three keys',
-    });
-    await timelineCanvas.focus();
-    await page.keyboard.press('Home');
-    await page.keyboard.press('PageDown'); // the next key after frame 0: 10, selected
-    await until(async () => (await timelineCanvas.getAttribute('aria-valuetext')) === 'frame 10; key frames at 0, 10, 20; key 10 selected', {
-      what: 'Page Down to select the key at 10',
-    });
-    await page.keyboard.press('Shift+ArrowRight');
-    await until(async () => (await keyFrames()).join() === '0,11,20', { what: 'Shift+→ to move it to 11' });
-    await until(async () => (await timelineCanvas.getAttribute('aria-valuetext')).endsWith('key 11 selected'), {
-      what: 'the moved key to stay selected',
-    });
-    await page.keyboard.press('Shift+PageUp'); // ten on: 21 is free
-    await until(async () => (await keyFrames()).join() === '0,20,21', { what: 'Shift+Page Up to move it ten frames' });
-    await until(async () => (await timelineCanvas.getAttribute('aria-valuetext')).endsWith('key 21 selected'));
-    await page.keyboard.press('PageUp'); // the key before 21: 20
-    await until(async () => (await timelineCanvas.getAttribute('aria-valuetext')).endsWith('key 20 selected'));
-    await page.keyboard.press('Shift+ArrowRight'); // 21 is taken: it stays
-    await page.waitForTimeout(300);
-    assert.equal((await keyFrames()).join(), '0,20,21');
-    await page.keyboard.press('Delete');
-    await until(async () => (await keyFrames()).join() === '0,21', { what: 'Delete to delete the selected key' });
-    await finish(t);
-  });
-
-  test('WCAG 2.2 AA, checked by axe-core: no violations in each panel and state the editor shows', async () => {
-    const t = await fresh();
-    const page = t.page;
-    await assertAccessible(page, 'the editor as it opens at 1280×800');
-    // Every folder of the control panel open (Camera, Blend and the rest start closed).
-    await page.locator('.lil-gui .title').evaluateAll((titles) =>
-      titles.forEach((title) => title.parentElement.classList.contains('closed') && title.click()),
-    );
-    await assertAccessible(page, 'every control panel open');
-    // Keys on the timeline, one selected; the server's render beside the view.
-    await page.locator('#viewport').click({ position: { x: 5, y: 5 } });
-    await page.keyboard.press('k');
-    await page.keyboard.press('k');
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/keyframes')).keyframes.length === 2);
-    await page.locator('#timeline').focus();
-    await page.keyboard.press('PageDown');
-    await page.locator('#server-render').check();
-    await until(() => page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100));
-    await assertAccessible(page, 'key frames, a selected key and the server render');
-    // A message that needs reading: blending with no weights.
-    await page.locator('[data-blend] ~ .controller.function button, .lil-gui button', { hasText: 'Apply blend' }).click();
-    await until(() => page.locator('.message').count());
-    await assertAccessible(page, 'an error message');
-    // The dialogs, each format's fields.
-    await page.locator('#save-picture').click();
-    await assertAccessible(page, 'the picture dialog');
-    await page.locator('#picture-dialog button[value=cancel]').click();
-    await page.locator('#export').click();
-    for (const format of ['webm', 'gif', 'glb']) {
-      await page.locator('#export-format').selectOption(format);
-      await assertAccessible(page, `the export dialog for ${format}`);
-    }
-    await page.keyboard.press('Escape');
-    // The other size web/README.md names.
-    await page.setViewportSize({ width: 1920, height: 1080 });
-    await assertAccessible(page, 'the editor at 1920×1080');
-    await finish(t);
-  });
-
-  test('the WebGL view and the server frame beside it agree in tone, highlights and shadows', async () => {
-    // The editor lights as the server does (its direct light is the server's formula, the baked
-    // occlusion multiplies both): over the head's pixels, their mean, brightest twentieth and
-    // darkest tenth agree. (three.js's own normalised highlight made the view's highlights
-    // about four times the server's.)
-    const t = await fresh();
-    await t.page.locator('#server-render').check();
-    const tone = (thumb) => {
-      const background = thumb[0];
-      const head = thumb.filter((v) => Math.abs(v - background) > 25).sort((a, b) => a - b);
-      const at = (q) => head[Math.floor(q * (head.length - 1))];
-      return { pixels: head.length, mean: head.reduce((a, b) => a + b, 0) / head.length, low: at(0.1), high: at(0.95) };
-    };
-    for (const mode of ['smooth', 'textured']) {
-      await t.page.locator('#mode').selectOption(mode);
-      await until(async () => (await serverGet(server.base, await sessionOf(t.page), '/scene')).scene.mode === mode);
-      await t.page.waitForTimeout(300);
-      await until(() => t.page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100), {
-        what: 'the server render',
-      });
-      await t.page.waitForTimeout(500);
-      const view = tone(await canvasThumb(t.page, viewCanvas, 96));
-      const frame = tone(await canvasThumb(t.page, '#server-image', 96));
-      const message = `${mode}: view ${JSON.stringify(view)}, server ${JSON.stringify(frame)}`;
-      assert.ok(view.pixels > 300 && frame.pixels > 300, message);
-      // Measured: within 1% of each other; three.js's own lighting was 5% brighter on average and
-      // 6.6% in the brightest twentieth.
-      assert.ok(Math.abs(view.mean - frame.mean) < 0.03 * frame.mean, message);
-      assert.ok(Math.abs(view.high - frame.high) < 0.035 * frame.high, message);
-      assert.ok(Math.abs(view.low - frame.low) < 0.15 * frame.low + 4, message);
-    }
-    await finish(t);
-  });
-
-  test('the framing menu closes in on the face, on the server too; the wheel zooms; a reload keeps it', async () => {
-    const t = await fresh();
-    const page = t.page;
-    const covered = (thumb) => thumb.filter((v) => Math.abs(v - thumb[0]) > 20).length;
-    // The view once it has stopped changing (the session's scene applied, every wheel event taken).
-    const settled = async (what) => {
-      let last = await canvasThumb(page, viewCanvas);
-      await until(async () => {
-        await page.waitForTimeout(100);
-        const now = await canvasThumb(page, viewCanvas);
-        const still = thumbDifference(last, now) < 1;
-        last = now;
-        return still;
-      }, { what });
-      return last;
-    };
-    const bust = await settled('the first view to settle');
-    await page.locator('#framing').selectOption('face');
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera.framing === 'face', {
-      what: 'the framing on the server',
-    });
-    await until(async () => covered(await canvasThumb(page, viewCanvas)) > covered(bust) * 1.5, {
-      what: 'the view to close in on the face',
-    });
-    await shot(page, 'framing-face');
-    // The server's own frame is framed the same way.
-    await page.locator('#server-render').check();
-    await until(() => page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100), {
-      what: 'the server render',
-    });
-    await page.locator('#server-render').uncheck();
-    // The wheel zooms out from the framing; choosing it again puts the camera back.
-    const face = await canvasThumb(page, viewCanvas);
-    const box = await page.locator(viewCanvas).boundingBox();
-    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
-    for (let i = 0; i < 5; i++) await page.mouse.wheel(0, 200);
-    await until(async () => covered(await canvasThumb(page, viewCanvas)) < covered(face) * 0.8, {
-      what: 'the wheel to zoom out',
-    });
-    await settled('the zoom to finish');
-    await page.locator('#framing').selectOption('bust');
-    // As much of the picture is the head as at first (the camera is back where the bust puts it).
-    await until(async () => Math.abs(covered(await canvasThumb(page, viewCanvas)) - covered(bust)) <= 0.05 * covered(bust), {
-      what: 'the bust again',
-    });
-    await page.locator('#framing').selectOption('head');
-    await until(async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera.framing === 'head');
-    await page.reload();
-    await until(async () => (await page.locator('#framing').inputValue()) === 'head', { what: 'the menu after a reload' });
-    await finish(t);
-  });
-
-  test('the drag orbits and the wheel zooms the session camera, so server frames show what the view shows; undo, the sliders and the front view', async () => {
-    const t = await fresh();
-    const page = t.page;
-    const camera = async () => (await serverGet(server.base, await sessionOf(page), '/scene')).scene.camera;
-    const serverImage = async () => {
-      await until(() => page.locator('#server-image').evaluate((img) => img.complete && img.naturalWidth > 100), {
-        what: 'the server render',
-      });
-      return canvasThumb(page, '#server-image');
-    };
-    await page.locator('#server-render').check();
-    const frontFrame = await serverImage();
-    const frontView = await canvasThumb(page, viewCanvas);
-    // A 200-pixel drag across the view turns the camera, not half round the head (it was 180°).
-    const box = await page.locator(viewCanvas).boundingBox();
-    const y = box.y + box.height / 2;
-    await page.mouse.move(box.x + box.width / 2 - 100, y);
-    await page.mouse.down();
-    for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width / 2 - 100 + 20 * i, y);
-    await page.mouse.up();
-    const turned = await until(async () => {
-      const c = await camera();
-      return Math.abs(c.azimuth) > 15 && c;
-    }, { what: 'the session camera to turn' });
-    assert.ok(Math.abs(turned.azimuth) < 90, `200 px turned it ${turned.azimuth}°`);
-    assert.equal(turned.zoom, 1);
-    await until(async () => near(Number(await page.locator('[data-scene=camera-azimuth] input').inputValue()), turned.azimuth, 0.6), {
-      what: 'the Camera azimuth field to follow the orbit',
-    });
-    // The server's frame turned with it and shows what the view shows: the view fits the same
-    // reach points as the server's camera does. (Measured: 133 of 2304 thumbnail pixels differ,
-    // shading and edges; 397 when the view framed its own box and the server came closer.)
-    await until(async () => thumbDifference(await serverImage(), frontFrame) > 100, { what: 'the server frame to turn' });
-    await page.waitForTimeout(300);
-    const view = await canvasThumb(page, viewCanvas);
-    const frame = await serverImage();
-    const message = `view↔frame ${thumbDifference(view, frame)}, view↔front frame ${thumbDifference(view, frontFrame)}`;
-    await shot(page, 'camera-orbit');
-    assert.ok(thumbDifference(view, frame) < 0.35 * thumbDifference(view, frontFrame), message);
-
-    // The wheel zooms in; the session's camera keeps it, and one undo takes the whole wheel back.
-    await page.mouse.move(box.x + box.width / 2, y);
-    for (let i = 0; i < 3; i++) await page.mouse.wheel(0, -150);
-    const closer = await until(async () => {
-      const c = await camera();
-      return c.zoom > 1.15 && c;
-    }, { what: 'the wheel to zoom the session camera' });
-    assert.ok(near(closer.azimuth, turned.azimuth, 0.1), 'zooming keeps the orbit');
-    await page.waitForTimeout(400); // the wheel's last turn sent
-    await page.locator('#undo').click();
-    await until(async () => {
-      const c = await camera();
-      return c.zoom === 1 && near(c.azimuth, turned.azimuth, 0.1);
-    }, { what: 'undo to take the zoom back, as one step' });
-
-    // By keyboard: the Camera sliders, and Home for the front view.
-    await page.locator('.lil-gui .title', { hasText: 'Camera' }).click();
-    await typeNumber(page, '[data-scene=camera-elevation]', 30);
-    await until(async () => (await camera()).elevation === 30, { what: 'the elevation field to move the camera' });
-    await page.locator('#viewport').click({ position: { x: 5, y: 5 } });
-    await page.keyboard.press('Home');
-    await until(async () => {
-      const c = await camera();
-      return c.azimuth === 0 && c.elevation === 0 && c.zoom === 1;
-    }, { what: 'Home to put the camera in front' });
-    await until(async () => thumbDifference(await canvasThumb(page, viewCanvas), frontView) < 20, { what: 'the front view again' });
-    // And the button does the same, from anywhere.
-    await typeNumber(page, '[data-scene=camera-azimuth]', -60);
-    await until(async () => (await camera()).azimuth === -60);
-    await page.locator('#reset-view').click();
-    await until(async () => (await camera()).azimuth === 0, { what: 'the Front view button' });
     await finish(t);
   });
 
@@ -949,7 +613,7 @@ describe('the editor', () => {
     const at = (q) => sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
 
     const session = await sessionOf(page);
-    await fetch(`${server.base}/api/v1/sessions/${session.id}/animation`, {
+    await fetch(`${editor.server.base}/api/v1/sessions/${session.id}/animation`, {
       method: 'PUT',
       headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${session.token}` },
       body: JSON.stringify({
@@ -986,7 +650,7 @@ describe('the editor', () => {
 
   test('two pages on one session see each other’s edits; reopening resumes; new session starts fresh', async () => {
     const t = await fresh();
-    const second = await openEditor(t.context, server.base); // same storage: the same session
+    const second = await openEditor(t.context, editor.server.base); // same storage: the same session
     assert.deepEqual(await sessionOf(second), await sessionOf(t.page));
     await t.page.locator('[data-expression=surprise] button').click();
     await until(async () => Number(await second.locator('[data-parameter=jawangle] input').inputValue()) > 5, {

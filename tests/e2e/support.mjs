@@ -5,6 +5,8 @@ import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { after, before } from 'node:test';
+import assert from 'node:assert/strict';
 import { chromium } from 'playwright-core';
 
 const here = dirname(fileURLToPath(import.meta.url));
@@ -188,3 +190,32 @@ export async function assertAccessible(page, what) {
   const described = violations.map((v) => `${v.rule} (${v.count}): ${v.help}\n    ${v.nodes.join('\n    ')}`).join('\n');
   if (violations.length) throw new Error(`${what}: ${violations.length} WCAG 2.2 AA violations\n${described}`);
 }
+
+// An editor suite's server and browser (started before its tests, stopped after them), and for
+// each test a fresh page on them in a browser context of its own (its own localStorage, so its
+// own session). `finish` closes it and fails the test if the page logged errors, but for the
+// `allowed` ones a test provokes on purpose.
+export function editorSuite() {
+  const suite = { server: null, browser: null };
+  before(async () => {
+    suite.server = await startServer();
+    suite.browser = await launchBrowser();
+  });
+  after(async () => {
+    await suite.browser?.close();
+    await suite.server?.stop();
+  });
+  suite.fresh = async (options) => {
+    const context = await suite.browser.newContext({ acceptDownloads: true, viewport: { width: 1280, height: 800 } });
+    return { context, page: await openEditor(context, suite.server.base, options) };
+  };
+  suite.finish = async ({ context, page }, allowed = []) => {
+    const problems = page.problems.filter((p) => !allowed.some((a) => a.test(p)));
+    await context.close();
+    assert.deepEqual(problems, [], 'the page logged errors');
+  };
+  // The session's parameters as the server has them.
+  suite.parameters = async (page) => (await serverGet(suite.server.base, await sessionOf(page), '')).parameters;
+  return suite;
+}
+export const near = (a, b, eps = 1e-6) => Math.abs(a - b) <= eps;
