@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <map>
-#include <set>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -14,7 +13,6 @@
 
 #include "mien/model/camera_fit.hpp"
 #include "mien/model/deform.hpp"
-#include "mien/model/parameters.hpp"
 #include "render/gl_context.hpp"
 
 namespace mien {
