@@ -4,6 +4,7 @@ include(GoogleTest)
 # Unit tests of libmien_core: one file per module.
 add_executable(mien_unit_tests
   unit/test_support.cpp
+  unit/test_support_test.cpp
   unit/parameters_test.cpp
   unit/deform_test.cpp
   unit/expressions_test.cpp

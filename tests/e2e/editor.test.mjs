@@ -2,10 +2,10 @@
 // real `mien serve`. Screenshots of the main states go to test-artifacts/e2e/.
 //   node --test tests/e2e/         (needs build/bin/mien, web/node_modules, tests/node_modules)
 import assert from 'node:assert/strict';
-import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { describe, test } from 'node:test';
+import { after, describe, test } from 'node:test';
 import {
   artifacts,
   canvasThumb,
@@ -26,6 +26,7 @@ import {
 const editor = editorSuite();
 const { fresh, finish, parameters } = editor;
 const scratch = mkdtempSync(join(tmpdir(), 'mien-e2e-files-'));
+after(() => rmSync(scratch, { recursive: true, force: true }));
 // Chromium logs every fetch answered 4xx as a console error; tests that provoke one on purpose
 // (and check the message the page shows) allow exactly that line.
 const refused = /^console error: Failed to load resource: the server responded with a status of 422/;

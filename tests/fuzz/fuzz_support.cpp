@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <system_error>
 #include <thread>
 
 #include <unistd.h>
@@ -117,4 +118,6 @@ extern "C" void MienFuzzShutdown() {
   }
   p.jobs.reset();
   p.renders.reset();
+  std::error_code ignored;  // the scratch sessions go with the process, not into the next run's /tmp
+  std::filesystem::remove_all(p.data, ignored);
 }

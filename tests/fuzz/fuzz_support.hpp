@@ -37,6 +37,7 @@ Service& service();
 // the jobs and the render workers. The replay main calls it before returning, so that no
 // worker is still rendering or serving while the libraries' static objects are destroyed
 // (OSMesa's were freed under a render in flight: a use after free, and then a hang, in CI).
+// Then it removes the service's scratch directory.
 extern "C" void MienFuzzShutdown();
 
 namespace mien::fuzz {}  // namespace mien::fuzz

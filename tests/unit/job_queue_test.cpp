@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <system_error>
 #include <thread>
 
 #include <unistd.h>
@@ -18,6 +19,13 @@ TEST(JobQueue, LeasesAreRenewedSafelyWhileJobsEndUnderThem) {
   // this short renews every millisecond, so hundreds of short jobs end while it runs.
   const auto dir = std::filesystem::temp_directory_path() / ("mien-jobs-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
+  struct RemovedLast {  // declared first, so destroyed after the queue and the store that use it
+    std::filesystem::path dir;
+    ~RemovedLast() {
+      std::error_code ignored;
+      std::filesystem::remove_all(dir, ignored);
+    }
+  } removed{dir};
   auto store = storage::Store::open((dir / "mien.sqlite3").string());
   ASSERT_TRUE(store.ok()) << store.error().message;
   std::shared_ptr<storage::Store> shared = std::move(store).value();

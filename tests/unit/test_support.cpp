@@ -4,7 +4,11 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
+#include <system_error>
+#include <utility>
+#include <vector>
 
 #include <unistd.h>
 #include <glm/geometric.hpp>
@@ -131,10 +135,34 @@ int surface_crossings(const FaceModel& model, const std::vector<glm::vec3>& posi
   return crossings;
 }
 
+namespace {
+// The directories this process made, removed when it exits. A forked child (a death test)
+// exits with a copy of the list: it removes only what it made itself, never its parent's.
+class MadeDirectories {
+ public:
+  ~MadeDirectories() {
+    std::error_code ignored;  // a directory already gone is no failure
+    for (const auto& [maker, dir] : dirs_)
+      if (maker == ::getpid()) std::filesystem::remove_all(dir, ignored);
+  }
+  void add(const std::filesystem::path& dir) {
+    const std::lock_guard lock(mutex_);
+    dirs_.emplace_back(::getpid(), dir);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::pair<pid_t, std::filesystem::path>> dirs_;
+};
+}  // namespace
+
 std::filesystem::path temporary_directory(const std::string& name) {
+  // Made on first use, so it is destroyed after the statics that hold paths into it.
+  static MadeDirectories made;
   const auto dir = std::filesystem::temp_directory_path() / ("mien-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  made.add(dir);
   return dir;
 }
 

@@ -38,7 +38,9 @@ std::string first_hit_surface(const FaceModel& model, const std::vector<glm::vec
 int surface_crossings(const FaceModel& model, const std::vector<glm::vec3>& positions, const std::string& piercing,
                       const std::string& pierced);
 
-// A fresh empty directory under the system's temporary directory.
+// A fresh empty directory under the system's temporary directory, removed with everything in it
+// when the test process exits normally (a crashed test leaves its files to be looked at). ctest
+// runs every test in a process of its own, so without this each run left gigabytes in /tmp.
 std::filesystem::path temporary_directory(const std::string& name);
 
 // A binary glTF with its JSON chunk changed by `edit` (the binary chunk as it was), for files a
