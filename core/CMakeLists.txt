@@ -54,6 +54,7 @@ add_library(mien_core
   src/io/gltf_compression.cpp
   src/io/gltf_resources.cpp
   src/io/avatar.cpp
+  src/io/avatar_rig.cpp
   src/io/arm_pose.cpp
   src/io/arkit.cpp
   src/io/model_json.cpp
