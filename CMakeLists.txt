@@ -25,7 +25,10 @@ if(MIEN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-add_compile_options(-Wall -Wextra -Wpedantic)
+# Not -Wmissing-field-initializers (of -Wextra): the code leaves out of an aggregate's braces the
+# fields that take their default member initializers, on purpose (LLVM and Chromium turn it off
+# for the same reason).
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 include(cmake/BuildSpeed.cmake)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -65,7 +65,9 @@ TEST_F(Api, LiveTextInPiecesIsSpokenClauseByClauseWithAudioFaceAndEventsOnOneClo
       EXPECT_LT(t - frames[i - 1]["t"].get<double>(), 0.25) << "a gap in the frames at " << t;
     }
     if (t > speech_start && t < speech_end) jaw_low = std::min(jaw_low, jaw), jaw_high = std::max(jaw_high, jaw);
-    if (t < speech_start - 0.15) EXPECT_DOUBLE_EQ(jaw, jaw_before) << "the mouth moved before the speech";
+    if (t < speech_start - 0.15) {
+      EXPECT_DOUBLE_EQ(jaw, jaw_before) << "the mouth moved before the speech";
+    }
   }
   EXPECT_GT(jaw_high - jaw_low, 3.0) << "the jaw hardly moved while speaking";
 

@@ -95,7 +95,9 @@ TEST_F(Api, LiveAudioInIsLipSyncedAsItIsHeardAndRecordedIntoTheSession) {
   size_t in_speech = 0;
   for (const json& f : frames) {
     const double t = f["t"].get<double>() - start, jaw = f["parameters"]["jawangle"];
-    if (t > 0 && t < audio.quiet - 0.1) EXPECT_NEAR(jaw, rest, 0.5) << "the mouth moved in the quiet, at " << t;
+    if (t > 0 && t < audio.quiet - 0.1) {
+      EXPECT_NEAR(jaw, rest, 0.5) << "the mouth moved in the quiet, at " << t;
+    }
     if (t > audio.quiet + 0.1 && t < audio.quiet + audio.speech - 0.1)
       ++in_speech, low = std::min(low, jaw), high = std::max(high, jaw);
   }

@@ -14,7 +14,8 @@ const std::filesystem::path& avatars() {
   static const std::filesystem::path dir = [] {
     auto d = test::temporary_directory("api-avatars");
     for (const std::string flags : {"", "--tiny "}) {
-      const std::string command = std::string(MIEN_TEST_MAKE_AVATAR) + " " + flags + d.string();
+      // Appended, not added: GCC 12 warns falsely on this `+` chain (its bug 105651).
+      const std::string command = std::string(MIEN_TEST_MAKE_AVATAR).append(" ").append(flags).append(d.string());
       EXPECT_EQ(std::system(command.c_str()), 0) << command;
     }
     return d;

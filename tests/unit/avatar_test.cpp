@@ -465,7 +465,9 @@ TEST(Avatar, RaisedArmsHangRelaxedAndTheFilesOwnRestIsKeptForExport) {
     // The face is the file's: only the arms moved.
     ASSERT_EQ(a->file_rest_positions.size(), a->vertex_count());
     for (uint32_t v = 0; v < a->vertex_count(); ++v)
-      if (v < first || v >= end) ASSERT_EQ(a->rest_positions[v], a->file_rest_positions[v]) << v;
+      if (v < first || v >= end) {
+        ASSERT_EQ(a->rest_positions[v], a->file_rest_positions[v]) << v;
+      }
     // glb: the relaxed rest by default, the file's when asked.
     const auto widest_exported = [&](bool file_rest_pose) {
       GlbOptions options;

@@ -395,8 +395,9 @@ TEST(Behaviour, ProsodyFindsStressAccentsPhrasesAndQuestions) {
       for (long h = std::max(0L, peak - 30); h <= std::min(long(pitch->size()) - 1, peak + 30); ++h) {
         const double f = pitch->f0[size_t(h)];
         if (f <= 0.0) continue;
-        if (std::abs(h - peak) <= 5)
+        if (std::abs(h - peak) <= 5) {
           EXPECT_LE(f, top) << "accent at " << e.end << ": higher " << (h - peak) << " hops off";
+        }
         lowest = std::min(lowest, f);
       }
       EXPECT_GE(12.0 * std::log2(top / lowest), 0.8) << "accent at " << e.end << " stands out from nothing";

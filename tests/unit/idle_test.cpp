@@ -205,9 +205,10 @@ TEST(Idle, KeyedParametersAndSpeechsMouthWin) {
   EXPECT_TRUE(eyes_moved && head_moved) << "what is not keyed still lives";
   // The mouth is never idle's: every mouth parameter is what the curves say.
   for (size_t p = 0; p < model().parameters.size(); ++p)
-    if (model().parameters[p].group == "mouth")
+    if (model().parameters[p].group == "mouth") {
       for (size_t i = 0; i < with_idle.size(); ++i)
         ASSERT_EQ(with_idle[i][p], without[i][p]) << model().parameters[p].name;
+    }
 }
 
 TEST(Idle, SettingsRoundTripThroughTheAnimationFile) {

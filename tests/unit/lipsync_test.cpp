@@ -151,7 +151,9 @@ TEST(Visemes, TheTableCoversEightLanguagesWithoutTheFallback) {
     for (const VisemeSpan& v : spans) used.insert(v.viseme);
     EXPECT_GE(used.size(), 8u) << voice << " uses few visemes";
     for (const VisemeSpan& v : spans)
-      if (v.viseme == "sil") EXPECT_TRUE(v.phoneme.empty()) << voice << ": '" << v.phoneme << "' became silence";
+      if (v.viseme == "sil") {
+        EXPECT_TRUE(v.phoneme.empty()) << voice << ": '" << v.phoneme << "' became silence";
+      }
   }
 }
 
@@ -166,7 +168,9 @@ TEST(Visemes, EveryVoiceSpeaksAndItsPhonemesMapWithoutTheFallback) {
     ASSERT_TRUE(s.ok()) << voice.language << ": " << s.error().message;
     // (A few voices' data have no rules for digits — chr, cv, he, nog, qya, sjn, tk — and say
     // next to nothing; they still speak words.)
-    if (s->phonemes.size() > 2) EXPECT_GT(s->samples.size(), size_t(kSpeechSampleRate)) << voice.language;
+    if (s->phonemes.size() > 2) {
+      EXPECT_GT(s->samples.size(), size_t(kSpeechSampleRate)) << voice.language;
+    }
     std::vector<std::string> unknown;
     lipsync().viseme_spans(s->phonemes, &unknown);
     for (const std::string& u : unknown) unknown_by_voice[voice.language] += u + " ";
@@ -239,8 +243,9 @@ TEST(LipSync, BilabialsCloseWithinAFrameBeforeTheirSoundAndVowelsOpenTheJaw) {
       for (const Key& k : jaw_keys)
         if (k.value > 0.99 && k.frame / fps <= p.start + 1e-9) closed_at = std::max(closed_at, k.frame / fps);
       // (After another bilabial the lips simply stay shut.)
-      if (i == 0 || !bilabial(clip.phonemes[i - 1].symbol))
+      if (i == 0 || !bilabial(clip.phonemes[i - 1].symbol)) {
         EXPECT_GE(closed_at, p.start - frame - 1e-9) << sentence << " '" << p.symbol << "'";
+      }
       EXPECT_LE(closed_at, p.start + 1e-9) << sentence << " '" << p.symbol << "'";
     }
     EXPECT_GE(bilabials, 3) << sentence;

@@ -61,7 +61,8 @@ TEST(ClauseSplitter, TextWithoutAnEndIsCutAtASpaceBeforeTheLimit) {
   EXPECT_EQ(garbage[0].size(), kMaxClauseBytes);
   // A stop near the limit followed by a run of quotes and stops: the clause still ends within it
   // (script/fuzz found one carried past it).
-  const std::string quoted = std::string(kMaxClauseBytes - 5, 'a') + ":" + std::string(40, '"') + " and on.";
+  std::string quoted(kMaxClauseBytes - 5, 'a');  // appended, not added: GCC 12's bug 105651 warns on `+`
+  quoted.append(":").append(40, '"').append(" and on.");
   for (const std::string& clause : clauses_of({quoted}, true)) EXPECT_LE(clause.size(), kMaxClauseBytes) << clause;
 }
 

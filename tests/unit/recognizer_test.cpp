@@ -213,7 +213,9 @@ TEST(PhoneRecognizer, ProgressMovesWithTheWork) {
     EXPECT_EQ(told.back(), 1.0);
     size_t between = 0;
     for (size_t i = 0; i < told.size(); ++i) {
-      if (i > 0) EXPECT_GE(told[i], told[i - 1]) << "progress went back at " << i;
+      if (i > 0) {
+        EXPECT_GE(told[i], told[i - 1]) << "progress went back at " << i;
+      }
       between += told[i] > 0.0 && told[i] < 1.0;
     }
     // About every quarter second of the 5 s of audio.

@@ -61,8 +61,9 @@ TEST(Visemes, MoveOnlyTheMouthAndLeaveTheExpressionParametersAlone) {
   for (const Expression& v : visemes().expressions())
     for (size_t p = 0; p < rest.size(); ++p) {
       const Parameter& parameter = model().parameters[p];
-      if (parameter.group != "mouth" || parameter.name == "smile" || parameter.name == "upperlip")
+      if (parameter.group != "mouth" || parameter.name == "smile" || parameter.name == "upperlip") {
         EXPECT_EQ(v.values[p], rest[p]) << v.name << " sets " << parameter.name;
+      }
     }
 }
 

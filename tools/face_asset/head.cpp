@@ -201,7 +201,6 @@ void FaceBuilder::add_head_and_neck() {
 }
 
 void FaceBuilder::add_hair() {
-  const vec3 face_direction = face_centre_direction();
   const SkinSampler skin(asset_, {&asset_.surface("skin"), &asset_.surface("head")});
   // A point kept `thickness` cm off the skin, above the skull's surface toward skull_direction.
   auto hair_point = [&](vec3 skull_direction, float thickness) {

@@ -48,10 +48,17 @@ const Result<const Table*>& load_library(const char* soname, const char* needed_
   static const Result<const Table*>* const loaded = new Result<const Table*>([&]() -> Result<const Table*> {
     static Table table;
     void* handle = ::dlopen(soname, RTLD_NOW | RTLD_LOCAL);
-    if (!handle)
-      return Error{std::string(needed_for) + " needs " + soname + ", which cannot be loaded: " + ::dlerror()};
+    // The messages are appended piece by piece: GCC 12 warns falsely (-Warray-bounds, its bug
+    // 105651) on a chain of operator+ that starts from a short string.
+    std::string message;
+    if (!handle) {
+      const char* why = ::dlerror();
+      for (const char* piece : {needed_for, " needs ", soname, ", which cannot be loaded: ", why ? why : "?"})
+        message += piece;
+      return Error{message};
+    }
     const std::string missing = Table::fill(table, [handle](const char* name) { return ::dlsym(handle, name); });
-    if (!missing.empty()) return Error{std::string(soname) + " has no " + missing};
+    if (!missing.empty()) return Error{message.append(soname).append(" has no ").append(missing)};
     return &table;
   }());
   return *loaded;

@@ -175,7 +175,7 @@ std::string live_link_timecode(double seconds, double fps) {
   const long long per_second = std::llround(fps * 1000.0);
   const long long whole = ticks / per_second, within = ticks % per_second;
   const long long frame = within / 1000, part = within % 1000;
-  char text[48];
+  char text[112];  // room for five numbers of 20 digits, as the compiler counts
   std::snprintf(text, sizeof text, "%02lld:%02lld:%02lld:%02lld.%03lld", whole / 3600, whole / 60 % 60, whole % 60,
                 frame, part);
   return text;

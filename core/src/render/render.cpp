@@ -113,14 +113,15 @@ void main() {
 }
 )";
 
-struct Program {
-  GLuint id = 0;
-  std::map<std::string, GLint> uniforms;
-};
-
 }  // namespace
 
 struct Renderer::State {
+  // A linked shader program and where its uniforms are (a member type: State is not in the
+  // anonymous namespace, so what it holds cannot be either).
+  struct Program {
+    GLuint id = 0;
+    std::map<std::string, GLint> uniforms;
+  };
   std::shared_ptr<const FaceModel> model;
   std::unique_ptr<gl::Context> context;
   Program flat, smooth, textured, lines;
@@ -396,7 +397,7 @@ Result<Image> Renderer::render(std::span<const glm::vec3> positions, std::span<c
       last.height != height)
     last = {scene.camera, width, height, fit_camera((*s.reaches)[scene.camera.framing], scene.camera, width, height)};
   const CameraFit& camera = last.camera;
-  auto draw_surfaces = [&](const Program& program, bool lit) {
+  auto draw_surfaces = [&](const State::Program& program, bool lit) {
     g.UseProgram(program.id);
     g.UniformMatrix4fv(program.uniforms.at("view_projection"), 1, GL_FALSE, glm::value_ptr(camera.view_projection));
     g.Uniform3fv(program.uniforms.at("light_color"), 1, glm::value_ptr(scene.light.color));

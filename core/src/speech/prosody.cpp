@@ -11,7 +11,6 @@
 #include "base/shared_library.hpp"
 
 namespace mien {
-namespace {
 
 // libaubio is opened on first use (base/shared_library.hpp): it links FFmpeg's libraries, over a
 // hundred in all, that no other part of a start of `mien` needs.
@@ -24,7 +23,10 @@ namespace {
   X(aubio_pitch_get_confidence) \
   X(new_fvec)                   \
   X(del_fvec)
+// Not in the anonymous namespace: PitchTracker::Aubio, which is not, holds a pointer to it.
 MIEN_LIBRARY_TABLE(AubioApi, MIEN_AUBIO_FUNCTIONS);
+
+namespace {
 
 const Result<const AubioApi*>& aubio() {
   return base::load_library<AubioApi>("libaubio.so.5", "pitch tracking");
