@@ -8,6 +8,8 @@ add_library(mien_server STATIC
   http/api.cpp
   http/route_table.cpp
   http/schemas.cpp
+  http/schemas_models.cpp
+  http/schema_parts.cpp
   http/routes/support.cpp
   http/routes/service.cpp
   http/routes/models.cpp
