@@ -73,7 +73,8 @@ target_compile_definitions(mien_allocation_tests PRIVATE MIEN_TEST_SOURCE_DIR="$
 gtest_discover_tests(mien_allocation_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The `mien` command line, run as a real process.
-add_executable(mien_cli_tests cli/cli_test.cpp unit/test_support.cpp unit/media_probe.cpp)
+add_executable(mien_cli_tests cli/cli_test.cpp cli/cli_animation_test.cpp cli/cli_speech_test.cpp cli/cli_video_test.cpp
+  unit/test_support.cpp unit/media_probe.cpp)
 target_include_directories(mien_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 mien_precompile(mien_cli_tests ${MIEN_COMMON_HEADERS} <gtest/gtest.h>)
 target_link_libraries(mien_cli_tests PRIVATE mien_core GTest::gtest GTest::gtest_main)
