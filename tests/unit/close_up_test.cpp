@@ -140,6 +140,19 @@ TEST(CloseUp, AClosedEyeReadsAsClosedLidsWithLashes) {
   EXPECT_EQ(iris, 0) << "the iris of a closed eye shows";
   const auto dark = std::count(dark_column.begin(), dark_column.end(), true);
   EXPECT_GT(float(dark), 0.7f * float(dark_column.size())) << "no lash line across the closed eye";
+  // The closed lid is skin of the same tone as the cheek just under the eye, below the lower
+  // lashes (it was a tenth lighter, untextured over the darker textured skin).
+  auto mean_luminance = [&](float x0, float x1, float y0, float y1) {
+    double sum = 0;
+    int n = 0;
+    for (int y = int(y0); y <= int(y1); ++y)
+      for (int x = int(x0); x <= int(x1); ++x, ++n) sum += luminance(closed.pixel(x, y));
+    return sum / std::max(n, 1);
+  };
+  const float width = hi.x - lo.x, height = hi.y - lo.y;
+  const double lid = mean_luminance(lo.x + width / 3, hi.x - width / 3, lo.y + 0.25f * height, lo.y + 0.6f * height);
+  const double cheek = mean_luminance(lo.x + width / 3, hi.x - width / 3, hi.y + 12, hi.y + 20);
+  EXPECT_NEAR(lid / cheek, 1.0, 0.05) << "the closed lid " << lid << ", the skin under the eye " << cheek;
   // Open: dark lashes along the middle of the upper lid's edge (the margin's footprint).
   glm::vec2 edge_lo(INFINITY), edge_hi(-INFINITY);
   for (uint32_t v : vertices("lid_margins"))

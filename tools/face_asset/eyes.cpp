@@ -148,7 +148,7 @@ void FaceBuilder::add_eyelid(int side, vec3 center) {
       p.uv = vec2(0.5f, 0.15f);  // plain skin in skin.png (forehead centre)
       grid[size_t(row)].push_back(asset_.add_point(p));
     }
-  ensure_surface("eyelids", {"eyelids", kSkinColor * vec3(0.97f, 0.93f, 0.93f), "", true, 0.3f, 0.5f});
+  ensure_surface("eyelids", {"eyelids", kSkinColor * vec3(0.88f, 0.83f, 0.82f), "", true, 0.3f, 0.5f});
   add_grid(asset_.surface("eyelids"), asset_, grid,
            [&](size_t r, size_t c) { return asset_.points[grid[r][c]].position - center; });
   // The lid's margin: its thickness, a strip from the shell's edge in toward the eyeball and a
