@@ -326,12 +326,11 @@ int main(int argc, char** argv) {
     if (everything) cells.push_back({std::string(render_mode_name(mode)), neutral, mode});
   for (const Expression& e : library->expressions())
     if (everything && e.name != "neutral") cells.push_back({e.name, e.values, RenderMode::textured, kFace});
+  const std::vector<size_t> head_turns = (*model)->head_turning_parameters();
   for (size_t i = 0; i < (*model)->parameters.size() && everything; ++i) {
     const Parameter& p = (*model)->parameters[i];
     // A head turn is shown on the bust (the face framing does not follow the head).
-    const bool turns = !p.rotations.empty() && p.rotations[0].joint >= 0 &&
-                       (*model)->joints[size_t(p.rotations[0].joint)].name != "jaw" &&
-                       (*model)->joints[size_t(p.rotations[0].joint)].name.rfind("eye", 0) != 0;
+    const bool turns = std::find(head_turns.begin(), head_turns.end(), i) != head_turns.end();
     for (double value : {p.min, p.max}) {
       if (value == p.default_value) continue;
       ParameterValues values = neutral;

@@ -72,6 +72,22 @@ int main_joint(uint32_t v) {
   return model().joint_indices[v][best];
 }
 
+// The rig's head turns (what the camera fit and the contact sheet's bust cells go by): the three
+// rotations turn the neck and head; the jaw and gaze turn joints that ride on the head.
+TEST(HeadAndNeck, TheHeadTurnsAreTheParametersThatTurnTheOutermostJoint) {
+  std::vector<std::string> names;
+  for (size_t p : model().head_turning_parameters()) names.push_back(model().parameters[p].name);
+  EXPECT_EQ(names, (std::vector<std::string>{"xangle", "yangle", "zangle"}));
+  const std::vector<bool> turned = model().turned_joints();
+  for (const char* joint : {"neck", "head", "jaw", "eye_l", "eye_r"})
+    EXPECT_TRUE(turned[size_t(model().find_joint(joint))]) << joint << " is turned by a parameter";
+  const size_t neck = size_t(model().find_joint("neck")), head = size_t(model().find_joint("head"));
+  EXPECT_TRUE(model().joint_below(head, neck));
+  EXPECT_TRUE(model().joint_below(size_t(model().find_joint("jaw")), neck));
+  EXPECT_FALSE(model().joint_below(neck, head));
+  EXPECT_FALSE(model().joint_below(head, head)) << "a joint is not below itself";
+}
+
 TEST(HeadAndNeck, TheHeadHasANeckDownToTheCollarAndTheStartOfTheShoulders) {
   for (const char* surface : {"head", "hair", "shirt"}) EXPECT_GE(model().find_surface(surface), 0) << surface;
   // The skin goes on below the chin down to the collar, where the shirt begins; the shoulders

@@ -42,20 +42,7 @@ std::vector<glm::vec3> outermost_points(const std::vector<glm::vec3>& points) {
 }
 
 std::array<FramingReach, 3> reachable_points(const FaceModel& model) {
-  std::vector<bool> driven(model.joints.size(), false);
-  for (const Parameter& p : model.parameters)
-    for (const RotationDriver& r : p.rotations)
-      if (r.joint >= 0) driven[size_t(r.joint)] = true;
-  auto outermost = [&](int joint) {
-    for (int up = model.joints[size_t(joint)].parent; up >= 0; up = model.joints[size_t(up)].parent)
-      if (driven[size_t(up)]) return false;
-    return true;
-  };
-  std::vector<size_t> turning;
-  for (size_t p = 0; p < model.parameters.size(); ++p)
-    for (const RotationDriver& r : model.parameters[p].rotations)
-      if (r.joint >= 0 && outermost(r.joint) && std::find(turning.begin(), turning.end(), p) == turning.end())
-        turning.push_back(p);
+  const std::vector<size_t> turning = model.head_turning_parameters();
   std::array<FramingReach, 3> reaches;
   std::array<std::set<std::array<int, 3>>, 3> seen;
   auto add = [&](Framing framing, const DeformedMesh& mesh) {

@@ -53,17 +53,40 @@ void FaceModel::finalize() {
   derive_framings();
 }
 
-void FaceModel::derive_framings() {
-  // Joints a parameter turns; parents come before their children.
+std::vector<bool> FaceModel::turned_joints() const {
   std::vector<bool> turned(joints.size(), false);
   for (const Parameter& p : parameters)
     for (const RotationDriver& r : p.rotations)
       if (r.joint >= 0 && size_t(r.joint) < joints.size()) turned[size_t(r.joint)] = true;
-  auto below = [&](size_t j, size_t ancestor) {
-    for (int up = joints[j].parent; up >= 0; up = joints[size_t(up)].parent)
-      if (size_t(up) == ancestor) return true;
-    return false;
+  return turned;
+}
+
+bool FaceModel::joint_below(size_t j, size_t ancestor) const {
+  for (int up = joints[j].parent; up >= 0; up = joints[size_t(up)].parent)
+    if (size_t(up) == ancestor) return true;
+  return false;
+}
+
+std::vector<size_t> FaceModel::head_turning_parameters() const {
+  const std::vector<bool> turned = turned_joints();
+  auto outermost = [&](size_t joint) {
+    for (int up = joints[joint].parent; up >= 0; up = joints[size_t(up)].parent)
+      if (turned[size_t(up)]) return false;
+    return true;
   };
+  std::vector<size_t> turning;
+  for (size_t p = 0; p < parameters.size(); ++p)
+    for (const RotationDriver& r : parameters[p].rotations)
+      if (r.joint >= 0 && size_t(r.joint) < joints.size() && outermost(size_t(r.joint)) &&
+          std::find(turning.begin(), turning.end(), p) == turning.end())
+        turning.push_back(p);
+  return turning;
+}
+
+void FaceModel::derive_framings() {
+  // Joints a parameter turns; parents come before their children.
+  const std::vector<bool> turned = turned_joints();
+  auto below = [&](size_t j, size_t ancestor) { return joint_below(j, ancestor); };
   // The bust's root is the outermost turning joint; the head is the innermost turning joint that
   // carries another turning joint (the jaw, an eye), or the bust's root when none does.
   std::vector<bool> bust_family(joints.size(), false), head_family(joints.size(), false),

@@ -200,6 +200,15 @@ struct FaceModel {
   int find_surface(std::string_view surface_name) const;      // -1 when unknown
   int find_joint(std::string_view joint_name) const;          // -1 when unknown
 
+  // The rig's turning joints. turned_joints: per joint, whether a parameter turns it.
+  // joint_below: whether joint `j` hangs below `ancestor` (not counting itself).
+  // head_turning_parameters: the parameters that turn an outermost turned joint (the neck, or
+  // the head of a rig without one), so the whole head, not the jaw or an eye that rides on it;
+  // in parameter order.
+  std::vector<bool> turned_joints() const;
+  bool joint_below(size_t j, size_t ancestor) const;
+  std::vector<size_t> head_turning_parameters() const;
+
   // Derives normal groups, rest normals, bounds and the deformation plan from the geometry and
   // the rig; loaders call it last.
   void finalize();
