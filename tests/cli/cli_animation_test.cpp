@@ -97,10 +97,7 @@ TEST_F(Cli, PlotWritesAnSvgWithTheCurvesAndKeys) {
 TEST_F(Cli, AnimationCommandsRejectBadInput) {
   const auto file = write_animation(dir).string();
   const auto bad = write_animation(dir / "..", R"({"format":"mien-animation","version":1,"fps":500})").string();
-  struct Case {
-    std::string arguments, message;
-  };
-  const Case cases[] = {
+  const RefusedCommand cases[] = {
       {"sample " + bad + " --frame 1", "/fps: value 500 is outside its range 1..120"},
       {"sample /nonexistent.json --frame 1", "cannot read /nonexistent.json"},
       {"plot " + file + " --parameter nose --out " + (dir / "x.svg").string(), "unknown parameter 'nose'"},
@@ -113,11 +110,7 @@ TEST_F(Cli, AnimationCommandsRejectBadInput) {
       {"export " + file + " --out " + (dir / "x.gif").string() + " --fps 999", "--fps: value 999 is outside its range"},
       {"render --animation " + bad + " --out " + (dir / "x.png").string(), "--animation:"},
   };
-  for (const Case& c : cases) {
-    const ProcessResult run = mien(c.arguments);
-    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
-    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
-  }
+  expect_refused(cases);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.gif"));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
 }

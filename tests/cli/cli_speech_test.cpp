@@ -190,11 +190,8 @@ TEST_F(Cli, SpeakFromTimingFilesOfEachFormat) {
     EXPECT_FALSE(animation->speech[0].method.empty()) << file;
     EXPECT_GT(animation->speech[0].phonemes.size(), 2u) << file;
   }
-  struct Case {
-    std::string arguments, message;
-  };
   const auto out = (dir / "x.json").string();
-  const Case cases[] = {
+  const RefusedCommand cases[] = {
       {"speak --cues " + (data / "bad-rhubarb.tsv").string() + " --out " + out, "/line/2: shape 'Q'"},
       {"speak --cues " + (data / "bad-azure.json").string() + " --out " + out, "/1/visemeId"},
       {"speak --cues /nonexistent.json --out " + out, "--cues: cannot read /nonexistent.json"},
@@ -203,11 +200,7 @@ TEST_F(Cli, SpeakFromTimingFilesOfEachFormat) {
       {"speak --transcript hello --out " + out, "--transcript goes with --audio"},
       {"speak --out " + out, "say something"},
   };
-  for (const Case& c : cases) {
-    const ProcessResult run = mien(c.arguments);
-    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
-    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
-  }
+  expect_refused(cases);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
 }
 

@@ -36,6 +36,19 @@ inline ProcessResult mien(const std::string& arguments, const std::string& envir
   return run;
 }
 
+// A command line `mien` must refuse: exit code 2 and `message` somewhere in what it prints.
+struct RefusedCommand {
+  std::string arguments, message;
+};
+template <size_t N>
+void expect_refused(const RefusedCommand (&commands)[N]) {
+  for (const RefusedCommand& c : commands) {
+    const ProcessResult run = mien(c.arguments);
+    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
+    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
+  }
+}
+
 class Cli : public ::testing::Test {
  protected:
   std::filesystem::path dir = test::temporary_directory("cli");

@@ -122,10 +122,7 @@ TEST_F(Cli, RenderTakesBlendSetSceneAndTransparency) {
 
 TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
   const std::string out = " --out " + (dir / "x.png").string();
-  struct Case {
-    std::string arguments, message;
-  };
-  const Case cases[] = {
+  const RefusedCommand cases[] = {
       {"render --expression bored" + out,
        "unknown expression 'bored' (known: neutral, fear, sad, tired, surprise, angry, happy)"},
       {"render --set nose=1" + out, "--set: unknown parameter 'nose'"},
@@ -149,11 +146,7 @@ TEST_F(Cli, BadArgumentsGiveAClearMessageAndExitCodeTwo) {
       {"render --context vulkan" + out, "--context must be osmesa or egl, got 'vulkan'"},
       {"render --framing close" + out, "--framing must be face, head or bust, got 'close'"},
   };
-  for (const Case& c : cases) {
-    const ProcessResult run = mien(c.arguments);
-    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
-    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
-  }
+  expect_refused(cases);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
   EXPECT_NE(mien("frobnicate").exit_code, 0);
   EXPECT_EQ(mien("render --width abc" + out).exit_code, 2);

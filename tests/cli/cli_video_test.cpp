@@ -123,10 +123,7 @@ TEST_F(Cli, WebmExportRejectsBadInputAndLeavesNoFile) {
   const auto out = (dir / "x.webm").string();
   std::ofstream(dir / "notes.wav") << "these are not samples";
   SoundTrack empty;
-  struct Case {
-    std::string arguments, message;
-  };
-  const Case cases[] = {
+  const RefusedCommand cases[] = {
       {"export " + file + " --out " + out + " --audio " + (dir / "notes.wav").string(),
        "not a sound file that can be read"},
       {"export " + file + " --out " + out + " --audio /nonexistent.wav", "--audio: cannot read /nonexistent.wav"},
@@ -136,11 +133,7 @@ TEST_F(Cli, WebmExportRejectsBadInputAndLeavesNoFile) {
       {"export " + file + " --out " + out + " --bitrate 5", "--bitrate: must be a whole number from 50 to 50000"},
       {"export " + file + " --out " + (dir / "x.gif").string() + " --audio a.wav", "--audio is for video"},
   };
-  for (const Case& c : cases) {
-    const ProcessResult run = mien(c.arguments);
-    EXPECT_EQ(run.exit_code, 2) << c.arguments << "\n" << run.output;
-    EXPECT_NE(run.output.find(c.message), std::string::npos) << c.arguments << "\n" << run.output;
-  }
+  expect_refused(cases);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.webm"));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.webm.partial"));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.gif"));
