@@ -86,7 +86,6 @@ std::vector<size_t> FaceModel::head_turning_parameters() const {
 void FaceModel::derive_framings() {
   // Joints a parameter turns; parents come before their children.
   const std::vector<bool> turned = turned_joints();
-  auto below = [&](size_t j, size_t ancestor) { return joint_below(j, ancestor); };
   // The bust's root is the outermost turning joint; the head is the innermost turning joint that
   // carries another turning joint (the jaw, an eye), or the bust's root when none does.
   std::vector<bool> bust_family(joints.size(), false), head_family(joints.size(), false),
@@ -96,13 +95,13 @@ void FaceModel::derive_framings() {
     bust_family[j] = turned[j] || (joints[j].parent >= 0 && bust_family[size_t(joints[j].parent)]);
     if (!turned[j]) continue;
     for (size_t k = 0; k < joints.size(); ++k)
-      if (turned[k] && below(k, j) && (head < 0 || below(j, size_t(head)))) head = int(j);
+      if (turned[k] && joint_below(k, j) && (head < 0 || joint_below(j, size_t(head)))) head = int(j);
   }
   if (head < 0)
     for (size_t j = 0; j < joints.size() && head < 0; ++j)
       if (turned[j]) head = int(j);
   for (size_t j = 0; j < joints.size(); ++j) {
-    head_family[j] = head >= 0 && (int(j) == head || below(j, size_t(head)));
+    head_family[j] = head >= 0 && (int(j) == head || joint_below(j, size_t(head)));
     inner_family[j] = head >= 0 && int(j) != head && head_family[j] && turned[j];
     if (joints[j].parent >= 0 && inner_family[size_t(joints[j].parent)]) inner_family[j] = true;
   }
